@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.25)
+project(hewmesh VERSION 0.1.0 LANGUAGES C CXX)
+
+# hewmesh: image -> segmentation (HEWCVT-3D) -> tet/hex meshes -> GHO smoothing -> quality improvement.
+# Dependencies come from Debian 12 packages only; nothing is downloaded at configure time.
+
+option(HEWMESH_BUILD_TESTS  "Build the Catch2 test executables" ON)
+option(HEWMESH_BUILD_VIEWER "Build hewmesh-view (GLFW + Vulkan)" OFF)
+option(HEWMESH_BUILD_BENCH  "Build the benchmark programs under tools/bench" ON)
+option(HEWMESH_SANITIZE     "Build with address+undefined sanitizers" OFF)
+option(HEWMESH_FUZZ         "Build libFuzzer targets (needs clang)" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(HewmeshWarnings)
+
+if(HEWMESH_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED CONFIG)
+find_package(ZLIB REQUIRED)
+find_package(NiftiLib REQUIRED MODULE)
+find_package(CLI11 REQUIRED CONFIG)
+find_package(nlohmann_json 3 REQUIRED CONFIG)
+find_package(fmt REQUIRED CONFIG)
+find_package(Vulkan REQUIRED)
+find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+
+add_subdirectory(engine)
+add_subdirectory(shaders)
+add_subdirectory(host)
+add_subdirectory(tools)
+if(HEWMESH_BUILD_VIEWER)
+  add_subdirectory(viewer)
+endif()
+if(HEWMESH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

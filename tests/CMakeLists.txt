@@ -1,0 +1,40 @@
+# Catch2 v2 tests, one file per algorithm, named for the property they check. One executable per library
+# (test_engine, test_host) plus command-line tests (tests/cli). Each Catch2 test case is its own ctest
+# entry (catch_discover_tests). Tests that need ../shared/data skip with exit code 77 when it is absent.
+find_package(Catch2 2 REQUIRED CONFIG)
+include(Catch)
+find_package(Python3 COMPONENTS Interpreter)
+
+add_library(hewmesh_test_main STATIC support/catch_main.cpp support/test_support.cpp)
+target_include_directories(hewmesh_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(hewmesh_test_main PUBLIC Catch2::Catch2 hewmesh::engine)
+target_compile_definitions(hewmesh_test_main PUBLIC
+  HEWMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HEWMESH_BINARY_DIR="${PROJECT_BINARY_DIR}")
+
+set(HEWMESH_TEST_ENV "HEWMESH_CTEST=1;XDG_RUNTIME_DIR=/tmp;HEWMESH_VALIDATION=1")
+
+file(GLOB HEWMESH_ENGINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.cpp)
+add_executable(test_engine ${HEWMESH_ENGINE_TESTS})
+target_link_libraries(test_engine PRIVATE hewmesh_test_main hewmesh::engine)
+hewmesh_warnings(test_engine)
+catch_discover_tests(test_engine TEST_PREFIX "engine: "
+  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_TEST_ENV}")
+
+file(GLOB HEWMESH_HOST_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/*.cpp)
+add_executable(test_host ${HEWMESH_HOST_TESTS})
+target_link_libraries(test_host PRIVATE hewmesh_test_main hewmesh::host hewmesh::engine)
+hewmesh_warnings(test_host)
+catch_discover_tests(test_host TEST_PREFIX "host: "
+  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_TEST_ENV}")
+
+# Command-line tests: each tests/cli/test_*.sh is run with the hewmesh binary and the source dir.
+file(GLOB HEWMESH_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_*.sh)
+foreach(t IN LISTS HEWMESH_CLI_TESTS)
+  get_filename_component(n ${t} NAME_WE)
+  add_test(NAME "cli: ${n}" COMMAND bash ${t} $<TARGET_FILE:hewmesh> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_work/${n})
+  set_tests_properties("cli: ${n}" PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_TEST_ENV}")
+endforeach()
+
+if(HEWMESH_FUZZ AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
+  add_subdirectory(fuzz)
+endif()

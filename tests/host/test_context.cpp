@@ -1,0 +1,53 @@
+// The Vulkan layer: device survey, context creation with validation, buffers round-trip.
+#include <catch2/catch.hpp>
+#include <hewmesh/gpu/buffer.h>
+#include <hewmesh/gpu/context.h>
+
+#include <numeric>
+#include <vector>
+
+#include "gpu_test_context.h"
+
+using namespace hewmesh;
+
+TEST_CASE("device choice strings parse and bad ones are refused", "[gpu]") {
+  CHECK(gpu::parse_device_choice("auto") == gpu::DeviceChoice::Auto);
+  CHECK(gpu::parse_device_choice("gpu") == gpu::DeviceChoice::Gpu);
+  CHECK(gpu::parse_device_choice("cpu") == gpu::DeviceChoice::Cpu);
+  CHECK_THROWS_AS(gpu::parse_device_choice("tpu"), Error);
+}
+
+TEST_CASE("device choice cpu never opens Vulkan", "[gpu]") {
+  std::string notice;
+  auto ctx = gpu::open_compute(gpu::DeviceChoice::Cpu, &notice);
+  CHECK(ctx == nullptr);
+  auto s = gpu::survey_devices(gpu::DeviceChoice::Cpu);
+  CHECK(s.devices.empty());
+  CHECK_FALSE(s.loader_ok);
+}
+
+TEST_CASE("the chosen device has a compute queue and the limits hewmesh relies on", "[gpu]") {
+  HEWMESH_REQUIRE_GPU();
+  const auto& d = ctx.info();
+  CHECK(d.compute_queue_family != UINT32_MAX);
+  CHECK(d.max_storage_buffer_range >= (uint64_t(1) << 27));
+  CHECK(ctx.max_binding_bytes() <= d.max_storage_buffer_range);
+  CHECK(ctx.max_binding_bytes() % d.min_storage_buffer_offset_alignment == 0);
+  CHECK(d.max_workgroup_invocations >= 256);
+  CHECK(ctx.validation_enabled());
+  test::require_no_validation_messages();
+}
+
+TEST_CASE("device-local and host-visible buffers round-trip their contents", "[gpu]") {
+  HEWMESH_REQUIRE_GPU();
+  for (auto use : {gpu::MemoryUse::DeviceLocal, gpu::MemoryUse::HostVisible}) {
+    std::vector<uint32_t> v(100003);
+    std::iota(v.begin(), v.end(), 7u);
+    gpu::TypedBuffer<uint32_t> b(ctx, v.size(), use);
+    b.upload(v);
+    CHECK(b.download() == v);
+    b.fill_zero();
+    CHECK(b.download() == std::vector<uint32_t>(v.size(), 0u));
+  }
+  test::require_no_validation_messages();
+}

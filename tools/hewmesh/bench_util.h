@@ -1,0 +1,24 @@
+// Small helpers for `hewmesh bench ...`: repeated timing and medians. Benchmarks print one JSON line.
+#pragma once
+#include <algorithm>
+#include <chrono>
+#include <vector>
+
+namespace hewmesh::tool {
+
+inline double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// Wall-clock seconds of f(), for CPU paths (GPU paths use timestamp queries).
+template <class F>
+double time_seconds(F&& f) {
+  auto t0 = std::chrono::steady_clock::now();
+  f();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace hewmesh::tool

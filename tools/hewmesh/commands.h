@@ -1,0 +1,19 @@
+// The hewmesh command's subcommands. Each cmd_*.cpp registers one subcommand on the CLI11 app; the
+// callbacks parse options, call engine/host functions and write files and reports. No algorithms here.
+#pragma once
+#include <CLI/CLI.hpp>
+#include <string>
+
+namespace hewmesh::tool {
+
+// Options shared by every subcommand (declared on the top-level app, which falls through to them).
+struct GlobalOptions {
+  std::string device = "auto";  // auto | gpu | cpu  (env HEWMESH_DEVICE when not given)
+  bool quiet = false;
+  bool verbose = false;
+};
+
+void register_info(CLI::App& app, GlobalOptions& g);
+void register_bench(CLI::App& app, GlobalOptions& g);
+
+}  // namespace hewmesh::tool

@@ -1,0 +1,46 @@
+// hewmesh: CVT-based segmentation of 3D images and multi-material tet/hex meshing.
+#include <hewmesh/error.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "commands.h"
+
+int main(int argc, char** argv) {
+  using namespace hewmesh;
+  CLI::App app{"hewmesh " HEWMESH_VERSION ": 3D image -> HEWCVT-3D segmentation -> tet/hex meshes", "hewmesh"};
+  app.set_version_flag("--version", "hewmesh " HEWMESH_VERSION);
+  app.require_subcommand(0, 1);
+  app.fallthrough();
+  tool::GlobalOptions g;
+  app.add_option("--device", g.device, "compute device: auto (GPU, else lavapipe, else CPU), gpu (a Vulkan device is required), cpu (CPU reference, no Vulkan)")
+      ->check(CLI::IsMember({"auto", "gpu", "cpu"}))
+      ->envname("HEWMESH_DEVICE");
+  app.add_flag("-q,--quiet", g.quiet, "print only errors");
+  app.add_flag("-v,--verbose", g.verbose, "print more detail");
+
+  tool::register_info(app, g);
+  tool::register_bench(app, g);
+
+  try {
+    app.parse(argc, argv);
+    if (app.get_subcommands().empty()) {
+      std::fputs(app.help().c_str(), stdout);
+      return 0;
+    }
+  } catch (const CLI::ParseError& e) {
+    int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "hewmesh: error: %s\n", e.what());
+    return exit_code(e.kind());
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "hewmesh: error: out of memory\n");
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hewmesh: internal error: %s\n", e.what());
+    return 70;
+  }
+  return 0;
+}
