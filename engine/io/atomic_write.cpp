@@ -1,0 +1,97 @@
+#include <hewmesh/io/atomic_write.h>
+
+#include <hewmesh/error.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <unistd.h>
+
+namespace hewmesh::io {
+
+namespace {
+
+// The only process-wide state in the engine: the table of temporaries in flight, needed because a
+// signal handler cannot reach any object. Fixed size, lock-free slots.
+constexpr int kSlots = 64;
+constexpr std::size_t kPathMax = 4096;
+char g_paths[kSlots][kPathMax];
+std::atomic<bool> g_used[kSlots];
+std::atomic<unsigned> g_counter{0};
+
+int register_temporary(const std::string& p) {
+  if (p.size() >= kPathMax) return -1;
+  for (int i = 0; i < kSlots; ++i) {
+    bool expected = false;
+    if (g_used[i].compare_exchange_strong(expected, true)) {
+      std::memcpy(g_paths[i], p.c_str(), p.size() + 1);
+      return i;
+    }
+  }
+  return -1;
+}
+
+void unregister_temporary(const std::string& p) noexcept {
+  for (int i = 0; i < kSlots; ++i)
+    if (g_used[i].load() && p == g_paths[i]) {
+      g_paths[i][0] = '\0';
+      g_used[i].store(false);
+      return;
+    }
+}
+
+}  // namespace
+
+std::filesystem::path make_temporary(const std::filesystem::path& target) {
+  auto dir = target.parent_path();
+  if (dir.empty()) dir = ".";
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec))
+    fail(ErrorKind::Io, target.string() + ": cannot write: folder " + dir.string() + " does not exist");
+  if (std::filesystem::is_directory(target, ec))
+    fail(ErrorKind::Io, target.string() + ": cannot write: it is a directory");
+  auto tmp = dir / ("." + target.filename().string() + ".hewmesh-tmp-" + std::to_string(::getpid()) + "-" +
+                    std::to_string(g_counter++));
+  register_temporary(tmp.string());
+  return tmp;
+}
+
+void commit_temporary(const std::filesystem::path& tmp, const std::filesystem::path& target) {
+  if (std::rename(tmp.c_str(), target.c_str()) != 0) {
+    int err = errno;
+    discard_temporary(tmp);
+    fail(ErrorKind::Io, target.string() + ": cannot write: " + std::strerror(err));
+  }
+  unregister_temporary(tmp.string());
+}
+
+void discard_temporary(const std::filesystem::path& tmp) noexcept {
+  ::unlink(tmp.c_str());
+  unregister_temporary(tmp.string());
+}
+
+void write_atomic(const std::filesystem::path& target, const std::function<void(std::ostream&)>& write) {
+  auto tmp = make_temporary(target);
+  try {
+    {
+      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+      if (!out) fail(ErrorKind::Io, target.string() + ": cannot write: " + std::strerror(errno));
+      write(out);
+      out.flush();
+      if (!out) fail(ErrorKind::Io, target.string() + ": write failed (disk full?)");
+    }
+    commit_temporary(tmp, target);
+  } catch (...) {
+    discard_temporary(tmp);
+    throw;
+  }
+}
+
+void remove_pending_temporaries() noexcept {
+  for (int i = 0; i < kSlots; ++i)
+    if (g_used[i].load() && g_paths[i][0]) ::unlink(g_paths[i]);
+}
+
+}  // namespace hewmesh::io
