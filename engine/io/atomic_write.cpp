@@ -52,8 +52,10 @@ std::filesystem::path make_temporary(const std::filesystem::path& target) {
     fail(ErrorKind::Io, target.string() + ": cannot write: folder " + dir.string() + " does not exist");
   if (std::filesystem::is_directory(target, ec))
     fail(ErrorKind::Io, target.string() + ": cannot write: it is a directory");
-  auto tmp = dir / ("." + target.filename().string() + ".hewmesh-tmp-" + std::to_string(::getpid()) + "-" +
-                    std::to_string(g_counter++));
+  std::string name = ".";
+  name.append(target.filename().string()).append(".hewmesh-tmp-").append(std::to_string(::getpid()));
+  name.append("-").append(std::to_string(g_counter++));
+  auto tmp = dir / name;
   register_temporary(tmp.string());
   return tmp;
 }
