@@ -49,9 +49,11 @@ ReduceStats Reducer::stats(const Buffer& data, std::size_t count, Timings* timin
   uint32_t used = 0;
   for (std::size_t t = 0; t < tiles; ++t) {
     std::size_t first = t * tile, n = std::min(tile, count - first);
-    uint32_t g = groups(n, stats_kernel_.workgroup_size());
+    uint32_t g = groups((n + 3) / 4, stats_kernel_.workgroup_size());
     StatsPush push{static_cast<uint32_t>(n), used};
-    rec.dispatch(stats_kernel_, {Binding(data, first * sizeof(float), n * sizeof(float)), Binding(partials)}, push, g,
+    // The kernel reads vec4s: the range is rounded up to 16 bytes (buffers are padded to 16).
+    VkDeviceSize range = (n * sizeof(float) + 15) / 16 * 16;
+    rec.dispatch(stats_kernel_, {Binding(data, first * sizeof(float), range), Binding(partials)}, push, g,
                  "reduce_stats");
     used += g;
   }

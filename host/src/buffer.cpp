@@ -20,7 +20,7 @@ Buffer::Buffer(Context& ctx, VkDeviceSize bytes, MemoryUse use) : ctx_(&ctx), si
     fail(ErrorKind::Device, fmt::format("{}: a {} MiB buffer exceeds the device's largest allocation ({} MiB)",
                                         ctx.info().name, bytes >> 20, ctx.info().max_memory_allocation_size >> 20));
   VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
-  bi.size = bytes;
+  bi.size = (bytes + 15) / 16 * 16;  // padded so kernels may read whole vec4s at the end
   bi.usage = kUsage;
   bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   VkDevice dev = ctx.device();

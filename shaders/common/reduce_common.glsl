@@ -13,4 +13,12 @@ void two_sum(float a, float b, out float s, out float e) {
   e = pe;
 }
 
+void two_sum4(vec4 a, vec4 b, out vec4 s, out vec4 e) {
+  precise vec4 ps = a + b;
+  precise vec4 bb = ps - a;
+  precise vec4 pe = (a - (ps - bb)) + (b - bb);
+  s = ps;
+  e = pe;
+}
+
 #endif

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Installs hewmesh's build and test dependencies from Debian 12 packages (idempotent; needs root or sudo).
+set -euo pipefail
+packages=(
+  build-essential cmake pkg-config
+  libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools vulkan-tools
+  libeigen3-dev libopenmesh-dev libglfw3-dev catch2 zlib1g-dev
+  libnifti2-dev libcli11-dev nlohmann-json3-dev libfmt-dev libtbb-dev libstb-dev
+  python3 python3-numpy python3-nibabel python3-meshio gmsh
+  clang libclang-rt-14-dev
+  mricron-data
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  SUDO=""
+  [[ $(id -u) -eq 0 ]] || SUDO=sudo
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
