@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 #include <hewmesh/gpu/buffer.h>
 #include <hewmesh/gpu/context.h>
+#include <hewmesh/gpu/submit.h>
 
 #include <numeric>
 #include <vector>
@@ -50,4 +51,22 @@ TEST_CASE("device-local and host-visible buffers round-trip their contents", "[g
     CHECK(b.download() == std::vector<uint32_t>(v.size(), 0u));
   }
   test::require_no_validation_messages();
+}
+
+TEST_CASE("the validation layer's messages are captured, so a misuse of Vulkan fails the tests", "[gpu]") {
+  HEWMESH_REQUIRE_GPU();
+  (void)ctx;
+  // A separate validated context, so the deliberate error does not reach the shared one.
+  gpu::Context own(gpu::ContextOptions{gpu::DeviceChoice::Auto, true});
+  REQUIRE(own.validation_enabled());
+  gpu::TypedBuffer<uint32_t> b(own, 64, gpu::MemoryUse::DeviceLocal);
+  {
+    gpu::Recorder rec(own);
+    rec.fill(b, 0, 2, 8);  // vkCmdFillBuffer offset must be a multiple of 4: a validation error
+    // Not submitted: the recorder is destroyed with the bad command unsubmitted.
+  }
+  CHECK(own.validation_message_count() >= 1);
+  auto msgs = own.validation_messages();
+  REQUIRE_FALSE(msgs.empty());
+  CHECK(msgs[0].find("validation error") != std::string::npos);
 }
