@@ -38,6 +38,8 @@ find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(fmt REQUIRED CONFIG)
 find_package(Vulkan REQUIRED)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)  # libstb-dev: PNG writing for report pictures
 
 add_subdirectory(engine)
 add_subdirectory(shaders)

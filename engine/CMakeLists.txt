@@ -9,13 +9,14 @@ file(GLOB_RECURSE HEWMESH_ENGINE_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/segment/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/mesh/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/flow/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/quality/*.cpp)
+     ${CMAKE_CURRENT_SOURCE_DIR}/quality/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/report/*.cpp)
 add_library(hewmesh_engine STATIC ${HEWMESH_ENGINE_SOURCES})
 add_library(hewmesh::engine ALIAS hewmesh_engine)
 target_include_directories(hewmesh_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hewmesh_engine
   PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE hewmesh::nifti ZLIB::ZLIB fmt::fmt nlohmann_json::nlohmann_json)
+  PRIVATE hewmesh::nifti ZLIB::ZLIB PkgConfig::STB fmt::fmt nlohmann_json::nlohmann_json)
 target_compile_definitions(hewmesh_engine PUBLIC HEWMESH_VERSION="${PROJECT_VERSION}")
 hewmesh_warnings(hewmesh_engine)
 # Enforce the architecture: the engine must not see Vulkan.

@@ -15,7 +15,7 @@ set(HEWMESH_TEST_ENV "HEWMESH_CTEST=1;XDG_RUNTIME_DIR=/tmp;HEWMESH_VALIDATION=1"
 
 file(GLOB HEWMESH_ENGINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.cpp)
 add_executable(test_engine ${HEWMESH_ENGINE_TESTS})
-target_link_libraries(test_engine PRIVATE hewmesh_test_main hewmesh::engine)
+target_link_libraries(test_engine PRIVATE hewmesh_test_main hewmesh::engine PkgConfig::STB)
 hewmesh_warnings(test_engine)
 catch_discover_tests(test_engine TEST_PREFIX "engine: "
   PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_TEST_ENV}")
