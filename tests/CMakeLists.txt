@@ -3,7 +3,12 @@
 # entry (catch_discover_tests). Tests that need ../shared/data skip with exit code 77 when it is absent.
 find_package(Catch2 2 REQUIRED CONFIG)
 include(Catch)
-find_package(Python3 COMPONENTS Interpreter)
+# Real readers (nibabel, meshio, jsonschema) are Debian packages for the system Python; a python3 earlier
+# on PATH (pyenv, a venv) would not see them, so tests use this interpreter ($HEWMESH_PYTHON).
+find_program(HEWMESH_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT HEWMESH_PYTHON)
+  find_program(HEWMESH_PYTHON NAMES python3)
+endif()
 
 add_library(hewmesh_test_main STATIC support/catch_main.cpp support/test_support.cpp)
 target_include_directories(hewmesh_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
@@ -11,7 +16,7 @@ target_link_libraries(hewmesh_test_main PUBLIC Catch2::Catch2 hewmesh::engine)
 target_compile_definitions(hewmesh_test_main PUBLIC
   HEWMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HEWMESH_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
-set(HEWMESH_TEST_ENV "HEWMESH_CTEST=1;XDG_RUNTIME_DIR=/tmp;HEWMESH_VALIDATION=1")
+set(HEWMESH_TEST_ENV "HEWMESH_CTEST=1;XDG_RUNTIME_DIR=/tmp;HEWMESH_VALIDATION=1;HEWMESH_PYTHON=${HEWMESH_PYTHON}")
 
 file(GLOB HEWMESH_ENGINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.cpp)
 add_executable(test_engine ${HEWMESH_ENGINE_TESTS})
