@@ -1,0 +1,205 @@
+#include <hewmesh/mesh/check_hex_mesh.h>
+#include <hewmesh/mesh/hex_topology.h>
+#include <hewmesh/quality/hex_quality.h>
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <tuple>
+
+namespace hewmesh::mesh {
+namespace {
+
+struct Checker {
+  const HexMesh& m;
+  const HexMeshCheckParams& p;
+  HexMeshCheckReport& r;
+
+  void issue(const char* kind, int material, const Eigen::Vector3d& at, std::string detail) {
+    if (static_cast<int>(r.examples.size()) < p.max_examples) r.examples.push_back({kind, material, at, std::move(detail)});
+  }
+  const Eigen::Vector3d& x(int32_t v) const { return m.vertices[static_cast<std::size_t>(v)]; }
+};
+
+bool check_hexes(Checker& c) {
+  const auto nv = static_cast<int64_t>(c.m.vertices.size());
+  if (c.m.materials.size() != c.m.hexes.size()) {
+    c.r.bad_hexes++;
+    c.issue("bad_hex", -1, Eigen::Vector3d::Zero(), "material array size differs from hex count");
+    return false;
+  }
+  bool ok = true;
+  for (std::size_t h = 0; h < c.m.hexes.size(); ++h) {
+    const auto& hh = c.m.hexes[h];
+    bool bad = false;
+    for (int i = 0; i < 8; ++i) {
+      if (hh[static_cast<std::size_t>(i)] < 0 || hh[static_cast<std::size_t>(i)] >= nv) bad = true;
+      for (int j = 0; j < i; ++j) bad = bad || hh[static_cast<std::size_t>(i)] == hh[static_cast<std::size_t>(j)];
+    }
+    if (bad) {
+      c.r.bad_hexes++;
+      ok = false;
+      c.issue("bad_hex", c.m.materials[h], Eigen::Vector3d::Zero(), "hex " + std::to_string(h));
+      continue;
+    }
+    const auto x = quality::hex_points(c.m, h);
+    for (int k = 0; k < 8; ++k)
+      if (quality::corner_jacobian(x, k).determinant() <= 0) {
+        c.r.non_positive_hexes++;
+        c.issue("non_positive_hex", c.m.materials[h], x[static_cast<std::size_t>(k)],
+                "hex " + std::to_string(h) + " corner " + std::to_string(k));
+        break;
+      }
+  }
+  return ok;
+}
+
+// Two faces with the same vertex set are oppositely oriented when one's cyclic order reversed is the other's.
+bool opposite(const std::array<int32_t, 4>& a, const std::array<int32_t, 4>& b) {
+  for (int s = 0; s < 4; ++s) {
+    bool same = true;
+    for (int i = 0; i < 4 && same; ++i) same = a[static_cast<std::size_t>(i)] == b[static_cast<std::size_t>((s + 4 - i) % 4)];
+    if (same) return true;
+  }
+  return false;
+}
+
+struct DirectedEdge {
+  uint16_t material;
+  int32_t lo, hi;
+  bool forward;  // lo -> hi
+  auto key() const { return std::tie(material, lo, hi); }
+};
+
+struct FanCorner {
+  uint16_t material;
+  int32_t v, prev, next;
+};
+
+void check_surfaces(Checker& c, const std::vector<int64_t>& nb) {
+  std::vector<DirectedEdge> edges;
+  std::vector<FanCorner> corners;
+  for (std::size_t h = 0; h < c.m.hexes.size(); ++h)
+    for (int f = 0; f < 6; ++f) {
+      const int64_t face = static_cast<int64_t>(6 * h) + f, other = nb[static_cast<std::size_t>(face)];
+      const auto q = hex_face(c.m, h, f);
+      if (other == kOvershared) continue;
+      if (other >= 0 && static_cast<std::size_t>(other) > static_cast<std::size_t>(face)) {
+        const auto q2 = hex_face(c.m, static_cast<std::size_t>(other / 6), static_cast<int>(other % 6));
+        if (!opposite(q, q2)) {
+          c.r.misoriented_faces++;
+          c.issue("misoriented_face", -1, c.x(q[0]), "hexes " + std::to_string(h) + ", " + std::to_string(other / 6));
+        }
+        if (c.m.materials[h] != c.m.materials[static_cast<std::size_t>(other / 6)]) c.r.interface_faces++;
+      }
+      if (other == kBoundaryFace) c.r.boundary_faces++;
+      if (!is_material_boundary(c.m, nb, face)) continue;
+      const uint16_t mat = c.m.materials[h];
+      for (int i = 0; i < 4; ++i) {
+        const int32_t a = q[static_cast<std::size_t>(i)], b = q[static_cast<std::size_t>((i + 1) % 4)];
+        edges.push_back({mat, std::min(a, b), std::max(a, b), a < b});
+        corners.push_back({mat, b, a, q[static_cast<std::size_t>((i + 2) % 4)]});
+      }
+    }
+  std::sort(edges.begin(), edges.end(), [](const DirectedEdge& a, const DirectedEdge& b) { return a.key() < b.key(); });
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i;
+    int fw = 0, bw = 0;
+    for (; j < edges.size() && edges[j].key() == edges[i].key(); ++j) (edges[j].forward ? fw : bw)++;
+    if (fw == 0 || bw == 0) {
+      c.r.open_edges++;
+      c.issue("open_edge", edges[i].material, c.x(edges[i].lo), "vertices " + std::to_string(edges[i].lo) + ", " + std::to_string(edges[i].hi));
+    } else if (fw > 1 || bw > 1) {
+      c.r.non_manifold_edges++;
+      c.issue("non_manifold_edge", edges[i].material, c.x(edges[i].lo),
+              "vertices " + std::to_string(edges[i].lo) + ", " + std::to_string(edges[i].hi));
+    }
+    i = j;
+  }
+  std::sort(corners.begin(), corners.end(),
+            [](const FanCorner& a, const FanCorner& b) { return std::tie(a.material, a.v) < std::tie(b.material, b.v); });
+  std::vector<uint8_t> seen;
+  for (std::size_t i = 0; i < corners.size();) {
+    std::size_t j = i;
+    while (j < corners.size() && corners[j].material == corners[i].material && corners[j].v == corners[i].v) ++j;
+    seen.assign(j - i, 0);
+    int fans = 0;
+    for (std::size_t s = 0; s < j - i; ++s) {
+      if (seen[s]) continue;
+      ++fans;
+      // Follow the fan: the quad after corner k is the one entering v from k's next vertex.
+      for (std::size_t k = s; k != SIZE_MAX && !seen[k];) {
+        seen[k] = 1;
+        std::size_t succ = SIZE_MAX;
+        for (std::size_t t = 0; t < j - i; ++t)
+          if (!seen[t] && corners[i + t].prev == corners[i + k].next) succ = t;
+        k = succ;
+      }
+    }
+    if (fans > 1) {
+      c.r.non_manifold_vertices++;
+      c.issue("non_manifold_vertex", corners[i].material, c.x(corners[i].v), "vertex " + std::to_string(corners[i].v));
+    }
+    i = j;
+  }
+}
+
+void check_vertices(Checker& c) {
+  std::vector<uint8_t> used(c.m.vertices.size(), 0);
+  for (const auto& h : c.m.hexes)
+    for (int32_t v : h) used[static_cast<std::size_t>(v)] = 1;
+  for (std::size_t v = 0; v < used.size(); ++v)
+    if (!used[v]) {
+      c.r.unused_vertices++;
+      c.issue("unused_vertex", -1, c.m.vertices[v], "vertex " + std::to_string(v));
+    }
+  std::vector<std::pair<std::array<int64_t, 3>, int32_t>> keyed(c.m.vertices.size());
+  const double tol = std::max(c.p.duplicate_tolerance, 1e-300);
+  for (std::size_t v = 0; v < c.m.vertices.size(); ++v) {
+    const auto& x = c.m.vertices[v];
+    keyed[v] = {{std::llround(x[0] / tol), std::llround(x[1] / tol), std::llround(x[2] / tol)}, static_cast<int32_t>(v)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  for (std::size_t i = 1; i < keyed.size(); ++i)
+    if (keyed[i].first == keyed[i - 1].first) {
+      c.r.duplicate_vertices++;
+      c.issue("duplicate_vertex", -1, c.m.vertices[static_cast<std::size_t>(keyed[i].second)],
+              "vertices " + std::to_string(keyed[i - 1].second) + ", " + std::to_string(keyed[i].second));
+    }
+}
+
+}  // namespace
+
+std::string HexMeshCheckReport::summary() const {
+  std::string s;
+  auto line = [&](int64_t n, const char* what) {
+    if (n) s += std::to_string(n) + " " + what + "\n";
+  };
+  line(bad_hexes, "hexes with bad vertex indices");
+  line(non_positive_hexes, "hexes with a non-positive corner Jacobian");
+  line(overshared_faces, "faces used by three or more hexes");
+  line(misoriented_faces, "shared faces with the same orientation on both sides");
+  line(open_edges, "open material-surface edges");
+  line(non_manifold_edges, "non-manifold material-surface edges");
+  line(non_manifold_vertices, "non-manifold material-surface vertices");
+  line(unused_vertices, "unused vertices");
+  line(duplicate_vertices, "duplicate vertices");
+  return s;
+}
+
+HexMeshCheckReport check_hex_mesh(const HexMesh& mesh, const HexMeshCheckParams& params) {
+  HexMeshCheckReport r;
+  r.vertices = static_cast<int64_t>(mesh.vertices.size());
+  r.hexes = static_cast<int64_t>(mesh.hexes.size());
+  Checker c{mesh, params, r};
+  if (!check_hexes(c)) return r;
+  r.materials = static_cast<int64_t>(mesh.material_list().size());
+  const auto nb = hex_face_neighbours(mesh);
+  for (int64_t n : nb) r.overshared_faces += n == kOvershared;
+  check_surfaces(c, nb);
+  check_vertices(c);
+  r.doublets = count_doublets(mesh, nb);
+  return r;
+}
+
+}  // namespace hewmesh::mesh

@@ -1,0 +1,85 @@
+#include "hex_shapes.h"
+
+#include <hewmesh/mesh/check_hex_mesh.h>
+
+#include <catch2/catch.hpp>
+
+using namespace hewmesh;
+
+namespace {
+
+// nx × 1 × 1 row of unit cubes sharing faces, one material per cube from `mats`.
+HexMesh row(const std::vector<uint16_t>& mats) {
+  HexMesh m;
+  const int n = static_cast<int>(mats.size());
+  for (int x = 0; x <= n; ++x)
+    for (int z = 0; z < 2; ++z)
+      for (int y = 0; y < 2; ++y) m.vertices.emplace_back(x, y, z);
+  auto id = [](int x, int y, int z) { return static_cast<int32_t>(4 * x + 2 * z + y); };
+  for (int x = 0; x < n; ++x)
+    m.hexes.push_back({id(x, 0, 0), id(x + 1, 0, 0), id(x + 1, 1, 0), id(x, 1, 0), id(x, 0, 1), id(x + 1, 0, 1),
+                       id(x + 1, 1, 1), id(x, 1, 1)});
+  m.materials = mats;
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("a row of cubes of two materials is a valid hex mesh with closed material surfaces", "[check_hex_mesh]") {
+  const auto r = mesh::check_hex_mesh(row({1, 1, 2}));
+  CHECK(r.ok());
+  CHECK(r.summary().empty());
+  CHECK(r.boundary_faces == 14);
+  CHECK(r.interface_faces == 1);
+  CHECK(r.materials == 2);
+  CHECK(r.doublets == 3);  // every cube of a row has several faces on its material's boundary
+}
+
+TEST_CASE("an inverted hex, a repeated index and a duplicate vertex are each reported", "[check_hex_mesh]") {
+  HexMesh m = row({1, 1});
+  std::swap_ranges(m.hexes[1].begin(), m.hexes[1].begin() + 4, m.hexes[1].begin() + 4);
+  auto r = mesh::check_hex_mesh(m);
+  CHECK(r.non_positive_hexes == 1);
+  CHECK(r.misoriented_faces == 1);
+  CHECK_FALSE(r.ok());
+
+  m = row({1});
+  m.hexes[0][7] = m.hexes[0][0];
+  CHECK(mesh::check_hex_mesh(m).bad_hexes == 1);
+
+  m = row({1});
+  m.vertices.push_back(m.vertices[0]);
+  m.hexes[0][0] = 8;
+  r = mesh::check_hex_mesh(m);
+  CHECK(r.duplicate_vertices == 1);
+  CHECK(r.unused_vertices == 1);
+}
+
+TEST_CASE("a face used by three hexes is overshared", "[check_hex_mesh]") {
+  HexMesh m = row({1, 2});
+  // A third hex on the far side of the shared face x = 1 (vertices 4..7), overlapping the second.
+  const int32_t b = static_cast<int32_t>(m.vertices.size());
+  for (int z = 0; z < 2; ++z)
+    for (int y = 0; y < 2; ++y) m.vertices.emplace_back(1.5, y, z);
+  m.hexes.push_back({4, b, b + 1, 5, 6, b + 2, b + 3, 7});
+  m.materials.push_back(3);
+  const auto r = mesh::check_hex_mesh(m);
+  CHECK(r.non_positive_hexes == 0);
+  CHECK(r.overshared_faces == 3);
+  CHECK_FALSE(r.ok());
+}
+
+TEST_CASE("two cubes of one material meeting only along an edge give a non-manifold edge", "[check_hex_mesh]") {
+  HexMesh m;
+  for (const auto& p : test::unit_cube()) m.vertices.push_back(p);
+  m.hexes.push_back({0, 1, 2, 3, 4, 5, 6, 7});
+  // Second cube at (1,1,0)–(2,2,1) shares the edge 2–6.
+  const std::array<Eigen::Vector3d, 6> extra{Eigen::Vector3d(2, 1, 0), Eigen::Vector3d(2, 2, 0), Eigen::Vector3d(1, 2, 0),
+                                            Eigen::Vector3d(2, 1, 1), Eigen::Vector3d(2, 2, 1), Eigen::Vector3d(1, 2, 1)};
+  for (const auto& p : extra) m.vertices.push_back(p);
+  m.hexes.push_back({2, 8, 9, 10, 6, 11, 12, 13});
+  m.materials = {3, 3};
+  const auto r = mesh::check_hex_mesh(m);
+  CHECK(r.non_manifold_edges == 1);
+  CHECK_FALSE(r.ok());
+}
