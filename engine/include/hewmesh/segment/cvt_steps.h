@@ -1,0 +1,68 @@
+// The steps of segment_volume (segment.h), exposed so that the GPU driver (host/…/segment_gpu.h) runs
+// the identical algorithm: input validation and [0,1] scaling, centroid initialisation, the per-voxel
+// edge-weighted distance, the assignment sweep and the centroid/energy update, and the finishing step
+// (sorting labels by centroid, merging small segments, writing the output volume).
+//
+// The per-voxel arithmetic is written so that a GLSL kernel reproduces it bit for bit: the edge term is
+// table[m] · (m − count_k) with table[m] = float(2λ / m) precomputed in double (no division per voxel), and
+// the squared distance is d·d + table[m]·float(m − count_k) in float without fused multiply-add.
+#pragma once
+#include <hewmesh/segment/ring_counts.h>
+#include <hewmesh/segment/segment.h>
+
+#include <span>
+#include <vector>
+
+namespace hewmesh {
+
+struct CvtInput {
+  Grid grid;
+  std::vector<float> f;         // intensities scaled to [0,1] (0 outside the region)
+  std::vector<uint8_t> inside;  // 1 = clustered voxel
+  int64_t clustered = 0;
+  double lo = 0, hi = 1;        // image value = lo + f · (hi − lo)
+  bool masked = false;
+};
+
+// Validates params (throws Error(InvalidInput) with a one-line message) and returns the resolved λ.
+double validate_segment_params(const SegmentParams& p);
+// Validates image and mask and scales the intensities.
+CvtInput prepare_cvt_input(const Volume& image, const LabelVolume* mask);
+std::vector<float> initial_centroids(const CvtInput& in, const SegmentParams& p);
+// table[m] = float(2λ/m) for m = 1..ring_size, table[0] = 0.
+std::vector<float> edge_weight_table(double lambda, int ring_size);
+
+inline float cvt_distance2(float f, float c, float edge_weight, uint32_t not_in_k) {
+  const float d = f - c;
+  const float dd = d * d;
+  const float e = edge_weight * static_cast<float>(not_in_k);
+  return dd + e;
+}
+
+// Reassign every clustered voxel to argmin_k dist²(g_i, c_k) (first minimum on ties) using the counts of
+// the current labels (counts may be null: intensity only). Writes `next` (n) and the ascending list of
+// changed voxels; returns its size.
+int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCounts* counts,
+                   std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
+                   std::span<uint8_t> next, std::vector<int64_t>& changed, int threads);
+
+struct CvtSums {
+  double energy = 0;
+  std::vector<double> weighted_sum;  // Σ_i w_ik g_i per class
+  std::vector<double> weight;        // Σ_i w_ik
+};
+// E(C; U) and the centroid-update sums for the method (k-means/EWCVT: w = 1 on the voxel's own class;
+// HEWCVT: w_ik = u_ik², see segment.h).
+CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const float> g, const RingCounts* counts,
+                   std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
+                   int threads);
+// New centroids from the sums; a class with no weight keeps its centroid.
+std::vector<float> centroids_from_sums(const CvtSums& s, std::span<const float> old);
+bool energy_converged(double previous, double current, double tolerance, double* relative_change);
+
+// Sort clusters by centroid, merge small segments (if params.merge), write the output label volume (see
+// segment.h for the mask convention) and fill the report's centroids, class_voxels and merge counts.
+LabelVolume finish_segmentation(const CvtInput& in, std::vector<uint8_t>& labels, std::span<const float> centroids,
+                                const SegmentParams& p, SegmentReport& report);
+
+}  // namespace hewmesh

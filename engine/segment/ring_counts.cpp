@@ -1,0 +1,93 @@
+#include <hewmesh/error.h>
+#include <hewmesh/segment/ring_counts.h>
+
+#include <algorithm>
+
+#include "parallel.h"
+
+namespace hewmesh {
+
+std::vector<std::array<int, 3>> ring_offsets(int omega) {
+  if (omega < 1 || omega > 10) fail(ErrorKind::InvalidInput, "omega must be in [1, 10], got " + std::to_string(omega));
+  std::vector<std::array<int, 3>> d;
+  for (int z = -omega; z <= omega; ++z)
+    for (int y = -omega; y <= omega; ++y)
+      for (int x = -omega; x <= omega; ++x)
+        if ((x || y || z) && x * x + y * y + z * z <= omega * omega) d.push_back({x, y, z});
+  return d;
+}
+
+RingCounts::RingCounts(const Grid& grid, std::span<const uint8_t> inside, int classes, int omega, int threads)
+    : grid_(grid), inside_(inside), classes_(classes), omega_(omega), threads_(detail::resolve_threads(threads)),
+      offsets_(ring_offsets(omega)) {
+  for (const auto& d : offsets_) linear_.push_back(d[0] + grid.dims[0] * (d[1] + grid.dims[1] * d[2]));
+  HEWMESH_ASSERT(static_cast<int64_t>(inside.size()) == grid.voxel_count(), "inside flags do not match the grid");
+  HEWMESH_ASSERT(classes >= 1 && classes <= 255, "class count out of range");
+  counts_.assign(inside.size() * static_cast<std::size_t>(classes), 0);
+  valid_.assign(inside.size(), 0);
+}
+
+// Calls f(j) for every in-region ring neighbour j of voxel i whose z lies in [zlo, zhi).
+template <class F>
+void RingCounts::for_each_ring_neighbour(int64_t i, int64_t zlo, int64_t zhi, F&& f) const {
+  const int64_t nx = grid_.dims[0], ny = grid_.dims[1];
+  const int64_t x = i % nx, y = (i / nx) % ny, z = i / (nx * ny);
+  const int64_t w = omega_;
+  if (x >= w && y >= w && x + w < nx && y + w < ny && z - w >= zlo && z + w < zhi) {
+    // Interior: every ring neighbour exists and lies in the slab; no bounds checks.
+    for (const int64_t d : linear_) {
+      const int64_t j = i + d;
+      if (inside_[static_cast<std::size_t>(j)]) f(j);
+    }
+    return;
+  }
+  for (const auto& d : offsets_) {
+    const int64_t xx = x + d[0], yy = y + d[1], zz = z + d[2];
+    if (zz < zlo || zz >= zhi || xx < 0 || yy < 0 || xx >= nx || yy >= ny) continue;
+    const int64_t j = xx + nx * (yy + ny * zz);
+    if (inside_[static_cast<std::size_t>(j)]) f(j);
+  }
+}
+
+void RingCounts::recount(std::span<const uint8_t> labels) {
+  const int64_t nz = grid_.dims[2], slice = grid_.dims[0] * grid_.dims[1];
+  const std::size_t L = static_cast<std::size_t>(classes_);
+  detail::parallel_ranges(nz, threads_, [&](int64_t z0, int64_t z1, int) {
+    for (int64_t i = z0 * slice; i < z1 * slice; ++i) {
+      uint16_t* c = counts_.data() + static_cast<std::size_t>(i) * L;
+      std::fill(c, c + L, uint16_t{0});
+      valid_[static_cast<std::size_t>(i)] = 0;
+      if (!inside_[static_cast<std::size_t>(i)]) continue;
+      uint16_t v = 0;
+      for_each_ring_neighbour(i, 0, nz, [&](int64_t j) {
+        ++c[labels[static_cast<std::size_t>(j)]];
+        ++v;
+      });
+      valid_[static_cast<std::size_t>(i)] = v;
+    }
+  });
+}
+
+void RingCounts::apply_changes(std::span<const int64_t> changed, std::span<const uint8_t> old_labels,
+                               std::span<const uint8_t> new_labels) {
+  if (changed.empty()) return;
+  const int64_t nz = grid_.dims[2], slice = grid_.dims[0] * grid_.dims[1];
+  const std::size_t L = static_cast<std::size_t>(classes_);
+  // Each thread updates the targets in its own z-slab; a changed voxel affects targets within ω slices.
+  detail::parallel_ranges(nz, threads_, [&](int64_t z0, int64_t z1, int) {
+    auto first = std::lower_bound(changed.begin(), changed.end(), std::max<int64_t>(0, z0 - omega_) * slice);
+    auto last = std::lower_bound(changed.begin(), changed.end(), std::min<int64_t>(nz, z1 + omega_) * slice);
+    for (auto it = first; it != last; ++it) {
+      const int64_t i = *it;
+      const std::size_t o = old_labels[static_cast<std::size_t>(i)], l = new_labels[static_cast<std::size_t>(i)];
+      if (o == l) continue;
+      for_each_ring_neighbour(i, z0, z1, [&](int64_t j) {
+        uint16_t* c = counts_.data() + static_cast<std::size_t>(j) * L;
+        --c[o];
+        ++c[l];
+      });
+    }
+  });
+}
+
+}  // namespace hewmesh

@@ -1,0 +1,58 @@
+// ω-ring neighbourhoods and their incrementally maintained label counts.
+#include <catch2/catch.hpp>
+#include <hewmesh/error.h>
+#include <hewmesh/segment/ring_counts.h>
+
+#include <random>
+
+using namespace hewmesh;
+
+TEST_CASE("the omega-ring has 6, 32, 122 and 4168 neighbours for omega 1, 2, 3 and 10", "[segment][ring]") {
+  CHECK(ring_offsets(1).size() == 6);
+  CHECK(ring_offsets(2).size() == 32);
+  CHECK(ring_offsets(3).size() == 122);
+  CHECK(ring_offsets(10).size() == 4168);
+  for (const auto& d : ring_offsets(3)) CHECK(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= 9);
+  CHECK_THROWS_AS(ring_offsets(0), Error);
+  CHECK_THROWS_AS(ring_offsets(11), Error);
+}
+
+TEST_CASE("ring counts updated from changed voxels equal a full recount, with a mask and 2 threads", "[segment][ring]") {
+  Grid g = Grid::axis_aligned({23, 17, 19}, {1, 1, 1});
+  const auto n = static_cast<std::size_t>(g.voxel_count());
+  std::mt19937 rng(5);
+  std::vector<uint8_t> inside(n), labels(n), next(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    inside[i] = rng() % 7 != 0;
+    labels[i] = static_cast<uint8_t>(rng() % 3);
+  }
+  for (int omega : {1, 3}) {
+    RingCounts inc(g, inside, 3, omega, 2), full(g, inside, 3, omega, 1);
+    inc.recount(labels);
+    std::vector<uint8_t> cur = labels;
+    for (int round = 0; round < 3; ++round) {
+      std::vector<int64_t> changed;
+      next = cur;
+      for (std::size_t i = 0; i < n; ++i)
+        if (inside[i] && rng() % 5 == 0) {
+          next[i] = static_cast<uint8_t>(rng() % 3);
+          if (next[i] != cur[i]) changed.push_back(static_cast<int64_t>(i));
+        }
+      inc.apply_changes(changed, cur, next);
+      cur = next;
+    }
+    full.recount(cur);
+    INFO("omega " << omega);
+    CHECK(inc.counts() == full.counts());
+    CHECK(inc.valid_counts() == full.valid_counts());
+    // Spot check one interior voxel against a direct count.
+    const int64_t i = g.index(11, 8, 9);
+    uint32_t direct[3] = {0, 0, 0};
+    for (const auto& d : ring_offsets(omega)) {
+      const int64_t j = g.index(11 + d[0], 8 + d[1], 9 + d[2]);
+      if (inside[static_cast<std::size_t>(j)]) ++direct[cur[static_cast<std::size_t>(j)]];
+    }
+    if (inside[static_cast<std::size_t>(i)])
+      for (int k = 0; k < 3; ++k) CHECK(full.count(i, k) == direct[k]);
+  }
+}

@@ -1,0 +1,163 @@
+// CVT segmentation (k-means, EWCVT-3D, HEWCVT-3D) on generated phantoms: accuracy, label order, masks,
+// the harmonic centroid update, initialisations, bias-field correction and bad input.
+#include <catch2/catch.hpp>
+#include <hewmesh/error.h>
+#include <hewmesh/segment/cvt_steps.h>
+#include <hewmesh/segment/merge_segments.h>
+#include <hewmesh/segment/segment.h>
+#include <hewmesh/segment/segmentation_metrics.h>
+
+#include <cmath>
+#include <limits>
+
+#include "segment_phantom.h"
+
+using namespace hewmesh;
+
+namespace {
+double sa_of(const SegmentResult& r, const test::Phantom& p) {
+  return evaluate_segmentation(r.labels, p.truth, nullptr, 4).sa;
+}
+SegmentParams params(SegmentMethod m, bool bias = false) {
+  SegmentParams p;
+  p.method = m;
+  p.bias = bias;
+  p.threads = 2;
+  return p;
+}
+}  // namespace
+
+TEST_CASE("all three methods recover a low-noise phantom with labels sorted by intensity", "[segment]") {
+  auto ph = test::make_phantom(40, 3.0);
+  for (auto m : {SegmentMethod::KMeans, SegmentMethod::EWCVT, SegmentMethod::HEWCVT}) {
+    INFO(to_string(m));
+    SegmentResult r = segment_volume(ph.image, nullptr, params(m));
+    CHECK(sa_of(r, ph) > 99.5);
+    REQUIRE(r.report.centroids.size() == 4);
+    for (int k = 1; k < 4; ++k) CHECK(r.report.centroids[static_cast<std::size_t>(k)] > r.report.centroids[static_cast<std::size_t>(k - 1)]);
+    CHECK(r.report.centroids[3] == Approx(90.0).margin(2.0));
+    CHECK(r.report.iterations >= 2);
+    CHECK(r.report.energy_history.size() == static_cast<std::size_t>(r.report.iterations));
+  }
+}
+
+TEST_CASE("the edge-weighted term removes noise: EWCVT and HEWCVT beat k-means by 2 points at high noise", "[segment]") {
+  auto ph = test::make_phantom(40, 14.0);  // class step 30, sigma 14: k-means mislabels ~30% of the object
+  const double km = sa_of(segment_volume(ph.image, nullptr, params(SegmentMethod::KMeans)), ph);
+  SegmentParams ew_p = params(SegmentMethod::EWCVT), hew_p = params(SegmentMethod::HEWCVT);
+  ew_p.lambda = hew_p.lambda = 0.03;  // noise sigma 0.16 of the range: the edge term must match sigma²
+  const double ew = sa_of(segment_volume(ph.image, nullptr, ew_p), ph);
+  const double hew = sa_of(segment_volume(ph.image, nullptr, hew_p), ph);
+  INFO("kmeans " << km << " ewcvt " << ew << " hewcvt " << hew);
+  CHECK(ew > km + 2.0);
+  CHECK(hew > km + 2.0);
+}
+
+TEST_CASE("HEWCVT's weighted-mean update lowers the harmonic energy for a fixed partition", "[segment]") {
+  auto ph = test::make_phantom(24, 8.0);
+  SegmentParams p = params(SegmentMethod::HEWCVT);
+  CvtInput in = prepare_cvt_input(ph.image, nullptr);
+  std::vector<float> c = {0.05f, 0.2f, 0.5f, 0.8f};
+  std::vector<uint8_t> labels(in.f.size()), next(in.f.size());
+  std::vector<int64_t> changed;
+  cvt_assign(in, in.f, nullptr, {}, c, labels, next, changed, 2);
+  RingCounts counts(in.grid, in.inside, 4, 3, 2);
+  counts.recount(next);
+  auto table = edge_weight_table(0.01, counts.ring_size());
+  double e = std::numeric_limits<double>::infinity();
+  for (int it = 0; it < 6; ++it) {
+    CvtSums s = cvt_update(SegmentMethod::HEWCVT, in, in.f, &counts, table, c, next, 2);
+    CHECK(s.energy <= e * (1 + 1e-9));
+    e = s.energy;
+    c = centroids_from_sums(s, c);
+  }
+}
+
+TEST_CASE("a zero distance to a generator is guarded: exact-valued voxels keep the energy finite", "[segment]") {
+  // Three exact intensities (no noise): many voxels sit exactly on their generator.
+  auto ph = test::make_phantom(20, 0.0);
+  SegmentResult r = segment_volume(ph.image, nullptr, params(SegmentMethod::HEWCVT));
+  CHECK(std::isfinite(r.report.final_energy));
+  CHECK(sa_of(r, ph) == Approx(100.0));
+}
+
+TEST_CASE("random initialisation is reproducible per seed and most seeds reach the deterministic minimum", "[segment]") {
+  auto ph = test::make_phantom(28, 8.0);
+  SegmentParams p = params(SegmentMethod::HEWCVT);
+  const double reference = segment_volume(ph.image, nullptr, p).report.final_energy;
+  p.init = SegmentInit::Random;
+  std::vector<double> energies;
+  int near = 0;
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    p.seed = seed;
+    energies.push_back(segment_volume(ph.image, nullptr, p).report.final_energy);
+    near += std::abs(energies.back() - reference) < 0.01 * reference;
+  }
+  p.seed = 3;
+  CHECK(segment_volume(ph.image, nullptr, p).report.final_energy == energies[2]);
+  CHECK(near >= 4);
+}
+
+TEST_CASE("with a mask only inside voxels are clustered, labelled 1..L, and outside is 0", "[segment]") {
+  auto ph = test::make_phantom(30, 3.0);
+  LabelVolume mask(ph.image.grid, 0);
+  for (std::size_t i = 0; i < mask.data.size(); ++i) mask.data[i] = ph.truth.data[i] != 0;
+  SegmentParams p = params(SegmentMethod::HEWCVT);
+  p.classes = 3;
+  SegmentResult r = segment_volume(ph.image, &mask, p);
+  int64_t wrong = 0;
+  for (std::size_t i = 0; i < mask.data.size(); ++i) {
+    if (!mask.data[i]) CHECK(r.labels.data[i] == 0);
+    else wrong += r.labels.data[i] != ph.truth.data[i];
+  }
+  CHECK(r.report.clustered_voxels == static_cast<int64_t>(std::count(mask.data.begin(), mask.data.end(), 1)));
+  CHECK(double(wrong) < 0.01 * double(r.report.clustered_voxels));
+}
+
+TEST_CASE("joint bias-field estimation recovers tissues under a 1 ± 60% non-uniformity", "[segment][bias]") {
+  auto ph = test::make_phantom(40, 3.0, 1.2);
+  const double off = sa_of(segment_volume(ph.image, nullptr, params(SegmentMethod::HEWCVT, false)), ph);
+  SegmentResult on = segment_volume(ph.image, nullptr, params(SegmentMethod::HEWCVT, true));
+  INFO("bias off " << off << " on " << sa_of(on, ph));
+  CHECK(sa_of(on, ph) > 98.5);
+  CHECK(sa_of(on, ph) > off + 3.0);
+  CHECK(on.report.bias_max / on.report.bias_min > 1.3);
+}
+
+TEST_CASE("no isolated speck below the merge size survives segmentation", "[segment][merge]") {
+  auto ph = test::make_phantom(32, 12.0);
+  SegmentParams p = params(SegmentMethod::KMeans);  // k-means leaves many specks to merge
+  p.min_segment_voxels = 10;
+  SegmentResult r = segment_volume(ph.image, nullptr, p);
+  CHECK(r.report.merged_segments > 0);
+  // Re-run the merge on the result: nothing left to merge.
+  std::vector<uint8_t> l(r.labels.data.begin(), r.labels.data.end()), inside(l.size(), 1);
+  CHECK(merge_small_segments(r.labels.grid, l, inside, 4, 10).merged_segments == 0);
+}
+
+TEST_CASE("bad input is refused with InvalidInput errors", "[segment][errors]") {
+  auto ph = test::make_phantom(12, 3.0);
+  auto kind_of = [&](auto&& mutate, const Volume& img, const LabelVolume* mask) {
+    SegmentParams p = params(SegmentMethod::HEWCVT);
+    mutate(p);
+    try {
+      segment_volume(img, mask, p);
+    } catch (const Error& e) {
+      return e.kind();
+    }
+    return ErrorKind::Internal;
+  };
+  auto none = [](SegmentParams&) {};
+  CHECK(kind_of([](SegmentParams& p) { p.classes = 1; }, ph.image, nullptr) == ErrorKind::InvalidInput);
+  CHECK(kind_of([](SegmentParams& p) { p.classes = 256; }, ph.image, nullptr) == ErrorKind::InvalidInput);
+  CHECK(kind_of([](SegmentParams& p) { p.lambda = -0.1; }, ph.image, nullptr) == ErrorKind::InvalidInput);
+  CHECK(kind_of([](SegmentParams& p) { p.omega = 0; }, ph.image, nullptr) == ErrorKind::InvalidInput);
+  CHECK(kind_of([](SegmentParams& p) { p.omega = 11; }, ph.image, nullptr) == ErrorKind::InvalidInput);
+  LabelVolume empty(ph.image.grid, 0);
+  CHECK(kind_of(none, ph.image, &empty) == ErrorKind::InvalidInput);
+  Volume flat(ph.image.grid, 5.0f);
+  CHECK(kind_of(none, flat, nullptr) == ErrorKind::InvalidInput);
+  Volume nan = ph.image;
+  nan.data[17] = std::numeric_limits<float>::quiet_NaN();
+  CHECK(kind_of(none, nan, nullptr) == ErrorKind::InvalidInput);
+}
