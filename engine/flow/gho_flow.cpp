@@ -1,0 +1,169 @@
+#include <hewmesh/error.h>
+#include <hewmesh/flow/gho_flow.h>
+#include <hewmesh/flow/gho_kernels.h>
+#include <hewmesh/flow/volume_correction.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace hewmesh {
+
+using Eigen::Vector3d;
+
+FlowKind parse_flow_kind(std::string_view s) {
+  if (s == "gho") return FlowKind::Gho;
+  if (s == "gho-iso") return FlowKind::GhoIso;
+  if (s == "laplace") return FlowKind::Laplace;
+  if (s == "none") return FlowKind::None;
+  fail(ErrorKind::InvalidInput, "unknown flow '" + std::string(s) + "' (expected gho, gho-iso, laplace or none)");
+}
+
+const char* to_string(FlowKind k) noexcept {
+  switch (k) {
+    case FlowKind::Gho: return "gho";
+    case FlowKind::GhoIso: return "gho-iso";
+    case FlowKind::Laplace: return "laplace";
+    case FlowKind::None: return "none";
+  }
+  return "?";
+}
+
+double GhoFlowReport::max_relative_volume_change() const {
+  double worst = 0;
+  for (const auto& [m, v0] : volume_before) {
+    const auto it = volume_after.find(m);
+    if (it != volume_after.end() && v0 != 0) worst = std::max(worst, std::abs(it->second - v0) / std::abs(v0));
+  }
+  return worst;
+}
+
+FlowFrame flow_frame(const SurfaceMesh& m) {
+  FlowFrame f;
+  if (m.vertices.empty()) return f;
+  f.origin = m.vertices[0];
+  for (const Vector3d& v : m.vertices) f.origin = f.origin.cwiseMin(v);
+  double sum = 0;
+  for (const auto& t : m.triangles)
+    for (int e = 0; e < 3; ++e)
+      sum += (m.vertices[static_cast<std::size_t>(t[e])] - m.vertices[static_cast<std::size_t>(t[(e + 1) % 3])]).norm();
+  if (!m.triangles.empty() && sum > 0) f.scale = sum / (3.0 * double(m.triangles.size()));
+  return f;
+}
+
+SubstepPlan gho_substep_plan(const std::vector<Vector3d>& y, const SurfaceMesh& m, const SurfaceTopology& t,
+                             const std::vector<double>& chi, const GhoFlowParams& p) {
+  const auto geo = gho_vertex_pass(y, m, t);
+  return gho_substep_plan(y, m, t, geo, gho_face_pass(y, m, geo, chi), p);
+}
+
+SubstepPlan gho_substep_plan(const std::vector<Vector3d>& y, const SurfaceMesh& m, const SurfaceTopology& t,
+                             const std::vector<GhoVertexGeometry>& geo, const std::vector<GhoFaceFlux>& faces,
+                             const GhoFlowParams& p) {
+  // The tangential term is a second-order (umbrella) flow: stable for dt·τ < 1.
+  const double rate = std::max(gho_rate_bound(y, m, t, geo, faces), p.tangential);
+  const double dt_max = p.cfl_safety * 2.0 / std::max(rate, 1e-300);
+  const double want = std::ceil(p.dt / dt_max);
+  SubstepPlan plan;
+  plan.count = static_cast<int>(std::clamp(want, 1.0, double(std::max(p.max_substeps, 1))));
+  plan.limited = want > double(plan.count);
+  plan.dt_sub = plan.limited ? dt_max : p.dt / double(plan.count);
+  return plan;
+}
+
+std::vector<double> flow_weights(const SurfaceMesh& m, const SurfaceTopology& t, const GhoFlowParams& p,
+                                 GhoFlowReport* report) {
+  if (p.flow != FlowKind::Gho) {
+    std::vector<double> chi(m.vertices.size(), 0.0);
+    for (std::size_t i = 0; i < chi.size(); ++i) chi[i] = t.free[i] ? 1.0 : 0.0;
+    return chi;
+  }
+  AnisotropyReport ar;
+  auto chi = anisotropy_weights(m, t, p.anisotropy, &ar);
+  if (report) report->chi_cases = ar.cases;
+  return chi;
+}
+
+void finish_flow_report(const SurfaceMesh& m, const std::vector<Vector3d>& original, GhoFlowReport& r) {
+  r.volume_after = material_volumes(m);
+  double sq = 0, mx = 0;
+  for (std::size_t i = 0; i < original.size(); ++i) {
+    const double d = (m.vertices[i] - original[i]).norm();
+    sq += d * d;
+    mx = std::max(mx, d);
+  }
+  r.rms_displacement = original.empty() ? 0.0 : std::sqrt(sq / double(original.size()));
+  r.max_displacement = mx;
+}
+
+namespace {
+
+void laplace_step(std::vector<Vector3d>& y, std::vector<Vector3d>& next, const SurfaceTopology& t, double lambda) {
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    next[i] = y[i];
+    if (!t.free[i]) continue;
+    Vector3d c = Vector3d::Zero();
+    for (int32_t k = t.vv_offset[i]; k < t.vv_offset[i + 1]; ++k) c += y[static_cast<std::size_t>(t.vv_neighbor[static_cast<std::size_t>(k)])];
+    c /= double(t.vv_offset[i + 1] - t.vv_offset[i]);
+    next[i] = y[i] + lambda * (c - y[i]);
+  }
+  std::swap(y, next);
+}
+
+void gho_substep(std::vector<Vector3d>& y, std::vector<Vector3d>& next, const SurfaceMesh& m, const SurfaceTopology& t,
+                 const std::vector<double>& chi, double tangential, double dt,
+                 const std::vector<GhoVertexGeometry>& geo, const std::vector<GhoFaceFlux>& faces) {
+  for (std::size_t i = 0; i < y.size(); ++i) next[i] = y[i] + dt * gho_vertex_velocity(y, m, t, i, geo, faces, chi, tangential);
+  std::swap(y, next);
+}
+
+}  // namespace
+
+GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (p.steps < 0 || !(p.dt > 0) || !(p.cfl_safety > 0)) fail(ErrorKind::InvalidInput, "smooth: steps must be ≥ 0 and dt, cfl_safety > 0");
+  GhoFlowReport r;
+  r.flow = p.flow;
+  const SurfaceTopology topo = build_surface_topology(mesh);
+  r.free_vertices = topo.free_count();
+  r.fixed_vertices = mesh.vertices.size() - r.free_vertices;
+  r.volume_before = material_volumes(mesh);
+  const std::vector<Vector3d> original = mesh.vertices;
+  const FlowFrame frame = flow_frame(mesh);
+  std::vector<Vector3d> y(mesh.vertices.size()), next(mesh.vertices.size());
+  for (std::size_t i = 0; i < y.size(); ++i) y[i] = (mesh.vertices[i] - frame.origin) / frame.scale;
+  std::map<uint16_t, double> target;
+  for (const auto& [mat, v] : r.volume_before) target[mat] = v / (frame.scale * frame.scale * frame.scale);
+  const std::vector<double> chi = flow_weights(mesh, topo, p, &r);
+  if (p.flow != FlowKind::None) {
+    for (int s = 0; s < p.steps; ++s) {
+      if (p.flow == FlowKind::Laplace) {
+        laplace_step(y, next, topo, p.laplace_lambda);
+      } else {
+        auto geo = gho_vertex_pass(y, mesh, topo);
+        auto faces = gho_face_pass(y, mesh, geo, chi);
+        const SubstepPlan plan = gho_substep_plan(y, mesh, topo, geo, faces, p);
+        r.cfl_limited_steps += plan.limited ? 1 : 0;
+        r.substeps += plan.count;
+        for (int k = 0; k < plan.count; ++k) {
+          if (k > 0) {
+            geo = gho_vertex_pass(y, mesh, topo);
+            faces = gho_face_pass(y, mesh, geo, chi);
+          }
+          gho_substep(y, next, mesh, topo, chi, p.tangential, plan.dt_sub, geo, faces);
+        }
+        if (p.preserve_volume) r.max_step_volume_drift = std::max(r.max_step_volume_drift, correct_volumes(y, mesh, topo, target));
+      }
+      ++r.steps;
+    }
+  }
+  // Only free vertices are written back: the frame's round trip is not exact in floating point.
+  for (std::size_t i = 0; i < y.size(); ++i)
+    if (topo.free[i] && p.flow != FlowKind::None) mesh.vertices[i] = frame.origin + frame.scale * y[i];
+  finish_flow_report(mesh, original, r);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.kernel_seconds = r.seconds;
+  return r;
+}
+
+}  // namespace hewmesh

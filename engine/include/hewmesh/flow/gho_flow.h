@@ -1,0 +1,95 @@
+// Volume- and feature-preserving smoothing of a material-interface network by the anisotropic
+// Giaquinta–Hildebrandt operator flow (paper section 4, eqs. 3–11):
+//     ∂x/∂t = div(χ·|adj S|·∇H)·n + v·T
+// discretised with P1 finite elements on the triangles (gho_kernels.h), χ from anisotropy_weight.h.
+//
+// Flows: gho (anisotropic χ), gho-iso (χ = 1, the paper's isotropic comparison), laplace (umbrella
+// Laplacian x ← x + λ(c − x) on free vertices, λ = laplace_lambda per step, no volume correction: the
+// classic shrinking baseline) and none (nothing moves; the report still measures).
+//
+// Time: positions are scaled by the mean edge length h̄ of the input, so dt is in units of h̄⁵ (□H n has
+// units 1/length⁴). Taken in the unit cube, dt = 0.02 is ~10⁶ times the explicit stability limit of a
+// fourth-order flow on a voxel-resolution mesh; in h̄-units the paper's dt = 0.02 is of the order of that
+// limit. Each step is split into forward-Euler sub-steps of dt/n with n from a Gershgorin estimate of the
+// linearised rate (gho_rate_bound, safety factor cfl_safety), capped at max_substeps (then the step is
+// shorter and counted in cfl_limited_steps). The Gershgorin product overestimates the true rate: on the
+// voxel sphere, cube and L-block, cfl_safety 0.5, 2 and 6 gave the same surfaces to 1e-3 voxel and no
+// growth, so the default is 4. After each step the per-material volumes are restored by
+// correct_volumes (preserve_volume; off for laplace). Vertices on curves where three or more
+// materials/surfaces meet, and non-manifold vertices, are features and stay fixed (surface_topology.h).
+// Precondition: check_surface_mesh holds. The mesh's vertices are updated in place.
+#pragma once
+#include <hewmesh/flow/anisotropy_weight.h>
+#include <hewmesh/flow/gho_kernels.h>
+#include <hewmesh/flow/surface_topology.h>
+#include <hewmesh/surface_mesh.h>
+
+#include <Eigen/Core>
+#include <array>
+#include <map>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace hewmesh {
+
+enum class FlowKind { Gho, GhoIso, Laplace, None };
+FlowKind parse_flow_kind(std::string_view s);  // gho | gho-iso | laplace | none; throws Error(InvalidInput)
+const char* to_string(FlowKind k) noexcept;
+
+struct GhoFlowParams {
+  FlowKind flow = FlowKind::Gho;
+  int steps = 100;                // paper: 100 anisotropic, 150 isotropic
+  double dt = 0.02;               // in h̄-units (see above)
+  double tangential = 2.5;        // v of eq. (11), per unit time, scaled by χ_i (features get none)
+  AnisotropyParams anisotropy{};  // T and the pre-smoothing of the classified copy
+  bool preserve_volume = true;    // correct_volumes after each step (gho, gho-iso)
+  double cfl_safety = 4.0;        // sub-step = cfl_safety · 2 / rate bound (see above)
+  int max_substeps = 64;
+  double laplace_lambda = 0.5;
+};
+
+struct GhoFlowReport {
+  FlowKind flow = FlowKind::Gho;
+  int steps = 0;
+  long substeps = 0;
+  int cfl_limited_steps = 0;
+  std::size_t free_vertices = 0, fixed_vertices = 0;
+  std::array<std::size_t, 5> chi_cases{};
+  std::map<uint16_t, double> volume_before, volume_after;  // mm³ per material
+  double max_step_volume_drift = 0;  // largest relative volume change of one step before correction
+  double rms_displacement = 0, max_displacement = 0;  // of surface vertices, mm
+  double seconds = 0, kernel_seconds = 0;
+  std::string device = "cpu";
+  double max_relative_volume_change() const;
+};
+
+// Flow coordinates: y = (x − origin) / scale, scale = mean edge length.
+struct FlowFrame {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  double scale = 1;
+};
+FlowFrame flow_frame(const SurfaceMesh& mesh);
+
+// Sub-steps for one step of length dt at positions y (flow frame): count × dt_sub = dt, unless
+// max_substeps capped the count (limited), when dt_sub is the stable size and the step is shorter.
+struct SubstepPlan {
+  int count = 1;
+  double dt_sub = 0;
+  bool limited = false;
+};
+SubstepPlan gho_substep_plan(const std::vector<Eigen::Vector3d>& y, const SurfaceMesh& mesh, const SurfaceTopology& topo,
+                             const std::vector<double>& chi, const GhoFlowParams& params);
+// The same from passes already evaluated at y.
+SubstepPlan gho_substep_plan(const std::vector<Eigen::Vector3d>& y, const SurfaceMesh& mesh, const SurfaceTopology& topo,
+                             const std::vector<GhoVertexGeometry>& geometry, const std::vector<GhoFaceFlux>& faces,
+                             const GhoFlowParams& params);
+// χ per vertex for a flow (all ones for gho-iso); fills report->chi_cases for gho.
+std::vector<double> flow_weights(const SurfaceMesh& mesh, const SurfaceTopology& topo, const GhoFlowParams& params,
+                                 GhoFlowReport* report);
+// Fills volumes after and displacements, given the original positions.
+void finish_flow_report(const SurfaceMesh& mesh, const std::vector<Eigen::Vector3d>& original, GhoFlowReport& report);
+
+GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& params = {});
+
+}  // namespace hewmesh

@@ -1,0 +1,71 @@
+// GHO smoothing of a tet mesh's material interfaces and outer boundary, with the interior following.
+//
+// 1. Extract the surface network: every tet face between two materials (kept once, oriented out of the
+//    larger label) and every boundary face of a non-background tet, on one shared vertex array.
+// 2. Run the surface flow (smooth_surface, gho_flow.h); junction curves stay fixed (surface_topology.h).
+// 3. Interior vertices relax towards their edge neighbours' centroid for `relax_sweeps` Jacobi-free
+//    (Gauss–Seidel) sweeps; a move is accepted only if no incident tet ends with a volume below
+//    min(its volume before, min_volume_fraction · its volume in the input), and halved up to 4 times.
+// 4. A surface vertex still on an inverted tet is pulled back towards its input position (halving the
+//    displacement up to 8 times) until its tets are positive.
+// Topology never changes. The report gives per-material tet volumes before/after and the inverted count.
+#pragma once
+#include <hewmesh/flow/gho_flow.h>
+#include <hewmesh/tet_mesh.h>
+
+#include <map>
+#include <vector>
+
+namespace hewmesh {
+
+struct InterfaceSurface {
+  SurfaceMesh surface;
+  std::vector<int32_t> tet_vertex;  // surface vertex → tet-mesh vertex
+};
+InterfaceSurface extract_interfaces(const TetMesh& mesh);
+
+struct SmoothInterfacesParams {
+  GhoFlowParams flow{};
+  int relax_sweeps = 10;
+  double min_volume_fraction = 0.05;
+};
+
+struct SmoothInterfacesReport {
+  GhoFlowReport surface;
+  std::map<uint16_t, double> volume_before, volume_after;  // Σ tet volumes per material, mm³
+  std::size_t interior_moves = 0, interior_rejected = 0, pulled_back = 0;
+  std::size_t inverted = 0;  // tets with volume ≤ 0 at the end (must be 0)
+  double max_relative_volume_change() const;
+};
+
+// Signed volume of every tet.
+double tet_volume(const TetMesh& mesh, std::size_t t);
+std::map<uint16_t, double> tet_material_volumes(const TetMesh& mesh);
+
+SmoothInterfacesReport smooth_interfaces(TetMesh& mesh, const SmoothInterfacesParams& params = {});
+// The same with a ready-made surface flow (the GPU driver plugs in here).
+template <class SurfaceFlow>
+SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfacesParams& params, SurfaceFlow&& flow);
+
+// Steps 3–4 alone, after the surface vertices have been moved; `input` is the tet mesh's positions before.
+void relax_interior(TetMesh& mesh, const std::vector<Eigen::Vector3d>& input, const std::vector<uint8_t>& on_surface,
+                    const SmoothInterfacesParams& params, SmoothInterfacesReport& report);
+
+template <class SurfaceFlow>
+SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfacesParams& p, SurfaceFlow&& flow) {
+  SmoothInterfacesReport r;
+  r.volume_before = tet_material_volumes(mesh);
+  const std::vector<Eigen::Vector3d> input = mesh.vertices;
+  InterfaceSurface s = extract_interfaces(mesh);
+  r.surface = flow(s.surface, p.flow);
+  std::vector<uint8_t> on_surface(mesh.vertices.size(), 0);
+  for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
+    mesh.vertices[static_cast<std::size_t>(s.tet_vertex[i])] = s.surface.vertices[i];
+    on_surface[static_cast<std::size_t>(s.tet_vertex[i])] = 1;
+  }
+  relax_interior(mesh, input, on_surface, p, r);
+  r.volume_after = tet_material_volumes(mesh);
+  return r;
+}
+
+}  // namespace hewmesh

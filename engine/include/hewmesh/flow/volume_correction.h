@@ -1,0 +1,22 @@
+// Restores the volume of every material after a flow step by moving each interface patch along its
+// vertex normals: patch P (the free vertices of one {inside, outside} interface) moves by s_P·n_i, which
+// changes V_inside by +s_P·G_P and V_outside by −s_P·G_P to first order (G_P = Σ_{i∈P} |∂V/∂x_i|). The
+// s_P are the minimum-norm solution of those linear equations for the residuals V_target − V (one
+// Newton step; background 0 has no equation). With one closed surface this is a uniform normal offset.
+// The GHO flow conserves volume to first order by itself; this removes the second-order drift of finite
+// steps and of the tangential term.
+#pragma once
+#include <hewmesh/flow/surface_topology.h>
+#include <hewmesh/surface_mesh.h>
+
+#include <Eigen/Core>
+#include <map>
+#include <vector>
+
+namespace hewmesh {
+
+// Moves x in place; returns the largest |V_target − V| / |V_target| before the correction.
+double correct_volumes(std::vector<Eigen::Vector3d>& x, const SurfaceMesh& mesh, const SurfaceTopology& topo,
+                       const std::map<uint16_t, double>& target);
+
+}  // namespace hewmesh

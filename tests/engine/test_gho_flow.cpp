@@ -1,0 +1,195 @@
+// The GHO interface flow (engine/flow): volume kept, staircase removed, features kept, on voxelised
+// solids whose true shape is known.
+#include <catch2/catch.hpp>
+#include <hewmesh/error.h>
+#include <hewmesh/flow/anisotropy_weight.h>
+#include <hewmesh/flow/gho_flow.h>
+#include <hewmesh/flow/gho_kernels.h>
+#include <hewmesh/flow/label_surface.h>
+#include <hewmesh/flow/surface_topology.h>
+
+#include <cmath>
+
+#include "flow_shapes.h"
+
+using namespace hewmesh;
+using namespace hewmesh::test;
+
+namespace {
+
+SurfaceMesh sphere_surface(const Sphere& s) {
+  return label_surface(voxelise(48, [&](const Eigen::Vector3d& p) { return s.inside(p); }));
+}
+Boxes cube_solid() { return {{{Eigen::Vector3d(3.5, 3.5, 3.5), Eigen::Vector3d(19.5, 19.5, 19.5)}}}; }
+Boxes ell_solid() {
+  return {{{Eigen::Vector3d(3.5, 3.5, 3.5), Eigen::Vector3d(19.5, 11.5, 19.5)},
+           {Eigen::Vector3d(3.5, 3.5, 3.5), Eigen::Vector3d(11.5, 19.5, 19.5)}}};
+}
+SurfaceMesh solid_surface(const Boxes& b) {
+  return label_surface(voxelise(24, [&](const Eigen::Vector3d& p) { return b.inside(p); }));
+}
+GhoFlowParams flow(FlowKind k, int steps) {
+  GhoFlowParams p;
+  p.flow = k;
+  p.steps = steps;
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("cuberille surface of a voxel sphere is closed, every vertex regular, and encloses its voxel count", "[flow]") {
+  const Sphere s;
+  const LabelVolume v = voxelise(48, [&](const Eigen::Vector3d& p) { return s.inside(p); });
+  std::size_t voxels = 0;
+  for (uint16_t l : v.data) voxels += l == 1;
+  const SurfaceMesh m = label_surface(v);
+  const SurfaceTopology t = build_surface_topology(m);
+  CHECK(t.free_count() == m.vertices.size());
+  REQUIRE(t.patch_pairs.size() == 1);
+  CHECK(t.patch_pairs[0] == std::array<uint16_t, 2>{1, 0});
+  CHECK(material_volumes(m).at(1) == Approx(double(voxels)).epsilon(1e-12));
+  // Euler characteristic of a sphere: V − E + F = 2 with E = 3F/2.
+  CHECK(int64_t(m.vertices.size()) - int64_t(m.triangles.size()) / 2 == 2);
+}
+
+TEST_CASE("mean curvature of the GHO vertex pass is 1/R on a smooth sphere", "[flow]") {
+  // Project the cuberille sphere onto the true sphere: a closed, irregular but smooth triangulation.
+  const Sphere s;
+  SurfaceMesh m = sphere_surface(s);
+  for (auto& x : m.vertices) x = s.centre + s.radius * (x - s.centre).normalized();
+  const SurfaceTopology t = build_surface_topology(m);
+  const auto geo = gho_vertex_pass(m.vertices, m, t);
+  double mean = 0, area = 0;
+  for (const auto& g : geo) mean += g.H * g.mass, area += g.mass;
+  CHECK(mean / area == Approx(1.0 / s.radius).epsilon(0.02));
+  CHECK(area == Approx(4 * M_PI * s.radius * s.radius).epsilon(0.01));
+}
+
+TEST_CASE("chi follows the five cases of eq. (11)", "[flow]") {
+  int c = 0;
+  CHECK(anisotropy_weight(0.005, -0.002, 0.0015, -1e-5, 0.01, &c) == 1.0);
+  CHECK(c == 1);
+  CHECK(anisotropy_weight(0.5, 0.3, 0.4, 0.15, 0.01, &c) == 0.0);
+  CHECK(c == 2);
+  CHECK(anisotropy_weight(0.02, -0.5, -0.24, -0.01, 0.01, &c) == Approx(0.02 / 0.52));
+  CHECK(c == 3);
+  CHECK(anisotropy_weight(0.5, 0.0, 0.25, 0.0, 0.01, &c) == 0.0);  // a crease: no smoothing across it
+  CHECK(c == 4);
+  CHECK(anisotropy_weight(0.3, -0.28, 0.01, -0.084, 0.01, &c) == Approx(0.01 / 0.58));
+  CHECK(c == 5);
+}
+
+TEST_CASE("sphere volume is kept within 0.5% and its RMS distance to the true sphere drops 3x after 100 GHO steps, while the umbrella Laplacian shrinks it", "[flow]") {
+  const Sphere s;
+  SurfaceMesh m = sphere_surface(s), lap = m;
+  const double rms0 = s.rms_distance(m.vertices);
+  const GhoFlowReport r = smooth_surface(m, flow(FlowKind::Gho, 100));
+  const double rms = s.rms_distance(m.vertices);
+  const GhoFlowReport rl = smooth_surface(lap, flow(FlowKind::Laplace, 100));
+  const double shrink_lap = 1 - rl.volume_after.at(1) / rl.volume_before.at(1);
+  INFO("rms " << rms0 << " -> " << rms << ", volume change " << r.max_relative_volume_change() << ", substeps "
+              << r.substeps << ", chi cases " << r.chi_cases[0] << "/" << r.chi_cases[1] << "/" << r.chi_cases[2] << "/"
+              << r.chi_cases[3] << "/" << r.chi_cases[4] << "; laplace shrinks " << shrink_lap);
+  CHECK(r.steps == 100);
+  CHECK(r.max_relative_volume_change() < 0.005);
+  CHECK(rms * 3 < rms0);
+  CHECK(r.free_vertices == m.vertices.size());
+  CHECK(shrink_lap > 0.05);
+  CHECK(shrink_lap > 10 * r.max_relative_volume_change());
+}
+
+TEST_CASE("GHO flow is volume preserving by itself: the sphere drifts < 0.5% without the volume correction", "[flow]") {
+  const Sphere s;
+  SurfaceMesh m = sphere_surface(s);
+  GhoFlowParams p = flow(FlowKind::GhoIso, 100);
+  p.preserve_volume = false;
+  const GhoFlowReport r = smooth_surface(m, p);
+  INFO("volume change without correction " << r.max_relative_volume_change());
+  CHECK(r.max_relative_volume_change() < 0.005);
+  CHECK(r.max_relative_volume_change() > 0);  // it was not corrected
+}
+
+TEST_CASE("anisotropic GHO keeps a cube's edges and corners better than the isotropic flow", "[flow]") {
+  const Boxes cube = cube_solid();
+  SurfaceMesh aniso = solid_surface(cube), iso = aniso;
+  const FeatureEdges edges = right_angle_edges(aniso);
+  REQUIRE(edges.face_pairs.size() == 12 * 16);
+  const GhoFlowReport ra = smooth_surface(aniso, flow(FlowKind::Gho, 100));
+  const GhoFlowReport ri = smooth_surface(iso, flow(FlowKind::GhoIso, 150));
+  const double ha = cube.hausdorff(aniso.vertices), hi = cube.hausdorff(iso.vertices);
+  const double aa = mean_feature_angle(aniso, edges), ai = mean_feature_angle(iso, edges);
+  INFO("Hausdorff gho " << ha << " iso " << hi << "; edge angle gho " << aa << " iso " << ai);
+  CHECK(ha < 0.7 * hi);
+  CHECK(aa > 75.0);
+  CHECK(aa > ai + 15.0);
+  CHECK(ra.max_relative_volume_change() < 0.005);
+  CHECK(ri.max_relative_volume_change() < 0.005);
+}
+
+TEST_CASE("anisotropic GHO keeps an L-block's re-entrant edge better than the isotropic flow", "[flow]") {
+  const Boxes ell = ell_solid();
+  SurfaceMesh aniso = solid_surface(ell), iso = aniso;
+  const FeatureEdges edges = right_angle_edges(aniso);
+  // The re-entrant edge is the line x = y = 11.5: its feature edges away from the caps (z in [4.5, 18.5]).
+  FeatureEdges reentrant;
+  for (const auto& fp : edges.face_pairs) {
+    bool on = true;
+    for (std::size_t f : {fp.first, fp.second})
+      for (int32_t v : aniso.triangles[f])
+        on = on && std::abs(aniso.vertices[v].x() - 11.5) <= 1 && std::abs(aniso.vertices[v].y() - 11.5) <= 1 &&
+             std::abs(aniso.vertices[v].z() - 11.5) <= 7;
+    if (on) reentrant.face_pairs.push_back(fp);
+  }
+  REQUIRE(reentrant.face_pairs.size() == 14);
+  smooth_surface(aniso, flow(FlowKind::Gho, 100));
+  smooth_surface(iso, flow(FlowKind::GhoIso, 150));
+  const double ha = ell.hausdorff(aniso.vertices), hi = ell.hausdorff(iso.vertices);
+  const double aa = mean_feature_angle(aniso, reentrant), ai = mean_feature_angle(iso, reentrant);
+  INFO("Hausdorff gho " << ha << " iso " << hi << "; re-entrant edge angle gho " << aa << " iso " << ai);
+  CHECK(ha < 0.7 * hi);
+  CHECK(aa > ai + 15.0);
+}
+
+TEST_CASE("two materials side by side: the junction curve stays fixed and both volumes are kept within 0.5%", "[flow]") {
+  // Two half-balls of labels 2 and 1 touching on the plane x = 23.5: interfaces {1,0}, {2,0}, {2,1}.
+  const Sphere s;
+  LabelVolume v = voxelise(48, [&](const Eigen::Vector3d& p) { return s.inside(p); });
+  for (int z = 0; z < 48; ++z)
+    for (int y = 0; y < 48; ++y)
+      for (int x = 24; x < 48; ++x)
+        if (v.at(x, y, z)) v.at(x, y, z) = 2;
+  SurfaceMesh m = label_surface(v);
+  const SurfaceMesh before = m;
+  const SurfaceTopology t = build_surface_topology(m);
+  CHECK(t.patch_pairs.size() == 3);
+  const GhoFlowReport r = smooth_surface(m, flow(FlowKind::Gho, 40));
+  std::size_t fixed_moved = 0;
+  for (std::size_t i = 0; i < m.vertices.size(); ++i)
+    if (!t.free[i] && (m.vertices[i] - before.vertices[i]).norm() > 0) ++fixed_moved;
+  CHECK(fixed_moved == 0);
+  CHECK(r.fixed_vertices > 0);
+  REQUIRE(r.volume_after.size() == 2);
+  CHECK(r.max_relative_volume_change() < 0.005);
+  CHECK(r.rms_displacement > 0.05);
+}
+
+TEST_CASE("flow none moves nothing and reports unchanged volumes", "[flow]") {
+  SurfaceMesh m = solid_surface(cube_solid());
+  const SurfaceMesh before = m;
+  const GhoFlowReport r = smooth_surface(m, flow(FlowKind::None, 100));
+  CHECK(r.max_displacement == 0);
+  CHECK(r.max_relative_volume_change() == 0);
+  CHECK(m.vertices == before.vertices);
+}
+
+TEST_CASE("flow names parse, and an unknown one is a clear InvalidInput error", "[flow]") {
+  CHECK(parse_flow_kind("gho-iso") == FlowKind::GhoIso);
+  CHECK(std::string(to_string(parse_flow_kind("laplace"))) == "laplace");
+  try {
+    parse_flow_kind("taubin");
+    FAIL("no error");
+  } catch (const Error& e) {
+    CHECK(e.kind() == ErrorKind::InvalidInput);
+    CHECK(std::string(e.what()).find("taubin") != std::string::npos);
+  }
+}
