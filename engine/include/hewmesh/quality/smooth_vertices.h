@@ -1,0 +1,56 @@
+// smooth_vertices: optimisation-based smoothing (the paper's section 4, after Leng et al. 2013). Vertex v
+// is moved to decrease ε(x) = Σ_{η ∋ v} max(1/Q_η(x) − q, 0)^p over the tets η around it, Q the Joe–Liu
+// quality (so only tets worse than 1/q count, and larger p weighs the worst more), by steepest descent on
+// the analytic gradient with a backtracking line search. Each trial position is first constrained by the
+// vertex's role (vertex_roles.h): interior vertices move freely, surface vertices are projected back onto
+// their original interface/boundary star, curve vertices onto their original feature segments, corners
+// stay. A move is kept only if ε decreases, every tet around v stays positive, the worst Joe–Liu around v
+// does not decrease, v's interface star stays within max_surface_deviation (mm, both directions) of the
+// original surface and, with a VolumeBudget, no material's accumulated volume change leaves its budget;
+// otherwise v is not moved (Failed). Moving an interior vertex keeps every material volume exactly (all
+// its tets are of one material). Connectivity is never changed.
+#pragma once
+#include <hewmesh/quality/tet_connectivity.h>
+#include <hewmesh/quality/vertex_roles.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace hewmesh::quality {
+
+struct SmoothVerticesParams {
+  double q = 1.0;                     // ε's offset: tets with 1/Q <= q (Q >= 1/q) do not count
+  double p = 2.0;                     // ε's exponent
+  int max_iterations = 6;             // descent steps per vertex
+  int max_halvings = 12;              // line-search halvings per step
+  double initial_step = 0.3;          // largest first step, as a fraction of the mean edge length around v
+  double max_surface_deviation = 0.2; // mm
+  double smooth_below = 0.6;          // a pass smooths the vertices of tets with Joe–Liu below this
+};
+
+// Per-material volume drift allowed to surface moves: |Σ ΔV_m| <= fraction × V_m (moves that bring the
+// drift back towards 0 are always allowed).
+struct VolumeBudget {
+  double fraction = 0.002;
+  std::vector<double> reference, change;  // indexed by material
+};
+VolumeBudget make_volume_budget(const TetConnectivity& mesh, double fraction);
+
+// ε at position x for vertex v (+∞ if a tet around v would be inverted or flat); optionally its gradient.
+double smoothing_energy(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x, double q, double p,
+                        Eigen::Vector3d* gradient = nullptr, double* min_quality = nullptr);
+
+// Move vertex v (Applied), or leave it (NotApplicable: a corner, or nothing to gain; Failed: no
+// admissible improving position).
+OpOutcome smooth_vertex(TetConnectivity& mesh, const VertexRoles& roles, int32_t v, const SmoothVerticesParams& params,
+                        VolumeBudget* budget = nullptr);
+
+struct SmoothPassCounts {
+  int64_t attempts = 0, successes = 0;
+};
+
+// One pass over the vertices of tets with Joe–Liu below params.smooth_below, worst first.
+SmoothPassCounts smooth_vertices(TetConnectivity& mesh, const VertexRoles& roles, const SmoothVerticesParams& params,
+                                 VolumeBudget* budget = nullptr);
+
+}  // namespace hewmesh::quality

@@ -1,0 +1,32 @@
+// surface_deviation: how far the material interfaces (and boundary) of an improved mesh are from the
+// input's. Vertex moves never change which triangles make up the surface (the topological operations
+// touch no surface face), so triangle i of the output and of the input have the same vertices; distances
+// are measured from sample points of a triangle (its vertices, edge midpoints and centroid) to the union
+// of the other geometry's triangles around the same three vertices. That local distance bounds the true
+// distance to the whole other surface from above at the samples, and it is symmetric (both directions,
+// which is the Hausdorff distance between the sampled surfaces).
+//   fan_within: the gate for moving one vertex v to x (its star, both directions).
+//   measure_surface_deviation: the whole surface, for the report.
+#pragma once
+#include <hewmesh/quality/vertex_roles.h>
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace hewmesh::quality {
+
+// Whether every sample of v's star with v at x (the other vertices at `current`) is within `tolerance`
+// (mm) of the original surface, and every sample of v's original star within `tolerance` of the moved
+// surface. True for an interior vertex.
+bool fan_within(const VertexRoles& roles, const std::vector<Eigen::Vector3d>& current, int32_t v,
+                const Eigen::Vector3d& x, double tolerance);
+
+struct SurfaceDeviation {
+  double hausdorff = 0;  // mm, max over both directions
+  double mean = 0;       // mm, mean over output samples
+  int64_t triangles = 0;
+};
+
+SurfaceDeviation measure_surface_deviation(const VertexRoles& roles, const std::vector<Eigen::Vector3d>& after);
+
+}  // namespace hewmesh::quality

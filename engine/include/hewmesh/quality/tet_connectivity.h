@@ -1,0 +1,68 @@
+// TetConnectivity: a TetMesh opened for local topological changes (flips, edge removal) and vertex
+// moves, with vertex → tet incidence kept up to date. Removed tets leave dead slots (reused by later
+// additions) until to_mesh() compacts them; vertex indices never change, so per-vertex data (roles,
+// original surface stars) stays valid across operations.
+//
+// Also holds the vocabulary shared by the local operations of quality improvement (smooth_vertices,
+// flip_faces, remove_edge): the three-way outcome of an operation and the element quality they gate on
+// (Joe–Liu Q3, 1 for a regular tet, <= 0 for a degenerate or inverted one).
+//
+// Input: a TetMesh whose tets are positively oriented with in-range indices (check_tet_mesh).
+#pragma once
+#include <hewmesh/tet_mesh.h>
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace hewmesh::quality {
+
+// What a local operation did. NotApplicable: its preconditions do not hold here (an interface or
+// boundary edge, an open ring, nothing to gain); Failed: it was tried and rejected by a quality,
+// validity or interface gate. Neither changes the mesh.
+enum class OpOutcome { Applied, NotApplicable, Failed };
+
+// An unordered material pair of a surface face; kOutside stands for "no tet" (the mesh boundary).
+inline constexpr int32_t kOutside = -1;
+
+class TetConnectivity {
+ public:
+  explicit TetConnectivity(const TetMesh& mesh);
+
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<std::array<int32_t, 4>> tets;  // dead slots hold {-1,-1,-1,-1}
+  std::vector<uint16_t> materials;
+
+  bool alive(int32_t t) const { return tets[static_cast<std::size_t>(t)][0] >= 0; }
+  std::size_t live_tet_count() const { return tets.size() - free_.size(); }
+  const std::vector<int32_t>& tets_of(int32_t v) const { return vert_tets_[static_cast<std::size_t>(v)]; }
+
+  // Joe–Liu of tet t at the current positions.
+  double quality(int32_t t) const;
+  // The tets containing edge (a, b), in no order.
+  std::vector<int32_t> edge_tets(int32_t a, int32_t b) const;
+  bool has_edge(int32_t a, int32_t b) const;
+  // The tet other than t that has face f (three vertex ids) or -1 if the face is on the boundary.
+  int32_t face_neighbour(int32_t t, const std::array<int32_t, 3>& f) const;
+
+  // Remove tets and add replacements as one change (the caller has checked validity).
+  // Returns the new tet ids.
+  std::vector<int32_t> replace(const std::vector<int32_t>& removed, const std::vector<std::array<int32_t, 4>>& added,
+                               uint16_t material);
+
+  // The live tets as a TetMesh (vertices unchanged, tets in slot order).
+  TetMesh to_mesh() const;
+
+ private:
+  void link(int32_t t);
+  void unlink(int32_t t);
+  std::vector<std::vector<int32_t>> vert_tets_;
+  std::vector<int32_t> free_;
+};
+
+// Joe–Liu Q3 from four points (same as tet_quality.h's joe_liu, inlined for the inner loops).
+double joe_liu_fast(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                    const Eigen::Vector3d& d);
+
+}  // namespace hewmesh::quality

@@ -1,0 +1,191 @@
+#include <hewmesh/error.h>
+#include <hewmesh/mesh/check_tet_mesh.h>
+#include <hewmesh/quality/improve_tet_mesh.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <queue>
+
+namespace hewmesh::quality {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double mean_edge_length(const TetMesh& m) {
+  double sum = 0;
+  for (const auto& t : m.tets)
+    for (const auto& e : kTetEdges)
+      sum += (m.vertices[static_cast<std::size_t>(t[static_cast<std::size_t>(e[0])])] -
+              m.vertices[static_cast<std::size_t>(t[static_cast<std::size_t>(e[1])])])
+                 .norm();
+  return m.tets.empty() ? 0 : sum / (6.0 * static_cast<double>(m.tets.size()));
+}
+
+OpCounts& ring_counts(ImprovePassReport& r, int ring) {
+  return ring == 3 ? r.flip_32 : ring == 4 ? r.flip_44 : r.edge_removal_5plus;
+}
+
+// One topological pass: the bad tets, worst first; for each the best improving 2-3 swap or edge removal.
+void topological_pass(TetConnectivity& mesh, const ImproveTetMeshParams& params, ImprovePassReport& r) {
+  using Item = std::pair<double, int32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    if (!mesh.alive(static_cast<int32_t>(t))) continue;
+    const double q = mesh.quality(static_cast<int32_t>(t));
+    if (q < params.flip_below) queue.push({q, static_cast<int32_t>(t)});
+  }
+  while (!queue.empty()) {
+    const auto [q, t] = queue.top();
+    queue.pop();
+    if (!mesh.alive(t) || mesh.quality(t) != q) continue;  // replaced or changed since it was queued
+    const auto tet = mesh.tets[static_cast<std::size_t>(t)];
+    double best = -std::numeric_limits<double>::infinity();
+    EdgeRemovalPlan best_edge, edge_plan;
+    Flip23Plan best_flip, flip_plan;
+    int kind = 0;  // 1: edge removal, 2: 2-3 swap
+    if (params.edge_removal)
+      for (const auto& e : kTetEdges) {
+        const OpOutcome o = plan_edge_removal(mesh, tet[static_cast<std::size_t>(e[0])],
+                                              tet[static_cast<std::size_t>(e[1])], params.edge, edge_plan);
+        if (o == OpOutcome::NotApplicable) {
+          ++r.not_applicable;
+          continue;
+        }
+        ring_counts(r, edge_plan.ring).attempts++;
+        if (o == OpOutcome::Applied && edge_plan.new_min > best) {
+          best = edge_plan.new_min;
+          best_edge = std::move(edge_plan);
+          kind = 1;
+        }
+      }
+    if (params.face_swaps)
+      for (int f = 0; f < 4; ++f) {
+        const OpOutcome o = plan_flip_23(mesh, t, f, params.flip, flip_plan);
+        if (o == OpOutcome::NotApplicable) {
+          ++r.not_applicable;
+          continue;
+        }
+        r.flip_23.attempts++;
+        if (o == OpOutcome::Applied && flip_plan.new_min > best) {
+          best = flip_plan.new_min;
+          best_flip = flip_plan;
+          kind = 2;
+        }
+      }
+    std::vector<int32_t> added;
+    if (kind == 1) {
+      added = mesh.replace(best_edge.removed, best_edge.added, best_edge.material);
+      ring_counts(r, best_edge.ring).successes++;
+    } else if (kind == 2) {
+      added = mesh.replace({best_flip.removed[0], best_flip.removed[1]},
+                           {best_flip.added.begin(), best_flip.added.end()}, best_flip.material);
+      r.flip_23.successes++;
+    }
+    for (int32_t n : added) {
+      const double qn = mesh.quality(n);
+      if (qn < params.flip_below) queue.push({qn, n});
+    }
+  }
+}
+
+void measure_pass(const TetConnectivity& mesh, const ImproveTetMeshParams& params, ImprovePassReport& r) {
+  r.joe_liu_min = std::numeric_limits<double>::infinity();
+  r.dihedral_min = 180;
+  r.dihedral_max = 0;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    if (!mesh.alive(static_cast<int32_t>(t))) continue;
+    const auto& k = mesh.tets[t];
+    const auto& a = mesh.vertices[static_cast<std::size_t>(k[0])];
+    const auto& b = mesh.vertices[static_cast<std::size_t>(k[1])];
+    const auto& c = mesh.vertices[static_cast<std::size_t>(k[2])];
+    const auto& d = mesh.vertices[static_cast<std::size_t>(k[3])];
+    const double q = joe_liu_fast(a, b, c, d);
+    r.joe_liu_min = std::min(r.joe_liu_min, q);
+    if (q < params.flip_below) ++r.bad_tets;
+    ++r.tets;
+    for (double angle : dihedral_angles(a, b, c, d)) {
+      r.dihedral_min = std::min(r.dihedral_min, angle);
+      r.dihedral_max = std::max(r.dihedral_max, angle);
+    }
+  }
+}
+
+void add(OpCounts& total, const OpCounts& c) {
+  total.attempts += c.attempts;
+  total.successes += c.successes;
+}
+
+}  // namespace
+
+TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& params, ImproveTetMeshReport* report) {
+  const auto t0 = Clock::now();
+  ImproveTetMeshReport local;
+  ImproveTetMeshReport& rep = report ? *report : local;
+  rep = {};
+  rep.before = measure_tet_quality(input, params.histograms);
+  if (rep.before.inverted > 0)
+    fail(ErrorKind::InvalidInput, "improve_tet_mesh: the input has " + std::to_string(rep.before.inverted) +
+                                      " inverted or flat tets; quality improvement needs a positively oriented mesh");
+  TetConnectivity mesh(input);
+  const VertexRoles roles = classify_vertices(mesh);
+  rep.interior_vertices = roles.counts[0];
+  rep.surface_vertices = roles.counts[1];
+  rep.curve_vertices = roles.counts[2];
+  rep.corner_vertices = roles.counts[3];
+  SmoothVerticesParams smooth = params.smooth;
+  smooth.max_surface_deviation = params.max_surface_deviation >= 0
+                                     ? params.max_surface_deviation
+                                     : params.surface_deviation_fraction * mean_edge_length(input);
+  rep.max_surface_deviation = smooth.max_surface_deviation;
+  VolumeBudget budget = make_volume_budget(mesh, params.max_volume_change);
+
+  double last_min = rep.before.joe_liu_min;
+  int64_t last_bad = std::numeric_limits<int64_t>::max();
+  rep.stop_reason = "max_passes";
+  for (int pass = 1; pass <= params.max_passes; ++pass) {
+    const auto tp = Clock::now();
+    ImprovePassReport pr;
+    pr.pass = pass;
+    if (params.face_swaps || params.edge_removal) topological_pass(mesh, params, pr);
+    if (params.smoothing) {
+      const SmoothPassCounts c = smooth_vertices(mesh, roles, smooth, &budget);
+      pr.smoothing = {c.attempts, c.successes};
+    }
+    measure_pass(mesh, params, pr);
+    pr.seconds = since(tp);
+    if (params.check_each_pass) {
+      const auto check = mesh::check_tet_mesh(mesh.to_mesh());
+      if (!check.ok())
+        fail(ErrorKind::Internal, "improve_tet_mesh pass " + std::to_string(pass) + " broke the mesh: " + check.summary());
+    }
+    for (auto [total, c] : {std::pair{&rep.flip_23, pr.flip_23}, {&rep.flip_32, pr.flip_32}, {&rep.flip_44, pr.flip_44},
+                            {&rep.edge_removal_5plus, pr.edge_removal_5plus}, {&rep.smoothing, pr.smoothing}})
+      add(*total, c);
+    rep.passes.push_back(pr);
+    if (params.target_min_dihedral > 0 && pr.dihedral_min >= params.target_min_dihedral) {
+      rep.stop_reason = "target_min_dihedral";
+      break;
+    }
+    if (pr.joe_liu_min < last_min + params.min_pass_gain && pr.bad_tets >= last_bad) {
+      rep.stop_reason = "no_improvement";
+      break;
+    }
+    last_min = std::max(last_min, pr.joe_liu_min);
+    last_bad = std::min(last_bad, pr.bad_tets);
+  }
+  TetMesh out = mesh.to_mesh();
+  rep.after = measure_tet_quality(out, params.histograms);
+  rep.interface_after = measure_surface_deviation(roles, out.vertices);
+  for (const auto& mb : rep.before.materials)
+    for (const auto& ma : rep.after.materials)
+      if (ma.material == mb.material && mb.volume > 0)
+        rep.max_relative_volume_change =
+            std::max(rep.max_relative_volume_change, std::abs(ma.volume - mb.volume) / mb.volume);
+  rep.seconds = since(t0);
+  return out;
+}
+
+}  // namespace hewmesh::quality

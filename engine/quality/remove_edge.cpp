@@ -1,0 +1,138 @@
+#include <hewmesh/quality/remove_edge.h>
+
+#include <algorithm>
+#include <limits>
+
+namespace hewmesh::quality {
+namespace {
+
+// The two vertices of tet k other than a and b, ordered (x, y) so that (a, b, x, y) is an even
+// permutation of k, i.e. positively oriented like k.
+bool other_pair(const std::array<int32_t, 4>& k, int32_t a, int32_t b, int32_t& x, int32_t& y) {
+  int ia = -1, ib = -1;
+  for (int i = 0; i < 4; ++i) {
+    if (k[static_cast<std::size_t>(i)] == a) ia = i;
+    if (k[static_cast<std::size_t>(i)] == b) ib = i;
+  }
+  if (ia < 0 || ib < 0) return false;
+  int rest[2], n = 0;
+  for (int i = 0; i < 4; ++i)
+    if (i != ia && i != ib) rest[n++] = i;
+  // Parity of the permutation (ia, ib, rest0, rest1).
+  const int p[4] = {ia, ib, rest[0], rest[1]};
+  int inversions = 0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j)
+      if (p[i] > p[j]) ++inversions;
+  x = k[static_cast<std::size_t>(rest[0])];
+  y = k[static_cast<std::size_t>(rest[1])];
+  if (inversions % 2) std::swap(x, y);
+  return true;
+}
+
+// The ring u_0..u_{n-1} with (a, b, u_i, u_{i+1}) the ring tets; false if the ring is open or not simple.
+bool order_ring(const TetConnectivity& mesh, const std::vector<int32_t>& ring_tets, int32_t a, int32_t b,
+                std::vector<int32_t>& ring) {
+  const std::size_t n = ring_tets.size();
+  std::vector<std::pair<int32_t, int32_t>> links(n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (!other_pair(mesh.tets[static_cast<std::size_t>(ring_tets[i])], a, b, links[i].first, links[i].second))
+      return false;
+  ring.assign(1, links[0].first);
+  int32_t cur = links[0].second;
+  for (std::size_t step = 1; step < n; ++step) {
+    ring.push_back(cur);
+    bool found = false;
+    for (const auto& l : links)
+      if (l.first == cur) {
+        cur = l.second;
+        found = true;
+        break;
+      }
+    if (!found) return false;
+  }
+  if (cur != ring[0]) return false;
+  // Every vertex once (a ring that winds twice would repeat one).
+  std::vector<int32_t> sorted = ring;
+  std::sort(sorted.begin(), sorted.end());
+  return std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end();
+}
+
+}  // namespace
+
+OpOutcome plan_edge_removal(const TetConnectivity& mesh, int32_t a, int32_t b, const RemoveEdgeParams& params,
+                            EdgeRemovalPlan& plan) {
+  plan = {};
+  plan.removed = mesh.edge_tets(a, b);
+  const int n = static_cast<int>(plan.removed.size());
+  plan.ring = n;
+  if (n < 3 || n > params.max_ring) return OpOutcome::NotApplicable;
+  plan.material = mesh.materials[static_cast<std::size_t>(plan.removed[0])];
+  plan.old_min = std::numeric_limits<double>::infinity();
+  for (int32_t t : plan.removed) {
+    if (mesh.materials[static_cast<std::size_t>(t)] != plan.material) return OpOutcome::NotApplicable;  // interface
+    plan.old_min = std::min(plan.old_min, mesh.quality(t));
+  }
+  std::vector<int32_t> u;
+  if (!order_ring(mesh, plan.removed, a, b, u)) return OpOutcome::NotApplicable;  // boundary edge
+  const auto P = [&](int i) -> const Eigen::Vector3d& { return mesh.vertices[static_cast<std::size_t>(u[static_cast<std::size_t>(i)])]; };
+  const Eigen::Vector3d& pa = mesh.vertices[static_cast<std::size_t>(a)];
+  const Eigen::Vector3d& pb = mesh.vertices[static_cast<std::size_t>(b)];
+  // Triangle (i, k, j), i < k < j, gives (u_k u_i u_j a) and (u_i u_k u_j b): a lies on the side of the
+  // ring polygon from which the ring runs clockwise.
+  const auto tri_q = [&](int i, int k, int j) {
+    return std::min(joe_liu_fast(P(k), P(i), P(j), pa), joe_liu_fast(P(i), P(k), P(j), pb));
+  };
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> best(static_cast<std::size_t>(n * n), inf);
+  std::vector<int> pick(static_cast<std::size_t>(n * n), -1);
+  const auto at = [n](int i, int j) { return static_cast<std::size_t>(i * n + j); };
+  for (int len = 2; len < n; ++len)
+    for (int i = 0; i + len < n; ++i) {
+      const int j = i + len;
+      double bq = -inf;
+      int bk = -1;
+      for (int k = i + 1; k < j; ++k) {
+        const double q = std::min({best[at(i, k)], best[at(k, j)], tri_q(i, k, j)});
+        if (q > bq) {
+          bq = q;
+          bk = k;
+        }
+      }
+      best[at(i, j)] = bq;
+      pick[at(i, j)] = bk;
+    }
+  plan.new_min = best[at(0, n - 1)];
+  if (!(plan.new_min > 0) || plan.new_min < plan.old_min + params.min_gain) return OpOutcome::Failed;
+  // Read the triangulation back; its interior diagonals must be new edges.
+  std::vector<std::pair<int, int>> stack{{0, n - 1}};
+  while (!stack.empty()) {
+    auto [i, j] = stack.back();
+    stack.pop_back();
+    if (j - i < 2) continue;
+    const int k = pick[at(i, j)];
+    const int32_t ui = u[static_cast<std::size_t>(i)], uk = u[static_cast<std::size_t>(k)],
+                  uj = u[static_cast<std::size_t>(j)];
+    plan.added.push_back({uk, ui, uj, a});
+    plan.added.push_back({ui, uk, uj, b});
+    for (auto [x, y] : {std::pair{i, k}, std::pair{k, j}, std::pair{i, j}})
+      if (y - x >= 2 && !(x == 0 && y == n - 1) &&
+          mesh.has_edge(u[static_cast<std::size_t>(x)], u[static_cast<std::size_t>(y)]))
+        return OpOutcome::Failed;
+    stack.push_back({i, k});
+    stack.push_back({k, j});
+  }
+  return OpOutcome::Applied;
+}
+
+OpOutcome remove_edge(TetConnectivity& mesh, int32_t a, int32_t b, const RemoveEdgeParams& params,
+                      std::vector<int32_t>* new_tets) {
+  EdgeRemovalPlan plan;
+  const OpOutcome o = plan_edge_removal(mesh, a, b, params, plan);
+  if (o != OpOutcome::Applied) return o;
+  auto ids = mesh.replace(plan.removed, plan.added, plan.material);
+  if (new_tets) *new_tets = std::move(ids);
+  return OpOutcome::Applied;
+}
+
+}  // namespace hewmesh::quality

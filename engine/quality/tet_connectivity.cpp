@@ -1,0 +1,127 @@
+#include <hewmesh/error.h>
+#include <hewmesh/quality/tet_connectivity.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace hewmesh::quality {
+
+double joe_liu_fast(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                    const Eigen::Vector3d& d) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ad = d - a;
+  const double s = ab.squaredNorm() + ac.squaredNorm() + ad.squaredNorm() + (c - b).squaredNorm() +
+                   (d - b).squaredNorm() + (d - c).squaredNorm();
+  if (s <= 0) return 0;
+  static const double k = 8.0 * std::pow(3.0, 2.5);
+  const double v = ab.dot(ac.cross(ad)) / 6.0;
+  return k * v / (s * std::sqrt(s));
+}
+
+TetConnectivity::TetConnectivity(const TetMesh& mesh)
+    : vertices(mesh.vertices), tets(mesh.tets), materials(mesh.materials), vert_tets_(mesh.vertices.size()) {
+  if (mesh.materials.size() != mesh.tets.size())
+    fail(ErrorKind::InvalidInput, "tet mesh has " + std::to_string(mesh.tets.size()) + " tets but " +
+                                      std::to_string(mesh.materials.size()) + " material values");
+  std::vector<int32_t> count(mesh.vertices.size(), 0);
+  const auto nv = static_cast<int32_t>(mesh.vertices.size());
+  for (std::size_t t = 0; t < tets.size(); ++t)
+    for (int32_t v : tets[t]) {
+      if (v < 0 || v >= nv)
+        fail(ErrorKind::InvalidInput, "tet " + std::to_string(t) + " has vertex index " + std::to_string(v) +
+                                          " out of range");
+      count[static_cast<std::size_t>(v)]++;
+    }
+  for (std::size_t v = 0; v < count.size(); ++v) vert_tets_[v].reserve(static_cast<std::size_t>(count[v]) + 4);
+  for (std::size_t t = 0; t < tets.size(); ++t) link(static_cast<int32_t>(t));
+}
+
+double TetConnectivity::quality(int32_t t) const {
+  const auto& k = tets[static_cast<std::size_t>(t)];
+  return joe_liu_fast(vertices[static_cast<std::size_t>(k[0])], vertices[static_cast<std::size_t>(k[1])],
+                      vertices[static_cast<std::size_t>(k[2])], vertices[static_cast<std::size_t>(k[3])]);
+}
+
+static bool contains(const std::array<int32_t, 4>& t, int32_t v) {
+  return t[0] == v || t[1] == v || t[2] == v || t[3] == v;
+}
+
+std::vector<int32_t> TetConnectivity::edge_tets(int32_t a, int32_t b) const {
+  std::vector<int32_t> out;
+  for (int32_t t : tets_of(a))
+    if (contains(tets[static_cast<std::size_t>(t)], b)) out.push_back(t);
+  return out;
+}
+
+bool TetConnectivity::has_edge(int32_t a, int32_t b) const {
+  for (int32_t t : tets_of(a))
+    if (contains(tets[static_cast<std::size_t>(t)], b)) return true;
+  return false;
+}
+
+int32_t TetConnectivity::face_neighbour(int32_t t, const std::array<int32_t, 3>& f) const {
+  for (int32_t u : tets_of(f[0])) {
+    if (u == t) continue;
+    const auto& k = tets[static_cast<std::size_t>(u)];
+    if (contains(k, f[1]) && contains(k, f[2])) return u;
+  }
+  return -1;
+}
+
+void TetConnectivity::link(int32_t t) {
+  for (int32_t v : tets[static_cast<std::size_t>(t)]) vert_tets_[static_cast<std::size_t>(v)].push_back(t);
+}
+
+void TetConnectivity::unlink(int32_t t) {
+  for (int32_t v : tets[static_cast<std::size_t>(t)]) {
+    auto& list = vert_tets_[static_cast<std::size_t>(v)];
+    auto it = std::find(list.begin(), list.end(), t);
+    HEWMESH_ASSERT(it != list.end(), "vertex-tet incidence out of step");
+    *it = list.back();
+    list.pop_back();
+  }
+}
+
+std::vector<int32_t> TetConnectivity::replace(const std::vector<int32_t>& removed,
+                                              const std::vector<std::array<int32_t, 4>>& added, uint16_t material) {
+  for (int32_t t : removed) {
+    HEWMESH_ASSERT(alive(t), "replacing a dead tet");
+    unlink(t);
+    tets[static_cast<std::size_t>(t)] = {-1, -1, -1, -1};
+    free_.push_back(t);
+  }
+  std::vector<int32_t> ids;
+  ids.reserve(added.size());
+  for (const auto& k : added) {
+    int32_t t;
+    if (!free_.empty()) {
+      t = free_.back();
+      free_.pop_back();
+      tets[static_cast<std::size_t>(t)] = k;
+      materials[static_cast<std::size_t>(t)] = material;
+    } else {
+      t = static_cast<int32_t>(tets.size());
+      tets.push_back(k);
+      materials.push_back(material);
+    }
+    link(t);
+    ids.push_back(t);
+  }
+  return ids;
+}
+
+TetMesh TetConnectivity::to_mesh() const {
+  TetMesh m;
+  m.vertices = vertices;
+  m.tets.reserve(live_tet_count());
+  m.materials.reserve(live_tet_count());
+  for (std::size_t t = 0; t < tets.size(); ++t)
+    if (tets[t][0] >= 0) {
+      m.tets.push_back(tets[t]);
+      m.materials.push_back(materials[t]);
+    }
+  return m;
+}
+
+}  // namespace hewmesh::quality

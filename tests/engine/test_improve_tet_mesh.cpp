@@ -1,0 +1,125 @@
+// Tet quality improvement with interfaces kept: smoothing, 2-3 swaps and edge removal together.
+#include <catch2/catch.hpp>
+#include <hewmesh/error.h>
+#include <hewmesh/mesh/check_tet_mesh.h>
+#include <hewmesh/quality/improve_tet_mesh.h>
+
+#include <zlib.h>
+
+#include "improve_meshes.h"
+#include "test_support.h"
+
+using namespace hewmesh;
+using namespace hewmesh::quality;
+
+namespace {
+
+void check_improved(const TetMesh& in, const TetMesh& out, const ImproveTetMeshReport& r) {
+  INFO("before: JL min " << r.before.joe_liu_min << " dihedral " << r.before.dihedral_min << ".."
+                         << r.before.dihedral_max << "; after: JL min " << r.after.joe_liu_min << " dihedral "
+                         << r.after.dihedral_min << ".." << r.after.dihedral_max << "; passes " << r.passes.size()
+                         << " (" << r.stop_reason << ")");
+  const auto check = mesh::check_tet_mesh(out);
+  INFO(check.summary());
+  CHECK(check.ok());
+  CHECK(r.after.inverted == 0);
+  CHECK(r.after.joe_liu_min > r.before.joe_liu_min);
+  CHECK(r.after.dihedral_min > r.before.dihedral_min);
+  // Interfaces: the same faces with the same material pairs, within the deviation gate of the input.
+  CHECK(test::interface_faces(out) == test::interface_faces(in));
+  // The gate bounds each moved vertex's own star; neighbours' later moves can add a little to a triangle's
+  // distance from the input, so the whole surface is held to 1.5 × the gate (and below half a voxel).
+  CHECK(r.interface_after.hausdorff <= 1.5 * r.max_surface_deviation);
+  CHECK(r.interface_after.hausdorff < 0.5);
+  CHECK(r.max_relative_volume_change < 0.01);
+  for (const auto& p : r.passes) {
+    CHECK(p.flip_23.successes <= p.flip_23.attempts);
+    CHECK(p.smoothing.successes <= p.smoothing.attempts);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("improving a perturbed two-material sphere mesh raises the worst quality and keeps its interfaces",
+          "[quality][improve]") {
+  const TetMesh base = mesh::dual_contour_tet(test::nested_spheres(18, 4.5, 7.5));
+  TetMesh in = base;
+  test::perturb(in, 0.35, 21);
+  ImproveTetMeshParams p;
+  p.check_each_pass = true;
+  ImproveTetMeshReport r;
+  const TetMesh out = improve_tet_mesh(in, p, &r);
+  check_improved(in, out, r);
+  CHECK(r.after.joe_liu_min > 0.2);
+  CHECK(r.flip_23.successes + r.flip_32.successes + r.flip_44.successes + r.edge_removal_5plus.successes > 0);
+  CHECK(r.smoothing.successes > 0);
+  CHECK(r.surface_vertices > 0);
+  CHECK(r.interior_vertices > 0);
+}
+
+TEST_CASE("improving random three- and four-material blob meshes keeps every interface face and volume",
+          "[quality][improve]") {
+  for (int materials : {3, 4}) {
+    TetMesh in = mesh::dual_contour_tet(test::random_blobs(16, materials, 100 + materials));
+    test::perturb(in, 0.3, 5 + materials);
+    ImproveTetMeshParams p;
+    p.check_each_pass = true;
+    ImproveTetMeshReport r;
+    const TetMesh out = improve_tet_mesh(in, p, &r);
+    INFO("materials " << materials);
+    check_improved(in, out, r);
+    CHECK(r.curve_vertices > 0);
+  }
+}
+
+TEST_CASE("improvement with only topological operations leaves every vertex where it was", "[quality][improve]") {
+  TetMesh in = mesh::dual_contour_tet(test::nested_spheres(14, 3.5, 5.5));
+  test::perturb(in, 0.35, 9);
+  ImproveTetMeshParams p;
+  p.smoothing = false;
+  p.check_each_pass = true;
+  ImproveTetMeshReport r;
+  const TetMesh out = improve_tet_mesh(in, p, &r);
+  CHECK(out.vertices == in.vertices);
+  CHECK(r.smoothing.attempts == 0);
+  CHECK(r.after.joe_liu_min >= r.before.joe_liu_min);
+  CHECK(r.interface_after.hausdorff < 1e-12);
+  CHECK(test::interface_faces(out) == test::interface_faces(in));
+  CHECK(mesh::check_tet_mesh(out).ok());
+}
+
+TEST_CASE("an inverted input tet is refused with InvalidInput", "[quality][improve]") {
+  TetMesh in = mesh::dual_contour_tet(test::nested_spheres(8, 2.0, 3.0));
+  std::swap(in.tets[0][0], in.tets[0][1]);
+  CHECK_THROWS_AS(improve_tet_mesh(in), Error);
+}
+
+TEST_CASE("improving a perturbed BrainWeb phantom crop keeps its CSF, GM and WM interfaces and inverts nothing",
+          "[quality][improve][data]") {
+  const auto path = test::shared_data_file("brainweb/phantom_1.0mm_normal_crisp.rawb.gz");
+  if (path.empty()) HEWMESH_SKIP("BrainWeb phantom absent");
+  const int64_t NX = 181, NY = 217, NZ = 181;
+  std::vector<uint8_t> raw(static_cast<std::size_t>(NX * NY * NZ));
+  gzFile f = gzopen(path.string().c_str(), "rb");
+  REQUIRE(f != nullptr);
+  const int n = gzread(f, raw.data(), static_cast<unsigned>(raw.size()));
+  gzclose(f);
+  REQUIRE(n == static_cast<int>(raw.size()));
+  // A 22 mm cube through the left cortex: CSF = 1, GM = 2 (+8), WM = 3.
+  const int64_t s = 22, x0 = 33, y0 = 98, z0 = 88;
+  LabelVolume labels(Grid::axis_aligned({s, s, s}, {1, 1, 1}));
+  for (int64_t z = 0; z < s; ++z)
+    for (int64_t y = 0; y < s; ++y)
+      for (int64_t x = 0; x < s; ++x) {
+        const uint8_t l = raw[static_cast<std::size_t>((x0 + x) + NX * ((y0 + y) + NY * (z0 + z)))];
+        labels.at(x, y, z) = l == 1 ? 1 : (l == 2 || l == 8) ? 2 : l == 3 ? 3 : 0;
+      }
+  TetMesh in = mesh::dual_contour_tet(labels);
+  REQUIRE(in.material_list().size() >= 3);
+  test::perturb(in, 0.3, 2);
+  ImproveTetMeshParams p;
+  p.check_each_pass = true;
+  ImproveTetMeshReport r;
+  const TetMesh out = improve_tet_mesh(in, p, &r);
+  check_improved(in, out, r);
+}

@@ -1,0 +1,100 @@
+// Optimisation-based smoothing of ε = Σ max(1/Q − q, 0)^p, with interface vertices kept on their surface.
+#include <catch2/catch.hpp>
+#include <hewmesh/mesh/check_tet_mesh.h>
+#include <hewmesh/quality/smooth_vertices.h>
+#include <hewmesh/quality/surface_deviation.h>
+#include <hewmesh/quality/vertex_roles.h>
+
+#include "improve_meshes.h"
+
+using namespace hewmesh;
+using namespace hewmesh::quality;
+
+TEST_CASE("the smoothing energy's gradient matches central differences", "[quality][smooth]") {
+  TetMesh m = mesh::dual_contour_tet(test::nested_spheres(10, 2.5, 4.0));
+  test::perturb(m, 0.3, 7);
+  TetConnectivity c(m);
+  int checked = 0;
+  for (int32_t v = 0; v < static_cast<int32_t>(m.vertices.size()) && checked < 30; v += 7) {
+    for (double p : {2.0, 3.0}) {
+      Eigen::Vector3d g;
+      const Eigen::Vector3d x = m.vertices[static_cast<std::size_t>(v)];
+      const double e = smoothing_energy(c, v, x, 1.0, p, &g);
+      if (!(e > 1e-6)) continue;
+      const double h = 1e-6;
+      for (int i = 0; i < 3; ++i) {
+        Eigen::Vector3d dx = Eigen::Vector3d::Zero();
+        dx[i] = h;
+        const double fd = (smoothing_energy(c, v, x + dx, 1.0, p) - smoothing_energy(c, v, x - dx, 1.0, p)) / (2 * h);
+        CHECK(g[i] == Approx(fd).epsilon(1e-4).margin(1e-6 * std::abs(e)));
+      }
+      ++checked;
+    }
+  }
+  CHECK(checked > 10);
+}
+
+TEST_CASE("smoothing a perturbed sphere mesh raises the worst quality and keeps interface vertices on their surface",
+          "[quality][smooth]") {
+  TetMesh m = mesh::dual_contour_tet(test::nested_spheres(14, 3.5, 5.5));
+  test::perturb(m, 0.3, 3);
+  TetConnectivity c(m);
+  const VertexRoles roles = classify_vertices(c);
+  CHECK(roles.counts[0] > 0);
+  CHECK(roles.counts[1] > 0);
+  const double before = measure_tet_quality(m).joe_liu_min;
+  SmoothVerticesParams p;
+  p.max_surface_deviation = 0.15;
+  SmoothPassCounts counts;
+  for (int pass = 0; pass < 3; ++pass) {
+    const auto k = smooth_vertices(c, roles, p);
+    counts.attempts += k.attempts;
+    counts.successes += k.successes;
+  }
+  CHECK(counts.successes > 0);
+  CHECK(counts.successes <= counts.attempts);
+  const TetMesh out = c.to_mesh();
+  const auto q = measure_tet_quality(out);
+  CHECK(q.inverted == 0);
+  CHECK(q.joe_liu_min > before);
+  CHECK(out.tets == m.tets);  // smoothing never changes connectivity
+  CHECK(mesh::check_tet_mesh(out).ok());
+  int moved_surface = 0;
+  for (std::size_t v = 0; v < out.vertices.size(); ++v) {
+    const Eigen::Vector3d& x = out.vertices[v];
+    switch (roles.role[v]) {
+      case VertexRole::Corner:
+        CHECK(x == m.vertices[v]);
+        break;
+      case VertexRole::Surface:
+      case VertexRole::Curve:
+        // On its original star / curve: constraining it again does not move it.
+        CHECK((constrain_position(roles, static_cast<int32_t>(v), x) - x).norm() < 1e-9);
+        if (x != m.vertices[v]) ++moved_surface;
+        break;
+      case VertexRole::Interior:
+        break;
+    }
+  }
+  CHECK(moved_surface > 0);
+  CHECK(measure_surface_deviation(roles, out.vertices).hausdorff <= 1.5 * 0.15);
+}
+
+TEST_CASE("vertices where three materials meet are curve or corner vertices and corners never move",
+          "[quality][smooth]") {
+  TetMesh m = mesh::dual_contour_tet(test::random_blobs(14, 3, 11));
+  TetConnectivity c(m);
+  const VertexRoles roles = classify_vertices(c);
+  CHECK(roles.counts[2] > 0);
+  CHECK(roles.counts[3] > 0);
+  // A vertex on tets of three or more materials (or two materials and the boundary) is never Interior/Surface.
+  std::vector<std::set<int>> mats(m.vertices.size());
+  for (std::size_t t = 0; t < m.tets.size(); ++t)
+    for (int32_t v : m.tets[t]) mats[static_cast<std::size_t>(v)].insert(m.materials[t]);
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    if (mats[v].size() >= 3) CHECK((roles.role[v] == VertexRole::Curve || roles.role[v] == VertexRole::Corner));
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    if (roles.role[v] == VertexRole::Corner) {
+      CHECK(smooth_vertex(c, roles, static_cast<int32_t>(v), {}) == OpOutcome::NotApplicable);
+    }
+}

@@ -1,0 +1,149 @@
+// bench_improve: tet quality improvement on the BrainWeb phantom (or a crop / subsample of it), timed.
+//   bench_improve PHANTOM.rawb.gz [--step S] [--crop X0,Y0,Z0,NX,NY,NZ] [--mass-centre W] [--perturb A]
+//                 [--passes N] [--seed K]
+// The phantom is 181×217×181 uint8 (1 mm), merged to CSF = 1, GM = 2 (+ 8), WM = 3, the rest background;
+// --step S keeps every S-th voxel (S mm voxels), --perturb A moves vertices by up to A voxels (keeping every
+// tet positive) to imitate an interface smoothing that moved vertices off the grid. Prints one line per
+// stage and a summary of before/after quality, counts per operation per pass, interface deviation, time.
+#include <hewmesh/mesh/check_tet_mesh.h>
+#include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/quality/improve_tet_mesh.h>
+
+#include <zlib.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+using namespace hewmesh;
+
+namespace {
+
+std::vector<uint8_t> read_gzip(const char* path, std::size_t expected) {
+  gzFile f = gzopen(path, "rb");
+  if (!f) {
+    std::fprintf(stderr, "%s: cannot open\n", path);
+    std::exit(2);
+  }
+  std::vector<uint8_t> data(expected);
+  const int n = gzread(f, data.data(), static_cast<unsigned>(expected));
+  gzclose(f);
+  if (n != static_cast<int>(expected)) {
+    std::fprintf(stderr, "%s: %d bytes, expected %zu\n", path, n, expected);
+    std::exit(2);
+  }
+  return data;
+}
+
+uint16_t merge(uint8_t l) { return l == 1 ? 1 : (l == 2 || l == 8) ? 2 : l == 3 ? 3 : 0; }
+
+void perturb(TetMesh& m, double amount, unsigned seed) {
+  std::vector<std::vector<int32_t>> vt(m.vertices.size());
+  for (std::size_t t = 0; t < m.tets.size(); ++t)
+    for (int32_t v : m.tets[t]) vt[static_cast<std::size_t>(v)].push_back(static_cast<int32_t>(t));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-amount, amount);
+  for (std::size_t v = 0; v < m.vertices.size(); ++v) {
+    const Eigen::Vector3d old = m.vertices[v];
+    m.vertices[v] += Eigen::Vector3d(u(rng), u(rng), u(rng));
+    for (int32_t t : vt[v]) {
+      const auto& k = m.tets[static_cast<std::size_t>(t)];
+      if (quality::joe_liu(m.vertices[static_cast<std::size_t>(k[0])], m.vertices[static_cast<std::size_t>(k[1])],
+                           m.vertices[static_cast<std::size_t>(k[2])], m.vertices[static_cast<std::size_t>(k[3])]) < 0.02) {
+        m.vertices[v] = old;
+        break;
+      }
+    }
+  }
+}
+
+void print_quality(const char* what, const quality::TetQualityReport& q) {
+  std::printf("%s: %lld tets, %lld inverted, dihedral %.2f..%.2f deg, Joe-Liu min %.4f mean %.4f\n", what,
+              static_cast<long long>(q.elements), static_cast<long long>(q.inverted), q.dihedral_min, q.dihedral_max,
+              q.joe_liu_min, q.joe_liu_mean);
+  std::printf("  Joe-Liu histogram:");
+  for (auto c : q.joe_liu_histogram) std::printf(" %lld", static_cast<long long>(c));
+  std::printf("\n  min-dihedral histogram (0..90):");
+  for (auto c : q.dihedral_min_histogram) std::printf(" %lld", static_cast<long long>(c));
+  std::printf("\n  max-dihedral histogram (90..180):");
+  for (auto c : q.dihedral_max_histogram) std::printf(" %lld", static_cast<long long>(c));
+  std::printf("\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: bench_improve PHANTOM.rawb.gz [--step S] [--crop X0,Y0,Z0,NX,NY,NZ] "
+                         "[--mass-centre W] [--perturb A] [--passes N] [--seed K]\n");
+    return 2;
+  }
+  int step = 1, passes = 8;
+  unsigned seed = 1;
+  double mass_centre = 0, perturb_amount = 0;
+  long crop[6] = {0, 0, 0, 181, 217, 181};
+  for (int i = 2; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--step") step = std::atoi(argv[i + 1]);
+    else if (a == "--passes") passes = std::atoi(argv[i + 1]);
+    else if (a == "--seed") seed = static_cast<unsigned>(std::atoi(argv[i + 1]));
+    else if (a == "--mass-centre") mass_centre = std::atof(argv[i + 1]);
+    else if (a == "--perturb") perturb_amount = std::atof(argv[i + 1]);
+    else if (a == "--crop") std::sscanf(argv[i + 1], "%ld,%ld,%ld,%ld,%ld,%ld", &crop[0], &crop[1], &crop[2], &crop[3], &crop[4], &crop[5]);
+    else {
+      std::fprintf(stderr, "unknown option %s\n", a.c_str());
+      return 2;
+    }
+  }
+  const int64_t NX = 181, NY = 217, NZ = 181;
+  const auto raw = read_gzip(argv[1], static_cast<std::size_t>(NX * NY * NZ));
+  const int64_t nx = (crop[3] + step - 1) / step, ny = (crop[4] + step - 1) / step, nz = (crop[5] + step - 1) / step;
+  LabelVolume labels(Grid::axis_aligned({nx, ny, nz}, {double(step), double(step), double(step)}));
+  for (int64_t z = 0; z < nz; ++z)
+    for (int64_t y = 0; y < ny; ++y)
+      for (int64_t x = 0; x < nx; ++x) {
+        const int64_t X = crop[0] + x * step, Y = crop[1] + y * step, Z = crop[2] + z * step;
+        labels.at(x, y, z) = (X < NX && Y < NY && Z < NZ) ? merge(raw[static_cast<std::size_t>(X + NX * (Y + NY * Z))]) : 0;
+      }
+  mesh::DualContourTetParams dp;
+  dp.mass_centre_weight = mass_centre;
+  mesh::DualContourTetReport dr;
+  auto t0 = std::chrono::steady_clock::now();
+  TetMesh m = mesh::dual_contour_tet(labels, dp, &dr);
+  std::printf("grid %lldx%lldx%lld at %d mm; dual contour: %lld vertices, %lld tets, %.2f s\n",
+              static_cast<long long>(nx), static_cast<long long>(ny), static_cast<long long>(nz), step,
+              static_cast<long long>(dr.vertices), static_cast<long long>(dr.tets), dr.seconds);
+  if (perturb_amount > 0) perturb(m, perturb_amount * step, seed);
+  quality::ImproveTetMeshParams ip;
+  ip.max_passes = passes;
+  quality::ImproveTetMeshReport r;
+  t0 = std::chrono::steady_clock::now();
+  const TetMesh out = quality::improve_tet_mesh(m, ip, &r);
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  print_quality("before", r.before);
+  print_quality("after ", r.after);
+  std::printf("vertices: %lld interior, %lld surface, %lld curve, %lld corner\n",
+              static_cast<long long>(r.interior_vertices), static_cast<long long>(r.surface_vertices),
+              static_cast<long long>(r.curve_vertices), static_cast<long long>(r.corner_vertices));
+  for (const auto& p : r.passes)
+    std::printf("pass %d: 2-3 %lld/%lld, 3-2 %lld/%lld, 4-4 %lld/%lld, edge>=5 %lld/%lld, smooth %lld/%lld; "
+                "JL min %.4f, dihedral %.2f..%.2f, bad %lld, %.2f s\n",
+                p.pass, static_cast<long long>(p.flip_23.successes), static_cast<long long>(p.flip_23.attempts),
+                static_cast<long long>(p.flip_32.successes), static_cast<long long>(p.flip_32.attempts),
+                static_cast<long long>(p.flip_44.successes), static_cast<long long>(p.flip_44.attempts),
+                static_cast<long long>(p.edge_removal_5plus.successes), static_cast<long long>(p.edge_removal_5plus.attempts),
+                static_cast<long long>(p.smoothing.successes), static_cast<long long>(p.smoothing.attempts),
+                p.joe_liu_min, p.dihedral_min, p.dihedral_max, static_cast<long long>(p.bad_tets), p.seconds);
+  std::printf("interface deviation: Hausdorff %.4f mm (%.3f voxel), mean %.5f mm; gate %.4f mm\n",
+              r.interface_after.hausdorff, r.interface_after.hausdorff / step, r.interface_after.mean,
+              r.max_surface_deviation);
+  std::printf("max per-material volume change %.4f%%; stop: %s; improve %.2f s (report %.2f s)\n",
+              100 * r.max_relative_volume_change, r.stop_reason.c_str(), secs, r.seconds);
+  const auto check = mesh::check_tet_mesh(out);
+  std::printf("check_tet_mesh: %s\n", check.ok() ? "ok" : check.summary().c_str());
+  return check.ok() ? 0 : 1;
+}
