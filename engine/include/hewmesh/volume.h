@@ -18,6 +18,10 @@ struct Grid {
   std::array<int64_t, 3> dims{0, 0, 0};
   std::array<double, 3> spacing{1.0, 1.0, 1.0};
   Eigen::Matrix4d voxel_to_world = Eigen::Matrix4d::Identity();
+  // NIfTI xform codes of the file this grid was read from (0: not NIfTI / unknown). Writers keep them so
+  // that an output (e.g. labels) names the same space as its input: 1 scanner, 2 aligned, 3 Talairach, 4 MNI.
+  int sform_code = 0;
+  int qform_code = 0;
 
   int64_t voxel_count() const { return dims[0] * dims[1] * dims[2]; }
   int64_t index(int64_t x, int64_t y, int64_t z) const { return x + dims[0] * (y + dims[1] * z); }

@@ -1,0 +1,92 @@
+// Reading and writing volumes: NIfTI-1/-2 (.nii, .nii.gz, .hdr/.img), NRRD (.nrrd, detached .nhdr),
+// MetaImage (.mha, .mhd + data file) and headerless raw (BrainWeb .rawb/.raws, .raw, optionally .gz).
+//
+// One world frame for every format: voxel_to_world maps a voxel index (i,j,k) to millimetres in RAS+
+// (x to the Right, y Anterior, z Superior), exactly as nibabel's `img.affine`. For NIfTI that is the sform
+// when sform_code > 0, else the qform when qform_code > 0, else nibabel's fallback (pixdim scaling with x
+// flipped, centred on the volume). NRRD and MetaImage store LPS+ (ITK's and Slicer's frame): their
+// directions and origin are converted on reading (the x and y rows negated) and back on writing.
+// A headerless raw file and a NRRD without a `space` field have no frame: they get the axis-aligned
+// transform diag(spacing) with origin 0, read as RAS (nibabel's convention for a bare array), so a
+// BrainWeb raw phantom lines up index for index with NIfTI volumes that carry an identity affine.
+// Intensities are float in memory with NIfTI's scl_slope/scl_inter applied. Every reader checks the file
+// before allocating (dims >= 1, no 64-bit overflow, enough bytes for the header's dims) and reports a
+// bad file as one hewmesh::Error line naming the file and what was expected (InvalidInput, Io or
+// Unsupported). Every writer writes a temporary beside the target and renames it on success (atomic_write.h).
+#pragma once
+#include <hewmesh/error.h>
+#include <hewmesh/volume.h>
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace hewmesh::io {
+
+// Headerless raw input: the dims, voxel type, byte order and spacing the file itself cannot tell.
+struct RawOptions {
+  std::optional<std::array<int64_t, 3>> dims;  // --dims NX,NY,NZ (x fastest)
+  std::optional<DataType> type;                // --type (parse_raw_type); .rawb files default to uint8
+  bool big_endian = false;                     // set by --type ...be
+  std::array<double, 3> spacing{1, 1, 1};      // --spacing SX,SY,SZ in mm
+};
+
+struct ReadOptions {
+  RawOptions raw;
+  std::optional<int> volume_index;  // --volume K (0-based) picks one volume of a 4D file
+  // NaN/Inf voxels are refused (with their count) unless this is set: segmentation and meshing need
+  // finite intensities; `info` and `convert` set it to report or copy them.
+  bool allow_nonfinite = false;
+};
+
+struct VolumeFileInfo {
+  std::string format;        // "nifti1", "nifti2", "analyze", "nrrd", "metaimage", "raw"
+  DataType type = DataType::UInt8;  // stored voxel type
+  bool big_endian = false;   // stored byte order
+  std::string orientation;   // axis codes of voxel_to_world, e.g. "RAS", "LPS"
+  std::string data_file;     // where the voxels are (the file itself, a .img, a detached data file)
+  bool compressed = false;   // gzip/zlib voxel data
+  int64_t volumes = 1;       // number of 3D volumes in the file (4D files)
+  int volume_index = 0;      // the one read
+  double scl_slope = 1.0, scl_inter = 0.0;  // NIfTI scaling applied (1, 0 when none)
+  int sform_code = 0, qform_code = 0;       // NIfTI only
+  int64_t nonfinite = 0;     // NaN/Inf voxels found
+};
+
+// Reads any supported volume (format from the extension, else from the content). Throws Error.
+Volume read_volume(const std::filesystem::path& file, const ReadOptions& opts = {}, VolumeFileInfo* info = nullptr);
+
+// Reads an integer-valued image as labels. Throws Error(InvalidInput) naming the file on non-integer,
+// negative or > 65535 values (with the count and the first offending voxel).
+LabelVolume read_labels(const std::filesystem::path& file, const ReadOptions& opts = {});
+
+// Writes labels as NIfTI-1 (.nii or .nii.gz): uint8 if max <= 255, else uint16; the grid's transform as
+// both sform and qform (codes from the grid, else scanner-anatomical), so viewers overlay it on its input.
+void write_labels(const LabelVolume& labels, const std::filesystem::path& file);
+
+// Writes a volume by extension: .nii, .nii.gz (NIfTI-1), .nrrd (attached, gzip), .nhdr (+ .raw.gz),
+// .mha (attached, raw), .mhd (+ .zraw, zlib). The stored type is the volume's source_type when every
+// value is exactly representable in it, else float32.
+void write_volume(const Volume& v, const std::filesystem::path& file);
+
+// Parses a --type value into out.type/out.big_endian. Accepts uint8, int8, and for wider types the
+// name with "le" or "be": uint16le, uint16be, int16le, int16be, uint32le/be, int32le/be, float32le/be,
+// float64le/be (a name without le/be means little-endian). Throws Error(InvalidInput) listing these.
+void parse_raw_type(std::string_view s, RawOptions& out);
+
+// "NX,NY,NZ" (integers >= 1) and "SX,SY,SZ" (positive mm); throw Error(InvalidInput) naming the option.
+std::array<int64_t, 3> parse_dims(std::string_view s);
+std::array<double, 3> parse_spacing(std::string_view s);
+
+// Axis codes (nibabel's aff2axcodes): for each voxel axis the RAS+ world direction it points to most,
+// e.g. "RAS" for an identity transform, "LPS" for diag(-1,-1,1).
+std::string orientation_codes(const Eigen::Matrix4d& voxel_to_world);
+
+// Number of NaN/Inf voxels.
+int64_t count_nonfinite(const Volume& v);
+
+}  // namespace hewmesh::io

@@ -1,0 +1,28 @@
+// Internal to engine/io: one reader (and writer) per file format, dispatched by volume_io.cpp.
+#pragma once
+#include <hewmesh/io/volume_io.h>
+
+#include "byte_writer.h"
+
+namespace hewmesh::io::detail {
+
+Volume read_nifti(const std::filesystem::path& file, const ReadOptions& opts, VolumeFileInfo& info);
+Volume read_nrrd(const std::filesystem::path& file, const ReadOptions& opts, VolumeFileInfo& info);
+Volume read_metaimage(const std::filesystem::path& file, const ReadOptions& opts, VolumeFileInfo& info);
+Volume read_raw(const std::filesystem::path& file, const ReadOptions& opts, VolumeFileInfo& info);
+
+void write_nrrd(const VoxelSource& src, const std::filesystem::path& file);
+void write_metaimage(const VoxelSource& src, const std::filesystem::path& file);
+
+// Common checks once a reader knows the layout: dims >= 1 and the 3x3 part of the transform invertible.
+void check_geometry(const std::string& file, const Grid& g);
+// Lengths of the three columns of the 3x3 part.
+std::array<double, 3> column_lengths(const Eigen::Matrix4d& m);
+
+// The volume index to read from a file holding `volumes` 3D volumes; throws InvalidInput if ambiguous.
+int pick_volume(const std::string& file, int64_t volumes, const ReadOptions& opts);
+
+// LPS+ (NRRD, MetaImage) <-> RAS+ (hewmesh): negates the x and y rows. Its own inverse.
+Eigen::Matrix4d flip_lps_ras(const Eigen::Matrix4d& m);
+
+}  // namespace hewmesh::io::detail

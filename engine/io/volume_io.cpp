@@ -1,0 +1,296 @@
+// Format dispatch, label conversion, option parsing and the geometry helpers every format shares.
+#include <hewmesh/io/nifti_io.h>
+#include <hewmesh/io/volume_io.h>
+
+#include <Eigen/LU>
+#include <Eigen/SVD>
+
+#include <cmath>
+#include <cstring>
+
+#include "byte_reader.h"
+#include "formats.h"
+#include "text_header.h"
+
+namespace hewmesh::io {
+
+namespace fs = std::filesystem;
+using namespace detail;
+
+namespace detail {
+
+std::array<double, 3> column_lengths(const Eigen::Matrix4d& m) {
+  return {m.block<3, 1>(0, 0).norm(), m.block<3, 1>(0, 1).norm(), m.block<3, 1>(0, 2).norm()};
+}
+
+void check_geometry(const std::string& file, const Grid& g) {
+  check_dims(file, g.dims, "the header");
+  const Eigen::Matrix3d a = g.voxel_to_world.block<3, 3>(0, 0);
+  bool finite = g.voxel_to_world.allFinite();
+  double det = finite ? a.determinant() : 0.0;
+  const auto s = column_lengths(g.voxel_to_world);
+  if (!finite || !(std::abs(det) > 1e-12 * s[0] * s[1] * s[2]) || !(s[0] > 0 && s[1] > 0 && s[2] > 0))
+    fail(ErrorKind::InvalidInput, file + ": degenerate voxel-to-world transform (zero spacing, parallel axes or "
+                                         "non-finite values); expected an invertible 3x3 part");
+}
+
+int pick_volume(const std::string& file, int64_t volumes, const ReadOptions& opts) {
+  if (opts.volume_index) {
+    if (*opts.volume_index < 0 || *opts.volume_index >= volumes)
+      fail(ErrorKind::InvalidInput, file + ": --volume " + std::to_string(*opts.volume_index) + " is out of range; the file has " +
+                                        std::to_string(volumes) + " volume" + (volumes == 1 ? "" : "s") +
+                                        " (0.." + std::to_string(volumes - 1) + ")");
+    return *opts.volume_index;
+  }
+  if (volumes > 1)
+    fail(ErrorKind::InvalidInput, file + ": 4D image with " + std::to_string(volumes) +
+                                      " volumes; pick one with --volume K (0.." + std::to_string(volumes - 1) + ")");
+  return 0;
+}
+
+Eigen::Matrix4d flip_lps_ras(const Eigen::Matrix4d& m) {
+  Eigen::Matrix4d r = m;
+  r.row(0) *= -1.0;
+  r.row(1) *= -1.0;
+  return r;
+}
+
+}  // namespace detail
+
+namespace {
+
+enum class Format { Nifti, Nrrd, MetaImage, Raw, Unknown };
+
+Format by_extension(const fs::path& file) {
+  std::string n = to_lower(file.filename().string());
+  if (n.ends_with(".gz")) n.resize(n.size() - 3);
+  auto ext = [&](const char* e) { return n.ends_with(e); };
+  if (ext(".nii") || ext(".hdr") || ext(".img")) return Format::Nifti;
+  if (ext(".nrrd") || ext(".nhdr")) return Format::Nrrd;
+  if (ext(".mha") || ext(".mhd")) return Format::MetaImage;
+  if (ext(".raw") || ext(".rawb") || ext(".raws") || ext(".bin")) return Format::Raw;
+  return Format::Unknown;
+}
+
+Format by_content(const fs::path& file) {
+  FileReader f(file);
+  std::string head = f.peek(352);
+  if (head.rfind("NRRD000", 0) == 0) return Format::Nrrd;
+  if (head.size() >= 4) {
+    int32_t sz;
+    std::memcpy(&sz, head.data(), 4);
+    int32_t sw = static_cast<int32_t>(__builtin_bswap32(static_cast<uint32_t>(sz)));
+    if (sz == 348 || sw == 348 || sz == 540 || sw == 540) return Format::Nifti;
+  }
+  if (is_gzip_magic(head)) return Format::Nifti;  // .nii.gz under another name
+  std::string l = to_lower(head);
+  if (l.find("ndims") != std::string::npos && l.find('=') != std::string::npos) return Format::MetaImage;
+  return Format::Unknown;
+}
+
+}  // namespace
+
+Volume read_volume(const fs::path& file, const ReadOptions& opts, VolumeFileInfo* info) {
+  VolumeFileInfo local;
+  VolumeFileInfo& inf = info ? *info : local;
+  inf = VolumeFileInfo{};
+  Format f = by_extension(file);
+  if (f == Format::Unknown) f = opts.raw.dims ? Format::Raw : by_content(file);
+  Volume v;
+  switch (f) {
+    case Format::Nifti: v = read_nifti(file, opts, inf); break;
+    case Format::Nrrd: v = read_nrrd(file, opts, inf); break;
+    case Format::MetaImage: v = read_metaimage(file, opts, inf); break;
+    case Format::Raw: v = read_raw(file, opts, inf); break;
+    case Format::Unknown:
+      fail(ErrorKind::Unsupported, file.string() + ": unknown volume format; expected .nii, .nii.gz, .hdr/.img, .nrrd, "
+                                                   ".nhdr, .mha, .mhd, or headerless raw with --dims and --type");
+  }
+  inf.orientation = orientation_codes(v.grid.voxel_to_world);
+  int64_t nan = 0, inf_count = 0;
+  for (float x : v.data) {
+    nan += std::isnan(x);
+    inf_count += std::isinf(x);
+  }
+  inf.nonfinite = nan + inf_count;
+  if (inf.nonfinite > 0 && !opts.allow_nonfinite)
+    fail(ErrorKind::InvalidInput, file.string() + ": " + std::to_string(inf.nonfinite) + " voxels are not finite (" +
+                                      std::to_string(nan) + " NaN, " + std::to_string(inf_count) +
+                                      " Inf); expected finite intensities for segmentation and meshing");
+  return v;
+}
+
+LabelVolume read_labels(const fs::path& file, const ReadOptions& opts) {
+  ReadOptions o = opts;
+  o.allow_nonfinite = true;  // reported below as non-integer
+  Volume v = read_volume(file, o);
+  LabelVolume l(v.grid);
+  int64_t bad_int = 0, negative = 0, too_big = 0, first = -1;
+  float first_value = 0;
+  const int64_t n = v.grid.voxel_count();
+  for (int64_t i = 0; i < n; ++i) {
+    float x = v.data[static_cast<std::size_t>(i)];
+    bool ok = true;
+    if (!std::isfinite(x) || x != std::floor(x)) ++bad_int, ok = false;
+    else if (x < 0) ++negative, ok = false;
+    else if (x > 65535) ++too_big, ok = false;
+    if (!ok) {
+      if (first < 0) first = i, first_value = x;
+      continue;
+    }
+    l.data[static_cast<std::size_t>(i)] = static_cast<uint16_t>(x);
+  }
+  if (first >= 0) {
+    const auto& d = v.grid.dims;
+    int64_t x = first % d[0], y = (first / d[0]) % d[1], z = first / (d[0] * d[1]);
+    std::string what = bad_int ? std::to_string(bad_int) + " non-integer" : "";
+    if (negative) what += (what.empty() ? "" : ", ") + std::to_string(negative) + " negative";
+    if (too_big) what += (what.empty() ? "" : ", ") + std::to_string(too_big) + " above 65535";
+    fail(ErrorKind::InvalidInput, file.string() + ": not a label image: " + what + " voxel values (first at voxel " +
+                                      std::to_string(x) + "," + std::to_string(y) + "," + std::to_string(z) + ": " +
+                                      format_double(first_value) + "); expected integers 0..65535");
+  }
+  return l;
+}
+
+namespace {
+
+enum class OutFormat { Nifti, Nrrd, MetaImage };
+
+OutFormat out_format(const fs::path& file) {
+  std::string n = to_lower(file.filename().string());
+  if (n.ends_with(".nii") || n.ends_with(".nii.gz") || n.ends_with(".hdr") || n.ends_with(".hdr.gz")) return OutFormat::Nifti;
+  if (n.ends_with(".nrrd") || n.ends_with(".nhdr")) return OutFormat::Nrrd;
+  if (n.ends_with(".mha") || n.ends_with(".mhd")) return OutFormat::MetaImage;
+  fail(ErrorKind::InvalidInput, file.string() + ": unknown output format; expected .nii, .nii.gz, .nrrd, .nhdr, .mha or .mhd");
+}
+
+}  // namespace
+
+void write_labels(const LabelVolume& labels, const fs::path& file) {
+  const VoxelSource s = source_of(labels);
+  switch (out_format(file)) {
+    case OutFormat::Nifti: write_nifti(labels, file); break;
+    case OutFormat::Nrrd: write_nrrd(s, file); break;
+    case OutFormat::MetaImage: write_metaimage(s, file); break;
+  }
+}
+
+void write_volume(const Volume& v, const fs::path& file) {
+  HEWMESH_ASSERT(static_cast<int64_t>(v.data.size()) == v.grid.voxel_count(), "volume data size != voxel count");
+  const VoxelSource s = source_of(v);
+  switch (out_format(file)) {
+    case OutFormat::Nifti: write_nifti(v, file); break;
+    case OutFormat::Nrrd: write_nrrd(s, file); break;
+    case OutFormat::MetaImage: write_metaimage(s, file); break;
+  }
+}
+
+void parse_raw_type(std::string_view s, RawOptions& out) {
+  struct Entry {
+    const char* name;
+    DataType t;
+  };
+  static const Entry names[] = {{"uint8", DataType::UInt8},     {"int8", DataType::Int8},   {"uint16", DataType::UInt16},
+                                {"int16", DataType::Int16},     {"uint32", DataType::UInt32}, {"int32", DataType::Int32},
+                                {"float32", DataType::Float32}, {"float64", DataType::Float64}};
+  std::string l = to_lower(trim(s));
+  bool big = false;
+  std::string base = l;
+  if (l.ends_with("le") || l.ends_with("be")) {
+    big = l.ends_with("be");
+    base = l.substr(0, l.size() - 2);
+  }
+  for (const auto& e : names)
+    if (base == e.name) {
+      out.type = e.t;
+      out.big_endian = big;
+      return;
+    }
+  fail(ErrorKind::InvalidInput, "--type '" + std::string(s) + "' is not a voxel type; expected one of uint8, int8, "
+                                "uint16le, uint16be, int16le, int16be, uint32le, uint32be, int32le, int32be, "
+                                "float32le, float32be, float64le, float64be");
+}
+
+namespace {
+
+std::vector<std::string> split_commas(std::string_view s) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  for (;;) {
+    std::size_t c = s.find_first_of(",x", start);
+    out.emplace_back(trim(s.substr(start, c == std::string_view::npos ? std::string_view::npos : c - start)));
+    if (c == std::string_view::npos) break;
+    start = c + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::array<int64_t, 3> parse_dims(std::string_view s) {
+  auto parts = split_commas(s);
+  std::array<int64_t, 3> d{};
+  bool ok = parts.size() == 3;
+  for (std::size_t i = 0; ok && i < 3; ++i) {
+    auto v = parse_int(parts[i]);
+    ok = v && *v >= 1;
+    if (ok) d[i] = *v;
+  }
+  if (!ok) fail(ErrorKind::InvalidInput, "--dims '" + std::string(s) + "': expected three integers >= 1, NX,NY,NZ");
+  return d;
+}
+
+std::array<double, 3> parse_spacing(std::string_view s) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  for (;;) {
+    std::size_t c = s.find(',', start);
+    parts.emplace_back(trim(s.substr(start, c == std::string_view::npos ? std::string_view::npos : c - start)));
+    if (c == std::string_view::npos) break;
+    start = c + 1;
+  }
+  std::array<double, 3> d{};
+  bool ok = parts.size() == 3;
+  for (std::size_t i = 0; ok && i < 3; ++i) {
+    auto v = parse_double(parts[i]);
+    ok = v && *v > 0 && std::isfinite(*v);
+    if (ok) d[i] = *v;
+  }
+  if (!ok) fail(ErrorKind::InvalidInput, "--spacing '" + std::string(s) + "': expected three positive numbers in mm, SX,SY,SZ");
+  return d;
+}
+
+std::string orientation_codes(const Eigen::Matrix4d& m) {
+  // nibabel's io_orientation: the closest orthogonal matrix to the normalised 3x3 part (polar factor by
+  // SVD), then greedily the largest |entry| assigns a world axis to a voxel axis.
+  Eigen::Matrix3d a = m.block<3, 3>(0, 0);
+  for (int c = 0; c < 3; ++c) {
+    double n = a.col(c).norm();
+    if (n > 0) a.col(c) /= n;
+  }
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(a, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d r = svd.matrixU() * svd.matrixV().transpose();
+  const char pos[3] = {'R', 'A', 'S'}, neg[3] = {'L', 'P', 'I'};
+  std::string codes = "???";
+  bool row_used[3] = {false, false, false}, col_used[3] = {false, false, false};
+  for (int it = 0; it < 3; ++it) {
+    int br = -1, bc = -1;
+    double best = -1;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (!row_used[i] && !col_used[j] && std::abs(r(i, j)) > best) best = std::abs(r(i, j)), br = i, bc = j;
+    if (br < 0 || !(best > 1e-8)) break;
+    row_used[br] = col_used[bc] = true;
+    codes[static_cast<std::size_t>(bc)] = r(br, bc) > 0 ? pos[br] : neg[br];
+  }
+  return codes;
+}
+
+int64_t count_nonfinite(const Volume& v) {
+  int64_t n = 0;
+  for (float x : v.data) n += !std::isfinite(x);
+  return n;
+}
+
+}  // namespace hewmesh::io
