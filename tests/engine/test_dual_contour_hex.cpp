@@ -1,0 +1,107 @@
+#include "hex_shapes.h"
+
+#include <hewmesh/error.h>
+#include <hewmesh/mesh/check_hex_mesh.h>
+#include <hewmesh/mesh/dual_contour_hex.h>
+#include <hewmesh/quality/hex_quality.h>
+
+#include <catch2/catch.hpp>
+#include <cmath>
+
+using namespace hewmesh;
+
+namespace {
+
+void require_valid(const HexMesh& m) {
+  const auto c = mesh::check_hex_mesh(m);
+  INFO(c.summary() << (c.examples.empty() ? std::string() : c.examples[0].kind + " " + c.examples[0].detail));
+  REQUIRE(c.ok());
+}
+
+int64_t count_label(const LabelVolume& v, uint16_t l) {
+  int64_t n = 0;
+  for (uint16_t x : v.data) n += x == l;
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("with centred dual vertices every meshed voxel is one cube and volumes are exact", "[dual_contour_hex]") {
+  const LabelVolume v = test::nested_balls(14, 6.0, 3.0);
+  mesh::DualContourHexParams p;
+  p.mass_centre_weight = 0;
+  mesh::DualContourHexReport r;
+  const HexMesh m = mesh::dual_contour_hex(v, p, &r);
+  require_valid(m);
+  CHECK(r.hexes == count_label(v, 1) + count_label(v, 2));
+  const auto q = quality::measure_hex_quality(m);
+  CHECK(q.scaled_jacobian_min == Approx(1.0));
+  CHECK(q.condition_max == Approx(1.0));
+  REQUIRE(r.materials.size() == 2);
+  for (const auto& s : r.materials) CHECK(s.volume == Approx(s.voxel_volume));
+}
+
+TEST_CASE("mass-centre dual vertices keep nested-ball volumes within 2% and hexes positive", "[dual_contour_hex]") {
+  const LabelVolume v = test::nested_balls(24, 10.5, 5.5);
+  mesh::DualContourHexReport r;
+  const HexMesh m = mesh::dual_contour_hex(v, {}, &r);
+  require_valid(m);
+  CHECK(r.moved_vertices > 0);
+  REQUIRE(r.materials.size() == 2);
+  for (const auto& s : r.materials) {
+    INFO("material " << s.material << " mesh " << s.volume << " voxels " << s.voxel_volume);
+    CHECK(std::abs(s.volume - s.voxel_volume) <= 0.02 * s.voxel_volume);
+  }
+  CHECK(quality::measure_hex_quality(m).inverted == 0);
+}
+
+TEST_CASE("random label blobs are relabelled until every material boundary is a closed manifold", "[dual_contour_hex]") {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const LabelVolume v = test::random_blobs(16, 4, seed);
+    mesh::DualContourHexReport r;
+    const HexMesh m = mesh::dual_contour_hex(v, {}, &r);
+    INFO("seed " << seed << " repaired " << r.repaired_voxels);
+    CHECK(r.repaired_voxels > 0);
+    CHECK(r.repaired_voxels < static_cast<int64_t>(v.data.size()) / 50);
+    require_valid(m);
+  }
+}
+
+TEST_CASE("voxels touching only along an edge are an error naming the voxel when repair is off", "[dual_contour_hex]") {
+  LabelVolume v = test::label_grid(5, 5, 4);
+  v.at(1, 1, 1) = 1;
+  v.at(2, 2, 1) = 1;
+  mesh::DualContourHexParams p;
+  p.repair = false;
+  try {
+    mesh::dual_contour_hex(v, p);
+    FAIL("expected an error");
+  } catch (const Error& e) {
+    CHECK(e.kind() == ErrorKind::InvalidInput);
+    CHECK_THAT(e.what(), Catch::Contains("voxel (1, 1, 1)") && Catch::Contains("material 1"));
+  }
+  mesh::DualContourHexReport r;
+  require_valid(mesh::dual_contour_hex(v, {}, &r));  // repair joins them
+  CHECK(r.repaired_voxels == 1);
+}
+
+TEST_CASE("hexes stay positively oriented on a left-handed voxel grid in world millimetres", "[dual_contour_hex]") {
+  LabelVolume v = test::nested_balls(12, 5.0, 2.5);
+  v.grid.voxel_to_world(0, 0) = -0.8;  // x flipped, anisotropic
+  v.grid.voxel_to_world(2, 2) = 1.5;
+  v.grid.voxel_to_world(0, 3) = 40;
+  mesh::DualContourHexParams p;
+  p.mass_centre_weight = 0;
+  mesh::DualContourHexReport r;
+  const HexMesh m = mesh::dual_contour_hex(v, p, &r);
+  require_valid(m);
+  for (const auto& s : r.materials) CHECK(s.volume == Approx(s.voxel_volume));
+  CHECK(r.materials[0].voxel_volume == Approx(count_label(v, 1) * 0.8 * 1.5));
+}
+
+TEST_CASE("a constant label volume is refused with a clear message", "[dual_contour_hex]") {
+  LabelVolume v = test::label_grid(3, 3, 3);
+  CHECK_THROWS_WITH(mesh::dual_contour_hex(v), Catch::Contains("background"));
+  for (auto& l : v.data) l = 4;
+  CHECK_THROWS_WITH(mesh::dual_contour_hex(v), Catch::Contains("label 4"));
+}
