@@ -1,0 +1,164 @@
+#include <hewmesh/error.h>
+#include <hewmesh/mesh/hex_topology.h>
+#include <hewmesh/mesh/pillow_hex.h>
+#include <hewmesh/quality/hex_quality.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+
+namespace hewmesh::mesh {
+namespace {
+
+uint64_t copy_key(int32_t v, uint16_t material) { return (static_cast<uint64_t>(v) << 16) | material; }
+
+struct Copies {
+  std::vector<uint64_t> keys;  // sorted (vertex, material) pairs that get an inner copy
+  int32_t base = 0;            // copy i has vertex index base + i
+  int32_t find(int32_t v, uint16_t m) const {
+    const auto it = std::lower_bound(keys.begin(), keys.end(), copy_key(v, m));
+    return it != keys.end() && *it == copy_key(v, m) ? base + static_cast<int32_t>(it - keys.begin()) : -1;
+  }
+};
+
+struct Placement {
+  std::vector<Eigen::Vector3d> normal, centroid;  // per copy: summed inward unit normals, centroid offsets
+  std::vector<double> length;                     // summed boundary edge lengths
+  std::vector<int> edges;
+};
+
+// Worst corner scaled Jacobian over the hexes incident to one vertex.
+double local_quality(const HexMesh& m, const std::vector<int64_t>& start, const std::vector<int32_t>& inc, std::size_t c) {
+  double q = 1.0;
+  for (int64_t i = start[c]; i < start[c + 1]; ++i)
+    q = std::min(q, quality::hex_scaled_jacobian(quality::hex_points(m, static_cast<std::size_t>(inc[static_cast<std::size_t>(i)]))));
+  return q;
+}
+
+}  // namespace
+
+void pillow_hex(HexMesh& m, const PillowHexParams& params, PillowHexReport* report) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!(params.thickness > 0 && params.thickness < 1))
+    fail(ErrorKind::InvalidInput, "pillowing: thickness must be in (0, 1)");
+  PillowHexReport rep;
+  const std::vector<int64_t> nb = hex_face_neighbours(m);
+  rep.doublets_before = count_doublets(m, nb);
+  std::vector<int64_t> faces;
+  for (std::size_t f = 0; f < nb.size(); ++f)
+    if (is_material_boundary(m, nb, static_cast<int64_t>(f))) faces.push_back(static_cast<int64_t>(f));
+  if (faces.empty()) {
+    if (report) *report = rep;
+    return;
+  }
+  // Step 1: one copy per (boundary vertex, material).
+  Copies cp;
+  cp.base = static_cast<int32_t>(m.vertices.size());
+  std::vector<uint8_t> on_boundary(m.vertices.size(), 0);
+  std::vector<std::array<int32_t, 4>> quads(faces.size());
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    const auto h = static_cast<std::size_t>(faces[i] / 6);
+    quads[i] = hex_face(m, h, static_cast<int>(faces[i] % 6));
+    for (int32_t v : quads[i]) {
+      cp.keys.push_back(copy_key(v, m.materials[h]));
+      on_boundary[static_cast<std::size_t>(v)] = 1;
+    }
+  }
+  std::sort(cp.keys.begin(), cp.keys.end());
+  cp.keys.erase(std::unique(cp.keys.begin(), cp.keys.end()), cp.keys.end());
+  HEWMESH_ASSERT(m.vertices.size() + cp.keys.size() < static_cast<std::size_t>(INT32_MAX), "too many vertices");
+  const std::size_t nc = cp.keys.size();
+  rep.new_vertices = static_cast<int64_t>(nc);
+
+  // Step 2: where the copies go (inward normals of the boundary quads; centroids of the hexes).
+  Placement pl{std::vector<Eigen::Vector3d>(nc, Eigen::Vector3d::Zero()), std::vector<Eigen::Vector3d>(nc, Eigen::Vector3d::Zero()),
+               std::vector<double>(nc, 0.0), std::vector<int>(nc, 0)};
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    const uint16_t mat = m.materials[static_cast<std::size_t>(faces[i] / 6)];
+    const auto& q = quads[i];
+    auto X = [&](int k) -> const Eigen::Vector3d& { return m.vertices[static_cast<std::size_t>(q[static_cast<std::size_t>(k)])]; };
+    const Eigen::Vector3d n = (X(2) - X(0)).cross(X(3) - X(1));
+    const double nn = n.norm();
+    for (int k = 0; k < 4; ++k) {
+      const auto c = static_cast<std::size_t>(cp.find(q[static_cast<std::size_t>(k)], mat) - cp.base);
+      if (nn > 0) pl.normal[c] -= n / nn;
+      pl.length[c] += (X((k + 1) % 4) - X(k)).norm() + (X((k + 3) % 4) - X(k)).norm();
+      pl.edges[c] += 2;
+    }
+  }
+  // Step 3: the material's hexes switch to the copies.
+  for (std::size_t h = 0; h < m.hexes.size(); ++h) {
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (int32_t v : m.hexes[h]) centre += m.vertices[static_cast<std::size_t>(v)];
+    centre /= 8.0;
+    for (int32_t& v : m.hexes[h]) {
+      if (!on_boundary[static_cast<std::size_t>(v)]) continue;
+      const int32_t c = cp.find(v, m.materials[h]);
+      if (c < 0) continue;
+      pl.centroid[static_cast<std::size_t>(c - cp.base)] += centre - m.vertices[static_cast<std::size_t>(v)];
+      v = c;
+    }
+  }
+  m.vertices.resize(m.vertices.size() + nc);
+  auto direction = [&](std::size_t c, bool use_centroid) {
+    const Eigen::Vector3d& n = pl.normal[c];
+    const double count = pl.edges[c] / 2.0;
+    if (!use_centroid && n.norm() > 0.3 * count) return Eigen::Vector3d(n.normalized());
+    return pl.centroid[c].norm() > 0 ? Eigen::Vector3d(pl.centroid[c].normalized()) : Eigen::Vector3d(n.normalized());
+  };
+  auto place = [&](std::size_t c, double scale, bool use_centroid) {
+    const auto v = static_cast<std::size_t>(cp.keys[c] >> 16);
+    m.vertices[static_cast<std::size_t>(cp.base) + c] =
+        m.vertices[v] + scale * params.thickness * (pl.length[c] / pl.edges[c]) * direction(c, use_centroid);
+  };
+  for (std::size_t c = 0; c < nc; ++c) place(c, 1.0, false);
+  // Step 4: the pillow hexes.
+  const std::size_t first_pillow = m.hexes.size();
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    const uint16_t mat = m.materials[static_cast<std::size_t>(faces[i] / 6)];
+    const auto& q = quads[i];
+    std::array<int32_t, 8> h{};
+    for (int k = 0; k < 4; ++k) {
+      h[static_cast<std::size_t>(k)] = cp.find(q[static_cast<std::size_t>(k)], mat);
+      h[static_cast<std::size_t>(k + 4)] = q[static_cast<std::size_t>(k)];
+    }
+    m.hexes.push_back(h);
+    m.materials.push_back(mat);
+  }
+  rep.pillowed_faces = static_cast<int64_t>(m.hexes.size() - first_pillow);
+  // Step 5: copies whose hexes are not positive try closer and centroid-ward positions.
+  std::vector<int64_t> start(nc + 1, 0);
+  for (const auto& h : m.hexes)
+    for (int32_t v : h)
+      if (v >= cp.base) start[static_cast<std::size_t>(v - cp.base) + 1]++;
+  for (std::size_t c = 0; c < nc; ++c) start[c + 1] += start[c];
+  std::vector<int32_t> inc(static_cast<std::size_t>(start[nc]));
+  {
+    std::vector<int64_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t h = 0; h < m.hexes.size(); ++h)
+      for (int32_t v : m.hexes[h])
+        if (v >= cp.base) inc[static_cast<std::size_t>(fill[static_cast<std::size_t>(v - cp.base)]++)] = static_cast<int32_t>(h);
+  }
+  for (int pass = 0; pass < 3; ++pass)
+    for (std::size_t c = 0; c < nc; ++c) {
+      double best = local_quality(m, start, inc, c);
+      if (best > 0) continue;
+      const Eigen::Vector3d keep = m.vertices[static_cast<std::size_t>(cp.base) + c];
+      Eigen::Vector3d best_x = keep;
+      for (bool cen : {false, true})
+        for (double s : {1.0, 0.6, 0.35, 0.2}) {
+          place(c, s, cen);
+          const double q = local_quality(m, start, inc, c);
+          if (q > best) best = q, best_x = m.vertices[static_cast<std::size_t>(cp.base) + c];
+        }
+      m.vertices[static_cast<std::size_t>(cp.base) + c] = best_x;
+      rep.adjusted_vertices += best_x != keep;
+    }
+  for (std::size_t h = 0; h < m.hexes.size(); ++h)
+    rep.non_positive_hexes += quality::hex_min_jacobian(quality::hex_points(m, h)) <= 0;
+  rep.doublets_after = count_doublets(m);
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (report) *report = rep;
+}
+
+}  // namespace hewmesh::mesh

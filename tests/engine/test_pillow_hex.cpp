@@ -1,0 +1,79 @@
+#include "hex_shapes.h"
+
+#include <hewmesh/mesh/check_hex_mesh.h>
+#include <hewmesh/mesh/dual_contour_hex.h>
+#include <hewmesh/mesh/hex_topology.h>
+#include <hewmesh/mesh/pillow_hex.h>
+#include <hewmesh/quality/hex_quality.h>
+
+#include <catch2/catch.hpp>
+
+using namespace hewmesh;
+
+namespace {
+
+// Blocky cases whose voxel hex meshes are full of doublets.
+std::vector<std::pair<const char*, LabelVolume>> doublet_cases() {
+  std::vector<std::pair<const char*, LabelVolume>> out;
+  LabelVolume cube = test::label_grid(4, 4, 4);
+  for (int z = 1; z < 3; ++z)
+    for (int y = 1; y < 3; ++y)
+      for (int x = 1; x < 3; ++x) cube.at(x, y, z) = 1;
+  out.emplace_back("2x2x2 cube", cube);
+  LabelVolume rod = test::label_grid(7, 3, 3);
+  for (int x = 0; x < 7; ++x) rod.at(x, 1, 1) = x < 4 ? 1 : 2;  // one voxel thick, two materials
+  out.emplace_back("two-material rod", rod);
+  LabelVolume stairs = test::label_grid(6, 6, 6);
+  for (int z = 0; z < 6; ++z)
+    for (int y = 0; y < 6; ++y)
+      for (int x = 0; x < 6; ++x) stairs.at(x, y, z) = x + y + z < 6 ? 1 : (x + y < 7 ? 2 : 3);
+  out.emplace_back("staircase of three materials", stairs);
+  out.emplace_back("random blobs", test::random_blobs(12, 3, 7));
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("pillowing removes every doublet and keeps the mesh conforming and volumes unchanged", "[pillow_hex]") {
+  for (auto& [name, labels] : doublet_cases()) {
+    INFO(name);
+    mesh::DualContourHexParams dp;
+    dp.mass_centre_weight = 0;  // voxel cubes: exact, easy to compare
+    HexMesh m = mesh::dual_contour_hex(labels, dp);
+    const auto before = quality::measure_hex_quality(m);
+    const int64_t doublets = mesh::count_doublets(m);
+    CHECK(doublets > 0);
+    mesh::PillowHexReport r;
+    mesh::pillow_hex(m, {}, &r);
+    CHECK(r.doublets_before == doublets);
+    CHECK(r.doublets_after == 0);
+    CHECK(mesh::count_doublets(m) == 0);
+    CHECK(r.pillowed_faces > 0);
+    CHECK(r.non_positive_hexes == 0);
+    const auto c = mesh::check_hex_mesh(m);
+    INFO(c.summary());
+    CHECK(c.ok());
+    const auto after = quality::measure_hex_quality(m);
+    CHECK(after.elements == before.elements + r.pillowed_faces);
+    CHECK(after.inverted == 0);
+    REQUIRE(after.materials.size() == before.materials.size());
+    for (std::size_t i = 0; i < after.materials.size(); ++i)
+      CHECK(after.materials[i].volume == Approx(before.materials[i].volume).epsilon(1e-9));
+  }
+}
+
+TEST_CASE("each boundary quad of a lone voxel gets one pillow hex around a shrunken core", "[pillow_hex]") {
+  LabelVolume v = test::label_grid(3, 3, 3);
+  v.at(1, 1, 1) = 5;
+  mesh::DualContourHexParams dp;
+  dp.mass_centre_weight = 0;
+  HexMesh m = mesh::dual_contour_hex(v, dp);
+  mesh::PillowHexReport r;
+  mesh::pillow_hex(m, {}, &r);
+  CHECK(r.pillowed_faces == 6);
+  CHECK(r.new_vertices == 8);
+  CHECK(m.hex_count() == 7);
+  CHECK(m.vertex_count() == 16);
+  CHECK(quality::measure_hex_quality(m).scaled_jacobian_min > 0.5);
+  CHECK(mesh::check_hex_mesh(m).ok());
+}
