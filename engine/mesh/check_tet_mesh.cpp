@@ -118,8 +118,8 @@ std::vector<SurfaceFace> check_faces(Checker& c) {
       FaceEntry* j = i;
       while (j != e && j->b == i->b && j->cc == i->cc) ++j;
       const auto n = j - i;
-      const Eigen::Vector3d at = (c.x(static_cast<int32_t>(a)) + c.x(i->b) + c.x(i->cc)) / 3;
-      const std::string ids = std::to_string(a) + "," + std::to_string(i->b) + "," + std::to_string(i->cc);
+      auto at = [&] { return Eigen::Vector3d((c.x(static_cast<int32_t>(a)) + c.x(i->b) + c.x(i->cc)) / 3); };
+      auto ids = [&] { return std::to_string(a) + "," + std::to_string(i->b) + "," + std::to_string(i->cc); };
       if (n == 1) {
         c.r.boundary_faces++;
         surface.push_back({oriented(i->tf), c.m.materials[i->tf / 4]});
@@ -128,7 +128,7 @@ std::vector<SurfaceFace> check_faces(Checker& c) {
         const bool o1 = std::get<1>(sort3(oriented(i[1].tf)));
         if (o0 == o1) {
           c.r.misoriented_faces++;
-          c.issue("misoriented_face", -1, at, "face " + ids);
+          c.issue("misoriented_face", -1, at(), "face " + ids());
         }
         const uint16_t m0 = c.m.materials[i[0].tf / 4], m1 = c.m.materials[i[1].tf / 4];
         if (m0 != m1) {
@@ -138,7 +138,7 @@ std::vector<SurfaceFace> check_faces(Checker& c) {
         }
       } else {
         c.r.overshared_faces++;
-        c.issue("overshared_face", -1, at, "face " + ids + " used by " + std::to_string(n) + " tets");
+        c.issue("overshared_face", -1, at(), "face " + ids() + " used by " + std::to_string(n) + " tets");
       }
       i = j;
     }

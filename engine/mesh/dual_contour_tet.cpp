@@ -64,6 +64,11 @@ class Builder {
   }
 
   void run(DualContourTetReport& rep) {
+    int64_t meshed_points = 0;
+    for (uint32_t l : lab_) meshed_points += meshed(l);
+    tets_.reserve(static_cast<std::size_t>(16 * meshed_points));
+    mats_.reserve(static_cast<std::size_t>(16 * meshed_points));
+    base_.reserve(static_cast<std::size_t>(3 * meshed_points));
     classify_cells(rep);
     for (int n = 0; n < 3; ++n) emit_faces(n, rep);
     emit_cored_cells();
@@ -72,11 +77,12 @@ class Builder {
 
   TetMesh finish(const Grid& grid) {
     TetMesh m;
-    m.vertices.resize(pos_.size());
-    for (std::size_t i = 0; i < pos_.size(); ++i) {
-      const Eigen::Vector3d& x = pos_[i];
-      m.vertices[i] = grid.to_world(x[0] - 1, x[1] - 1, x[2] - 1);
-    }
+    for (const auto& [v, x] : relaxed_) base_[static_cast<std::size_t>(v)] = x;
+    const Eigen::Matrix3d A = grid.voxel_to_world.topLeftCorner<3, 3>();
+    const Eigen::Vector3d o = grid.to_world(-1, -1, -1);  // padded index 0
+    m.vertices.resize(base_.size());
+    for (std::size_t i = 0; i < base_.size(); ++i) m.vertices[i] = A * base_[i] + o;
+    std::vector<Eigen::Vector3d>().swap(base_);
     if (grid.voxel_to_world.topLeftCorner<3, 3>().determinant() < 0)
       for (auto& t : tets_) std::swap(t[2], t[3]);
     m.tets = std::move(tets_);
@@ -91,9 +97,8 @@ class Builder {
   std::vector<int32_t> gid_, cid_, eid_, fid_;
   std::unordered_map<uint64_t, int32_t> bid_;
   std::vector<uint8_t> cored_;
-  std::vector<Eigen::Vector3d> base_, pos_;  // centred and (possibly) relaxed positions, padded voxel units
-  std::vector<int64_t> relaxed_cell_;        // vertex -> cell, for relaxed dual vertices
-  std::vector<int32_t> relaxed_vertex_;
+  std::vector<Eigen::Vector3d> base_;  // positions with every dual vertex centred, padded voxel units
+  std::vector<std::pair<int32_t, Eigen::Vector3d>> relaxed_;  // dual vertices moved towards mass centres
   std::vector<std::array<int32_t, 4>> tets_;
   std::vector<uint16_t> mats_;
 
@@ -111,7 +116,6 @@ class Builder {
   int32_t add_vertex(const Eigen::Vector3d& x) {
     HEWMESH_ASSERT(base_.size() < static_cast<std::size_t>(INT32_MAX), "too many vertices for 32-bit indices");
     base_.push_back(x);
-    pos_.push_back(x);
     return static_cast<int32_t>(base_.size() - 1);
   }
   static int32_t& slot(std::vector<int32_t>& v, int64_t i) { return v[static_cast<std::size_t>(i)]; }
@@ -179,10 +183,7 @@ class Builder {
               ++count;
             }
           }
-      if (count > 0) {
-        pos_[static_cast<std::size_t>(s)] = centre + prm_.mass_centre_weight * (sum / count - centre);
-        relaxed_vertex_.push_back(s);
-      }
+      if (count > 0) relaxed_.emplace_back(s, centre + prm_.mass_centre_weight * (sum / count - centre));
     }
     return s;
   }
@@ -428,15 +429,16 @@ class Builder {
   // Step 4 (mass_centre_weight > 0): undo moves that flatten a tet below min_volume_ratio of its
   // centred volume, until none does; with every dual vertex centred all tets are positive.
   void relax(DualContourTetReport& rep) {
-    rep.relaxed_cells = static_cast<int64_t>(relaxed_vertex_.size());
-    if (relaxed_vertex_.empty()) return;
-    std::vector<uint8_t> moved(pos_.size(), 0);
-    for (int32_t v : relaxed_vertex_) moved[static_cast<std::size_t>(v)] = 1;
+    rep.relaxed_cells = static_cast<int64_t>(relaxed_.size());
+    if (relaxed_.empty()) return;
+    std::vector<Eigen::Vector3d> pos = base_;
+    std::vector<uint8_t> moved(base_.size(), 0);
+    for (const auto& [v, x] : relaxed_) pos[static_cast<std::size_t>(v)] = x, moved[static_cast<std::size_t>(v)] = 1;
     bool changed = true;
     while (changed) {
       changed = false;
       for (const auto& t : tets_) {
-        auto P = [&](int i) -> const Eigen::Vector3d& { return pos_[static_cast<std::size_t>(t[static_cast<std::size_t>(i)])]; };
+        auto P = [&](int i) -> const Eigen::Vector3d& { return pos[static_cast<std::size_t>(t[static_cast<std::size_t>(i)])]; };
         auto B = [&](int i) -> const Eigen::Vector3d& { return base_[static_cast<std::size_t>(t[static_cast<std::size_t>(i)])]; };
         const double vp = quality::signed_volume(P(0), P(1), P(2), P(3));
         const double vb = quality::signed_volume(B(0), B(1), B(2), B(3));
@@ -444,12 +446,13 @@ class Builder {
         for (int32_t v : t)
           if (moved[static_cast<std::size_t>(v)]) {
             moved[static_cast<std::size_t>(v)] = 0;
-            pos_[static_cast<std::size_t>(v)] = base_[static_cast<std::size_t>(v)];
+            pos[static_cast<std::size_t>(v)] = base_[static_cast<std::size_t>(v)];
             rep.recentred_cells++;
             changed = true;
           }
       }
     }
+    std::erase_if(relaxed_, [&](const auto& r) { return !moved[static_cast<std::size_t>(r.first)]; });
   }
 };
 
@@ -460,7 +463,9 @@ TetMesh dual_contour_tet(const LabelVolume& labels, const DualContourTetParams& 
   const Grid& g = labels.grid;
   if (g.dims[0] < 1 || g.dims[1] < 1 || g.dims[2] < 1 || labels.data.size() != static_cast<std::size_t>(g.voxel_count()))
     fail(ErrorKind::InvalidInput, "dual contouring: the label volume is empty or its data does not match its dims");
-  std::vector<int64_t> count(65536, 0);
+  uint16_t max_label = 0;
+  for (uint16_t l : labels.data) max_label = std::max(max_label, l);
+  std::vector<int64_t> count(static_cast<std::size_t>(max_label) + 1, 0);
   for (uint16_t l : labels.data) count[l]++;
   int distinct = 0;
   for (int64_t c : count) distinct += c > 0;
@@ -480,7 +485,7 @@ TetMesh dual_contour_tet(const LabelVolume& labels, const DualContourTetParams& 
   b.run(rep);
   TetMesh mesh = b.finish(g);
   const double voxel_volume = std::abs(g.voxel_to_world.topLeftCorner<3, 3>().determinant());
-  std::vector<MaterialStats> per(65536);
+  std::vector<MaterialStats> per(count.size());
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     const auto& tt = mesh.tets[t];
     auto& s = per[mesh.materials[t]];

@@ -22,33 +22,37 @@ double signed_volume(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const E
   return (b - a).dot((c - a).cross(d - a)) / 6.0;
 }
 
-std::array<double, 6> dihedral_angles(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
-                                      const Eigen::Vector3d& d) {
-  // Outward face normals; the interior dihedral angle at the edge shared by faces i and j is
-  // π − angle(n_i, n_j). Face i is opposite vertex i.
+namespace {
+// Cosines of the angles between outward face normals at the six edges ab, ac, ad, bc, bd, cd (the
+// interior dihedral angle is 180° − acos of it, so it grows with the cosine); 2 where a face is flat.
+std::array<double, 6> normal_cosines(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                                     const Eigen::Vector3d& d) {
   const std::array<Eigen::Vector3d, 4> p{a, b, c, d};
   std::array<Eigen::Vector3d, 4> n;
-  for (int i = 0; i < 4; ++i) {
-    const auto& f = kTetFaces[static_cast<std::size_t>(i)];
-    n[static_cast<std::size_t>(i)] = (p[f[1]] - p[f[0]]).cross(p[f[2]] - p[f[0]]);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& f = kTetFaces[i];
+    n[i] = (p[static_cast<std::size_t>(f[1])] - p[static_cast<std::size_t>(f[0])])
+               .cross(p[static_cast<std::size_t>(f[2])] - p[static_cast<std::size_t>(f[0])]);
   }
+  // Edge (u, v) is shared by the faces opposite the two other vertices.
+  static constexpr std::array<std::array<int, 2>, 6> kFacesAtEdge{{{2, 3}, {1, 3}, {1, 2}, {0, 3}, {0, 2}, {0, 1}}};
   std::array<double, 6> out{};
   for (std::size_t e = 0; e < 6; ++e) {
-    // Edge (u, v) is shared by the faces opposite the two other vertices.
-    const int u = kTetEdges[e][0], v = kTetEdges[e][1];
-    int fi = -1, fj = -1;
-    for (int k = 0; k < 4; ++k)
-      if (k != u && k != v) (fi < 0 ? fi : fj) = k;
-    const Eigen::Vector3d& ni = n[static_cast<std::size_t>(fi)];
-    const Eigen::Vector3d& nj = n[static_cast<std::size_t>(fj)];
-    const double len = ni.norm() * nj.norm();
-    if (len <= 0) {
-      out[e] = 0;
-      continue;
-    }
-    const double cosang = std::clamp(ni.dot(nj) / len, -1.0, 1.0);
-    out[e] = 180.0 - std::acos(cosang) * 180.0 / kPi;
+    const Eigen::Vector3d& ni = n[static_cast<std::size_t>(kFacesAtEdge[e][0])];
+    const Eigen::Vector3d& nj = n[static_cast<std::size_t>(kFacesAtEdge[e][1])];
+    const double len2 = ni.squaredNorm() * nj.squaredNorm();
+    out[e] = len2 > 0 ? std::clamp(ni.dot(nj) / std::sqrt(len2), -1.0, 1.0) : 2.0;
   }
+  return out;
+}
+double angle_of(double cosine) { return cosine > 1.5 ? 0.0 : 180.0 - std::acos(cosine) * 180.0 / kPi; }
+}  // namespace
+
+std::array<double, 6> dihedral_angles(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                                      const Eigen::Vector3d& d) {
+  const auto cs = normal_cosines(a, b, c, d);
+  std::array<double, 6> out{};
+  for (std::size_t e = 0; e < 6; ++e) out[e] = angle_of(cs[e]);
   return out;
 }
 
@@ -86,9 +90,17 @@ TetQualityReport measure_tet_quality(const TetMesh& mesh, const TetQualityParams
     const auto& d = mesh.vertices[static_cast<std::size_t>(tt[3])];
     const double vol = signed_volume(a, b, c, d);
     if (vol <= 0) ++r.inverted;
-    const auto ang = dihedral_angles(a, b, c, d);
-    const double lo = *std::min_element(ang.begin(), ang.end());
-    const double hi = *std::max_element(ang.begin(), ang.end());
+    // Dihedral angles grow with the normals' cosine: only the extremes need an acos. A flat face
+    // (cosine 2) gives a 0° angle, the minimum.
+    const auto cs = normal_cosines(a, b, c, d);
+    double cmin = 3, cmax = -3;
+    bool flat = false;
+    for (double x : cs) {
+      if (x > 1.5) flat = true;
+      else cmin = std::min(cmin, x), cmax = std::max(cmax, x);
+    }
+    const double lo = flat ? 0.0 : angle_of(cmin);
+    const double hi = cmax < -2 ? 0.0 : angle_of(cmax);
     dmin = std::min(dmin, lo);
     dmax = std::max(dmax, hi);
     const double q = joe_liu(a, b, c, d);

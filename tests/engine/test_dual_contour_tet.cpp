@@ -10,6 +10,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
+#include <zlib.h>
 
 #include "test_support.h"
 
@@ -262,4 +263,39 @@ TEST_CASE("constant or all-background label volumes are refused with a clear err
   }
   LabelVolume empty;
   CHECK_THROWS_AS(mesh::dual_contour_tet(empty), Error);
+}
+
+namespace {
+// BrainWeb crisp phantom (181x217x181 uint8, gzip) merged to CSF=1, GM=2 (grey + glial), WM=3, others 0.
+// Read with zlib directly so this test does not depend on the volume readers.
+bool read_brainweb_merged(const std::filesystem::path& file, LabelVolume& out) {
+  gzFile f = gzopen(file.c_str(), "rb");
+  if (!f) return false;
+  out = LabelVolume(Grid::axis_aligned({181, 217, 181}, {1, 1, 1}));
+  std::vector<uint8_t> raw(out.data.size());
+  const int n = gzread(f, raw.data(), static_cast<unsigned>(raw.size()));
+  gzclose(f);
+  if (n != static_cast<int>(raw.size())) return false;
+  static constexpr std::array<uint16_t, 10> merge{0, 1, 2, 3, 0, 0, 0, 0, 2, 0};
+  for (std::size_t i = 0; i < raw.size(); ++i) out.data[i] = raw[i] < 10 ? merge[raw[i]] : 0;
+  return true;
+}
+}  // namespace
+
+TEST_CASE("BrainWeb phantom CSF/GM/WM mesh keeps every invariant and each volume within 1%", "[dual_contour][data]") {
+  const auto file = test::shared_data_file("brainweb/phantom_1.0mm_normal_crisp.rawb.gz");
+  LabelVolume l;
+  REQUIRE(read_brainweb_merged(file, l));
+  TetMesh m;
+  const auto r = mesh_and_check(l, "brainweb", {}, &m);
+  REQUIRE(r.materials.size() == 3);
+  for (const auto& mm : r.materials) {
+    INFO("material " << mm.material << " volume " << mm.volume << " voxel volume " << mm.voxel_volume);
+    CHECK(std::abs(mm.volume - mm.voxel_volume) <= 0.01 * mm.voxel_volume);
+  }
+  const auto q = quality::measure_tet_quality(m);
+  CHECK(q.inverted == 0);
+  WARN("brainweb: " << r.tets << " tets, " << r.vertices << " vertices, " << r.bridged_faces << " bridged faces, "
+                    << r.cored_cells << " cored cells, " << r.seconds << " s; dihedral " << q.dihedral_min << ".."
+                    << q.dihedral_max << ", Joe-Liu min " << q.joe_liu_min);
 }

@@ -1,0 +1,78 @@
+// Benchmark: uniform dual-contouring tet mesh of the BrainWeb crisp phantom (merged CSF=1, GM=2 (grey +
+// glial), WM=3), then check_tet_mesh and the quality report. Prints times (wall and process CPU), counts,
+// volumes and peak memory. Usage: bench_dual_contour_tet [phantom_1.0mm_normal_crisp.rawb.gz] [--no-check]
+#include <hewmesh/mesh/check_tet_mesh.h>
+#include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/quality/tet_quality.h>
+
+#include <sys/resource.h>
+#include <zlib.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <string>
+#include <vector>
+
+using namespace hewmesh;
+
+namespace {
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+double wall_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+long peak_rss_mib() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string file = "../shared/data/brainweb/phantom_1.0mm_normal_crisp.rawb.gz";
+  bool check = true;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--no-check") == 0) check = false;
+    else file = argv[i];
+  }
+  LabelVolume l(Grid::axis_aligned({181, 217, 181}, {1, 1, 1}));
+  std::vector<uint8_t> raw(l.data.size());
+  gzFile f = gzopen(file.c_str(), "rb");
+  if (!f || gzread(f, raw.data(), static_cast<unsigned>(raw.size())) != static_cast<int>(raw.size())) {
+    std::fprintf(stderr, "cannot read %s (181x217x181 uint8 gzip)\n", file.c_str());
+    return 2;
+  }
+  gzclose(f);
+  static constexpr std::array<uint16_t, 10> merge{0, 1, 2, 3, 0, 0, 0, 0, 2, 0};
+  for (std::size_t i = 0; i < raw.size(); ++i) l.data[i] = raw[i] < 10 ? merge[raw[i]] : 0;
+
+  double w0 = wall_seconds(), c0 = cpu_seconds();
+  mesh::DualContourTetReport rep;
+  TetMesh m = mesh::dual_contour_tet(l, {}, &rep);
+  std::printf("dual_contour_tet: %lld tets, %lld vertices, %lld bridged faces, %lld cored cells: %.2f s wall, %.2f s cpu, peak %ld MiB\n",
+              static_cast<long long>(rep.tets), static_cast<long long>(rep.vertices),
+              static_cast<long long>(rep.bridged_faces), static_cast<long long>(rep.cored_cells), wall_seconds() - w0,
+              cpu_seconds() - c0, peak_rss_mib());
+  for (const auto& mm : rep.materials)
+    std::printf("  material %u: %lld voxels, %lld tets, volume %.1f mm3 vs voxels %.1f mm3 (%+.4f%%)\n", mm.material,
+                static_cast<long long>(mm.voxels), static_cast<long long>(mm.elements), mm.volume, mm.voxel_volume,
+                100.0 * (mm.volume - mm.voxel_volume) / mm.voxel_volume);
+  w0 = wall_seconds(), c0 = cpu_seconds();
+  const auto q = quality::measure_tet_quality(m);
+  std::printf("quality: dihedral %.3f..%.3f deg, Joe-Liu min %.4f mean %.4f, inverted %lld: %.2f s wall, %.2f s cpu\n",
+              q.dihedral_min, q.dihedral_max, q.joe_liu_min, q.joe_liu_mean, static_cast<long long>(q.inverted),
+              wall_seconds() - w0, cpu_seconds() - c0);
+  if (check) {
+    w0 = wall_seconds(), c0 = cpu_seconds();
+    const auto chk = mesh::check_tet_mesh(m);
+    std::printf("check_tet_mesh: %s: %.2f s wall, %.2f s cpu, peak %ld MiB\n", chk.ok() ? "ok" : chk.summary().c_str(),
+                wall_seconds() - w0, cpu_seconds() - c0, peak_rss_mib());
+  }
+  return 0;
+}
