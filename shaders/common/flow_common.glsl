@@ -1,0 +1,39 @@
+// Shared geometry of the GHO flow kernels (shaders/flow): the float versions of the helpers in
+// engine/flow/gho_kernels.cpp. Positions are vec4 (xyz, w unused); triangles are 3 uints each.
+#ifndef HEWMESH_FLOW_COMMON_GLSL
+#define HEWMESH_FLOW_COMMON_GLSL
+
+const float kCotClamp = 100.0;  // = kGhoCotClamp
+
+float clamped_cot(vec3 a, vec3 b) {
+  float s = length(cross(a, b));
+  float c = dot(a, b);
+  if (s <= 1e-30) return c >= 0.0 ? kCotClamp : -kCotClamp;
+  return clamp(c / s, -kCotClamp, kCotClamp);
+}
+
+// Hat-function gradients of triangle (a, b, c), its unit normal and area (all zero when degenerate).
+struct FaceGradients {
+  vec3 g0, g1, g2;
+  vec3 normal;
+  float area;
+};
+
+FaceGradients face_gradients(vec3 a, vec3 b, vec3 c) {
+  FaceGradients f;
+  vec3 cr = cross(b - a, c - a);
+  float twice = length(cr);
+  f.area = 0.5 * twice;
+  if (twice <= 1e-30) {
+    f.normal = vec3(0.0);
+    f.g0 = f.g1 = f.g2 = vec3(0.0);
+    return f;
+  }
+  f.normal = cr / twice;
+  f.g0 = cross(f.normal, c - b) / twice;
+  f.g1 = cross(f.normal, a - c) / twice;
+  f.g2 = cross(f.normal, b - a) / twice;
+  return f;
+}
+
+#endif

@@ -1,0 +1,60 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// GHO flow, pass 2 (CPU reference: gho_face_flux). One invocation per triangle: the shape operator S_T
+// from the vertex-normal differences along its edges (Rusinkiewicz least squares in the face frame),
+// the tensor |adj S_T| (eigenvalues |k2|, |k1| on the principal directions) and the flux
+// q_T = area · χ_T · |adj S_T| ∇H_T.
+#include "flow_common.glsl"
+
+layout(local_size_x_id = 0) in;
+layout(std430, set = 0, binding = 0) readonly buffer Pos { vec4 pos[]; };
+layout(std430, set = 0, binding = 1) readonly buffer Tri { uint tri[]; };
+layout(std430, set = 0, binding = 2) readonly buffer Geo { vec4 geo[]; };
+layout(std430, set = 0, binding = 3) readonly buffer Curv { float H[]; };
+layout(std430, set = 0, binding = 4) readonly buffer Info { vec2 info[]; };  // χ, free
+layout(std430, set = 0, binding = 5) writeonly buffer Flux { vec4 flux[]; };
+layout(push_constant) uniform Push { uint n_faces; } pc;
+
+void main() {
+  const uint f = gl_GlobalInvocationID.x;
+  if (f >= pc.n_faces) return;
+  const uint v[3] = uint[3](tri[3u * f], tri[3u * f + 1u], tri[3u * f + 2u]);
+  const vec3 x0 = pos[v[0]].xyz, x1 = pos[v[1]].xyz, x2 = pos[v[2]].xyz;
+  const FaceGradients fg = face_gradients(x0, x1, x2);
+  const vec3 e01 = x1 - x0;
+  flux[f] = vec4(0.0);
+  if (fg.area <= 1e-30 || length(e01) <= 1e-30) return;
+  const vec3 u = normalize(e01);
+  const vec3 w = cross(fg.normal, u);
+  const uint from[3] = uint[3](v[1], v[2], v[0]);
+  const uint to[3] = uint[3](v[2], v[0], v[1]);
+  float m00 = 0.0, m01 = 0.0, m11 = 0.0, m12 = 0.0, m22 = 0.0, r0 = 0.0, r1 = 0.0, r2 = 0.0;
+  for (int e = 0; e < 3; ++e) {
+    const vec3 ed = pos[to[e]].xyz - pos[from[e]].xyz;
+    const vec3 dn = geo[to[e]].xyz - geo[from[e]].xyz;
+    const float eu = dot(ed, u), ew = dot(ed, w), nu = dot(dn, u), nw = dot(dn, w);
+    m00 += eu * eu;
+    m01 += eu * ew;
+    m11 += eu * eu + ew * ew;
+    m12 += eu * ew;
+    m22 += ew * ew;
+    r0 += eu * nu;
+    r1 += ew * nu + eu * nw;
+    r2 += ew * nw;
+  }
+  const float det = m00 * (m11 * m22 - m12 * m12) - m01 * (m01 * m22);
+  if (abs(det) <= 1e-30) return;
+  const float s11 = (r0 * (m11 * m22 - m12 * m12) - m01 * (r1 * m22 - m12 * r2)) / det;
+  const float s12 = (m00 * (r1 * m22 - m12 * r2) - r0 * (m01 * m22)) / det;
+  const float s22 = (m00 * (m11 * r2 - r1 * m12) - m01 * (m01 * r2) + r0 * (m01 * m12)) / det;
+  const float mean = 0.5 * (s11 + s22), half_d = 0.5 * (s11 - s22);
+  const float r = sqrt(half_d * half_d + s12 * s12);
+  const float l1 = abs(mean + r), l2 = abs(mean - r);
+  const float iso = 0.5 * (l1 + l2), aniso = r > 1e-30 ? 0.5 * (l2 - l1) / r : 0.0;
+  const float chi_t = (info[v[0]].x + info[v[1]].x + info[v[2]].x) / 3.0;
+  const vec3 gradH = H[v[0]] * fg.g0 + H[v[1]] * fg.g1 + H[v[2]] * fg.g2;
+  const float gu = dot(gradH, u), gw = dot(gradH, w);
+  const float au = iso * gu + aniso * (half_d * gu + s12 * gw);
+  const float aw = iso * gw + aniso * (s12 * gu - half_d * gw);
+  flux[f] = vec4(fg.area * chi_t * (au * u + aw * w), 0.0);
+}

@@ -1,0 +1,53 @@
+// The GHO flow kernels on the device agree with the engine's CPU reference (float vs double).
+#include <catch2/catch.hpp>
+#include <hewmesh/flow/gho_flow.h>
+#include <hewmesh/flow/label_surface.h>
+#include <hewmesh/gpu/flow_gpu.h>
+
+#include <algorithm>
+
+#include "../engine/flow_shapes.h"
+#include "gpu_test_context.h"
+
+using namespace hewmesh;
+
+namespace {
+
+// Largest vertex distance between two runs, in units of the input's mean edge length.
+double max_difference(const SurfaceMesh& a, const SurfaceMesh& b, double edge) {
+  double d = 0;
+  for (std::size_t i = 0; i < a.vertices.size(); ++i) d = std::max(d, (a.vertices[i] - b.vertices[i]).norm());
+  return d / edge;
+}
+
+}  // namespace
+
+TEST_CASE("GPU GHO flow matches the CPU reference within 1e-4 edge lengths after 20 steps on a voxel cube and sphere", "[flow][gpu]") {
+  HEWMESH_REQUIRE_GPU();
+  const test::Boxes cube{{{Eigen::Vector3d(3.5, 3.5, 3.5), Eigen::Vector3d(19.5, 19.5, 19.5)}}};
+  const test::Sphere ball{Eigen::Vector3d(11.3, 11.6, 11.45), 8.0};
+  const SurfaceMesh shapes[2] = {
+      label_surface(test::voxelise(24, [&](const Eigen::Vector3d& p) { return cube.inside(p); })),
+      label_surface(test::voxelise(24, [&](const Eigen::Vector3d& p) { return ball.inside(p); }))};
+  for (const SurfaceMesh& shape : shapes) {
+    for (FlowKind k : {FlowKind::Gho, FlowKind::GhoIso}) {
+      GhoFlowParams p;
+      p.flow = k;
+      p.steps = 20;
+      SurfaceMesh cpu = shape, gpu = shape;
+      const double edge = flow_frame(shape).scale;
+      const GhoFlowReport rc = smooth_surface(cpu, p);
+      const GhoFlowReport rg = gpu::smooth_surface_gpu(ctx, gpu, p);
+      const double diff = max_difference(cpu, gpu, edge);
+      INFO(to_string(k) << ": max |x_gpu - x_cpu| = " << diff << " edge lengths; rms displacement cpu "
+                        << rc.rms_displacement << " gpu " << rg.rms_displacement << "; substeps " << rc.substeps << " / "
+                        << rg.substeps);
+      CHECK(rg.steps == 20);
+      CHECK(rc.rms_displacement > 0.01);
+      CHECK(diff < 1e-4);  // measured 7e-6 on lavapipe (float vs double)
+      CHECK(rg.max_relative_volume_change() < 1e-6);
+      CHECK(rg.kernel_seconds > 0);
+    }
+  }
+  test::require_no_validation_messages();
+}
