@@ -15,8 +15,8 @@ namespace hewmesh {
 double default_lambda(SegmentMethod m) {
   switch (m) {
     case SegmentMethod::KMeans: return 0.0;
-    case SegmentMethod::EWCVT: return 0.004;
-    case SegmentMethod::HEWCVT: return 0.004;
+    case SegmentMethod::EWCVT: return 0.01;
+    case SegmentMethod::HEWCVT: return 0.01;
   }
   return 0.0;
 }
@@ -80,7 +80,7 @@ SegmentResult segment_volume(const Volume& image, const LabelVolume* mask, const
   double previous = std::numeric_limits<double>::quiet_NaN();
   for (int it = 1; it <= p.max_iterations; ++it) {
     const auto t_it = std::chrono::steady_clock::now();
-    if (p.bias) {
+    if (p.bias && it <= p.bias_iterations) {
       const auto t0 = std::chrono::steady_clock::now();
       field = fit_bias_field(in.grid, in.f, in.inside, labels, c, field, bp);
       correct_bias(in.grid, field, in.f, in.inside, g, &r.bias_min, &r.bias_max, threads);

@@ -56,13 +56,14 @@ struct SegmentParams {
   SegmentMethod method = SegmentMethod::HEWCVT;
   int classes = 4;                 // L, in [2, 255]
   std::optional<double> lambda;    // ≥ 0; unset: default_lambda(method)
-  int omega = 3;                   // ω-ring radius in voxels, [1, 10]
+  int omega = 1;                   // ω-ring radius in voxels, [1, 10] (the paper: 3; 1 measured better, README)
   SegmentInit init = SegmentInit::Histogram;
   uint64_t seed = 1;               // for SegmentInit::Random
   int max_iterations = 50;
   double tolerance = 1e-4;         // ε on the relative energy change
   bool bias = true;                // joint bias-field estimation (see bias_field.h); false = the paper
   int bias_degree = 3;             // total degree of the log-bias polynomial, [1, 5]
+  int bias_iterations = 10;        // refit the field during the first iterations only, then keep it
   bool merge = true;               // step (4)
   int64_t min_segment_voxels = 0;  // merge components smaller than this; 0: default_min_segment(grid)
   int threads = 0;                 // 0 = all hardware threads
