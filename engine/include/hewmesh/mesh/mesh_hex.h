@@ -1,0 +1,37 @@
+// mesh_hex: the hex meshing pipeline of the paper's sections 3 and 4 as one call — uniform dual
+// contouring (dual_contour_hex, voxel-cube geometry), pillowing (pillow_hex), moving interface and
+// boundary vertices towards their mass centres as far as quality allows (quality::move_towards, by
+// mass_centre_weight of the way), and optimisation of the minimum scaled Jacobian
+// (quality::optimize_hex); then the quality summary. Each stage's report is kept.
+#pragma once
+#include <hewmesh/hex_mesh.h>
+#include <hewmesh/mesh/dual_contour_hex.h>
+#include <hewmesh/mesh/pillow_hex.h>
+#include <hewmesh/quality/hex_quality.h>
+#include <hewmesh/quality/optimize_hex.h>
+#include <hewmesh/volume.h>
+
+namespace hewmesh::mesh {
+
+struct MeshHexParams {
+  DualContourHexParams contour;        // its mass_centre_weight is ignored (cubes first, see below)
+  bool pillow = true;
+  PillowHexParams pillowing;
+  double mass_centre_weight = 0.5;     // how far towards the mass centres boundary vertices go, [0, 1]
+  quality::MoveTowardsParams move;
+  bool optimize = true;
+  quality::OptimizeHexParams optimization;
+};
+
+struct MeshHexReport {
+  DualContourHexReport contour;
+  PillowHexReport pillowing;
+  quality::MoveTowardsReport move;
+  quality::OptimizeHexReport optimization;
+  quality::HexQualityReport quality;
+  double seconds = 0;
+};
+
+HexMesh mesh_hex(const LabelVolume& labels, const MeshHexParams& params = {}, MeshHexReport* report = nullptr);
+
+}  // namespace hewmesh::mesh

@@ -1,0 +1,62 @@
+// optimize_hex: optimisation-based smoothing of a hex mesh that maximises the minimum scaled Jacobian
+// (the paper's section 4 after pillowing; Zhang et al. 2010), one vertex at a time.
+//
+// Vertices are classified from the mesh: interior (no material boundary face) vertices move freely;
+// a vertex on exactly one material interface or boundary surface moves only in that surface's tangent
+// plane at its starting position and at most max_surface_move × its shortest edge from there (it stays
+// on its surface to first order); vertices where several surfaces meet (feature curves and corners) and
+// vertices on a crease of their surface (a boundary quad turned more than feature_angle) stay.
+// Each pass takes the movable vertices of hexes below `target`, worst first, and tries steps along the
+// (finite-difference) gradient of the vertex's worst incident corner and towards the mean centroid of its
+// hexes; a move is applied only when the worst scaled Jacobian of the vertex's hexes strictly improves,
+// so the mesh minimum never decreases, a positive mesh never gets a non-positive corner, and an
+// inverted hex is untangled when a move can raise it. Input: a hex mesh with in-range indices.
+#pragma once
+#include <hewmesh/hex_mesh.h>
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+namespace hewmesh::quality {
+
+struct OptimizeHexParams {
+  double target = 0.5;            // optimise vertices of hexes whose scaled Jacobian is below this
+  int max_passes = 6;
+  double step = 0.3;              // first trial step, relative to the vertex's shortest incident edge
+  bool move_surface = true;       // let single-surface vertices slide in their tangent plane
+  double max_surface_move = 0.3;  // relative to the shortest incident edge
+  double feature_angle = 35;      // degrees; a surface vertex with a quad turned further from its normal stays
+};
+
+struct OptimizeHexReport {
+  double scaled_jacobian_min_before = 0, scaled_jacobian_min_after = 0;
+  int64_t below_target_before = 0, below_target_after = 0;  // hexes
+  int64_t free_vertices = 0, surface_vertices = 0, fixed_vertices = 0;
+  int64_t attempts = 0, moves = 0, passes = 0;
+  double seconds = 0;
+};
+
+void optimize_hex(HexMesh& mesh, const OptimizeHexParams& params = {}, OptimizeHexReport* report = nullptr);
+
+// move_towards: moves vertex v (v < targets.size()) towards targets[v] as far as its hexes allow: the
+// largest of the fractions 1, 3/4, 1/2, 1/4 of the way at which the worst scaled Jacobian of its hexes
+// stays at or above min(min_scaled_jacobian, its value before the move); otherwise it stays. Passes
+// repeat while some vertex still short of its target moves. Used after pillowing to put interface
+// vertices on the dual-contouring mass centres (the paper's smooth boundary) without flattening hexes.
+struct MoveTowardsParams {
+  double min_scaled_jacobian = 0.3;
+  int max_passes = 4;
+};
+
+struct MoveTowardsReport {
+  int64_t targets = 0;          // vertices whose target differs from their position
+  int64_t reached = 0;          // moved all the way
+  int64_t partly = 0;           // moved part of the way
+  double seconds = 0;
+};
+
+void move_towards(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, const MoveTowardsParams& params = {},
+                  MoveTowardsReport* report = nullptr);
+
+}  // namespace hewmesh::quality

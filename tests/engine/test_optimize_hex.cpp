@@ -1,0 +1,99 @@
+#include "hex_shapes.h"
+
+#include <hewmesh/mesh/check_hex_mesh.h>
+#include <hewmesh/mesh/dual_contour_hex.h>
+#include <hewmesh/mesh/mesh_hex.h>
+#include <hewmesh/mesh/pillow_hex.h>
+#include <hewmesh/quality/hex_quality.h>
+#include <hewmesh/quality/optimize_hex.h>
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <random>
+
+using namespace hewmesh;
+
+namespace {
+
+// A block of n³ unit cubes of material 1.
+HexMesh block(int n) {
+  LabelVolume v = test::label_grid(n, n, n);
+  for (auto& l : v.data) l = 1;
+  v.data[0] = 2;  // two labels so that it can be meshed; the corner cube is material 2
+  mesh::DualContourHexParams p;
+  p.mass_centre_weight = 0;
+  return mesh::dual_contour_hex(v, p);
+}
+
+}  // namespace
+
+TEST_CASE("optimisation raises the minimum scaled Jacobian of a jittered block and keeps its faces flat", "[optimize_hex]") {
+  HexMesh m = block(5);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> d(-0.3, 0.3);
+  std::vector<Eigen::Vector3d> start = m.vertices;
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    for (int a = 0; a < 3; ++a) {
+      const double c = m.vertices[v][a];
+      if (c > -0.4 && c < 4.4) m.vertices[v][a] += d(rng);  // stays on the box faces
+    }
+  const auto before = quality::measure_hex_quality(m);
+  quality::OptimizeHexReport r;
+  quality::optimize_hex(m, {}, &r);
+  const auto after = quality::measure_hex_quality(m);
+  CHECK(r.moves > 0);
+  CHECK(r.scaled_jacobian_min_before == Approx(before.scaled_jacobian_min));
+  CHECK(after.scaled_jacobian_min > before.scaled_jacobian_min + 0.1);
+  CHECK(after.inverted == 0);
+  CHECK(mesh::check_hex_mesh(m).ok());
+  // Vertices on one face of the box move within it; edge and corner vertices do not move.
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    for (int a = 0; a < 3; ++a)
+      if (std::abs(start[v][a] + 0.5) < 1e-9 || std::abs(start[v][a] - 4.5) < 1e-9)
+        CHECK(m.vertices[v][a] == Approx(start[v][a]));
+}
+
+TEST_CASE("optimisation untangles an interior vertex pushed through a face", "[optimize_hex]") {
+  HexMesh m = block(3);
+  // An interior vertex (shared by eight cubes of material 1) pushed through the far face of its cubes.
+  std::size_t centre = 0;
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    if ((m.vertices[v] - Eigen::Vector3d(1.5, 1.5, 1.5)).norm() < 1e-9) centre = v;
+  m.vertices[centre] = Eigen::Vector3d(2.7, 1.5, 1.5);
+  REQUIRE(quality::measure_hex_quality(m).inverted > 0);
+  quality::optimize_hex(m);
+  const auto q = quality::measure_hex_quality(m);
+  CHECK(q.inverted == 0);
+  CHECK(q.scaled_jacobian_min > 0.9);
+}
+
+TEST_CASE("pillowed, smoothed and optimised nested balls have no inverted hex, min scaled Jacobian >= 0.3 and "
+          "volumes within 2%", "[optimize_hex]") {
+  mesh::MeshHexReport r;
+  const HexMesh m = mesh::mesh_hex(test::nested_balls(26, 11.5, 7.0), {}, &r);
+  const auto& q = r.quality;
+  INFO("min SJ " << q.scaled_jacobian_min << " max cond " << q.condition_max << " moves " << r.optimization.moves);
+  CHECK(r.pillowing.doublets_before > 0);
+  CHECK(r.pillowing.doublets_after == 0);
+  CHECK(r.move.reached > r.move.targets / 2);
+  CHECK(q.inverted == 0);
+  CHECK(q.scaled_jacobian_min >= 0.3);
+  CHECK(std::isfinite(q.condition_max));
+  CHECK(mesh::check_hex_mesh(m).ok());
+  REQUIRE(q.materials.size() == r.contour.materials.size());
+  for (std::size_t i = 0; i < q.materials.size(); ++i) {
+    INFO("material " << i << " " << q.materials[i].volume << " voxels " << r.contour.materials[i].voxel_volume);
+    CHECK(std::abs(q.materials[i].volume - r.contour.materials[i].voxel_volume) <= 0.02 * r.contour.materials[i].voxel_volume);
+  }
+}
+
+TEST_CASE("the hex pipeline on noisy label blobs stays valid: no inverted hex and a conforming manifold mesh",
+          "[optimize_hex]") {
+  mesh::MeshHexReport r;
+  const HexMesh m = mesh::mesh_hex(test::random_blobs(16, 3, 11), {}, &r);
+  INFO("min SJ " << r.quality.scaled_jacobian_min << " repaired " << r.contour.repaired_voxels);
+  CHECK(r.quality.inverted == 0);
+  CHECK(r.quality.scaled_jacobian_min > 0);
+  CHECK(r.optimization.scaled_jacobian_min_after >= r.optimization.scaled_jacobian_min_before);
+  CHECK(mesh::check_hex_mesh(m).ok());
+}
