@@ -139,8 +139,11 @@ void pillow_hex(HexMesh& m, const PillowHexParams& params, PillowHexReport* repo
       for (int32_t v : m.hexes[h])
         if (v >= cp.base) inc[static_cast<std::size_t>(fill[static_cast<std::size_t>(v - cp.base)]++)] = static_cast<int32_t>(h);
   }
+  std::vector<std::size_t> bad;
+  for (std::size_t c = 0; c < nc; ++c)
+    if (local_quality(m, start, inc, c) <= 0) bad.push_back(c);
   for (int pass = 0; pass < 3; ++pass)
-    for (std::size_t c = 0; c < nc; ++c) {
+    for (std::size_t c : bad) {
       double best = local_quality(m, start, inc, c);
       if (best > 0) continue;
       const Eigen::Vector3d keep = m.vertices[static_cast<std::size_t>(cp.base) + c];
@@ -154,8 +157,13 @@ void pillow_hex(HexMesh& m, const PillowHexParams& params, PillowHexReport* repo
       m.vertices[static_cast<std::size_t>(cp.base) + c] = best_x;
       rep.adjusted_vertices += best_x != keep;
     }
-  for (std::size_t h = 0; h < m.hexes.size(); ++h)
-    rep.non_positive_hexes += quality::hex_min_jacobian(quality::hex_points(m, h)) <= 0;
+  std::vector<uint8_t> counted(m.hexes.size(), 0);
+  for (std::size_t c : bad)
+    for (int64_t i = start[c]; i < start[c + 1]; ++i) {
+      const auto h = static_cast<std::size_t>(inc[static_cast<std::size_t>(i)]);
+      if (!counted[h] && quality::hex_min_jacobian(quality::hex_points(m, h)) <= 0) rep.non_positive_hexes++;
+      counted[h] = 1;
+    }
   rep.doublets_after = count_doublets(m);
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (report) *report = rep;
