@@ -1,0 +1,159 @@
+#include <hewmesh/flow/smooth_hex_interfaces.h>
+#include <hewmesh/quality/hex_quality.h>
+
+#include <algorithm>
+#include <map>
+#include <unordered_map>
+
+namespace hewmesh {
+
+using Eigen::Vector3d;
+
+std::map<uint16_t, double> hex_material_volumes(const HexMesh& m) {
+  std::map<uint16_t, double> v;
+  for (std::size_t h = 0; h < m.hexes.size(); ++h) v[m.materials[h]] += quality::hex_volume(quality::hex_points(m, h));
+  return v;
+}
+
+InterfaceSurface extract_hex_interfaces(const HexMesh& m) {
+  struct Side {
+    std::array<int32_t, 4> face{}, other{};
+    uint16_t material = 0, other_material = 0;
+    int count = 0;
+  };
+  std::map<std::array<int32_t, 4>, Side> faces;
+  for (std::size_t h = 0; h < m.hexes.size(); ++h)
+    for (const auto& lf : kHexFaces) {
+      const std::array<int32_t, 4> f{m.hexes[h][lf[0]], m.hexes[h][lf[1]], m.hexes[h][lf[2]], m.hexes[h][lf[3]]};
+      std::array<int32_t, 4> key = f;
+      std::sort(key.begin(), key.end());
+      Side& s = faces[key];
+      if (s.count++ == 0) s.face = f, s.material = m.materials[h];
+      else s.other = f, s.other_material = m.materials[h];
+    }
+  InterfaceSurface out;
+  std::unordered_map<int32_t, int32_t> index;
+  auto vertex = [&](int32_t v) {
+    auto [it, inserted] = index.try_emplace(v, static_cast<int32_t>(out.tet_vertex.size()));
+    if (inserted) {
+      out.tet_vertex.push_back(v);
+      out.surface.vertices.push_back(m.vertices[static_cast<std::size_t>(v)]);
+    }
+    return it->second;
+  };
+  for (const auto& [key, s] : faces) {
+    std::array<int32_t, 4> f;
+    std::array<uint16_t, 2> pair;
+    if (s.count == 1) {
+      if (s.material == 0) continue;
+      f = s.face, pair = {s.material, 0};
+    } else {
+      if (s.material == s.other_material) continue;
+      f = s.material > s.other_material ? s.face : s.other;
+      pair = {std::max(s.material, s.other_material), std::min(s.material, s.other_material)};
+    }
+    const int32_t a = vertex(f[0]), b = vertex(f[1]), c = vertex(f[2]), d = vertex(f[3]);
+    out.surface.triangles.push_back({a, b, c});
+    out.surface.triangles.push_back({a, c, d});
+    out.surface.materials.push_back(pair);
+    out.surface.materials.push_back(pair);
+  }
+  return out;
+}
+
+namespace {
+
+double min_jacobian(const HexMesh& m, std::size_t h) { return quality::hex_min_jacobian(quality::hex_points(m, h)); }
+
+struct HexAdjacency {
+  std::vector<std::vector<int32_t>> hexes, neighbours;
+};
+
+HexAdjacency hex_adjacency(const HexMesh& m) {
+  HexAdjacency a;
+  a.hexes.resize(m.vertices.size());
+  a.neighbours.resize(m.vertices.size());
+  for (std::size_t h = 0; h < m.hexes.size(); ++h) {
+    for (int32_t v : m.hexes[h]) a.hexes[static_cast<std::size_t>(v)].push_back(static_cast<int32_t>(h));
+    for (const auto& e : kHexEdges) {
+      a.neighbours[static_cast<std::size_t>(m.hexes[h][e[0]])].push_back(m.hexes[h][e[1]]);
+      a.neighbours[static_cast<std::size_t>(m.hexes[h][e[1]])].push_back(m.hexes[h][e[0]]);
+    }
+  }
+  for (auto& n : a.neighbours) {
+    std::sort(n.begin(), n.end());
+    n.erase(std::unique(n.begin(), n.end()), n.end());
+  }
+  return a;
+}
+
+bool acceptable(HexMesh& m, const HexAdjacency& a, std::size_t i, const Vector3d& p, const std::vector<double>& floor) {
+  const Vector3d old = m.vertices[i];
+  m.vertices[i] = p;
+  bool ok = true;
+  for (int32_t h : a.hexes[i]) ok = ok && min_jacobian(m, static_cast<std::size_t>(h)) > floor[static_cast<std::size_t>(h)];
+  m.vertices[i] = old;
+  return ok;
+}
+
+}  // namespace
+
+SmoothInterfacesReport smooth_hex_interfaces(HexMesh& m, const SmoothInterfacesParams& p) {
+  SmoothInterfacesReport r;
+  r.volume_before = hex_material_volumes(m);
+  const std::vector<Vector3d> input = m.vertices;
+  std::vector<double> floor0(m.hexes.size());
+  for (std::size_t h = 0; h < m.hexes.size(); ++h) floor0[h] = p.min_volume_fraction * std::max(min_jacobian(m, h), 0.0);
+  InterfaceSurface s = extract_hex_interfaces(m);
+  r.surface = smooth_surface(s.surface, p.flow);
+  std::vector<uint8_t> on_surface(m.vertices.size(), 0);
+  for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
+    m.vertices[static_cast<std::size_t>(s.tet_vertex[i])] = s.surface.vertices[i];
+    on_surface[static_cast<std::size_t>(s.tet_vertex[i])] = 1;
+  }
+  const HexAdjacency a = hex_adjacency(m);
+  std::vector<double> floor(m.hexes.size());
+  for (int sweep = 0; sweep < p.relax_sweeps; ++sweep)
+    for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+      if (on_surface[i] || a.neighbours[i].empty()) continue;
+      Vector3d c = Vector3d::Zero();
+      for (int32_t v : a.neighbours[i]) c += m.vertices[static_cast<std::size_t>(v)];
+      c /= double(a.neighbours[i].size());
+      for (int32_t h : a.hexes[i])
+        floor[static_cast<std::size_t>(h)] = std::min(min_jacobian(m, static_cast<std::size_t>(h)), floor0[static_cast<std::size_t>(h)]);
+      Vector3d d = c - m.vertices[i];
+      bool moved = false;
+      for (int k = 0; k < 5 && !moved; ++k, d *= 0.5)
+        if (acceptable(m, a, i, m.vertices[i] + d, floor)) m.vertices[i] += d, moved = true;
+      ++(moved ? r.interior_moves : r.interior_rejected);
+    }
+  // Surface vertices of hexes still inverted go back towards their input positions: the largest halving of
+  // the displacement that leaves their hexes positive, else all the way (the input is valid), until none is.
+  const std::vector<double> zero(m.hexes.size(), 0.0);
+  for (int pass = 0; pass < 20; ++pass) {
+    bool any = false;
+    for (std::size_t h = 0; h < m.hexes.size(); ++h) {
+      if (min_jacobian(m, h) > 0) continue;
+      any = true;
+      for (int32_t v : m.hexes[h]) {
+        const auto i = static_cast<std::size_t>(v);
+        if (!on_surface[i] || m.vertices[i] == input[i]) continue;
+        Vector3d d = m.vertices[i] - input[i];
+        bool done = false;
+        for (int k = 0; k < 8 && !done; ++k) {
+          d *= 0.5;
+          if (acceptable(m, a, i, input[i] + d, zero)) m.vertices[i] = input[i] + d, done = true;
+        }
+        if (!done) m.vertices[i] = input[i];
+        ++r.pulled_back;
+      }
+    }
+    if (!any) break;
+  }
+  r.inverted = 0;
+  for (std::size_t h = 0; h < m.hexes.size(); ++h) r.inverted += min_jacobian(m, h) <= 0;
+  r.volume_after = hex_material_volumes(m);
+  return r;
+}
+
+}  // namespace hewmesh
