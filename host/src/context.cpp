@@ -64,23 +64,41 @@ bool layer_available(const char* name) {
   return std::any_of(layers.begin(), layers.end(), [&](const auto& l) { return std::strcmp(l.layerName, name) == 0; });
 }
 
-VkResult create_instance(bool validation, VkInstance* out) {
+VkResult create_instance(bool validation, VkInstance* out, const std::vector<std::string>& extra_exts = {}) {
   VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
   app.pApplicationName = "hewmesh";
   app.applicationVersion = VK_MAKE_API_VERSION(0, 0, 1, 0);
   app.pEngineName = "hewmesh";
   app.apiVersion = VK_API_VERSION_1_2;
   const char* layers[] = {kValidationLayer};
-  const char* exts[] = {VK_EXT_DEBUG_UTILS_EXTENSION_NAME};
+  std::vector<const char*> exts;
+  for (const auto& e : extra_exts) exts.push_back(e.c_str());
+  if (validation) exts.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
   VkInstanceCreateInfo ci{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
   ci.pApplicationInfo = &app;
   if (validation) {
     ci.enabledLayerCount = 1;
     ci.ppEnabledLayerNames = layers;
-    ci.enabledExtensionCount = 1;
-    ci.ppEnabledExtensionNames = exts;
   }
+  ci.enabledExtensionCount = static_cast<uint32_t>(exts.size());
+  ci.ppEnabledExtensionNames = exts.empty() ? nullptr : exts.data();
   return vkCreateInstance(&ci, nullptr, out);
+}
+
+bool instance_extension_available(const std::string& name) {
+  uint32_t n = 0;
+  if (vkEnumerateInstanceExtensionProperties(nullptr, &n, nullptr) != VK_SUCCESS) return false;
+  std::vector<VkExtensionProperties> exts(n);
+  vkEnumerateInstanceExtensionProperties(nullptr, &n, exts.data());
+  return std::any_of(exts.begin(), exts.end(), [&](const auto& e) { return name == e.extensionName; });
+}
+
+bool device_extension_available(VkPhysicalDevice pd, const std::string& name) {
+  uint32_t n = 0;
+  if (vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, nullptr) != VK_SUCCESS) return false;
+  std::vector<VkExtensionProperties> exts(n);
+  vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, exts.data());
+  return std::any_of(exts.begin(), exts.end(), [&](const auto& e) { return name == e.extensionName; });
 }
 
 const char* type_name(VkPhysicalDeviceType t) {
@@ -152,6 +170,11 @@ DeviceInfo describe(VkPhysicalDevice pd) {
         break;
       }
     }
+  for (uint32_t i = 0; i < nq; ++i)
+    if ((qs[i].queueFlags & VK_QUEUE_GRAPHICS_BIT) && (qs[i].queueFlags & VK_QUEUE_COMPUTE_BIT)) {
+      d.graphics_queue_family = i;
+      break;
+    }
   d.score = d.compute_queue_family == UINT32_MAX || p.apiVersion < VK_API_VERSION_1_1 ? -1 : type_score(p.deviceType);
   return d;
 }
@@ -218,7 +241,10 @@ Context::Context(const ContextOptions& options) {
   if (validation && !layer_available(kValidationLayer))
     fail(ErrorKind::Device, "Vulkan validation was requested but VK_LAYER_KHRONOS_validation is not installed "
                             "(Debian package vulkan-validationlayers)");
-  VkResult r = create_instance(validation, &instance_);
+  for (const auto& e : options.instance_extensions)
+    if (!instance_extension_available(e))
+      fail(ErrorKind::Device, fmt::format("the Vulkan instance lacks extension {}", e));
+  VkResult r = create_instance(validation, &instance_, options.instance_extensions);
   if (r != VK_SUCCESS)
     fail(ErrorKind::Device, fmt::format("no Vulkan device: the loader found no driver ({})", to_string(r)));
   try {
@@ -237,16 +263,25 @@ Context::Context(const ContextOptions& options) {
     auto pds = physical_devices(instance_);
     std::vector<DeviceInfo> infos;
     for (auto pd : pds) infos.push_back(describe(pd));
+    if (options.graphics)  // a device that cannot draw, or lacks an extension, is unusable here
+      for (std::size_t i = 0; i < pds.size(); ++i) {
+        bool exts = std::all_of(options.device_extensions.begin(), options.device_extensions.end(),
+                                [&](const std::string& e) { return device_extension_available(pds[i], e); });
+        if (infos[i].graphics_queue_family == UINT32_MAX || !exts) infos[i].score = -1;
+      }
     int chosen = pick(infos);
     reason_ = pick_reason(infos, chosen);
+    if (chosen < 0 && options.graphics && !infos.empty())
+      reason_ = "no device offers a graphics queue with the extensions the viewer needs";
     if (chosen < 0) fail(ErrorKind::Device, "no Vulkan device: " + reason_);
     physical_ = pds[static_cast<std::size_t>(chosen)];
     info_ = infos[static_cast<std::size_t>(chosen)];
+    queue_family_ = options.graphics ? info_.graphics_queue_family : info_.compute_queue_family;
     vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
 
     float priority = 1.0f;
     VkDeviceQueueCreateInfo qi{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
-    qi.queueFamilyIndex = info_.compute_queue_family;
+    qi.queueFamilyIndex = queue_family_;
     qi.queueCount = 1;
     qi.pQueuePriorities = &priority;
     VkPhysicalDeviceFeatures features{};
@@ -256,11 +291,15 @@ Context::Context(const ContextOptions& options) {
     di.queueCreateInfoCount = 1;
     di.pQueueCreateInfos = &qi;
     di.pEnabledFeatures = &features;
+    std::vector<const char*> dev_exts;
+    for (const auto& e : options.device_extensions) dev_exts.push_back(e.c_str());
+    di.enabledExtensionCount = static_cast<uint32_t>(dev_exts.size());
+    di.ppEnabledExtensionNames = dev_exts.empty() ? nullptr : dev_exts.data();
     HEWMESH_VK(vkCreateDevice(physical_, &di, nullptr, &device_));
-    vkGetDeviceQueue(device_, info_.compute_queue_family, 0, &queue_);
+    vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
     VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
     pi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
-    pi.queueFamilyIndex = info_.compute_queue_family;
+    pi.queueFamilyIndex = queue_family_;
     HEWMESH_VK(vkCreateCommandPool(device_, &pi, nullptr, &pool_));
   } catch (...) {
     release();

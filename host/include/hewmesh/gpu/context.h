@@ -63,6 +63,7 @@ struct DeviceInfo {
   bool timestamps = false;          // compute queue has valid timestamp bits
   double timestamp_period_ns = 0;   // nanoseconds per timestamp tick
   uint32_t compute_queue_family = UINT32_MAX;
+  uint32_t graphics_queue_family = UINT32_MAX;  // a family with graphics and compute, if any
   int score = -1;                   // preference under `auto`; < 0: unusable (no compute queue)
 };
 std::string api_version_string(uint32_t v);
@@ -80,6 +81,12 @@ DeviceSurvey survey_devices(DeviceChoice choice);
 struct ContextOptions {
   DeviceChoice choice = DeviceChoice::Auto;
   bool validation = false;  // also on with env HEWMESH_VALIDATION=1
+  // For the viewer: the one queue is a graphics+compute family (a device without one is unusable), and
+  // these instance/device extensions are enabled (e.g. GLFW's surface extensions, VK_KHR_swapchain);
+  // a missing one is an Error(Device) naming it. Off: the compute queue as before.
+  bool graphics = false;
+  std::vector<std::string> instance_extensions;
+  std::vector<std::string> device_extensions;
 };
 
 class Context {
@@ -94,7 +101,7 @@ class Context {
   VkPhysicalDevice physical_device() const { return physical_; }
   VkDevice device() const { return device_; }
   VkQueue queue() const { return queue_; }
-  uint32_t queue_family() const { return info_.compute_queue_family; }
+  uint32_t queue_family() const { return queue_family_; }  // compute family, or graphics with options.graphics
   VkCommandPool command_pool() const { return pool_; }
   const DeviceInfo& info() const { return info_; }
   const std::string& choice_reason() const { return reason_; }
@@ -121,6 +128,7 @@ class Context {
   VkQueue queue_ = VK_NULL_HANDLE;
   VkCommandPool pool_ = VK_NULL_HANDLE;
   VkPhysicalDeviceMemoryProperties memory_{};
+  uint32_t queue_family_ = UINT32_MAX;
   DeviceInfo info_;
   std::string reason_;
   mutable std::mutex messages_mutex_;
