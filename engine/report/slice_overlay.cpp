@@ -29,9 +29,7 @@ std::array<uint8_t, 3> label_colour(uint16_t l) {
   return {static_cast<uint8_t>(60 + 195 * r), static_cast<uint8_t>(60 + 195 * g), static_cast<uint8_t>(60 + 195 * b)};
 }
 
-namespace {
-
-std::array<float, 2> percentile_window(const Volume& v) {
+std::array<float, 2> default_window(const Volume& v) {
   if (v.data.empty()) return {0, 1};
   // A strided sample keeps this cheap on big volumes.
   std::vector<float> s;
@@ -47,8 +45,6 @@ std::array<float, 2> percentile_window(const Volume& v) {
   return {lo, hi};
 }
 
-}  // namespace
-
 RgbImage render_slice(const Volume& image, const LabelVolume* labels, const SliceOverlayParams& p) {
   const auto& d = image.grid.dims;
   if (image.grid.voxel_count() == 0) fail(ErrorKind::InvalidInput, "cannot draw a slice of an empty volume");
@@ -61,7 +57,7 @@ RgbImage render_slice(const Volume& image, const LabelVolume* labels, const Slic
   const int64_t index = p.index.value_or(depth / 2);
   if (index < 0 || index >= depth)
     fail(ErrorKind::InvalidInput, "slice " + std::to_string(index) + " is outside 0.." + std::to_string(depth - 1));
-  const auto w = p.window.value_or(percentile_window(image));
+  const auto w = p.window.value_or(default_window(image));
   const int64_t nu = d[static_cast<std::size_t>(u_axis)], nv = d[static_cast<std::size_t>(v_axis)];
   RgbImage out(static_cast<int>(nu * p.scale), static_cast<int>(nv * p.scale));
   for (int64_t v = 0; v < nv; ++v)

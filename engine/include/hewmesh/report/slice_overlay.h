@@ -24,6 +24,10 @@ struct SliceOverlayParams {
 // The palette colour of label l (label 0 is black; it is never drawn over the image).
 std::array<uint8_t, 3> label_colour(uint16_t l);
 
+// The default grey window [lo, hi]: the 1st and 99th percentiles of the volume (a strided sample of at
+// most ~200k voxels), hi > lo. The viewer uses it too, so its slices match the report pictures.
+std::array<float, 2> default_window(const Volume& image);
+
 // labels may be null (grey-level only) and must share the volume's dims otherwise.
 RgbImage render_slice(const Volume& image, const LabelVolume* labels, const SliceOverlayParams& p = {});
 
