@@ -43,3 +43,7 @@ endforeach()
 if(HEWMESH_FUZZ AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
   add_subdirectory(fuzz)
 endif()
+
+if(HEWMESH_BUILD_VIEWER)
+  add_subdirectory(viewer)
+endif()

@@ -1,0 +1,199 @@
+// Headless rendering on the Vulkan device (lavapipe in CI): a labelled slice matches the report's CPU
+// picture pixel for pixel, a generated two-material mesh shows each material's colour where that material
+// is and background where nothing is drawn, a cut opens the mesh to its interior, and quality colours and
+// their legend follow the palette. The validation layer must stay silent throughout.
+#include <catch2/catch.hpp>
+#include <hewmesh/quality/tet_quality.h>
+#include <hewmesh/report/slice_overlay.h>
+
+#include "scene.h"
+#include "session.h"
+#include "view_test_support.h"
+
+#include <cmath>
+
+using namespace hewmesh;
+using namespace hewmesh::test;
+
+namespace {
+
+// 20 × 10 × 6 voxels: intensity 10·x; label 1 for x < 5, label 2 for x >= 15, background between.
+view::Inputs slice_inputs() {
+  Grid g = Grid::axis_aligned({20, 10, 6}, {1, 1, 1});
+  view::Inputs in;
+  in.image = Volume(g);
+  in.labels = LabelVolume(g);
+  for (int64_t z = 0; z < 6; ++z)
+    for (int64_t y = 0; y < 10; ++y)
+      for (int64_t x = 0; x < 20; ++x) {
+        in.image->at(x, y, z) = static_cast<float>(x * 10 + y);
+        in.labels->at(x, y, z) = x < 5 ? 1 : (x >= 15 ? 2 : 0);
+      }
+  return in;
+}
+
+std::array<uint8_t, 3> bytes(std::array<float, 3> c) {
+  return {static_cast<uint8_t>(std::lround(c[0] * 255)), static_cast<uint8_t>(std::lround(c[1] * 255)),
+          static_cast<uint8_t>(std::lround(c[2] * 255))};
+}
+
+const std::array<uint8_t, 3> kBackground = bytes(view::FrameParams{}.background);
+
+bool is_background(const RgbImage& img, int x, int y) { return colour_distance(img, x, y, kBackground) <= 1; }
+
+// Which of the palette colours of labels a, b the pixel's hue is nearer (shading scales brightness only).
+uint16_t nearer_label(const RgbImage& img, int x, int y, uint16_t a, uint16_t b) {
+  auto cosine = [&](uint16_t l) {
+    auto c = label_colour(l);
+    const uint8_t* p = img.pixel(x, y);
+    double dot = 0, n1 = 0, n2 = 0;
+    for (int k = 0; k < 3; ++k) {
+      dot += p[k] * double(c[static_cast<std::size_t>(k)]);
+      n1 += p[k] * double(p[k]);
+      n2 += double(c[static_cast<std::size_t>(k)]) * c[static_cast<std::size_t>(k)];
+    }
+    return dot / std::sqrt(n1 * n2 + 1e-12);
+  };
+  return cosine(a) >= cosine(b) ? a : b;
+}
+
+struct Bbox {
+  int x0 = 1 << 30, y0 = 1 << 30, x1 = -1, y1 = -1;
+};
+Bbox drawn_bbox(const RgbImage& img, int max_x) {
+  Bbox b;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < max_x; ++x)
+      if (!is_background(img, x, y)) {
+        b.x0 = std::min(b.x0, x);
+        b.y0 = std::min(b.y0, y);
+        b.x1 = std::max(b.x1, x);
+        b.y1 = std::max(b.y1, y);
+      }
+  return b;
+}
+
+view::ViewOptions front_view() {
+  view::ViewOptions o;
+  o.view = view::ViewKind::ThreeD;
+  o.camera.azimuth_deg = 0;  // from anterior (+y): screen right is −x, up is +z
+  o.camera.elevation_deg = 0;
+  o.edges = 0;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("a labelled axial slice rendered on the GPU matches the report's CPU picture pixel for pixel", "[viewer]") {
+  HEWMESH_REQUIRE_GRAPHICS();
+  auto in = slice_inputs();
+  view::ViewOptions o;  // axial, middle slice, default window and opacity
+  RgbImage gpu = view::render_offscreen(gctx, in, o, 200, 100);  // exactly 10 pixels per voxel
+  SliceOverlayParams p;
+  p.scale = 10;
+  p.opacity = o.opacity;
+  RgbImage cpu = render_slice(*in.image, &*in.labels, p);
+  REQUIRE(cpu.width == gpu.width);
+  REQUIRE(cpu.height == gpu.height);
+  int worst = 0;
+  for (int y = 0; y < gpu.height; ++y)
+    for (int x = 0; x < gpu.width; ++x) {
+      const uint8_t* c = cpu.pixel(x, y);
+      worst = std::max(worst, colour_distance(gpu, x, y, {c[0], c[1], c[2]}));
+    }
+  CHECK(worst <= 1);
+  // The label colours are where the labels are (x < 5 on the left, x >= 15 on the right).
+  auto blend = [&](uint16_t l, float grey) {
+    auto c = label_colour(l);
+    std::array<uint8_t, 3> out{};
+    for (int k = 0; k < 3; ++k)
+      out[static_cast<std::size_t>(k)] = static_cast<uint8_t>(std::lround((1 - o.opacity) * grey + o.opacity * c[static_cast<std::size_t>(k)]));
+    return out;
+  };
+  auto w = default_window(*in.image);
+  auto grey_at = [&](int x, int y) { return std::clamp((in.image->at(x, y, 3) - w[0]) / (w[1] - w[0]), 0.f, 1.f) * 255; };
+  CHECK(colour_distance(gpu, 25, 45, blend(1, grey_at(2, 5))) <= 1);   // voxel (2, 5): image row 100-1-5*10
+  CHECK(colour_distance(gpu, 175, 45, blend(2, grey_at(17, 5))) <= 1);
+  require_quiet_validation(gctx);
+}
+
+TEST_CASE("a slice narrower than the picture is centred with background on both sides", "[viewer]") {
+  HEWMESH_REQUIRE_GRAPHICS();
+  auto in = slice_inputs();
+  view::ViewOptions o;
+  RgbImage img = view::render_offscreen(gctx, in, o, 400, 100);  // slice aspect 2, picture aspect 4
+  CHECK(fraction_near(img, 0, 0, 98, 100, kBackground, 1) == 1.0);
+  CHECK(fraction_near(img, 302, 0, 400, 100, kBackground, 1) == 1.0);
+  int drawn = 0;
+  for (int y = 0; y < 100; ++y)
+    for (int x = 102; x < 298; ++x) drawn += !is_background(img, x, y);
+  CHECK(drawn > 196 * 100 * 9 / 10);
+  require_quiet_validation(gctx);
+}
+
+TEST_CASE("a two-material mesh shows each material's colour on its own half and background elsewhere", "[viewer]") {
+  HEWMESH_REQUIRE_GRAPHICS();
+  view::Inputs in;
+  in.mesh = box_mesh(4, 2, 2, 0.5, [](const Eigen::Vector3d& c) { return uint16_t(c.x() < 1 ? 1 : 2); });  // 2 × 1 × 1 mm
+  RgbImage img = view::render_offscreen(gctx, in, front_view(), 320, 240);
+  // Nothing drawn at the borders; the box is twice as wide as it is tall.
+  CHECK(fraction_near(img, 0, 0, 320, 8, kBackground, 1) == 1.0);
+  CHECK(fraction_near(img, 0, 232, 320, 240, kBackground, 1) == 1.0);
+  Bbox b = drawn_bbox(img, img.width);
+  REQUIRE(b.x1 > b.x0);
+  double aspect = double(b.x1 - b.x0 + 1) / (b.y1 - b.y0 + 1);
+  CHECK(aspect == Approx(2.0).epsilon(0.08));
+  // Seen from the front (+y), +x is on the screen's left: material 2 (x > 1) left, material 1 right.
+  int mid_y = (b.y0 + b.y1) / 2, w = b.x1 - b.x0;
+  auto c1 = label_colour(1), c2 = label_colour(2);
+  CHECK(fraction_near(img, b.x0 + w / 20, mid_y - 10, b.x0 + w * 9 / 20, mid_y + 10, c2, 2) > 0.98);
+  CHECK(fraction_near(img, b.x0 + w * 11 / 20, mid_y - 10, b.x1 - w / 20, mid_y + 10, c1, 2) > 0.98);
+  require_quiet_validation(gctx);
+}
+
+TEST_CASE("a cut plane opens the mesh and shows the interior material", "[viewer]") {
+  HEWMESH_REQUIRE_GRAPHICS();
+  view::Inputs in;
+  // A 1 mm cube of material 1 around a 0.5 mm core of material 2.
+  in.mesh = box_mesh(4, 4, 4, 0.25, [](const Eigen::Vector3d& c) {
+    return uint16_t((c - Eigen::Vector3d::Constant(0.5)).cwiseAbs().maxCoeff() < 0.25 ? 2 : 1);
+  });
+  auto o = front_view();
+  RgbImage closed = view::render_offscreen(gctx, in, o, 200, 200);
+  CHECK(nearer_label(closed, 100, 100, 1, 2) == 1);
+  auto s1 = view::build_mesh_draw(*in.mesh, {}, view::ColourBy::Material);
+  o.cut = view::parse_cut("y:0.5");  // keep y <= 0.5: the front half is removed
+  auto s2 = view::build_mesh_draw(*in.mesh, o.cut, view::ColourBy::Material);
+  CHECK(s2.kept_tets * 2 == in.mesh->tet_count());
+  CHECK(s2.faces > s1.faces / 2);
+  RgbImage open = view::render_offscreen(gctx, in, o, 200, 200);
+  CHECK(!is_background(open, 100, 100));
+  CHECK(nearer_label(open, 100, 100, 1, 2) == 2);
+  // Around the core the cut face is material 1.
+  CHECK(nearer_label(open, 100, 100 + 35, 1, 2) == 1);
+  require_quiet_validation(gctx);
+}
+
+TEST_CASE("colouring by Joe-Liu quality paints each element by its value and draws the legend", "[viewer]") {
+  HEWMESH_REQUIRE_GRAPHICS();
+  view::Inputs in;
+  in.mesh = box_mesh(4, 2, 2, 0.5, [](const Eigen::Vector3d&) { return uint16_t(1); });
+  auto o = front_view();
+  o.colour_by = view::ColourBy::JoeLiu;
+  RgbImage img = view::render_offscreen(gctx, in, o, 400, 300);
+  // All Kuhn tets are congruent: one Joe–Liu value, one colour on the front face.
+  const auto& t = in.mesh->tets[0];
+  double q = quality::joe_liu(in.mesh->vertices[t[0]], in.mesh->vertices[t[1]], in.mesh->vertices[t[2]],
+                              in.mesh->vertices[t[3]]);
+  REQUIRE(q > 0.3);
+  REQUIRE(q < 1.0);
+  auto expect = bytes(view::quality_colour(q));
+  Bbox b = drawn_bbox(img, 360);  // left of the legend
+  int mid_y = (b.y0 + b.y1) / 2;
+  CHECK(fraction_near(img, b.x0 + 10, mid_y - 10, b.x1 - 10, mid_y + 10, expect, 2) > 0.98);
+  // Legend: NDC x 0.86..0.92 (pixels 372..384), good (blue) at the top, bad (red) at the bottom.
+  CHECK(colour_distance(img, 378, 50, bytes(view::quality_colour(31.5 / 32))) <= 2);
+  CHECK(colour_distance(img, 378, 250, bytes(view::quality_colour(0.5 / 32))) <= 2);
+  CHECK(is_background(img, 395, 150));
+  require_quiet_validation(gctx);
+}

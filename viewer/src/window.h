@@ -1,0 +1,51 @@
+// Window mode: a GLFW window with a Vulkan swapchain drawn by the Renderer, orbit/pan/zoom with the
+// mouse, keys (H shows them), and Dear ImGui panels: file info, view controls, label table with voxel
+// counts and volumes, mesh statistics and the quality histogram (from the engine's measure_tet_quality).
+#pragma once
+#include <hewmesh/gpu/context.h>
+#include <hewmesh/report/png_image.h>
+
+#include "session.h"
+
+#include <memory>
+
+namespace hewmesh::view {
+
+struct WindowOptions {
+  int width = 800, height = 600;
+  int frames = 0;  // > 0: render this many frames and close
+  gpu::DeviceChoice device = gpu::DeviceChoice::Auto;
+  bool validation = false;
+  bool panels = true;  // Dear ImGui panels
+};
+
+class Window {
+ public:
+  // Opens the window and its Vulkan context. Throws Error(Device) with one line when there is no display
+  // ("use --screenshot") or no Vulkan device that can present to it.
+  Window(Inputs inputs, const ViewOptions& view, const WindowOptions& options);
+  ~Window();
+  Window(const Window&) = delete;
+  Window& operator=(const Window&) = delete;
+
+  // Handle events and draw one frame; false once the window was closed (or asked to close).
+  bool frame();
+  void request_close();
+  void resize(int width, int height);  // asks the window system; the swapchain follows on a later frame
+  VkExtent2D extent() const;           // of the current swapchain
+  // The pixels of the next frame drawn (one frame() call), row 0 at the top.
+  RgbImage capture();
+  gpu::Context& context();
+  std::size_t frames_drawn() const;
+  std::size_t swapchain_rebuilds() const;
+
+  struct State;
+
+ private:
+  std::unique_ptr<State> s_;
+};
+
+// The command's window loop: returns the process exit code.
+int run_window(Inputs inputs, const ViewOptions& view, const WindowOptions& options);
+
+}  // namespace hewmesh::view
