@@ -61,7 +61,7 @@ void write_inputs(const std::filesystem::path& dir) {
 
 }  // namespace
 
-TEST_CASE("--screenshot writes a PNG of the asked size with no window system", "[viewer][cli]") {
+TEST_CASE("a screenshot is a PNG of the asked size, written with no window system", "[viewer][cli]") {
   HEWMESH_REQUIRE_GRAPHICS();
   auto dir = scratch_dir("view_cli_shot");
   write_inputs(dir);
