@@ -15,7 +15,7 @@ using namespace hewmesh;
 int main(int argc, char** argv) {
   CLI::App app{"hewmesh-view: volumes, labels and meshes, in a window or as a PNG (--screenshot)"};
   std::string image, labels, mesh, screenshot, view = "axial", camera, size = "800x600", cut, colour = "material";
-  std::string window, device = "auto";
+  std::string window, device = "auto", save_frame;
   std::optional<int64_t> slice;
   float opacity = 0.45f, edges = 0.6f;
   int frames = 0;
@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   app.add_option("--opacity", opacity, "Label overlay opacity 0..1")->capture_default_str()->check(CLI::Range(0.0f, 1.0f));
   app.add_option("--edges", edges, "Element edge darkening 0..1")->capture_default_str()->check(CLI::Range(0.0f, 1.0f));
   app.add_option("--frames", frames, "Window mode: render N frames and exit (tests, demos)")->check(CLI::NonNegativeNumber);
+  app.add_option("--save-frame", save_frame, "Window mode with --frames: write the last frame as PNG");
   app.add_option("--device", device, "auto | gpu (a Vulkan device is needed)")->capture_default_str();
   app.add_flag("--validation", validation, "Vulkan validation layers (also HEWMESH_VALIDATION=1)");
   CLI11_PARSE(app, argc, argv);
@@ -58,6 +59,8 @@ int main(int argc, char** argv) {
       wo.frames = frames;
       wo.device = choice;
       wo.validation = validation;
+      wo.save_frame = save_frame;
+      if (!save_frame.empty() && frames == 0) fail(ErrorKind::InvalidInput, "--save-frame needs --frames N");
       return view::run_window(view::read_inputs(image, labels, mesh), vo, wo);
     }
     auto in = view::read_inputs(image, labels, mesh);

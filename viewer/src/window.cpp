@@ -736,6 +736,7 @@ int run_window(Inputs inputs, const ViewOptions& view, const WindowOptions& opti
     if (options.frames > 0 && ++drawn >= static_cast<std::size_t>(options.frames)) break;
     if (options.frames == 0) glfwWaitEventsTimeout(0.05);  // redraw on input, idle otherwise
   }
+  if (!options.save_frame.empty()) write_png(w.capture(), options.save_frame);
   for (const auto& m : w.context().validation_messages()) std::fprintf(stderr, "hewmesh-view: %s\n", m.c_str());
   return 0;
 }

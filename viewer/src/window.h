@@ -7,6 +7,7 @@
 
 #include "session.h"
 
+#include <filesystem>
 #include <memory>
 
 namespace hewmesh::view {
@@ -17,6 +18,7 @@ struct WindowOptions {
   gpu::DeviceChoice device = gpu::DeviceChoice::Auto;
   bool validation = false;
   bool panels = true;  // Dear ImGui panels
+  std::filesystem::path save_frame;  // with frames > 0: write the last frame (panels included) as PNG
 };
 
 class Window {
