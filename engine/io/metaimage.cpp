@@ -113,6 +113,7 @@ Volume read_metaimage(const fs::path& file, const ReadOptions& opts, VolumeFileI
   if (const std::string* ot = h.get({"objecttype"}); ot && to_lower(*ot) != "image")
     fail(ErrorKind::Unsupported, name + ": MetaImage ObjectType " + *ot + " is not supported; expected Image");
 
+  if (!h.get({"ndims"})) fail(ErrorKind::InvalidInput, name + ": MetaImage header lacks NDims");
   auto nd = parse_int(*h.get({"ndims"}));
   if (!nd || *nd < 1 || *nd > 4)
     fail(ErrorKind::Unsupported, name + ": MetaImage NDims " + *h.get({"ndims"}) + " is not supported; expected 1 to 4");

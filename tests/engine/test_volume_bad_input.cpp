@@ -119,6 +119,9 @@ TEST_CASE("dims of zero, negative dims and 64-bit overflowing sizes are refused 
   expect_refused(dir / "zero.nrrd", ErrorKind::InvalidInput, {"invalid NRRD sizes", "expected every size >= 1"});
   spit(dir / "zero.mha", "NDims = 3\nDimSize = 4 -1 2\nElementType = MET_UCHAR\nElementDataFile = LOCAL\nxxxxxxxx");
   expect_refused(dir / "zero.mha", ErrorKind::InvalidInput, {"invalid MetaImage DimSize", "expected integers >= 1"});
+  // Found by fuzz_metaimage: ElementDataFile without NDims.
+  spit(dir / "nondims.mha", "DimSize = 1 1 1\nElementDataFile = LOCAL\nx");
+  expect_refused(dir / "nondims.mha", ErrorKind::InvalidInput, {"MetaImage header lacks NDims"});
 }
 
 TEST_CASE("unsupported voxel types and encodings are named in the refusal", "[io][errors]") {
