@@ -1,0 +1,40 @@
+#include "volume_options.h"
+
+#include <hewmesh/error.h>
+
+namespace hewmesh::tool {
+
+namespace {
+
+// Engine parse errors become CLI11 validation errors so that they print like every other bad option.
+template <class F>
+void parse_or_throw(F f) {
+  try {
+    f();
+  } catch (const hewmesh::Error& e) {
+    throw CLI::ValidationError(e.what());
+  }
+}
+
+}  // namespace
+
+void add_read_options(CLI::App* cmd, io::ReadOptions& o) {
+  cmd->add_option_function<std::string>(
+         "--dims", [&o](const std::string& s) { parse_or_throw([&] { o.raw.dims = io::parse_dims(s); }); },
+         "headerless raw input: voxels per axis, NX,NY,NZ (x fastest)")
+      ->type_name("NX,NY,NZ");
+  cmd->add_option_function<std::string>(
+         "--type", [&o](const std::string& s) { parse_or_throw([&] { io::parse_raw_type(s, o.raw); }); },
+         "headerless raw input: voxel type, uint8, int8, uint16le/be, int16le/be, uint32le/be, int32le/be, "
+         "float32le/be, float64le/be (.rawb defaults to uint8)")
+      ->type_name("TYPE");
+  cmd->add_option_function<std::string>(
+         "--spacing", [&o](const std::string& s) { parse_or_throw([&] { o.raw.spacing = io::parse_spacing(s); }); },
+         "headerless raw input: voxel size in mm, SX,SY,SZ (default 1,1,1)")
+      ->type_name("SX,SY,SZ");
+  cmd->add_option_function<int>(
+         "--volume", [&o](int k) { o.volume_index = k; }, "4D input: which volume to read (0-based)")
+      ->type_name("K");
+}
+
+}  // namespace hewmesh::tool
