@@ -1,16 +1,19 @@
 // bench_improve: tet quality improvement on the BrainWeb phantom (or a crop / subsample of it), timed.
 //   bench_improve PHANTOM.rawb.gz [--step S] [--crop X0,Y0,Z0,NX,NY,NZ] [--mass-centre W] [--perturb A]
-//                 [--passes N] [--seed K]
+//                 [--passes N] [--seed K] [--gho STEPS]
 // The phantom is 181×217×181 uint8 (1 mm), merged to CSF = 1, GM = 2 (+ 8), WM = 3, the rest background;
 // --step S keeps every S-th voxel (S mm voxels), --perturb A moves vertices by up to A voxels (keeping every
-// tet positive) to imitate an interface smoothing that moved vertices off the grid. Prints one line per
+// tet positive) to imitate an interface smoothing that moved vertices off the grid; --gho STEPS runs the
+// engine's GHO interface smoothing (flow/smooth_interfaces.h) for STEPS steps first, as the pipeline does. Prints one line per
 // stage and a summary of before/after quality, counts per operation per pass, interface deviation, time.
+#include <hewmesh/flow/smooth_interfaces.h>
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
 #include <hewmesh/quality/improve_tet_mesh.h>
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -79,17 +82,24 @@ void print_quality(const char* what, const quality::TetQualityReport& q) {
 int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr, "usage: bench_improve PHANTOM.rawb.gz [--step S] [--crop X0,Y0,Z0,NX,NY,NZ] "
-                         "[--mass-centre W] [--perturb A] [--passes N] [--seed K]\n");
+                         "[--mass-centre W] [--perturb A] [--passes N] [--seed K] [--gho STEPS]\n");
     return 2;
   }
-  int step = 1, passes = 8;
+  int step = 1, passes = 8, gho_steps = 0;
   unsigned seed = 1;
-  double mass_centre = 0, perturb_amount = 0;
+  double mass_centre = 0, perturb_amount = 0, deviation = -1, budget = -1, p_exp = -1, flip_below = -1;
+  bool diagnose = false;
   long crop[6] = {0, 0, 0, 181, 217, 181};
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--step") step = std::atoi(argv[i + 1]);
     else if (a == "--passes") passes = std::atoi(argv[i + 1]);
+    else if (a == "--deviation") deviation = std::atof(argv[i + 1]);
+    else if (a == "--volume-budget") budget = std::atof(argv[i + 1]);
+    else if (a == "--p") p_exp = std::atof(argv[i + 1]);
+    else if (a == "--flip-below") flip_below = std::atof(argv[i + 1]);
+    else if (a == "--diagnose") diagnose = std::atoi(argv[i + 1]) != 0;
+    else if (a == "--gho") gho_steps = std::atoi(argv[i + 1]);
     else if (a == "--seed") seed = static_cast<unsigned>(std::atoi(argv[i + 1]));
     else if (a == "--mass-centre") mass_centre = std::atof(argv[i + 1]);
     else if (a == "--perturb") perturb_amount = std::atof(argv[i + 1]);
@@ -117,9 +127,22 @@ int main(int argc, char** argv) {
   std::printf("grid %lldx%lldx%lld at %d mm; dual contour: %lld vertices, %lld tets, %.2f s\n",
               static_cast<long long>(nx), static_cast<long long>(ny), static_cast<long long>(nz), step,
               static_cast<long long>(dr.vertices), static_cast<long long>(dr.tets), dr.seconds);
+  if (gho_steps > 0) {
+    SmoothInterfacesParams sp;
+    sp.flow.steps = gho_steps;
+    const auto tg = std::chrono::steady_clock::now();
+    const auto sr = smooth_interfaces(m, sp);
+    std::printf("GHO smoothing: %d steps, %zu inverted, max volume change %.4f%%, %.2f s\n", gho_steps, sr.inverted,
+                100 * sr.max_relative_volume_change(),
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - tg).count());
+  }
   if (perturb_amount > 0) perturb(m, perturb_amount * step, seed);
   quality::ImproveTetMeshParams ip;
   ip.max_passes = passes;
+  if (deviation >= 0) ip.surface_deviation_fraction = deviation;
+  if (budget >= 0) ip.max_volume_change = budget;
+  if (p_exp > 0) ip.smooth.p = p_exp;
+  if (flip_below > 0) ip.flip_below = flip_below;
   quality::ImproveTetMeshReport r;
   t0 = std::chrono::steady_clock::now();
   const TetMesh out = quality::improve_tet_mesh(m, ip, &r);
@@ -143,6 +166,30 @@ int main(int argc, char** argv) {
               r.max_surface_deviation);
   std::printf("max per-material volume change %.4f%%; stop: %s; improve %.2f s (report %.2f s)\n",
               100 * r.max_relative_volume_change, r.stop_reason.c_str(), secs, r.seconds);
+  if (diagnose) {
+    // Where the worst tets are: how many of their vertices are interior / surface / curve / corner.
+    quality::TetConnectivity c(out);
+    const auto roles = quality::classify_vertices(c);
+    std::vector<std::pair<double, std::size_t>> order;
+    for (std::size_t t = 0; t < out.tets.size(); ++t) order.push_back({c.quality(static_cast<int32_t>(t)), t});
+    std::sort(order.begin(), order.end());
+    int hist[5][5] = {};
+    const std::size_t worst = std::min<std::size_t>(order.size(), 200);
+    for (std::size_t i = 0; i < worst; ++i) {
+      int interior = 0, corner_or_curve = 0;
+      for (int32_t v : out.tets[order[i].second]) {
+        const auto role = roles.role[static_cast<std::size_t>(v)];
+        if (role == quality::VertexRole::Interior) ++interior;
+        if (role == quality::VertexRole::Curve || role == quality::VertexRole::Corner) ++corner_or_curve;
+      }
+      hist[interior][corner_or_curve]++;
+    }
+    std::printf("worst %zu tets by (interior vertices, curve+corner vertices):", worst);
+    for (int a = 0; a < 5; ++a)
+      for (int b = 0; b < 5; ++b)
+        if (hist[a][b]) std::printf(" (%d,%d):%d", a, b, hist[a][b]);
+    std::printf("\n");
+  }
   const auto check = mesh::check_tet_mesh(out);
   std::printf("check_tet_mesh: %s\n", check.ok() ? "ok" : check.summary().c_str());
   return check.ok() ? 0 : 1;

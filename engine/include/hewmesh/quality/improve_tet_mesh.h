@@ -34,8 +34,8 @@ struct ImproveTetMeshParams {
   bool smoothing = true, face_swaps = true, edge_removal = true;
   SmoothVerticesParams smooth{};
   double max_surface_deviation = -1;  // mm; < 0: surface_deviation_fraction × the input's mean edge length
-  double surface_deviation_fraction = 0.15;
-  double max_volume_change = 0.002;   // per material, relative: the drift surface moves may accumulate
+  double surface_deviation_fraction = 0.3;
+  double max_volume_change = 0.005;   // per material, relative: the drift surface moves may accumulate
   FlipFacesParams flip{};
   RemoveEdgeParams edge{};
   double min_pass_gain = 1e-4;      // stop when the worst Joe–Liu gains less and no bad tet went away

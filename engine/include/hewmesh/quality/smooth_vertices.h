@@ -20,7 +20,7 @@ namespace hewmesh::quality {
 
 struct SmoothVerticesParams {
   double q = 1.0;                     // ε's offset: tets with 1/Q <= q (Q >= 1/q) do not count
-  double p = 2.0;                     // ε's exponent
+  double p = 4.0;                     // ε's exponent
   int max_iterations = 6;             // descent steps per vertex
   int max_halvings = 12;              // line-search halvings per step
   double initial_step = 0.3;          // largest first step, as a fraction of the mean edge length around v
