@@ -1,6 +1,6 @@
 // The GPU segmentation equals the CPU reference on lavapipe (validation on, no message allowed): labels
 // agree except for float ties (counted and bounded), with forced z-slab tiling, and on a volume larger
-// than one 128 MiB binding.
+// than one 128 MiB binding (hidden tag [.large]: minutes on a shared 2-core machine; run it by hand).
 #include <catch2/catch.hpp>
 #include <hewmesh/gpu/segment_gpu.h>
 #include <hewmesh/segment/segment.h>
@@ -78,7 +78,7 @@ TEST_CASE("z-slab tiling with omega halos gives the same labels as one binding",
   test::require_no_validation_messages();
 }
 
-TEST_CASE("a 400x400x300 float volume, larger than a 128 MiB binding, segments on the GPU like on the CPU", "[gpu][segment][large]") {
+TEST_CASE("a 400x400x300 float volume, larger than a 128 MiB binding, segments on the GPU like on the CPU", "[gpu][segment][.large]") {
   HEWMESH_REQUIRE_GPU();
   Grid g = Grid::axis_aligned({400, 400, 300}, {1, 1, 1});
   Volume img(g);

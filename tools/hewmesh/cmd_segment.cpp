@@ -1,0 +1,292 @@
+// hewmesh segment / evaluate / stability: HEWCVT-3D, EWCVT-3D and k-means segmentation (engine/segment,
+// GPU driver host/kernels/segment_gpu), segmentation accuracy (SA, BR, Dice, confusion) and the SCV of
+// the minimised energy over random initialisations. Progress per iteration goes to stderr.
+#include <hewmesh/error.h>
+#include <hewmesh/gpu/segment_gpu.h>
+#include <hewmesh/segment/cvt_steps.h>
+#include <hewmesh/io/volume_io.h>
+#include <hewmesh/segment/segment.h>
+#include <hewmesh/segment/segmentation_metrics.h>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
+
+#include "commands.h"
+#include "device.h"
+#include "volume_options.h"
+
+namespace hewmesh::tool {
+
+namespace {
+
+struct SegmentOptions {
+  std::string input, output, mask, report, method = "hewcvt", bias = "on", init;
+  int classes = 4, omega = 1, max_iter = 50;
+  std::optional<double> lambda;
+  std::optional<uint64_t> seed;
+  io::ReadOptions read;
+};
+
+void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
+  cmd->add_option("--classes,-L", o.classes, "number of clusters L, in [2, 255]")->capture_default_str();
+  cmd->add_option("--method", o.method, "hewcvt | ewcvt | kmeans")->capture_default_str();
+  cmd->add_option("--lambda", o.lambda, "edge-term weight (intensities in [0,1], n̂ a fraction); default 0.01");
+  cmd->add_option("--omega", o.omega, "ω-ring radius in voxels, [1, 10]")->capture_default_str();
+  cmd->add_option("--seed", o.seed, "random initialisation from this seed (default: deterministic histogram init)");
+  cmd->add_option("--init", o.init, "histogram | quantile | random (default histogram; random when --seed is given)");
+  cmd->add_option("--max-iter", o.max_iter, "maximum iterations")->capture_default_str();
+  cmd->add_option("--mask", o.mask, "only voxels where this label image is non-zero are clustered (labels 1..L; outside 0)");
+  cmd->add_option("--bias", o.bias, "joint bias-field correction: on (MRI, default) | off (the paper)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  add_read_options(cmd, o.read);
+}
+
+SegmentParams to_params(const SegmentOptions& o) {
+  SegmentParams p;
+  p.method = parse_segment_method(o.method);
+  p.classes = o.classes;
+  p.lambda = o.lambda;
+  p.omega = o.omega;
+  p.max_iterations = o.max_iter;
+  p.bias = o.bias == "on";
+  if (o.seed) {
+    p.seed = *o.seed;
+    p.init = SegmentInit::Random;
+  }
+  if (!o.init.empty()) p.init = parse_segment_init(o.init);
+  validate_segment_params(p);
+  return p;
+}
+
+struct Loaded {
+  Volume image;
+  std::unique_ptr<LabelVolume> mask;
+};
+
+Loaded load(const SegmentOptions& o) {
+  Loaded l;
+  l.image = io::read_volume(o.input, o.read);
+  if (!o.mask.empty()) {
+    l.mask = std::make_unique<LabelVolume>(io::read_labels(o.mask, o.read));
+    if (l.mask->grid.dims != l.image.grid.dims)
+      fail(ErrorKind::InvalidInput, o.mask + ": mask dimensions differ from " + o.input);
+  }
+  return l;
+}
+
+SegmentResult run_segment(gpu::Context* ctx, const Loaded& l, const SegmentParams& p) {
+  return ctx ? gpu::segment_volume_gpu(*ctx, l.image, l.mask.get(), p) : segment_volume(l.image, l.mask.get(), p);
+}
+
+nlohmann::json report_json(const SegmentReport& r) {
+  nlohmann::json j;
+  j["method"] = to_string(r.method);
+  j["classes"] = r.classes;
+  j["lambda"] = r.lambda;
+  j["omega"] = r.omega;
+  j["seed"] = r.seed;
+  j["init"] = r.init;
+  j["bias"] = r.bias;
+  j["iterations"] = r.iterations;
+  j["converged"] = r.converged;
+  j["energy_history"] = r.energy_history;
+  j["changed_history"] = r.changed_history;
+  j["final_energy"] = r.final_energy;
+  j["centroids"] = r.centroids;
+  j["class_voxels"] = r.class_voxels;
+  j["merged_segments"] = r.merged_segments;
+  j["merged_voxels"] = r.merged_voxels;
+  j["min_segment_voxels"] = r.min_segment_voxels;
+  j["bias_range"] = {r.bias_min, r.bias_max};
+  j["seconds"] = r.seconds;
+  j["seconds_per_iteration"] = r.seconds_per_iteration;
+  j["seconds_bias"] = r.seconds_bias;
+  j["seconds_merge"] = r.seconds_merge;
+  nlohmann::json k = nlohmann::json::object();
+  for (const auto& [name, s] : r.kernel_seconds) k[name] = s;
+  j["kernel_seconds"] = k;
+  j["device"] = r.device;
+  return j;
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  if (!f) fail(ErrorKind::Io, path + ": cannot write");
+  f << text << "\n";
+  if (!f) fail(ErrorKind::Io, path + ": write failed");
+}
+
+void segment_command(const GlobalOptions& g, SegmentOptions& o) {
+  SegmentParams p = to_params(o);
+  Loaded l = load(o);
+  auto ctx = open_device(g);
+  if (!g.quiet)
+    p.progress = [](const SegmentIteration& it) {
+      std::fprintf(stderr, "iteration %3d  energy %.6g  relative change %.3e  changed %lld  (%.2f s)\n", it.iteration,
+                   it.energy, it.relative_change, static_cast<long long>(it.changed), it.seconds);
+    };
+  SegmentResult r = run_segment(ctx.get(), l, p);
+  io::write_labels(r.labels, o.output);
+  if (!o.report.empty()) write_text(o.report, report_json(r.report).dump(2));
+  if (!g.quiet)
+    std::fprintf(stderr, "%s: %s L=%d, %d iterations, %.2f s on %s, %lld segments merged\n", o.output.c_str(),
+                 to_string(r.report.method), r.report.classes, r.report.iterations, r.report.seconds,
+                 r.report.device.c_str(), static_cast<long long>(r.report.merged_segments));
+}
+
+// "a:b,c:d" → map; unlisted labels map to 0.
+std::map<int, int> parse_label_map(const std::string& s) {
+  std::map<int, int> m;
+  std::size_t pos = 0;
+  while (pos < s.size()) {
+    std::size_t comma = s.find(',', pos);
+    std::string item = s.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    std::size_t colon = item.find(':');
+    try {
+      if (colon == std::string::npos) throw std::invalid_argument("no colon");
+      m[std::stoi(item.substr(0, colon))] = std::stoi(item.substr(colon + 1));
+    } catch (const std::exception&) {
+      fail(ErrorKind::InvalidInput, "--truth-map: bad entry '" + item + "' (expected FROM:TO, e.g. '1:1,2:2,8:2,3:3')");
+    }
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  return m;
+}
+
+struct EvaluateOptions {
+  std::string labels, truth, truth_map, mask, region = "all";
+  bool json = false;
+  int classes = 0;
+  io::ReadOptions read;  // for headerless raw inputs (all files share them)
+};
+
+void evaluate_command(const GlobalOptions&, const EvaluateOptions& o) {
+  LabelVolume seg = io::read_labels(o.labels, o.read), truth = io::read_labels(o.truth, o.read);
+  if (seg.grid.dims != truth.grid.dims) fail(ErrorKind::InvalidInput, o.truth + ": dimensions differ from " + o.labels);
+  if (!o.truth_map.empty()) {
+    auto m = parse_label_map(o.truth_map);
+    for (auto& v : truth.data) {
+      auto it = m.find(v);
+      v = static_cast<uint16_t>(it == m.end() ? 0 : it->second);
+    }
+  }
+  std::unique_ptr<LabelVolume> region;
+  if (!o.mask.empty()) {
+    region = std::make_unique<LabelVolume>(io::read_labels(o.mask, o.read));
+    if (region->grid.dims != seg.grid.dims) fail(ErrorKind::InvalidInput, o.mask + ": dimensions differ from " + o.labels);
+  } else if (o.region == "truth") {
+    region = std::make_unique<LabelVolume>(truth.grid, 0);
+    for (std::size_t i = 0; i < truth.data.size(); ++i) region->data[i] = truth.data[i] != 0;
+  }
+  int classes = o.classes;
+  if (classes <= 0) {
+    uint16_t mx = 0;
+    for (auto v : seg.data) mx = std::max(mx, v);
+    for (auto v : truth.data) mx = std::max(mx, v);
+    classes = mx + 1;
+  }
+  SegmentationScores s = evaluate_segmentation(seg, truth, region.get(), classes);
+  nlohmann::json j;
+  j["sa"] = s.sa;
+  j["br"] = s.br;
+  j["dice"] = s.dice;
+  j["evaluated_voxels"] = s.evaluated;
+  j["truth_boundary_voxels"] = s.truth_boundary;
+  nlohmann::json conf = nlohmann::json::array();
+  for (int t = 0; t < classes; ++t) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int c = 0; c < classes; ++c) row.push_back(s.confusion_at(t, c));
+    conf.push_back(row);
+  }
+  j["confusion"] = conf;
+  if (o.json) {
+    std::printf("%s\n", j.dump().c_str());
+  } else {
+    std::printf("SA %.2f%%  BR %.2f%%  over %lld voxels\n", s.sa, s.br, static_cast<long long>(s.evaluated));
+    for (int k = 0; k < classes; ++k) std::printf("  class %d  Dice %.4f\n", k, s.dice[static_cast<std::size_t>(k)]);
+  }
+}
+
+struct StabilityOptions {
+  SegmentOptions seg;
+  int runs = 20;
+  uint64_t first_seed = 1;
+  bool json = false;
+};
+
+void stability_command(const GlobalOptions& g, StabilityOptions& o) {
+  if (o.runs < 2) fail(ErrorKind::InvalidInput, "--runs must be at least 2");
+  SegmentParams p = to_params(o.seg);
+  p.init = SegmentInit::Random;
+  Loaded l = load(o.seg);
+  auto ctx = open_device(g);
+  std::vector<double> energies, seconds;
+  for (int r = 0; r < o.runs; ++r) {
+    p.seed = o.first_seed + uint64_t(r);
+    SegmentResult res = run_segment(ctx.get(), l, p);
+    energies.push_back(res.report.final_energy);
+    seconds.push_back(res.report.seconds);
+    if (!g.quiet)
+      std::fprintf(stderr, "run %d/%d seed %llu: energy %.6g, %d iterations, %.2f s\n", r + 1, o.runs,
+                   static_cast<unsigned long long>(p.seed), res.report.final_energy, res.report.iterations,
+                   res.report.seconds);
+  }
+  const double scv = segmentation_coefficient_of_variation(energies);
+  nlohmann::json j;
+  j["method"] = to_string(p.method);
+  j["runs"] = o.runs;
+  j["scv_percent"] = scv;
+  j["energies"] = energies;
+  j["seconds"] = seconds;
+  j["device"] = device_label(ctx.get());
+  if (o.json) std::printf("%s\n", j.dump().c_str());
+  else std::printf("SCV %.4f%% over %d runs (%s)\n", scv, o.runs, to_string(p.method));
+}
+
+}  // namespace
+
+void register_segment(CLI::App& app, GlobalOptions& g) {
+  {
+    auto o = std::make_shared<SegmentOptions>();
+    auto* cmd = app.add_subcommand("segment", "Segment a 3D image into L classes (HEWCVT-3D, EWCVT-3D or k-means)");
+    cmd->add_option("input", o->input, "input volume")->required();
+    cmd->add_option("-o,--output", o->output, "output labels (.nii/.nii.gz)")->required();
+    cmd->add_option("--report", o->report, "write a JSON report here");
+    add_segment_options(cmd, *o);
+    cmd->callback([&g, o] { segment_command(g, *o); });
+  }
+  {
+    auto o = std::make_shared<EvaluateOptions>();
+    auto* cmd = app.add_subcommand("evaluate", "Segmentation accuracy against a truth: SA, BR (2 voxels), Dice, confusion");
+    cmd->add_option("labels", o->labels, "segmentation labels")->required();
+    cmd->add_option("--truth", o->truth, "ground-truth labels")->required();
+    cmd->add_option("--truth-map", o->truth_map, "map truth labels, 'FROM:TO,...' (unlisted labels become 0)");
+    cmd->add_option("--mask", o->mask, "evaluate only where this image is non-zero");
+    cmd->add_option("--region", o->region, "all | truth (voxels whose mapped truth is non-zero), when no --mask")
+        ->check(CLI::IsMember({"all", "truth"}))
+        ->capture_default_str();
+    cmd->add_option("--classes", o->classes, "number of classes (default: largest label + 1)");
+    cmd->add_flag("--json", o->json, "print JSON");
+    add_read_options(cmd, o->read);
+    cmd->callback([&g, o] { evaluate_command(g, *o); });
+  }
+  {
+    auto o = std::make_shared<StabilityOptions>();
+    auto* cmd = app.add_subcommand("stability", "SCV (eq. 14) of the minimised energy over N random initialisations");
+    cmd->add_option("input", o->seg.input, "input volume")->required();
+    cmd->add_option("--runs", o->runs, "number of random initialisations")->capture_default_str();
+    cmd->add_option("--first-seed", o->first_seed, "seed of the first run (then +1)")->capture_default_str();
+    cmd->add_flag("--json", o->json, "print JSON");
+    add_segment_options(cmd, o->seg);
+    cmd->callback([&g, o] { stability_command(g, *o); });
+  }
+}
+
+}  // namespace hewmesh::tool
