@@ -17,7 +17,9 @@ namespace hewmesh::mesh {
 namespace {
 
 [[noreturn]] void bad(const std::filesystem::path& f, const std::string& what) {
-  fail(ErrorKind::InvalidInput, f.string() + ": " + what);
+  std::string msg = f.string();
+  msg.append(": ").append(what);
+  fail(ErrorKind::InvalidInput, msg);
 }
 
 std::string slurp(const std::filesystem::path& file) {
@@ -29,7 +31,8 @@ std::string slurp(const std::filesystem::path& file) {
 }
 
 std::optional<std::string> attribute(std::string_view tag, std::string_view name) {
-  const std::string key = " " + std::string(name) + "=\"";
+  std::string key(1, ' ');
+  key.append(name).append("=\"");
   const auto p = tag.find(key);
   if (p == std::string_view::npos) return std::nullopt;
   const auto b = p + key.size();

@@ -1,0 +1,220 @@
+// hewmesh mesh LABELS -o OUT.{vtu,msh,mesh,inp} [--type tet]: a multi-material tetrahedral mesh of a label
+// volume by dual contouring (engine/mesh/dual_contour_tet.h), optionally each material's boundary
+// surface (--surfaces PREFIX.{stl,ply,obj}) and a JSON report (--report). The mesh is checked
+// (check_tet_mesh) before anything is written.
+// hewmesh quality MESH [--json] and hewmesh check MESH [--json] read a .vtu or .mesh back.
+#include <hewmesh/error.h>
+#include <hewmesh/io/atomic_write.h>
+#include <hewmesh/io/volume_io.h>
+#include <hewmesh/mesh/check_tet_mesh.h>
+#include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/mesh/material_surfaces.h>
+#include <hewmesh/mesh/read_tet_mesh.h>
+#include <hewmesh/mesh/write_tet_mesh.h>
+#include <hewmesh/quality/tet_quality.h>
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "terminal.h"
+#include "volume_options.h"
+
+namespace hewmesh::tool {
+namespace {
+
+using json = nlohmann::json;
+
+json quality_json(const quality::TetQualityReport& q) {
+  json mats = json::object();
+  for (const auto& m : q.materials) mats[std::to_string(m.material)] = {{"elements", m.elements}, {"volume", m.volume}};
+  return {{"vertices", q.vertices},
+          {"elements", q.elements},
+          {"materials", mats},
+          {"dihedral_min", q.dihedral_min},
+          {"dihedral_max", q.dihedral_max},
+          {"joe_liu_min", q.joe_liu_min},
+          {"joe_liu_mean", q.joe_liu_mean},
+          {"inverted", q.inverted},
+          {"histogram",
+           {{"joe_liu", {{"range", {0.0, 1.0}}, {"counts", q.joe_liu_histogram}}},
+            {"dihedral_min", {{"range", {0.0, 90.0}}, {"counts", q.dihedral_min_histogram}}},
+            {"dihedral_max", {{"range", {90.0, 180.0}}, {"counts", q.dihedral_max_histogram}}}}}};
+}
+
+json check_json(const mesh::TetMeshCheckReport& c) {
+  json ex = json::array();
+  for (const auto& e : c.examples)
+    ex.push_back({{"kind", e.kind}, {"material", e.material}, {"location", {e.location[0], e.location[1], e.location[2]}}, {"detail", e.detail}});
+  return {{"ok", c.ok()},
+          {"vertices", c.vertices},
+          {"tets", c.tets},
+          {"materials", c.materials},
+          {"boundary_faces", c.boundary_faces},
+          {"interface_faces", c.interface_faces},
+          {"bad_tets", c.bad_tets},
+          {"non_positive_tets", c.non_positive_tets},
+          {"overshared_faces", c.overshared_faces},
+          {"misoriented_faces", c.misoriented_faces},
+          {"open_edges", c.open_edges},
+          {"non_manifold_edges", c.non_manifold_edges},
+          {"non_manifold_vertices", c.non_manifold_vertices},
+          {"unused_vertices", c.unused_vertices},
+          {"duplicate_vertices", c.duplicate_vertices},
+          {"examples", ex}};
+}
+
+std::string check_failure(const std::string& what, const mesh::TetMeshCheckReport& c) {
+  std::string s = what + ": the mesh breaks its invariants: " + c.summary();
+  if (!c.examples.empty()) {
+    const auto& e = c.examples[0];
+    s += fmt::format("first: {} (material {}) at ({:.3f}, {:.3f}, {:.3f}) mm, {}", e.kind, e.material, e.location[0],
+                     e.location[1], e.location[2], e.detail);
+  }
+  return s;
+}
+
+struct MeshArgs {
+  std::string in, out, type = "tet", report, surfaces;
+  io::ReadOptions read;
+  mesh::DualContourTetParams dc;
+};
+
+void run_mesh(const GlobalOptions& g, MeshArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto format = mesh::tet_mesh_format(a.out);  // refuse a bad extension before the work
+  const LabelVolume labels = io::read_labels(a.in, a.read);
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  mesh::DualContourTetReport dc;
+  TetMesh m;
+  try {
+    m = mesh::dual_contour_tet(labels, a.dc, &dc);
+  } catch (const Error& e) {
+    if (e.kind() != ErrorKind::InvalidInput) throw;
+    fail(ErrorKind::InvalidInput, a.in + ": " + e.what());
+  }
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  const auto chk = mesh::check_tet_mesh(m);
+  if (!chk.ok()) fail(ErrorKind::Internal, check_failure(a.in, chk));
+  const auto q = quality::measure_tet_quality(m);
+  mesh::write_tet_mesh(m, a.out, format);
+  std::vector<std::string> surface_files;
+  if (!a.surfaces.empty()) {
+    const std::filesystem::path p(a.surfaces);
+    for (const auto& s : mesh::material_surfaces(m)) {
+      const auto f = p.parent_path() / (p.stem().string() + "_" + std::to_string(s.material) + p.extension().string());
+      mesh::write_surface(s, f);
+      surface_files.push_back(f.string());
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!a.report.empty()) {
+    json r = quality_json(q);
+    json mats = json::object();
+    for (const auto& s : dc.materials)
+      mats[std::to_string(s.material)] = {{"elements", s.elements}, {"volume", s.volume}, {"voxels", s.voxels}, {"voxel_volume", s.voxel_volume}};
+    r["materials"] = mats;
+    r["seconds"] = seconds;
+    r["mesh_seconds"] = dc.seconds;
+    r["input"] = a.in;
+    r["output"] = a.out;
+    r["type"] = a.type;
+    r["bridged_faces"] = dc.bridged_faces;
+    r["cored_cells"] = dc.cored_cells;
+    r["relaxed_cells"] = dc.relaxed_cells;
+    r["recentred_cells"] = dc.recentred_cells;
+    r["surfaces"] = surface_files;
+    r["check"] = check_json(chk);
+    const std::string text = r.dump(2) + "\n";
+    io::write_atomic(a.report, [&](std::ostream& os) { os << text; });
+  }
+  std::string vols;
+  for (const auto& s : dc.materials)
+    vols += fmt::format(" {}:{:+.3f}%", s.material, s.voxel_volume > 0 ? 100 * (s.volume - s.voxel_volume) / s.voxel_volume : 0.0);
+  notice(g, fmt::format("{} -> {}: {} tets, {} vertices, dihedral {:.1f}..{:.1f} deg, Joe-Liu min {:.3f}, volume vs voxels{}, {:.1f} s",
+                        a.in, a.out, q.elements, q.vertices, q.dihedral_min, q.dihedral_max, q.joe_liu_min, vols, seconds));
+}
+
+void run_quality(const std::string& in, bool as_json) {
+  const TetMesh m = mesh::read_tet_mesh(in);
+  const auto q = quality::measure_tet_quality(m);
+  if (as_json) {
+    std::fputs((quality_json(q).dump(2) + "\n").c_str(), stdout);
+    return;
+  }
+  std::string out = fmt::format("{}: {} vertices, {} tets, {} inverted\n", in, q.vertices, q.elements, q.inverted);
+  out += fmt::format("dihedral angles {:.3f} .. {:.3f} deg; Joe-Liu min {:.4f}, mean {:.4f}\n", q.dihedral_min,
+                     q.dihedral_max, q.joe_liu_min, q.joe_liu_mean);
+  for (const auto& mm : q.materials) out += fmt::format("material {}: {} tets, volume {:.6g} mm3\n", mm.material, mm.elements, mm.volume);
+  out += "Joe-Liu histogram (0..1):";
+  for (auto c : q.joe_liu_histogram) out += fmt::format(" {}", c);
+  std::fputs((out + "\n").c_str(), stdout);
+}
+
+void run_check(const std::string& in, bool as_json) {
+  const TetMesh m = mesh::read_tet_mesh(in);
+  const auto c = mesh::check_tet_mesh(m);
+  if (as_json) std::fputs((check_json(c).dump(2) + "\n").c_str(), stdout);
+  if (!c.ok()) fail(ErrorKind::InvalidInput, check_failure(in, c));
+  if (!as_json)
+    std::printf("%s: ok: %lld tets, %lld vertices, %lld materials, %lld interface faces, %lld boundary faces\n", in.c_str(),
+                static_cast<long long>(c.tets), static_cast<long long>(c.vertices), static_cast<long long>(c.materials),
+                static_cast<long long>(c.interface_faces), static_cast<long long>(c.boundary_faces));
+}
+
+}  // namespace
+
+void register_mesh(CLI::App& app, GlobalOptions& g) {
+  auto a = std::make_shared<MeshArgs>();
+  auto* cmd = app.add_subcommand("mesh", "Multi-material tetrahedral mesh of a label volume by dual contouring (to .vtu, .msh, .mesh, .inp)");
+  cmd->add_option("LABELS", a->in, "label volume (integer voxels 0..65535; 0 is background)")->required();
+  cmd->add_option("-o,--output", a->out, "output mesh; format from the extension: .vtu, .msh (Gmsh 4.1), .mesh (Medit), .inp (Abaqus)")->required();
+  add_read_options(cmd, a->read);
+  // --type names the element type here; the raw voxel type of the input moves to --raw-type.
+  cmd->remove_option(cmd->get_option("--type"));
+  cmd->add_option_function<std::string>(
+         "--raw-type", [a](const std::string& s) {
+           try {
+             io::parse_raw_type(s, a->read.raw);
+           } catch (const Error& e) {
+             throw CLI::ValidationError(e.what());
+           }
+         },
+         "headerless raw input: voxel type (uint8, uint16le, ...; as --type of other commands)")
+      ->type_name("TYPE");
+  cmd->add_option("--type", a->type, "element type")->check(CLI::IsMember({"tet"}))->capture_default_str();
+  cmd->add_flag("--mesh-background", a->dc.mesh_background, "also mesh label 0");
+  cmd->add_option("--mass-centre", a->dc.mass_centre_weight,
+                  "move boundary cells' dual vertices this far (0..1) towards the mass centre of their material change "
+                  "edges' midpoints (0 keeps voxel-exact volumes)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--surfaces", a->surfaces, "also write each material's boundary surface to PREFIX_<material>.{stl,ply,obj}")
+      ->type_name("PREFIX.EXT");
+  cmd->add_option("--report", a->report, "write a JSON report (counts, per-material volumes, quality, histogram, seconds)");
+  cmd->callback([&g, a] { run_mesh(g, *a); });
+}
+
+void register_quality(CLI::App& app, GlobalOptions&) {
+  auto in = std::make_shared<std::string>();
+  auto js = std::make_shared<bool>(false);
+  auto* cmd = app.add_subcommand("quality", "Tet mesh quality: dihedral angles, Joe-Liu, volumes per material (reads .vtu, .mesh)");
+  cmd->add_option("MESH", *in, "tetrahedral mesh")->required();
+  cmd->add_flag("--json", *js, "print the report as JSON");
+  cmd->callback([in, js] { run_quality(*in, *js); });
+}
+
+void register_check(CLI::App& app, GlobalOptions&) {
+  auto in = std::make_shared<std::string>();
+  auto js = std::make_shared<bool>(false);
+  auto* cmd = app.add_subcommand("check", "Check a tet mesh's invariants: positive tets, conforming faces, closed manifold material surfaces (exit 2 when broken)");
+  cmd->add_option("MESH", *in, "tetrahedral mesh (.vtu, .mesh)")->required();
+  cmd->add_flag("--json", *js, "print the report as JSON");
+  cmd->callback([in, js] { run_check(*in, *js); });
+}
+
+}  // namespace hewmesh::tool
