@@ -13,7 +13,14 @@ struct GlobalOptions {
   bool verbose = false;
 };
 
+void register_run(CLI::App& app, GlobalOptions& g);
 void register_info(CLI::App& app, GlobalOptions& g);
+void register_mesh(CLI::App& app, GlobalOptions& g);
+void register_quality(CLI::App& app, GlobalOptions& g);
+void register_check(CLI::App& app, GlobalOptions& g);
 void register_bench(CLI::App& app, GlobalOptions& g);
+void register_convert(CLI::App& app, GlobalOptions& g);
+void register_segment(CLI::App& app, GlobalOptions& g);  // segment, evaluate, stability
+void register_smooth(CLI::App& app, GlobalOptions& g);
 
 }  // namespace hewmesh::tool

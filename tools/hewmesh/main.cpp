@@ -20,8 +20,15 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", g.quiet, "print only errors");
   app.add_flag("-v,--verbose", g.verbose, "print more detail");
 
+  tool::register_run(app, g);
   tool::register_info(app, g);
+  tool::register_mesh(app, g);
+  tool::register_quality(app, g);
+  tool::register_check(app, g);
   tool::register_bench(app, g);
+  tool::register_convert(app, g);
+  tool::register_segment(app, g);
+  tool::register_smooth(app, g);
 
   try {
     app.parse(argc, argv);

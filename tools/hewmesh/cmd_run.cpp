@@ -1,0 +1,402 @@
+// hewmesh run: the whole pipeline, image -> segmentation -> meshes -> smoothing -> improvement, with
+// report.json / report.html and pictures in one output folder. Each stage writes its outputs atomically
+// when it ends, so an error or an interrupt keeps every finished stage's files; --from resumes.
+#include <hewmesh/error.h>
+#include <hewmesh/flow/smooth_interfaces.h>
+#include <hewmesh/gpu/flow_gpu.h>
+#include <hewmesh/gpu/segment_gpu.h>
+#include <hewmesh/io/atomic_write.h>
+#include <hewmesh/io/hex_mesh_io.h>
+#include <hewmesh/io/volume_io.h>
+#include <hewmesh/mesh/check_tet_mesh.h>
+#include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/mesh/mesh_hex.h>
+#include <hewmesh/mesh/read_tet_mesh.h>
+#include <hewmesh/mesh/write_tet_mesh.h>
+#include <hewmesh/quality/improve_tet_mesh.h>
+#include <hewmesh/quality/tet_quality.h>
+#include <hewmesh/report/slice_overlay.h>
+#include <hewmesh/segment/segment.h>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+
+#include "commands.h"
+#include "device.h"
+#include "run_report.h"
+#include "terminal.h"
+#include "volume_options.h"
+
+namespace fs = std::filesystem;
+
+namespace hewmesh::tool {
+
+namespace {
+
+constexpr const char* kDefaultInput = "/usr/share/mricron/templates/ch2bet.nii.gz";
+const std::vector<std::string> kStages = {"segment", "mesh", "smooth"};
+
+struct RunOptions {
+  std::string input;
+  std::string out_dir = "hewmesh-out";
+  int classes = 4;
+  std::string method = "hewcvt";
+  std::optional<double> lambda;
+  std::string bias = "on";
+  uint64_t seed = 1;
+  int max_iterations = 50;
+  std::string from = "segment";
+  std::string meshes = "tet,hex";
+  std::string formats;            // extra mesh formats besides .vtu: msh,mesh,inp
+  std::string flow = "gho";
+  int flow_steps = 100;
+  std::string improve = "on";
+  std::string pillow = "on";
+  io::ReadOptions read;
+  bool want_tet() const { return meshes.find("tet") != std::string::npos; }
+  bool want_hex() const { return meshes.find("hex") != std::string::npos; }
+};
+
+struct RunState {
+  const GlobalOptions& g;
+  const RunOptions& o;
+  fs::path dir;
+  nlohmann::json report;
+  Volume image;
+  LabelVolume labels;
+  TetMesh tet;
+  std::unique_ptr<gpu::Context> ctx;
+};
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// Runs one stage; any error is re-thrown naming the stage, and the stage's time goes to the report.
+template <class F>
+void stage(RunState& s, const std::string& name, F&& body) {
+  auto t0 = std::chrono::steady_clock::now();
+  try {
+    body();
+  } catch (const Error& e) {
+    if (e.kind() == ErrorKind::Cancelled) throw Error(ErrorKind::Cancelled, "interrupted during stage " + name);
+    throw Error(e.kind(), "stage " + name + ": " + e.what());
+  }
+  s.report["totals"]["stage_seconds"][name] = seconds_since(t0);
+}
+
+void load_input(RunState& s) {
+  io::VolumeFileInfo info;
+  s.image = io::read_volume(s.o.input, s.o.read, &info);
+  const auto& g = s.image.grid;
+  s.report["input"] = {{"path", fs::absolute(s.o.input).string()},
+                       {"format", info.format},
+                       {"type", to_string(info.type)},
+                       {"dims", g.dims},
+                       {"spacing", g.spacing},
+                       {"orientation", info.orientation},
+                       {"checksum", file_checksum(s.o.input)}};
+}
+
+void run_segment(RunState& s) {
+  SegmentParams p;
+  p.method = parse_segment_method(s.o.method);
+  p.classes = s.o.classes;
+  p.lambda = s.o.lambda;
+  p.bias = s.o.bias == "on";
+  p.seed = s.o.seed;
+  p.max_iterations = s.o.max_iterations;
+  StageProgress bar(s.g, "segment", "it");
+  Progress prog = bar.progress();
+  p.progress = [&](const SegmentIteration& it) {
+    prog.check_cancelled();
+    bar.update(std::min(1.0, double(it.iteration) / p.max_iterations),
+               fmt::format("iteration {}: energy {:.6g}, change {:.2e}, {} voxels moved", it.iteration, it.energy,
+                           it.relative_change, it.changed));
+  };
+  SegmentResult r = s.ctx ? gpu::segment_volume_gpu(*s.ctx, s.image, nullptr, p) : segment_volume(s.image, nullptr, p);
+  s.labels = std::move(r.labels);
+  io::write_labels(s.labels, s.dir / "labels.nii.gz");
+  const SegmentReport& rep = r.report;
+  s.report["stages"]["segment"] = {{"method", to_string(rep.method)},
+                                   {"classes", rep.classes},
+                                   {"lambda", rep.lambda},
+                                   {"omega", rep.omega},
+                                   {"bias", rep.bias},
+                                   {"iterations", rep.iterations},
+                                   {"converged", rep.converged},
+                                   {"energy_history", rep.energy_history},
+                                   {"centroids", rep.centroids},
+                                   {"class_voxels", rep.class_voxels},
+                                   {"merged_segments", rep.merged_segments},
+                                   {"seconds", rep.seconds},
+                                   {"seconds_per_iteration", rep.seconds_per_iteration},
+                                   {"device", rep.device},
+                                   {"output", "labels.nii.gz"}};
+  bar.finish(fmt::format("{} iterations, {} classes -> labels.nii.gz", rep.iterations, rep.classes));
+}
+
+void reuse_labels(RunState& s) {
+  fs::path f = s.dir / "labels.nii.gz";
+  if (!fs::exists(f)) fail(ErrorKind::InvalidInput, f.string() + ": not found; --from mesh needs a finished segment stage");
+  s.labels = io::read_labels(f);
+  if (!s.labels.grid.same_geometry(s.image.grid))
+    fail(ErrorKind::InvalidInput, f.string() + ": its grid differs from the input's; rerun from segment");
+  s.report["stages"]["segment"] = {{"reused", "labels.nii.gz"}};
+}
+
+// Mesh formats to write for a base name: .vtu always, then those in --formats.
+std::vector<std::string> mesh_files(const RunOptions& o, const std::string& base) {
+  std::vector<std::string> files = {base + ".vtu"};
+  std::string f = o.formats;
+  for (std::size_t pos = 0; pos < f.size();) {
+    std::size_t comma = f.find(',', pos);
+    std::string ext = f.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    if (!ext.empty()) {
+      if (ext != "msh" && ext != "mesh" && ext != "inp" && ext != "vtu")
+        fail(ErrorKind::InvalidInput, "--formats " + ext + ": expected msh, mesh, inp or vtu");
+      if (ext != "vtu") files.push_back(base + "." + ext);
+    }
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  return files;
+}
+
+nlohmann::json tet_quality_json(const quality::TetQualityReport& q) {
+  nlohmann::json mats = nlohmann::json::object();
+  for (const auto& m : q.materials) mats[std::to_string(m.material)] = {{"elements", m.elements}, {"volume", m.volume}};
+  return {{"vertices", q.vertices},         {"elements", q.elements},         {"materials", mats},
+          {"dihedral_min", q.dihedral_min}, {"dihedral_max", q.dihedral_max}, {"joe_liu_min", q.joe_liu_min},
+          {"joe_liu_mean", q.joe_liu_mean}, {"inverted", q.inverted},
+          {"joe_liu_histogram", q.joe_liu_histogram}};
+}
+
+void require_valid(const TetMesh& m, const std::string& what) {
+  auto c = mesh::check_tet_mesh(m);
+  if (!c.ok()) fail(ErrorKind::Internal, what + ": the tet mesh breaks its invariants: " + c.summary());
+}
+
+void write_tet_outputs(RunState& s, const std::string& base, nlohmann::json& stage_json) {
+  nlohmann::json outs = nlohmann::json::array();
+  for (const auto& f : mesh_files(s.o, base)) {
+    mesh::write_tet_mesh(s.tet, s.dir / f);
+    outs.push_back(f);
+  }
+  stage_json["outputs"] = outs;
+}
+
+void run_mesh_tet(RunState& s) {
+  StageProgress bar(s.g, "mesh-tet");
+  mesh::DualContourTetReport rep;
+  s.tet = mesh::dual_contour_tet(s.labels, {}, &rep);
+  bar.progress().check_cancelled();
+  require_valid(s.tet, "dual contouring");
+  auto q = quality::measure_tet_quality(s.tet);
+  nlohmann::json j = tet_quality_json(q);
+  nlohmann::json mats = nlohmann::json::object();
+  for (const auto& m : rep.materials)
+    mats[std::to_string(m.material)] = {{"elements", m.elements}, {"volume", m.volume}, {"voxel_volume", m.voxel_volume}};
+  j["materials"] = mats;
+  j["bridged_faces"] = rep.bridged_faces;
+  j["cored_cells"] = rep.cored_cells;
+  j["seconds"] = rep.seconds;
+  write_tet_outputs(s, "tet_raw", j);
+  s.report["stages"]["mesh_tet"] = j;
+  bar.finish(fmt::format("{} vertices, {} tets -> tet_raw.vtu", q.vertices, q.elements));
+}
+
+void run_smooth(RunState& s) {
+  StageProgress bar(s.g, "smooth", "step");
+  SmoothInterfacesParams p;
+  p.flow.flow = parse_flow_kind(s.o.flow);
+  p.flow.steps = s.o.flow_steps;
+  auto t0 = std::chrono::steady_clock::now();
+  SmoothInterfacesReport r =
+      s.ctx ? smooth_interfaces_with(s.tet, p,
+                                     [&](SurfaceMesh& m, const GhoFlowParams& fp) { return gpu::smooth_surface_gpu(*s.ctx, m, fp); })
+            : smooth_interfaces(s.tet, p);
+  bar.progress().check_cancelled();
+  if (r.inverted != 0) fail(ErrorKind::Internal, fmt::format("interface smoothing left {} inverted tets", r.inverted));
+  require_valid(s.tet, "interface smoothing");
+  nlohmann::json before = nlohmann::json::object(), after = nlohmann::json::object();
+  for (const auto& [m, v] : r.volume_before) before[std::to_string(m)] = v;
+  for (const auto& [m, v] : r.volume_after) after[std::to_string(m)] = v;
+  s.report["stages"]["smooth"] = {{"flow", to_string(r.surface.flow)},
+                                  {"steps", r.surface.steps},
+                                  {"substeps", r.surface.substeps},
+                                  {"volume_before", before},
+                                  {"volume_after", after},
+                                  {"max_relative_volume_change", r.max_relative_volume_change()},
+                                  {"rms_displacement", r.surface.rms_displacement},
+                                  {"max_displacement", r.surface.max_displacement},
+                                  {"inverted", r.inverted},
+                                  {"device", r.surface.device},
+                                  {"kernel_seconds", r.surface.kernel_seconds},
+                                  {"seconds", seconds_since(t0)}};
+  bar.finish(fmt::format("{} {} steps, volume change {:.3f}%", to_string(r.surface.flow), r.surface.steps,
+                         100 * r.max_relative_volume_change()));
+}
+
+void run_improve(RunState& s) {
+  StageProgress bar(s.g, "improve");
+  quality::ImproveTetMeshReport r;
+  s.tet = quality::improve_tet_mesh(s.tet, {}, &r);
+  bar.progress().check_cancelled();
+  require_valid(s.tet, "quality improvement");
+  nlohmann::json ops = {{"flip_23", {r.flip_23.attempts, r.flip_23.successes}},
+                        {"flip_32", {r.flip_32.attempts, r.flip_32.successes}},
+                        {"flip_44", {r.flip_44.attempts, r.flip_44.successes}},
+                        {"edge_removal_5plus", {r.edge_removal_5plus.attempts, r.edge_removal_5plus.successes}},
+                        {"smoothing", {r.smoothing.attempts, r.smoothing.successes}}};
+  s.report["stages"]["improve"] = {{"before", tet_quality_json(r.before)},
+                                   {"after", tet_quality_json(r.after)},
+                                   {"operations_attempts_successes", ops},
+                                   {"passes", r.passes.size()},
+                                   {"max_relative_volume_change", r.max_relative_volume_change},
+                                   {"stop_reason", r.stop_reason},
+                                   {"seconds", r.seconds}};
+  bar.finish(fmt::format("dihedral {:.1f}..{:.1f} deg, Joe-Liu min {:.3f}", r.after.dihedral_min, r.after.dihedral_max,
+                         r.after.joe_liu_min));
+}
+
+void run_mesh_hex(RunState& s) {
+  StageProgress bar(s.g, "mesh-hex");
+  mesh::MeshHexParams p;
+  p.pillow = s.o.pillow == "on";
+  mesh::MeshHexReport r;
+  HexMesh hex = mesh::mesh_hex(s.labels, p, &r);
+  bar.progress().check_cancelled();
+  const auto& q = r.quality;
+  if (q.inverted != 0) fail(ErrorKind::Internal, fmt::format("hex meshing left {} inverted hexes", q.inverted));
+  nlohmann::json outs = nlohmann::json::array();
+  for (const auto& f : mesh_files(s.o, "hex")) {
+    io::write_hex_mesh(hex, s.dir / f);
+    outs.push_back(f);
+  }
+  nlohmann::json mats = nlohmann::json::object();
+  for (const auto& m : q.materials) mats[std::to_string(m.material)] = {{"elements", m.elements}, {"volume", m.volume}};
+  s.report["stages"]["mesh_hex"] = {{"vertices", q.vertices},
+                                    {"elements", q.elements},
+                                    {"materials", mats},
+                                    {"scaled_jacobian_min", q.scaled_jacobian_min},
+                                    {"scaled_jacobian_mean", q.scaled_jacobian_mean},
+                                    {"condition_max", q.condition_max},
+                                    {"inverted", q.inverted},
+                                    {"scaled_jacobian_histogram", q.scaled_jacobian_histogram},
+                                    {"seconds", r.seconds},
+                                    {"outputs", outs}};
+  bar.finish(fmt::format("{} hexes, scaled Jacobian min {:.3f}, condition max {:.2f}", q.elements,
+                         q.scaled_jacobian_min, q.condition_max));
+}
+
+void write_pictures(RunState& s) {
+  nlohmann::json pics = nlohmann::json::array();
+  const std::pair<SliceAxis, const char*> views[] = {
+      {SliceAxis::Axial, "axial"}, {SliceAxis::Coronal, "coronal"}, {SliceAxis::Sagittal, "sagittal"}};
+  for (const auto& [axis, name] : views) {
+    SliceOverlayParams p;
+    p.axis = axis;
+    std::string file = fmt::format("labels_{}.png", name);
+    write_png(render_slice(s.image, s.labels.data.empty() ? nullptr : &s.labels, p), s.dir / file);
+    pics.push_back({{"file", file}, {"caption", fmt::format("{} middle slice with labels", name)}});
+  }
+  s.report["pictures"] = pics;
+}
+
+void run_pipeline(const GlobalOptions& g, RunOptions o) {
+  install_interrupt_handlers();
+  if (o.input.empty()) {
+    o.input = kDefaultInput;
+    if (!fs::exists(o.input))
+      fail(ErrorKind::Io, o.input + ": the default input is missing (install Debian package mricron-data) or give IN");
+  }
+  auto from = std::find(kStages.begin(), kStages.end(), o.from);
+  if (from == kStages.end()) fail(ErrorKind::InvalidInput, "--from " + o.from + ": expected segment, mesh or smooth");
+  if (!o.want_tet() && !o.want_hex()) fail(ErrorKind::InvalidInput, "--mesh " + o.meshes + ": expected tet, hex or tet,hex");
+  parse_flow_kind(o.flow);
+  mesh_files(o, "check");
+  if (o.classes < 2 || o.classes > 255) fail(ErrorKind::InvalidInput, "--classes must be in 2..255");
+  parse_segment_method(o.method);
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (!fs::is_directory(o.out_dir)) fail(ErrorKind::Io, o.out_dir + ": cannot create the output folder");
+
+  auto t0 = std::chrono::steady_clock::now();
+  RunState s{g, o, fs::path(o.out_dir), nlohmann::json::object(), {}, {}, {}, nullptr};
+  s.report["version"] = HEWMESH_VERSION;
+  s.report["parameters"] = {{"classes", o.classes}, {"method", o.method}, {"bias", o.bias}, {"seed", o.seed},
+                            {"max_iterations", o.max_iterations}, {"from", o.from}, {"mesh", o.meshes},
+                            {"formats", o.formats}, {"flow", o.flow}, {"steps", o.flow_steps},
+                            {"improve", o.improve}, {"pillow", o.pillow},
+                            {"lambda", o.lambda ? nlohmann::json(*o.lambda) : nlohmann::json()}};
+  stage(s, "load", [&] { load_input(s); });
+  s.ctx = open_device(g);
+  s.report["device"] = device_label(s.ctx.get());
+  stage(s, "segment", [&] {
+    if (*from == "segment") run_segment(s);
+    else reuse_labels(s);
+  });
+  if (o.want_tet()) {
+    if (*from == "smooth") {
+      stage(s, "mesh_tet", [&] {
+        fs::path raw = s.dir / "tet_raw.vtu";
+        if (!fs::exists(raw)) fail(ErrorKind::InvalidInput, raw.string() + ": not found; --from smooth needs a finished mesh stage");
+        s.tet = mesh::read_tet_mesh(raw);
+        s.report["stages"]["mesh_tet"] = {{"reused", "tet_raw.vtu"}};
+      });
+    } else {
+      stage(s, "mesh_tet", [&] { run_mesh_tet(s); });
+    }
+    if (o.flow != "none") stage(s, "smooth", [&] { run_smooth(s); });
+    if (o.improve == "on") stage(s, "improve", [&] { run_improve(s); });
+    stage(s, "write_tet", [&] {
+      nlohmann::json j;
+      write_tet_outputs(s, "tet", j);
+      s.report["stages"]["final_tet"] = tet_quality_json(quality::measure_tet_quality(s.tet));
+      s.report["stages"]["final_tet"]["outputs"] = j["outputs"];
+    });
+  }
+  if (o.want_hex()) stage(s, "mesh_hex", [&] { run_mesh_hex(s); });
+  stage(s, "pictures", [&] { write_pictures(s); });
+  s.report["totals"]["seconds"] = seconds_since(t0);
+  s.report["outputs"] = nlohmann::json::array();
+  for (const auto& e : fs::directory_iterator(s.dir))
+    if (e.is_regular_file() && e.path().filename().string()[0] != '.') s.report["outputs"].push_back(e.path().filename().string());
+  s.report["outputs"].push_back("report.json");
+  s.report["outputs"].push_back("report.html");
+  std::string text = s.report.dump(2);
+  io::write_atomic(s.dir / "report.json", [&](std::ostream& out) { out << text << "\n"; });
+  write_report_html(s.report, s.dir / "report.html");
+  notice(g, fmt::format("hewmesh run: done in {:.1f} s; outputs in {}", seconds_since(t0), s.dir.string()));
+}
+
+}  // namespace
+
+void register_run(CLI::App& app, GlobalOptions& g) {
+  auto o = std::make_shared<RunOptions>();
+  auto* cmd = app.add_subcommand("run", "The whole pipeline: segment -> mesh -> report (default input: Colin27 ch2bet)");
+  cmd->add_option("input", o->input, std::string("input volume (default ") + kDefaultInput + ")");
+  cmd->add_option("-o,--output", o->out_dir, "output folder")->capture_default_str();
+  cmd->add_option("--classes", o->classes, "number of tissue classes L, background included")->capture_default_str();
+  cmd->add_option("--method", o->method, "segmentation: hewcvt | ewcvt | kmeans")->capture_default_str();
+  cmd->add_option("--lambda", o->lambda, "edge-weight λ (default: per method)");
+  cmd->add_option("--bias", o->bias, "joint bias-field correction: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+  cmd->add_option("--seed", o->seed, "random seed")->capture_default_str();
+  cmd->add_option("--max-iter", o->max_iterations, "segmentation iterations at most")->capture_default_str();
+  cmd->add_option("--from", o->from, "resume: segment | mesh (reuses DIR/labels.nii.gz) | smooth (reuses DIR/tet_raw.vtu)")->capture_default_str();
+  cmd->add_option("--mesh", o->meshes, "meshes to make: tet, hex or tet,hex")->capture_default_str();
+  cmd->add_option("--formats", o->formats, "mesh formats besides .vtu: msh,mesh,inp");
+  cmd->add_option("--flow", o->flow, "interface smoothing: gho | gho-iso | laplace | none")->capture_default_str();
+  cmd->add_option("--steps", o->flow_steps, "smoothing steps")->capture_default_str();
+  cmd->add_option("--improve", o->improve, "tet quality improvement: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+  cmd->add_option("--pillow", o->pillow, "hex pillowing: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+  add_read_options(cmd, o->read);
+  cmd->callback([&g, o] { run_pipeline(g, *o); });
+}
+
+}  // namespace hewmesh::tool
