@@ -5,7 +5,7 @@ project(hewmesh VERSION 0.1.0 LANGUAGES C CXX)
 # Dependencies come from Debian 12 packages only; nothing is downloaded at configure time.
 
 option(HEWMESH_BUILD_TESTS  "Build the Catch2 test executables" ON)
-option(HEWMESH_BUILD_VIEWER "Build hewmesh-view (GLFW + Vulkan)" OFF)
+option(HEWMESH_BUILD_VIEWER "Build hewmesh-view (GLFW + Vulkan + Dear ImGui)" ON)
 option(HEWMESH_BUILD_BENCH  "Build the benchmark programs under tools/bench" ON)
 option(HEWMESH_SANITIZE     "Build with address+undefined sanitizers" OFF)
 option(HEWMESH_FUZZ         "Build libFuzzer targets (needs clang)" OFF)

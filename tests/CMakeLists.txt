@@ -14,23 +14,27 @@ add_library(hewmesh_test_main STATIC support/catch_main.cpp support/test_support
 target_include_directories(hewmesh_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(hewmesh_test_main PUBLIC Catch2::Catch2 hewmesh::engine)
 target_compile_definitions(hewmesh_test_main PUBLIC
-  HEWMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HEWMESH_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  HEWMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HEWMESH_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  HEWMESH_TEST_PYTHON="${HEWMESH_PYTHON}")
 
 set(HEWMESH_TEST_ENV "HEWMESH_CTEST=1;XDG_RUNTIME_DIR=/tmp;HEWMESH_VALIDATION=1;HEWMESH_PYTHON=${HEWMESH_PYTHON}")
+# catch_discover_tests forwards only the first ENVIRONMENT entry; the test main sets the others itself
+# (support/catch_main.cpp).
+set(HEWMESH_CATCH_TEST_ENV "HEWMESH_CTEST=1")
 
 file(GLOB HEWMESH_ENGINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.cpp)
 add_executable(test_engine ${HEWMESH_ENGINE_TESTS})
 target_link_libraries(test_engine PRIVATE hewmesh_test_main hewmesh::engine PkgConfig::STB)
 hewmesh_warnings(test_engine)
 catch_discover_tests(test_engine TEST_PREFIX "engine: "
-  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_TEST_ENV}")
+  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_CATCH_TEST_ENV}")
 
 file(GLOB HEWMESH_HOST_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/*.cpp)
 add_executable(test_host ${HEWMESH_HOST_TESTS})
 target_link_libraries(test_host PRIVATE hewmesh_test_main hewmesh::host hewmesh::engine)
 hewmesh_warnings(test_host)
 catch_discover_tests(test_host TEST_PREFIX "host: "
-  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_TEST_ENV}")
+  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_CATCH_TEST_ENV}")
 
 # Command-line tests: each tests/cli/test_*.sh is run with the hewmesh binary and the source dir.
 file(GLOB HEWMESH_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_*.sh)

@@ -127,17 +127,23 @@ SmoothInterfacesReport smooth_hex_interfaces(HexMesh& m, const SmoothInterfacesP
         if (acceptable(m, a, i, m.vertices[i] + d, floor)) m.vertices[i] += d, moved = true;
       ++(moved ? r.interior_moves : r.interior_rejected);
     }
-  // Surface vertices of hexes still inverted go back towards their input positions: the largest halving of
-  // the displacement that leaves their hexes positive, else all the way (the input is valid), until none is.
+  // Vertices of hexes still inverted go back towards their input positions: the largest halving of the
+  // displacement that leaves their hexes positive, else all the way (the input is valid), until none is.
+  // Surface vertices go first; interior vertices of a hex whose surface vertices are all back (their
+  // relaxation was accepted against an already inverted neighbour) follow.
   const std::vector<double> zero(m.hexes.size(), 0.0);
-  for (int pass = 0; pass < 20; ++pass) {
+  for (int pass = 0; pass < 60; ++pass) {
     bool any = false;
     for (std::size_t h = 0; h < m.hexes.size(); ++h) {
       if (min_jacobian(m, h) > 0) continue;
       any = true;
+      bool surface_back = true;
+      for (int32_t v : m.hexes[h])
+        if (on_surface[static_cast<std::size_t>(v)] && m.vertices[static_cast<std::size_t>(v)] != input[static_cast<std::size_t>(v)])
+          surface_back = false;
       for (int32_t v : m.hexes[h]) {
         const auto i = static_cast<std::size_t>(v);
-        if (!on_surface[i] || m.vertices[i] == input[i]) continue;
+        if ((!on_surface[i] && !surface_back) || m.vertices[i] == input[i]) continue;
         Vector3d d = m.vertices[i] - input[i];
         bool done = false;
         for (int k = 0; k < 8 && !done; ++k) {

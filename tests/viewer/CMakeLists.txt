@@ -7,7 +7,7 @@ target_compile_definitions(test_viewer PRIVATE HEWMESH_VIEW_EXE="$<TARGET_FILE:h
 add_dependencies(test_viewer hewmesh-view)
 hewmesh_warnings(test_viewer)
 catch_discover_tests(test_viewer TEST_PREFIX "viewer: " TEST_SPEC "~[window]"
-  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_TEST_ENV}")
+  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_CATCH_TEST_ENV}")
 
 # Window tests need an X server: run them under xvfb-run (Debian xvfb, xauth); skipped without it.
 find_program(XVFB_RUN xvfb-run)

@@ -9,6 +9,7 @@
 #include <hewmesh/io/hex_mesh_io.h>
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/mesh/check_tet_mesh.h>
+#include <hewmesh/mesh/downsample_labels.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
 #include <hewmesh/mesh/mesh_hex.h>
 #include <hewmesh/mesh/read_tet_mesh.h>
@@ -56,6 +57,7 @@ struct RunOptions {
   int flow_steps = 100;
   std::string improve = "on";
   std::string pillow = "on";
+  int mesh_step = 2;
   io::ReadOptions read;
   bool want_tet() const { return meshes.find("tet") != std::string::npos; }
   bool want_hex() const { return meshes.find("hex") != std::string::npos; }
@@ -68,6 +70,7 @@ struct RunState {
   nlohmann::json report;
   Volume image;
   LabelVolume labels;
+  LabelVolume mesh_labels;  // labels on the meshing grid (--mesh-step)
   TetMesh tet;
   std::unique_ptr<gpu::Context> ctx;
 };
@@ -193,7 +196,7 @@ void write_tet_outputs(RunState& s, const std::string& base, nlohmann::json& sta
 void run_mesh_tet(RunState& s) {
   StageProgress bar(s.g, "mesh-tet");
   mesh::DualContourTetReport rep;
-  s.tet = mesh::dual_contour_tet(s.labels, {}, &rep);
+  s.tet = mesh::dual_contour_tet(s.mesh_labels, {}, &rep);
   bar.progress().check_cancelled();
   require_valid(s.tet, "dual contouring");
   auto q = quality::measure_tet_quality(s.tet);
@@ -269,7 +272,7 @@ void run_mesh_hex(RunState& s) {
   mesh::MeshHexParams p;
   p.pillow = s.o.pillow == "on";
   mesh::MeshHexReport r;
-  HexMesh hex = mesh::mesh_hex(s.labels, p, &r);
+  HexMesh hex = mesh::mesh_hex(s.mesh_labels, p, &r);
   bar.progress().check_cancelled();
   const auto& q = r.quality;
   if (q.inverted != 0) fail(ErrorKind::Internal, fmt::format("hex meshing left {} inverted hexes", q.inverted));
@@ -327,12 +330,12 @@ void run_pipeline(const GlobalOptions& g, RunOptions o) {
   if (!fs::is_directory(o.out_dir)) fail(ErrorKind::Io, o.out_dir + ": cannot create the output folder");
 
   auto t0 = std::chrono::steady_clock::now();
-  RunState s{g, o, fs::path(o.out_dir), nlohmann::json::object(), {}, {}, {}, nullptr};
+  RunState s{g, o, fs::path(o.out_dir), nlohmann::json::object(), {}, {}, {}, {}, nullptr};
   s.report["version"] = HEWMESH_VERSION;
   s.report["parameters"] = {{"classes", o.classes}, {"method", o.method}, {"bias", o.bias}, {"seed", o.seed},
                             {"max_iterations", o.max_iterations}, {"from", o.from}, {"mesh", o.meshes},
                             {"formats", o.formats}, {"flow", o.flow}, {"steps", o.flow_steps},
-                            {"improve", o.improve}, {"pillow", o.pillow},
+                            {"improve", o.improve}, {"pillow", o.pillow}, {"mesh_step", o.mesh_step},
                             {"lambda", o.lambda ? nlohmann::json(*o.lambda) : nlohmann::json()}};
   stage(s, "load", [&] { load_input(s); });
   s.ctx = open_device(g);
@@ -340,6 +343,11 @@ void run_pipeline(const GlobalOptions& g, RunOptions o) {
   stage(s, "segment", [&] {
     if (*from == "segment") run_segment(s);
     else reuse_labels(s);
+  });
+  stage(s, "mesh_grid", [&] {
+    s.mesh_labels = mesh::downsample_labels(s.labels, o.mesh_step);
+    s.report["stages"]["mesh_grid"] = {{"step", o.mesh_step}, {"dims", s.mesh_labels.grid.dims},
+                                       {"spacing", s.mesh_labels.grid.spacing}};
   });
   if (o.want_tet()) {
     if (*from == "smooth") {
@@ -390,6 +398,7 @@ void register_run(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--max-iter", o->max_iterations, "segmentation iterations at most")->capture_default_str();
   cmd->add_option("--from", o->from, "resume: segment | mesh (reuses DIR/labels.nii.gz) | smooth (reuses DIR/tet_raw.vtu)")->capture_default_str();
   cmd->add_option("--mesh", o->meshes, "meshes to make: tet, hex or tet,hex")->capture_default_str();
+  cmd->add_option("--mesh-step", o->mesh_step, "mesh the labels on a grid this many voxels coarser (majority vote); 1 = full resolution")->capture_default_str();
   cmd->add_option("--formats", o->formats, "mesh formats besides .vtu: msh,mesh,inp");
   cmd->add_option("--flow", o->flow, "interface smoothing: gho | gho-iso | laplace | none")->capture_default_str();
   cmd->add_option("--steps", o->flow_steps, "smoothing steps")->capture_default_str();
