@@ -7,6 +7,7 @@ set -euo pipefail
 BUILD=${1:?usage: run_fuzz.sh BUILD_DIR SECONDS}
 SECONDS_EACH=${2:?usage: run_fuzz.sh BUILD_DIR SECONDS}
 SRC=$(cd "$(dirname "$0")/../.." && pwd)
+mkdir -p "$BUILD" && BUILD=$(cd "$BUILD" && pwd)  # absolute: the fuzzers run from inside $BUILD/fuzz-out
 if [ ! -f "$BUILD/CMakeCache.txt" ]; then
   CC=clang CXX=clang++ cmake -S "$SRC" -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHEWMESH_FUZZ=ON \
     -DHEWMESH_BUILD_TESTS=ON -DHEWMESH_BUILD_BENCH=OFF > "$BUILD.configure.log" 2>&1 \
