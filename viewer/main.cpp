@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   app.add_option("--camera", camera, "3D camera az,el,dist (degrees, degrees, mm; dist 0 fits the mesh)");
   app.add_option("--size", size, "Picture or window size WxH")->capture_default_str();
   app.add_option("--cut", cut, "Cut plane x|y|z:POS (mm): keep the elements on the low side, cut open");
-  app.add_option("--colour", colour, "3D colours: material | dihedral | joe-liu")->capture_default_str();
+  app.add_option("--colour", colour, "3D colours: material | dihedral | joe-liu (tets) | scaled-jacobian (hexes)")->capture_default_str();
   app.add_option("--window", window, "Grey window LO,HI (default: 1st and 99th percentiles)");
   app.add_option("--opacity", opacity, "Label overlay opacity 0..1")->capture_default_str()->check(CLI::Range(0.0f, 1.0f));
   app.add_option("--edges", edges, "Element edge darkening 0..1")->capture_default_str()->check(CLI::Range(0.0f, 1.0f));
@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
       return view::run_window(view::read_inputs(image, labels, mesh), vo, wo);
     }
     auto in = view::read_inputs(image, labels, mesh);
-    if (vo.view != view::ViewKind::ThreeD && !in.image && !in.labels && in.mesh) vo.view = view::ViewKind::ThreeD;
+    if (vo.view != view::ViewKind::ThreeD && !in.image && !in.labels && in.has_mesh()) vo.view = view::ViewKind::ThreeD;
     auto ctx = view::open_graphics(choice, validation);
     write_png(view::render_offscreen(*ctx, in, vo, wh[0], wh[1]), screenshot);
     for (const auto& m : ctx->validation_messages()) std::fprintf(stderr, "hewmesh-view: %s\n", m.c_str());

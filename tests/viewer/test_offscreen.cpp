@@ -3,14 +3,17 @@
 // is and background where nothing is drawn, a cut opens the mesh to its interior, and quality colours and
 // their legend follow the palette. The validation layer must stay silent throughout.
 #include <catch2/catch.hpp>
+#include <hewmesh/quality/hex_quality.h>
 #include <hewmesh/quality/tet_quality.h>
 #include <hewmesh/report/slice_overlay.h>
 
+#include "offscreen.h"
 #include "scene.h"
 #include "session.h"
 #include "view_test_support.h"
 
 #include <cmath>
+#include <functional>
 
 using namespace hewmesh;
 using namespace hewmesh::test;
@@ -195,5 +198,110 @@ TEST_CASE("colouring by Joe-Liu quality paints each element by its value and dra
   CHECK(colour_distance(img, 378, 50, bytes(view::quality_colour(31.5 / 32))) <= 2);
   CHECK(colour_distance(img, 378, 250, bytes(view::quality_colour(0.5 / 32))) <= 2);
   CHECK(is_background(img, 395, 150));
+  require_quiet_validation(gctx);
+}
+
+namespace {
+
+// nx × ny × nz hexes of edge h; hex material = material(centroid); the vertices of the top layer (z = nz)
+// are raised by lift(x, y) so the hexes there are not cubes.
+HexMesh box_hex_mesh(int nx, int ny, int nz, double h, const std::function<uint16_t(const Eigen::Vector3d&)>& material,
+                     const std::function<double(double, double)>& lift = {}) {
+  HexMesh m;
+  auto id = [&](int x, int y, int z) { return static_cast<int32_t>((z * (ny + 1) + y) * (nx + 1) + x); };
+  for (int z = 0; z <= nz; ++z)
+    for (int y = 0; y <= ny; ++y)
+      for (int x = 0; x <= nx; ++x)
+        m.vertices.emplace_back(x * h, y * h, z * h + (z == nz && lift ? lift(x * h, y * h) : 0.0));
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) {
+        m.hexes.push_back({id(x, y, z), id(x + 1, y, z), id(x + 1, y + 1, z), id(x, y + 1, z), id(x, y, z + 1),
+                           id(x + 1, y, z + 1), id(x + 1, y + 1, z + 1), id(x, y + 1, z + 1)});
+        m.materials.push_back(material(Eigen::Vector3d((x + 0.5) * h, (y + 0.5) * h, (z + 0.5) * h)));
+      }
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("a two-material hex mesh shows each material's colour, and a cut shows the interior hexes", "[viewer]") {
+  HEWMESH_REQUIRE_GRAPHICS();
+  view::Inputs in;
+  in.hex = box_hex_mesh(4, 2, 2, 0.5, [](const Eigen::Vector3d& c) { return uint16_t(c.x() < 1 ? 1 : 2); });
+  // Visible faces: the 2·(4·2 + 4·2 + 2·2) = 40 boundary quads; a cut at y = 0.5 keeps half the hexes and
+  // opens their 4·2 cut faces.
+  auto all = view::build_mesh_draw(*in.hex, {}, view::ColourBy::Material);
+  CHECK(all.kept_tets == 16);
+  CHECK(all.faces == 40);
+  CHECK(all.vertices.size() == 40 * 6);
+  auto half = view::build_mesh_draw(*in.hex, view::parse_cut("y:0.5"), view::ColourBy::Material);
+  CHECK(half.kept_tets == 8);
+  CHECK(half.faces == 2 * (4 * 1 + 4 * 2 + 1 * 2));
+  RgbImage img = view::render_offscreen(gctx, in, front_view(), 320, 240);
+  Bbox b = drawn_bbox(img, img.width);
+  REQUIRE(b.x1 > b.x0);
+  CHECK(double(b.x1 - b.x0 + 1) / (b.y1 - b.y0 + 1) == Approx(2.0).epsilon(0.08));
+  int mid_y = (b.y0 + b.y1) / 2, w = b.x1 - b.x0;
+  CHECK(fraction_near(img, b.x0 + w / 20, mid_y - 10, b.x0 + w * 9 / 20, mid_y + 10, label_colour(2), 2) > 0.98);
+  CHECK(fraction_near(img, b.x0 + w * 11 / 20, mid_y - 10, b.x1 - w / 20, mid_y + 10, label_colour(1), 2) > 0.98);
+  CHECK(fraction_near(img, 0, 0, 320, 8, kBackground, 1) == 1.0);
+  // Tet colourings do not apply to hexes, and the hex colouring does not apply to tets.
+  CHECK_THROWS_AS(view::build_mesh_draw(*in.hex, {}, view::ColourBy::JoeLiu), Error);
+  CHECK_THROWS_AS(view::build_mesh_draw(box_mesh(1, 1, 1, 1, [](const Eigen::Vector3d&) { return uint16_t(1); }), {},
+                                        view::ColourBy::ScaledJacobian),
+                  Error);
+  require_quiet_validation(gctx);
+}
+
+TEST_CASE("colouring hexes by scaled Jacobian paints cubes blue and a sheared layer by its value", "[viewer]") {
+  HEWMESH_REQUIRE_GRAPHICS();
+  view::Inputs in;
+  // One layer of 4 × 1 hexes whose top is tilted along y: every hex has the same scaled Jacobian < 1.
+  in.hex = box_hex_mesh(4, 1, 1, 0.5, [](const Eigen::Vector3d&) { return uint16_t(1); },
+                        [](double, double y) { return 0.4 * y; });
+  double sj = quality::hex_scaled_jacobian(quality::hex_points(*in.hex, 0));
+  REQUIRE(sj > 0.3);
+  REQUIRE(sj < 0.95);
+  auto o = front_view();
+  o.colour_by = view::ColourBy::ScaledJacobian;
+  RgbImage img = view::render_offscreen(gctx, in, o, 400, 300);
+  Bbox b = drawn_bbox(img, 360);
+  REQUIRE(b.x1 > b.x0);
+  int mid_y = (b.y0 + b.y1) / 2;
+  CHECK(fraction_near(img, b.x0 + 10, mid_y - 3, b.x1 - 10, mid_y + 3, bytes(view::quality_colour(sj)), 2) > 0.95);
+  // The legend is drawn (0 red at the bottom, 1 blue at the top).
+  CHECK(colour_distance(img, 378, 50, bytes(view::quality_colour(31.5 / 32))) <= 2);
+  // Cubes are blue.
+  in.hex = box_hex_mesh(2, 1, 1, 0.5, [](const Eigen::Vector3d&) { return uint16_t(1); });
+  RgbImage cubes = view::render_offscreen(gctx, in, o, 400, 300);
+  Bbox c = drawn_bbox(cubes, 360);
+  CHECK(fraction_near(cubes, c.x0 + 10, (c.y0 + c.y1) / 2 - 5, c.x1 - 10, (c.y0 + c.y1) / 2 + 5,
+                      bytes(view::quality_colour(1.0)), 2) > 0.95);
+  require_quiet_validation(gctx);
+}
+
+TEST_CASE("a mesh split into many draw chunks renders exactly as in one chunk", "[viewer]") {
+  HEWMESH_REQUIRE_GRAPHICS();
+  // Large meshes exceed one storage-buffer binding (lavapipe: 128 MiB) and are drawn in chunks; a tiny
+  // chunk size forces that path here on a small mesh.
+  view::Inputs in;
+  in.mesh = box_mesh(8, 8, 8, 1.0 / 8, [](const Eigen::Vector3d& c) {
+    return uint16_t((c - Eigen::Vector3d::Constant(0.5)).cwiseAbs().maxCoeff() < 0.25 ? 2 : 1);
+  });
+  auto o = front_view();
+  o.cut = view::parse_cut("y:0.5");
+  o.edges = 0.6f;
+  auto render = [&](std::size_t chunk_bytes) {
+    view::Renderer r(gctx, view::OffscreenTarget::kColourFormat, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+    if (chunk_bytes) r.set_max_chunk_bytes(chunk_bytes);
+    view::prepare(r, in, o);
+    view::OffscreenTarget target(r, 200, 200);
+    return target.render(view::frame_params(in, o));
+  };
+  RgbImage whole = render(0), chunked = render(7 * 3 * sizeof(view::MeshVertex));  // 7 triangles a chunk
+  REQUIRE(whole.rgb.size() == chunked.rgb.size());
+  CHECK(whole.rgb == chunked.rgb);
+  CHECK(nearer_label(chunked, 100, 100, 1, 2) == 2);
   require_quiet_validation(gctx);
 }

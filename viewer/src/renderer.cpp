@@ -325,22 +325,21 @@ void Renderer::create_pipelines() {
   mesh_pipe_ = make_pipeline(dev_, pass_, mesh_pl_, Shader::mesh_vert, Shader::mesh_frag,
                              VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST, true);
 
-  VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2}, {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3}};
+  VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2}, {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2}};
   VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-  pi.maxSets = 3;
+  pi.maxSets = 2;
   pi.poolSizeCount = 2;
   pi.pPoolSizes = sizes;
   HEWMESH_VK(vkCreateDescriptorPool(dev_, &pi, nullptr, &pool_));
-  VkDescriptorSetLayout layouts[3] = {slice_layout_, mesh_layout_, mesh_layout_};
-  VkDescriptorSet sets[3];
+  VkDescriptorSetLayout layouts[2] = {slice_layout_, mesh_layout_};
+  VkDescriptorSet sets[2];
   VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
   ai.descriptorPool = pool_;
-  ai.descriptorSetCount = 3;
+  ai.descriptorSetCount = 2;
   ai.pSetLayouts = layouts;
   HEWMESH_VK(vkAllocateDescriptorSets(dev_, &ai, sets));
   slice_set_ = sets[0];
-  mesh_set_ = sets[1];
-  legend_set_ = sets[2];
+  legend_set_ = sets[1];
 
   VkSamplerCreateInfo si{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
   si.magFilter = VK_FILTER_NEAREST;
@@ -358,8 +357,10 @@ void Renderer::release() noexcept {
   grey_ = Image();
   labels_ = Image();
   palette_ = gpu::Buffer();
-  mesh_buf_ = gpu::Buffer();
+  mesh_chunks_.clear();
   legend_buf_ = gpu::Buffer();
+  if (mesh_pool_) vkDestroyDescriptorPool(dev_, mesh_pool_, nullptr);
+  mesh_pool_ = VK_NULL_HANDLE;
   if (sampler_) vkDestroySampler(dev_, sampler_, nullptr);
   if (pool_) vkDestroyDescriptorPool(dev_, pool_, nullptr);
   if (slice_pipe_) vkDestroyPipeline(dev_, slice_pipe_, nullptr);
@@ -435,12 +436,34 @@ void Renderer::set_mesh(const MeshDraw& m) {
     w.pBufferInfo = &bi;
     vkUpdateDescriptorSets(dev_, 1, &w, 0, nullptr);
   };
-  mesh_vertices_ = static_cast<uint32_t>(m.vertices.size());
-  if (mesh_vertices_ > 0) {
-    std::size_t bytes = m.vertices.size() * sizeof(MeshVertex);
-    mesh_buf_ = gpu::Buffer(ctx_, bytes, gpu::MemoryUse::DeviceLocal);
-    mesh_buf_.upload(m.vertices.data(), bytes);
-    write_set(mesh_set_, mesh_buf_);
+  mesh_chunks_.clear();
+  if (mesh_pool_) vkDestroyDescriptorPool(dev_, mesh_pool_, nullptr);
+  mesh_pool_ = VK_NULL_HANDLE;
+  if (!m.vertices.empty()) {
+    // Whole triangles per chunk, each chunk within one binding's range (and 64 MiB at most).
+    VkDeviceSize range = std::min<VkDeviceSize>(ctx_.info().max_storage_buffer_range, max_chunk_bytes_);
+    std::size_t per_chunk = std::max<std::size_t>(3, range / sizeof(MeshVertex) / 3 * 3);
+    std::size_t n_chunks = (m.vertices.size() + per_chunk - 1) / per_chunk;
+    VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, static_cast<uint32_t>(n_chunks)};
+    VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    pi.maxSets = static_cast<uint32_t>(n_chunks);
+    pi.poolSizeCount = 1;
+    pi.pPoolSizes = &size;
+    HEWMESH_VK(vkCreateDescriptorPool(dev_, &pi, nullptr, &mesh_pool_));
+    for (std::size_t first = 0; first < m.vertices.size(); first += per_chunk) {
+      std::size_t count = std::min(per_chunk, m.vertices.size() - first);
+      MeshChunk c;
+      c.vertices = static_cast<uint32_t>(count);
+      c.buffer = gpu::Buffer(ctx_, count * sizeof(MeshVertex), gpu::MemoryUse::DeviceLocal);
+      c.buffer.upload(m.vertices.data() + first, count * sizeof(MeshVertex));
+      VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+      ai.descriptorPool = mesh_pool_;
+      ai.descriptorSetCount = 1;
+      ai.pSetLayouts = &mesh_layout_;
+      HEWMESH_VK(vkAllocateDescriptorSets(dev_, &ai, &c.set));
+      write_set(c.set, c.buffer);
+      mesh_chunks_.push_back(std::move(c));
+    }
   }
   auto legend = legend_bar(m.colour_by);
   legend_vertices_ = static_cast<uint32_t>(legend.size());
@@ -484,7 +507,7 @@ void Renderer::begin_and_draw(VkCommandBuffer cmd, VkFramebuffer fb, VkExtent2D 
     vkCmdDraw(cmd, 4, 1, 0, 0);
     return;
   }
-  if (mesh_vertices_ == 0) return;
+  if (mesh_chunks_.empty()) return;
   MeshPush push{};
   Eigen::Vector3f eye;
   Eigen::Matrix4f mvp = view_projection(p.camera, mesh_bounds_, aspect, &eye);
@@ -494,9 +517,11 @@ void Renderer::begin_and_draw(VkCommandBuffer cmd, VkFramebuffer fb, VkExtent2D 
   push.light[2] = eye[2];
   push.light[3] = p.edges;
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, mesh_pipe_);
-  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, mesh_pl_, 0, 1, &mesh_set_, 0, nullptr);
   vkCmdPushConstants(cmd, mesh_pl_, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(push), &push);
-  vkCmdDraw(cmd, mesh_vertices_, 1, 0, 0);
+  for (const auto& c : mesh_chunks_) {
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, mesh_pl_, 0, 1, &c.set, 0, nullptr);
+    vkCmdDraw(cmd, c.vertices, 1, 0, 0);
+  }
   if (legend_vertices_ > 0) {
     MeshPush lp{};
     Eigen::Matrix4f id = Eigen::Matrix4f::Identity();

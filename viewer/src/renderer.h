@@ -14,6 +14,7 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <vector>
 
 namespace hewmesh::view {
 
@@ -85,8 +86,11 @@ class Renderer {
   void set_slice(const SliceImage& slice);
   void set_palette(const std::vector<std::array<float, 4>>& palette);  // label l -> rgba, a = 0 hidden
   void set_mesh(const MeshDraw& mesh);
+  // Upper bound of one draw chunk's vertex buffer (default 64 MiB, never above the device's storage-buffer
+  // range); takes effect at the next set_mesh.
+  void set_max_chunk_bytes(std::size_t bytes) { max_chunk_bytes_ = bytes; }
   bool has_slice() const { return slice_w_ > 0; }
-  bool has_mesh() const { return mesh_vertices_ > 0 || mesh_bounds_set_; }
+  bool has_mesh() const { return !mesh_chunks_.empty() || mesh_bounds_set_; }
 
   // Begin the render pass on framebuffer fb (cleared to params.background), draw the view, and leave the
   // pass open so overlays (ImGui) can draw into it; end it with vkCmdEndRenderPass.
@@ -103,15 +107,25 @@ class Renderer {
   VkPipelineLayout slice_pl_ = VK_NULL_HANDLE, mesh_pl_ = VK_NULL_HANDLE;
   VkPipeline slice_pipe_ = VK_NULL_HANDLE, mesh_pipe_ = VK_NULL_HANDLE;
   VkDescriptorPool pool_ = VK_NULL_HANDLE;
-  VkDescriptorSet slice_set_ = VK_NULL_HANDLE, mesh_set_ = VK_NULL_HANDLE, legend_set_ = VK_NULL_HANDLE;
+  VkDescriptorSet slice_set_ = VK_NULL_HANDLE, legend_set_ = VK_NULL_HANDLE;
   VkSampler sampler_ = VK_NULL_HANDLE;
   Image grey_, labels_;
-  gpu::Buffer palette_, mesh_buf_, legend_buf_;
+  gpu::Buffer palette_, legend_buf_;
+  // The mesh's triangles in chunks that each fit one storage-buffer binding (lavapipe: 128 MiB), each with
+  // its own descriptor set from mesh_pool_ (remade by set_mesh).
+  struct MeshChunk {
+    gpu::Buffer buffer;
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    uint32_t vertices = 0;
+  };
+  std::vector<MeshChunk> mesh_chunks_;
+  VkDescriptorPool mesh_pool_ = VK_NULL_HANDLE;
+  std::size_t max_chunk_bytes_ = std::size_t{64} << 20;
   uint32_t palette_count_ = 0;
   int slice_w_ = 0, slice_h_ = 0;
   double slice_w_mm_ = 0, slice_h_mm_ = 0;
   bool slice_has_labels_ = false;
-  uint32_t mesh_vertices_ = 0, legend_vertices_ = 0;
+  uint32_t legend_vertices_ = 0;
   bool mesh_bounds_set_ = false;
   Eigen::AlignedBox3d mesh_bounds_;
 };

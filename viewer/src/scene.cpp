@@ -1,6 +1,7 @@
 #include "scene.h"
 
 #include <hewmesh/error.h>
+#include <hewmesh/quality/hex_quality.h>
 #include <hewmesh/quality/tet_quality.h>
 
 #include <algorithm>
@@ -8,7 +9,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
-#include <unordered_map>
+#include <limits>
 
 namespace hewmesh::view {
 
@@ -110,7 +111,9 @@ ColourBy parse_colour_by(std::string_view s) {
   if (s == "material") return ColourBy::Material;
   if (s == "dihedral") return ColourBy::MinDihedral;
   if (s == "joe-liu") return ColourBy::JoeLiu;
-  fail(ErrorKind::InvalidInput, fmt::format("--colour '{}': expected material, dihedral or joe-liu", s));
+  if (s == "scaled-jacobian") return ColourBy::ScaledJacobian;
+  fail(ErrorKind::InvalidInput,
+       fmt::format("--colour '{}': expected material, dihedral, joe-liu (tets) or scaled-jacobian (hexes)", s));
 }
 
 const char* to_string(ColourBy c) noexcept {
@@ -118,6 +121,7 @@ const char* to_string(ColourBy c) noexcept {
     case ColourBy::Material: return "material";
     case ColourBy::MinDihedral: return "dihedral";
     case ColourBy::JoeLiu: return "joe-liu";
+    case ColourBy::ScaledJacobian: return "scaled-jacobian";
   }
   return "?";
 }
@@ -142,19 +146,6 @@ std::array<float, 3> quality_colour(double t) {
 
 namespace {
 
-// A face key independent of vertex order.
-struct FaceKey {
-  std::array<int32_t, 3> v;
-  bool operator==(const FaceKey&) const = default;
-};
-struct FaceHash {
-  std::size_t operator()(const FaceKey& k) const noexcept {
-    uint64_t h = 1469598103934665603ull;
-    for (int32_t x : k.v) h = (h ^ static_cast<uint32_t>(x)) * 1099511628211ull;
-    return static_cast<std::size_t>(h);
-  }
-};
-
 // The regular tetrahedron's dihedral angle, acos(1/3): the best minimum dihedral angle.
 constexpr double kRegularDihedral = 70.528779365509308;
 
@@ -169,20 +160,93 @@ double tet_value(const TetMesh& m, std::size_t t, ColourBy c) {
   return *std::min_element(ang.begin(), ang.end());
 }
 
+// The faces of the kept elements that no other kept element shares, as codes element * F + local face,
+// ascending. Faces are bucketed by their smallest vertex (a counting sort, linear in the face count, no
+// hashing), and a face is visible when no other face in its bucket has the same vertex set.
+// face(e, f) returns the local face's vertices; N is 3 (tets) or 4 (hexes).
+template <int N, class FaceFn>
+std::vector<uint32_t> visible_faces(std::size_t vertex_count, std::size_t elements, int faces_per_element,
+                                    const std::vector<char>& kept, FaceFn face) {
+  if (elements * static_cast<std::size_t>(faces_per_element) >= std::numeric_limits<uint32_t>::max())
+    fail(ErrorKind::InvalidInput, fmt::format("mesh too large to draw ({} elements)", elements));
+  auto sorted = [&](uint32_t code) {
+    auto v = face(code / static_cast<uint32_t>(faces_per_element), static_cast<int>(code % static_cast<uint32_t>(faces_per_element)));
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  std::vector<uint32_t> start(vertex_count + 1, 0);
+  for (std::size_t e = 0; e < elements; ++e)
+    if (kept[e])
+      for (int f = 0; f < faces_per_element; ++f) {
+        auto v = face(e, f);
+        ++start[static_cast<std::size_t>(*std::min_element(v.begin(), v.end())) + 1];
+      }
+  for (std::size_t i = 0; i < vertex_count; ++i) start[i + 1] += start[i];
+  std::vector<uint32_t> bucket(start.back()), fill(start.begin(), start.end() - 1);
+  for (std::size_t e = 0; e < elements; ++e)
+    if (kept[e])
+      for (int f = 0; f < faces_per_element; ++f) {
+        auto v = face(e, f);
+        bucket[fill[static_cast<std::size_t>(*std::min_element(v.begin(), v.end()))]++] =
+            static_cast<uint32_t>(e * static_cast<std::size_t>(faces_per_element) + static_cast<std::size_t>(f));
+      }
+  std::vector<uint32_t> out;
+  std::vector<std::array<int32_t, N>> keys;
+  for (std::size_t a = 0; a < vertex_count; ++a) {
+    uint32_t b0 = start[a], b1 = start[a + 1];
+    keys.clear();
+    for (uint32_t i = b0; i < b1; ++i) keys.push_back(sorted(bucket[i]));
+    for (uint32_t i = b0; i < b1; ++i) {
+      bool twin = false;
+      for (uint32_t j = b0; j < b1 && !twin; ++j) twin = j != i && keys[i - b0] == keys[j - b0];
+      if (!twin) out.push_back(bucket[i]);
+    }
+  }
+  std::sort(out.begin(), out.end());  // deterministic order
+  return out;
+}
+
+// Corner barycentrics that darken a triangle's edges: the three edges of a tet face; for the two
+// triangles (a, b, c) and (a, c, d) of a quad, only the quad's own edges (the diagonal a–c stays clean: no
+// coordinate vanishes at both a and c).
+constexpr float kTriBary[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+constexpr float kQuadBary[2][3][3] = {{{0, 1, 1}, {0, 0, 1}, {1, 0, 1}}, {{1, 0, 1}, {1, 0, 0}, {1, 1, 0}}};
+
+void emit_triangle(MeshDraw& out, const Eigen::Vector3d (&p)[3], const std::array<float, 3>& colour,
+                   const float (&bary)[3][3]) {
+  Eigen::Vector3d n = (p[1] - p[0]).cross(p[2] - p[0]);
+  if (n.norm() > 0) n.normalize();
+  for (int i = 0; i < 3; ++i) {
+    MeshVertex mv{};
+    for (int k = 0; k < 3; ++k) {
+      mv.position[k] = static_cast<float>(p[i][k]);
+      mv.normal[k] = static_cast<float>(n[k]);
+      mv.colour[k] = colour[static_cast<std::size_t>(k)];
+      mv.bary[k] = bary[i][k];
+    }
+    out.vertices.push_back(mv);
+  }
+}
+
+std::array<float, 3> material_colour(uint16_t m) {
+  auto c = label_colour(m);
+  return {c[0] / 255.0f, c[1] / 255.0f, c[2] / 255.0f};
+}
+
 }  // namespace
 
 MeshDraw build_mesh_draw(const TetMesh& mesh, const CutPlane& cut, ColourBy colour_by,
                          const std::vector<bool>& hidden_materials) {
   if (mesh.tets.size() != mesh.materials.size())
     fail(ErrorKind::InvalidInput, fmt::format("mesh has {} tets but {} materials", mesh.tets.size(), mesh.materials.size()));
+  if (colour_by == ColourBy::ScaledJacobian)
+    fail(ErrorKind::InvalidInput, "--colour scaled-jacobian is for hex meshes; use dihedral or joe-liu for tets");
   MeshDraw out;
   out.colour_by = colour_by;
   if (colour_by == ColourBy::MinDihedral) out.value_hi = kRegularDihedral;
   const auto nv = static_cast<int32_t>(mesh.vertices.size());
   for (const auto& p : mesh.vertices) out.bounds.extend(p);
-  // Count every face of the kept tets; a face seen once is visible.
-  std::unordered_map<FaceKey, std::pair<int64_t, int>, FaceHash> faces;  // key -> (tet * 4 + local face, count)
-  faces.reserve(mesh.tets.size() * 2);
+  std::vector<char> kept(mesh.tets.size(), 0);
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     const auto& tv = mesh.tets[t];
     for (int32_t v : tv)
@@ -194,48 +258,75 @@ MeshDraw build_mesh_draw(const TetMesh& mesh, const CutPlane& cut, ColourBy colo
       for (int32_t v : tv) c += mesh.vertices[static_cast<std::size_t>(v)][cut.axis] / 4;
       if (c > cut.position) continue;
     }
+    kept[t] = 1;
     ++out.kept_tets;
-    for (int f = 0; f < 4; ++f) {
-      FaceKey k{{tv[static_cast<std::size_t>(kTetFaces[f][0])], tv[static_cast<std::size_t>(kTetFaces[f][1])],
-                 tv[static_cast<std::size_t>(kTetFaces[f][2])]}};
-      std::sort(k.v.begin(), k.v.end());
-      auto [it, fresh] = faces.try_emplace(k, static_cast<int64_t>(t) * 4 + f, 0);
-      ++it->second.second;
-      (void)fresh;
-    }
   }
-  std::vector<int64_t> visible;
-  for (const auto& [k, e] : faces)
-    if (e.second == 1) visible.push_back(e.first);
-  std::sort(visible.begin(), visible.end());  // deterministic order
+  auto face = [&](std::size_t t, int f) {
+    const auto& tv = mesh.tets[t];
+    return std::array<int32_t, 3>{tv[static_cast<std::size_t>(kTetFaces[f][0])], tv[static_cast<std::size_t>(kTetFaces[f][1])],
+                                  tv[static_cast<std::size_t>(kTetFaces[f][2])]};
+  };
+  auto visible = visible_faces<3>(mesh.vertices.size(), mesh.tets.size(), 4, kept, face);
   out.faces = visible.size();
   out.vertices.reserve(visible.size() * 3);
-  static const float bary[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-  for (int64_t code : visible) {
+  for (uint32_t code : visible) {
     auto t = static_cast<std::size_t>(code / 4);
-    int f = static_cast<int>(code % 4);
-    std::array<float, 3> colour{};
-    if (colour_by == ColourBy::Material) {
-      auto c = label_colour(mesh.materials[t]);
-      colour = {c[0] / 255.0f, c[1] / 255.0f, c[2] / 255.0f};
-    } else {
-      colour = quality_colour((tet_value(mesh, t, colour_by) - out.value_lo) / (out.value_hi - out.value_lo));
-    }
+    auto fv = face(t, static_cast<int>(code % 4));
+    std::array<float, 3> colour = colour_by == ColourBy::Material
+                                      ? material_colour(mesh.materials[t])
+                                      : quality_colour((tet_value(mesh, t, colour_by) - out.value_lo) / (out.value_hi - out.value_lo));
     Eigen::Vector3d p[3];
-    for (int i = 0; i < 3; ++i)
-      p[i] = mesh.vertices[static_cast<std::size_t>(mesh.tets[t][static_cast<std::size_t>(kTetFaces[f][i])])];
-    Eigen::Vector3d n = (p[1] - p[0]).cross(p[2] - p[0]);
-    if (n.norm() > 0) n.normalize();
-    for (int i = 0; i < 3; ++i) {
-      MeshVertex mv{};
-      for (int k = 0; k < 3; ++k) {
-        mv.position[k] = static_cast<float>(p[i][k]);
-        mv.normal[k] = static_cast<float>(n[k]);
-        mv.colour[k] = colour[static_cast<std::size_t>(k)];
-        mv.bary[k] = bary[i][k];
-      }
-      out.vertices.push_back(mv);
+    for (int i = 0; i < 3; ++i) p[i] = mesh.vertices[static_cast<std::size_t>(fv[static_cast<std::size_t>(i)])];
+    emit_triangle(out, p, colour, kTriBary);
+  }
+  return out;
+}
+
+MeshDraw build_mesh_draw(const HexMesh& mesh, const CutPlane& cut, ColourBy colour_by,
+                         const std::vector<bool>& hidden_materials) {
+  if (mesh.hexes.size() != mesh.materials.size())
+    fail(ErrorKind::InvalidInput, fmt::format("mesh has {} hexes but {} materials", mesh.hexes.size(), mesh.materials.size()));
+  if (colour_by == ColourBy::MinDihedral || colour_by == ColourBy::JoeLiu)
+    fail(ErrorKind::InvalidInput, fmt::format("--colour {} is for tet meshes; use scaled-jacobian for hexes", to_string(colour_by)));
+  MeshDraw out;
+  out.colour_by = colour_by;
+  const auto nv = static_cast<int32_t>(mesh.vertices.size());
+  for (const auto& p : mesh.vertices) out.bounds.extend(p);
+  std::vector<char> kept(mesh.hexes.size(), 0);
+  for (std::size_t h = 0; h < mesh.hexes.size(); ++h) {
+    const auto& hv = mesh.hexes[h];
+    for (int32_t v : hv)
+      if (v < 0 || v >= nv) fail(ErrorKind::InvalidInput, fmt::format("hex {} has vertex index {} (of {})", h, v, nv));
+    uint16_t mat = mesh.materials[h];
+    if (mat < hidden_materials.size() && hidden_materials[mat]) continue;
+    if (cut.axis >= 0) {
+      double c = 0;
+      for (int32_t v : hv) c += mesh.vertices[static_cast<std::size_t>(v)][cut.axis] / 8;
+      if (c > cut.position) continue;
     }
+    kept[h] = 1;
+    ++out.kept_tets;
+  }
+  auto face = [&](std::size_t h, int f) {
+    const auto& hv = mesh.hexes[h];
+    std::array<int32_t, 4> q{};
+    for (int i = 0; i < 4; ++i) q[static_cast<std::size_t>(i)] = hv[static_cast<std::size_t>(kHexFaces[static_cast<std::size_t>(f)][static_cast<std::size_t>(i)])];
+    return q;
+  };
+  auto visible = visible_faces<4>(mesh.vertices.size(), mesh.hexes.size(), 6, kept, face);
+  out.faces = visible.size();
+  out.vertices.reserve(visible.size() * 6);
+  for (uint32_t code : visible) {
+    auto h = static_cast<std::size_t>(code / 6);
+    auto q = face(h, static_cast<int>(code % 6));
+    std::array<float, 3> colour = colour_by == ColourBy::Material
+                                      ? material_colour(mesh.materials[h])
+                                      : quality_colour(quality::hex_scaled_jacobian(quality::hex_points(mesh, h)));
+    Eigen::Vector3d p[4];
+    for (int i = 0; i < 4; ++i) p[i] = mesh.vertices[static_cast<std::size_t>(q[static_cast<std::size_t>(i)])];
+    Eigen::Vector3d t0[3] = {p[0], p[1], p[2]}, t1[3] = {p[0], p[2], p[3]};
+    emit_triangle(out, t0, colour, kQuadBary[0]);
+    emit_triangle(out, t1, colour, kQuadBary[1]);
   }
   return out;
 }

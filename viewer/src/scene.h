@@ -3,6 +3,7 @@
 // legend and the camera. The GPU side (renderer.h) only uploads and draws these.
 #pragma once
 #include <hewmesh/report/slice_overlay.h>
+#include <hewmesh/hex_mesh.h>
 #include <hewmesh/tet_mesh.h>
 #include <hewmesh/volume.h>
 
@@ -37,8 +38,9 @@ SliceImage extract_slice(const Volume* image, const LabelVolume* labels, SliceAx
 // Palette as RGBA floats (label_colour / 255, alpha 1 = shown) for labels 0..max_label.
 std::vector<std::array<float, 4>> label_palette(uint16_t max_label);
 
-enum class ColourBy { Material, MinDihedral, JoeLiu };
-ColourBy parse_colour_by(std::string_view s);  // material|dihedral|joe-liu; throws Error(InvalidInput)
+// Tets: material, minimum dihedral angle or Joe–Liu; hexes: material or scaled Jacobian (0..1, red to blue).
+enum class ColourBy { Material, MinDihedral, JoeLiu, ScaledJacobian };
+ColourBy parse_colour_by(std::string_view s);  // material|dihedral|joe-liu|scaled-jacobian; throws Error(InvalidInput)
 const char* to_string(ColourBy c) noexcept;
 
 // The cut plane: keep the tets whose centroid has coordinate[axis] <= position (axis -1: no cut).
@@ -58,7 +60,7 @@ struct MeshVertex {  // layout of viewer/shaders/mesh.vert's storage buffer: 12 
 struct MeshDraw {
   std::vector<MeshVertex> vertices;  // 3 per visible face
   Eigen::AlignedBox3d bounds;        // of the whole mesh (the camera does not move with the cut)
-  std::size_t kept_tets = 0, faces = 0;
+  std::size_t kept_tets = 0, faces = 0;  // kept elements (tets or hexes), visible faces
   ColourBy colour_by = ColourBy::Material;
   double value_lo = 0, value_hi = 1;  // the legend's range for quality colours
 };
@@ -66,6 +68,10 @@ struct MeshDraw {
 // (the outer boundary and, where the cut opened the mesh, the faces of the cut elements), each with its
 // tet's colour: the material palette, or a quality value through quality_colour.
 MeshDraw build_mesh_draw(const TetMesh& mesh, const CutPlane& cut, ColourBy colour_by,
+                         const std::vector<bool>& hidden_materials = {});
+// The same for a hex mesh: each visible quad as two triangles (edges drawn on the quad's sides only);
+// kept_tets counts the kept hexes.
+MeshDraw build_mesh_draw(const HexMesh& mesh, const CutPlane& cut, ColourBy colour_by,
                          const std::vector<bool>& hidden_materials = {});
 
 // Bad (red) to good (blue) through yellow and green, t in [0, 1].

@@ -37,11 +37,28 @@ Inputs read_inputs(const std::filesystem::path& image, const std::filesystem::pa
   return in;
 }
 
+Eigen::AlignedBox3d Inputs::mesh_bounds() const {
+  Eigen::AlignedBox3d b;
+  if (mesh)
+    for (const auto& p : mesh->vertices) b.extend(p);
+  if (hex)
+    for (const auto& p : hex->vertices) b.extend(p);
+  return b;
+}
+
+MeshDraw Inputs::mesh_draw(const CutPlane& cut, ColourBy colour_by, const std::vector<bool>& hidden) const {
+  if (hex) return build_mesh_draw(*hex, cut, colour_by, hidden);
+  if (mesh) return build_mesh_draw(*mesh, cut, colour_by, hidden);
+  fail(ErrorKind::InvalidInput, "--view 3d needs a mesh (--mesh FILE)");
+}
+
 uint16_t max_label(const Inputs& in) {
   uint16_t m = 0;
   if (in.labels && !in.labels->data.empty()) m = *std::max_element(in.labels->data.begin(), in.labels->data.end());
   if (in.mesh && !in.mesh->materials.empty())
     m = std::max(m, *std::max_element(in.mesh->materials.begin(), in.mesh->materials.end()));
+  if (in.hex && !in.hex->materials.empty())
+    m = std::max(m, *std::max_element(in.hex->materials.begin(), in.hex->materials.end()));
   return m;
 }
 
@@ -71,8 +88,7 @@ FrameParams frame_params(const Inputs& in, const ViewOptions& opts) {
 
 void prepare(Renderer& r, const Inputs& in, const ViewOptions& opts) {
   if (opts.view == ViewKind::ThreeD) {
-    if (!in.mesh) fail(ErrorKind::InvalidInput, "--view 3d needs a mesh (--mesh FILE)");
-    r.set_mesh(build_mesh_draw(*in.mesh, opts.cut, opts.colour_by));
+    r.set_mesh(in.mesh_draw(opts.cut, opts.colour_by));
     return;
   }
   if (!in.image && !in.labels)

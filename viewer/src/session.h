@@ -3,6 +3,7 @@
 #pragma once
 #include <hewmesh/gpu/context.h>
 #include <hewmesh/report/png_image.h>
+#include <hewmesh/hex_mesh.h>
 #include <hewmesh/tet_mesh.h>
 #include <hewmesh/volume.h>
 
@@ -20,8 +21,14 @@ namespace hewmesh::view {
 struct Inputs {
   std::optional<Volume> image;
   std::optional<LabelVolume> labels;
-  std::optional<TetMesh> mesh;
+  std::optional<TetMesh> mesh;    // a tet mesh, or
+  std::optional<HexMesh> hex;     // a hex mesh (at most one of the two)
   std::string image_name, labels_name, mesh_name;  // file names for the panels ("" when generated)
+
+  bool has_mesh() const { return mesh.has_value() || hex.has_value(); }
+  Eigen::AlignedBox3d mesh_bounds() const;  // empty without a mesh
+  // The visible faces of whichever mesh there is (build_mesh_draw).
+  MeshDraw mesh_draw(const CutPlane& cut, ColourBy colour_by, const std::vector<bool>& hidden = {}) const;
 };
 
 // Reads the files given (empty paths are skipped). Throws hewmesh::Error naming the bad file.

@@ -1,6 +1,7 @@
 #include "window.h"
 
 #include <hewmesh/error.h>
+#include <hewmesh/quality/hex_quality.h>
 #include <hewmesh/quality/tet_quality.h>
 
 #include "renderer.h"
@@ -41,7 +42,7 @@ constexpr const char* kHelp =
     "Mouse: left drag orbit (3D) or pan (slices), right/middle drag pan, wheel zoom\n"
     "1 2 3 4   axial, coronal, sagittal, 3D view\n"
     "Up/Down   previous/next slice (PageUp/PageDown: 10)\n"
-    "L         labels on/off         C   colour by material/dihedral/Joe-Liu\n"
+    "L         labels on/off         C   colour by material/dihedral/Joe-Liu (hexes: scaled Jacobian)\n"
     "X Y Z     cut plane on that axis (again: off)   [ ]  move the cut\n"
     "E         element edges on/off  P   panels on/off\n"
     "R         reset the view        H   this help\n"
@@ -84,6 +85,7 @@ struct Window::State {
   std::vector<bool> hidden;  // per label
   std::vector<LabelRow> label_rows;
   std::optional<quality::TetQualityReport> mesh_report;
+  std::optional<quality::HexQualityReport> hex_report;
   MeshDraw last_mesh_stats;
 
   void init_glfw();
@@ -297,8 +299,8 @@ void Window::State::update_scene() {
   }
   if (!scene_dirty) return;
   if (vo.view == ViewKind::ThreeD) {
-    if (in.mesh) {
-      last_mesh_stats = build_mesh_draw(*in.mesh, vo.cut, vo.colour_by, hidden);
+    if (in.has_mesh()) {
+      last_mesh_stats = in.mesh_draw(vo.cut, vo.colour_by, hidden);
       renderer->set_mesh(last_mesh_stats);
     }
   } else if (in.image || in.labels) {
@@ -321,7 +323,7 @@ void Window::State::reset_view() {
 void Window::State::on_key(int key, int action) {
   if (action != GLFW_PRESS && action != GLFW_REPEAT) return;
   auto set_view = [&](ViewKind v) {
-    if (v == ViewKind::ThreeD && !in.mesh) return;
+    if (v == ViewKind::ThreeD && !in.has_mesh()) return;
     if (v != ViewKind::ThreeD && !in.image && !in.labels) return;
     if (v != vo.view) vo.slice.reset();
     vo.view = v;
@@ -334,20 +336,18 @@ void Window::State::on_key(int key, int action) {
     scene_dirty = true;
   };
   auto set_cut = [&](int axis) {
-    if (!in.mesh) return;
+    if (!in.has_mesh()) return;
     if (vo.cut.axis == axis) {
       vo.cut.axis = -1;
     } else {
-      Eigen::AlignedBox3d b;
-      for (const auto& p : in.mesh->vertices) b.extend(p);
+      Eigen::AlignedBox3d b = in.mesh_bounds();
       vo.cut = {axis, b.center()[axis]};
     }
     scene_dirty = true;
   };
   auto move_cut = [&](double sign) {
-    if (vo.cut.axis < 0 || !in.mesh) return;
-    Eigen::AlignedBox3d b;
-    for (const auto& p : in.mesh->vertices) b.extend(p);
+    if (vo.cut.axis < 0 || !in.has_mesh()) return;
+    Eigen::AlignedBox3d b = in.mesh_bounds();
     vo.cut.position += sign * b.diagonal()[vo.cut.axis] / 40;
     scene_dirty = true;
   };
@@ -364,9 +364,11 @@ void Window::State::on_key(int key, int action) {
     case GLFW_KEY_PAGE_DOWN: step_slice(-10); break;
     case GLFW_KEY_L: fp.opacity = fp.opacity > 0 ? 0.0f : vo.opacity; break;
     case GLFW_KEY_C:
-      vo.colour_by = vo.colour_by == ColourBy::Material      ? ColourBy::MinDihedral
-                     : vo.colour_by == ColourBy::MinDihedral ? ColourBy::JoeLiu
-                                                             : ColourBy::Material;
+      if (in.hex) vo.colour_by = vo.colour_by == ColourBy::Material ? ColourBy::ScaledJacobian : ColourBy::Material;
+      else
+        vo.colour_by = vo.colour_by == ColourBy::Material      ? ColourBy::MinDihedral
+                       : vo.colour_by == ColourBy::MinDihedral ? ColourBy::JoeLiu
+                                                               : ColourBy::Material;
       scene_dirty = true;
       break;
     case GLFW_KEY_X: set_cut(0); break;
@@ -401,11 +403,14 @@ void Window::State::draw_panels() {
     if (in.mesh)
       ImGui::TextUnformatted(fmt::format("mesh {}: {} vertices, {} tets", in.mesh_name.empty() ? "(generated)" : in.mesh_name,
                                          in.mesh->vertex_count(), in.mesh->tet_count()).c_str());
+    if (in.hex)
+      ImGui::TextUnformatted(fmt::format("mesh {}: {} vertices, {} hexes", in.mesh_name.empty() ? "(generated)" : in.mesh_name,
+                                         in.hex->vertex_count(), in.hex->hex_count()).c_str());
     const char* views[] = {"axial", "coronal", "sagittal", "3d"};
     int v = static_cast<int>(vo.view);
     if (ImGui::Combo("view", &v, views, 4)) {
       auto nv = static_cast<ViewKind>(v);
-      if ((nv == ViewKind::ThreeD && in.mesh) || (nv != ViewKind::ThreeD && (in.image || in.labels))) {
+      if ((nv == ViewKind::ThreeD && in.has_mesh()) || (nv != ViewKind::ThreeD && (in.image || in.labels))) {
         vo.view = nv;
         vo.slice.reset();
         scene_dirty = true;
@@ -421,16 +426,23 @@ void Window::State::draw_panels() {
       if (in.labels) ImGui::SliderFloat("opacity", &fp.opacity, 0.0f, 1.0f);
       if (in.image) ImGui::DragFloat2("window", fp.window.data(), std::max(1e-3f, (fp.window[1] - fp.window[0]) / 200));
     } else {
-      const char* colours[] = {"material", "min dihedral", "Joe-Liu"};
-      int c = static_cast<int>(vo.colour_by);
-      if (ImGui::Combo("colour", &c, colours, 3)) {
-        vo.colour_by = static_cast<ColourBy>(c);
-        scene_dirty = true;
+      if (in.hex) {
+        bool sj = vo.colour_by == ColourBy::ScaledJacobian;
+        if (ImGui::Checkbox("colour by scaled Jacobian", &sj)) {
+          vo.colour_by = sj ? ColourBy::ScaledJacobian : ColourBy::Material;
+          scene_dirty = true;
+        }
+      } else {
+        const char* colours[] = {"material", "min dihedral", "Joe-Liu"};
+        int c = static_cast<int>(vo.colour_by);
+        if (ImGui::Combo("colour", &c, colours, 3)) {
+          vo.colour_by = static_cast<ColourBy>(c);
+          scene_dirty = true;
+        }
       }
       const char* axes[] = {"no cut", "x", "y", "z"};
       int a = vo.cut.axis + 1;
-      Eigen::AlignedBox3d b;
-      for (const auto& p : in.mesh->vertices) b.extend(p);
+      Eigen::AlignedBox3d b = in.mesh_bounds();
       if (ImGui::Combo("cut", &a, axes, 4)) {
         vo.cut.axis = a - 1;
         if (vo.cut.axis >= 0) vo.cut.position = b.center()[vo.cut.axis];
@@ -494,6 +506,20 @@ void Window::State::draw_panels() {
       std::vector<float> d(q.dihedral_min_histogram.begin(), q.dihedral_min_histogram.end());
       if (!d.empty())
         ImGui::PlotHistogram("min dihedral", d.data(), static_cast<int>(d.size()), 0, "0 .. 90 deg", 0.0f, FLT_MAX,
+                             ImVec2(0, 60));
+    }
+    if (hex_report && ImGui::CollapsingHeader("Mesh", ImGuiTreeNodeFlags_DefaultOpen)) {
+      const auto& q = *hex_report;
+      ImGui::Text("%lld vertices, %lld hexes, %lld inverted", static_cast<long long>(q.vertices),
+                  static_cast<long long>(q.elements), static_cast<long long>(q.inverted));
+      ImGui::Text("scaled Jacobian min %.3f, mean %.3f", q.scaled_jacobian_min, q.scaled_jacobian_mean);
+      ImGui::Text("condition number max %.3g", q.condition_max);
+      for (const auto& m : q.materials)
+        ImGui::Text("material %u: %lld hexes, %.1f mm3", static_cast<unsigned>(m.material),
+                    static_cast<long long>(m.elements), m.volume);
+      std::vector<float> h(q.scaled_jacobian_histogram.begin(), q.scaled_jacobian_histogram.end());
+      if (!h.empty())
+        ImGui::PlotHistogram("scaled Jacobian", h.data(), static_cast<int>(h.size()), 0, "0 .. 1", 0.0f, FLT_MAX,
                              ImVec2(0, 60));
     }
     ImGui::TextDisabled("H: keys");
@@ -625,8 +651,8 @@ Window::Window(Inputs inputs, const ViewOptions& view, const WindowOptions& opti
   s.in = std::move(inputs);
   s.vo = view;
   s.wo = options;
-  if (s.vo.view != ViewKind::ThreeD && !s.in.image && !s.in.labels && s.in.mesh) s.vo.view = ViewKind::ThreeD;
-  if (s.vo.view == ViewKind::ThreeD && !s.in.mesh) fail(ErrorKind::InvalidInput, "--view 3d needs a mesh (--mesh FILE)");
+  if (s.vo.view != ViewKind::ThreeD && !s.in.image && !s.in.labels && s.in.has_mesh()) s.vo.view = ViewKind::ThreeD;
+  if (s.vo.view == ViewKind::ThreeD && !s.in.has_mesh()) fail(ErrorKind::InvalidInput, "--view 3d needs a mesh (--mesh FILE)");
   s.fp = frame_params(s.in, s.vo);
   s.hidden.assign(static_cast<std::size_t>(max_label(s.in)) + 1, false);
   if (s.in.labels) {
@@ -635,6 +661,7 @@ Window::Window(Inputs inputs, const ViewOptions& view, const WindowOptions& opti
     for (auto [l, c] : counts) s.label_rows.push_back({l, c, static_cast<double>(c) * s.in.labels->grid.voxel_volume()});
   }
   if (s.in.mesh) s.mesh_report = quality::measure_tet_quality(*s.in.mesh);
+  if (s.in.hex) s.hex_report = quality::measure_hex_quality(*s.in.hex);
   try {
     s.init_glfw();
     s.init_vulkan();
@@ -658,8 +685,7 @@ Window::Window(Inputs inputs, const ViewOptions& view, const WindowOptions& opti
       if (st->fp.view == ViewKind::ThreeD) {
         if (st->fp.camera.distance == 0) {
           // From "fit" to an explicit distance: the fitted one, as view_projection computes it.
-          Eigen::AlignedBox3d b;
-          for (const auto& p : st->in.mesh->vertices) b.extend(p);
+          Eigen::AlignedBox3d b = st->in.mesh_bounds();
           st->fp.camera.distance = 0.5 * b.diagonal().norm() / std::sin(35.0 * 3.14159265358979 / 360.0) * 1.1;
         }
         st->fp.camera.distance /= f;
