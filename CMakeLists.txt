@@ -44,10 +44,10 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)  # libstb-dev: PNG writing f
 add_subdirectory(engine)
 add_subdirectory(shaders)
 add_subdirectory(host)
-add_subdirectory(tools)
 if(HEWMESH_BUILD_VIEWER)
-  add_subdirectory(viewer)
+  add_subdirectory(viewer)  # before tools: hewmesh links the viewer library when it is built
 endif()
+add_subdirectory(tools)
 if(HEWMESH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

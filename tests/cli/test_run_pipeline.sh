@@ -53,6 +53,45 @@ PY
 "$hewmesh" --device cpu run phantom.nii.gz -o out --from mesh --mesh tet --flow none --improve off 2> resume.log
 grep -q '"reused": "labels.nii.gz"' out/report.json || { echo "--from mesh did not reuse the labels"; exit 1; }
 
+# Pictures: with the viewer built and a Vulkan device (lavapipe), the report's pictures are the viewer's
+# renders: slices with labels, the tet mesh cut open (material, dihedral) and the hex mesh by scaled
+# Jacobian. Resuming from the mesh stage without smoothing or improvement writes no tet_raw.vtu (it would
+# equal tet.vtu).
+mkdir -p out2 && cp out/labels.nii.gz out2/
+"$hewmesh" run phantom.nii.gz -o out2 --from mesh --mesh-step 1 --flow none --improve off 2> pictures.log || { cat pictures.log; exit 1; }
+[[ ! -e out2/tet_raw.vtu ]] || { echo "tet_raw.vtu written although no stage changes the mesh"; exit 1; }
+viewer_built=0; [[ -x "$(dirname "$hewmesh")/hewmesh-view" ]] && viewer_built=1
+have_vulkan=0; "$hewmesh" info 2>/dev/null | grep -qi "chosen" && have_vulkan=1
+"$py" - "$viewer_built$have_vulkan" <<'PY'
+import json, sys
+report = json.load(open("out2/report.json"))
+files = [p["file"] for p in report["pictures"]]
+for f in files:
+    data = open("out2/" + f, "rb").read()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 1000, f
+expected = {"labels_axial.png", "labels_coronal.png", "labels_sagittal.png"}
+if sys.argv[1] == "11":
+    expected |= {"tet_cut.png", "tet_dihedral.png", "hex_scaled_jacobian.png"}
+assert expected <= set(files), (files, sys.argv[1])
+print("pictures:", files)
+PY
+
+# Live mode under Xvfb: the window follows the job and closes when it ends (--view-close); without a
+# display, --view fails at once with one line, exit 3, before any stage runs.
+if [[ $viewer_built == 1 && $have_vulkan == 1 ]] && command -v xvfb-run > /dev/null; then
+  mkdir -p live && cp out/labels.nii.gz live/
+  xvfb-run -a -s "-screen 0 1280x1024x24" "$hewmesh" run phantom.nii.gz -o live --from mesh --mesh-step 1 \
+      --flow none --improve off --view --view-close 2> live.log || { echo "live run failed"; cat live.log; exit 1; }
+  [[ -s live/tet.vtu && -s live/hex.vtu && -s live/report.json ]] || { echo "live run outputs missing"; ls live; exit 1; }
+  set +e
+  env -u DISPLAY -u WAYLAND_DISPLAY "$hewmesh" run phantom.nii.gz -o nodisplay --view 2> nodisplay.log
+  rc=$?
+  set -e
+  [[ $rc -eq 3 ]] || { echo "--view without a display: expected exit 3, got $rc"; cat nodisplay.log; exit 1; }
+  grep -qi "display" nodisplay.log || { echo "--view without a display: unclear message"; cat nodisplay.log; exit 1; }
+  [[ ! -e nodisplay/labels.nii.gz ]] || { echo "--view without a display still ran the job"; exit 1; }
+fi
+
 # A bad stage input: --from mesh with a labels file of another grid names the stage, exits 2, keeps files.
 mkdir -p bad && cp phantom.nii.gz bad/ && "$py" -c "
 import nibabel as nib, numpy as np

@@ -235,6 +235,22 @@ TEST_CASE("a two-material hex mesh shows each material's colour, and a cut shows
   CHECK(all.kept_tets == 16);
   CHECK(all.faces == 40);
   CHECK(all.vertices.size() == 40 * 6);
+  // Each quad is two triangles (p0 p1 p2) and (p0 p2 p3): its four sides are drawn as edges (some
+  // barycentric coordinate vanishes at both ends), its diagonal p0–p2 is not.
+  auto edge = [](const view::MeshVertex& a, const view::MeshVertex& b) {
+    for (int k = 0; k < 3; ++k)
+      if (a.bary[k] == 0 && b.bary[k] == 0) return true;
+    return false;
+  };
+  for (std::size_t q = 0; q < all.vertices.size(); q += 6) {
+    const auto* v = &all.vertices[q];
+    CHECK(edge(v[0], v[1]));
+    CHECK(edge(v[1], v[2]));
+    CHECK(edge(v[4], v[5]));
+    CHECK(edge(v[5], v[3]));
+    CHECK_FALSE(edge(v[0], v[2]));
+    CHECK_FALSE(edge(v[3], v[4]));
+  }
   auto half = view::build_mesh_draw(*in.hex, view::parse_cut("y:0.5"), view::ColourBy::Material);
   CHECK(half.kept_tets == 8);
   CHECK(half.faces == 2 * (4 * 1 + 4 * 2 + 1 * 2));

@@ -16,7 +16,6 @@
 #include <hewmesh/mesh/write_tet_mesh.h>
 #include <hewmesh/quality/improve_tet_mesh.h>
 #include <hewmesh/quality/tet_quality.h>
-#include <hewmesh/report/slice_overlay.h>
 #include <hewmesh/segment/segment.h>
 
 #include <fmt/format.h>
@@ -28,6 +27,8 @@
 
 #include "commands.h"
 #include "device.h"
+#include "live.h"
+#include "run_pictures.h"
 #include "run_report.h"
 #include "terminal.h"
 #include "volume_options.h"
@@ -58,6 +59,8 @@ struct RunOptions {
   std::string improve = "on";
   std::string pillow = "on";
   int mesh_step = 2;
+  bool view = false;            // --view: a live window
+  bool view_close = false;      // --view-close: close it when the job ends
   io::ReadOptions read;
   bool want_tet() const { return meshes.find("tet") != std::string::npos; }
   bool want_hex() const { return meshes.find("hex") != std::string::npos; }
@@ -72,6 +75,7 @@ struct RunState {
   LabelVolume labels;
   LabelVolume mesh_labels;  // labels on the meshing grid (--mesh-step)
   TetMesh tet;
+  HexMesh hex;
   std::unique_ptr<gpu::Context> ctx;
 };
 
@@ -96,6 +100,7 @@ void load_input(RunState& s) {
   io::VolumeFileInfo info;
   s.image = io::read_volume(s.o.input, s.o.read, &info);
   const auto& g = s.image.grid;
+  if (live_hooks().image) live_hooks().image(s.image);
   s.report["input"] = {{"path", fs::absolute(s.o.input).string()},
                        {"format", info.format},
                        {"type", to_string(info.type)},
@@ -124,6 +129,7 @@ void run_segment(RunState& s) {
   SegmentResult r = s.ctx ? gpu::segment_volume_gpu(*s.ctx, s.image, nullptr, p) : segment_volume(s.image, nullptr, p);
   s.labels = std::move(r.labels);
   io::write_labels(s.labels, s.dir / "labels.nii.gz");
+  if (live_hooks().labels) live_hooks().labels(s.labels);
   const SegmentReport& rep = r.report;
   s.report["stages"]["segment"] = {{"method", to_string(rep.method)},
                                    {"classes", rep.classes},
@@ -150,6 +156,7 @@ void reuse_labels(RunState& s) {
   if (!s.labels.grid.same_geometry(s.image.grid))
     fail(ErrorKind::InvalidInput, f.string() + ": its grid differs from the input's; rerun from segment");
   s.report["stages"]["segment"] = {{"reused", "labels.nii.gz"}};
+  if (live_hooks().labels) live_hooks().labels(s.labels);
 }
 
 // Mesh formats to write for a base name: .vtu always, then those in --formats.
@@ -208,9 +215,18 @@ void run_mesh_tet(RunState& s) {
   j["bridged_faces"] = rep.bridged_faces;
   j["cored_cells"] = rep.cored_cells;
   j["seconds"] = rep.seconds;
-  write_tet_outputs(s, "tet_raw", j);
+  // tet_raw.vtu is what --from smooth resumes from; written only when a later stage changes the mesh
+  // (otherwise it would be tet.vtu again, 200+ MB on a brain).
+  bool changes_later = s.o.flow != "none" || s.o.improve == "on";
+  if (changes_later) {
+    mesh::write_tet_mesh(s.tet, s.dir / "tet_raw.vtu");
+    j["outputs"] = {"tet_raw.vtu"};
+  } else {
+    j["outputs"] = nlohmann::json::array();
+  }
   s.report["stages"]["mesh_tet"] = j;
-  bar.finish(fmt::format("{} vertices, {} tets -> tet_raw.vtu", q.vertices, q.elements));
+  if (live_hooks().tet) live_hooks().tet(s.tet);
+  bar.finish(fmt::format("{} vertices, {} tets{}", q.vertices, q.elements, changes_later ? " -> tet_raw.vtu" : ""));
 }
 
 void run_smooth(RunState& s) {
@@ -241,6 +257,7 @@ void run_smooth(RunState& s) {
                                   {"device", r.surface.device},
                                   {"kernel_seconds", r.surface.kernel_seconds},
                                   {"seconds", seconds_since(t0)}};
+  if (live_hooks().tet) live_hooks().tet(s.tet);
   bar.finish(fmt::format("{} {} steps, volume change {:.3f}%", to_string(r.surface.flow), r.surface.steps,
                          100 * r.max_relative_volume_change()));
 }
@@ -263,6 +280,7 @@ void run_improve(RunState& s) {
                                    {"max_relative_volume_change", r.max_relative_volume_change},
                                    {"stop_reason", r.stop_reason},
                                    {"seconds", r.seconds}};
+  if (live_hooks().tet) live_hooks().tet(s.tet);
   bar.finish(fmt::format("dihedral {:.1f}..{:.1f} deg, Joe-Liu min {:.3f}", r.after.dihedral_min, r.after.dihedral_max,
                          r.after.joe_liu_min));
 }
@@ -272,7 +290,8 @@ void run_mesh_hex(RunState& s) {
   mesh::MeshHexParams p;
   p.pillow = s.o.pillow == "on";
   mesh::MeshHexReport r;
-  HexMesh hex = mesh::mesh_hex(s.mesh_labels, p, &r);
+  s.hex = mesh::mesh_hex(s.mesh_labels, p, &r);
+  const HexMesh& hex = s.hex;
   bar.progress().check_cancelled();
   const auto& q = r.quality;
   if (q.inverted != 0) fail(ErrorKind::Internal, fmt::format("hex meshing left {} inverted hexes", q.inverted));
@@ -293,22 +312,20 @@ void run_mesh_hex(RunState& s) {
                                     {"scaled_jacobian_histogram", q.scaled_jacobian_histogram},
                                     {"seconds", r.seconds},
                                     {"outputs", outs}};
+  if (live_hooks().hex) live_hooks().hex(s.hex);
   bar.finish(fmt::format("{} hexes, scaled Jacobian min {:.3f}, condition max {:.2f}", q.elements,
                          q.scaled_jacobian_min, q.condition_max));
 }
 
 void write_pictures(RunState& s) {
-  nlohmann::json pics = nlohmann::json::array();
-  const std::pair<SliceAxis, const char*> views[] = {
-      {SliceAxis::Axial, "axial"}, {SliceAxis::Coronal, "coronal"}, {SliceAxis::Sagittal, "sagittal"}};
-  for (const auto& [axis, name] : views) {
-    SliceOverlayParams p;
-    p.axis = axis;
-    std::string file = fmt::format("labels_{}.png", name);
-    write_png(render_slice(s.image, s.labels.data.empty() ? nullptr : &s.labels, p), s.dir / file);
-    pics.push_back({{"file", file}, {"caption", fmt::format("{} middle slice with labels", name)}});
-  }
-  s.report["pictures"] = pics;
+  StageProgress bar(s.g, "pictures");
+  PictureSources src;
+  src.image = &s.image;
+  src.labels = s.labels.data.empty() ? nullptr : &s.labels;
+  src.tet = s.tet.tets.empty() ? nullptr : &s.tet;
+  src.hex = s.hex.hexes.empty() ? nullptr : &s.hex;
+  s.report["pictures"] = write_run_pictures(s.g, src, s.dir);
+  bar.finish(fmt::format("{} pictures", s.report["pictures"].size()));
 }
 
 void run_pipeline(const GlobalOptions& g, RunOptions o) {
@@ -330,7 +347,7 @@ void run_pipeline(const GlobalOptions& g, RunOptions o) {
   if (!fs::is_directory(o.out_dir)) fail(ErrorKind::Io, o.out_dir + ": cannot create the output folder");
 
   auto t0 = std::chrono::steady_clock::now();
-  RunState s{g, o, fs::path(o.out_dir), nlohmann::json::object(), {}, {}, {}, {}, nullptr};
+  RunState s{g, o, fs::path(o.out_dir), nlohmann::json::object(), {}, {}, {}, {}, {}, nullptr};
   s.report["version"] = HEWMESH_VERSION;
   s.report["parameters"] = {{"classes", o.classes}, {"method", o.method}, {"bias", o.bias}, {"seed", o.seed},
                             {"max_iterations", o.max_iterations}, {"from", o.from}, {"mesh", o.meshes},
@@ -353,7 +370,7 @@ void run_pipeline(const GlobalOptions& g, RunOptions o) {
     if (*from == "smooth") {
       stage(s, "mesh_tet", [&] {
         fs::path raw = s.dir / "tet_raw.vtu";
-        if (!fs::exists(raw)) fail(ErrorKind::InvalidInput, raw.string() + ": not found; --from smooth needs a finished mesh stage");
+        if (!fs::exists(raw)) fail(ErrorKind::InvalidInput, raw.string() + ": not found; --from smooth needs the tet_raw.vtu that a run with smoothing or improvement writes");
         s.tet = mesh::read_tet_mesh(raw);
         s.report["stages"]["mesh_tet"] = {{"reused", "tet_raw.vtu"}};
       });
@@ -405,7 +422,12 @@ void register_run(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--improve", o->improve, "tet quality improvement: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   cmd->add_option("--pillow", o->pillow, "hex pillowing: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   add_read_options(cmd, o->read);
-  cmd->callback([&g, o] { run_pipeline(g, *o); });
+  cmd->add_flag("--view", o->view, "show the stages live in a window (closing it lets the job finish; its Stop button stops it)");
+  cmd->add_flag("--view-close", o->view_close, "with --view: close the window when the job ends");
+  cmd->callback([&g, o] {
+    if (o->view) run_with_live_view(g, [&g, o] { run_pipeline(g, *o); }, o->view_close);
+    else run_pipeline(g, *o);
+  });
 }
 
 }  // namespace hewmesh::tool

@@ -2,6 +2,10 @@
 
 #include <hewmesh/io/atomic_write.h>
 
+#include <fmt/format.h>
+
+#include "live.h"
+
 #include <algorithm>
 #include <atomic>
 #include <csignal>
@@ -55,14 +59,21 @@ StageProgress::~StageProgress() {
 Progress StageProgress::progress() {
   Progress p;
   p.on_update = [this](double f, const std::string& d) { update(f, d); };
-  p.cancel_requested = [] { return interrupt_requested(); };
+  p.cancel_requested = [] {
+    const auto& stop = live_hooks().stop_requested;
+    return interrupt_requested() || (stop && stop());
+  };
   return p;
 }
 
 void StageProgress::update(double fraction, const std::string& detail) {
   ++updates_;
-  if (g_.quiet) return;
   auto now = std::chrono::steady_clock::now();
+  if (const auto& live = live_hooks().status; live && (fraction >= 1.0 || now - last_live_ > std::chrono::milliseconds(100))) {
+    live(fmt::format("{}: {:.0f}%  {}", stage_, 100 * fraction, detail));
+    last_live_ = now;
+  }
+  if (g_.quiet) return;
   double since_draw = std::chrono::duration<double>(now - last_draw_).count();
   double elapsed = seconds_since(start_);
   if (tty_) {
@@ -87,6 +98,8 @@ void StageProgress::update(double fraction, const std::string& detail) {
 
 void StageProgress::finish(const std::string& summary) {
   finished_ = true;
+  if (const auto& live = live_hooks().status)
+    live(fmt::format("{}: done in {:.1f} s  {}", stage_, seconds_since(start_), summary));
   if (g_.quiet) return;
   double elapsed = seconds_since(start_);
   std::string s = summary.empty() ? "done" : summary;

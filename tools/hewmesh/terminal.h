@@ -24,7 +24,7 @@ class StageProgress {
  private:
   const GlobalOptions& g_;
   std::string stage_, unit_;
-  std::chrono::steady_clock::time_point start_, last_draw_;
+  std::chrono::steady_clock::time_point start_, last_draw_, last_live_;
   double last_fraction_ = -1;
   long updates_ = 0;
   bool tty_ = false, finished_ = false;

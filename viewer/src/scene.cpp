@@ -210,7 +210,7 @@ std::vector<uint32_t> visible_faces(std::size_t vertex_count, std::size_t elemen
 // triangles (a, b, c) and (a, c, d) of a quad, only the quad's own edges (the diagonal a–c stays clean: no
 // coordinate vanishes at both a and c).
 constexpr float kTriBary[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-constexpr float kQuadBary[2][3][3] = {{{0, 1, 1}, {0, 0, 1}, {1, 0, 1}}, {{1, 0, 1}, {1, 0, 0}, {1, 1, 0}}};
+constexpr float kQuadBary[2][3][3] = {{{0, 1, 1}, {0, 0, 1}, {1, 0, 1}}, {{1, 0, 1}, {0, 1, 1}, {0, 0, 1}}};
 
 void emit_triangle(MeshDraw& out, const Eigen::Vector3d (&p)[3], const std::array<float, 3>& colour,
                    const float (&bary)[3][3]) {

@@ -81,6 +81,9 @@ struct Window::State {
   RgbImage captured;
   // Interaction.
   bool show_help = false, show_panels = true;
+  bool had_image = false;
+  std::string status;          // live mode: the job's stage and progress
+  bool stop_requested = false;  // live mode: the person pressed "Stop the job"
   double last_x = 0, last_y = 0;
   std::vector<bool> hidden;  // per label
   std::vector<LabelRow> label_rows;
@@ -94,6 +97,7 @@ struct Window::State {
   void destroy_swapchain() noexcept;
   void init_imgui();
   void update_scene();
+  void adopt_inputs();  // derive the panels' tables and the view from `in`
   void draw_panels();
   void on_key(int key, int action);
   bool draw_frame();
@@ -394,6 +398,15 @@ void Window::State::draw_panels() {
     ImGui::SetNextWindowSize(ImVec2(330, 0), ImGuiCond_FirstUseEver);
     ImGui::Begin("hewmesh-view");
     ImGui::TextUnformatted(fmt::format("device: {}", ctx->info().name).c_str());
+    if (wo.live) {
+      ImGui::Separator();
+      ImGui::TextWrapped("%s", status.empty() ? "waiting for the job" : status.c_str());
+      if (!wo.job_done) {
+        if (stop_requested) ImGui::TextDisabled("stopping at the next safe point...");
+        else if (ImGui::Button("Stop the job")) stop_requested = true;
+      }
+      ImGui::Separator();
+    }
     if (in.image) {
       const auto& g = in.image->grid;
       ImGui::TextUnformatted(fmt::format("image {}: {}x{}x{}, {:.3g}x{:.3g}x{:.3g} mm", in.image_name, g.dims[0],
@@ -646,22 +659,41 @@ void Window::State::release() noexcept {
   glfw_ready = false;
 }
 
+void Window::State::adopt_inputs() {
+  bool has_slice = in.image || in.labels;
+  if (vo.view != ViewKind::ThreeD && !has_slice && in.has_mesh()) vo.view = ViewKind::ThreeD;
+  if (vo.view == ViewKind::ThreeD && !in.has_mesh() && has_slice) vo.view = ViewKind::Axial;
+  auto keep = fp;
+  fp = frame_params(in, vo);
+  if (frames > 0) {  // a live update keeps the person's zoom, pan and window
+    fp.zoom = keep.zoom;
+    fp.pan_x = keep.pan_x;
+    fp.pan_y = keep.pan_y;
+    if (had_image && in.image) fp.window = keep.window;
+  }
+  had_image = in.image.has_value();
+  hidden.resize(static_cast<std::size_t>(max_label(in)) + 1, false);
+  label_rows.clear();
+  if (in.labels) {
+    std::map<uint16_t, int64_t> counts;
+    for (uint16_t l : in.labels->data) ++counts[l];
+    for (auto [l, c] : counts) label_rows.push_back({l, c, static_cast<double>(c) * in.labels->grid.voxel_volume()});
+  }
+  mesh_report.reset();
+  hex_report.reset();
+  if (in.mesh) mesh_report = quality::measure_tet_quality(*in.mesh);
+  if (in.hex) hex_report = quality::measure_hex_quality(*in.hex);
+  scene_dirty = palette_dirty = true;
+}
+
 Window::Window(Inputs inputs, const ViewOptions& view, const WindowOptions& options) : s_(std::make_unique<State>()) {
   State& s = *s_;
   s.in = std::move(inputs);
   s.vo = view;
   s.wo = options;
-  if (s.vo.view != ViewKind::ThreeD && !s.in.image && !s.in.labels && s.in.has_mesh()) s.vo.view = ViewKind::ThreeD;
-  if (s.vo.view == ViewKind::ThreeD && !s.in.has_mesh()) fail(ErrorKind::InvalidInput, "--view 3d needs a mesh (--mesh FILE)");
-  s.fp = frame_params(s.in, s.vo);
-  s.hidden.assign(static_cast<std::size_t>(max_label(s.in)) + 1, false);
-  if (s.in.labels) {
-    std::map<uint16_t, int64_t> counts;
-    for (uint16_t l : s.in.labels->data) ++counts[l];
-    for (auto [l, c] : counts) s.label_rows.push_back({l, c, static_cast<double>(c) * s.in.labels->grid.voxel_volume()});
-  }
-  if (s.in.mesh) s.mesh_report = quality::measure_tet_quality(*s.in.mesh);
-  if (s.in.hex) s.hex_report = quality::measure_hex_quality(*s.in.hex);
+  if (!s.wo.live && s.vo.view == ViewKind::ThreeD && !s.in.has_mesh())
+    fail(ErrorKind::InvalidInput, "--view 3d needs a mesh (--mesh FILE)");
+  s.adopt_inputs();
   try {
     s.init_glfw();
     s.init_vulkan();
@@ -737,6 +769,20 @@ bool Window::frame() {
   return !glfwWindowShouldClose(s.window);
 }
 
+void Window::set_inputs(Inputs inputs) {
+  s_->in = std::move(inputs);
+  s_->adopt_inputs();
+}
+void Window::edit_inputs(const std::function<bool(Inputs&)>& edit) {
+  if (edit(s_->in)) s_->adopt_inputs();
+}
+void Window::set_status(std::string status, bool job_done) {
+  s_->status = std::move(status);
+  s_->wo.job_done = job_done;
+}
+bool Window::stop_requested() const { return s_->stop_requested; }
+const Inputs& Window::inputs() const { return s_->in; }
+
 void Window::request_close() { glfwSetWindowShouldClose(s_->window, GLFW_TRUE); }
 void Window::resize(int width, int height) { glfwSetWindowSize(s_->window, width, height); }
 VkExtent2D Window::extent() const { return s_->extent; }
@@ -760,7 +806,7 @@ int run_window(Inputs inputs, const ViewOptions& view, const WindowOptions& opti
   std::size_t drawn = 0;
   while (w.frame()) {
     if (options.frames > 0 && ++drawn >= static_cast<std::size_t>(options.frames)) break;
-    if (options.frames == 0) glfwWaitEventsTimeout(0.05);  // redraw on input, idle otherwise
+    if (options.frames == 0) glfwWaitEvents();  // redraw on input, sleep otherwise
   }
   if (!options.save_frame.empty()) write_png(w.capture(), options.save_frame);
   for (const auto& m : w.context().validation_messages()) std::fprintf(stderr, "hewmesh-view: %s\n", m.c_str());

@@ -8,6 +8,7 @@
 #include "session.h"
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 
 namespace hewmesh::view {
@@ -19,6 +20,9 @@ struct WindowOptions {
   bool validation = false;
   bool panels = true;  // Dear ImGui panels
   std::filesystem::path save_frame;  // with frames > 0: write the last frame (panels included) as PNG
+  bool live = false;      // a job feeds the window (hewmesh run --view): it may start empty, shows a status
+  bool job_done = false;  // line and a "Stop the job" button until the job is done
+  bool close_when_done = false;  // live mode: close the window once the job has ended (tests, demos)
 };
 
 class Window {
@@ -33,6 +37,14 @@ class Window {
   // Handle events and draw one frame; false once the window was closed (or asked to close).
   bool frame();
   void request_close();
+  // Live mode: replace what is shown (keeps the view, zoom and pan), the status line, and whether the
+  // person asked the job to stop.
+  void set_inputs(Inputs inputs);
+  // Let edit change what is shown in place (no copy); when it returns true the view follows the change.
+  void edit_inputs(const std::function<bool(Inputs&)>& edit);
+  const Inputs& inputs() const;
+  void set_status(std::string status, bool job_done = false);
+  bool stop_requested() const;
   void resize(int width, int height);  // asks the window system; the swapchain follows on a later frame
   VkExtent2D extent() const;           // of the current swapchain
   // The pixels of the next frame drawn (one frame() call), row 0 at the top.
