@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Installs hewmesh's build and test dependencies from Debian 12 packages (idempotent; needs root or sudo).
+#   --peers  also the benchmark peers (tools/bench): CGAL Mesh_3 (libcgal-dev), TetGen, dipy's HMRF
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config
@@ -10,6 +11,12 @@ packages=(
   clang libclang-rt-14-dev
   mricron-data
 )
+if [[ ${1:-} == --peers ]]; then
+  packages+=(libcgal-dev tetgen python3-dipy)
+elif [[ -n ${1:-} ]]; then
+  echo "usage: $0 [--peers]" >&2
+  exit 2
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -6,6 +6,8 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "terminal.h"
 
 #if HEWMESH_HAVE_VIEWER
@@ -55,6 +57,8 @@ nlohmann::json viewer_pictures(gpu::Context& ctx, const PictureSources& src, con
     o.camera.azimuth_deg = 25;
     o.camera.elevation_deg = 25;
     o.cut = {1, b.center()[1]};
+    // Closer than "fit the bounding sphere" (which leaves the cut half small in the frame).
+    o.camera.distance = 0.62 * 0.5 * b.diagonal().norm() / std::sin(17.5 * 3.14159265358979 / 180) * 1.1;
     o.colour_by = c;
     o.edges = 0.35f;
     return o;
