@@ -7,3 +7,15 @@ foreach(src IN LISTS HEWMESH_BENCH_SOURCES)
   target_link_libraries(${name} PRIVATE hewmesh::engine ZLIB::ZLIB)
   hewmesh_warnings(${name})
 endforeach()
+
+# bench_peers compares against CGAL Mesh_3 when CMake finds CGAL (Debian libcgal-dev, not needed
+# otherwise) and against the tetgen program when it is on PATH at run time.
+find_package(CGAL QUIET COMPONENTS ImageIO)
+if(CGAL_FOUND AND TARGET CGAL::CGAL_ImageIO)
+  target_link_libraries(bench_peers PRIVATE CGAL::CGAL CGAL::CGAL_ImageIO)
+  target_compile_definitions(bench_peers PRIVATE HEWMESH_HAVE_CGAL=1)
+  message(STATUS "bench_peers: with CGAL ${CGAL_VERSION}")
+else()
+  target_compile_definitions(bench_peers PRIVATE HEWMESH_HAVE_CGAL=0)
+  message(STATUS "bench_peers: without CGAL (install libcgal-dev to compare with Mesh_3)")
+endif()

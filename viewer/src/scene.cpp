@@ -228,6 +228,31 @@ void emit_triangle(MeshDraw& out, const Eigen::Vector3d (&p)[3], const std::arra
   }
 }
 
+// Which elements are drawn: not of a hidden material, and with the centroid on the kept side of the cut.
+// Checks the vertex indices on the way.
+template <std::size_t N>
+std::vector<char> kept_elements(const std::vector<Eigen::Vector3d>& vertices, const std::vector<std::array<int32_t, N>>& elements,
+                                const std::vector<uint16_t>& materials, const CutPlane& cut,
+                                const std::vector<bool>& hidden_materials, const char* what, std::size_t* count) {
+  const auto nv = static_cast<int32_t>(vertices.size());
+  std::vector<char> kept(elements.size(), 0);
+  *count = 0;
+  for (std::size_t e = 0; e < elements.size(); ++e) {
+    for (int32_t v : elements[e])
+      if (v < 0 || v >= nv) fail(ErrorKind::InvalidInput, fmt::format("{} {} has vertex index {} (of {})", what, e, v, nv));
+    uint16_t mat = materials[e];
+    if (mat < hidden_materials.size() && hidden_materials[mat]) continue;
+    if (cut.axis >= 0) {
+      double c = 0;
+      for (int32_t v : elements[e]) c += vertices[static_cast<std::size_t>(v)][cut.axis] / static_cast<double>(N);
+      if (c > cut.position) continue;
+    }
+    kept[e] = 1;
+    ++*count;
+  }
+  return kept;
+}
+
 std::array<float, 3> material_colour(uint16_t m) {
   auto c = label_colour(m);
   return {c[0] / 255.0f, c[1] / 255.0f, c[2] / 255.0f};
@@ -244,23 +269,8 @@ MeshDraw build_mesh_draw(const TetMesh& mesh, const CutPlane& cut, ColourBy colo
   MeshDraw out;
   out.colour_by = colour_by;
   if (colour_by == ColourBy::MinDihedral) out.value_hi = kRegularDihedral;
-  const auto nv = static_cast<int32_t>(mesh.vertices.size());
   for (const auto& p : mesh.vertices) out.bounds.extend(p);
-  std::vector<char> kept(mesh.tets.size(), 0);
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    const auto& tv = mesh.tets[t];
-    for (int32_t v : tv)
-      if (v < 0 || v >= nv) fail(ErrorKind::InvalidInput, fmt::format("tet {} has vertex index {} (of {})", t, v, nv));
-    uint16_t mat = mesh.materials[t];
-    if (mat < hidden_materials.size() && hidden_materials[mat]) continue;
-    if (cut.axis >= 0) {
-      double c = 0;
-      for (int32_t v : tv) c += mesh.vertices[static_cast<std::size_t>(v)][cut.axis] / 4;
-      if (c > cut.position) continue;
-    }
-    kept[t] = 1;
-    ++out.kept_tets;
-  }
+  auto kept = kept_elements(mesh.vertices, mesh.tets, mesh.materials, cut, hidden_materials, "tet", &out.kept_tets);
   auto face = [&](std::size_t t, int f) {
     const auto& tv = mesh.tets[t];
     return std::array<int32_t, 3>{tv[static_cast<std::size_t>(kTetFaces[f][0])], tv[static_cast<std::size_t>(kTetFaces[f][1])],
@@ -290,23 +300,8 @@ MeshDraw build_mesh_draw(const HexMesh& mesh, const CutPlane& cut, ColourBy colo
     fail(ErrorKind::InvalidInput, fmt::format("--colour {} is for tet meshes; use scaled-jacobian for hexes", to_string(colour_by)));
   MeshDraw out;
   out.colour_by = colour_by;
-  const auto nv = static_cast<int32_t>(mesh.vertices.size());
   for (const auto& p : mesh.vertices) out.bounds.extend(p);
-  std::vector<char> kept(mesh.hexes.size(), 0);
-  for (std::size_t h = 0; h < mesh.hexes.size(); ++h) {
-    const auto& hv = mesh.hexes[h];
-    for (int32_t v : hv)
-      if (v < 0 || v >= nv) fail(ErrorKind::InvalidInput, fmt::format("hex {} has vertex index {} (of {})", h, v, nv));
-    uint16_t mat = mesh.materials[h];
-    if (mat < hidden_materials.size() && hidden_materials[mat]) continue;
-    if (cut.axis >= 0) {
-      double c = 0;
-      for (int32_t v : hv) c += mesh.vertices[static_cast<std::size_t>(v)][cut.axis] / 8;
-      if (c > cut.position) continue;
-    }
-    kept[h] = 1;
-    ++out.kept_tets;
-  }
+  auto kept = kept_elements(mesh.vertices, mesh.hexes, mesh.materials, cut, hidden_materials, "hex", &out.kept_tets);
   auto face = [&](std::size_t h, int f) {
     const auto& hv = mesh.hexes[h];
     std::array<int32_t, 4> q{};
