@@ -54,8 +54,10 @@ double validate_segment_params(const SegmentParams& p) {
   if (!(p.tolerance >= 0)) bad("the energy tolerance must be >= 0");
   if (p.bias_degree < 1 || p.bias_degree > 5) bad("the bias-field degree must be in [1, 5]");
   if (p.min_segment_voxels < 0) bad("the minimum segment size must be >= 0");
+  if (p.bias_iterations < 0) bad("the bias-field iterations must be >= 0");
   const double lambda = p.lambda ? *p.lambda : default_lambda(p.method);
   if (!std::isfinite(lambda) || lambda < 0) bad("--lambda must be a finite number >= 0, got " + std::to_string(lambda));
+  if (!std::isfinite(p.lambda_noise_scale) || p.lambda_noise_scale < 0) bad("the lambda noise scale must be >= 0");
   return lambda;
 }
 
@@ -225,6 +227,53 @@ std::vector<float> initial_centroids(const CvtInput& in, const SegmentParams& p)
     case SegmentInit::Histogram: return histogram_centroids(in, p.classes);
   }
   return histogram_centroids(in, p.classes);
+}
+
+double estimate_noise_sigma(const CvtInput& in, std::span<const float> centroids) {
+  const int64_t nx = in.grid.dims[0], ny = in.grid.dims[1], nz = in.grid.dims[2];
+  const int L = static_cast<int>(centroids.size());
+  auto nearest = [&](float f) {
+    int best = 0;
+    for (int k = 1; k < L; ++k)
+      if (std::abs(f - centroids[static_cast<std::size_t>(k)]) < std::abs(f - centroids[static_cast<std::size_t>(best)])) best = k;
+    return best;
+  };
+  const int darkest = static_cast<int>(std::min_element(centroids.begin(), centroids.end()) - centroids.begin());
+  std::vector<float> r;
+  const int64_t step[6] = {1, -1, nx, -nx, nx * ny, -nx * ny};
+  for (int64_t z = 1; z + 1 < nz; z += 2)
+    for (int64_t y = 1; y + 1 < ny; y += 2)
+      for (int64_t x = 1; x + 1 < nx; x += 2) {
+        const int64_t i = x + nx * (y + ny * z);
+        const auto u = static_cast<std::size_t>(i);
+        if (!in.inside[u]) continue;
+        const int k = nearest(in.f[u]);
+        if (k == darkest) continue;
+        double sum = 0;
+        bool ok = true;
+        for (const int64_t d : step) {
+          const auto j = static_cast<std::size_t>(i + d);
+          if (!in.inside[j] || nearest(in.f[j]) != k) {
+            ok = false;
+            break;
+          }
+          sum += in.f[j];
+        }
+        if (ok) r.push_back(std::abs(in.f[u] - static_cast<float>(sum / 6.0)));
+      }
+  if (r.size() < 16) return 0.0;
+  auto mid = r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2);
+  std::nth_element(r.begin(), mid, r.end());
+  return 1.4826 * double(*mid) * std::sqrt(6.0 / 7.0);
+}
+
+double resolve_lambda(const SegmentParams& p, const CvtInput& in, SegmentReport& r) {
+  const double fixed = validate_segment_params(p);
+  if (p.method == SegmentMethod::KMeans) return fixed;
+  if (p.lambda || !(p.lambda_noise_scale > 0)) return fixed;
+  r.noise_sigma = estimate_noise_sigma(in, histogram_centroids(in, p.classes));
+  if (!(r.noise_sigma > 0)) return fixed;
+  return p.lambda_noise_scale * r.noise_sigma * r.noise_sigma;
 }
 
 std::vector<float> edge_weight_table(double lambda, int ring_size) {

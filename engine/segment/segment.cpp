@@ -34,7 +34,7 @@ double since(std::chrono::steady_clock::time_point t0) {
 
 SegmentResult segment_volume(const Volume& image, const LabelVolume* mask, const SegmentParams& p) {
   const auto t_start = std::chrono::steady_clock::now();
-  const double lambda = validate_segment_params(p);
+  double lambda = validate_segment_params(p);
   CvtInput in = prepare_cvt_input(image, mask);
   const int threads = detail::resolve_threads(p.threads);
   const int64_t n = in.grid.voxel_count();
@@ -44,6 +44,8 @@ SegmentResult segment_volume(const Volume& image, const LabelVolume* mask, const
   SegmentReport& r = result.report;
   r.method = p.method;
   r.classes = L;
+  std::vector<float> c = initial_centroids(in, p);
+  lambda = resolve_lambda(p, in, r);
   r.lambda = p.method == SegmentMethod::KMeans ? 0.0 : lambda;
   r.omega = p.omega;
   r.seed = p.seed;
@@ -53,7 +55,6 @@ SegmentResult segment_volume(const Volume& image, const LabelVolume* mask, const
   r.intensity_lo = in.lo;
   r.intensity_hi = in.hi;
 
-  std::vector<float> c = initial_centroids(in, p);
   const bool edges = p.method != SegmentMethod::KMeans;
   std::unique_ptr<RingCounts> counts;
   std::vector<float> table;

@@ -20,14 +20,19 @@ constexpr uint32_t kOutside = 0xFFFFFFFFu, kNone = 0xFFFFFFFEu;
 constexpr uint32_t kWorkgroup = 256;
 
 struct AssignPush {
-  uint32_t base, first, count, classes, words, use_counts, first_partial;
+  uint32_t base, first, count, classes, words, use_counts, first_partial, per_thread;
 };
 struct ScatterPush {
   uint32_t base, first, count, words, nx, ny, nz, ring;
 };
 struct UpdatePush {
-  uint32_t base, first, count, classes, words, method, first_partial;
+  uint32_t base, first, count, classes, words, method, first_partial, class_first, per_thread;
 };
+// seg_update / seg_assign: classes per seg_update dispatch (SEG_BLOCK in the shader) and voxels per
+// invocation (each invocation loops over that many voxels, strided by the workgroup size, so that the
+// workgroup's one reduction and its barriers are paid once per kWorkgroup · kPerThread voxels).
+constexpr uint32_t kUpdateBlock = 8, kPerThread = 64;
+constexpr uint32_t kUpdateValues = 1 + 2 * kUpdateBlock;
 
 // One dispatch: voxels [first, first + count) of a slab whose bindings cover voxels [base, end).
 struct Piece {
@@ -72,13 +77,18 @@ std::vector<Piece> plan_pieces(const Context& ctx, const Grid& g, int omega, uin
 }
 
 uint32_t groups(uint64_t count) { return static_cast<uint32_t>((count + kWorkgroup - 1) / kWorkgroup); }
+// Workgroups of the looping kernels (seg_update, seg_assign).
+uint32_t loop_groups(uint64_t count) {
+  const uint64_t per_group = uint64_t(kWorkgroup) * kPerThread;
+  return static_cast<uint32_t>((count + per_group - 1) / per_group);
+}
 
 }  // namespace
 
 SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelVolume* mask,
                                  const SegmentParams& p, const SegmentGpuOptions& options) {
   const auto t_start = std::chrono::steady_clock::now();
-  const double lambda = validate_segment_params(p);
+  double lambda = validate_segment_params(p);
   CvtInput in = prepare_cvt_input(image, mask);
   const uint64_t n = uint64_t(in.grid.voxel_count());
   if (n >= (uint64_t(1) << 32) - 2) fail(ErrorKind::Unsupported, "volumes of 2^32 voxels or more are not supported on the GPU");
@@ -90,6 +100,8 @@ SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelV
   SegmentReport& r = result.report;
   r.method = p.method;
   r.classes = L;
+  std::vector<float> c = initial_centroids(in, p);
+  lambda = resolve_lambda(p, in, r);
   r.lambda = edges ? lambda : 0.0;
   r.omega = p.omega;
   r.seed = p.seed;
@@ -102,7 +114,6 @@ SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelV
 
   const auto ring = ring_offsets(p.omega);
   const std::vector<float> table = edge_weight_table(lambda, static_cast<int>(ring.size()));
-  std::vector<float> c = initial_centroids(in, p);
 
   Kernel k_assign(ctx, shaders::Kernel::seg_assign, {7, sizeof(AssignPush), kWorkgroup});
   Kernel k_scatter(ctx, shaders::Kernel::seg_scatter, {4, sizeof(ScatterPush), kWorkgroup});
@@ -112,7 +123,8 @@ SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelV
                                                options.max_binding_bytes ? std::min(options.max_binding_bytes, ctx.max_binding_bytes())
                                                                          : ctx.max_binding_bytes());
   uint64_t total_groups = 0;
-  for (const Piece& q : pieces) total_groups += groups(q.count);
+  for (const Piece& q : pieces) total_groups += loop_groups(q.count);
+  const uint32_t class_blocks = (uint32_t(L) + kUpdateBlock - 1) / kUpdateBlock;
 
   TypedBuffer<float> g_buf(ctx, n);
   TypedBuffer<uint32_t> prev(ctx, n), next(ctx, n);
@@ -121,7 +133,7 @@ SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelV
   std::vector<int32_t> off4;
   for (const auto& d : ring) off4.insert(off4.end(), {d[0], d[1], d[2], 0});
   TypedBuffer<int32_t> offsets(ctx, off4.size());
-  TypedBuffer<float> partials(ctx, total_groups * (1 + 2 * uint64_t(L)), MemoryUse::HostVisible);
+  TypedBuffer<float> partials(ctx, total_groups * class_blocks * kUpdateValues, MemoryUse::HostVisible);
   TypedBuffer<uint32_t> changed(ctx, total_groups, MemoryUse::HostVisible);
 
   g_buf.upload(in.f);
@@ -147,11 +159,12 @@ SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelV
     Recorder rec(ctx);
     uint32_t part = 0;
     for (const Piece& q : pieces) {
-      AssignPush push{uint32_t(q.base), uint32_t(q.first), uint32_t(q.count), uint32_t(L), W, use_counts ? 1u : 0u, part};
+      AssignPush push{uint32_t(q.base), uint32_t(q.first), uint32_t(q.count), uint32_t(L), W, use_counts ? 1u : 0u, part,
+                      kPerThread};
       const Binding cb = edges ? win(counts, q, 4ull * W) : Binding(counts);
       rec.dispatch(k_assign, {win(g_buf, q, 4), cb, win(prev, q, 4), win(next, q, 4), Binding(table_buf), Binding(cent), Binding(changed)},
-                   push, groups(q.count), "seg_assign");
-      part += groups(q.count);
+                   push, loop_groups(q.count), "seg_assign");
+      part += loop_groups(q.count);
     }
     rec.barrier();
     if (edges) {
@@ -174,25 +187,28 @@ SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelV
     Recorder rec(ctx);
     uint32_t part = 0;
     const uint32_t method = p.method == SegmentMethod::KMeans ? 0u : p.method == SegmentMethod::EWCVT ? 1u : 2u;
-    for (const Piece& q : pieces) {
-      UpdatePush push{uint32_t(q.base), uint32_t(q.first), uint32_t(q.count), uint32_t(L), W, method, part};
-      const Binding cb = edges ? win(counts, q, 4ull * W) : Binding(counts);
-      rec.dispatch(k_update, {win(g_buf, q, 4), cb, win(prev, q, 4), Binding(table_buf), Binding(cent), Binding(partials)},
-                   push, groups(q.count), "seg_update");
-      part += groups(q.count);
-    }
+    for (uint32_t blk = 0; blk < class_blocks; ++blk)
+      for (const Piece& q : pieces) {
+        UpdatePush push{uint32_t(q.base), uint32_t(q.first), uint32_t(q.count), uint32_t(L), W, method, part,
+                        blk * kUpdateBlock, kPerThread};
+        const Binding cb = edges ? win(counts, q, 4ull * W) : Binding(counts);
+        rec.dispatch(k_update, {win(g_buf, q, 4), cb, win(prev, q, 4), Binding(table_buf), Binding(cent), Binding(partials)},
+                     push, loop_groups(q.count), "seg_update");
+        part += loop_groups(q.count);
+      }
     account(rec.submit_and_wait());
     std::vector<float> pv = partials.download();
     CvtSums s;
     s.weighted_sum.assign(std::size_t(L), 0.0);
     s.weight.assign(std::size_t(L), 0.0);
-    const std::size_t stride = 1 + 2 * std::size_t(L);
+    const uint32_t per_block = part / class_blocks;
     for (uint32_t gi = 0; gi < part; ++gi) {
-      const float* row = pv.data() + gi * stride;
-      s.energy += row[0];
-      for (std::size_t k = 0; k < std::size_t(L); ++k) {
-        s.weighted_sum[k] += row[1 + k];
-        s.weight[k] += row[1 + std::size_t(L) + k];
+      const float* row = pv.data() + std::size_t(gi) * kUpdateValues;
+      const uint32_t blk = gi / per_block, k0 = blk * kUpdateBlock;
+      if (blk == 0) s.energy += row[0];
+      for (uint32_t j = 0; j < kUpdateBlock && k0 + j < uint32_t(L); ++j) {
+        s.weighted_sum[k0 + j] += row[1 + j];
+        s.weight[k0 + j] += row[1 + kUpdateBlock + j];
       }
     }
     return s;

@@ -51,6 +51,8 @@ expect_bad segment img.raw $RAW -o x.nii.gz --omega 0
 expect_bad segment img.raw $RAW -o x.nii.gz --omega 11
 expect_bad segment flat.raw $RAW -o x.nii.gz
 expect_bad segment nan.raw $RAW -o x.nii.gz
+expect_bad segment img.raw $RAW -o x.nii.gz --mask empty.raw  # empty mask
+expect_bad segment img.raw $RAW -o x.nii.gz --bias-degree 9
 "$BIN" --device cpu segment empty.raw $RAW -o emptymask.nii.gz --bias off -q 2>/dev/null  # constant: refused
 [ -e emptymask.nii.gz ] && fail "a constant image must not produce output"
 echo "PASS"

@@ -4,6 +4,7 @@
 #include <hewmesh/error.h>
 #include <hewmesh/gpu/segment_gpu.h>
 #include <hewmesh/segment/cvt_steps.h>
+#include <hewmesh/io/atomic_write.h>
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/segment/segment.h>
 #include <hewmesh/segment/segmentation_metrics.h>
@@ -27,7 +28,8 @@ namespace {
 struct SegmentOptions {
   std::string input, output, mask, report, method = "hewcvt", bias = "on", init;
   int classes = 4, omega = 1, max_iter = 50;
-  std::optional<double> lambda;
+  std::optional<double> lambda, lambda_noise;
+  std::optional<int> bias_degree, bias_iterations;
   std::optional<uint64_t> seed;
   io::ReadOptions read;
 };
@@ -44,6 +46,10 @@ void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
   cmd->add_option("--bias", o.bias, "joint bias-field correction: on (MRI, default) | off (the paper)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
+  cmd->add_option("--lambda-noise", o.lambda_noise,
+                  "when --lambda is not given: lambda = this x (estimated noise sigma)^2; 0 = fixed lambda");
+  cmd->add_option("--bias-degree", o.bias_degree, "total degree of the log bias-field polynomial, [1, 5]");
+  cmd->add_option("--bias-iterations", o.bias_iterations, "refit the bias field during the first N iterations");
   add_read_options(cmd, o.read);
 }
 
@@ -55,6 +61,9 @@ SegmentParams to_params(const SegmentOptions& o) {
   p.omega = o.omega;
   p.max_iterations = o.max_iter;
   p.bias = o.bias == "on";
+  if (o.lambda_noise) p.lambda_noise_scale = *o.lambda_noise;
+  if (o.bias_degree) p.bias_degree = *o.bias_degree;
+  if (o.bias_iterations) p.bias_iterations = *o.bias_iterations;
   if (o.seed) {
     p.seed = *o.seed;
     p.init = SegmentInit::Random;
@@ -89,6 +98,7 @@ nlohmann::json report_json(const SegmentReport& r) {
   j["method"] = to_string(r.method);
   j["classes"] = r.classes;
   j["lambda"] = r.lambda;
+  j["noise_sigma"] = r.noise_sigma;
   j["omega"] = r.omega;
   j["seed"] = r.seed;
   j["init"] = r.init;
@@ -116,10 +126,7 @@ nlohmann::json report_json(const SegmentReport& r) {
 }
 
 void write_text(const std::string& path, const std::string& text) {
-  std::ofstream f(path);
-  if (!f) fail(ErrorKind::Io, path + ": cannot write");
-  f << text << "\n";
-  if (!f) fail(ErrorKind::Io, path + ": write failed");
+  io::write_atomic(path, [&](std::ostream& f) { f << text << "\n"; });
 }
 
 void segment_command(const GlobalOptions& g, SegmentOptions& o) {

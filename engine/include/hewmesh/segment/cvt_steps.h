@@ -29,6 +29,15 @@ double validate_segment_params(const SegmentParams& p);
 // Validates image and mask and scales the intensities.
 CvtInput prepare_cvt_input(const Volume& image, const LabelVolume* mask);
 std::vector<float> initial_centroids(const CvtInput& in, const SegmentParams& p);
+// Robust noise level of the [0,1] intensities: σ̂ = 1.4826 · median |f_i − mean of its 6 face neighbours| ·
+// √(6/7) over voxels (every second one along each axis) whose 6 neighbours are clustered and have the same
+// nearest initial centroid as i, that centroid not the darkest (background/air carries no tissue noise).
+// White noise of σ gives σ̂ ≈ σ; a smooth bias field or edges barely move the median.
+double estimate_noise_sigma(const CvtInput& in, std::span<const float> centroids);
+// λ for these params and data (params' λ, else the noise rule with the histogram initialisation's
+// centroids, whatever p.init is, so that λ does not depend on the seed; else default_lambda). Fills
+// r.noise_sigma.
+double resolve_lambda(const SegmentParams& p, const CvtInput& in, SegmentReport& r);
 // table[m] = float(2λ/m) for m = 1..ring_size, table[0] = 0.
 std::vector<float> edge_weight_table(double lambda, int ring_size);
 

@@ -55,7 +55,11 @@ struct SegmentIteration {
 struct SegmentParams {
   SegmentMethod method = SegmentMethod::HEWCVT;
   int classes = 4;                 // L, in [2, 255]
-  std::optional<double> lambda;    // ≥ 0; unset: default_lambda(method)
+  std::optional<double> lambda;    // ≥ 0; unset: default_lambda(method), or the noise rule below
+  // Unset λ with lambda_noise_scale > 0: λ = lambda_noise_scale · σ̂², σ̂ the image's noise (estimate_noise_sigma,
+  // [0,1] units). The edge term then keeps its weight relative to (f − c)², which scales with σ², as the
+  // Potts prior does in a Gaussian MRF (λ plays σ²·β). 0: the fixed default_lambda(method).
+  double lambda_noise_scale = 0;
   int omega = 1;                   // ω-ring radius in voxels, [1, 10] (the paper: 3; 1 measured better, README)
   SegmentInit init = SegmentInit::Histogram;
   uint64_t seed = 1;               // for SegmentInit::Random
@@ -79,6 +83,7 @@ struct SegmentReport {
   SegmentMethod method = SegmentMethod::HEWCVT;
   int classes = 0;
   double lambda = 0;
+  double noise_sigma = 0;              // σ̂ in [0,1] units (0 when not estimated)
   int omega = 0;
   uint64_t seed = 0;
   std::string init;
