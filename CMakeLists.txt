@@ -30,6 +30,7 @@ if(HEWMESH_SANITIZE)
 endif()
 
 find_package(Threads REQUIRED)
+find_package(TBB REQUIRED CONFIG)
 find_package(Eigen3 3.4 REQUIRED CONFIG)
 find_package(ZLIB REQUIRED)
 find_package(NiftiLib REQUIRED MODULE)

@@ -16,7 +16,7 @@ add_library(hewmesh::engine ALIAS hewmesh_engine)
 target_include_directories(hewmesh_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hewmesh_engine
   PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE hewmesh::nifti ZLIB::ZLIB PkgConfig::STB fmt::fmt nlohmann_json::nlohmann_json)
+  PRIVATE TBB::tbb hewmesh::nifti ZLIB::ZLIB PkgConfig::STB fmt::fmt nlohmann_json::nlohmann_json)
 target_compile_definitions(hewmesh_engine PUBLIC HEWMESH_VERSION="${PROJECT_VERSION}")
 hewmesh_warnings(hewmesh_engine)
 # Enforce the architecture: the engine must not see Vulkan.

@@ -3,6 +3,9 @@
 #include <hewmesh/flow/gho_kernels.h>
 #include <hewmesh/flow/volume_correction.h>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -60,14 +63,19 @@ SubstepPlan gho_substep_plan(const std::vector<Vector3d>& y, const SurfaceMesh& 
 SubstepPlan gho_substep_plan(const std::vector<Vector3d>& y, const SurfaceMesh& m, const SurfaceTopology& t,
                              const std::vector<GhoVertexGeometry>& geo, const std::vector<GhoFaceFlux>& faces,
                              const GhoFlowParams& p) {
+  return substep_plan_for_rate(gho_rate_bound(y, m, t, geo, faces), p);
+}
+
+SubstepPlan substep_plan_for_rate(double rate_bound, const GhoFlowParams& p) {
   // The tangential term is a second-order (umbrella) flow: stable for dt·τ < 1.
-  const double rate = std::max(gho_rate_bound(y, m, t, geo, faces), p.tangential);
+  const double rate = std::max(rate_bound, p.tangential);
   const double dt_max = p.cfl_safety * 2.0 / std::max(rate, 1e-300);
   const double want = std::ceil(p.dt / dt_max);
   SubstepPlan plan;
   plan.count = static_cast<int>(std::clamp(want, 1.0, double(std::max(p.max_substeps, 1))));
   plan.limited = want > double(plan.count);
-  plan.dt_sub = plan.limited ? dt_max : p.dt / double(plan.count);
+  plan.dt_sub = plan.limited && !p.scale_stiff ? dt_max : p.dt / double(plan.count);
+  if (plan.limited && p.scale_stiff) plan.rate_cap = p.cfl_safety * 2.0 / plan.dt_sub;
   return plan;
 }
 
@@ -110,10 +118,17 @@ void laplace_step(std::vector<Vector3d>& y, std::vector<Vector3d>& next, const S
   std::swap(y, next);
 }
 
+// scale: per-vertex velocity factors (stiff_scale), or empty for none.
 void gho_substep(std::vector<Vector3d>& y, std::vector<Vector3d>& next, const SurfaceMesh& m, const SurfaceTopology& t,
                  const std::vector<double>& chi, double tangential, double dt,
-                 const std::vector<GhoVertexGeometry>& geo, const std::vector<GhoFaceFlux>& faces) {
-  for (std::size_t i = 0; i < y.size(); ++i) next[i] = y[i] + dt * gho_vertex_velocity(y, m, t, i, geo, faces, chi, tangential);
+                 const std::vector<GhoVertexGeometry>& geo, const std::vector<GhoFaceFlux>& faces,
+                 const std::vector<double>& scale) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, y.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      const double h = scale.empty() ? dt : dt * scale[i];
+      next[i] = y[i] + h * gho_vertex_velocity(y, m, t, i, geo, faces, chi, tangential);
+    }
+  });
   std::swap(y, next);
 }
 
@@ -135,6 +150,7 @@ GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p) {
   std::map<uint16_t, double> target;
   for (const auto& [mat, v] : r.volume_before) target[mat] = v / (frame.scale * frame.scale * frame.scale);
   const std::vector<double> chi = flow_weights(mesh, topo, p, &r);
+  r.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (p.flow != FlowKind::None) {
     for (int s = 0; s < p.steps; ++s) {
       if (p.flow == FlowKind::Laplace) {
@@ -142,15 +158,27 @@ GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p) {
       } else {
         auto geo = gho_vertex_pass(y, mesh, topo);
         auto faces = gho_face_pass(y, mesh, geo, chi);
-        const SubstepPlan plan = gho_substep_plan(y, mesh, topo, geo, faces, p);
+        const std::vector<double> rates = gho_vertex_rates(mesh, topo, geo, faces);
+        const SubstepPlan plan =
+            substep_plan_for_rate(rates.empty() ? 0.0 : *std::max_element(rates.begin(), rates.end()), p);
         r.cfl_limited_steps += plan.limited ? 1 : 0;
         r.substeps += plan.count;
+        std::vector<double> scale;
+        if (plan.rate_cap > 0) {
+          scale.resize(rates.size());
+          std::size_t slowed = 0;
+          for (std::size_t i = 0; i < rates.size(); ++i) {
+            scale[i] = stiff_scale(plan, rates[i]);
+            slowed += scale[i] < 1.0;
+          }
+          r.scaled_vertices = std::max(r.scaled_vertices, slowed);
+        }
         for (int k = 0; k < plan.count; ++k) {
           if (k > 0) {
             geo = gho_vertex_pass(y, mesh, topo);
             faces = gho_face_pass(y, mesh, geo, chi);
           }
-          gho_substep(y, next, mesh, topo, chi, p.tangential, plan.dt_sub, geo, faces);
+          gho_substep(y, next, mesh, topo, chi, p.tangential, plan.dt_sub, geo, faces, scale);
         }
         if (p.preserve_volume) r.max_step_volume_drift = std::max(r.max_step_volume_drift, correct_volumes(y, mesh, topo, target));
       }

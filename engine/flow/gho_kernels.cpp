@@ -1,6 +1,10 @@
 #include <Eigen/Geometry>
 #include <hewmesh/flow/gho_kernels.h>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -122,12 +126,17 @@ GhoFaceFlux gho_face_flux(const std::vector<Vector3d>& x, const SurfaceMesh& m, 
   const double gu = gradH.dot(u), gw = gradH.dot(w);
   const double au = iso * gu + aniso * (half * gu + s12 * gw);
   const double aw = iso * gw + aniso * (s12 * gu - half * gw);
-  out.flux = fg.area * chi_t * (au * u + aw * w);
-  out.tensor_norm = chi_t * std::max(l1, l2);
+  const Vector3d flux = fg.area * chi_t * (au * u + aw * w);
+  const double norms[3] = {fg.grad[0].norm(), fg.grad[1].norm(), fg.grad[2].norm()};
+  const double row = fg.area * chi_t * std::max(l1, l2) * (norms[0] + norms[1] + norms[2]);
+  for (int k = 0; k < 3; ++k) {
+    out.box[k] = fg.grad[k].dot(flux);
+    out.rate[k] = row * norms[k];
+  }
   return out;
 }
 
-Vector3d gho_vertex_velocity(const std::vector<Vector3d>& x, const SurfaceMesh& m, const SurfaceTopology& t,
+Vector3d gho_vertex_velocity(const std::vector<Vector3d>& x, const SurfaceMesh&, const SurfaceTopology& t,
                              std::size_t i, const std::vector<GhoVertexGeometry>& geo,
                              const std::vector<GhoFaceFlux>& faces, const std::vector<double>& chi,
                              double tangential) {
@@ -135,11 +144,7 @@ Vector3d gho_vertex_velocity(const std::vector<Vector3d>& x, const SurfaceMesh& 
   double box = 0;
   for (int32_t k = t.vf_offset[i]; k < t.vf_offset[i + 1]; ++k) {
     const int32_t fc = t.vf_corner[static_cast<std::size_t>(k)];
-    const auto f = static_cast<std::size_t>(fc / 3);
-    const auto& tri = m.triangles[f];
-    const FaceGradients fg = face_gradients(x[static_cast<std::size_t>(tri[0])], x[static_cast<std::size_t>(tri[1])],
-                                            x[static_cast<std::size_t>(tri[2])]);
-    box -= fg.grad[fc % 3].dot(faces[f].flux);
+    box -= faces[static_cast<std::size_t>(fc / 3)].box[fc % 3];
   }
   box /= geo[i].mass;
   Vector3d centroid = Vector3d::Zero();
@@ -155,36 +160,52 @@ Vector3d gho_vertex_velocity(const std::vector<Vector3d>& x, const SurfaceMesh& 
 std::vector<GhoVertexGeometry> gho_vertex_pass(const std::vector<Vector3d>& x, const SurfaceMesh& m,
                                                const SurfaceTopology& t) {
   std::vector<GhoVertexGeometry> g(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i) g[i] = gho_vertex_geometry(x, m, t, i);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, x.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) g[i] = gho_vertex_geometry(x, m, t, i);
+  });
   return g;
 }
 
 std::vector<GhoFaceFlux> gho_face_pass(const std::vector<Vector3d>& x, const SurfaceMesh& m,
                                        const std::vector<GhoVertexGeometry>& geo, const std::vector<double>& chi) {
   std::vector<GhoFaceFlux> q(m.triangles.size());
-  for (std::size_t f = 0; f < q.size(); ++f) q[f] = gho_face_flux(x, m, f, geo, chi);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, q.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t f = r.begin(); f < r.end(); ++f) q[f] = gho_face_flux(x, m, f, geo, chi);
+  });
   return q;
+}
+
+double gho_vertex_rate(const SurfaceMesh& m, const SurfaceTopology& t, std::size_t i,
+                       const std::vector<GhoVertexGeometry>& geo, const std::vector<GhoFaceFlux>& faces) {
+  if (!t.free[i] || geo[i].mass <= 1e-300) return 0.0;
+  double row = 0, rl = geo[i].rate_bound;
+  for (int32_t k = t.vf_offset[i]; k < t.vf_offset[i + 1]; ++k) {
+    const int32_t fc = t.vf_corner[static_cast<std::size_t>(k)];
+    const auto f = static_cast<std::size_t>(fc / 3);
+    row += faces[f].rate[fc % 3];
+    for (int32_t v : m.triangles[f]) rl = std::max(rl, geo[static_cast<std::size_t>(v)].rate_bound);
+  }
+  return row / geo[i].mass * rl;
+}
+
+std::vector<double> gho_vertex_rates(const SurfaceMesh& m, const SurfaceTopology& t,
+                                     const std::vector<GhoVertexGeometry>& geo, const std::vector<GhoFaceFlux>& faces) {
+  std::vector<double> rate(geo.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, geo.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) rate[i] = gho_vertex_rate(m, t, i, geo, faces);
+  });
+  return rate;
 }
 
 double gho_rate_bound(const std::vector<Vector3d>& x, const SurfaceMesh& m, const SurfaceTopology& t,
                       const std::vector<GhoVertexGeometry>& geo, const std::vector<GhoFaceFlux>& faces) {
-  double rl = 0, ra = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    if (!t.free[i] || geo[i].mass <= 1e-300) continue;
-    rl = std::max(rl, geo[i].rate_bound);
-    double row = 0;
-    for (int32_t k = t.vf_offset[i]; k < t.vf_offset[i + 1]; ++k) {
-      const int32_t fc = t.vf_corner[static_cast<std::size_t>(k)];
-      const auto f = static_cast<std::size_t>(fc / 3);
-      const auto& tri = m.triangles[f];
-      const FaceGradients fg = face_gradients(x[static_cast<std::size_t>(tri[0])], x[static_cast<std::size_t>(tri[1])],
-                                              x[static_cast<std::size_t>(tri[2])]);
-      const double sum = fg.grad[0].norm() + fg.grad[1].norm() + fg.grad[2].norm();
-      row += fg.area * faces[f].tensor_norm * fg.grad[fc % 3].norm() * sum;
-    }
-    ra = std::max(ra, row / geo[i].mass);
-  }
-  return rl * ra;
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, x.size(), 4096), 0.0,
+      [&](const tbb::blocked_range<std::size_t>& r, double rate) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i) rate = std::max(rate, gho_vertex_rate(m, t, i, geo, faces));
+        return rate;
+      },
+      [](double a, double b) { return std::max(a, b); });
 }
 
 }  // namespace hewmesh

@@ -1,7 +1,10 @@
 #include <hewmesh/flow/smooth_hex_interfaces.h>
 #include <hewmesh/quality/hex_quality.h>
 
+#include "face_matching.h"
+
 #include <algorithm>
+#include <chrono>
 #include <map>
 #include <unordered_map>
 
@@ -16,48 +19,41 @@ std::map<uint16_t, double> hex_material_volumes(const HexMesh& m) {
 }
 
 InterfaceSurface extract_hex_interfaces(const HexMesh& m) {
-  struct Side {
-    std::array<int32_t, 4> face{}, other{};
-    uint16_t material = 0, other_material = 0;
-    int count = 0;
-  };
-  std::map<std::array<int32_t, 4>, Side> faces;
-  for (std::size_t h = 0; h < m.hexes.size(); ++h)
-    for (const auto& lf : kHexFaces) {
-      const std::array<int32_t, 4> f{m.hexes[h][lf[0]], m.hexes[h][lf[1]], m.hexes[h][lf[2]], m.hexes[h][lf[3]]};
-      std::array<int32_t, 4> key = f;
-      std::sort(key.begin(), key.end());
-      Side& s = faces[key];
-      if (s.count++ == 0) s.face = f, s.material = m.materials[h];
-      else s.other = f, s.other_material = m.materials[h];
-    }
   InterfaceSurface out;
-  std::unordered_map<int32_t, int32_t> index;
+  std::vector<int32_t> index(m.vertices.size(), -1);
   auto vertex = [&](int32_t v) {
-    auto [it, inserted] = index.try_emplace(v, static_cast<int32_t>(out.tet_vertex.size()));
-    if (inserted) {
+    int32_t& id = index[static_cast<std::size_t>(v)];
+    if (id < 0) {
+      id = static_cast<int32_t>(out.tet_vertex.size());
       out.tet_vertex.push_back(v);
       out.surface.vertices.push_back(m.vertices[static_cast<std::size_t>(v)]);
     }
-    return it->second;
+    return id;
   };
-  for (const auto& [key, s] : faces) {
+  auto face_of = [&](int64_t id) {
+    const auto h = static_cast<std::size_t>(id / 6);
+    const auto& lf = kHexFaces[static_cast<std::size_t>(id % 6)];
+    return std::array<int32_t, 4>{m.hexes[h][lf[0]], m.hexes[h][lf[1]], m.hexes[h][lf[2]], m.hexes[h][lf[3]]};
+  };
+  detail::match_faces<4>(m.vertices.size(), m.hexes, kHexFaces, [&](int64_t first, int64_t second) {
+    const uint16_t mat = m.materials[static_cast<std::size_t>(first / 6)];
     std::array<int32_t, 4> f;
     std::array<uint16_t, 2> pair;
-    if (s.count == 1) {
-      if (s.material == 0) continue;
-      f = s.face, pair = {s.material, 0};
+    if (second < 0) {
+      if (mat == 0) return;
+      f = face_of(first), pair = {mat, 0};
     } else {
-      if (s.material == s.other_material) continue;
-      f = s.material > s.other_material ? s.face : s.other;
-      pair = {std::max(s.material, s.other_material), std::min(s.material, s.other_material)};
+      const uint16_t other = m.materials[static_cast<std::size_t>(second / 6)];
+      if (mat == other) return;
+      f = face_of(mat > other ? first : second);
+      pair = {std::max(mat, other), std::min(mat, other)};
     }
     const int32_t a = vertex(f[0]), b = vertex(f[1]), c = vertex(f[2]), d = vertex(f[3]);
     out.surface.triangles.push_back({a, b, c});
     out.surface.triangles.push_back({a, c, d});
     out.surface.materials.push_back(pair);
     out.surface.materials.push_back(pair);
-  }
+  });
   return out;
 }
 
@@ -99,13 +95,22 @@ bool acceptable(HexMesh& m, const HexAdjacency& a, std::size_t i, const Vector3d
 }  // namespace
 
 SmoothInterfacesReport smooth_hex_interfaces(HexMesh& m, const SmoothInterfacesParams& p) {
+  return smooth_hex_interfaces_with(m, p, [](SurfaceMesh& s, const GhoFlowParams& fp) { return smooth_surface(s, fp); });
+}
+
+SmoothInterfacesReport smooth_hex_interfaces_with(HexMesh& m, const SmoothInterfacesParams& p, const SurfaceFlowFn& flow) {
+  using clock = std::chrono::steady_clock;
+  const auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
+  const auto t0 = clock::now();
   SmoothInterfacesReport r;
   r.volume_before = hex_material_volumes(m);
   const std::vector<Vector3d> input = m.vertices;
   std::vector<double> floor0(m.hexes.size());
   for (std::size_t h = 0; h < m.hexes.size(); ++h) floor0[h] = p.min_volume_fraction * std::max(min_jacobian(m, h), 0.0);
   InterfaceSurface s = extract_hex_interfaces(m);
-  r.surface = smooth_surface(s.surface, p.flow);
+  r.extract_seconds = since(t0);
+  r.surface = flow(s.surface, p.flow);
+  const auto t1 = clock::now();
   std::vector<uint8_t> on_surface(m.vertices.size(), 0);
   for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
     m.vertices[static_cast<std::size_t>(s.tet_vertex[i])] = s.surface.vertices[i];
@@ -159,6 +164,8 @@ SmoothInterfacesReport smooth_hex_interfaces(HexMesh& m, const SmoothInterfacesP
   r.inverted = 0;
   for (std::size_t h = 0; h < m.hexes.size(); ++h) r.inverted += min_jacobian(m, h) <= 0;
   r.volume_after = hex_material_volumes(m);
+  r.interior_seconds = since(t1);
+  r.seconds = since(t0);
   return r;
 }
 

@@ -1,6 +1,8 @@
 #include <Eigen/Geometry>
 #include <hewmesh/flow/smooth_interfaces.h>
 
+#include "face_matching.h"
+
 #include <algorithm>
 #include <cmath>
 #include <unordered_map>
@@ -31,61 +33,39 @@ double SmoothInterfacesReport::max_relative_volume_change() const {
 }
 
 InterfaceSurface extract_interfaces(const TetMesh& m) {
-  struct Side {
-    std::array<int32_t, 3> face;  // oriented out of its tet
-    uint16_t material;
-    int count = 0;
-    std::array<int32_t, 3> other_face{};
-    uint16_t other_material = 0;
-  };
-  auto key = [](std::array<int32_t, 3> f) {
-    std::sort(f.begin(), f.end());
-    return f;
-  };
-  struct Hash {
-    std::size_t operator()(const std::array<int32_t, 3>& k) const {
-      return std::hash<int64_t>()((int64_t(k[0]) * 73856093) ^ (int64_t(k[1]) * 19349663) ^ (int64_t(k[2]) * 83492791));
-    }
-  };
-  std::unordered_map<std::array<int32_t, 3>, Side, Hash> faces;
-  faces.reserve(m.tets.size() * 2);
-  for (std::size_t t = 0; t < m.tets.size(); ++t)
-    for (const auto& lf : kTetFaces) {
-      const std::array<int32_t, 3> f{m.tets[t][lf[0]], m.tets[t][lf[1]], m.tets[t][lf[2]]};
-      Side& s = faces[key(f)];
-      if (s.count++ == 0) s.face = f, s.material = m.materials[t];
-      else s.other_face = f, s.other_material = m.materials[t];
-    }
   InterfaceSurface out;
-  std::unordered_map<int32_t, int32_t> index;
+  std::vector<int32_t> index(m.vertices.size(), -1);
   auto vertex = [&](int32_t v) {
-    auto [it, inserted] = index.try_emplace(v, static_cast<int32_t>(out.tet_vertex.size()));
-    if (inserted) {
+    int32_t& id = index[static_cast<std::size_t>(v)];
+    if (id < 0) {
+      id = static_cast<int32_t>(out.tet_vertex.size());
       out.tet_vertex.push_back(v);
       out.surface.vertices.push_back(m.vertices[static_cast<std::size_t>(v)]);
     }
-    return it->second;
+    return id;
   };
-  // Deterministic order: sort the interface faces by their key.
-  std::vector<const std::pair<const std::array<int32_t, 3>, Side>*> list;
-  for (const auto& kv : faces) list.push_back(&kv);
-  std::sort(list.begin(), list.end(), [](auto* a, auto* b) { return a->first < b->first; });
-  for (const auto* kv : list) {
-    const Side& s = kv->second;
+  auto face_of = [&](int64_t id) {
+    const auto t = static_cast<std::size_t>(id / 4);
+    const auto& lf = kTetFaces[static_cast<std::size_t>(id % 4)];
+    return std::array<int32_t, 3>{m.tets[t][lf[0]], m.tets[t][lf[1]], m.tets[t][lf[2]]};
+  };
+  // Deterministic order: the interface faces in ascending order of their sorted vertices.
+  detail::match_faces<3>(m.vertices.size(), m.tets, kTetFaces, [&](int64_t first, int64_t second) {
+    const uint16_t mat = m.materials[static_cast<std::size_t>(first / 4)];
     std::array<int32_t, 3> f;
     std::array<uint16_t, 2> pair;
-    if (s.count == 1) {
-      if (s.material == 0) continue;
-      f = s.face, pair = {s.material, 0};
+    if (second < 0) {
+      if (mat == 0) return;
+      f = face_of(first), pair = {mat, 0};
     } else {
-      if (s.material == s.other_material) continue;
-      const bool first_inside = s.material > s.other_material;
-      f = first_inside ? s.face : s.other_face;
-      pair = {std::max(s.material, s.other_material), std::min(s.material, s.other_material)};
+      const uint16_t other = m.materials[static_cast<std::size_t>(second / 4)];
+      if (mat == other) return;
+      f = face_of(mat > other ? first : second);
+      pair = {std::max(mat, other), std::min(mat, other)};
     }
     out.surface.triangles.push_back({vertex(f[0]), vertex(f[1]), vertex(f[2])});
     out.surface.materials.push_back(pair);
-  }
+  });
   return out;
 }
 
@@ -142,10 +122,13 @@ void relax_interior(TetMesh& m, const std::vector<Vector3d>& input, const std::v
   const TetAdjacency a = tet_adjacency(m);
   const std::size_t nv = m.vertices.size();
   std::vector<double> floor0(m.tets.size());
-  {
-    TetMesh in = m;
-    in.vertices = input;
-    for (std::size_t t = 0; t < m.tets.size(); ++t) floor0[t] = p.min_volume_fraction * std::max(tet_volume(in, t), 0.0);
+  for (std::size_t t = 0; t < m.tets.size(); ++t) {
+    const auto& q = m.tets[t];
+    const Vector3d& o = input[static_cast<std::size_t>(q[0])];
+    const double v0 = (input[static_cast<std::size_t>(q[1])] - o)
+                          .dot((input[static_cast<std::size_t>(q[2])] - o).cross(input[static_cast<std::size_t>(q[3])] - o)) /
+                      6.0;
+    floor0[t] = p.min_volume_fraction * std::max(v0, 0.0);
   }
   std::vector<double> floor(m.tets.size());
   for (int sweep = 0; sweep < p.relax_sweeps; ++sweep)

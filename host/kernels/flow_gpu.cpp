@@ -7,6 +7,7 @@
 
 #include <array>
 #include <chrono>
+#include <cstring>
 #include <vector>
 
 namespace hewmesh::gpu {
@@ -20,11 +21,16 @@ struct GeometryPush {
 struct CountPush {
   uint32_t n;
 };
+struct SumsPush {
+  uint32_t n_faces, n_vertices, n_materials, n_slots;
+  std::array<float, 4> centre;  // at offset 16, as the shader's vec4
+};
 struct UpdatePush {
   uint32_t n;
   float dt;
   float tangential;
   uint32_t vf_corner, vv_offset, vv_neighbor;
+  float rate_cap;
 };
 
 template <class T>
@@ -55,6 +61,7 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   }
   const auto t0 = std::chrono::steady_clock::now();
   if (p.steps < 0 || !(p.dt > 0) || !(p.cfl_safety > 0)) fail(ErrorKind::InvalidInput, "smooth: steps must be ≥ 0 and dt, cfl_safety > 0");
+  if (wg == 0 || (wg & (wg - 1)) != 0) fail(ErrorKind::InvalidInput, "smooth_surface_gpu: the workgroup size must be a power of two");
   GhoFlowReport r;
   r.flow = p.flow;
   r.device = ctx.info().name;
@@ -65,63 +72,146 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   const std::vector<Eigen::Vector3d> original = mesh.vertices;
   const FlowFrame frame = flow_frame(mesh);
   const std::size_t nv = mesh.vertices.size(), nf = mesh.triangles.size();
-  std::vector<Eigen::Vector3d> y(nv);
-  for (std::size_t i = 0; i < nv; ++i) y[i] = (mesh.vertices[i] - frame.origin) / frame.scale;
   std::map<uint16_t, double> target;
   for (const auto& [mat, v] : r.volume_before) target[mat] = v / (frame.scale * frame.scale * frame.scale);
   const std::vector<double> chi = flow_weights(mesh, topo, p, &r);
+  r.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (nv == 0 || nf == 0 || p.steps == 0) {
+    finish_flow_report(mesh, original, r);
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  }
 
+  // Host arrays, uploaded once: positions (flow frame, float), triangles, CSR, χ/free, and the slots of
+  // the volume sums (materials of `target`, then interface patches).
+  std::vector<std::array<float, 4>> host(nv);
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (std::size_t i = 0; i < nv; ++i) {
+    const Eigen::Vector3d y = (mesh.vertices[i] - frame.origin) / frame.scale;
+    host[i] = {float(y.x()), float(y.y()), float(y.z()), 0.0f};
+    lo = lo.cwiseMin(y), hi = hi.cwiseMax(y);
+  }
+  const Eigen::Vector3d centre = 0.5 * (lo + hi);
   std::vector<uint32_t> tri(3 * nf);
   for (std::size_t f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k) tri[3 * f + k] = static_cast<uint32_t>(mesh.triangles[f][k]);
   std::vector<std::array<float, 2>> info(nv);
   for (std::size_t i = 0; i < nv; ++i) info[i] = {float(chi[i]), topo.free[i] ? 1.0f : 0.0f};
+  std::vector<uint16_t> mats;
+  std::map<uint16_t, uint32_t> mat_slot;
+  for (const auto& [mat, v] : target) mat_slot[mat] = static_cast<uint32_t>(mats.size()), mats.push_back(mat);
+  const auto n_mat = static_cast<uint32_t>(mats.size());
+  const auto n_slots = n_mat + static_cast<uint32_t>(topo.patch_pairs.size());
+  auto slot_of = [&](uint16_t m) { return m == 0 || !mat_slot.count(m) ? ~0u : mat_slot.at(m); };
+  std::vector<std::array<uint32_t, 2>> face_slot(nf);
+  for (std::size_t f = 0; f < nf; ++f) face_slot[f] = {slot_of(mesh.materials[f][0]), slot_of(mesh.materials[f][1])};
+  std::vector<uint32_t> vertex_slot(nv, ~0u);
+  for (std::size_t i = 0; i < nv; ++i)
+    if (topo.free[i]) vertex_slot[i] = n_mat + static_cast<uint32_t>(topo.patch[i]);
   std::array<uint32_t, 3> base{};
   auto b_tri = upload(ctx, tri);
   auto b_topo = upload(ctx, pack_topology(topo, base));
   auto b_info = upload(ctx, info);
+  auto b_face_slot = upload(ctx, face_slot);
+  auto b_vertex_slot = upload(ctx, vertex_slot);
   std::array<TypedBuffer<std::array<float, 4>>, 2> b_pos{TypedBuffer<std::array<float, 4>>(ctx, nv),
                                                         TypedBuffer<std::array<float, 4>>(ctx, nv)};
-  TypedBuffer<std::array<float, 4>> b_geo(ctx, nv), b_flux(ctx, nf);
-  TypedBuffer<float> b_h(ctx, nv);
+  b_pos[0].upload(std::span<const std::array<float, 4>>(host));
+  TypedBuffer<std::array<float, 4>> b_geo(ctx, nv), b_faceq(ctx, 2 * nf);
+  TypedBuffer<std::array<float, 2>> b_curv(ctx, nv);
+  TypedBuffer<uint32_t> b_rate(ctx, 1);
+  TypedBuffer<float> b_vrate(ctx, nv);
   Kernel k_geo(ctx, shaders::Kernel::flow_vertex_geometry, {5, sizeof(GeometryPush), wg});
   Kernel k_flux(ctx, shaders::Kernel::flow_face_flux, {6, sizeof(CountPush), wg});
-  Kernel k_upd(ctx, shaders::Kernel::flow_update, {7, sizeof(UpdatePush), wg});
-  Recorder rec(ctx);
-  std::vector<std::array<float, 4>> host(nv);
+  Kernel k_rate(ctx, shaders::Kernel::flow_rate, {8, sizeof(GeometryPush), wg});
+  Kernel k_upd(ctx, shaders::Kernel::flow_update, {8, sizeof(UpdatePush), wg});
+  Kernel k_sums(ctx, shaders::Kernel::flow_volume_sums, {6, sizeof(SumsPush), wg});
+  Kernel k_corr(ctx, shaders::Kernel::flow_correct, {4, sizeof(CountPush), wg});
+  const uint32_t sum_groups = k_sums.groups_for(std::max(nf, nv));
+  TypedBuffer<float> b_partial(ctx, std::size_t(sum_groups) * std::max(n_slots, 1u)), b_offset(ctx, std::max(n_slots, 1u));
+  std::vector<float> partial(b_partial.count()), offset(b_offset.count(), 0.0f);
   const auto n32 = static_cast<uint32_t>(nv), f32 = static_cast<uint32_t>(nf);
+  const SumsPush sums_push{f32, n32, n_mat, n_slots,
+                           {float(centre.x()), float(centre.y()), float(centre.z()), 0.0f}};
+  Recorder rec(ctx);
+  int cur = 0;
+  bool pending_correction = false;
+  auto geometry_and_flux = [&](const Buffer& x) {
+    rec.dispatch(k_geo, {Binding(x), Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_curv)},
+                 GeometryPush{n32, base[0]}, k_geo.groups_for(nv), "flow_vertex_geometry");
+    rec.barrier();
+    rec.dispatch(k_flux, {Binding(x), Binding(b_tri), Binding(b_geo), Binding(b_curv), Binding(b_info), Binding(b_faceq)},
+                 CountPush{f32}, k_flux.groups_for(nf), "flow_face_flux");
+    rec.barrier();
+  };
+  auto correction = [&]() {
+    rec.dispatch(k_corr, {Binding(b_pos[cur]), Binding(b_geo), Binding(b_vertex_slot), Binding(b_offset)}, CountPush{n32},
+                 k_corr.groups_for(nv), "flow_correct");
+    rec.barrier();
+  };
+  // Everything stays on the device; per step the host reads one float (the rate bound, to plan the
+  // sub-steps exactly like gho_substep_plan) and the per-workgroup volume/mass partial sums.
   for (int s = 0; s < p.steps; ++s) {
-    const SubstepPlan plan = gho_substep_plan(y, mesh, topo, chi, p);
+    if (pending_correction) correction();
+    geometry_and_flux(b_pos[cur]);
+    rec.fill(b_rate, 0u);
+    rec.barrier();
+    rec.dispatch(k_rate,
+                 {Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_curv), Binding(b_faceq), Binding(b_info),
+                  Binding(b_rate), Binding(b_vrate)},
+                 GeometryPush{n32, base[0]}, k_rate.groups_for(nv), "flow_rate");
+    r.kernel_seconds += rec.submit_and_wait().total_seconds();
+    uint32_t bits = 0;
+    b_rate.download(std::span<uint32_t>(&bits, 1));
+    float rate_f = 0;
+    std::memcpy(&rate_f, &bits, sizeof(float));
+    const SubstepPlan plan = substep_plan_for_rate(double(rate_f), p);
     r.cfl_limited_steps += plan.limited ? 1 : 0;
     r.substeps += plan.count;
-    for (std::size_t i = 0; i < nv; ++i) host[i] = {float(y[i].x()), float(y[i].y()), float(y[i].z()), 0.0f};
-    b_pos[0].upload(std::span<const std::array<float, 4>>(host));
-    int cur = 0;
     for (int k = 0; k < plan.count; ++k) {
-      const Buffer& x = b_pos[cur];
-      rec.dispatch(k_geo, {Binding(x), Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_h)},
-                   GeometryPush{n32, base[0]}, k_geo.groups_for(nv), "flow_vertex_geometry");
-      rec.barrier();
-      rec.dispatch(k_flux, {Binding(x), Binding(b_tri), Binding(b_geo), Binding(b_h), Binding(b_info), Binding(b_flux)},
-                   CountPush{f32}, k_flux.groups_for(nf), "flow_face_flux");
-      rec.barrier();
+      if (k > 0) geometry_and_flux(b_pos[cur]);
       rec.dispatch(k_upd,
-                   {Binding(x), Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_flux), Binding(b_info),
-                    Binding(b_pos[1 - cur])},
-                   UpdatePush{n32, float(plan.dt_sub), float(p.tangential), base[0], base[1], base[2]},
+                   {Binding(b_pos[cur]), Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_faceq), Binding(b_info),
+                    Binding(b_pos[1 - cur]), Binding(b_vrate)},
+                   UpdatePush{n32, float(plan.dt_sub), float(p.tangential), base[0], base[1], base[2], float(plan.rate_cap)},
                    k_upd.groups_for(nv), "flow_update");
       rec.barrier();
       cur = 1 - cur;
     }
-    const Timings tm = rec.submit_and_wait();
-    r.kernel_seconds += tm.total_seconds();
-    b_pos[cur].download(std::span<std::array<float, 4>>(host));
-    for (std::size_t i = 0; i < nv; ++i) y[i] = Eigen::Vector3d(host[i][0], host[i][1], host[i][2]);
-    if (p.preserve_volume) r.max_step_volume_drift = std::max(r.max_step_volume_drift, correct_volumes(y, mesh, topo, target));
+    if (p.preserve_volume) {
+      rec.dispatch(k_geo, {Binding(b_pos[cur]), Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_curv)},
+                   GeometryPush{n32, base[0]}, k_geo.groups_for(nv), "flow_vertex_geometry");
+      rec.barrier();
+      rec.dispatch(k_sums,
+                   {Binding(b_pos[cur]), Binding(b_tri), Binding(b_face_slot), Binding(b_geo), Binding(b_vertex_slot),
+                    Binding(b_partial)},
+                   sums_push, sum_groups, "flow_volume_sums");
+    }
+    r.kernel_seconds += rec.submit_and_wait().total_seconds();
+    if (p.preserve_volume) {
+      b_partial.download(std::span<float>(partial));
+      std::vector<double> sums(n_slots, 0.0);
+      for (uint32_t g = 0; g < sum_groups; ++g)
+        for (uint32_t k = 0; k < n_slots; ++k) sums[k] += double(partial[std::size_t(g) * n_slots + k]);
+      std::map<uint16_t, double> now;
+      for (uint32_t k = 0; k < n_mat; ++k) now[mats[k]] = sums[k];
+      const std::vector<double> G(sums.begin() + n_mat, sums.end());
+      double worst = 0;
+      const std::vector<double> offs = volume_offsets(target, now, G, topo.patch_pairs, &worst);
+      r.max_step_volume_drift = std::max(r.max_step_volume_drift, worst);
+      for (std::size_t k = 0; k < offs.size(); ++k) offset[n_mat + k] = float(offs[k]);
+      b_offset.upload(std::span<const float>(offset));
+      pending_correction = true;
+    }
     ++r.steps;
   }
+  if (pending_correction) {
+    correction();
+    r.kernel_seconds += rec.submit_and_wait().total_seconds();
+  }
+  b_pos[cur].download(std::span<std::array<float, 4>>(host));
   for (std::size_t i = 0; i < nv; ++i)
-    if (topo.free[i]) mesh.vertices[i] = frame.origin + frame.scale * y[i];
+    if (topo.free[i]) mesh.vertices[i] = frame.origin + frame.scale * Eigen::Vector3d(host[i][0], host[i][1], host[i][2]);
   finish_flow_report(mesh, original, r);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;

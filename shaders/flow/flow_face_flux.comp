@@ -3,16 +3,17 @@
 // GHO flow, pass 2 (CPU reference: gho_face_flux). One invocation per triangle: the shape operator S_T
 // from the vertex-normal differences along its edges (Rusinkiewicz least squares in the face frame),
 // the tensor |adj S_T| (eigenvalues |k2|, |k1| on the principal directions) and the flux
-// q_T = area · χ_T · |adj S_T| ∇H_T.
+// q_T = area · χ_T · |adj S_T| ∇H_T; written per corner c as ∇φ_c · q_T (faceq[2f]) with the Gershgorin
+// row terms area · χ_T max(|k1|,|k2|) · |∇φ_c| · Σ|∇φ_m| (faceq[2f + 1]).
 #include "flow_common.glsl"
 
 layout(local_size_x_id = 0) in;
 layout(std430, set = 0, binding = 0) readonly buffer Pos { vec4 pos[]; };
 layout(std430, set = 0, binding = 1) readonly buffer Tri { uint tri[]; };
 layout(std430, set = 0, binding = 2) readonly buffer Geo { vec4 geo[]; };
-layout(std430, set = 0, binding = 3) readonly buffer Curv { float H[]; };
+layout(std430, set = 0, binding = 3) readonly buffer Curv { vec2 curv[]; };  // H, row bound
 layout(std430, set = 0, binding = 4) readonly buffer Info { vec2 info[]; };  // χ, free
-layout(std430, set = 0, binding = 5) writeonly buffer Flux { vec4 flux[]; };
+layout(std430, set = 0, binding = 5) writeonly buffer FaceQ { vec4 faceq[]; };  // 2 per face
 layout(push_constant) uniform Push { uint n_faces; } pc;
 
 void main() {
@@ -22,7 +23,8 @@ void main() {
   const vec3 x0 = pos[v[0]].xyz, x1 = pos[v[1]].xyz, x2 = pos[v[2]].xyz;
   const FaceGradients fg = face_gradients(x0, x1, x2);
   const vec3 e01 = x1 - x0;
-  flux[f] = vec4(0.0);
+  faceq[2u * f] = vec4(0.0);
+  faceq[2u * f + 1u] = vec4(0.0);
   if (fg.area <= 1e-30 || length(e01) <= 1e-30) return;
   const vec3 u = normalize(e01);
   const vec3 w = cross(fg.normal, u);
@@ -52,9 +54,12 @@ void main() {
   const float l1 = abs(mean + r), l2 = abs(mean - r);
   const float iso = 0.5 * (l1 + l2), aniso = r > 1e-30 ? 0.5 * (l2 - l1) / r : 0.0;
   const float chi_t = (info[v[0]].x + info[v[1]].x + info[v[2]].x) / 3.0;
-  const vec3 gradH = H[v[0]] * fg.g0 + H[v[1]] * fg.g1 + H[v[2]] * fg.g2;
+  const vec3 gradH = curv[v[0]].x * fg.g0 + curv[v[1]].x * fg.g1 + curv[v[2]].x * fg.g2;
   const float gu = dot(gradH, u), gw = dot(gradH, w);
   const float au = iso * gu + aniso * (half_d * gu + s12 * gw);
   const float aw = iso * gw + aniso * (s12 * gu - half_d * gw);
-  flux[f] = vec4(fg.area * chi_t * (au * u + aw * w), 0.0);
+  const vec3 q = fg.area * chi_t * (au * u + aw * w);
+  faceq[2u * f] = vec4(dot(fg.g0, q), dot(fg.g1, q), dot(fg.g2, q), 0.0);
+  const vec3 norms = vec3(length(fg.g0), length(fg.g1), length(fg.g2));
+  faceq[2u * f + 1u] = vec4(fg.area * chi_t * max(l1, l2) * (norms.x + norms.y + norms.z) * norms, 0.0);
 }

@@ -1,8 +1,9 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // GHO flow, pass 3 (CPU reference: gho_vertex_velocity): one invocation per vertex gathers
-// □H_i = −(1/M_i) Σ_T ∇φ_i · q_T over its triangles, adds the tangential pull τ χ_i P_i (c_i − x_i)
-// towards its neighbours' nb_mean (CSR vv_offset/vv_neighbor) and writes x_i + dt · v_i to `out`.
+// □H_i = −(1/M_i) Σ_T ∇φ_i · q_T over its triangles (the face pass's per-corner ∇φ_c · q_T), adds the tangential pull τ χ_i P_i (c_i − x_i)
+// towards its neighbours' nb_mean (CSR vv_offset/vv_neighbor) and writes x_i + dt · v_i to `out`
+// (dt scaled down for stiff vertices, see stiff_scale in gho_flow.h).
 // Fixed (feature) vertices are copied unchanged.
 #include "flow_common.glsl"
 
@@ -12,9 +13,10 @@ layout(std430, set = 0, binding = 1) readonly buffer Tri { uint tri[]; };
 // Packed CSR: vf_offset at 0, vf_corner, vv_offset and vv_neighbor from the push-constant bases.
 layout(std430, set = 0, binding = 2) readonly buffer Topo { uint topo[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Geo { vec4 geo[]; };
-layout(std430, set = 0, binding = 4) readonly buffer Flux { vec4 flux[]; };
+layout(std430, set = 0, binding = 4) readonly buffer FaceQ { vec4 faceq[]; };  // 2 per face
 layout(std430, set = 0, binding = 5) readonly buffer Info { vec2 info[]; };  // χ, free (1 or 0)
 layout(std430, set = 0, binding = 6) writeonly buffer Out { vec4 out_pos[]; };
+layout(std430, set = 0, binding = 7) readonly buffer VertexRate { float vertex_rate[]; };  // flow_rate
 layout(push_constant) uniform Push {
   uint n_vertices;
   float dt;
@@ -22,6 +24,7 @@ layout(push_constant) uniform Push {
   uint vf_corner;
   uint vv_offset;
   uint vv_neighbor;
+  float rate_cap;  // > 0: a vertex with a larger rate bound moves with dt · rate_cap / rate (stiff_scale)
 } pc;
 
 void main() {
@@ -37,10 +40,7 @@ void main() {
   float box = 0.0;
   for (uint k = topo[i]; k < topo[i + 1u]; ++k) {
     const uint fc = topo[pc.vf_corner + k];
-    const uint f = fc / 3u, c = fc % 3u;
-    const FaceGradients fg = face_gradients(pos[tri[3u * f]].xyz, pos[tri[3u * f + 1u]].xyz, pos[tri[3u * f + 2u]].xyz);
-    const vec3 gi = c == 0u ? fg.g0 : (c == 1u ? fg.g1 : fg.g2);
-    box -= dot(gi, flux[f].xyz);
+    box -= faceq[2u * (fc / 3u)][fc % 3u];
   }
   box /= g.w;
   vec3 nb_mean = vec3(0.0);
@@ -50,5 +50,7 @@ void main() {
   const vec3 n = g.xyz;
   vec3 d = nb_mean - xi.xyz;
   d -= n * dot(n, d);
-  out_pos[i] = vec4(xi.xyz + pc.dt * (box * n + pc.tangential * inf.x * d), xi.w);
+  const float rate = vertex_rate[i];
+  const float h = pc.rate_cap > 0.0 && rate > pc.rate_cap ? pc.dt * (pc.rate_cap / rate) : pc.dt;
+  out_pos[i] = vec4(xi.xyz + h * (box * n + pc.tangential * inf.x * d), xi.w);
 }

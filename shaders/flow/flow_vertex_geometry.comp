@@ -2,7 +2,8 @@
 #extension GL_GOOGLE_include_directive : require
 // GHO flow, pass 1 (CPU reference: gho_vertex_geometry in engine/flow/gho_kernels.cpp). One invocation
 // per vertex gathers its incident triangles (CSR vf_offset/vf_corner, corner = 3·face + local index):
-// the volume gradient g_i (normal n_i = g/|g|, mass |g|) and the cotan mean curvature H_i.
+// the volume gradient g_i (normal n_i = g/|g|, mass |g|), the cotan mean curvature H_i and the
+// Gershgorin row bound of x → H, Σ(|cot|)/(2 M_i).
 #include "flow_common.glsl"
 
 layout(local_size_x_id = 0) in;
@@ -11,7 +12,7 @@ layout(std430, set = 0, binding = 1) readonly buffer Tri { uint tri[]; };
 // Packed CSR: vf_offset at 0 (n_vertices + 1 entries), vf_corner from pc.vf_corner.
 layout(std430, set = 0, binding = 2) readonly buffer Topo { uint topo[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer Geo { vec4 geo[]; };  // n, mass
-layout(std430, set = 0, binding = 4) writeonly buffer Curv { float H[]; };
+layout(std430, set = 0, binding = 4) writeonly buffer Curv { vec2 curv[]; };  // H, row bound
 layout(push_constant) uniform Push {
   uint n_vertices;
   uint vf_corner;
@@ -22,6 +23,7 @@ void main() {
   if (i >= pc.n_vertices) return;
   const vec3 xi = pos[i].xyz;
   vec3 grad = vec3(0.0), lap = vec3(0.0);
+  float cot_abs = 0.0;
   for (uint k = topo[i]; k < topo[i + 1u]; ++k) {
     const uint fc = topo[pc.vf_corner + k];
     const uint f = fc / 3u, c = fc % 3u;
@@ -31,14 +33,16 @@ void main() {
     const float cot_j = clamped_cot(xi - xj, xk - xj);
     const float cot_k = clamped_cot(xi - xk, xj - xk);
     lap += cot_k * (xi - xj) + cot_j * (xi - xk);
+    cot_abs += abs(cot_j) + abs(cot_k);
   }
   const float mass = length(grad);
   vec3 n = vec3(0.0);
-  float h = 0.0;
+  float h = 0.0, rl = 0.0;
   if (mass > 1e-30) {
     n = grad / mass;
     h = dot(n, lap) / (4.0 * mass);
+    rl = cot_abs / (2.0 * mass);
   }
   geo[i] = vec4(n, mass);
-  H[i] = h;
+  curv[i] = vec2(h, rl);
 }

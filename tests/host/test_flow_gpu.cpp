@@ -51,3 +51,32 @@ TEST_CASE("GPU GHO flow matches the CPU reference within 1e-4 edge lengths after
   }
   test::require_no_validation_messages();
 }
+
+TEST_CASE("GPU GHO flow on two materials (three interface patches, device-side volume sums) matches the CPU reference", "[flow][gpu]") {
+  HEWMESH_REQUIRE_GPU();
+  // Two half-balls of labels 2 and 1: interfaces {1,0}, {2,0}, {2,1}, junction curve fixed.
+  const test::Sphere ball{Eigen::Vector3d(11.3, 11.6, 11.45), 8.0};
+  LabelVolume v = test::voxelise(24, [&](const Eigen::Vector3d& q) { return ball.inside(q); });
+  for (int z = 0; z < 24; ++z)
+    for (int y = 0; y < 24; ++y)
+      for (int x = 12; x < 24; ++x)
+        if (v.at(x, y, z)) v.at(x, y, z) = 2;
+  const SurfaceMesh shape = label_surface(v);
+  GhoFlowParams p;
+  p.steps = 20;
+  SurfaceMesh cpu = shape, gpu = shape;
+  const double edge = flow_frame(shape).scale;
+  const GhoFlowReport rc = smooth_surface(cpu, p);
+  const GhoFlowReport rg = gpu::smooth_surface_gpu(ctx, gpu, p);
+  const double diff = max_difference(cpu, gpu, edge);
+  INFO("max |x_gpu - x_cpu| = " << diff << " edge lengths; substeps " << rc.substeps << " / " << rg.substeps
+                                << "; volume change cpu " << rc.max_relative_volume_change() << " gpu "
+                                << rg.max_relative_volume_change());
+  REQUIRE(rg.volume_after.size() == 2);
+  CHECK(rg.steps == 20);
+  CHECK(std::abs(rg.substeps - rc.substeps) <= 1);  // the plan reads the rate bound in float on the device
+  CHECK(rc.rms_displacement > 0.01);
+  CHECK(diff < 1e-4);
+  CHECK(rg.max_relative_volume_change() < 1e-5);  // float partial sums on the device, double on the host
+  test::require_no_validation_messages();
+}

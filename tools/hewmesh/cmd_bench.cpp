@@ -81,6 +81,8 @@ void bench_reduce(const GlobalOptions& g, const ReduceBenchOptions& o) {
 
 }  // namespace
 
+void register_bench_gho(CLI::App& bench, GlobalOptions& g);  // cmd_bench_gho.cpp
+
 void register_bench(CLI::App& app, GlobalOptions& g) {
   auto* bench = app.add_subcommand("bench", "Benchmarks (medians of several runs, one JSON line)");
   bench->require_subcommand(1);
@@ -89,6 +91,7 @@ void register_bench(CLI::App& app, GlobalOptions& g) {
   reduce->add_option("--size", o->size, "number of floats")->capture_default_str();
   reduce->add_option("--runs", o->runs, "runs per measurement (median is reported)")->capture_default_str();
   reduce->callback([&g, o] { bench_reduce(g, *o); });
+  register_bench_gho(*bench, g);
 }
 
 }  // namespace hewmesh::tool

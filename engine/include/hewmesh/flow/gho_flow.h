@@ -10,12 +10,22 @@
 // Time: positions are scaled by the mean edge length h̄ of the input, so dt is in units of h̄⁵ (□H n has
 // units 1/length⁴). Taken in the unit cube, dt = 0.02 is ~10⁶ times the explicit stability limit of a
 // fourth-order flow on a voxel-resolution mesh; in h̄-units the paper's dt = 0.02 is of the order of that
-// limit. Each step is split into forward-Euler sub-steps of dt/n with n from a Gershgorin estimate of the
-// linearised rate (gho_rate_bound, safety factor cfl_safety), capped at max_substeps (then the step is
-// shorter and counted in cfl_limited_steps). The Gershgorin product overestimates the true rate: on the
-// voxel sphere, cube and L-block, cfl_safety 0.5, 2 and 6 gave the same surfaces to 1e-3 voxel and no
-// growth, so the default is 4. After each step the per-material volumes are restored by
-// correct_volumes (preserve_volume; off for laplace). Vertices on curves where three or more
+// limit. Each step is split into forward-Euler sub-steps of dt/n with n from the Gershgorin bound of
+// the linearised rate (gho_rate_bound: the local product bound of gho_vertex_rate, safety factor
+// cfl_safety = 1, i.e. the bound itself), capped at max_substeps (counted in cfl_limited_steps). When
+// the cap binds, the step still covers dt: the stiff vertices whose local rate bound ρ_i exceeds
+// ρ_cap = cfl_safety · 2 / dt_sub move with their velocity scaled by ρ_cap / ρ_i (a diagonal "mass
+// scaling" of the explicit scheme: the scaled operator's Gershgorin bound is ρ_cap, so forward Euler
+// stays stable; the per-step volume correction removes the first-order volume error the scaling
+// makes). Why: the rate bound spreads over two decades on a dual-contoured brain mesh (BrainWeb at
+// 3 mm: median 1.3e3, 90th percentile 2.1e4, max 1.4e5 in h̄-units, i.e. 4, 54 and 351 sub-steps of the
+// paper's dt), so unscaled every step needed hundreds of sub-steps or was cut short at the old cap of
+// 64 (scale_stiff = false keeps that behaviour). Modes above ρ_cap still decay at ρ_cap, i.e. by
+// e^(−ρ_cap · steps · dt) ≈ e^(−400) over 100 steps with the defaults, so the slowed vertices lose
+// nothing visible; the slow, long-wavelength modes that carry the smoothing are below the cap and
+// evolve exactly. With the older global product max(rl)·max(ra), safety 4 was measured stable; with
+// the tighter local bound safety 4 blew up on the brain mesh, safety 1 did not. After each step the
+// per-material volumes are restored by correct_volumes (preserve_volume; off for laplace). Vertices on curves where three or more
 // materials/surfaces meet, and non-manifold vertices, are features and stay fixed (surface_topology.h).
 // Precondition: check_surface_mesh holds. The mesh's vertices are updated in place.
 #pragma once
@@ -44,8 +54,9 @@ struct GhoFlowParams {
   double tangential = 2.5;        // v of eq. (11), per unit time, scaled by χ_i (features get none)
   AnisotropyParams anisotropy{};  // T and the pre-smoothing of the classified copy
   bool preserve_volume = true;    // correct_volumes after each step (gho, gho-iso)
-  double cfl_safety = 4.0;        // sub-step = cfl_safety · 2 / rate bound (see above)
-  int max_substeps = 64;
+  double cfl_safety = 1.0;        // sub-step = cfl_safety · 2 / rate bound (see above)
+  int max_substeps = 2;
+  bool scale_stiff = true;  // see above: slow the stiff vertices instead of shortening capped steps
   double laplace_lambda = 0.5;
 };
 
@@ -54,12 +65,14 @@ struct GhoFlowReport {
   int steps = 0;
   long substeps = 0;
   int cfl_limited_steps = 0;
+  std::size_t scaled_vertices = 0;  // largest number of stiff vertices slowed in one step
   std::size_t free_vertices = 0, fixed_vertices = 0;
   std::array<std::size_t, 5> chi_cases{};
   std::map<uint16_t, double> volume_before, volume_after;  // mm³ per material
   double max_step_volume_drift = 0;  // largest relative volume change of one step before correction
   double rms_displacement = 0, max_displacement = 0;  // of surface vertices, mm
   double seconds = 0, kernel_seconds = 0;
+  double setup_seconds = 0;  // topology, frame and χ (part of seconds)
   std::string device = "cpu";
   double max_relative_volume_change() const;
 };
@@ -72,14 +85,23 @@ struct FlowFrame {
 FlowFrame flow_frame(const SurfaceMesh& mesh);
 
 // Sub-steps for one step of length dt at positions y (flow frame): count × dt_sub = dt, unless
-// max_substeps capped the count (limited), when dt_sub is the stable size and the step is shorter.
+// max_substeps capped the count (limited): then with scale_stiff, count × dt_sub = dt and vertices with
+// a rate bound above rate_cap are slowed by rate_cap / rate; without it dt_sub is the stable size and
+// the step is shorter.
 struct SubstepPlan {
   int count = 1;
   double dt_sub = 0;
   bool limited = false;
+  double rate_cap = 0;  // 0: no vertex is slowed
 };
+// The velocity factor of a vertex with rate bound `rate` under `plan` (1 unless it is stiff).
+inline double stiff_scale(const SubstepPlan& plan, double rate) {
+  return plan.rate_cap > 0 && rate > plan.rate_cap ? plan.rate_cap / rate : 1.0;
+}
 SubstepPlan gho_substep_plan(const std::vector<Eigen::Vector3d>& y, const SurfaceMesh& mesh, const SurfaceTopology& topo,
                              const std::vector<double>& chi, const GhoFlowParams& params);
+// The plan for a given rate bound (gho_rate_bound; the tangential term's rate is added here).
+SubstepPlan substep_plan_for_rate(double rate, const GhoFlowParams& params);
 // The same from passes already evaluated at y.
 SubstepPlan gho_substep_plan(const std::vector<Eigen::Vector3d>& y, const SurfaceMesh& mesh, const SurfaceTopology& topo,
                              const std::vector<GhoVertexGeometry>& geometry, const std::vector<GhoFaceFlux>& faces,

@@ -14,6 +14,8 @@
 //     regions and keeps the flow forward-parabolic on concave and saddle regions, where sign(K)·adj(S)
 //     would be negative or indefinite (backward diffusion). The face flux is
 //     q_T = area_T · χ_T · |adj S_T| ∇H_T, with ∇H_T = Σ H_m ∇φ_m and χ_T the mean of its vertices' χ.
+//     The face pass also evaluates, per corner c of T, the two numbers the vertex passes gather:
+//     box_c = ∇φ_c · q_T and rate_c = area_T · χ_T‖|adj S_T|‖ · |∇φ_c| · Σ_m |∇φ_m| (a Gershgorin row term).
 //  3. velocity pass: □H_i = −(1/M_i) Σ_T ∇φ_i · q_T (the weak form of div(χ|adj S|∇H)), and
 //     v_i = □H_i n_i + τ χ_i P_i (c_i − x_i), c_i the centroid of i's neighbours, P_i = I − n_i n_iᵀ.
 // Because the stiffness Σ_T area ∇φ_i·A_T∇φ_j is symmetric with zero row sums and M_i is the volume
@@ -39,8 +41,8 @@ struct GhoVertexGeometry {
 };
 
 struct GhoFaceFlux {
-  Eigen::Vector3d flux = Eigen::Vector3d::Zero();  // area · χ_T · |adj S_T| ∇H_T
-  double tensor_norm = 0;                           // χ_T · max(|k1|, |k2|) of the face
+  double box[3] = {0, 0, 0};   // per corner c: ∇φ_c · q_T, q_T = area · χ_T · |adj S_T| ∇H_T
+  double rate[3] = {0, 0, 0};  // per corner c: area · χ_T max(|k1|, |k2|) · |∇φ_c| · Σ_m |∇φ_m|
 };
 
 GhoVertexGeometry gho_vertex_geometry(const std::vector<Eigen::Vector3d>& x, const SurfaceMesh& mesh,
@@ -60,8 +62,16 @@ std::vector<GhoVertexGeometry> gho_vertex_pass(const std::vector<Eigen::Vector3d
 std::vector<GhoFaceFlux> gho_face_pass(const std::vector<Eigen::Vector3d>& x, const SurfaceMesh& mesh,
                                        const std::vector<GhoVertexGeometry>& geometry, const std::vector<double>& chi);
 
-// An upper estimate of the largest rate of the linearised normal flow (Gershgorin bounds of the x → H
-// and H → □H operators, multiplied), over free vertices. Forward Euler is stable for dt < 2 / rate.
+// An upper estimate of the largest rate of the linearised normal flow: the ∞-norm of the product of the
+// x → H operator C (row bound rl_j = rate_bound) and the H → □H operator B (row bound ra_i = Σ rate_c / M_i),
+// ‖BC‖∞ ≤ max over free i of ra_i · max_{j ∈ star(i)} rl_j (star(i): i and the vertices of its triangles).
+// This local product is never larger than the product of the two global maxima and is much smaller on
+// meshes whose few stiff rows lie in different places. Forward Euler is stable for dt < 2 / rate.
+double gho_vertex_rate(const SurfaceMesh& mesh, const SurfaceTopology& topo, std::size_t i,
+                       const std::vector<GhoVertexGeometry>& geometry, const std::vector<GhoFaceFlux>& faces);
+// gho_vertex_rate of every vertex (0 for fixed ones).
+std::vector<double> gho_vertex_rates(const SurfaceMesh& mesh, const SurfaceTopology& topo,
+                                     const std::vector<GhoVertexGeometry>& geometry, const std::vector<GhoFaceFlux>& faces);
 double gho_rate_bound(const std::vector<Eigen::Vector3d>& x, const SurfaceMesh& mesh, const SurfaceTopology& topo,
                       const std::vector<GhoVertexGeometry>& geometry, const std::vector<GhoFaceFlux>& faces);
 

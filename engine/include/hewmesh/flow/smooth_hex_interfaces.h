@@ -10,10 +10,15 @@
 #include <hewmesh/flow/smooth_interfaces.h>
 #include <hewmesh/hex_mesh.h>
 
+#include <functional>
+
 namespace hewmesh {
 
 InterfaceSurface extract_hex_interfaces(const HexMesh& mesh);
 std::map<uint16_t, double> hex_material_volumes(const HexMesh& mesh);
 SmoothInterfacesReport smooth_hex_interfaces(HexMesh& mesh, const SmoothInterfacesParams& params = {});
+// The same with a ready-made surface flow (the GPU driver plugs in here).
+using SurfaceFlowFn = std::function<GhoFlowReport(SurfaceMesh&, const GhoFlowParams&)>;
+SmoothInterfacesReport smooth_hex_interfaces_with(HexMesh& mesh, const SmoothInterfacesParams& params, const SurfaceFlowFn& flow);
 
 }  // namespace hewmesh

@@ -13,6 +13,7 @@
 #include <hewmesh/flow/gho_flow.h>
 #include <hewmesh/tet_mesh.h>
 
+#include <chrono>
 #include <map>
 #include <vector>
 
@@ -35,6 +36,7 @@ struct SmoothInterfacesReport {
   std::map<uint16_t, double> volume_before, volume_after;  // Σ tet volumes per material, mm³
   std::size_t interior_moves = 0, interior_rejected = 0, pulled_back = 0;
   std::size_t inverted = 0;  // tets with volume ≤ 0 at the end (must be 0)
+  double seconds = 0, extract_seconds = 0, interior_seconds = 0;  // whole smoothing; its extraction and interior parts
   double max_relative_volume_change() const;
 };
 
@@ -53,11 +55,16 @@ void relax_interior(TetMesh& mesh, const std::vector<Eigen::Vector3d>& input, co
 
 template <class SurfaceFlow>
 SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfacesParams& p, SurfaceFlow&& flow) {
+  using clock = std::chrono::steady_clock;
+  const auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
+  const auto t0 = clock::now();
   SmoothInterfacesReport r;
   r.volume_before = tet_material_volumes(mesh);
   const std::vector<Eigen::Vector3d> input = mesh.vertices;
   InterfaceSurface s = extract_interfaces(mesh);
+  r.extract_seconds = since(t0);
   r.surface = flow(s.surface, p.flow);
+  const auto t1 = clock::now();
   std::vector<uint8_t> on_surface(mesh.vertices.size(), 0);
   for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
     mesh.vertices[static_cast<std::size_t>(s.tet_vertex[i])] = s.surface.vertices[i];
@@ -65,6 +72,8 @@ SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfa
   }
   relax_interior(mesh, input, on_surface, p, r);
   r.volume_after = tet_material_volumes(mesh);
+  r.interior_seconds = since(t1);
+  r.seconds = since(t0);
   return r;
 }
 

@@ -10,10 +10,17 @@
 #include <hewmesh/surface_mesh.h>
 
 #include <Eigen/Core>
+#include <array>
 #include <map>
 #include <vector>
 
 namespace hewmesh {
+
+// The patch offsets s_P (one per topo.patch_pairs entry) for the measured volumes `now` and patch masses
+// G_P; *worst gets the largest |V_target − V| / |V_target|. Shared by correct_volumes and the GPU driver.
+std::vector<double> volume_offsets(const std::map<uint16_t, double>& target, const std::map<uint16_t, double>& now,
+                                   const std::vector<double>& patch_mass,
+                                   const std::vector<std::array<uint16_t, 2>>& patch_pairs, double* worst);
 
 // Moves x in place; returns the largest |V_target − V| / |V_target| before the correction.
 double correct_volumes(std::vector<Eigen::Vector3d>& x, const SurfaceMesh& mesh, const SurfaceTopology& topo,

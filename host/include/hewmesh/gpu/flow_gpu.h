@@ -1,11 +1,14 @@
 // The GHO interface flow on a Vulkan device: the same algorithm, parameters and report as
-// hewmesh::smooth_surface (engine/flow/gho_flow.h). The three per-step passes (vertex geometry and mean
-// curvature, face shape-operator flux, □H + tangential update) run as shaders/flow/*.comp over the CSR
-// adjacency of SurfaceTopology, in float, in flow coordinates (mean edge length 1). The host plans the
-// sub-steps of each step (gho_substep_plan, double) and applies the per-material volume correction
-// (correct_volumes) between steps, so it downloads and uploads the positions once per step; all
-// sub-steps of one step are one submission. laplace and none run the CPU reference (nothing to gain).
-// Agreement with the CPU reference: see tests/host/test_flow_gpu.cpp.
+// hewmesh::smooth_surface (engine/flow/gho_flow.h). Everything per step runs as shaders/flow/*.comp over
+// the CSR adjacency of SurfaceTopology, in float, in flow coordinates (mean edge length 1), on buffers
+// that stay on the device for the whole flow: vertex geometry and mean curvature, the face pass
+// (shape-operator flux, per-corner □H and rate terms), the per-vertex rate bound and its maximum
+// (flow_rate), the update (with the stiff-vertex scaling), the per-material volume and per-patch mass
+// partial sums (flow_volume_sums) and the volume correction (flow_correct). Per step the host reads
+// one float (the rate bound, to plan the sub-steps exactly like gho_substep_plan) and the partial sums
+// (workgroups × slots floats, added in double), solves the tiny correction system (volume_offsets) and
+// uploads one offset per patch; positions are uploaded once and downloaded once. laplace and none run
+// the CPU reference (nothing to gain). Agreement with the CPU reference: tests/host/test_flow_gpu.cpp.
 #pragma once
 #include <hewmesh/flow/gho_flow.h>
 #include <hewmesh/gpu/context.h>

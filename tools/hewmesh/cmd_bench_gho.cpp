@@ -1,0 +1,174 @@
+// hewmesh bench gho LABELS [--mesh-step S] [--merge brainweb] [--steps N] [--flow gho|gho-iso] [--mesh tet,hex]:
+// the GHO interface flow at brain scale. The labels are downsampled (--mesh-step, majority vote, as
+// `hewmesh run` does), meshed by dual contouring (tets) and mesh_hex (hexes, pillowed), and each mesh's
+// interfaces are smoothed for N steps on --device (GPU kernels, else the CPU reference), the interior
+// following. Meshing is not timed. One JSON line per mesh: elements, interface size, seconds (whole
+// smoothing) and its phases (extract, flow setup, flow steps, interior), kernel_seconds, sub-steps,
+// per-material volume change and inverted elements. Never passes or fails on a time.
+#include <hewmesh/error.h>
+#include <hewmesh/flow/gho_kernels.h>
+#include <hewmesh/flow/smooth_hex_interfaces.h>
+#include <hewmesh/flow/smooth_interfaces.h>
+#include <hewmesh/gpu/flow_gpu.h>
+#include <hewmesh/io/volume_io.h>
+#include <hewmesh/mesh/downsample_labels.h>
+#include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/mesh/mesh_hex.h>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "commands.h"
+#include "device.h"
+#include "volume_options.h"
+
+namespace hewmesh::tool {
+
+namespace {
+
+struct GhoBenchOptions {
+  std::string labels;
+  io::ReadOptions read;
+  int mesh_step = 3;
+  std::string merge = "none";
+  std::string flow = "gho";
+  int steps = -1;
+  std::string meshes = "tet,hex";
+  int max_substeps = GhoFlowParams{}.max_substeps;
+  double cfl_safety = GhoFlowParams{}.cfl_safety;
+  std::string scale_stiff = GhoFlowParams{}.scale_stiff ? "on" : "off";
+};
+
+// BrainWeb crisp labels -> CSF 1, GM 2 (grey + glial), WM 3, everything else background.
+uint16_t merge_brainweb(uint16_t l) { return l == 1 ? 1 : (l == 2 || l == 8) ? 2 : l == 3 ? 3 : 0; }
+
+nlohmann::json report_json(const SmoothInterfacesReport& r, const std::string& device) {
+  nlohmann::json mats = nlohmann::json::object();
+  for (const auto& [m, v0] : r.volume_before) {
+    const double v1 = r.volume_after.count(m) ? r.volume_after.at(m) : 0.0;
+    mats[std::to_string(m)] = {{"before", v0}, {"after", v1}, {"relative_change", v0 != 0 ? (v1 - v0) / v0 : 0.0}};
+  }
+  const GhoFlowReport& s = r.surface;
+  return {{"device", device},
+          {"flow", to_string(s.flow)},
+          {"steps", s.steps},
+          {"substeps", s.substeps},
+          {"cfl_limited_steps", s.cfl_limited_steps},
+          {"scaled_vertices", s.scaled_vertices},
+          {"interface_vertices", s.free_vertices + s.fixed_vertices},
+          {"fixed_vertices", s.fixed_vertices},
+          {"seconds", r.seconds},
+          {"extract_seconds", r.extract_seconds},
+          {"flow_setup_seconds", s.setup_seconds},
+          {"flow_seconds", s.seconds},
+          {"kernel_seconds", s.kernel_seconds},
+          {"interior_seconds", r.interior_seconds},
+          {"rms_displacement", s.rms_displacement},
+          {"max_displacement", s.max_displacement},
+          {"interior_moves", r.interior_moves},
+          {"pulled_back", r.pulled_back},
+          {"volume", mats},
+          {"max_relative_volume_change", r.max_relative_volume_change()},
+          {"inverted", r.inverted}};
+}
+
+// Percentiles of the per-vertex rate bounds (gho_vertex_rate) of a surface before the flow, with the
+// sub-steps per step each would need: what sets the cost of a step (see stiff_scale in gho_flow.h).
+nlohmann::json rate_profile(const SurfaceMesh& in, const GhoFlowParams& p) {
+  const FlowFrame frame = flow_frame(in);
+  std::vector<Eigen::Vector3d> y(in.vertices.size());
+  for (std::size_t i = 0; i < y.size(); ++i) y[i] = (in.vertices[i] - frame.origin) / frame.scale;
+  const SurfaceTopology topo = build_surface_topology(in);
+  const std::vector<double> chi = flow_weights(in, topo, p, nullptr);
+  const auto geo = gho_vertex_pass(y, in, topo);
+  const auto faces = gho_face_pass(y, in, geo, chi);
+  std::vector<double> rates;
+  for (double r : gho_vertex_rates(in, topo, geo, faces))
+    if (r > 0) rates.push_back(r);
+  std::sort(rates.begin(), rates.end());
+  nlohmann::json j = nlohmann::json::object();
+  if (rates.empty()) return j;
+  for (double q : {0.5, 0.9, 0.99, 0.999, 1.0}) {
+    const double r = rates[std::min(rates.size() - 1, static_cast<std::size_t>(q * double(rates.size())))];
+    j[fmt::format("p{}", q * 100)] = {{"rate", r}, {"substeps", std::ceil(p.dt * r / (2.0 * p.cfl_safety))}};
+  }
+  return j;
+}
+
+void bench_gho(const GlobalOptions& g, const GhoBenchOptions& o) {
+  if (o.mesh_step < 1) fail(ErrorKind::InvalidInput, "--mesh-step must be at least 1");
+  SmoothInterfacesParams p;
+  p.flow.flow = parse_flow_kind(o.flow);
+  p.flow.steps = o.steps >= 0 ? o.steps : (p.flow.flow == FlowKind::GhoIso ? 150 : 100);
+  p.flow.max_substeps = o.max_substeps;
+  p.flow.cfl_safety = o.cfl_safety;
+  p.flow.scale_stiff = o.scale_stiff == "on";
+  LabelVolume labels = io::read_labels(o.labels, o.read);
+  if (o.merge == "brainweb")
+    for (auto& l : labels.data) l = merge_brainweb(l);
+  const LabelVolume grid = mesh::downsample_labels(labels, o.mesh_step);
+  auto ctx = open_device(g);
+  gpu::Context* c = ctx.get();
+  const std::string device = device_label(c);
+  auto flow = [c](SurfaceMesh& s, const GhoFlowParams& fp) {
+    return c ? gpu::smooth_surface_gpu(*c, s, fp) : smooth_surface(s, fp);
+  };
+  const nlohmann::json common = {{"bench", "gho"},       {"labels", o.labels}, {"max_substeps", o.max_substeps},
+                                 {"cfl_safety", o.cfl_safety}, {"scale_stiff", o.scale_stiff},
+                                 {"merge", o.merge},     {"mesh_step", o.mesh_step},
+                                 {"grid", grid.grid.dims}};
+  if (o.meshes.find("tet") != std::string::npos) {
+    TetMesh m = mesh::dual_contour_tet(grid);
+    const nlohmann::json rates = rate_profile(extract_interfaces(m).surface, p.flow);
+    const SmoothInterfacesReport r = smooth_interfaces_with(m, p, flow);
+    nlohmann::json j = common;
+    j["mesh"] = "tet";
+    j["rate_profile"] = rates;
+    j["elements"] = m.tets.size();
+    j["vertices"] = m.vertices.size();
+    j.update(report_json(r, device));
+    std::printf("%s\n", j.dump().c_str());
+    std::fflush(stdout);
+  }
+  if (o.meshes.find("hex") != std::string::npos) {
+    HexMesh h = mesh::mesh_hex(grid);
+    const nlohmann::json rates = rate_profile(extract_hex_interfaces(h).surface, p.flow);
+    const SmoothInterfacesReport r = smooth_hex_interfaces_with(h, p, flow);
+    nlohmann::json j = common;
+    j["mesh"] = "hex";
+    j["rate_profile"] = rates;
+    j["elements"] = h.hexes.size();
+    j["vertices"] = h.vertices.size();
+    j.update(report_json(r, device));
+    std::printf("%s\n", j.dump().c_str());
+  }
+}
+
+}  // namespace
+
+void register_bench_gho(CLI::App& bench, GlobalOptions& g) {
+  auto o = std::make_shared<GhoBenchOptions>();
+  auto* cmd = bench.add_subcommand("gho", "GHO interface smoothing of brain-scale tet and hex meshes: time, volumes, inverted");
+  cmd->add_option("LABELS", o->labels, "label volume (.nii.gz, or raw with --dims)")->required();
+  add_read_options(cmd, o->read);
+  cmd->add_option("--mesh-step", o->mesh_step, "mesh a grid this many voxels coarser (majority vote)")->capture_default_str();
+  cmd->add_option("--merge", o->merge, "none, or brainweb (CSF 1, GM+glial 2, WM 3, rest 0)")
+      ->check(CLI::IsMember({"none", "brainweb"}))
+      ->capture_default_str();
+  cmd->add_option("--flow", o->flow, "gho or gho-iso")->check(CLI::IsMember({"gho", "gho-iso", "laplace", "none"}))->capture_default_str();
+  cmd->add_option("--steps", o->steps, "flow steps (default 100 for gho, 150 for gho-iso)");
+  cmd->add_option("--mesh", o->meshes, "tet, hex or tet,hex")->capture_default_str();
+  cmd->add_option("--max-substeps", o->max_substeps, "sub-steps per step at most (stiff vertices are slowed beyond)")->capture_default_str();
+  cmd->add_option("--scale-stiff", o->scale_stiff, "on: slow the stiff vertices when max-substeps binds; off: shorten the step")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--cfl-safety", o->cfl_safety, "sub-step = safety * 2 / rate bound")->capture_default_str();
+  cmd->callback([&g, o] { bench_gho(g, *o); });
+}
+
+}  // namespace hewmesh::tool
