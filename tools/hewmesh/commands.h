@@ -22,5 +22,6 @@ void register_bench(CLI::App& app, GlobalOptions& g);
 void register_convert(CLI::App& app, GlobalOptions& g);
 void register_segment(CLI::App& app, GlobalOptions& g);  // segment, evaluate, stability
 void register_smooth(CLI::App& app, GlobalOptions& g);
+void register_improve(CLI::App& app, GlobalOptions& g);
 
 }  // namespace hewmesh::tool

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   tool::register_convert(app, g);
   tool::register_segment(app, g);
   tool::register_smooth(app, g);
+  tool::register_improve(app, g);
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,147 @@
+// hewmesh improve MESH -o OUT [--target-min-dihedral D] [--max-passes N] [--report r.json]: tet quality
+// improvement (engine/quality/improve_tet_mesh.h: smoothing, face swaps, edge removal) with the material
+// interfaces kept on the input's. The input is checked first (check_tet_mesh; inverted tets are refused)
+// and the output is checked again before anything is written; the report carries before/after quality
+// with histograms, attempts/successes per operation per pass, the interface Hausdorff distance and seconds.
+#include <hewmesh/error.h>
+#include <hewmesh/io/atomic_write.h>
+#include <hewmesh/mesh/check_tet_mesh.h>
+#include <hewmesh/mesh/read_tet_mesh.h>
+#include <hewmesh/mesh/write_tet_mesh.h>
+#include <hewmesh/quality/improve_tet_mesh.h>
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "terminal.h"
+
+namespace hewmesh::tool {
+namespace {
+
+using json = nlohmann::json;
+
+struct ImproveArgs {
+  std::string in, out, report;
+  double target_min_dihedral = 0;
+  int max_passes = quality::ImproveTetMeshParams{}.max_passes;
+};
+
+json quality_json(const quality::TetQualityReport& q) {
+  json mats = json::object();
+  for (const auto& m : q.materials) mats[std::to_string(m.material)] = {{"elements", m.elements}, {"volume", m.volume}};
+  return {{"vertices", q.vertices},
+          {"elements", q.elements},
+          {"materials", mats},
+          {"dihedral_min", q.dihedral_min},
+          {"dihedral_max", q.dihedral_max},
+          {"joe_liu_min", q.joe_liu_min},
+          {"joe_liu_mean", q.joe_liu_mean},
+          {"inverted", q.inverted},
+          {"histogram",
+           {{"joe_liu", {{"range", {0.0, 1.0}}, {"counts", q.joe_liu_histogram}}},
+            {"dihedral_min", {{"range", {0.0, 90.0}}, {"counts", q.dihedral_min_histogram}}},
+            {"dihedral_max", {{"range", {90.0, 180.0}}, {"counts", q.dihedral_max_histogram}}}}}};
+}
+
+json ops_json(const quality::OpCounts& c) { return {{"attempts", c.attempts}, {"successes", c.successes}}; }
+
+template <class R>
+json operations_json(const R& r) {
+  return {{"flip_23", ops_json(r.flip_23)},
+          {"flip_32", ops_json(r.flip_32)},
+          {"flip_44", ops_json(r.flip_44)},
+          {"edge_removal_5plus", ops_json(r.edge_removal_5plus)},
+          {"smoothing", ops_json(r.smoothing)}};
+}
+
+json report_json(const ImproveArgs& a, const quality::ImproveTetMeshReport& r, double seconds) {
+  json passes = json::array();
+  for (const auto& p : r.passes)
+    passes.push_back({{"pass", p.pass},
+                      {"operations", operations_json(p)},
+                      {"not_applicable", p.not_applicable},
+                      {"tets", p.tets},
+                      {"bad_tets", p.bad_tets},
+                      {"joe_liu_min", p.joe_liu_min},
+                      {"dihedral_min", p.dihedral_min},
+                      {"dihedral_max", p.dihedral_max},
+                      {"seconds", p.seconds}});
+  json vol = json::object();
+  for (const auto& mb : r.before.materials)
+    for (const auto& ma : r.after.materials)
+      if (ma.material == mb.material)
+        vol[std::to_string(mb.material)] = {{"before", mb.volume}, {"after", ma.volume},
+                                            {"relative_change", mb.volume != 0 ? (ma.volume - mb.volume) / mb.volume : 0.0}};
+  return {{"input", a.in},
+          {"output", a.out},
+          {"before", quality_json(r.before)},
+          {"after", quality_json(r.after)},
+          {"operations", operations_json(r)},
+          {"passes", passes},
+          {"vertex_roles",
+           {{"interior", r.interior_vertices}, {"surface", r.surface_vertices}, {"curve", r.curve_vertices},
+            {"corner", r.corner_vertices}}},
+          {"interface_hausdorff_before", r.interface_before.hausdorff},
+          {"interface_hausdorff_after", r.interface_after.hausdorff},
+          {"interface_mean_deviation_after", r.interface_after.mean},
+          {"interface_gate", r.max_surface_deviation},
+          {"material_volumes", vol},
+          {"max_relative_volume_change", r.max_relative_volume_change},
+          {"stop_reason", r.stop_reason},
+          {"improve_seconds", r.seconds},
+          {"seconds", seconds}};
+}
+
+void run_improve(const GlobalOptions& g, const ImproveArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto format = mesh::tet_mesh_format(a.out);  // refuse a bad extension before the work
+  const TetMesh m = mesh::read_tet_mesh(a.in);
+  const auto chk = mesh::check_tet_mesh(m);
+  if (!chk.ok()) fail(ErrorKind::InvalidInput, a.in + ": not a valid tet mesh: " + chk.summary());
+  quality::ImproveTetMeshParams p;
+  p.max_passes = a.max_passes;
+  p.target_min_dihedral = a.target_min_dihedral;
+  quality::ImproveTetMeshReport r;
+  TetMesh out;
+  try {
+    out = quality::improve_tet_mesh(m, p, &r);
+  } catch (const Error& e) {
+    if (e.kind() != ErrorKind::InvalidInput) throw;
+    fail(ErrorKind::InvalidInput, a.in + ": " + e.what());
+  }
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  const auto after = mesh::check_tet_mesh(out);
+  if (!after.ok()) fail(ErrorKind::Internal, "improvement broke the mesh; nothing written: " + after.summary());
+  mesh::write_tet_mesh(out, a.out, format);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!a.report.empty()) {
+    const std::string text = report_json(a, r, seconds).dump(2) + "\n";
+    io::write_atomic(a.report, [&](std::ostream& os) { os << text; });
+  }
+  notice(g, fmt::format("{} -> {}: {} tets -> {}, dihedral {:.2f}..{:.2f} -> {:.2f}..{:.2f} deg, Joe-Liu min {:.4f} -> {:.4f}",
+                        a.in, a.out, r.before.elements, r.after.elements, r.before.dihedral_min, r.before.dihedral_max,
+                        r.after.dihedral_min, r.after.dihedral_max, r.before.joe_liu_min, r.after.joe_liu_min));
+  notice(g, fmt::format("  {} passes ({}), interface Hausdorff {:.4f} mm, max volume change {:.4f}%, {:.2f} s",
+                        r.passes.size(), r.stop_reason, r.interface_after.hausdorff, 100 * r.max_relative_volume_change,
+                        seconds));
+}
+
+}  // namespace
+
+void register_improve(CLI::App& app, GlobalOptions& g) {
+  auto a = std::make_shared<ImproveArgs>();
+  auto* cmd = app.add_subcommand("improve", "Improve tet quality (smoothing, face swaps, edge removal) keeping the material interfaces");
+  cmd->add_option("MESH", a->in, "input tet mesh (.vtu, .mesh)")->required();
+  cmd->add_option("-o,--output", a->out, "output tet mesh (.vtu, .msh, .mesh, .inp)")->required();
+  cmd->add_option("--target-min-dihedral", a->target_min_dihedral, "stop once the minimum dihedral angle reaches D degrees (0: run all passes)")
+      ->check(CLI::Range(0.0, 70.0));
+  cmd->add_option("--max-passes", a->max_passes, "passes of swaps + smoothing at most")->check(CLI::Range(1, 1000))->capture_default_str();
+  cmd->add_option("--report", a->report, "write a JSON report (before/after quality and histograms, operations per pass, interface Hausdorff, seconds)");
+  cmd->callback([&g, a] { run_improve(g, *a); });
+}
+
+}  // namespace hewmesh::tool
