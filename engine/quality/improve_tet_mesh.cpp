@@ -29,7 +29,36 @@ OpCounts& ring_counts(ImprovePassReport& r, int ring) {
 }
 
 // One topological pass: the bad tets, worst first; for each the best improving 2-3 swap or edge removal.
-void topological_pass(TetConnectivity& mesh, const ImproveTetMeshParams& params, ImprovePassReport& r) {
+// Split the longest edge of tet t that split_edge accepts (edges interior to one material), if any.
+bool split_an_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t t, const ImproveTetMeshParams& params,
+                   const SmoothVerticesParams& smooth, ImprovePassReport& r, std::vector<int32_t>& added) {
+  const auto tet = mesh.tets[static_cast<std::size_t>(t)];
+  std::array<std::pair<double, int>, 6> order;
+  for (int e = 0; e < 6; ++e) {
+    const int32_t a = tet[static_cast<std::size_t>(kTetEdges[static_cast<std::size_t>(e)][0])];
+    const int32_t b = tet[static_cast<std::size_t>(kTetEdges[static_cast<std::size_t>(e)][1])];
+    order[static_cast<std::size_t>(e)] = {-(mesh.vertices[static_cast<std::size_t>(a)] - mesh.vertices[static_cast<std::size_t>(b)]).squaredNorm(), e};
+  }
+  std::sort(order.begin(), order.end());
+  for (const auto& [len, e] : order) {
+    const int32_t a = tet[static_cast<std::size_t>(kTetEdges[static_cast<std::size_t>(e)][0])];
+    const int32_t b = tet[static_cast<std::size_t>(kTetEdges[static_cast<std::size_t>(e)][1])];
+    const OpOutcome o = split_edge(mesh, roles, a, b, params.split, smooth, &added);
+    if (o == OpOutcome::NotApplicable) {
+      ++r.not_applicable;
+      continue;
+    }
+    r.edge_split.attempts++;
+    if (o == OpOutcome::Applied) {
+      r.edge_split.successes++;
+      return true;
+    }
+  }
+  return false;
+}
+
+void topological_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshParams& params,
+                      const SmoothVerticesParams& smooth, ImprovePassReport& r) {
   using Item = std::pair<double, int32_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
@@ -83,6 +112,8 @@ void topological_pass(TetConnectivity& mesh, const ImproveTetMeshParams& params,
       added = mesh.replace({best_flip.removed[0], best_flip.removed[1]},
                            {best_flip.added.begin(), best_flip.added.end()}, best_flip.material);
       r.flip_23.successes++;
+    } else if (params.edge_split && q < params.split_below) {
+      split_an_edge(mesh, roles, t, params, smooth, r, added);
     }
     for (int32_t n : added) {
       const double qn = mesh.quality(n);
@@ -130,7 +161,7 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     fail(ErrorKind::InvalidInput, "improve_tet_mesh: the input has " + std::to_string(rep.before.inverted) +
                                       " inverted or flat tets; quality improvement needs a positively oriented mesh");
   TetConnectivity mesh(input);
-  const VertexRoles roles = classify_vertices(mesh);
+  VertexRoles roles = classify_vertices(mesh);
   rep.interior_vertices = roles.counts[0];
   rep.surface_vertices = roles.counts[1];
   rep.curve_vertices = roles.counts[2];
@@ -149,7 +180,7 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     const auto tp = Clock::now();
     ImprovePassReport pr;
     pr.pass = pass;
-    if (params.face_swaps || params.edge_removal) topological_pass(mesh, params, pr);
+    if (params.face_swaps || params.edge_removal || params.edge_split) topological_pass(mesh, roles, params, smooth, pr);
     if (params.smoothing) {
       const SmoothPassCounts c = smooth_vertices(mesh, roles, smooth, &budget);
       pr.smoothing = {c.attempts, c.successes};
@@ -162,7 +193,8 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
         fail(ErrorKind::Internal, "improve_tet_mesh pass " + std::to_string(pass) + " broke the mesh: " + check.summary());
     }
     for (auto [total, c] : {std::pair{&rep.flip_23, pr.flip_23}, {&rep.flip_32, pr.flip_32}, {&rep.flip_44, pr.flip_44},
-                            {&rep.edge_removal_5plus, pr.edge_removal_5plus}, {&rep.smoothing, pr.smoothing}})
+                            {&rep.edge_removal_5plus, pr.edge_removal_5plus}, {&rep.edge_split, pr.edge_split},
+                            {&rep.smoothing, pr.smoothing}})
       add(*total, c);
     rep.passes.push_back(pr);
     if (params.target_min_dihedral > 0 && pr.dihedral_min >= params.target_min_dihedral) {

@@ -62,7 +62,251 @@ bool within_budget(const VolumeBudget& b, const std::vector<std::pair<uint16_t, 
   return true;
 }
 
+
+// Joe–Liu quality of every tet around v with v at x, and its gradient with respect to x (false if a tet
+// would be inverted or flat).
+bool qualities_and_gradients(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x,
+                             std::vector<std::pair<double, Eigen::Vector3d>>& out) {
+  static const double k = 8.0 * std::pow(3.0, 2.5);
+  out.clear();
+  for (int32_t t : mesh.tets_of(v)) {
+    const auto& tet = mesh.tets[static_cast<std::size_t>(t)];
+    int li = 0;
+    while (tet[static_cast<std::size_t>(li)] != v) ++li;
+    const auto* perm = kEven[li];
+    const Eigen::Vector3d& b = mesh.vertices[static_cast<std::size_t>(tet[static_cast<std::size_t>(perm[1])])];
+    const Eigen::Vector3d& c = mesh.vertices[static_cast<std::size_t>(tet[static_cast<std::size_t>(perm[2])])];
+    const Eigen::Vector3d& d = mesh.vertices[static_cast<std::size_t>(tet[static_cast<std::size_t>(perm[3])])];
+    const Eigen::Vector3d xb = b - x, xc = c - x, xd = d - x;
+    const double vol = xb.dot(xc.cross(xd)) / 6.0;
+    const double s = xb.squaredNorm() + xc.squaredNorm() + xd.squaredNorm() + (c - b).squaredNorm() +
+                     (d - b).squaredNorm() + (d - c).squaredNorm();
+    if (!(vol > 0) || !(s > 0)) return false;
+    const double s15 = s * std::sqrt(s);
+    const Eigen::Vector3d dV = -(c - b).cross(d - b) / 6.0;
+    const Eigen::Vector3d dS = -2.0 * (xb + xc + xd);
+    out.push_back({k * vol / s15, k * (dV / s15 - 1.5 * vol / (s15 * s) * dS)});
+  }
+  return true;
+}
+
+double min_quality_at(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x) {
+  double q = 0;
+  smoothing_energy(mesh, v, x, 1.0, 1.0, nullptr, &q);
+  return q;
+}
+
+// The point of least norm in the convex hull of the vectors g (at most a few): the steepest ascent
+// direction of min_i g_i·d (Freitag & Ollivier-Gooch's non-smooth max-min direction). Zero when the
+// origin is in the hull (x is a local max-min point).
+Eigen::Vector3d min_norm_in_hull(const std::vector<Eigen::Vector3d>& g) {
+  const auto optimal = [&](const Eigen::Vector3d& p) {
+    const double p2 = p.squaredNorm();
+    for (const auto& gj : g)
+      if (gj.dot(p) < p2 - 1e-12 * (1 + p2)) return false;
+    return true;
+  };
+  Eigen::Vector3d best = Eigen::Vector3d::Zero();
+  double bn = std::numeric_limits<double>::infinity();
+  const auto offer = [&](const Eigen::Vector3d& p) {
+    const double n = p.squaredNorm();
+    if (n < bn && optimal(p)) {
+      bn = n;
+      best = p;
+    }
+  };
+  const std::size_t n = g.size();
+  for (std::size_t i = 0; i < n; ++i) offer(g[i]);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const Eigen::Vector3d e = g[j] - g[i];
+      const double l2 = e.squaredNorm();
+      if (!(l2 > 0)) continue;
+      const double t = -g[i].dot(e) / l2;
+      if (t > 0 && t < 1) offer(g[i] + t * e);
+    }
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j)
+      for (std::size_t l = j + 1; l < n; ++l) {
+        // Origin projected onto the plane of the triangle g_i g_j g_l, kept if inside it.
+        const Eigen::Vector3d e1 = g[j] - g[i], e2 = g[l] - g[i];
+        const double a = e1.dot(e1), b = e1.dot(e2), c = e2.dot(e2), d = -g[i].dot(e1), e = -g[i].dot(e2);
+        const double det = a * c - b * b;
+        if (!(det > 1e-14 * a * c)) continue;
+        const double u = (c * d - b * e) / det, w = (a * e - b * d) / det;
+        if (u > 0 && w > 0 && u + w < 1) offer(g[i] + u * e1 + w * e2);
+      }
+  return std::isfinite(bn) ? best : Eigen::Vector3d::Zero();
+}
+
+// The directions v may move in: the identity for an interior vertex, the tangent plane of its current
+// surface star for a surface vertex, the chord between its two curve neighbours for a curve vertex.
+Eigen::Matrix3d tangent_projector(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v) {
+  const auto vi = static_cast<std::size_t>(v);
+  if (roles.role[vi] == VertexRole::Surface) {
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    auto [b, e] = roles.star_of(v);
+    for (const int32_t* s = b; s != e; ++s) {
+      const auto& t = roles.triangles[static_cast<std::size_t>(*s)].v;
+      const Eigen::Vector3d& p0 = mesh.vertices[static_cast<std::size_t>(t[0])];
+      n += (mesh.vertices[static_cast<std::size_t>(t[1])] - p0).cross(mesh.vertices[static_cast<std::size_t>(t[2])] - p0);
+    }
+    if (n.squaredNorm() > 0) n.normalize();
+    return Eigen::Matrix3d::Identity() - n * n.transpose();
+  }
+  if (roles.role[vi] == VertexRole::Curve) {
+    Eigen::Vector3d t = mesh.vertices[static_cast<std::size_t>(roles.curve[vi][1])] -
+                        mesh.vertices[static_cast<std::size_t>(roles.curve[vi][0])];
+    if (t.squaredNorm() > 0) t.normalize();
+    return t * t.transpose();
+  }
+  return Eigen::Matrix3d::Identity();
+}
+
+// The combined quality of tet t with v at x.
+double combined_at(const TetConnectivity& mesh, int32_t t, int32_t v, const Eigen::Vector3d& x,
+                   const SmoothVerticesParams& params) {
+  const auto& k = mesh.tets[static_cast<std::size_t>(t)];
+  const auto P = [&](int i) -> const Eigen::Vector3d& {
+    const int32_t w = k[static_cast<std::size_t>(i)];
+    return w == v ? x : mesh.vertices[static_cast<std::size_t>(w)];
+  };
+  return smoothing_quality(P(0), P(1), P(2), P(3), params);
+}
+
+double min_combined_at(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x,
+                       const SmoothVerticesParams& params) {
+  if (params.dihedral_weight <= 0) return min_quality_at(mesh, v, x);
+  double q = std::numeric_limits<double>::infinity();
+  for (int32_t t : mesh.tets_of(v)) q = std::min(q, combined_at(mesh, t, v, x, params));
+  return q;
+}
+
+// Combined quality of each tet around v at x and its gradient in x (analytic for Joe–Liu alone, central
+// differences of step `fd` for the combined measure). False if a tet would be inverted or flat.
+bool combined_and_gradients(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x,
+                            const SmoothVerticesParams& params, double fd,
+                            std::vector<std::pair<double, Eigen::Vector3d>>& out) {
+  if (params.dihedral_weight <= 0) return qualities_and_gradients(mesh, v, x, out);
+  out.clear();
+  for (int32_t t : mesh.tets_of(v)) {
+    const double q = combined_at(mesh, t, v, x, params);
+    if (!(q > 0)) return false;
+    Eigen::Vector3d g;
+    for (int i = 0; i < 3; ++i) {
+      Eigen::Vector3d dx = Eigen::Vector3d::Zero();
+      dx[i] = fd;
+      g[i] = (combined_at(mesh, t, v, x + dx, params) - combined_at(mesh, t, v, x - dx, params)) / (2 * fd);
+    }
+    out.push_back({q, g});
+  }
+  return true;
+}
+
+// Max-min ascent: from x, move v to raise the worst Joe–Liu around it, the active set being the tets
+// within active_band of the worst; the step is the one where a linearised inactive tet would become the
+// worst, halved until the true worst improves. Returns the final worst quality (x updated).
+double max_min_ascent(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v, Eigen::Vector3d& x,
+                      const SmoothVerticesParams& params, double h) {
+  std::vector<std::pair<double, Eigen::Vector3d>> qg;
+  std::vector<Eigen::Vector3d> active;
+  const Eigen::Matrix3d P = tangent_projector(mesh, roles, v);
+  double qmin = min_combined_at(mesh, v, x, params);
+  for (int it = 0; it < params.max_min_iterations; ++it) {
+    if (!combined_and_gradients(mesh, v, x, params, 1e-6 * h, qg)) break;
+    active.clear();
+    for (const auto& [q, g] : qg)
+      if (q <= qmin + params.active_band) active.push_back(P * g);
+    if (active.size() > 8) active.resize(8);
+    const Eigen::Vector3d d = min_norm_in_hull(active);
+    const double d2 = d.squaredNorm();
+    if (!(d2 > 1e-24)) break;
+    // The first inactive tet whose linear model crosses the rising minimum limits the step.
+    double alpha = params.initial_step * h / std::sqrt(d2);
+    for (const auto& [q, g] : qg) {
+      const double slope = (P * g).dot(d);
+      if (q > qmin + params.active_band && slope < d2) alpha = std::min(alpha, (q - qmin) / (d2 - slope));
+    }
+    bool improved = false;
+    for (int half = 0; half <= params.max_halvings; ++half, alpha *= 0.5) {
+      const Eigen::Vector3d y = constrain_position(roles, v, x + alpha * d);
+      const double qy = min_combined_at(mesh, v, y, params);
+      if (qy > qmin + 1e-9) {
+        x = y;
+        qmin = qy;
+        improved = true;
+        break;
+      }
+    }
+    if (!improved) break;
+  }
+  return qmin;
+}
+
+// Steepest descent of ε from x (the paper's objective), each step kept only if ε decreases and the worst
+// quality around v does not. Returns ε at the start (+∞ when a tet around v is already flat) and sets q0
+// to the starting worst quality; x ends at the last accepted point.
+double descend_energy(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v, Eigen::Vector3d& x,
+                      const SmoothVerticesParams& params, double& q0) {
+  Eigen::Vector3d g;
+  double e = smoothing_energy(mesh, v, x, params.q, params.p, &g, &q0);
+  if (!std::isfinite(e)) return e;
+  const double e0 = e;
+  if (!(e > 0)) return e0;
+  const double h = mean_edge_length(mesh, v);
+  for (int it = 0; it < params.max_iterations; ++it) {
+    const double gn = g.norm();
+    if (!(gn > 0)) break;
+    // First try the step that would zero a linear model of ε, capped at a fraction of the edge length.
+    double step = std::min(params.initial_step * h, e / gn);
+    bool improved = false;
+    for (int half = 0; half <= params.max_halvings; ++half, step *= 0.5) {
+      const Eigen::Vector3d y = constrain_position(roles, v, x - (step / gn) * g);
+      if ((y - x).squaredNorm() == 0) continue;
+      double qy = 0;
+      const double ey = smoothing_energy(mesh, v, y, params.q, params.p, nullptr, &qy);
+      if (!(ey < e) || qy < q0) continue;
+      x = y;
+      e = smoothing_energy(mesh, v, x, params.q, params.p, &g);
+      improved = true;
+      break;
+    }
+    if (!improved || e == 0) break;
+  }
+  return e0;
+}
+
 }  // namespace
+
+// The quality the max-min phase raises: with dihedral_weight w > 0, min(Joe–Liu, w · biased sine), the
+// biased sine being the least over the six dihedral angles θ of sin θ (θ <= 90°) or bias · sin θ
+// (θ > 90°); with bias = sin 20° / sin 30° the sine term is equal at 20° and at 150°, and w = 0.3 / sin 20°
+// puts Joe–Liu 0.3 and the dihedral bounds (20°, 150°) at the same value. With w = 0: Joe–Liu alone.
+double smoothing_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                        const Eigen::Vector3d& d, const SmoothVerticesParams& params) {
+  const double jl = joe_liu_fast(a, b, c, d);
+  if (params.dihedral_weight <= 0 || !(jl > 0)) return jl;
+  // Outward face normals n_i (face opposite vertex i); the dihedral angle at the edge shared by faces k
+  // and l has cos θ = −n_k·n_l / (|n_k||n_l|).
+  const Eigen::Vector3d* p[4] = {&a, &b, &c, &d};
+  Eigen::Vector3d n[4];
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector3d& x0 = *p[(i + 1) % 4];
+    n[i] = (*p[(i + 2) % 4] - x0).cross(*p[(i + 3) % 4] - x0);
+    if (n[i].dot(*p[i] - x0) > 0) n[i] = -n[i];
+    const double len = n[i].norm();
+    if (!(len > 0)) return 0;
+    n[i] /= len;
+  }
+  double worst = 1;
+  for (int k = 0; k < 4; ++k)
+    for (int l = k + 1; l < 4; ++l) {
+      const double cs = -n[k].dot(n[l]);
+      const double sn = std::sqrt(std::max(0.0, 1 - cs * cs));
+      worst = std::min(worst, cs < 0 ? params.obtuse_bias * sn : sn);
+    }
+  return std::min(jl, params.dihedral_weight * worst);
+}
 
 VolumeBudget make_volume_budget(const TetConnectivity& mesh, double fraction) {
   VolumeBudget b;
@@ -124,43 +368,33 @@ OpOutcome smooth_vertex(TetConnectivity& mesh, const VertexRoles& roles, int32_t
   const VertexRole role = roles.role[vi];
   if (role == VertexRole::Corner) return OpOutcome::NotApplicable;
   const Eigen::Vector3d start = mesh.vertices[vi];
-  Eigen::Vector3d x = start, g;
+  Eigen::Vector3d x = start;
   double q0 = 0;
-  double e = smoothing_energy(mesh, v, x, params.q, params.p, &g, &q0);
-  if (!(e > 0) || !std::isfinite(e)) return OpOutcome::NotApplicable;
-  const double e0 = e;
+  const double e0 = descend_energy(mesh, roles, v, x, params, q0);
+  if (!std::isfinite(e0)) return OpOutcome::NotApplicable;
   const double h = mean_edge_length(mesh, v);
-  bool moved = false;
-  for (int it = 0; it < params.max_iterations; ++it) {
-    const double gn = g.norm();
-    if (!(gn > 0)) break;
-    // First try the step that would zero a linear model of ε, capped at a fraction of the edge length.
-    double step = std::min(params.initial_step * h, e / gn);
-    bool improved = false;
-    for (int half = 0; half <= params.max_halvings; ++half, step *= 0.5) {
-      const Eigen::Vector3d y = constrain_position(roles, v, x - (step / gn) * g);
-      if ((y - x).squaredNorm() == 0) continue;
-      double qy = 0;
-      const double ey = smoothing_energy(mesh, v, y, params.q, params.p, nullptr, &qy);
-      if (!(ey < e) || qy < q0) continue;
-      x = y;
-      e = smoothing_energy(mesh, v, x, params.q, params.p, &g);
-      improved = moved = true;
-      break;
-    }
-    if (!improved || e == 0) break;
-  }
-  if (!moved) return OpOutcome::Failed;
+  // Then the non-smooth max-min ascent on the worst tets, for vertices whose worst tet is still bad. The
+  // move is judged in the max-min phase's measure (combined_quality; Joe–Liu when dihedral_weight is 0).
+  const double c0 = min_combined_at(mesh, v, start, params);
+  if (min_combined_at(mesh, v, x, params) < c0) x = start;  // ε descent traded dihedral angles for Joe–Liu
+  if (params.max_min_iterations > 0 && min_quality_at(mesh, v, x) < params.smooth_below)
+    max_min_ascent(mesh, roles, v, x, params, h);
+  const double qx = min_combined_at(mesh, v, x, params);
+  // Kept if the worst tet got better, or ε went down without the worst getting worse.
+  const auto improves = [&](const Eigen::Vector3d& y, double qy) {
+    if (qy > c0 + 1e-12) return true;
+    if (qy < c0) return false;
+    return smoothing_energy(mesh, v, y, params.q, params.p) < e0;
+  };
+  if ((x - start).squaredNorm() == 0 || !improves(x, qx)) return OpOutcome::Failed;
   if (role != VertexRole::Interior) {
     // The interface gates, checked once at the optimum and then on the way back towards the start (every
-    // point of that segment, once constrained, still improves on the start: ε is checked again).
+    // point of that segment, once constrained, must still improve on the start).
     bool ok = false;
     for (int back = 0; back < 4 && !ok; ++back) {
       if (back > 0) {
         x = constrain_position(roles, v, 0.5 * (x + start));
-        double qx = 0;
-        const double ex = smoothing_energy(mesh, v, x, params.q, params.p, nullptr, &qx);
-        if (!(ex < e0) || qx < q0) continue;
+        if (!improves(x, min_combined_at(mesh, v, x, params))) continue;
       }
       ok = fan_within(roles, mesh.vertices, v, x, params.max_surface_deviation) &&
            (!budget || within_budget(*budget, volume_changes(mesh, v, x)));

@@ -111,6 +111,18 @@ std::vector<int32_t> TetConnectivity::replace(const std::vector<int32_t>& remove
   return ids;
 }
 
+int32_t TetConnectivity::add_vertex(const Eigen::Vector3d& x) {
+  vertices.push_back(x);
+  vert_tets_.emplace_back();
+  return static_cast<int32_t>(vertices.size() - 1);
+}
+
+void TetConnectivity::remove_last_vertex() {
+  HEWMESH_ASSERT(!vertices.empty() && vert_tets_.back().empty(), "removing a vertex that still has tets");
+  vertices.pop_back();
+  vert_tets_.pop_back();
+}
+
 TetMesh TetConnectivity::to_mesh() const {
   TetMesh m;
   m.vertices = vertices;

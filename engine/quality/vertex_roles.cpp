@@ -102,6 +102,22 @@ VertexRoles classify_vertices(const TetConnectivity& mesh) {
   return r;
 }
 
+void add_interior_vertex(VertexRoles& r, const Eigen::Vector3d& x) {
+  r.role.push_back(VertexRole::Interior);
+  r.original.push_back(x);
+  r.curve.push_back({-1, -1});
+  r.star_offsets.push_back(r.star_offsets.back());
+  r.counts[0]++;
+}
+
+void remove_last_interior(VertexRoles& r) {
+  r.role.pop_back();
+  r.original.pop_back();
+  r.curve.pop_back();
+  r.star_offsets.pop_back();
+  r.counts[0]--;
+}
+
 Eigen::Vector3d closest_point_on_triangle(const Eigen::Vector3d& x, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                           const Eigen::Vector3d& c) {
   // Voronoi regions of the vertices, edges and face (Ericson, Real-Time Collision Detection, 5.1.5).

@@ -54,7 +54,7 @@ assert 0 <= r["interface_hausdorff_after"] <= r["interface_gate"] + 1e-9, r["int
 assert r["max_relative_volume_change"] < 0.01
 assert len(r["passes"]) >= 1
 p = r["passes"][0]
-for op in ["flip_23", "flip_32", "flip_44", "edge_removal_5plus", "smoothing"]:
+for op in ["flip_23", "flip_32", "flip_44", "edge_removal_5plus", "edge_split", "smoothing"]:
     assert p["operations"][op]["attempts"] >= p["operations"][op]["successes"] >= 0, op
 tot = r["operations"]
 assert sum(tot[op]["successes"] for op in tot) > 0, "nothing was improved"

@@ -77,6 +77,7 @@ TEST_CASE("improvement with only topological operations leaves every vertex wher
   test::perturb(in, 0.35, 9);
   ImproveTetMeshParams p;
   p.smoothing = false;
+  p.edge_split = false;  // a split adds a vertex and places it
   p.check_each_pass = true;
   ImproveTetMeshReport r;
   const TetMesh out = improve_tet_mesh(in, p, &r);
@@ -85,6 +86,32 @@ TEST_CASE("improvement with only topological operations leaves every vertex wher
   CHECK(r.after.joe_liu_min >= r.before.joe_liu_min);
   CHECK(r.interface_after.hausdorff < 1e-12);
   CHECK(test::interface_faces(out) == test::interface_faces(in));
+  CHECK(mesh::check_tet_mesh(out).ok());
+}
+
+TEST_CASE("edge splits add interior vertices only: old vertices stay, interfaces and material volumes are kept "
+          "exactly, the worst quality rises",
+          "[quality][improve]") {
+  TetMesh in = mesh::dual_contour_tet(test::random_blobs(14, 3, 77));
+  test::perturb(in, 0.35, 4);
+  ImproveTetMeshParams p;
+  p.smoothing = false;
+  p.face_swaps = false;
+  p.edge_removal = false;
+  p.split_below = 0.6;
+  p.check_each_pass = true;
+  ImproveTetMeshReport r;
+  const TetMesh out = improve_tet_mesh(in, p, &r);
+  INFO("splits " << r.edge_split.successes << "/" << r.edge_split.attempts);
+  CHECK(r.edge_split.successes > 0);
+  CHECK(r.edge_split.successes <= r.edge_split.attempts);
+  REQUIRE(out.vertices.size() == in.vertices.size() + static_cast<std::size_t>(r.edge_split.successes));
+  CHECK(std::equal(in.vertices.begin(), in.vertices.end(), out.vertices.begin()));
+  CHECK(test::interface_faces(out) == test::interface_faces(in));
+  CHECK(r.interface_after.hausdorff < 1e-12);
+  CHECK(r.max_relative_volume_change < 1e-9);
+  CHECK(r.after.inverted == 0);
+  CHECK(r.after.joe_liu_min >= r.before.joe_liu_min);
   CHECK(mesh::check_tet_mesh(out).ok());
 }
 

@@ -98,3 +98,76 @@ TEST_CASE("vertices where three materials meet are curve or corner vertices and 
       CHECK(smooth_vertex(c, roles, static_cast<int32_t>(v), {}) == OpOutcome::NotApplicable);
     }
 }
+
+TEST_CASE("the smoothing quality is Joe–Liu, capped by the biased dihedral sine: 20° and 150° score alike",
+          "[quality][smooth]") {
+  SmoothVerticesParams p;
+  const Eigen::Vector3d a(0, 0, 0), b(1, 0, 0), c(0.5, std::sqrt(3.0) / 2, 0), d(0.5, std::sqrt(3.0) / 6, std::sqrt(2.0 / 3));
+  // Regular: Joe–Liu 1, every dihedral angle acos(1/3) (sine 0.943), so the sine term decides.
+  CHECK(smoothing_quality(a, b, c, d, p) == Approx(p.dihedral_weight * std::sqrt(8.0 / 9.0)).epsilon(1e-9));
+  // Flat and needle-like tets: the value is min(Joe–Liu, w · min over angles of sin θ, or bias · sin θ if θ > 90°).
+  for (const Eigen::Vector3d& e : {Eigen::Vector3d(0.5, std::sqrt(3.0) / 6, 0.05), Eigen::Vector3d(0.9, 0.1, 0.2),
+                                   Eigen::Vector3d(0.5, 0.3, 3.0)}) {
+    double s = 1;
+    for (double angle : dihedral_angles(a, b, c, e)) {
+      const double sn = std::sin(angle * 3.14159265358979323846 / 180);
+      s = std::min(s, angle > 90 ? p.obtuse_bias * sn : sn);
+    }
+    CHECK(smoothing_quality(a, b, c, e, p) == Approx(std::min(joe_liu(a, b, c, e), p.dihedral_weight * s)).epsilon(1e-9));
+  }
+  const Eigen::Vector3d e(0.5, std::sqrt(3.0) / 6, 0.05);
+  // A tet whose worst angles are exactly 20° and 150° would score 0.3 on the sine term.
+  CHECK(p.dihedral_weight * std::sin(20 * 3.14159265358979323846 / 180) == Approx(0.3));
+  CHECK(p.dihedral_weight * p.obtuse_bias * std::sin(150 * 3.14159265358979323846 / 180) == Approx(0.3));
+  p.dihedral_weight = 0;
+  CHECK(smoothing_quality(a, b, c, e, p) == Approx(joe_liu(a, b, c, e)));
+}
+
+TEST_CASE("each applied vertex move, with and without the max-min phase, raises or keeps the worst quality "
+          "around the vertex, and the mesh's worst rises",
+          "[quality][smooth]") {
+  TetMesh m = mesh::dual_contour_tet(test::nested_spheres(14, 3.5, 5.5));
+  test::perturb(m, 0.35, 11);
+  const SmoothVerticesParams defaults;
+  const auto worst_around = [&](const TetConnectivity& c, int32_t v) {
+    double q = 1;
+    for (int32_t t : c.tets_of(v)) {
+      const auto& k = c.tets[static_cast<std::size_t>(t)];
+      q = std::min(q, smoothing_quality(c.vertices[static_cast<std::size_t>(k[0])], c.vertices[static_cast<std::size_t>(k[1])],
+                                        c.vertices[static_cast<std::size_t>(k[2])], c.vertices[static_cast<std::size_t>(k[3])],
+                                        defaults));
+    }
+    return q;
+  };
+  double initial_min = 1;
+  {
+    const TetConnectivity c(m);
+    for (int32_t v = 0; v < static_cast<int32_t>(c.vertices.size()); ++v) initial_min = std::min(initial_min, worst_around(c, v));
+  }
+  double final_min[2] = {0, 0};
+  for (int maxmin : {0, 1}) {
+    TetConnectivity c(m);
+    const VertexRoles roles = classify_vertices(c);
+    SmoothVerticesParams p;
+    p.max_surface_deviation = 0.15;
+    p.max_min_iterations = maxmin ? 8 : 0;
+    int applied = 0, lowered = 0;
+    for (int pass = 0; pass < 3; ++pass)
+      for (int32_t v = 0; v < static_cast<int32_t>(c.vertices.size()); ++v) {
+        const double before = worst_around(c, v);
+        if (before >= 0.5) continue;
+        if (smooth_vertex(c, roles, v, p) != OpOutcome::Applied) continue;
+        ++applied;
+        if (worst_around(c, v) < before - 1e-12) ++lowered;
+      }
+    INFO("max-min " << maxmin);
+    CHECK(applied > 0);
+    CHECK(lowered == 0);
+    const auto q = measure_tet_quality(c.to_mesh());
+    CHECK(q.inverted == 0);
+    final_min[maxmin] = 1;
+    for (int32_t v = 0; v < static_cast<int32_t>(c.vertices.size()); ++v) final_min[maxmin] = std::min(final_min[maxmin], worst_around(c, v));
+  }
+  CHECK(final_min[0] > initial_min);
+  CHECK(final_min[1] > initial_min);
+}

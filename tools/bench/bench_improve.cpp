@@ -1,14 +1,20 @@
 // bench_improve: tet quality improvement on the BrainWeb phantom (or a crop / subsample of it), timed.
 //   bench_improve PHANTOM.rawb.gz [--step S] [--crop X0,Y0,Z0,NX,NY,NZ] [--mass-centre W] [--perturb A]
-//                 [--passes N] [--seed K] [--gho STEPS]
+//                 [--passes N] [--seed K] [--gho STEPS] [--save-input M.vtu] [--save-output M.vtu]
+//   bench_improve --mesh M.vtu [--passes N] ...      (improve a mesh read from a file: no dual contouring)
 // The phantom is 181×217×181 uint8 (1 mm), merged to CSF = 1, GM = 2 (+ 8), WM = 3, the rest background;
 // --step S keeps every S-th voxel (S mm voxels), --perturb A moves vertices by up to A voxels (keeping every
 // tet positive) to imitate an interface smoothing that moved vertices off the grid; --gho STEPS runs the
-// engine's GHO interface smoothing (flow/smooth_interfaces.h) for STEPS steps first, as the pipeline does. Prints one line per
+// engine's GHO interface smoothing (flow/smooth_interfaces.h) for STEPS steps first, as the pipeline does;
+// --save-input writes the mesh that goes into the improvement (so a smoothed crop can be reused with --mesh),
+// --save-output the improved one; --max-min 0 switches the max-min smoothing phase off, --split 0 the edge splits, --dihedral-weight 0
+// makes it raise Joe–Liu alone. Prints one line per
 // stage and a summary of before/after quality, counts per operation per pass, interface deviation, time.
 #include <hewmesh/flow/smooth_interfaces.h>
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/mesh/read_tet_mesh.h>
+#include <hewmesh/mesh/write_tet_mesh.h>
 #include <hewmesh/quality/improve_tet_mesh.h>
 
 #include <zlib.h>
@@ -89,10 +95,24 @@ int main(int argc, char** argv) {
   unsigned seed = 1;
   double mass_centre = 0, perturb_amount = 0, deviation = -1, budget = -1, p_exp = -1, flip_below = -1;
   bool diagnose = false;
+  int max_min = -1;
+  double dihedral_weight = -1;
+  bool split = true;
+  std::string mesh_in, save_input, save_output;
   long crop[6] = {0, 0, 0, 181, 217, 181};
-  for (int i = 2; i + 1 < argc; i += 2) {
+  int first = 2;
+  if (std::string(argv[1]) == "--mesh" && argc >= 3) {
+    mesh_in = argv[2];
+    first = 3;
+  }
+  for (int i = first; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
-    if (a == "--step") step = std::atoi(argv[i + 1]);
+    if (a == "--save-input") save_input = argv[i + 1];
+    else if (a == "--save-output") save_output = argv[i + 1];
+    else if (a == "--max-min") max_min = std::atoi(argv[i + 1]);
+    else if (a == "--split") split = std::atoi(argv[i + 1]) != 0;
+    else if (a == "--dihedral-weight") dihedral_weight = std::atof(argv[i + 1]);
+    else if (a == "--step") step = std::atoi(argv[i + 1]);
     else if (a == "--passes") passes = std::atoi(argv[i + 1]);
     else if (a == "--deviation") deviation = std::atof(argv[i + 1]);
     else if (a == "--volume-budget") budget = std::atof(argv[i + 1]);
@@ -109,6 +129,11 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  TetMesh m;
+  if (!mesh_in.empty()) {
+    m = mesh::read_tet_mesh(mesh_in);
+    std::printf("%s: %zu vertices, %zu tets\n", mesh_in.c_str(), m.vertices.size(), m.tets.size());
+  } else {
   const int64_t NX = 181, NY = 217, NZ = 181;
   const auto raw = read_gzip(argv[1], static_cast<std::size_t>(NX * NY * NZ));
   const int64_t nx = (crop[3] + step - 1) / step, ny = (crop[4] + step - 1) / step, nz = (crop[5] + step - 1) / step;
@@ -122,8 +147,7 @@ int main(int argc, char** argv) {
   mesh::DualContourTetParams dp;
   dp.mass_centre_weight = mass_centre;
   mesh::DualContourTetReport dr;
-  auto t0 = std::chrono::steady_clock::now();
-  TetMesh m = mesh::dual_contour_tet(labels, dp, &dr);
+  m = mesh::dual_contour_tet(labels, dp, &dr);
   std::printf("grid %lldx%lldx%lld at %d mm; dual contour: %lld vertices, %lld tets, %.2f s\n",
               static_cast<long long>(nx), static_cast<long long>(ny), static_cast<long long>(nz), step,
               static_cast<long long>(dr.vertices), static_cast<long long>(dr.tets), dr.seconds);
@@ -137,14 +161,19 @@ int main(int argc, char** argv) {
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - tg).count());
   }
   if (perturb_amount > 0) perturb(m, perturb_amount * step, seed);
+  }
+  if (!save_input.empty()) mesh::write_tet_mesh(m, save_input);
   quality::ImproveTetMeshParams ip;
   ip.max_passes = passes;
   if (deviation >= 0) ip.surface_deviation_fraction = deviation;
   if (budget >= 0) ip.max_volume_change = budget;
   if (p_exp > 0) ip.smooth.p = p_exp;
   if (flip_below > 0) ip.flip_below = flip_below;
+  if (max_min >= 0) ip.smooth.max_min_iterations = max_min;
+  ip.edge_split = split;
+  if (dihedral_weight >= 0) ip.smooth.dihedral_weight = dihedral_weight;
   quality::ImproveTetMeshReport r;
-  t0 = std::chrono::steady_clock::now();
+  const auto t0 = std::chrono::steady_clock::now();
   const TetMesh out = quality::improve_tet_mesh(m, ip, &r);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   print_quality("before", r.before);
@@ -153,12 +182,13 @@ int main(int argc, char** argv) {
               static_cast<long long>(r.interior_vertices), static_cast<long long>(r.surface_vertices),
               static_cast<long long>(r.curve_vertices), static_cast<long long>(r.corner_vertices));
   for (const auto& p : r.passes)
-    std::printf("pass %d: 2-3 %lld/%lld, 3-2 %lld/%lld, 4-4 %lld/%lld, edge>=5 %lld/%lld, smooth %lld/%lld; "
+    std::printf("pass %d: 2-3 %lld/%lld, 3-2 %lld/%lld, 4-4 %lld/%lld, edge>=5 %lld/%lld, split %lld/%lld, smooth %lld/%lld; "
                 "JL min %.4f, dihedral %.2f..%.2f, bad %lld, %.2f s\n",
                 p.pass, static_cast<long long>(p.flip_23.successes), static_cast<long long>(p.flip_23.attempts),
                 static_cast<long long>(p.flip_32.successes), static_cast<long long>(p.flip_32.attempts),
                 static_cast<long long>(p.flip_44.successes), static_cast<long long>(p.flip_44.attempts),
                 static_cast<long long>(p.edge_removal_5plus.successes), static_cast<long long>(p.edge_removal_5plus.attempts),
+                static_cast<long long>(p.edge_split.successes), static_cast<long long>(p.edge_split.attempts),
                 static_cast<long long>(p.smoothing.successes), static_cast<long long>(p.smoothing.attempts),
                 p.joe_liu_min, p.dihedral_min, p.dihedral_max, static_cast<long long>(p.bad_tets), p.seconds);
   std::printf("interface deviation: Hausdorff %.4f mm (%.3f voxel), mean %.5f mm; gate %.4f mm\n",
@@ -189,7 +219,27 @@ int main(int argc, char** argv) {
       for (int b = 0; b < 5; ++b)
         if (hist[a][b]) std::printf(" (%d,%d):%d", a, b, hist[a][b]);
     std::printf("\n");
+    // The ten worst: Joe–Liu, angles, roles (i/s/c/k), surface faces (boundary b, interface f), material.
+    for (std::size_t i = 0; i < std::min<std::size_t>(order.size(), 10); ++i) {
+      const std::size_t t = order[i].second;
+      const auto& k = out.tets[t];
+      std::string roles_s;
+      for (int32_t v : k) roles_s += "isck"[static_cast<int>(roles.role[static_cast<std::size_t>(v)])];
+      int boundary = 0, interface = 0;
+      for (const auto& lf : kTetFaces) {
+        const std::array<int32_t, 3> f{k[static_cast<std::size_t>(lf[0])], k[static_cast<std::size_t>(lf[1])], k[static_cast<std::size_t>(lf[2])]};
+        const int32_t u = c.face_neighbour(static_cast<int32_t>(t), f);
+        if (u < 0) ++boundary;
+        else if (out.materials[static_cast<std::size_t>(u)] != out.materials[t]) ++interface;
+      }
+      const auto a = quality::dihedral_angles(out.vertices[static_cast<std::size_t>(k[0])], out.vertices[static_cast<std::size_t>(k[1])],
+                                              out.vertices[static_cast<std::size_t>(k[2])], out.vertices[static_cast<std::size_t>(k[3])]);
+      std::printf("  JL %.4f dihedral %.1f..%.1f roles %s faces b%d f%d material %d\n", order[i].first,
+                  *std::min_element(a.begin(), a.end()), *std::max_element(a.begin(), a.end()), roles_s.c_str(), boundary,
+                  interface, out.materials[t]);
+    }
   }
+  if (!save_output.empty()) mesh::write_tet_mesh(out, save_output);
   const auto check = mesh::check_tet_mesh(out);
   std::printf("check_tet_mesh: %s\n", check.ok() ? "ok" : check.summary().c_str());
   return check.ok() ? 0 : 1;

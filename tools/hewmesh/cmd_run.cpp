@@ -255,12 +255,15 @@ void run_improve(RunState& s) {
                         {"flip_32", {r.flip_32.attempts, r.flip_32.successes}},
                         {"flip_44", {r.flip_44.attempts, r.flip_44.successes}},
                         {"edge_removal_5plus", {r.edge_removal_5plus.attempts, r.edge_removal_5plus.successes}},
+                        {"edge_split", {r.edge_split.attempts, r.edge_split.successes}},
                         {"smoothing", {r.smoothing.attempts, r.smoothing.successes}}};
   s.report["stages"]["improve"] = {{"before", tet_quality_json(r.before)},
                                    {"after", tet_quality_json(r.after)},
                                    {"operations_attempts_successes", ops},
                                    {"passes", r.passes.size()},
                                    {"max_relative_volume_change", r.max_relative_volume_change},
+                                   {"interface_hausdorff", r.interface_after.hausdorff},
+                                   {"interface_gate", r.max_surface_deviation},
                                    {"stop_reason", r.stop_reason},
                                    {"seconds", r.seconds}};
   bar.finish(fmt::format("dihedral {:.1f}..{:.1f} deg, Joe-Liu min {:.3f}", r.after.dihedral_min, r.after.dihedral_max,

@@ -2,13 +2,16 @@
 // Leng et al. 2013; in the spirit of Klingner & Shewchuk's Stellar). Each pass
 //   1. takes the tets with Joe–Liu below flip_below from a priority queue, worst first, and applies the best
 //      improving topological operation among the 2-3 swaps of its faces (flip_faces.h) and the removals of
-//      its edges (remove_edge.h: 3-2, 4-4 and larger rings), pushing the new tets that are still bad;
+//      its edges (remove_edge.h: 3-2, 4-4 and larger rings), or, for a tet still below split_below that no
+//      swap improves, the split of one of its edges interior to one material with the new vertex smoothed
+//      (split_edge.h), pushing the new tets that are still bad;
 //   2. smooths the vertices of the tets below smooth.smooth_below, worst first (smooth_vertices.h);
 // and passes repeat until the worst Joe–Liu and the count of bad tets stop improving, the target minimum
 // dihedral angle is reached or max_passes have run. Every operation is rejected if it would invert a tet,
 // lower the worst Joe–Liu among the tets it touches, or change an interface: topological operations only
 // touch faces and edges inside one material, and vertex moves stay on the original interface (vertex_roles.h)
-// within max_surface_deviation and a per-material volume budget. Vertex indices are kept; tets are renumbered.
+// within max_surface_deviation and a per-material volume budget. Vertex indices are kept (edge splits append
+// vertices); tets are renumbered.
 //
 // Input: a mesh passing check_tet_mesh (positive tets). Output: the improved mesh; report (optional)
 // holds before/after quality, per-pass counts per operation, the interface deviation and the time.
@@ -16,6 +19,7 @@
 #include <hewmesh/quality/flip_faces.h>
 #include <hewmesh/quality/remove_edge.h>
 #include <hewmesh/quality/smooth_vertices.h>
+#include <hewmesh/quality/split_edge.h>
 #include <hewmesh/quality/surface_deviation.h>
 #include <hewmesh/quality/tet_quality.h>
 #include <hewmesh/tet_mesh.h>
@@ -31,13 +35,15 @@ struct ImproveTetMeshParams {
   int max_passes = 8;
   double target_min_dihedral = 0;   // degrees; > 0: stop once the mesh's minimum dihedral reaches it
   double flip_below = 0.45;         // tets with Joe–Liu below this are queued for topological operations
-  bool smoothing = true, face_swaps = true, edge_removal = true;
+  bool smoothing = true, face_swaps = true, edge_removal = true, edge_split = true;
+  double split_below = 0.35;        // tets still below this Joe–Liu after swaps try splitting their edges
   SmoothVerticesParams smooth{};
   double max_surface_deviation = -1;  // mm; < 0: surface_deviation_fraction × the input's mean edge length
   double surface_deviation_fraction = 0.3;
   double max_volume_change = 0.005;   // per material, relative: the drift surface moves may accumulate
   FlipFacesParams flip{};
   RemoveEdgeParams edge{};
+  SplitEdgeParams split{};
   double min_pass_gain = 1e-4;      // stop when the worst Joe–Liu gains less and no bad tet went away
 #ifdef NDEBUG
   bool check_each_pass = false;     // run check_tet_mesh after every pass (throws Error(Internal) on a violation)
@@ -53,7 +59,7 @@ struct OpCounts {
 
 struct ImprovePassReport {
   int pass = 0;
-  OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, smoothing;  // edge removal split by ring size
+  OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // edge removal split by ring size
   int64_t not_applicable = 0;   // topological evaluations whose preconditions failed (interface, boundary)
   int64_t tets = 0, bad_tets = 0;  // after the pass; bad: Joe–Liu below flip_below
   double joe_liu_min = 0, dihedral_min = 0, dihedral_max = 0;
@@ -63,7 +69,7 @@ struct ImprovePassReport {
 struct ImproveTetMeshReport {
   TetQualityReport before, after;
   std::vector<ImprovePassReport> passes;
-  OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, smoothing;  // totals
+  OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // totals
   int64_t interior_vertices = 0, surface_vertices = 0, curve_vertices = 0, corner_vertices = 0;
   SurfaceDeviation interface_before{};  // always 0: the input against itself (kept for the report's symmetry)
   SurfaceDeviation interface_after{};   // output interfaces against the input's, mm

@@ -4,8 +4,12 @@
 // the analytic gradient with a backtracking line search. Each trial position is first constrained by the
 // vertex's role (vertex_roles.h): interior vertices move freely, surface vertices are projected back onto
 // their original interface/boundary star, curve vertices onto their original feature segments, corners
-// stay. A move is kept only if ε decreases, every tet around v stays positive, the worst Joe–Liu around v
-// does not decrease, v's interface star stays within max_surface_deviation (mm, both directions) of the
+// stay. Then, while v's worst tet is still below smooth_below, a non-smooth max-min ascent (Freitag &
+// Ollivier-Gooch 1997): the direction is the least-norm point of the convex hull of the active tets'
+// quality gradients (projected on the surface's tangent plane or the curve's chord), the step the one
+// where an inactive tet's linear model would become the worst, halved until the true worst improves.
+// A move is kept only if the worst Joe–Liu around v rises (or ε decreases and the worst does not fall),
+// every tet around v stays positive, v's interface star stays within max_surface_deviation (mm, both directions) of the
 // original surface and, with a VolumeBudget, no material's accumulated volume change leaves its budget;
 // otherwise v is not moved (Failed). Moving an interior vertex keeps every material volume exactly (all
 // its tets are of one material). Connectivity is never changed.
@@ -26,6 +30,12 @@ struct SmoothVerticesParams {
   double initial_step = 0.3;          // largest first step, as a fraction of the mean edge length around v
   double max_surface_deviation = 0.2; // mm
   double smooth_below = 0.6;          // a pass smooths the vertices of tets with Joe–Liu below this
+  int max_min_iterations = 8;         // then max-min ascent steps on the worst tets (0: ε descent only)
+  double active_band = 0.02;          // tets within this of the worst quality are active in the max-min step
+  // The max-min phase's quality: min(Joe–Liu, dihedral_weight · biased sine of the dihedral angles), obtuse
+  // angles' sines scaled by obtuse_bias (see smooth_vertices.cpp); dihedral_weight 0: Joe–Liu alone.
+  double dihedral_weight = 0.3 / 0.3420201433256687;  // Joe–Liu 0.3 <-> 20° (and 150°)
+  double obtuse_bias = 0.3420201433256687 / 0.5;      // sin 20° / sin 30°
 };
 
 // Per-material volume drift allowed to surface moves: |Σ ΔV_m| <= fraction × V_m (moves that bring the
@@ -39,6 +49,12 @@ VolumeBudget make_volume_budget(const TetConnectivity& mesh, double fraction);
 // ε at position x for vertex v (+∞ if a tet around v would be inverted or flat); optionally its gradient.
 double smoothing_energy(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x, double q, double p,
                         Eigen::Vector3d* gradient = nullptr, double* min_quality = nullptr);
+
+// The quality the max-min phase raises and every move is gated on: min(Joe–Liu, dihedral_weight · the least
+// over the six dihedral angles of sin θ, times obtuse_bias where θ > 90°); Joe–Liu alone when
+// dihedral_weight is 0. Points as in tet_quality.h (positive orientation).
+double smoothing_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                         const Eigen::Vector3d& d, const SmoothVerticesParams& params);
 
 // Move vertex v (Applied), or leave it (NotApplicable: a corner, or nothing to gain; Failed: no
 // admissible improving position).

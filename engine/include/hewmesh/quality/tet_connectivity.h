@@ -51,6 +51,10 @@ class TetConnectivity {
   std::vector<int32_t> replace(const std::vector<int32_t>& removed, const std::vector<std::array<int32_t, 4>>& added,
                                uint16_t material);
 
+  // Append a vertex (no tets yet) and return its index; remove_last_vertex undoes it (it must have no tets).
+  int32_t add_vertex(const Eigen::Vector3d& x);
+  void remove_last_vertex();
+
   // The live tets as a TetMesh (vertices unchanged, tets in slot order).
   TetMesh to_mesh() const;
 

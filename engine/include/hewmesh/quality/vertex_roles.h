@@ -44,6 +44,11 @@ struct VertexRoles {
 
 VertexRoles classify_vertices(const TetConnectivity& mesh);
 
+// Record a vertex added inside one material (edge splitting): Interior, on no surface face. Its index must
+// be the next one (roles.role.size()); remove_last_interior undoes it.
+void add_interior_vertex(VertexRoles& roles, const Eigen::Vector3d& x);
+void remove_last_interior(VertexRoles& roles);
+
 // The closest point to x on triangle abc.
 Eigen::Vector3d closest_point_on_triangle(const Eigen::Vector3d& x, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                           const Eigen::Vector3d& c);

@@ -1,0 +1,32 @@
+// split_edge: vertex insertion by edge splitting (in the spirit of Stellar's vertex insertion, Klingner &
+// Shewchuk 2007). The n tets (a, b, u_i, u_{i+1}) around an edge ab interior to one material are each cut
+// in two at a new vertex m, (m, b, u_i, u_{i+1}) and (a, m, u_i, u_{i+1}); m starts at the midpoint (every
+// half is positive there) and is then placed by the smoothing (smooth_vertices.h: ε descent and max-min
+// ascent; m is an interior vertex, so it moves freely). This gives a thin layer of one material whose
+// vertices all lie on its interfaces (a sulcus of CSF, a sheet of grey matter) a free vertex to improve
+// with, where no swap can help.
+//
+// Preconditions and gates: every tet around ab must have the same material and every face (a, b, u) two
+// tets (ab is on no interface or boundary face, so the interfaces and every material volume are kept
+// exactly); the new worst smoothing quality (smoothing_quality) must exceed the ring's old worst by
+// min_gain and the new worst Joe–Liu must not be lower than the old. Otherwise the mesh and the roles are
+// left as they were (NotApplicable / Failed). The new vertex gets the next index (roles extended with it).
+#pragma once
+#include <hewmesh/quality/smooth_vertices.h>
+#include <hewmesh/quality/tet_connectivity.h>
+#include <hewmesh/quality/vertex_roles.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace hewmesh::quality {
+
+struct SplitEdgeParams {
+  double min_gain = 1e-4;  // required increase of the worst smoothing quality among the touched tets
+  int smoothing_rounds = 3;  // smooth_vertex calls placing the new vertex
+};
+
+OpOutcome split_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t a, int32_t b, const SplitEdgeParams& params,
+                     const SmoothVerticesParams& smooth, std::vector<int32_t>* new_tets = nullptr);
+
+}  // namespace hewmesh::quality

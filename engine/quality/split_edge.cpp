@@ -1,0 +1,78 @@
+#include <hewmesh/quality/split_edge.h>
+
+#include <algorithm>
+#include <limits>
+
+namespace hewmesh::quality {
+namespace {
+
+double smoothing_quality_of(const TetConnectivity& mesh, const std::array<int32_t, 4>& k, const SmoothVerticesParams& p) {
+  return smoothing_quality(mesh.vertices[static_cast<std::size_t>(k[0])], mesh.vertices[static_cast<std::size_t>(k[1])],
+                           mesh.vertices[static_cast<std::size_t>(k[2])], mesh.vertices[static_cast<std::size_t>(k[3])], p);
+}
+
+// Whether ab is interior to one material: all its tets share a material and each of their faces through
+// ab has a neighbour (the ring is closed).
+bool interior_edge(const TetConnectivity& mesh, int32_t a, int32_t b, const std::vector<int32_t>& ring) {
+  if (ring.size() < 3) return false;
+  const uint16_t m = mesh.materials[static_cast<std::size_t>(ring[0])];
+  for (int32_t t : ring) {
+    if (mesh.materials[static_cast<std::size_t>(t)] != m) return false;
+    for (int32_t u : mesh.tets[static_cast<std::size_t>(t)]) {
+      if (u == a || u == b) continue;
+      if (mesh.face_neighbour(t, {a, b, u}) < 0) return false;
+    }
+  }
+  return true;
+}
+
+struct Worst {
+  double smooth = std::numeric_limits<double>::infinity(), joe_liu = std::numeric_limits<double>::infinity();
+};
+
+Worst worst_of(const TetConnectivity& mesh, const std::vector<int32_t>& tets, const SmoothVerticesParams& p) {
+  Worst w;
+  for (int32_t t : tets) {
+    w.smooth = std::min(w.smooth, smoothing_quality_of(mesh, mesh.tets[static_cast<std::size_t>(t)], p));
+    w.joe_liu = std::min(w.joe_liu, mesh.quality(t));
+  }
+  return w;
+}
+
+}  // namespace
+
+OpOutcome split_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t a, int32_t b, const SplitEdgeParams& params,
+                     const SmoothVerticesParams& smooth, std::vector<int32_t>* new_tets) {
+  const std::vector<int32_t> ring = mesh.edge_tets(a, b);
+  if (!interior_edge(mesh, a, b, ring)) return OpOutcome::NotApplicable;
+  const uint16_t material = mesh.materials[static_cast<std::size_t>(ring[0])];
+  const Worst before = worst_of(mesh, ring, smooth);
+  std::vector<std::array<int32_t, 4>> old_tets, added;
+  for (int32_t t : ring) old_tets.push_back(mesh.tets[static_cast<std::size_t>(t)]);
+  const Eigen::Vector3d mid =
+      0.5 * (mesh.vertices[static_cast<std::size_t>(a)] + mesh.vertices[static_cast<std::size_t>(b)]);
+  const int32_t m = mesh.add_vertex(mid);
+  add_interior_vertex(roles, mid);
+  // Each tet with a replaced by m and with b replaced by m keeps its orientation (m lies on ab).
+  for (const auto& k : old_tets)
+    for (int32_t replaced : {a, b}) {
+      auto half = k;
+      for (auto& w : half)
+        if (w == replaced) w = m;
+      added.push_back(half);
+    }
+  std::vector<int32_t> ids = mesh.replace(ring, added, material);
+  for (int round = 0; round < params.smoothing_rounds; ++round)
+    if (smooth_vertex(mesh, roles, m, smooth) != OpOutcome::Applied) break;
+  const Worst after = worst_of(mesh, ids, smooth);
+  if (after.smooth > before.smooth + params.min_gain && after.joe_liu >= before.joe_liu && after.joe_liu > 0) {
+    if (new_tets) *new_tets = std::move(ids);
+    return OpOutcome::Applied;
+  }
+  mesh.replace(ids, old_tets, material);
+  mesh.remove_last_vertex();
+  remove_last_interior(roles);
+  return OpOutcome::Failed;
+}
+
+}  // namespace hewmesh::quality
