@@ -19,6 +19,19 @@ HexMesh mesh_hex(const LabelVolume& labels, const MeshHexParams& params, MeshHex
   if (params.pillow) pillow_hex(m, params.pillowing, &r.pillowing);
   for (std::size_t v = 0; v < targets.size(); ++v)
     targets[v] = m.vertices[v] + params.mass_centre_weight * (targets[v] - m.vertices[v]);
+  // Each inner copy follows its boundary vertex (pillow hex corner k is the copy of corner k + 4), so
+  // that the thin pillow layer moves with the boundary instead of being squashed by it.
+  if (params.pillow && params.move_copies) {
+    const std::size_t originals = targets.size();
+    targets.resize(m.vertices.size());
+    for (std::size_t v = originals; v < targets.size(); ++v) targets[v] = m.vertices[v];
+    for (std::size_t h = static_cast<std::size_t>(r.contour.hexes); h < m.hexes.size(); ++h)
+      for (int k = 0; k < 4; ++k) {
+        const auto c = static_cast<std::size_t>(m.hexes[h][static_cast<std::size_t>(k)]);
+        const auto v = static_cast<std::size_t>(m.hexes[h][static_cast<std::size_t>(k + 4)]);
+        if (c >= originals && v < originals) targets[c] = m.vertices[c] + (targets[v] - m.vertices[v]);
+      }
+  }
   if (params.mass_centre_weight > 0) quality::move_towards(m, targets, params.move, &r.move);
   if (params.optimize) quality::optimize_hex(m, params.optimization, &r.optimization);
   r.quality = quality::measure_hex_quality(m);

@@ -100,11 +100,50 @@ void pillow_hex(HexMesh& m, const PillowHexParams& params, PillowHexReport* repo
     }
   }
   m.vertices.resize(m.vertices.size() + nc);
+  // Each copy goes inwards along the sum of the unit mean normals of the distinct directions its
+  // boundary quads face (quads within 45 degrees of each other count as one direction), so that each
+  // face of a staircase corner pulls equally: a plain mean of the quad normals at a vertex with three
+  // coplanar quads and two side quads leans the copy so far from the side quads that their pillow hexes
+  // shear to a scaled Jacobian near 0.3. Where the directions cancel (a boundary folded back on
+  // itself) the copy goes towards the centroids of its hexes instead.
+  std::vector<Eigen::Vector3d> offset(nc, Eigen::Vector3d::Zero());
+  {
+    std::vector<int64_t> fstart(nc + 1, 0);
+    for (std::size_t i = 0; i < faces.size(); ++i) {
+      const uint16_t mat = m.materials[static_cast<std::size_t>(faces[i] / 6)];
+      for (int32_t v : quads[i]) fstart[static_cast<std::size_t>(cp.find(v, mat) - cp.base) + 1]++;
+    }
+    for (std::size_t c = 0; c < nc; ++c) fstart[c + 1] += fstart[c];
+    std::vector<Eigen::Vector3d> fn(static_cast<std::size_t>(fstart[nc]));
+    std::vector<int64_t> fill(fstart.begin(), fstart.end() - 1);
+    for (std::size_t i = 0; i < faces.size(); ++i) {
+      const uint16_t mat = m.materials[static_cast<std::size_t>(faces[i] / 6)];
+      const auto& q = quads[i];
+      auto X = [&](int k) -> const Eigen::Vector3d& { return m.vertices[static_cast<std::size_t>(q[static_cast<std::size_t>(k)])]; };
+      const Eigen::Vector3d n = (X(3) - X(1)).cross(X(2) - X(0));  // inward
+      const Eigen::Vector3d u = n.norm() > 0 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d::Zero();
+      for (int32_t v : q) fn[static_cast<std::size_t>(fill[static_cast<std::size_t>(cp.find(v, mat) - cp.base)]++)] = u;
+    }
+    for (std::size_t c = 0; c < nc; ++c) {
+      std::array<Eigen::Vector3d, 12> cluster;
+      int nclusters = 0;
+      for (int64_t i = fstart[c]; i < fstart[c + 1]; ++i) {
+        const Eigen::Vector3d& u = fn[static_cast<std::size_t>(i)];
+        int k = 0;
+        while (k < nclusters && cluster[static_cast<std::size_t>(k)].normalized().dot(u) < 0.7071) ++k;
+        if (k == nclusters) {
+          if (nclusters == 12) continue;
+          cluster[static_cast<std::size_t>(nclusters++)] = Eigen::Vector3d::Zero();
+        }
+        cluster[static_cast<std::size_t>(k)] += u;
+      }
+      for (int k = 0; k < nclusters; ++k)
+        if (cluster[static_cast<std::size_t>(k)].norm() > 0) offset[c] += cluster[static_cast<std::size_t>(k)].normalized();
+    }
+  }
   auto direction = [&](std::size_t c, bool use_centroid) {
-    const Eigen::Vector3d& n = pl.normal[c];
-    const double count = pl.edges[c] / 2.0;
-    if (!use_centroid && n.norm() > 0.3 * count) return Eigen::Vector3d(n.normalized());
-    return pl.centroid[c].norm() > 0 ? Eigen::Vector3d(pl.centroid[c].normalized()) : Eigen::Vector3d(n.normalized());
+    if (!use_centroid && offset[c].norm() > 0.5) return Eigen::Vector3d(offset[c].normalized());
+    return pl.centroid[c].norm() > 0 ? Eigen::Vector3d(pl.centroid[c].normalized()) : Eigen::Vector3d(pl.normal[c].normalized());
   };
   auto place = [&](std::size_t c, double scale, bool use_centroid) {
     const auto v = static_cast<std::size_t>(cp.keys[c] >> 16);

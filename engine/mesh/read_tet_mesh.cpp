@@ -155,7 +155,15 @@ std::map<std::string, Array> vtu_arrays(const std::string& xml, const std::files
   return out;
 }
 
-TetMesh read_vtu(const std::filesystem::path& f) {
+// Cells of one kind: 4 (tetrahedra) or 8 (hexahedra) vertex indices each, flattened.
+struct Cells {
+  std::vector<Eigen::Vector3d> vertices;
+  int nodes = 0;
+  std::vector<int32_t> index;
+  std::vector<uint16_t> materials;
+};
+
+Cells read_vtu(const std::filesystem::path& f) {
   const std::string xml = slurp(f);
   std::size_t np = 0, nc = 0;
   auto arrays = vtu_arrays(xml, f, np, nc);
@@ -170,18 +178,24 @@ TetMesh read_vtu(const std::filesystem::path& f) {
   const auto& pts = need("Points", 3 * np);
   const auto& types = need("types", nc);
   const auto& offsets = need("offsets", nc);
-  const auto& conn = need("connectivity", 4 * nc);
-  TetMesh m;
+  Cells m;
+  m.nodes = nc == 0 || types[0] == 10 ? 4 : types[0] == 12 ? 8 : 0;
+  for (std::size_t c = 0; c < nc; ++c)
+    if (types[c] != types[0] || m.nodes == 0)
+      bad(f, "cell " + std::to_string(c) + " is VTK type " + std::to_string(static_cast<int>(types[c])) +
+                 ", expected tetrahedra (10) only or hexahedra (12) only");
+  const auto nodes = static_cast<std::size_t>(m.nodes);
+  const auto& conn = need("connectivity", nodes * nc);
   m.vertices.resize(np);
   for (std::size_t i = 0; i < np; ++i) m.vertices[i] = {pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]};
-  m.tets.resize(nc);
+  m.index.resize(nodes * nc);
   for (std::size_t c = 0; c < nc; ++c) {
-    if (types[c] != 10) bad(f, "cell " + std::to_string(c) + " is VTK type " + std::to_string(static_cast<int>(types[c])) + ", expected tetrahedra (10) only");
-    if (offsets[c] != static_cast<double>(4 * (c + 1))) bad(f, "cell offsets are not those of tetrahedra");
-    for (std::size_t k = 0; k < 4; ++k) {
-      const double v = conn[4 * c + k];
+    if (offsets[c] != static_cast<double>(nodes * (c + 1)))
+      bad(f, std::string("cell offsets are not those of ") + (nodes == 4 ? "tetrahedra" : "hexahedra"));
+    for (std::size_t k = 0; k < nodes; ++k) {
+      const double v = conn[nodes * c + k];
       if (v < 0 || v >= static_cast<double>(np)) bad(f, "cell " + std::to_string(c) + " has point index out of range");
-      m.tets[c][k] = static_cast<int32_t>(v);
+      m.index[nodes * c + k] = static_cast<int32_t>(v);
     }
   }
   m.materials.assign(nc, 0);
@@ -199,15 +213,15 @@ TetMesh read_vtu(const std::filesystem::path& f) {
   return m;
 }
 
-TetMesh read_medit(const std::filesystem::path& f) {
+Cells read_medit(const std::filesystem::path& f) {
   std::ifstream in(f);
   if (!in) fail(ErrorKind::Io, f.string() + ": cannot open for reading");
   // Entry widths of the sections we skip (values per entry, reference included).
   static const std::map<std::string, int> skip{{"Edges", 3},      {"Triangles", 4},         {"Quadrilaterals", 5},
-                                               {"Hexahedra", 9},  {"Corners", 1},           {"RequiredVertices", 1},
-                                               {"Ridges", 1},     {"RequiredEdges", 1},     {"Normals", 3},
-                                               {"Tangents", 3},   {"NormalAtVertices", 2},  {"TangentAtVertices", 2}};
-  TetMesh m;
+                                               {"Corners", 1},    {"RequiredVertices", 1},  {"Ridges", 1},
+                                               {"RequiredEdges", 1}, {"Normals", 3},        {"Tangents", 3},
+                                               {"NormalAtVertices", 2}, {"TangentAtVertices", 2}};
+  Cells m;
   std::string word;
   bool seen_vertices = false;
   while (in >> word) {
@@ -231,18 +245,23 @@ TetMesh read_medit(const std::filesystem::path& f) {
         if (!(in >> v[0] >> v[1] >> v[2] >> ref)) bad(f, "truncated Vertices section");
       }
       seen_vertices = true;
-    } else if (word == "Tetrahedra") {
-      m.tets.resize(n);
-      m.materials.resize(n);
+    } else if (word == "Tetrahedra" || word == "Hexahedra") {
+      const int nodes = word == "Tetrahedra" ? 4 : 8;
+      if (m.nodes != 0 && m.nodes != nodes) bad(f, "both Tetrahedra and Hexahedra; expected one kind of cell");
+      m.nodes = nodes;
+      const std::string noun = nodes == 4 ? "tetrahedron" : "hexahedron";
       for (std::size_t t = 0; t < n; ++t) {
-        int64_t a, b, c, d, ref;
-        if (!(in >> a >> b >> c >> d >> ref)) bad(f, "truncated Tetrahedra section");
-        for (int64_t v : {a, b, c, d})
+        for (int k = 0; k < nodes; ++k) {
+          int64_t v;
+          if (!(in >> v)) bad(f, "truncated " + word + " section");
           if (v < 1 || v > static_cast<int64_t>(m.vertices.size()) || !seen_vertices)
-            bad(f, "tetrahedron " + std::to_string(t + 1) + " has vertex " + std::to_string(v) + " out of range");
-        if (ref < 0 || ref > 65535) bad(f, "tetrahedron reference " + std::to_string(ref) + " is not a label 0..65535");
-        m.tets[t] = {static_cast<int32_t>(a - 1), static_cast<int32_t>(b - 1), static_cast<int32_t>(c - 1), static_cast<int32_t>(d - 1)};
-        m.materials[t] = static_cast<uint16_t>(ref);
+            bad(f, noun + " " + std::to_string(t + 1) + " has vertex " + std::to_string(v) + " out of range");
+          m.index.push_back(static_cast<int32_t>(v - 1));
+        }
+        int64_t ref;
+        if (!(in >> ref)) bad(f, "truncated " + word + " section");
+        if (ref < 0 || ref > 65535) bad(f, noun + " reference " + std::to_string(ref) + " is not a label 0..65535");
+        m.materials.push_back(static_cast<uint16_t>(ref));
       }
     } else if (auto it = skip.find(word); it != skip.end()) {
       double x;
@@ -252,18 +271,54 @@ TetMesh read_medit(const std::filesystem::path& f) {
       bad(f, "unknown Medit section '" + word + "'");
     }
   }
+  if (m.nodes == 0) m.nodes = 4;
   return m;
 }
 
-}  // namespace
-
-TetMesh read_tet_mesh(const std::filesystem::path& file) {
+Cells read_cells(const std::filesystem::path& file) {
   std::string ext = file.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (!std::filesystem::exists(file)) fail(ErrorKind::Io, file.string() + ": no such file");
   if (ext == ".vtu") return read_vtu(file);
   if (ext == ".mesh") return read_medit(file);
   fail(ErrorKind::Unsupported, file.string() + ": cannot read '" + ext + "' meshes; expected .vtu or .mesh");
+}
+
+template <std::size_t N>
+void unflatten(const Cells& c, std::vector<std::array<int32_t, N>>& out) {
+  out.resize(c.index.size() / N);
+  for (std::size_t i = 0; i < out.size(); ++i)
+    for (std::size_t k = 0; k < N; ++k) out[i][k] = c.index[N * i + k];
+}
+
+}  // namespace
+
+VolumeMeshFile read_volume_mesh(const std::filesystem::path& file) {
+  Cells c = read_cells(file);
+  VolumeMeshFile out;
+  out.hexahedral = c.nodes == 8;
+  if (out.hexahedral) {
+    out.hexes.vertices = std::move(c.vertices);
+    unflatten(c, out.hexes.hexes);
+    out.hexes.materials = std::move(c.materials);
+  } else {
+    out.tets.vertices = std::move(c.vertices);
+    unflatten(c, out.tets.tets);
+    out.tets.materials = std::move(c.materials);
+  }
+  return out;
+}
+
+TetMesh read_tet_mesh(const std::filesystem::path& file) {
+  VolumeMeshFile m = read_volume_mesh(file);
+  if (m.hexahedral) bad(file, "holds hexahedra; expected a tetrahedral mesh");
+  return std::move(m.tets);
+}
+
+HexMesh read_hex_mesh(const std::filesystem::path& file) {
+  VolumeMeshFile m = read_volume_mesh(file);
+  if (!m.hexahedral && !m.tets.tets.empty()) bad(file, "holds tetrahedra; expected a hexahedral mesh");
+  return std::move(m.hexes);
 }
 
 }  // namespace hewmesh::mesh

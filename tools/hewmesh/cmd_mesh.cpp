@@ -1,8 +1,9 @@
-// hewmesh mesh LABELS -o OUT.{vtu,msh,mesh,inp} [--type tet]: a multi-material tetrahedral mesh of a label
-// volume by dual contouring (engine/mesh/dual_contour_tet.h), optionally each material's boundary
-// surface (--surfaces PREFIX.{stl,ply,obj}) and a JSON report (--report). The mesh is checked
-// (check_tet_mesh) before anything is written.
-// hewmesh quality MESH [--json] and hewmesh check MESH [--json] read a .vtu or .mesh back.
+// hewmesh mesh LABELS -o OUT.{vtu,msh,mesh,inp} [--type tet|hex]: a multi-material tetrahedral mesh of a
+// label volume by dual contouring (engine/mesh/dual_contour_tet.h), optionally each material's boundary
+// surface (--surfaces PREFIX.{stl,ply,obj}) and a JSON report (--report); or with --type hex a pillowed,
+// optimised hexahedral mesh (engine/mesh/mesh_hex.h, mesh_hex_commands.cpp). The mesh is checked
+// (check_tet_mesh, check_hex_mesh) before anything is written.
+// hewmesh quality MESH [--json] and hewmesh check MESH [--json] read a .vtu or .mesh of tets or hexes back.
 #include <hewmesh/error.h>
 #include <hewmesh/io/atomic_write.h>
 #include <hewmesh/io/volume_io.h>
@@ -21,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "mesh_hex_commands.h"
 #include "terminal.h"
 #include "volume_options.h"
 
@@ -79,13 +81,21 @@ std::string check_failure(const std::string& what, const mesh::TetMeshCheckRepor
 }
 
 struct MeshArgs {
-  std::string in, out, type = "tet", report, surfaces;
+  std::string in, out, type = "tet", report, surfaces, pillow = "on", repair = "on";
   io::ReadOptions read;
   mesh::DualContourTetParams dc;
+  double hex_mass_centre = 0.5;
 };
 
 void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
+  if (a.type == "hex") {
+    if (!a.surfaces.empty()) fail(ErrorKind::InvalidInput, "--surfaces is for --type tet only");
+    MeshHexOptions o{a.in, a.out, a.report, a.pillow == "on", a.repair == "on", a.dc.mesh_background, a.hex_mass_centre};
+    io::hex_mesh_format_of(a.out);  // refuse a bad extension before reading
+    mesh_hex_command(g, io::read_labels(a.in, a.read), o);
+    return;
+  }
   const auto format = mesh::tet_mesh_format(a.out);  // refuse a bad extension before the work
   const LabelVolume labels = io::read_labels(a.in, a.read);
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
@@ -140,7 +150,9 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
 }
 
 void run_quality(const std::string& in, bool as_json) {
-  const TetMesh m = mesh::read_tet_mesh(in);
+  mesh::VolumeMeshFile file = mesh::read_volume_mesh(in);
+  if (file.hexahedral) return quality_hex_command(in, file.hexes, as_json);
+  const TetMesh& m = file.tets;
   const auto q = quality::measure_tet_quality(m);
   if (as_json) {
     std::fputs((quality_json(q).dump(2) + "\n").c_str(), stdout);
@@ -156,7 +168,9 @@ void run_quality(const std::string& in, bool as_json) {
 }
 
 void run_check(const std::string& in, bool as_json) {
-  const TetMesh m = mesh::read_tet_mesh(in);
+  mesh::VolumeMeshFile file = mesh::read_volume_mesh(in);
+  if (file.hexahedral) return check_hex_command(in, file.hexes, as_json);
+  const TetMesh& m = file.tets;
   const auto c = mesh::check_tet_mesh(m);
   if (as_json) std::fputs((check_json(c).dump(2) + "\n").c_str(), stdout);
   if (!c.ok()) fail(ErrorKind::InvalidInput, check_failure(in, c));
@@ -170,7 +184,7 @@ void run_check(const std::string& in, bool as_json) {
 
 void register_mesh(CLI::App& app, GlobalOptions& g) {
   auto a = std::make_shared<MeshArgs>();
-  auto* cmd = app.add_subcommand("mesh", "Multi-material tetrahedral mesh of a label volume by dual contouring (to .vtu, .msh, .mesh, .inp)");
+  auto* cmd = app.add_subcommand("mesh", "Multi-material tetrahedral or hexahedral mesh of a label volume by dual contouring (to .vtu, .msh, .mesh, .inp)");
   cmd->add_option("LABELS", a->in, "label volume (integer voxels 0..65535; 0 is background)")->required();
   cmd->add_option("-o,--output", a->out, "output mesh; format from the extension: .vtu, .msh (Gmsh 4.1), .mesh (Medit), .inp (Abaqus)")->required();
   add_read_options(cmd, a->read);
@@ -186,7 +200,20 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
          },
          "headerless raw input: voxel type (uint8, uint16le, ...; as --type of other commands)")
       ->type_name("TYPE");
-  cmd->add_option("--type", a->type, "element type")->check(CLI::IsMember({"tet"}))->capture_default_str();
+  cmd->add_option("--type", a->type, "element type: tet, or hex (pillowed and optimised)")
+      ->check(CLI::IsMember({"tet", "hex"}))
+      ->capture_default_str();
+  cmd->add_option("--pillow", a->pillow, "hex: insert a pillow layer along every material boundary (no doublets): on | off")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--repair", a->repair,
+                  "hex: relabel voxels whose material boundary is not a manifold (off: such labels are an error naming the voxel)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--hex-mass-centre", a->hex_mass_centre,
+                  "hex: move boundary vertices this far (0..1) towards the mass centres as quality allows")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   cmd->add_flag("--mesh-background", a->dc.mesh_background, "also mesh label 0");
   cmd->add_option("--mass-centre", a->dc.mass_centre_weight,
                   "move boundary cells' dual vertices this far (0..1) towards the mass centre of their material change "
@@ -202,8 +229,8 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
 void register_quality(CLI::App& app, GlobalOptions&) {
   auto in = std::make_shared<std::string>();
   auto js = std::make_shared<bool>(false);
-  auto* cmd = app.add_subcommand("quality", "Tet mesh quality: dihedral angles, Joe-Liu, volumes per material (reads .vtu, .mesh)");
-  cmd->add_option("MESH", *in, "tetrahedral mesh")->required();
+  auto* cmd = app.add_subcommand("quality", "Mesh quality: tets' dihedral angles and Joe-Liu, hexes' scaled Jacobian and condition number, volumes per material (reads .vtu, .mesh)");
+  cmd->add_option("MESH", *in, "tetrahedral or hexahedral mesh")->required();
   cmd->add_flag("--json", *js, "print the report as JSON");
   cmd->callback([in, js] { run_quality(*in, *js); });
 }
@@ -211,8 +238,8 @@ void register_quality(CLI::App& app, GlobalOptions&) {
 void register_check(CLI::App& app, GlobalOptions&) {
   auto in = std::make_shared<std::string>();
   auto js = std::make_shared<bool>(false);
-  auto* cmd = app.add_subcommand("check", "Check a tet mesh's invariants: positive tets, conforming faces, closed manifold material surfaces (exit 2 when broken)");
-  cmd->add_option("MESH", *in, "tetrahedral mesh (.vtu, .mesh)")->required();
+  auto* cmd = app.add_subcommand("check", "Check a tet or hex mesh's invariants: positive cells, conforming faces, closed manifold material surfaces (exit 2 when broken)");
+  cmd->add_option("MESH", *in, "tetrahedral or hexahedral mesh (.vtu, .mesh)")->required();
   cmd->add_flag("--json", *js, "print the report as JSON");
   cmd->callback([in, js] { run_check(*in, *js); });
 }

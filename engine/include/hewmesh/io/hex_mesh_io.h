@@ -1,14 +1,16 @@
-// Writing hex meshes for FE solvers and viewers, format chosen by the file extension:
-//   .vtu   VTK XML UnstructuredGrid, VTK_HEXAHEDRON (12) cells, raw appended little-endian binary
-//          (UInt64 block headers), cell data `material` (Int32);
-//   .msh   Gmsh 4.1 ASCII: one volume entity per material whose physical tag is the material; 8-node
-//          hexahedra (type 5);
+// Writing hex meshes for FE solvers and viewers, format chosen by the file extension, with the same
+// writers as tet meshes (engine/mesh/cell_mesh_writer.h, see write_tet_mesh.h):
+//   .vtu   VTK XML UnstructuredGrid, VTK_HEXAHEDRON (12) cells, inline base64 binary (UInt64 headers),
+//          cell data `material` (Int32);
+//   .msh   Gmsh 4.1 ASCII: one volume entity and physical group "material_<m>" per material (physical
+//          tag m, 65536 for background 0); 8-node hexahedra (type 5);
 //   .mesh  Medit (MeshVersionFormatted 2): Vertices and Hexahedra, the material as the reference;
-//   .inp   Abaqus: *NODE, then one *ELEMENT, TYPE=C3D8, ELSET=MATERIAL_<m> block per material.
+//   .inp   Abaqus: *Node, then one *Element, type=C3D8, elset=MAT_<m> block per material.
 // All four use the hex vertex order of hex_mesh.h (VTK's, which is also Gmsh's, Medit's and C3D8's)
-// and 1-based node numbers where the format counts from 1. Coordinates in mm, 17 significant digits.
-// Written to a temporary beside the target and renamed on success (atomic_write.h); throws
+// and 1-based node numbers where the format counts from 1. Coordinates in mm, shortest round-trip
+// decimal. Written to a temporary beside the target and renamed on success (atomic_write.h); throws
 // Error(InvalidInput) for an unknown extension and Error(Io) when the file cannot be written.
+// mesh::read_hex_mesh (read_tet_mesh.h) reads .vtu and .mesh back.
 #pragma once
 #include <hewmesh/hex_mesh.h>
 

@@ -18,6 +18,7 @@ struct MeshHexParams {
   bool pillow = true;
   PillowHexParams pillowing;
   double mass_centre_weight = 0.5;     // how far towards the mass centres boundary vertices go, [0, 1]
+  bool move_copies = true;            // pillow copies move by the same displacement as their vertex
   quality::MoveTowardsParams move;
   bool optimize = true;
   quality::OptimizeHexParams optimization;

@@ -9,9 +9,10 @@
 // c, d) of material R. The original boundary vertices stay where they are and stay shared by the
 // materials on either side, so interfaces remain conforming and volumes are unchanged; pillow hexes of
 // neighbouring materials meet back to back on the interface. v_R is placed `thickness` × the mean
-// length of v's boundary edges inside R, along the mean inward normal of R's boundary quads at v (or
-// towards the centroids of R's hexes at v when those normals cancel); a copy that leaves a hex with a
-// non-positive corner is moved closer or turned towards the centroids, keeping the best of those tries.
+// length of v's boundary edges inside R, along the normalised sum of the distinct inward directions of
+// R's boundary quads at v (quads within 45° count as one direction; towards the centroids of R's hexes
+// at v when those cancel); a copy that leaves a hex with a non-positive corner is moved closer or
+// turned towards the centroids, keeping the best of those tries.
 //
 // Input: a hex mesh that passes check_hex_mesh. The mesh is changed in place; the operation is applied
 // to all materials or, when nothing bounds a material, not applicable. O(#H log #H) time.
@@ -23,7 +24,7 @@
 namespace hewmesh::mesh {
 
 struct PillowHexParams {
-  double thickness = 0.35;  // pillow layer thickness relative to the local boundary edge length, (0, 1)
+  double thickness = 0.25;  // pillow layer thickness relative to the local boundary edge length, (0, 1)
 };
 
 struct PillowHexReport {

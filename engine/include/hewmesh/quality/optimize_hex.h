@@ -6,11 +6,17 @@
 // plane at its starting position and at most max_surface_move × its shortest edge from there (it stays
 // on its surface to first order); vertices where several surfaces meet (feature curves and corners) and
 // vertices on a crease of their surface (a boundary quad turned more than feature_angle) stay.
-// Each pass takes the movable vertices of hexes below `target`, worst first, and tries steps along the
-// (finite-difference) gradient of the vertex's worst incident corner and towards the mean centroid of its
-// hexes; a move is applied only when the worst scaled Jacobian of the vertex's hexes strictly improves,
-// so the mesh minimum never decreases, a positive mesh never gets a non-positive corner, and an
-// inverted hex is untangled when a move can raise it. Input: a hex mesh with in-range indices.
+// The quality of a corner is q = min(SJ, 3/κ) (scaled Jacobian, condition number; q ≥ 0.3 means SJ ≥ 0.3
+// and κ ≤ 10; q ≤ 0 for an inverted corner), and a vertex's quality is the worst q of the corners it
+// takes part in (in each of its hexes its own and its three edge neighbours'). Each pass takes the
+// movable vertices of hexes below `target`, worst first, and hill-climbs each vertex's quality for up to
+// max_rounds rounds: steps along the (forward-difference) gradient of its worst corner, along the sum of
+// the unit gradients of its nearly-worst corners and towards the centroid of its hexes, keeping the best
+// strict improvement and shrinking the step when none improves. A move is applied only when the vertex's
+// quality strictly improves, so the mesh's worst corner quality never decreases, a positive mesh never
+// gets a non-positive corner, and an inverted hex is untangled when a move can raise it. Later passes
+// take only the hexes still below target that the previous pass touched, so the work stays near the bad
+// hexes. Input: a hex mesh with in-range indices.
 #pragma once
 #include <hewmesh/hex_mesh.h>
 
@@ -21,8 +27,9 @@
 namespace hewmesh::quality {
 
 struct OptimizeHexParams {
-  double target = 0.5;            // optimise vertices of hexes whose scaled Jacobian is below this
-  int max_passes = 6;
+  double target = 0.4;            // optimise vertices of hexes whose corner quality is below this
+  int max_passes = 12;
+  int max_rounds = 8;             // hill-climbing rounds per vertex and pass
   double step = 0.3;              // first trial step, relative to the vertex's shortest incident edge
   bool move_surface = true;       // let single-surface vertices slide in their tangent plane
   double max_surface_move = 0.3;  // relative to the shortest incident edge
@@ -31,7 +38,7 @@ struct OptimizeHexParams {
 
 struct OptimizeHexReport {
   double scaled_jacobian_min_before = 0, scaled_jacobian_min_after = 0;
-  int64_t below_target_before = 0, below_target_after = 0;  // hexes
+  int64_t below_target_before = 0, below_target_after = 0;  // hexes whose worst corner quality is below target
   int64_t free_vertices = 0, surface_vertices = 0, fixed_vertices = 0;
   int64_t attempts = 0, moves = 0, passes = 0;
   double seconds = 0;
@@ -40,12 +47,12 @@ struct OptimizeHexReport {
 void optimize_hex(HexMesh& mesh, const OptimizeHexParams& params = {}, OptimizeHexReport* report = nullptr);
 
 // move_towards: moves vertex v (v < targets.size()) towards targets[v] as far as its hexes allow: the
-// largest of the fractions 1, 3/4, 1/2, 1/4 of the way at which the worst scaled Jacobian of its hexes
-// stays at or above min(min_scaled_jacobian, its value before the move); otherwise it stays. Passes
+// largest of the fractions 1, 3/4, 1/2, 1/4 of the way at which the worst corner quality min(SJ, 3/κ)
+// of its hexes stays at or above min(min_quality, its value before the move); otherwise it stays. Passes
 // repeat while some vertex still short of its target moves. Used after pillowing to put interface
 // vertices on the dual-contouring mass centres (the paper's smooth boundary) without flattening hexes.
 struct MoveTowardsParams {
-  double min_scaled_jacobian = 0.3;
+  double min_quality = 0.3;
   int max_passes = 4;
 };
 

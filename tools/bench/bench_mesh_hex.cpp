@@ -1,0 +1,212 @@
+// Benchmark: the hex meshing pipeline (mesh::mesh_hex: dual contouring, pillowing, boundary smoothing,
+// scaled-Jacobian optimisation) on the BrainWeb crisp phantom merged to CSF=1, GM=2 (grey + glial),
+// WM=3, or on any label volume hewmesh reads. Prints each stage's wall time, the whole run's wall and
+// process CPU time, the numbers (inverted, scaled Jacobian min/mean, condition max, volumes vs
+// voxels, doublets before/after pillowing) and where the hexes below --bad (default 0.3) are: pillow
+// or original hexes, by the surface role of their worst corner's vertex (interior, on one surface, on a
+// junction of surfaces) and that vertex's number of boundary quads on its surface (3: corner, 5: saddle).
+// Usage: bench_mesh_hex [LABELS (default the phantom)] [--step N] [--crop N] [--pillow off] [--optimise off]
+//        [--mass-centre W] [--thickness T] [--target Q] [--bad 0.3]
+#include <hewmesh/io/volume_io.h>
+#include <hewmesh/mesh/check_hex_mesh.h>
+#include <hewmesh/mesh/downsample_labels.h>
+#include <hewmesh/mesh/hex_topology.h>
+#include <hewmesh/mesh/mesh_hex.h>
+#include <hewmesh/quality/hex_quality.h>
+
+#include <sys/resource.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <map>
+#include <string>
+#include <vector>
+
+using namespace hewmesh;
+
+namespace {
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+double wall_seconds() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+long peak_rss_mib() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024;
+}
+
+LabelVolume phantom(const std::string& file) {
+  LabelVolume l(Grid::axis_aligned({181, 217, 181}, {1, 1, 1}));
+  std::vector<uint8_t> raw(l.data.size());
+  gzFile f = gzopen(file.c_str(), "rb");
+  if (!f || gzread(f, raw.data(), static_cast<unsigned>(raw.size())) != static_cast<int>(raw.size())) {
+    std::fprintf(stderr, "cannot read %s (181x217x181 uint8 gzip)\n", file.c_str());
+    std::exit(2);
+  }
+  gzclose(f);
+  static constexpr std::array<uint16_t, 10> merge{0, 1, 2, 3, 0, 0, 0, 0, 2, 0};
+  for (std::size_t i = 0; i < raw.size(); ++i) l.data[i] = raw[i] < 10 ? merge[raw[i]] : 0;
+  return l;
+}
+
+// Where the bad hexes are (see the header comment).
+void where_bad(const HexMesh& m, int64_t original_vertices, int64_t original_hexes, double bad) {
+  const auto nb = mesh::hex_face_neighbours(m);
+  constexpr uint32_t kNone = 0xFFFFFFFFu;
+  std::vector<uint32_t> key(m.vertices.size(), kNone);
+  std::vector<uint8_t> junction(m.vertices.size(), 0), valence(m.vertices.size(), 0);
+  for (std::size_t f = 0; f < nb.size(); ++f) {
+    if (!mesh::is_material_boundary(m, nb, static_cast<int64_t>(f))) continue;
+    const uint32_t a = m.materials[f / 6], b = nb[f] >= 0 ? m.materials[static_cast<std::size_t>(nb[f] / 6)] : 65536u;
+    if (a > b) continue;  // count each interface quad once (boundary quads have b = 65536 > a)
+    const uint32_t k = std::min(a, b) * 65537u + std::max(a, b);
+    for (int32_t v : mesh::hex_face(m, f / 6, static_cast<int>(f % 6))) {
+      const auto s = static_cast<std::size_t>(v);
+      if (key[s] != kNone && key[s] != k) junction[s] = 1;
+      key[s] = k;
+      valence[s] = static_cast<uint8_t>(std::min(valence[s] + 1, 9));
+    }
+  }
+  // A pillow copy stands for the boundary vertex it was copied from (pillow hex corner k+4 -> k).
+  std::vector<int32_t> origin(m.vertices.size(), -1);
+  for (std::size_t h = static_cast<std::size_t>(original_hexes); h < m.hexes.size(); ++h)
+    for (int k = 0; k < 4; ++k) origin[static_cast<std::size_t>(m.hexes[h][static_cast<std::size_t>(k)])] = m.hexes[h][static_cast<std::size_t>(k + 4)];
+  std::map<std::string, int64_t> hist;
+  for (std::size_t h = 0; h < m.hexes.size(); ++h) {
+    const auto P = quality::hex_points(m, h);
+    int worst = 0;
+    double q = 2;
+    for (int c = 0; c < 8; ++c)
+      if (const double s = quality::corner_scaled_jacobian(P, c); s < q) q = s, worst = c;
+    if (q >= bad) continue;
+    int32_t v = m.hexes[h][static_cast<std::size_t>(worst)];
+    const bool copy = v >= original_vertices && origin[static_cast<std::size_t>(v)] >= 0;
+    if (copy) v = origin[static_cast<std::size_t>(v)];
+    const auto s = static_cast<std::size_t>(v);
+    std::string cause = std::string(static_cast<int64_t>(h) >= original_hexes ? "pillow hex" : "original hex") +
+                        (copy ? ", corner at an inner copy of" : ", corner at") +
+                        (key[s] == kNone ? " an interior vertex" : junction[s] ? " a junction vertex" : " a surface vertex") +
+                        (key[s] != kNone && !junction[s] ? " with " + std::to_string(valence[s]) + " quads" : "");
+    hist[cause]++;
+  }
+  std::printf("hexes with scaled Jacobian < %.2f by cause:\n", bad);
+  for (const auto& [c, n] : hist) std::printf("  %8lld  %s\n", static_cast<long long>(n), c.c_str());
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string file = "../shared/data/brainweb/phantom_1.0mm_normal_crisp.rawb.gz";
+  int step = 1, crop = 0;
+  double bad = 0.3;
+  mesh::MeshHexParams p;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--step") == 0 && i + 1 < argc) step = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--bad") == 0 && i + 1 < argc) bad = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--pillow") == 0 && i + 1 < argc) p.pillow = std::strcmp(argv[++i], "off") != 0;
+    else if (std::strcmp(argv[i], "--optimise") == 0 && i + 1 < argc) p.optimize = std::strcmp(argv[++i], "off") != 0;
+    else if (std::strcmp(argv[i], "--mass-centre") == 0 && i + 1 < argc) p.mass_centre_weight = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--thickness") == 0 && i + 1 < argc) p.pillowing.thickness = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--target") == 0 && i + 1 < argc) p.optimization.target = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--fixed-copies") == 0) p.move_copies = false;
+    else if (std::strcmp(argv[i], "--crop") == 0 && i + 1 < argc) crop = std::atoi(argv[++i]);
+    else file = argv[i];
+  }
+  LabelVolume l = file.ends_with(".rawb.gz") ? phantom(file) : io::read_labels(file);
+  if (step > 1) l = mesh::downsample_labels(l, step);
+  if (crop > 0) {  // the central crop³ block, for quick experiments
+    LabelVolume b(Grid::axis_aligned({crop, crop, crop}, {l.grid.voxel_to_world(0, 0), l.grid.voxel_to_world(1, 1), l.grid.voxel_to_world(2, 2)}));
+    const int64_t ox = (l.grid.dims[0] - crop) / 2, oy = (l.grid.dims[1] - crop) / 2, oz = (l.grid.dims[2] - crop) / 2;
+    for (int64_t z = 0; z < crop; ++z)
+      for (int64_t y = 0; y < crop; ++y)
+        for (int64_t x = 0; x < crop; ++x) b.at(x, y, z) = l.at(x + ox, y + oy, z + oz);
+    l = std::move(b);
+  }
+  std::printf("%s: %lld x %lld x %lld voxels, step %d\n", file.c_str(), static_cast<long long>(l.grid.dims[0]),
+              static_cast<long long>(l.grid.dims[1]), static_cast<long long>(l.grid.dims[2]), step);
+  // The stages of mesh::mesh_hex, run one by one here to time each in CPU seconds.
+  const double w0 = wall_seconds(), c0 = cpu_seconds();
+  mesh::MeshHexReport r;
+  std::vector<std::pair<const char*, double>> cpu_of;
+  double c = c0;
+  auto lap = [&](const char* what) {
+    const double now = cpu_seconds();
+    cpu_of.emplace_back(what, now - c);
+    c = now;
+  };
+  mesh::DualContourHexParams contour = p.contour;
+  contour.mass_centre_weight = 0;
+  std::vector<Eigen::Vector3d> targets;
+  HexMesh m = mesh::dual_contour_hex(l, contour, &r.contour, &targets);
+  lap("contour");
+  if (p.pillow) mesh::pillow_hex(m, p.pillowing, &r.pillowing);
+  lap("pillow");
+  for (std::size_t v = 0; v < targets.size(); ++v) targets[v] = m.vertices[v] + p.mass_centre_weight * (targets[v] - m.vertices[v]);
+  if (p.pillow && p.move_copies) {  // as mesh_hex: copies follow their boundary vertex
+    const std::size_t originals = targets.size();
+    targets.resize(m.vertices.size());
+    for (std::size_t v = originals; v < targets.size(); ++v) targets[v] = m.vertices[v];
+    for (std::size_t h = static_cast<std::size_t>(r.contour.hexes); h < m.hexes.size(); ++h)
+      for (int k = 0; k < 4; ++k) {
+        const auto cc = static_cast<std::size_t>(m.hexes[h][static_cast<std::size_t>(k)]);
+        const auto v = static_cast<std::size_t>(m.hexes[h][static_cast<std::size_t>(k + 4)]);
+        if (cc >= originals && v < originals) targets[cc] = m.vertices[cc] + (targets[v] - m.vertices[v]);
+      }
+  }
+  if (p.mass_centre_weight > 0) quality::move_towards(m, targets, p.move, &r.move);
+  lap("move");
+  const auto mid = quality::measure_hex_quality(m);
+  std::printf("after pillowing (%lld non-positive, %lld adjusted) and moving: inverted %lld, scaled Jacobian min %.4f mean %.4f\n",
+              static_cast<long long>(r.pillowing.non_positive_hexes), static_cast<long long>(r.pillowing.adjusted_vertices),
+              static_cast<long long>(mid.inverted), mid.scaled_jacobian_min, mid.scaled_jacobian_mean);
+  if (std::getenv("BENCH_WHERE_MID")) where_bad(m, r.contour.vertices, r.contour.hexes, bad);
+  c = cpu_seconds();
+  if (p.optimize) quality::optimize_hex(m, p.optimization, &r.optimization);
+  lap("optimise");
+  r.quality = quality::measure_hex_quality(m);
+  lap("quality");
+  const double wall = wall_seconds() - w0, cpu = cpu_seconds() - c0;
+  std::printf("stages (cpu s):");
+  for (const auto& [w, t] : cpu_of) std::printf(" %s %.2f", w, t);
+  std::printf("\n");
+  const auto& q = r.quality;
+  std::printf("mesh_hex stages: %.2f s wall, %.2f s cpu, peak %ld MiB\n", wall, cpu, peak_rss_mib());
+  std::printf("hexes %lld, vertices %lld, repaired voxels %lld, pillowed faces %lld, doublets %lld -> %lld\n",
+              static_cast<long long>(q.elements), static_cast<long long>(q.vertices),
+              static_cast<long long>(r.contour.repaired_voxels), static_cast<long long>(r.pillowing.pillowed_faces),
+              static_cast<long long>(r.pillowing.doublets_before), static_cast<long long>(r.pillowing.doublets_after));
+  std::printf("moved towards mass centres: %lld of %lld fully, %lld partly; optimisation: %lld moves in %lld passes, below target %lld -> %lld\n",
+              static_cast<long long>(r.move.reached), static_cast<long long>(r.move.targets),
+              static_cast<long long>(r.move.partly), static_cast<long long>(r.optimization.moves),
+              static_cast<long long>(r.optimization.passes), static_cast<long long>(r.optimization.below_target_before),
+              static_cast<long long>(r.optimization.below_target_after));
+  std::printf("inverted %lld, scaled Jacobian min %.4f mean %.4f, condition max %.3f mean %.4f\n",
+              static_cast<long long>(q.inverted), q.scaled_jacobian_min, q.scaled_jacobian_mean, q.condition_max, q.condition_mean);
+  double worst_dev = 0;
+  for (const auto& mv : q.materials)
+    for (const auto& s : r.contour.materials)
+      if (s.material == mv.material) {
+        const double d = 100.0 * (mv.volume - s.voxel_volume) / s.voxel_volume;
+        worst_dev = std::max(worst_dev, std::abs(d));
+        std::printf("  material %u: %lld hexes, volume %.1f mm3 vs voxels %.1f mm3 (%+.3f%%)\n", mv.material,
+                    static_cast<long long>(mv.elements), mv.volume, s.voxel_volume, d);
+      }
+  std::printf("scaled Jacobian histogram (0..1, 10 bins):");
+  for (auto c : q.scaled_jacobian_histogram) std::printf(" %lld", static_cast<long long>(c));
+  std::printf("\n");
+  where_bad(m, r.contour.vertices, r.contour.hexes, bad);
+  const double w1 = wall_seconds();
+  const auto chk = mesh::check_hex_mesh(m);
+  std::printf("check_hex_mesh: %s (%.2f s wall)\n", chk.ok() ? "ok" : chk.summary().c_str(), wall_seconds() - w1);
+  std::printf("SUMMARY inverted=%lld sj_min=%.4f sj_mean=%.4f cond_max=%.3f vol_dev_max=%.3f%% doublets_after=%lld wall=%.2f cpu=%.2f\n",
+              static_cast<long long>(q.inverted), q.scaled_jacobian_min, q.scaled_jacobian_mean, q.condition_max, worst_dev,
+              static_cast<long long>(r.pillowing.doublets_after), wall, cpu);
+  return 0;
+}

@@ -1,0 +1,161 @@
+#include "mesh_hex_commands.h"
+
+#include <hewmesh/error.h>
+#include <hewmesh/io/atomic_write.h>
+#include <hewmesh/io/hex_mesh_io.h>
+#include <hewmesh/mesh/check_hex_mesh.h>
+#include <hewmesh/mesh/mesh_hex.h>
+#include <hewmesh/quality/hex_quality.h>
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "terminal.h"
+
+namespace hewmesh::tool {
+namespace {
+
+using json = nlohmann::json;
+
+json quality_json(const quality::HexQualityReport& q) {
+  json mats = json::object();
+  for (const auto& m : q.materials) mats[std::to_string(m.material)] = {{"elements", m.elements}, {"volume", m.volume}};
+  return {{"vertices", q.vertices},
+          {"elements", q.elements},
+          {"materials", mats},
+          {"scaled_jacobian_min", q.scaled_jacobian_min},
+          {"scaled_jacobian_mean", q.scaled_jacobian_mean},
+          {"condition_max", std::isfinite(q.condition_max) ? json(q.condition_max) : json(nullptr)},
+          {"condition_mean", std::isfinite(q.condition_mean) ? json(q.condition_mean) : json(nullptr)},
+          {"inverted", q.inverted},
+          {"histogram", {{"scaled_jacobian", {{"range", {0.0, 1.0}}, {"counts", q.scaled_jacobian_histogram}}}}}};
+}
+
+json check_json(const mesh::HexMeshCheckReport& c) {
+  json ex = json::array();
+  for (const auto& e : c.examples)
+    ex.push_back({{"kind", e.kind}, {"material", e.material}, {"location", {e.location[0], e.location[1], e.location[2]}}, {"detail", e.detail}});
+  return {{"ok", c.ok()},
+          {"vertices", c.vertices},
+          {"hexes", c.hexes},
+          {"materials", c.materials},
+          {"boundary_faces", c.boundary_faces},
+          {"interface_faces", c.interface_faces},
+          {"doublets", c.doublets},
+          {"bad_hexes", c.bad_hexes},
+          {"non_positive_hexes", c.non_positive_hexes},
+          {"overshared_faces", c.overshared_faces},
+          {"misoriented_faces", c.misoriented_faces},
+          {"open_edges", c.open_edges},
+          {"non_manifold_edges", c.non_manifold_edges},
+          {"non_manifold_vertices", c.non_manifold_vertices},
+          {"unused_vertices", c.unused_vertices},
+          {"duplicate_vertices", c.duplicate_vertices},
+          {"examples", ex}};
+}
+
+std::string check_failure(const std::string& what, const mesh::HexMeshCheckReport& c) {
+  std::string s = what + ": the hex mesh breaks its invariants: " + c.summary();
+  if (!c.examples.empty()) {
+    const auto& e = c.examples[0];
+    s += fmt::format("first: {} (material {}) at ({:.3f}, {:.3f}, {:.3f}) mm, {}", e.kind, e.material, e.location[0],
+                     e.location[1], e.location[2], e.detail);
+  }
+  return s;
+}
+
+}  // namespace
+
+void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const MeshHexOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto format = io::hex_mesh_format_of(o.out);  // refuse a bad extension before the work
+  mesh::MeshHexParams p;
+  p.pillow = o.pillow;
+  p.contour.repair = o.repair;
+  p.contour.mesh_background = o.mesh_background;
+  p.mass_centre_weight = o.mass_centre_weight;
+  mesh::MeshHexReport r;
+  HexMesh m;
+  try {
+    m = mesh::mesh_hex(labels, p, &r);
+  } catch (const Error& e) {
+    if (e.kind() != ErrorKind::InvalidInput) throw;
+    fail(ErrorKind::InvalidInput, o.in + ": " + e.what());
+  }
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  const auto chk = mesh::check_hex_mesh(m);
+  if (!chk.ok()) fail(ErrorKind::Internal, check_failure(o.in, chk));
+  const auto& q = r.quality;
+  io::write_hex_mesh(m, o.out, format);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!o.report.empty()) {
+    json j = quality_json(q);
+    json mats = json::object();
+    for (const auto& s : r.contour.materials) {
+      double volume = 0;
+      int64_t elements = 0;
+      for (const auto& mv : q.materials)
+        if (mv.material == s.material) volume = mv.volume, elements = mv.elements;
+      mats[std::to_string(s.material)] = {{"elements", elements}, {"volume", volume}, {"voxels", s.voxels}, {"voxel_volume", s.voxel_volume}};
+    }
+    j["materials"] = mats;
+    j["pillowed_faces"] = r.pillowing.pillowed_faces;
+    j["doublets_before"] = r.pillowing.doublets_before;
+    j["doublets_after"] = o.pillow ? r.pillowing.doublets_after : chk.doublets;
+    j["repaired_voxels"] = r.contour.repaired_voxels;
+    j["optimisation"] = {{"moves", r.optimization.moves},
+                         {"passes", r.optimization.passes},
+                         {"below_target_before", r.optimization.below_target_before},
+                         {"below_target_after", r.optimization.below_target_after},
+                         {"seconds", r.optimization.seconds}};
+    j["seconds"] = seconds;
+    j["mesh_seconds"] = r.seconds;
+    j["input"] = o.in;
+    j["output"] = o.out;
+    j["type"] = "hex";
+    j["pillow"] = o.pillow ? "on" : "off";
+    j["check"] = check_json(chk);
+    const std::string text = j.dump(2) + "\n";
+    io::write_atomic(o.report, [&](std::ostream& os) { os << text; });
+  }
+  std::string vols;
+  for (const auto& s : r.contour.materials)
+    for (const auto& mv : q.materials)
+      if (mv.material == s.material)
+        vols += fmt::format(" {}:{:+.3f}%", s.material, s.voxel_volume > 0 ? 100 * (mv.volume - s.voxel_volume) / s.voxel_volume : 0.0);
+  notice(g, fmt::format("{} -> {}: {} hexes, {} vertices, scaled Jacobian min {:.3f} mean {:.3f}, condition max {:.2f}, "
+                        "{} inverted, volume vs voxels{}, {:.1f} s",
+                        o.in, o.out, q.elements, q.vertices, q.scaled_jacobian_min, q.scaled_jacobian_mean, q.condition_max,
+                        q.inverted, vols, seconds));
+}
+
+void quality_hex_command(const std::string& in, const HexMesh& m, bool as_json) {
+  const auto q = quality::measure_hex_quality(m);
+  if (as_json) {
+    std::fputs((quality_json(q).dump(2) + "\n").c_str(), stdout);
+    return;
+  }
+  std::string out = fmt::format("{}: {} vertices, {} hexes, {} inverted\n", in, q.vertices, q.elements, q.inverted);
+  out += fmt::format("scaled Jacobian min {:.4f}, mean {:.4f}; condition number max {:.4f}, mean {:.4f}\n",
+                     q.scaled_jacobian_min, q.scaled_jacobian_mean, q.condition_max, q.condition_mean);
+  for (const auto& mm : q.materials) out += fmt::format("material {}: {} hexes, volume {:.6g} mm3\n", mm.material, mm.elements, mm.volume);
+  out += "scaled Jacobian histogram (0..1):";
+  for (auto c : q.scaled_jacobian_histogram) out += fmt::format(" {}", c);
+  std::fputs((out + "\n").c_str(), stdout);
+}
+
+void check_hex_command(const std::string& in, const HexMesh& m, bool as_json) {
+  const auto c = mesh::check_hex_mesh(m);
+  if (as_json) std::fputs((check_json(c).dump(2) + "\n").c_str(), stdout);
+  if (!c.ok()) fail(ErrorKind::InvalidInput, check_failure(in, c));
+  if (!as_json)
+    std::printf("%s: ok: %lld hexes, %lld vertices, %lld materials, %lld interface faces, %lld boundary faces, %lld doublets\n",
+                in.c_str(), static_cast<long long>(c.hexes), static_cast<long long>(c.vertices),
+                static_cast<long long>(c.materials), static_cast<long long>(c.interface_faces),
+                static_cast<long long>(c.boundary_faces), static_cast<long long>(c.doublets));
+}
+
+}  // namespace hewmesh::tool

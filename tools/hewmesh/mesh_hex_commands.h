@@ -1,0 +1,27 @@
+// The hexahedral side of `hewmesh mesh`, `hewmesh quality` and `hewmesh check` (cmd_mesh.cpp dispatches
+// on --type hex and on the cells a mesh file holds): hex meshing by mesh::mesh_hex (dual contouring,
+// pillowing, boundary smoothing, scaled-Jacobian optimisation), its report, and the hex quality and
+// invariant reports of a hex mesh read back.
+#pragma once
+#include <hewmesh/hex_mesh.h>
+#include <hewmesh/volume.h>
+
+#include <string>
+
+#include "commands.h"
+
+namespace hewmesh::tool {
+
+struct MeshHexOptions {
+  std::string in, out, report;
+  bool pillow = true;
+  bool repair = true;
+  bool mesh_background = false;
+  double mass_centre_weight = 0.5;
+};
+
+void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const MeshHexOptions& o);
+void quality_hex_command(const std::string& in, const HexMesh& m, bool as_json);
+void check_hex_command(const std::string& in, const HexMesh& m, bool as_json);
+
+}  // namespace hewmesh::tool
