@@ -30,7 +30,9 @@ std::vector<int64_t> hex_face_neighbours(const HexMesh& mesh) {
       const int64_t a = order[static_cast<std::size_t>(i)];
       for (int64_t j = i + 1; j < start[v + 1]; ++j) {
         const int64_t b = order[static_cast<std::size_t>(j)];
-        if (key[static_cast<std::size_t>(a)] != key[static_cast<std::size_t>(b)]) continue;
+        const auto& ka = key[static_cast<std::size_t>(a)];
+        const auto& kb = key[static_cast<std::size_t>(b)];
+        if (ka[1] != kb[1] || ka[2] != kb[2] || ka[3] != kb[3]) continue;  // ka[0] == kb[0] in a bucket
         auto& na = nb[static_cast<std::size_t>(a)];
         auto& nbb = nb[static_cast<std::size_t>(b)];
         if (na == kBoundaryFace && nbb == kBoundaryFace) {

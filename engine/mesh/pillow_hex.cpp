@@ -14,10 +14,17 @@ uint64_t copy_key(int32_t v, uint16_t material) { return (static_cast<uint64_t>(
 
 struct Copies {
   std::vector<uint64_t> keys;  // sorted (vertex, material) pairs that get an inner copy
+  std::vector<int32_t> first;  // keys of vertex v: [first[v], first[v + 1])
   int32_t base = 0;            // copy i has vertex index base + i
+  void index(std::size_t vertices) {
+    first.assign(vertices + 1, 0);
+    for (uint64_t k : keys) first[static_cast<std::size_t>(k >> 16) + 1]++;
+    for (std::size_t v = 0; v < vertices; ++v) first[v + 1] += first[v];
+  }
   int32_t find(int32_t v, uint16_t m) const {
-    const auto it = std::lower_bound(keys.begin(), keys.end(), copy_key(v, m));
-    return it != keys.end() && *it == copy_key(v, m) ? base + static_cast<int32_t>(it - keys.begin()) : -1;
+    for (int32_t i = first[static_cast<std::size_t>(v)]; i < first[static_cast<std::size_t>(v) + 1]; ++i)
+      if (keys[static_cast<std::size_t>(i)] == copy_key(v, m)) return base + i;
+    return -1;
   }
 };
 
@@ -66,6 +73,7 @@ void pillow_hex(HexMesh& m, const PillowHexParams& params, PillowHexReport* repo
   }
   std::sort(cp.keys.begin(), cp.keys.end());
   cp.keys.erase(std::unique(cp.keys.begin(), cp.keys.end()), cp.keys.end());
+  cp.index(m.vertices.size());
   HEWMESH_ASSERT(m.vertices.size() + cp.keys.size() < static_cast<std::size_t>(INT32_MAX), "too many vertices");
   const std::size_t nc = cp.keys.size();
   rep.new_vertices = static_cast<int64_t>(nc);

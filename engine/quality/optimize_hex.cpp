@@ -7,11 +7,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <unordered_map>
 
 namespace hewmesh::quality {
 namespace {
 
-enum class Role : uint8_t { Free, Surface, Fixed };
+enum class Role : uint8_t { Free, Surface, Fixed, Unknown };
 
 struct Incidence {
   std::vector<int64_t> start;
@@ -31,79 +32,38 @@ Incidence vertex_hexes(const HexMesh& m) {
   return inc;
 }
 
-// Roles and, for surface vertices, the unit normal of their surface (area-weighted, from one side).
-void classify(const HexMesh& m, double feature_angle, std::vector<Role>& role, std::vector<Eigen::Vector3d>& normal) {
-  const auto nb = mesh::hex_face_neighbours(m);
-  constexpr uint32_t kNone = 0xFFFFFFFFu;
-  std::vector<uint32_t> surface(m.vertices.size(), kNone);  // the one surface key seen, or kNone
-  role.assign(m.vertices.size(), Role::Free);
-  normal.assign(m.vertices.size(), Eigen::Vector3d::Zero());
-  for (std::size_t f = 0; f < nb.size(); ++f) {
-    if (!mesh::is_material_boundary(m, nb, static_cast<int64_t>(f))) continue;
-    const uint32_t a = m.materials[f / 6];
-    const uint32_t b = nb[f] >= 0 ? m.materials[static_cast<std::size_t>(nb[f] / 6)] : 65536u;
-    const uint32_t key = std::min(a, b) * 65537u + std::max(a, b);
-    const auto q = mesh::hex_face(m, f / 6, static_cast<int>(f % 6));
-    auto X = [&](int k) -> const Eigen::Vector3d& { return m.vertices[static_cast<std::size_t>(q[static_cast<std::size_t>(k)])]; };
-    const Eigen::Vector3d n = (a < b ? 1.0 : -1.0) * (X(2) - X(0)).cross(X(3) - X(1));
-    for (int32_t v : q) {
-      const auto s = static_cast<std::size_t>(v);
-      if (role[s] == Role::Fixed) continue;
-      if (surface[s] == kNone || surface[s] == key) {
-        surface[s] = key;
-        role[s] = Role::Surface;
-        normal[s] += n;
-      } else {
-        role[s] = Role::Fixed;
-      }
-    }
-  }
-  for (std::size_t v = 0; v < m.vertices.size(); ++v)
-    if (role[v] == Role::Surface) {
-      if (normal[v].norm() > 0) normal[v].normalize();
-      else role[v] = Role::Fixed;
-    }
-  // A surface vertex on a crease (a quad turned more than feature_angle from the vertex normal) stays.
-  const double cos_feature = std::cos(feature_angle * 3.14159265358979323846 / 180.0);
-  for (std::size_t f = 0; f < nb.size(); ++f) {
-    if (!mesh::is_material_boundary(m, nb, static_cast<int64_t>(f))) continue;
-    const uint32_t a = m.materials[f / 6];
-    const uint32_t b = nb[f] >= 0 ? m.materials[static_cast<std::size_t>(nb[f] / 6)] : 65536u;
-    const auto q = mesh::hex_face(m, f / 6, static_cast<int>(f % 6));
-    auto X = [&](int k) -> const Eigen::Vector3d& { return m.vertices[static_cast<std::size_t>(q[static_cast<std::size_t>(k)])]; };
-    const Eigen::Vector3d n = (a < b ? 1.0 : -1.0) * (X(2) - X(0)).cross(X(3) - X(1));
-    for (int32_t v : q) {
-      const auto s = static_cast<std::size_t>(v);
-      if (role[s] == Role::Surface && n.dot(normal[s]) < cos_feature * n.norm()) role[s] = Role::Fixed;
-    }
-  }
-}
-
 // Corner quality min(SJ, 3/κ): the scaled Jacobian unless the corner is stretched so much that its
-// condition number exceeds 3/SJ; ≥ 0.3 means SJ ≥ 0.3 and κ ≤ 10; ≤ 0 for an inverted corner.
-double corner_quality(const HexPoints& x, int c) {
-  const double sj = corner_scaled_jacobian(x, c);
-  if (!(sj > 0)) return sj;
-  return std::min(sj, 3.0 / corner_condition(x, c));
-}
-
-double hex_quality_of(const HexPoints& x) {
-  double q = 1.0;
-  for (int c = 0; c < 8; ++c) q = std::min(q, corner_quality(x, c));
-  return q;
+// condition number exceeds 3/SJ; ≥ 0.3 means SJ ≥ 0.3 and κ ≤ 10; ≤ 0 for an inverted corner. The same
+// values as corner_scaled_jacobian and corner_condition (hex_quality.h), computed from one set of
+// cross products since this is the optimiser's inner loop.
+double corner_quality(const HexPoints& x, int corner) {
+  const auto& n = kHexCornerEdges[static_cast<std::size_t>(corner)];
+  const Eigen::Vector3d& o = x[static_cast<std::size_t>(corner)];
+  const Eigen::Vector3d a = x[static_cast<std::size_t>(n[0])] - o, b = x[static_cast<std::size_t>(n[1])] - o,
+                        c = x[static_cast<std::size_t>(n[2])] - o;
+  const Eigen::Vector3d bc = b.cross(c);
+  const double det = a.dot(bc);
+  const double la = a.squaredNorm(), lb = b.squaredNorm(), lc = c.squaredNorm();
+  const double l = std::sqrt(la * lb * lc);
+  if (!(l > 0)) return 0.0;
+  const double sj = std::clamp(det / l, -1.0, 1.0);
+  if (!(det > 0)) return sj;
+  const double adj = bc.squaredNorm() + c.cross(a).squaredNorm() + a.cross(b).squaredNorm();
+  const double kappa = std::sqrt((la + lb + lc) * adj) / det / 3.0;
+  return std::min(sj, 3.0 / kappa);
 }
 
 class Optimizer {
  public:
   Optimizer(HexMesh& m, const OptimizeHexParams& p) : m_(m), p_(p), inc_(vertex_hexes(m)) {
-    classify(m, p.feature_angle, role_, normal_);
-    origin_ = m.vertices;
+    cos_feature_ = std::cos(p.feature_angle * 3.14159265358979323846 / 180.0);
+    role_.assign(m.vertices.size(), Role::Unknown);
     hex_q_.resize(m.hexes.size());
-    for (std::size_t h = 0; h < m.hexes.size(); ++h) hex_q_[h] = hex_quality_of(hex_points(m, h));
+    hex_sj_.resize(m.hexes.size());
+    for (std::size_t h = 0; h < m.hexes.size(); ++h) measure(h);
   }
 
   void run(OptimizeHexReport& r) {
-    for (Role x : role_) (x == Role::Free ? r.free_vertices : x == Role::Surface ? r.surface_vertices : r.fixed_vertices)++;
     r.scaled_jacobian_min_before = mesh_min_sj();
     r.below_target_before = below_target();
     // The vertices of hexes below target, worst first; a pass re-lists the vertices of hexes that are
@@ -146,20 +106,94 @@ class Optimizer {
     }
     r.scaled_jacobian_min_after = mesh_min_sj();
     r.below_target_after = below_target();
+    for (Role x : role_)
+      if (x != Role::Unknown) (x == Role::Free ? r.free_vertices : x == Role::Surface ? r.surface_vertices : r.fixed_vertices)++;
   }
 
  private:
   HexMesh& m_;
   const OptimizeHexParams& p_;
   Incidence inc_;
-  std::vector<Role> role_;
-  std::vector<Eigen::Vector3d> normal_, origin_;
+  std::vector<Role> role_;  // Unknown until a vertex is first looked at
+  std::unordered_map<int32_t, Eigen::Vector3d> normal_, origin_;  // surface vertices' normal and start
   std::vector<double> hex_q_;  // corner quality min(SJ, 3/κ) of each hex
+  std::vector<double> hex_sj_;  // scaled Jacobian of each hex
+  double cos_feature_ = 0;
+  std::vector<double> base_;   // gradient scratch
+  std::array<std::vector<double>, 3> probe_;
 
+  void measure(std::size_t h) {
+    const HexPoints P = hex_points(m_, h);
+    double q = 1.0, sj = 1.0;
+    for (int c = 0; c < 8; ++c) {
+      q = std::min(q, corner_quality(P, c));
+      sj = std::min(sj, corner_scaled_jacobian(P, c));
+    }
+    hex_q_[h] = q;
+    hex_sj_[h] = sj;
+  }
   double mesh_min_sj() const {
     double q = 1.0;
-    for (std::size_t h = 0; h < m_.hexes.size(); ++h) q = std::min(q, hex_scaled_jacobian(hex_points(m_, h)));
+    for (double x : hex_sj_) q = std::min(q, x);
     return q;
+  }
+
+  // The role of v, from the faces of its own hexes (a face of one of v's hexes that contains v is
+  // shared, if at all, with another of v's hexes): free without material boundary faces, surface on
+  // one material interface or boundary surface (with its unit normal, from one side), fixed where
+  // several meet or on a crease (a boundary quad turned more than feature_angle from the normal).
+  Role role(int32_t v) {
+    const auto s = static_cast<std::size_t>(v);
+    if (role_[s] != Role::Unknown) return role_[s];
+    constexpr uint32_t kNone = 0xFFFFFFFFu;
+    uint32_t surface = kNone;
+    Role r = Role::Free;
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+    std::array<Eigen::Vector3d, 64> quad_normals;
+    std::size_t nq = 0;
+    for (int64_t i = inc_.start[s]; i < inc_.start[s + 1] && r != Role::Fixed; ++i) {
+      const auto h = static_cast<std::size_t>(inc_.hex[static_cast<std::size_t>(i)]);
+      for (int f = 0; f < 6; ++f) {
+        const auto q = mesh::hex_face(m_, h, f);
+        if (std::find(q.begin(), q.end(), v) == q.end()) continue;
+        uint32_t other = 65536u;  // outside
+        for (int64_t j = inc_.start[s]; j < inc_.start[s + 1]; ++j) {
+          const auto h2 = static_cast<std::size_t>(inc_.hex[static_cast<std::size_t>(j)]);
+          if (h2 == h) continue;
+          int shared = 0;
+          for (int32_t w : q) shared += std::find(m_.hexes[h2].begin(), m_.hexes[h2].end(), w) != m_.hexes[h2].end();
+          if (shared == 4) {
+            other = m_.materials[h2];
+            break;
+          }
+        }
+        const uint32_t a = m_.materials[h];
+        if (other == a) continue;
+        const uint32_t key = std::min(a, other) * 65537u + std::max(a, other);
+        if (surface != kNone && surface != key) {
+          r = Role::Fixed;
+          break;
+        }
+        surface = key;
+        r = Role::Surface;
+        auto X = [&](int k) -> const Eigen::Vector3d& { return m_.vertices[static_cast<std::size_t>(q[static_cast<std::size_t>(k)])]; };
+        const Eigen::Vector3d n = (a < other ? 1.0 : -1.0) * (X(2) - X(0)).cross(X(3) - X(1));
+        normal += n;
+        if (nq < quad_normals.size()) quad_normals[nq++] = n;
+      }
+    }
+    if (r == Role::Surface) {
+      if (normal.norm() > 0) normal.normalize();
+      else r = Role::Fixed;
+      for (std::size_t k = 0; k < nq && r == Role::Surface; ++k)
+        if (quad_normals[k].dot(normal) < cos_feature_ * quad_normals[k].norm()) r = Role::Fixed;
+      if (r == Role::Surface) {
+        normal_.emplace(v, normal);
+        origin_.emplace(v, m_.vertices[s]);
+      }
+    }
+    role_[s] = r;
+    return r;
   }
   int64_t below_target() const {
     int64_t n = 0;
@@ -167,8 +201,8 @@ class Optimizer {
     return n;
   }
   Eigen::Vector3d& x(int32_t v) { return m_.vertices[static_cast<std::size_t>(v)]; }
-  bool movable(int32_t v) const {
-    const Role r = role_[static_cast<std::size_t>(v)];
+  bool movable(int32_t v) {
+    const Role r = role(v);
     return r == Role::Free || (r == Role::Surface && p_.move_surface);
   }
 
@@ -191,15 +225,17 @@ class Optimizer {
 
   // Keeps a surface vertex in its tangent plane and near where it started.
   bool admissible(int32_t v, Eigen::Vector3d& at, double edge) const {
-    const auto s = static_cast<std::size_t>(v);
-    if (role_[s] != Role::Surface) return true;
-    const Eigen::Vector3d d = at - origin_[s];
-    at = origin_[s] + d - d.dot(normal_[s]) * normal_[s];
-    return (at - origin_[s]).norm() <= p_.max_surface_move * edge;
+    if (role_[static_cast<std::size_t>(v)] != Role::Surface) return true;
+    const Eigen::Vector3d& o = origin_.at(v);
+    const Eigen::Vector3d& n = normal_.at(v);
+    const Eigen::Vector3d d = at - o;
+    at = o + d - d.dot(n) * n;
+    return (at - o).norm() <= p_.max_surface_move * edge;
   }
   Eigen::Vector3d project(int32_t v, const Eigen::Vector3d& d) const {
-    const auto s = static_cast<std::size_t>(v);
-    return role_[s] == Role::Surface ? Eigen::Vector3d(d - d.dot(normal_[s]) * normal_[s]) : d;
+    if (role_[static_cast<std::size_t>(v)] != Role::Surface) return d;
+    const Eigen::Vector3d& n = normal_.at(v);
+    return d - d.dot(n) * n;
   }
 
   // Hill-climbs the worst corner quality around v: each round tries steps along the (forward-difference)
@@ -254,10 +290,7 @@ class Optimizer {
       q = best;
     }
     if (x(v) == x_start) return false;
-    for (int64_t i = b; i < e; ++i) {
-      const auto h = static_cast<std::size_t>(inc_.hex[static_cast<std::size_t>(i)]);
-      hex_q_[h] = hex_quality_of(hex_points(m_, h));
-    }
+    for (int64_t i = b; i < e; ++i) measure(static_cast<std::size_t>(inc_.hex[static_cast<std::size_t>(i)]));
     return true;
   }
 
@@ -265,15 +298,16 @@ class Optimizer {
   // gradients of the corners within 0.05 of it (active), both projected onto v's surface when it has one.
   void gradients(int32_t v, const Eigen::Vector3d& x0, double q0, double eps, Eigen::Vector3d& worst,
                  Eigen::Vector3d& active) {
-    std::vector<double> base, probe[3];
+    std::vector<double>& base = base_;
+    std::array<std::vector<double>, 3>& probe = probe_;
     corners(v, x0, base);
-    for (int a = 0; a < 3; ++a) corners(v, x0 + eps * Eigen::Vector3d::Unit(a), probe[a]);
+    for (int a = 0; a < 3; ++a) corners(v, x0 + eps * Eigen::Vector3d::Unit(a), probe[static_cast<std::size_t>(a)]);
     worst.setZero();
     active.setZero();
     double lowest = 1e300;
     for (std::size_t c = 0; c < base.size(); ++c) {
       Eigen::Vector3d g;
-      for (int a = 0; a < 3; ++a) g[a] = (probe[a][c] - base[c]) / eps;
+      for (int a = 0; a < 3; ++a) g[a] = (probe[static_cast<std::size_t>(a)][c] - base[c]) / eps;
       g = project(v, g);
       if (base[c] < lowest) lowest = base[c], worst = g;
       if (base[c] <= q0 + 0.05 && g.norm() > 0) active += g.normalized();
@@ -313,10 +347,17 @@ void move_towards(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, co
   HEWMESH_ASSERT(targets.size() <= mesh.vertices.size(), "more targets than vertices");
   MoveTowardsReport r;
   const Incidence inc = vertex_hexes(mesh);
+  // Worst quality of the corners v takes part in (as Optimizer::local).
   auto local = [&](std::size_t v) {
-    double q = 1.0;
-    for (int64_t i = inc.start[v]; i < inc.start[v + 1]; ++i)
-      q = std::min(q, hex_quality_of(hex_points(mesh, static_cast<std::size_t>(inc.hex[static_cast<std::size_t>(i)]))));
+    double q = 2.0;
+    for (int64_t i = inc.start[v]; i < inc.start[v + 1]; ++i) {
+      const auto h = static_cast<std::size_t>(inc.hex[static_cast<std::size_t>(i)]);
+      const HexPoints P = hex_points(mesh, h);
+      int k = 0;
+      while (static_cast<std::size_t>(mesh.hexes[h][static_cast<std::size_t>(k)]) != v) ++k;
+      q = std::min(q, corner_quality(P, k));
+      for (int n : kHexCornerEdges[static_cast<std::size_t>(k)]) q = std::min(q, corner_quality(P, n));
+    }
     return q;
   };
   std::vector<Eigen::Vector3d> start(mesh.vertices.begin(), mesh.vertices.begin() + static_cast<std::ptrdiff_t>(targets.size()));

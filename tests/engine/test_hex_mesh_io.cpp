@@ -4,6 +4,7 @@
 #include <hewmesh/io/hex_mesh_io.h>
 #include <hewmesh/mesh/dual_contour_hex.h>
 #include <hewmesh/mesh/pillow_hex.h>
+#include <hewmesh/mesh/read_tet_mesh.h>
 
 #include <catch2/catch.hpp>
 #include <cstdlib>
@@ -76,4 +77,26 @@ TEST_CASE("meshio reads our VTU, Gmsh 4.1, Medit and Abaqus hex meshes back with
 TEST_CASE("an unknown mesh extension is refused naming the accepted ones", "[hex_mesh_io]") {
   HexMesh m;
   CHECK_THROWS_WITH(io::write_hex_mesh(m, "out.stl"), Catch::Contains(".vtu") && Catch::Contains(".inp"));
+}
+
+TEST_CASE("hex meshes written as VTU and Medit read back with the same vertices, hexes and materials", "[hex_mesh_io]") {
+  HexMesh m = mesh::dual_contour_hex(test::nested_balls(8, 3.5, 1.8));
+  mesh::pillow_hex(m);
+  const auto dir = test::scratch_dir("hex_mesh_read");
+  for (const char* ext : {".vtu", ".mesh"}) {
+    INFO(ext);
+    const auto file = dir / (std::string("mesh") + ext);
+    io::write_hex_mesh(m, file);
+    const mesh::VolumeMeshFile back = mesh::read_volume_mesh(file);
+    REQUIRE(back.hexahedral);
+    const HexMesh& h = back.hexes;
+    REQUIRE(h.vertices.size() == m.vertices.size());
+    CHECK(h.hexes == m.hexes);
+    CHECK(h.materials == m.materials);
+    double err = 0;
+    for (std::size_t v = 0; v < m.vertices.size(); ++v) err = std::max(err, (h.vertices[v] - m.vertices[v]).norm());
+    CHECK(err == 0.0);  // shortest round-trip decimals and raw doubles are exact
+    CHECK(mesh::read_hex_mesh(file).hexes.size() == m.hexes.size());
+    CHECK_THROWS_WITH(mesh::read_tet_mesh(file), Catch::Contains("holds hexahedra"));
+  }
 }

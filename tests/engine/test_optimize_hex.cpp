@@ -67,8 +67,8 @@ TEST_CASE("optimisation untangles an interior vertex pushed through a face", "[o
   CHECK(q.scaled_jacobian_min > 0.9);
 }
 
-TEST_CASE("pillowed, smoothed and optimised nested balls have no inverted hex, min scaled Jacobian >= 0.3 and "
-          "volumes within 2%", "[optimize_hex]") {
+TEST_CASE("pillowed, smoothed and optimised nested balls have no inverted hex, min scaled Jacobian >= 0.3, "
+          "condition number <= 10 and volumes within 2%", "[optimize_hex]") {
   mesh::MeshHexReport r;
   const HexMesh m = mesh::mesh_hex(test::nested_balls(26, 11.5, 7.0), {}, &r);
   const auto& q = r.quality;
@@ -78,7 +78,7 @@ TEST_CASE("pillowed, smoothed and optimised nested balls have no inverted hex, m
   CHECK(r.move.reached > r.move.targets / 2);
   CHECK(q.inverted == 0);
   CHECK(q.scaled_jacobian_min >= 0.3);
-  CHECK(std::isfinite(q.condition_max));
+  CHECK(q.condition_max <= 10);
   CHECK(mesh::check_hex_mesh(m).ok());
   REQUIRE(q.materials.size() == r.contour.materials.size());
   for (std::size_t i = 0; i < q.materials.size(); ++i) {

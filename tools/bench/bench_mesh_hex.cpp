@@ -195,11 +195,12 @@ int main(int argc, char** argv) {
       if (s.material == mv.material) {
         const double d = 100.0 * (mv.volume - s.voxel_volume) / s.voxel_volume;
         worst_dev = std::max(worst_dev, std::abs(d));
-        std::printf("  material %u: %lld hexes, volume %.1f mm3 vs voxels %.1f mm3 (%+.3f%%)\n", mv.material,
-                    static_cast<long long>(mv.elements), mv.volume, s.voxel_volume, d);
+        std::printf("  material %u: %lld hexes, volume %.1f mm3 vs voxels %.1f mm3 (%+.3f%%; after relabelling %+.3f%%)\n",
+                    mv.material, static_cast<long long>(mv.elements), mv.volume, s.voxel_volume, d,
+                    100.0 * (s.volume - s.voxel_volume) / s.voxel_volume);
       }
   std::printf("scaled Jacobian histogram (0..1, 10 bins):");
-  for (auto c : q.scaled_jacobian_histogram) std::printf(" %lld", static_cast<long long>(c));
+  for (auto n : q.scaled_jacobian_histogram) std::printf(" %lld", static_cast<long long>(n));
   std::printf("\n");
   where_bad(m, r.contour.vertices, r.contour.hexes, bad);
   const double w1 = wall_seconds();

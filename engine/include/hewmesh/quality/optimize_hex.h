@@ -1,7 +1,8 @@
 // optimize_hex: optimisation-based smoothing of a hex mesh that maximises the minimum scaled Jacobian
 // (the paper's section 4 after pillowing; Zhang et al. 2010), one vertex at a time.
 //
-// Vertices are classified from the mesh: interior (no material boundary face) vertices move freely;
+// Vertices are classified from the faces of their own hexes, only those of hexes below target (so the
+// work stays near the bad hexes): interior (no material boundary face) vertices move freely;
 // a vertex on exactly one material interface or boundary surface moves only in that surface's tangent
 // plane at its starting position and at most max_surface_move × its shortest edge from there (it stays
 // on its surface to first order); vertices where several surfaces meet (feature curves and corners) and
@@ -29,7 +30,7 @@ namespace hewmesh::quality {
 struct OptimizeHexParams {
   double target = 0.4;            // optimise vertices of hexes whose corner quality is below this
   int max_passes = 12;
-  int max_rounds = 8;             // hill-climbing rounds per vertex and pass
+  int max_rounds = 4;             // hill-climbing rounds per vertex and pass
   double step = 0.3;              // first trial step, relative to the vertex's shortest incident edge
   bool move_surface = true;       // let single-surface vertices slide in their tangent plane
   double max_surface_move = 0.3;  // relative to the shortest incident edge
@@ -39,7 +40,7 @@ struct OptimizeHexParams {
 struct OptimizeHexReport {
   double scaled_jacobian_min_before = 0, scaled_jacobian_min_after = 0;
   int64_t below_target_before = 0, below_target_after = 0;  // hexes whose worst corner quality is below target
-  int64_t free_vertices = 0, surface_vertices = 0, fixed_vertices = 0;
+  int64_t free_vertices = 0, surface_vertices = 0, fixed_vertices = 0;  // of the vertices of bad hexes
   int64_t attempts = 0, moves = 0, passes = 0;
   double seconds = 0;
 };
@@ -48,7 +49,7 @@ void optimize_hex(HexMesh& mesh, const OptimizeHexParams& params = {}, OptimizeH
 
 // move_towards: moves vertex v (v < targets.size()) towards targets[v] as far as its hexes allow: the
 // largest of the fractions 1, 3/4, 1/2, 1/4 of the way at which the worst corner quality min(SJ, 3/κ)
-// of its hexes stays at or above min(min_quality, its value before the move); otherwise it stays. Passes
+// it takes part in stays at or above min(min_quality, its value before the move); otherwise it stays. Passes
 // repeat while some vertex still short of its target moves. Used after pillowing to put interface
 // vertices on the dual-contouring mass centres (the paper's smooth boundary) without flattening hexes.
 struct MoveTowardsParams {
