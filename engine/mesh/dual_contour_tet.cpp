@@ -1,5 +1,7 @@
 #include <hewmesh/error.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
+
+#include "dual_contour_ambiguity.h"
 #include <hewmesh/quality/tet_quality.h>
 
 #include <Eigen/LU>
@@ -11,6 +13,8 @@
 namespace hewmesh::mesh {
 namespace {
 
+using detail::face_bridge;
+using detail::needs_core;
 constexpr uint32_t kOutside = 65536;  // label of the padding layer around the grid; never meshed
 
 // A vertex named by what it is, before it has an index: a grid point, the midpoint of a grid edge,
@@ -30,17 +34,6 @@ struct FaceTri {
   std::array<VRef, 3> v;
   uint32_t label;
 };
-
-// Which diagonal of a face (corners in cyclic order) is bridged: 0 for q0-q2, 1 for q1-q3, -1 when
-// the face is not ambiguous. A two-label checkerboard bridges the higher label.
-int face_bridge(const std::array<uint32_t, 4>& l) {
-  const bool a02 = l[0] == l[2] && l[1] != l[0] && l[3] != l[0];
-  const bool a13 = l[1] == l[3] && l[0] != l[1] && l[2] != l[1];
-  if (a02 && a13) return l[0] > l[1] ? 0 : 1;
-  if (a02) return 0;
-  if (a13) return 1;
-  return -1;
-}
 
 class Builder {
  public:
@@ -218,60 +211,6 @@ class Builder {
             rep.cored_cells++;
           }
         }
-  }
-
-  static int components(uint32_t set, const std::array<uint8_t, 8>& extra) {
-    int n = 0;
-    uint32_t left = set;
-    while (left) {
-      uint32_t front = left & (~left + 1), seen = 0;
-      while (front) {
-        seen |= front;
-        uint32_t next = 0;
-        for (int b = 0; b < 8; ++b)
-          if (front & (1u << b)) next |= (1u << (b ^ 1)) | (1u << (b ^ 2)) | (1u << (b ^ 4)) | extra[static_cast<std::size_t>(b)];
-        front = next & set & ~seen;
-      }
-      left &= ~seen;
-      ++n;
-    }
-    return n;
-  }
-
-  static bool needs_core(const std::array<uint32_t, 8>& l) {
-    // Bridged diagonals of the six faces, as corner pairs with their label.
-    struct Diag {
-      int a, b;
-      uint32_t label;
-    };
-    std::array<Diag, 6> diags{};
-    int nd = 0;
-    for (int n = 0; n < 3; ++n)
-      for (int s = 0; s < 2; ++s) {
-        const int u = 1 << ((n + 1) % 3), v = 1 << ((n + 2) % 3), o = s << n;
-        const std::array<int, 4> q{o, o | u, o | u | v, o | v};
-        const int d = face_bridge({l[static_cast<std::size_t>(q[0])], l[static_cast<std::size_t>(q[1])],
-                                   l[static_cast<std::size_t>(q[2])], l[static_cast<std::size_t>(q[3])]});
-        if (d >= 0) diags[static_cast<std::size_t>(nd++)] = {q[static_cast<std::size_t>(d)], q[static_cast<std::size_t>(d + 2)], l[static_cast<std::size_t>(q[static_cast<std::size_t>(d)])]};
-      }
-    for (int b = 0; b < 8; ++b) {
-      const uint32_t mat = l[static_cast<std::size_t>(b)];
-      bool first = true;
-      for (int b0 = 0; b0 < b; ++b0) first = first && l[static_cast<std::size_t>(b0)] != mat;
-      if (!first) continue;
-      uint32_t in = 0;
-      for (int k = 0; k < 8; ++k)
-        if (l[static_cast<std::size_t>(k)] == mat) in |= 1u << k;
-      std::array<uint8_t, 8> in_extra{}, out_extra{};
-      for (int k = 0; k < nd; ++k) {
-        auto& e = diags[static_cast<std::size_t>(k)].label == mat ? in_extra : out_extra;
-        e[static_cast<std::size_t>(diags[static_cast<std::size_t>(k)].a)] |= static_cast<uint8_t>(1u << diags[static_cast<std::size_t>(k)].b);
-        e[static_cast<std::size_t>(diags[static_cast<std::size_t>(k)].b)] |= static_cast<uint8_t>(1u << diags[static_cast<std::size_t>(k)].a);
-      }
-      const uint32_t out = ~in & 0xFFu;
-      if (components(in, in_extra) > 1 || (out && components(out, out_extra) > 1)) return true;
-    }
-    return false;
   }
 
   // The triangles of a split face with the label of the side they belong to: each corner's quadrant
@@ -458,8 +397,9 @@ class Builder {
 
 }  // namespace
 
-TetMesh dual_contour_tet(const LabelVolume& labels, const DualContourTetParams& params, DualContourTetReport* report) {
-  const auto t0 = std::chrono::steady_clock::now();
+namespace detail {
+
+std::vector<int64_t> check_dual_contour_input(const LabelVolume& labels, const DualContourTetParams& params) {
   const Grid& g = labels.grid;
   if (g.dims[0] < 1 || g.dims[1] < 1 || g.dims[2] < 1 || labels.data.size() != static_cast<std::size_t>(g.voxel_count()))
     fail(ErrorKind::InvalidInput, "dual contouring: the label volume is empty or its data does not match its dims");
@@ -480,10 +420,11 @@ TetMesh dual_contour_tet(const LabelVolume& labels, const DualContourTetParams& 
       params.core_radius >= 1 || params.mass_centre_weight < 0 || params.mass_centre_weight > 1)
     fail(ErrorKind::InvalidInput, "dual contouring: bridge_fraction and core_radius must be in (0, 1), "
                                   "mass_centre_weight in [0, 1]");
-  DualContourTetReport rep;
-  Builder b(labels, params);
-  b.run(rep);
-  TetMesh mesh = b.finish(g);
+  return count;
+}
+
+void fill_material_stats(const TetMesh& mesh, const Grid& g, const std::vector<int64_t>& count,
+                         const DualContourTetParams& params, DualContourTetReport& rep) {
   const double voxel_volume = std::abs(g.voxel_to_world.topLeftCorner<3, 3>().determinant());
   std::vector<MaterialStats> per(count.size());
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
@@ -502,6 +443,18 @@ TetMesh dual_contour_tet(const LabelVolume& labels, const DualContourTetParams& 
   }
   rep.vertices = static_cast<int64_t>(mesh.vertices.size());
   rep.tets = static_cast<int64_t>(mesh.tets.size());
+}
+
+}  // namespace detail
+
+TetMesh dual_contour_tet(const LabelVolume& labels, const DualContourTetParams& params, DualContourTetReport* report) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto count = detail::check_dual_contour_input(labels, params);
+  DualContourTetReport rep;
+  Builder b(labels, params);
+  b.run(rep);
+  TetMesh mesh = b.finish(labels.grid);
+  detail::fill_material_stats(mesh, labels.grid, count, params, rep);
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (report) *report = std::move(rep);
   return mesh;

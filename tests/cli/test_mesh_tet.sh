@@ -1,7 +1,8 @@
 #!/bin/bash
 # hewmesh mesh / quality / check on generated label volumes: a valid 3-material mesh in every format with
 # a report carrying the issue's keys, `check` passing on it and failing on a broken mesh, and clear errors
-# (exit 2, nothing written) for constant labels, all background, non-integer and > 65535 labels.
+# (exit 2, nothing written) for constant labels, all background, non-integer and > 65535 labels; the same
+# for --adaptive, whose volumes equal the uniform mesh's.
 # Usage: test_mesh_tet.sh HEWMESH SOURCE_DIR WORK_DIR
 set -u
 HEWMESH=$1
@@ -87,10 +88,34 @@ expect_error() {  # expect_error WHAT PATTERN ARGS...
   echo "$err" | grep -qi -- "$pattern" || fail "$what: message '$err' lacks '$pattern'"
   [ ! -e bad.vtu ] || fail "$what: bad.vtu was written"
 }
+# Adaptive: the same keys, volumes and interfaces (equal volumes to the uniform mesh's), check passes.
+"$HEWMESH" mesh labels.raw $RAW -o a.vtu --type tet --adaptive --max-level 3 --report ra.json || fail "mesh --adaptive exited $?"
+"$PY" - <<'PYEOF' || fail "adaptive report"
+import json
+r, u = json.load(open("ra.json")), json.load(open("r.json"))
+for k in ["vertices", "elements", "materials", "dihedral_min", "dihedral_max", "joe_liu_min", "joe_liu_mean",
+          "inverted", "seconds", "histogram", "adaptive"]:
+    assert k in r, k
+assert r["inverted"] == 0 and r["check"]["ok"]
+assert r["adaptive"]["max_level"] == 3 and len(r["adaptive"]["cells_per_level"]) >= 1
+assert sorted(r["materials"]) == sorted(u["materials"])
+for m, v in r["materials"].items():
+    for k in ["elements", "volume", "voxels", "voxel_volume"]:
+        assert k in v, (m, k)
+    assert abs(v["volume"] - u["materials"][m]["volume"]) <= 1e-9 * v["volume"], (m, v, u["materials"][m])
+assert sum(r["histogram"]["joe_liu"]["counts"]) == r["elements"]
+PYEOF
+"$HEWMESH" check a.vtu > /dev/null || fail "check on the adaptive mesh"
+
 expect_error "constant labels" "label 4" mesh const.raw $RAW -o bad.vtu
 expect_error "all background" "background" mesh zero.raw $RAW -o bad.vtu
 expect_error "non-integer labels" "integer" mesh float.raw --dims 12,10,9 --raw-type float32le -o bad.vtu
 expect_error "labels over 65535" "65535" mesh big.raw --dims 12,10,9 --raw-type int32le -o bad.vtu
+expect_error "adaptive: constant labels" "label 4" mesh const.raw $RAW -o bad.vtu --adaptive
+expect_error "adaptive: all background" "background" mesh zero.raw $RAW -o bad.vtu --adaptive
+expect_error "adaptive: non-integer labels" "integer" mesh float.raw --dims 12,10,9 --raw-type float32le -o bad.vtu --adaptive
+expect_error "adaptive: labels over 65535" "65535" mesh big.raw --dims 12,10,9 --raw-type int32le -o bad.vtu --adaptive
+expect_error "adaptive with moved dual vertices" "mass_centre" mesh labels.raw $RAW -o bad.vtu --adaptive --mass-centre 0.5
 expect_error "unknown mesh extension" "expected .vtu" mesh labels.raw $RAW -o bad.xyz
 expect_error "missing mesh" "no such file" check missing.vtu
 echo "PASS"

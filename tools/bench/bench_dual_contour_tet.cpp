@@ -1,8 +1,11 @@
-// Benchmark: uniform dual-contouring tet mesh of the BrainWeb crisp phantom (merged CSF=1, GM=2 (grey +
-// glial), WM=3), then check_tet_mesh and the quality report. Prints times (wall and process CPU), counts,
-// volumes and peak memory. Usage: bench_dual_contour_tet [phantom_1.0mm_normal_crisp.rawb.gz] [--no-check]
+// Benchmark: uniform (or, with --adaptive, voxel-octree) dual-contouring tet mesh of the BrainWeb crisp
+// phantom (merged CSF=1, GM=2 (grey + glial), WM=3), then check_tet_mesh and the quality report. Prints
+// times (wall and process CPU), counts, volumes and peak memory; run the two modes as separate processes so
+// that each peak is its own. Usage:
+//   bench_dual_contour_tet [phantom_1.0mm_normal_crisp.rawb.gz] [--no-check] [--adaptive [--max-level B]]
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/mesh/dual_contour_tet_adaptive.h>
 #include <hewmesh/quality/tet_quality.h>
 
 #include <sys/resource.h>
@@ -11,6 +14,7 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <string>
@@ -36,9 +40,12 @@ long peak_rss_mib() {
 
 int main(int argc, char** argv) {
   std::string file = "../shared/data/brainweb/phantom_1.0mm_normal_crisp.rawb.gz";
-  bool check = true;
+  bool check = true, adaptive = false;
+  mesh::AdaptiveTetParams ap;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--no-check") == 0) check = false;
+    else if (std::strcmp(argv[i], "--adaptive") == 0) adaptive = true;
+    else if (std::strcmp(argv[i], "--max-level") == 0 && i + 1 < argc) ap.max_level = std::atoi(argv[++i]);
     else file = argv[i];
   }
   LabelVolume l(Grid::axis_aligned({181, 217, 181}, {1, 1, 1}));
@@ -54,11 +61,18 @@ int main(int argc, char** argv) {
 
   double w0 = wall_seconds(), c0 = cpu_seconds();
   mesh::DualContourTetReport rep;
-  TetMesh m = mesh::dual_contour_tet(l, {}, &rep);
-  std::printf("dual_contour_tet: %lld tets, %lld vertices, %lld bridged faces, %lld cored cells: %.2f s wall, %.2f s cpu, peak %ld MiB\n",
-              static_cast<long long>(rep.tets), static_cast<long long>(rep.vertices),
+  TetMesh m = adaptive ? mesh::dual_contour_tet_adaptive(l, ap, &rep) : mesh::dual_contour_tet(l, {}, &rep);
+  std::printf("%s: %lld tets, %lld vertices, %lld bridged faces, %lld cored cells: %.2f s wall, %.2f s cpu, peak %ld MiB\n",
+              adaptive ? "dual_contour_tet_adaptive" : "dual_contour_tet", static_cast<long long>(rep.tets), static_cast<long long>(rep.vertices),
               static_cast<long long>(rep.bridged_faces), static_cast<long long>(rep.cored_cells), wall_seconds() - w0,
               cpu_seconds() - c0, peak_rss_mib());
+  if (adaptive) {
+    std::printf("  octree (max level %d): %lld Kuhn cells, %lld coned cells, %lld voxels (%lld tets) meshed as the uniform mesher; cells per level:",
+                ap.max_level, static_cast<long long>(rep.kuhn_cells), static_cast<long long>(rep.coned_cells),
+                static_cast<long long>(rep.dc_voxels), static_cast<long long>(rep.dc_tets));
+    for (auto c : rep.cells_per_level) std::printf(" %lld", static_cast<long long>(c));
+    std::printf("\n");
+  }
   for (const auto& mm : rep.materials)
     std::printf("  material %u: %lld voxels, %lld tets, volume %.1f mm3 vs voxels %.1f mm3 (%+.4f%%)\n", mm.material,
                 static_cast<long long>(mm.voxels), static_cast<long long>(mm.elements), mm.volume, mm.voxel_volume,

@@ -1,5 +1,6 @@
-// hewmesh mesh LABELS -o OUT.{vtu,msh,mesh,inp} [--type tet]: a multi-material tetrahedral mesh of a label
-// volume by dual contouring (engine/mesh/dual_contour_tet.h), optionally each material's boundary
+// hewmesh mesh LABELS -o OUT.{vtu,msh,mesh,inp} [--type tet] [--adaptive [--max-level B]]: a multi-material
+// tetrahedral mesh of a label volume by dual contouring (engine/mesh/dual_contour_tet.h; with --adaptive on
+// a 2:1 balanced voxel octree with the same interfaces, engine/mesh/dual_contour_tet_adaptive.h), optionally each material's boundary
 // surface (--surfaces PREFIX.{stl,ply,obj}) and a JSON report (--report). The mesh is checked
 // (check_tet_mesh) before anything is written.
 // hewmesh quality MESH [--json] and hewmesh check MESH [--json] read a .vtu or .mesh back.
@@ -8,6 +9,7 @@
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/mesh/dual_contour_tet_adaptive.h>
 #include <hewmesh/mesh/material_surfaces.h>
 #include <hewmesh/mesh/read_tet_mesh.h>
 #include <hewmesh/mesh/write_tet_mesh.h>
@@ -82,6 +84,8 @@ struct MeshArgs {
   std::string in, out, type = "tet", report, surfaces;
   io::ReadOptions read;
   mesh::DualContourTetParams dc;
+  bool adaptive = false;
+  int max_level = mesh::AdaptiveTetParams{}.max_level;
 };
 
 void run_mesh(const GlobalOptions& g, MeshArgs& a) {
@@ -92,7 +96,10 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   mesh::DualContourTetReport dc;
   TetMesh m;
   try {
-    m = mesh::dual_contour_tet(labels, a.dc, &dc);
+    if (a.adaptive)
+      m = mesh::dual_contour_tet_adaptive(labels, {a.dc, a.max_level}, &dc);
+    else
+      m = mesh::dual_contour_tet(labels, a.dc, &dc);
   } catch (const Error& e) {
     if (e.kind() != ErrorKind::InvalidInput) throw;
     fail(ErrorKind::InvalidInput, a.in + ": " + e.what());
@@ -127,6 +134,12 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     r["cored_cells"] = dc.cored_cells;
     r["relaxed_cells"] = dc.relaxed_cells;
     r["recentred_cells"] = dc.recentred_cells;
+    if (a.adaptive)
+      r["adaptive"] = {{"max_level", a.max_level},
+                       {"cells_per_level", dc.cells_per_level},
+                       {"kuhn_cells", dc.kuhn_cells},
+                       {"coned_cells", dc.coned_cells},
+                       {"dc_voxels", dc.dc_voxels}};
     r["surfaces"] = surface_files;
     r["check"] = check_json(chk);
     const std::string text = r.dump(2) + "\n";
@@ -192,6 +205,15 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
                   "move boundary cells' dual vertices this far (0..1) towards the mass centre of their material change "
                   "edges' midpoints (0 keeps voxel-exact volumes)")
       ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  auto* adaptive = cmd->add_flag("--adaptive", a->adaptive,
+                                 "mesh on a 2:1 balanced octree of voxels: one voxel at material interfaces (the same "
+                                 "interfaces and volumes as the uniform mesh), up to 2^max-level voxels a side inside; "
+                                 "needs --mass-centre 0");
+  cmd->add_option("--max-level", a->max_level, "with --adaptive: coarsest cell 2^B voxels a side (0: a voxel mesh)")
+      ->check(CLI::Range(0, 12))
+      ->needs(adaptive)
+      ->type_name("B")
       ->capture_default_str();
   cmd->add_option("--surfaces", a->surfaces, "also write each material's boundary surface to PREFIX_<material>.{stl,ply,obj}")
       ->type_name("PREFIX.EXT");

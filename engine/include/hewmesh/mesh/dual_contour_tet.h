@@ -59,6 +59,11 @@ struct DualContourTetReport {
   int64_t recentred_cells = 0;      // of those, put back at the centre to keep tets positive
   std::vector<MaterialStats> materials;  // meshed materials, ascending
   double seconds = 0;
+  // Adaptive meshes only (dual_contour_tet_adaptive.h):
+  int64_t dc_voxels = 0;                 // voxels meshed exactly as the uniform mesher (ambiguities)
+  int64_t dc_tets = 0;                   // the tets in them
+  int64_t kuhn_cells = 0, coned_cells = 0;  // meshed octree leaves split into 6 tets / coned from the centre
+  std::vector<int64_t> cells_per_level;  // meshed octree leaves of 2^level voxels per side
 };
 
 TetMesh dual_contour_tet(const LabelVolume& labels, const DualContourTetParams& params = {},

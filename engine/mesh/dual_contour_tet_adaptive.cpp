@@ -1,0 +1,609 @@
+#include <hewmesh/error.h>
+#include <hewmesh/mesh/dual_contour_tet_adaptive.h>
+#include <hewmesh/quality/tet_quality.h>
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <unordered_map>
+
+#include "dual_contour_ambiguity.h"
+#include "padded_labels.h"
+
+namespace hewmesh::mesh {
+namespace {
+
+using detail::kOutside;
+using Vec3i = std::array<int64_t, 3>;
+
+constexpr uint32_t kUnmeshed = 65537;    // octree class of background (unless meshed) and outside voxels
+constexpr uint32_t kMixed = 0xFFFFFFFFu;  // octree class of a block with several classes (or a DC voxel)
+
+// The voxel octree over the padded grid (voxel v spans voxel corners v..v+1). Level k has blocks of 2^k
+// voxels a side; state: 0 absent (inside a coarser leaf), 1 leaf, 2 refined.
+struct Octree {
+  int K = 0;
+  std::vector<Vec3i> dims;
+  std::vector<std::vector<uint8_t>> state;
+
+  bool in(int k, const Vec3i& b) const {
+    const auto& d = dims[static_cast<std::size_t>(k)];
+    return b[0] >= 0 && b[1] >= 0 && b[2] >= 0 && b[0] < d[0] && b[1] < d[1] && b[2] < d[2];
+  }
+  std::size_t at(int k, const Vec3i& b) const {
+    const auto& d = dims[static_cast<std::size_t>(k)];
+    return static_cast<std::size_t>(b[0] + d[0] * (b[1] + d[1] * b[2]));
+  }
+  uint8_t& st(int k, const Vec3i& b) { return state[static_cast<std::size_t>(k)][at(k, b)]; }
+  uint8_t st(int k, const Vec3i& b) const { return state[static_cast<std::size_t>(k)][at(k, b)]; }
+  static Vec3i up(const Vec3i& b, int by) { return {b[0] >> by, b[1] >> by, b[2] >> by}; }
+  void split(int k, const Vec3i& b) {
+    st(k, b) = 2;
+    for (int c = 0; c < 8; ++c) {
+      const Vec3i ch{2 * b[0] + (c & 1), 2 * b[1] + ((c >> 1) & 1), 2 * b[2] + ((c >> 2) & 1)};
+      if (in(k - 1, ch)) st(k - 1, ch) = 1;
+    }
+  }
+};
+
+// A vertex before it has an index: >= 0 a point of the doubled lattice (voxel corners even in all three
+// coordinates, voxel centres odd in all, voxel face centres odd in two, voxel edge midpoints odd in one),
+// < 0 a bridge point g of the uniform mesher, -(1 + (4 * (3 * p + n) + slot)).
+using Ref = int64_t;
+
+class Adaptive {
+ public:
+  Adaptive(const LabelVolume& in, const AdaptiveTetParams& prm) : prm_(prm), L_(in) {
+    for (int a = 0; a < 3; ++a) {
+      P_[static_cast<std::size_t>(a)] = L_.P[static_cast<std::size_t>(a)];
+      X_[static_cast<std::size_t>(a)] = 2 * P_[static_cast<std::size_t>(a)] + 1;
+    }
+    vid_.assign(static_cast<std::size_t>(X_[0] * X_[1] * X_[2]), -1);
+  }
+
+  void run(DualContourTetReport& rep) {
+    std::vector<uint8_t>& dc_voxel = dc_;
+    find_ambiguities(dc_voxel, rep);
+    build_octree(dc_voxel);
+    balance();
+    for (int64_t v = 0; v < L_.size(); ++v)
+      if (dc_voxel[static_cast<std::size_t>(v)]) {
+        emit_dc_voxel(L_.coords(v));
+        rep.dc_voxels++;
+      }
+    n_dc_ = static_cast<int32_t>(pos_.size());
+    rep.dc_tets = static_cast<int64_t>(tets_.size());
+    mark_corners();
+    rep.cells_per_level.assign(static_cast<std::size_t>(oct_.K + 1), 0);
+    for (int k = 0; k <= oct_.K; ++k) {
+      const auto& d = oct_.dims[static_cast<std::size_t>(k)];
+      for (int64_t z = 0; z < d[2]; ++z)
+        for (int64_t y = 0; y < d[1]; ++y)
+          for (int64_t x = 0; x < d[0]; ++x) {
+            const Vec3i b{x, y, z};
+            if (oct_.st(k, b) != 1) continue;
+            const uint32_t c = leaf_class(k, b);
+            if (c == kMixed || c == kUnmeshed) continue;  // DC voxel (done) or nothing to mesh
+            emit_leaf(k, b, c, rep);
+            rep.cells_per_level[static_cast<std::size_t>(k)]++;
+          }
+    }
+  }
+
+  TetMesh finish(const Grid& grid) {
+    TetMesh m;
+    const Eigen::Matrix3d A = grid.voxel_to_world.topLeftCorner<3, 3>();
+    const Eigen::Vector3d o = grid.to_world(-1, -1, -1);  // padded index 0
+    m.vertices.resize(pos_.size());
+    for (std::size_t i = 0; i < pos_.size(); ++i) m.vertices[i] = A * pos_[i] + o;
+    if (A.determinant() < 0)
+      for (auto& t : tets_) std::swap(t[2], t[3]);
+    m.tets = std::move(tets_);
+    m.materials = std::move(mats_);
+    return m;
+  }
+
+ private:
+  const AdaptiveTetParams& prm_;
+  detail::PaddedLabels L_;
+  Vec3i P_{}, X_{};
+  Octree oct_;
+  std::vector<uint32_t> leaf_cls_;  // class of each level's blocks, concatenated (kept for the leaves)
+  std::vector<std::size_t> cls_off_;
+  std::vector<uint8_t> dc_;         // per voxel: meshed as the uniform mesher
+  std::vector<uint8_t> cored_;      // per cell (lowest padded grid point): cored by the uniform mesher
+  std::vector<uint8_t> corner_;     // per voxel corner (0..P a side): a corner of some octree leaf
+  std::vector<int32_t> vid_;        // per doubled lattice point: vertex index
+  std::unordered_map<int64_t, int32_t> gid_;  // bridge points
+  struct PairHash {
+    std::size_t operator()(const std::pair<int64_t, int64_t>& p) const {
+      return std::hash<int64_t>()(p.first * 0x9E3779B97F4A7C15LL ^ p.second);
+    }
+  };
+  std::unordered_map<std::pair<int64_t, int64_t>, int32_t, PairHash> inner_;  // (cored cell, ref) -> inner copy
+  int32_t n_dc_ = 0;  // vertices made by the DC voxels come first
+  std::vector<Eigen::Vector3d> pos_;  // padded voxel units
+  std::vector<std::array<int32_t, 4>> tets_;
+  std::vector<uint16_t> mats_;
+
+  bool meshed(uint32_t l) const { return l != kOutside && l < 65536 && (l != 0 || prm_.dc.mesh_background); }
+  uint32_t lab(const Vec3i& p) const {
+    for (int a = 0; a < 3; ++a)
+      if (p[static_cast<std::size_t>(a)] < 0 || p[static_cast<std::size_t>(a)] >= P_[static_cast<std::size_t>(a)]) return kOutside;
+    return L_[L_.index(p[0], p[1], p[2])];
+  }
+  static Vec3i plus(Vec3i p, int a, int64_t by) {
+    p[static_cast<std::size_t>(a)] += by;
+    return p;
+  }
+  Ref lattice(const Vec3i& D) const { return D[0] + X_[0] * (D[1] + X_[1] * D[2]); }
+  Ref grid_point(const Vec3i& p) const { return lattice({2 * p[0] + 1, 2 * p[1] + 1, 2 * p[2] + 1}); }
+  Ref corner_point(const Vec3i& k) const { return lattice({2 * k[0], 2 * k[1], 2 * k[2]}); }
+  bool corner_used(const Vec3i& k) const {
+    for (int a = 0; a < 3; ++a)
+      if (k[static_cast<std::size_t>(a)] < 0 || k[static_cast<std::size_t>(a)] > P_[static_cast<std::size_t>(a)]) return false;
+    return corner_[static_cast<std::size_t>(k[0] + (P_[0] + 1) * (k[1] + (P_[1] + 1) * k[2]))] != 0;
+  }
+
+  Eigen::Vector3d position(Ref r) const {
+    if (r >= 0) {
+      const int64_t x = r % X_[0], y = (r / X_[0]) % X_[1], z = r / (X_[0] * X_[1]);
+      return 0.5 * Eigen::Vector3d(static_cast<double>(x - 1), static_cast<double>(y - 1), static_cast<double>(z - 1));
+    }
+    const int64_t g = -r - 1, slot = g % 4, n = (g / 4) % 3, pi = g / 12;
+    const auto p = L_.coords(pi);
+    const int u = static_cast<int>((n + 1) % 3), v = static_cast<int>((n + 2) % 3);
+    const Eigen::Vector3d P(static_cast<double>(p[0]), static_cast<double>(p[1]), static_cast<double>(p[2]));
+    const Eigen::Vector3d f = P + 0.5 * (Eigen::Vector3d::Unit(u) + Eigen::Vector3d::Unit(v));
+    static constexpr std::array<std::array<int, 2>, 4> uv{{{0, 0}, {1, 0}, {1, 1}, {0, 1}}};
+    const Eigen::Vector3d q = P + uv[static_cast<std::size_t>(slot)][0] * Eigen::Vector3d::Unit(u) +
+                              uv[static_cast<std::size_t>(slot)][1] * Eigen::Vector3d::Unit(v);
+    return f + prm_.dc.bridge_fraction * (q - f);
+  }
+
+  int32_t add_vertex(const Eigen::Vector3d& x) {
+    HEWMESH_ASSERT(pos_.size() < static_cast<std::size_t>(INT32_MAX), "too many vertices for 32-bit indices");
+    pos_.push_back(x);
+    return static_cast<int32_t>(pos_.size() - 1);
+  }
+  int32_t resolve(Ref r) {
+    int32_t* s;
+    if (r >= 0) {
+      s = &vid_[static_cast<std::size_t>(r)];
+    } else {
+      s = &gid_.try_emplace(r, -1).first->second;
+    }
+    if (*s < 0) *s = add_vertex(position(r));
+    return *s;
+  }
+  int32_t existing(Ref r) const { return vid_[static_cast<std::size_t>(r)]; }
+
+  void emit(int32_t a, int32_t b, int32_t c, int32_t d, uint32_t l) {
+    const auto P = [&](int32_t i) -> const Eigen::Vector3d& { return pos_[static_cast<std::size_t>(i)]; };
+    const double v = quality::signed_volume(P(a), P(b), P(c), P(d));
+    HEWMESH_ASSERT(v != 0, "adaptive dual contouring produced a flat tet");
+    if (v < 0) std::swap(c, d);
+    tets_.push_back({a, b, c, d});
+    mats_.push_back(static_cast<uint16_t>(l));
+  }
+
+  // Step 1: the uniform mesher's ambiguities: bridged faces (their four voxels) and cored cells (their
+  // eight voxels) are meshed as it does.
+  void find_ambiguities(std::vector<uint8_t>& dc, DualContourTetReport& rep) {
+    dc.assign(static_cast<std::size_t>(L_.size()), 0);
+    cored_.assign(static_cast<std::size_t>(L_.size()), 0);
+    for (int64_t z = 0; z < P_[2]; ++z)
+      for (int64_t y = 0; y < P_[1]; ++y)
+        for (int64_t x = 0; x < P_[0]; ++x) {
+          const Vec3i p{x, y, z};
+          for (int n = 0; n < 3; ++n) {
+            const int u = (n + 1) % 3, v = (n + 2) % 3;
+            if (p[static_cast<std::size_t>(u)] + 1 >= P_[static_cast<std::size_t>(u)] ||
+                p[static_cast<std::size_t>(v)] + 1 >= P_[static_cast<std::size_t>(v)])
+              continue;
+            const std::array<Vec3i, 4> q{p, plus(p, u, 1), plus(plus(p, u, 1), v, 1), plus(p, v, 1)};
+            const std::array<uint32_t, 4> l{lab(q[0]), lab(q[1]), lab(q[2]), lab(q[3])};
+            const int d = detail::face_bridge(l);
+            if (d < 0 || !(meshed(l[0]) || meshed(l[1]) || meshed(l[2]) || meshed(l[3]))) continue;
+            rep.bridged_faces++;
+            // Only the two pulled corners' voxels hold another material (the bridge wedge); the bridged
+            // label's voxels stay whole and are fanned where the wedges touch them.
+            for (int k = 1 - d; k < 4; k += 2)
+              dc[static_cast<std::size_t>(L_.index(q[static_cast<std::size_t>(k)][0], q[static_cast<std::size_t>(k)][1], q[static_cast<std::size_t>(k)][2]))] = 1;
+          }
+          if (x + 1 >= P_[0] || y + 1 >= P_[1] || z + 1 >= P_[2]) continue;
+          const int64_t c = L_.index(x, y, z);
+          std::array<uint32_t, 8> l;
+          bool mixed = false, any = false;
+          for (int b = 0; b < 8; ++b) {
+            l[static_cast<std::size_t>(b)] = L_[L_.corner(c, b)];
+            mixed = mixed || l[static_cast<std::size_t>(b)] != l[0];
+            any = any || meshed(l[static_cast<std::size_t>(b)]);
+          }
+          if (!mixed || !any || !detail::needs_core(l)) continue;
+          cored_[static_cast<std::size_t>(c)] = 1;
+          rep.cored_cells++;
+          for (int b = 0; b < 8; ++b) dc[static_cast<std::size_t>(L_.corner(c, b))] = 1;
+        }
+  }
+
+  uint32_t leaf_class(int k, const Vec3i& b) const {
+    return leaf_cls_[cls_off_[static_cast<std::size_t>(k)] + oct_.at(k, b)];
+  }
+
+  // Step 2: the octree. A block is one class if its eight children are (blocks beyond the padded grid are
+  // unmeshed); a one-class block no larger than 2^max_level is a leaf; DC voxels are always leaves.
+  void build_octree(const std::vector<uint8_t>& dc) {
+    Vec3i d = P_;
+    oct_.dims.push_back(d);
+    while (d[0] > 1 || d[1] > 1 || d[2] > 1) {
+      d = {(d[0] + 1) / 2, (d[1] + 1) / 2, (d[2] + 1) / 2};
+      oct_.dims.push_back(d);
+    }
+    oct_.K = static_cast<int>(oct_.dims.size()) - 1;
+    cls_off_.assign(oct_.dims.size() + 1, 0);
+    for (std::size_t k = 0; k < oct_.dims.size(); ++k)
+      cls_off_[k + 1] = cls_off_[k] + static_cast<std::size_t>(oct_.dims[k][0] * oct_.dims[k][1] * oct_.dims[k][2]);
+    leaf_cls_.assign(cls_off_.back(), kMixed);
+    for (int64_t v = 0; v < L_.size(); ++v) {
+      const uint32_t l = L_[v];
+      leaf_cls_[static_cast<std::size_t>(v)] = dc[static_cast<std::size_t>(v)] ? kMixed : meshed(l) ? l : kUnmeshed;
+    }
+    for (int k = 1; k <= oct_.K; ++k) {
+      const auto& dk = oct_.dims[static_cast<std::size_t>(k)];
+      for (int64_t z = 0; z < dk[2]; ++z)
+        for (int64_t y = 0; y < dk[1]; ++y)
+          for (int64_t x = 0; x < dk[0]; ++x) {
+            uint32_t c = 0;
+            bool first = true;
+            for (int ch = 0; ch < 8 && c != kMixed; ++ch) {
+              const Vec3i cb{2 * x + (ch & 1), 2 * y + ((ch >> 1) & 1), 2 * z + ((ch >> 2) & 1)};
+              const uint32_t cc = oct_.in(k - 1, cb) ? leaf_class(k - 1, cb) : kUnmeshed;
+              c = first ? cc : (cc == c ? c : kMixed);
+              first = false;
+            }
+            leaf_cls_[cls_off_[static_cast<std::size_t>(k)] + oct_.at(k, {x, y, z})] = c;
+          }
+    }
+    oct_.state.resize(oct_.dims.size());
+    for (std::size_t k = 0; k < oct_.dims.size(); ++k) oct_.state[k].assign(cls_off_[k + 1] - cls_off_[k], 0);
+    auto leafable = [&](int k, const Vec3i& b) { return k == 0 || (k <= prm_.max_level && leaf_class(k, b) != kMixed); };
+    oct_.st(oct_.K, {0, 0, 0}) = leafable(oct_.K, {0, 0, 0}) ? 1 : 2;
+    for (int k = oct_.K; k >= 1; --k) {
+      const auto& dk = oct_.dims[static_cast<std::size_t>(k)];
+      for (int64_t z = 0; z < dk[2]; ++z)
+        for (int64_t y = 0; y < dk[1]; ++y)
+          for (int64_t x = 0; x < dk[0]; ++x) {
+            if (oct_.st(k, {x, y, z}) != 2) continue;
+            for (int ch = 0; ch < 8; ++ch) {
+              const Vec3i cb{2 * x + (ch & 1), 2 * y + ((ch >> 1) & 1), 2 * z + ((ch >> 2) & 1)};
+              if (oct_.in(k - 1, cb)) oct_.st(k - 1, cb) = leafable(k - 1, cb) ? 1 : 2;
+            }
+          }
+    }
+  }
+
+  // Step 3: 2:1 balance across faces, edges and corners. Levels are visited finest first: every leaf of
+  // level j splits the coarser leaves among its 26 neighbours down to level j + 1. Splitting only makes
+  // leaves finer, so a level once balanced stays balanced.
+  void balance() {
+    for (int j = 0; j + 2 <= oct_.K; ++j) {
+      const auto& d = oct_.dims[static_cast<std::size_t>(j)];
+      for (int64_t z = 0; z < d[2]; ++z)
+        for (int64_t y = 0; y < d[1]; ++y)
+          for (int64_t x = 0; x < d[0]; ++x) {
+            if (oct_.st(j, {x, y, z}) != 1) continue;
+            for (int dz = -1; dz <= 1; ++dz)
+              for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                  const Vec3i n{x + dx, y + dy, z + dz};
+                  if (!oct_.in(j, n)) continue;
+                  while (oct_.st(j + 1, Octree::up(n, 1)) == 0) {
+                    int k = j + 2;
+                    while (oct_.st(k, Octree::up(n, k - j)) == 0) ++k;
+                    oct_.split(k, Octree::up(n, k - j));
+                  }
+                }
+          }
+    }
+  }
+
+  void mark_corners() {
+    corner_.assign(static_cast<std::size_t>((P_[0] + 1) * (P_[1] + 1) * (P_[2] + 1)), 0);
+    for (int k = 0; k <= oct_.K; ++k) {
+      const auto& d = oct_.dims[static_cast<std::size_t>(k)];
+      const int64_t s = int64_t{1} << k;
+      for (int64_t z = 0; z < d[2]; ++z)
+        for (int64_t y = 0; y < d[1]; ++y)
+          for (int64_t x = 0; x < d[0]; ++x) {
+            if (oct_.st(k, {x, y, z}) != 1) continue;
+            for (int c = 0; c < 8; ++c) {
+              const Vec3i q{(x + (c & 1)) * s, (y + ((c >> 1) & 1)) * s, (z + ((c >> 2) & 1)) * s};
+              if (q[0] <= P_[0] && q[1] <= P_[1] && q[2] <= P_[2])
+                corner_[static_cast<std::size_t>(q[0] + (P_[0] + 1) * (q[1] + (P_[1] + 1) * q[2]))] = 1;
+            }
+          }
+    }
+  }
+
+  // --- Step 4: DC voxels, the uniform mesher's tets inside voxel q -----------------------------------
+  struct Tri {
+    std::array<Ref, 3> v;
+    uint32_t label;
+  };
+
+  // The midpoint of edge k of grid face (p, n) (corners in cyclic order p, p+u, p+u+v, p+v; edge k joins
+  // corners k and k+1): a voxel face centre.
+  Ref edge_midpoint(const Vec3i& p, int n, int k) const {
+    const int u = (n + 1) % 3, v = (n + 2) % 3;
+    static constexpr std::array<std::array<int, 2>, 4> lower{{{0, 0}, {1, 0}, {0, 1}, {0, 0}}};
+    const Vec3i lo = plus(plus(p, u, lower[static_cast<std::size_t>(k)][0]), v, lower[static_cast<std::size_t>(k)][1]);
+    Vec3i D{2 * lo[0] + 1, 2 * lo[1] + 1, 2 * lo[2] + 1};
+    D[static_cast<std::size_t>(k % 2 == 0 ? u : v)] += 1;
+    return lattice(D);
+  }
+
+  // The uniform mesher splits the grid face (p, n) into triangles; these are the ones in the quadrant of
+  // its corner j (the part inside corner j's voxel), with its interior edges' triangles halved at the
+  // edge midpoint (the voxel face centre).
+  void quadrant(const Vec3i& p, int n, int j, std::vector<Tri>& out) const {
+    out.clear();
+    const int u = (n + 1) % 3, v = (n + 2) % 3;
+    const std::array<Vec3i, 4> q{p, plus(p, u, 1), plus(plus(p, u, 1), v, 1), plus(p, v, 1)};
+    const std::array<uint32_t, 4> l{lab(q[0]), lab(q[1]), lab(q[2]), lab(q[3])};
+    const int d = detail::face_bridge(l);
+    const Ref F = lattice({2 * p[0] + 1 + (u == 0 || v == 0), 2 * p[1] + 1 + (u == 1 || v == 1), 2 * p[2] + 1 + (u == 2 || v == 2)});
+    const Ref Q = grid_point(q[static_cast<std::size_t>(j)]);
+    const uint32_t lj = l[static_cast<std::size_t>(j)];
+    for (int k : {j, (j + 3) % 4}) {
+      const int k1 = (k + 1) % 4;
+      const Ref M = edge_midpoint(p, n, k);
+      const bool interior = l[static_cast<std::size_t>(k)] == l[static_cast<std::size_t>(k1)];
+      const bool pulled = d >= 0 && (j % 2) != d && !interior;
+      const int other = k == j ? k1 : k;
+      if (interior && whole_edge(q[static_cast<std::size_t>(j)], q[static_cast<std::size_t>(other)])) {
+        // Both voxels are meshed here: the uniform mesher's whole triangle, from the lower-index one.
+        if (L_.index(q[static_cast<std::size_t>(j)][0], q[static_cast<std::size_t>(j)][1], q[static_cast<std::size_t>(j)][2]) <
+            L_.index(q[static_cast<std::size_t>(other)][0], q[static_cast<std::size_t>(other)][1], q[static_cast<std::size_t>(other)][2]))
+          out.push_back({{Q, grid_point(q[static_cast<std::size_t>(other)]), F}, lj});
+      } else if (!pulled) {
+        out.push_back({{Q, M, F}, lj});
+      } else {
+        const Ref G = -(1 + (4 * (3 * L_.index(p[0], p[1], p[2]) + n) + j));
+        out.push_back({{Q, M, G}, lj});
+        out.push_back({{G, M, F}, l[static_cast<std::size_t>(d)]});
+      }
+    }
+  }
+
+  // Whether the grid edge between voxels a and b (same label) stays whole, as the uniform mesher has it:
+  // when both are DC voxels no octree leaf sees the voxel face between them. Otherwise its tets are
+  // halved at the edge midpoint so that each voxel holds its own.
+  bool in_grid(const Vec3i& p) const {
+    return p[0] >= 0 && p[1] >= 0 && p[2] >= 0 && p[0] < P_[0] && p[1] < P_[1] && p[2] < P_[2];
+  }
+  bool whole_edge(const Vec3i& a, const Vec3i& b) const {
+    if (!in_grid(a) || !in_grid(b)) return false;
+    return dc_[static_cast<std::size_t>(L_.index(a[0], a[1], a[2]))] && dc_[static_cast<std::size_t>(L_.index(b[0], b[1], b[2]))];
+  }
+
+  bool is_cell(const Vec3i& c) const {
+    return c[0] >= 0 && c[1] >= 0 && c[2] >= 0 && c[0] + 1 < P_[0] && c[1] + 1 < P_[1] && c[2] + 1 < P_[2];
+  }
+
+  // The uniform mesher's tets in voxel qv, one grid face (p, n) through its centre at a time. A face the
+  // uniform mesher leaves whole (not bridged, no cored cell beside it) gives its diamond and pyramid
+  // halves (q, m, c, c') on the voxel's side of m; a split face gives the cones (or, for a cored cell,
+  // prisms and core cones) on the triangles of the voxel's quadrant.
+  void emit_dc_voxel(const Vec3i& qv) {
+    std::vector<Tri> tris;
+    const Ref Q = grid_point(qv);
+    for (int n = 0; n < 3; ++n)
+      for (int h = 0; h < 4; ++h) {
+        const int u = (n + 1) % 3, v = (n + 2) % 3, du = h & 1, dv = h >> 1;
+        const Vec3i p = plus(plus(qv, u, -du), v, -dv);
+        const int j = dv == 0 ? du : 3 - du;  // q's corner index: (0,0)->0, (1,0)->1, (1,1)->2, (0,1)->3
+        const std::array<uint32_t, 4> l{lab(p), lab(plus(p, u, 1)), lab(plus(plus(p, u, 1), v, 1)), lab(plus(p, v, 1))};
+        const bool any = meshed(l[0]) || meshed(l[1]) || meshed(l[2]) || meshed(l[3]);
+        const std::array<Vec3i, 2> cell{plus(p, n, -1), p};
+        std::array<bool, 2> exists{}, cored{};
+        for (int s = 0; s < 2; ++s) {
+          exists[static_cast<std::size_t>(s)] = is_cell(cell[static_cast<std::size_t>(s)]);
+          cored[static_cast<std::size_t>(s)] = exists[static_cast<std::size_t>(s)] &&
+                                                cored_[static_cast<std::size_t>(L_.index(cell[static_cast<std::size_t>(s)][0], cell[static_cast<std::size_t>(s)][1], cell[static_cast<std::size_t>(s)][2]))];
+        }
+        const bool split = detail::face_bridge(l) >= 0 || cored[0] || cored[1];
+        const std::array<Ref, 2> centre{lattice({2 * cell[0][0] + 2, 2 * cell[0][1] + 2, 2 * cell[0][2] + 2}),
+                                        lattice({2 * cell[1][0] + 2, 2 * cell[1][1] + 2, 2 * cell[1][2] + 2})};
+        if (!split) {
+          const uint32_t lj = l[static_cast<std::size_t>(j)];
+          if (!exists[0] || !exists[1] || !meshed(lj)) continue;
+          const std::array<Vec3i, 4> q{p, plus(p, u, 1), plus(plus(p, u, 1), v, 1), plus(p, v, 1)};
+          for (int k : {j, (j + 3) % 4}) {
+            const int other = k == j ? (k + 1) % 4 : k;
+            const Vec3i& qo = q[static_cast<std::size_t>(other)];
+            if (l[static_cast<std::size_t>(other)] == lj && whole_edge(qv, qo)) {
+              // The uniform mesher's whole diamond tet, from the lower-index voxel.
+              if (L_.index(qv[0], qv[1], qv[2]) < L_.index(qo[0], qo[1], qo[2]))
+                emit(resolve(Q), resolve(grid_point(qo)), resolve(centre[0]), resolve(centre[1]), lj);
+              continue;
+            }
+            emit(resolve(Q), resolve(edge_midpoint(p, n, k)), resolve(centre[0]), resolve(centre[1]), lj);
+          }
+          continue;
+        }
+        quadrant(p, n, j, tris);
+        for (int s = 0; s < 2; ++s) {
+          if (!exists[static_cast<std::size_t>(s)]) continue;
+          const Ref c = centre[static_cast<std::size_t>(s)];
+          if (!cored[static_cast<std::size_t>(s)]) {
+            if (!any) continue;
+            for (const auto& t : tris)
+              if (meshed(t.label)) emit(resolve(c), resolve(t.v[0]), resolve(t.v[1]), resolve(t.v[2]), t.label);
+            continue;
+          }
+          // A cored cell's core is coned to all six faces, meshed corners or not.
+          const int64_t ci = L_.index(cell[static_cast<std::size_t>(s)][0], cell[static_cast<std::size_t>(s)][1],
+                                      cell[static_cast<std::size_t>(s)][2]);
+          std::array<uint32_t, 8> cl;
+          for (int b = 0; b < 8; ++b) cl[static_cast<std::size_t>(b)] = L_[L_.corner(ci, b)];
+          const uint32_t core = core_label(cl);
+          for (const auto& t : tris) {
+            if (meshed(t.label)) emit_prism(ci, c, t);
+            if (meshed(core)) emit(resolve(c), inner(ci, c, t.v[0]), inner(ci, c, t.v[1]), inner(ci, c, t.v[2]), core);
+          }
+        }
+      }
+  }
+
+  int32_t inner(int64_t cell, Ref centre, Ref r) {
+    auto [it, fresh] = inner_.try_emplace({cell, r}, -1);
+    if (fresh) {
+      const Eigen::Vector3d c = position(centre);
+      it->second = add_vertex(c + prm_.dc.core_radius * (position(r) - c));
+    }
+    return it->second;
+  }
+
+  // As the uniform mesher: the prism from a boundary triangle to its inner copy, split by the rule on
+  // sorted vertex names so that the prisms beside it agree.
+  void emit_prism(int64_t cell, Ref centre, const Tri& t) {
+    std::array<Ref, 3> s = t.v;
+    std::sort(s.begin(), s.end());
+    const int32_t a = resolve(s[0]), b = resolve(s[1]), c = resolve(s[2]);
+    const int32_t a1 = inner(cell, centre, s[0]), b1 = inner(cell, centre, s[1]), c1 = inner(cell, centre, s[2]);
+    emit(a, b, c, c1, t.label);
+    emit(a, b, b1, c1, t.label);
+    emit(a, a1, b1, c1, t.label);
+  }
+
+  uint32_t core_label(const std::array<uint32_t, 8>& l) const {
+    uint32_t best = l[0];
+    int best_score = -1;
+    for (int b = 0; b < 8; ++b) {
+      const uint32_t cand = l[static_cast<std::size_t>(b)];
+      int score = meshed(cand) ? 16 : 0;
+      for (int k = 0; k < 8; ++k) score += l[static_cast<std::size_t>(k)] == cand;
+      if (score > best_score || (score == best_score && cand < best)) best = cand, best_score = score;
+    }
+    return best;
+  }
+
+  // --- Step 5: single-material leaves -----------------------------------------------------------------
+  // Vertices strictly inside the edge from voxel corner `start` along `axis` of length len, in order:
+  // octree corners at its midpoints (recursively) and, on a voxel edge, the uniform mesher's face centre
+  // when a DC voxel made it.
+  void edge_points(const Vec3i& start, int axis, int64_t len, std::vector<Ref>& out) const {
+    if (len == 1) {
+      Vec3i D{2 * start[0], 2 * start[1], 2 * start[2]};
+      D[static_cast<std::size_t>(axis)] += 1;
+      const Ref F = lattice(D);
+      if (existing(F) >= 0) out.push_back(F);
+      return;
+    }
+    const Vec3i m = plus(start, axis, len / 2);
+    if (!corner_used(m)) return;
+    edge_points(start, axis, len / 2, out);
+    out.push_back(corner_point(m));
+    edge_points(m, axis, len / 2, out);
+  }
+
+  // The triangles of the atom with lowest voxel corner c0, side s, normal a; returns whether it is plain
+  // (split by its min-max diagonal).
+  bool atom(const Vec3i& c0, int64_t s, int a, std::vector<std::array<Ref, 3>>& tris) const {
+    const int u = (a + 1) % 3, v = (a + 2) % 3;
+    const std::array<Vec3i, 4> c{c0, plus(c0, u, s), plus(plus(c0, u, s), v, s), plus(c0, v, s)};
+    std::vector<Ref> poly;
+    std::vector<Ref> pts;
+    bool plain = true;
+    for (int k = 0; k < 4; ++k) {
+      poly.push_back(corner_point(c[static_cast<std::size_t>(k)]));
+      pts.clear();
+      // Edges in cyclic order: c0c1 (u at c0), c1c2 (v at c1), c2c3 (u at c3, reversed), c3c0 (v at c0, reversed).
+      if (k == 0) edge_points(c[0], u, s, pts);
+      if (k == 1) edge_points(c[1], v, s, pts);
+      if (k == 2) edge_points(c[3], u, s, pts), std::reverse(pts.begin(), pts.end());
+      if (k == 3) edge_points(c[0], v, s, pts), std::reverse(pts.begin(), pts.end());
+      plain = plain && pts.empty();
+      poly.insert(poly.end(), pts.begin(), pts.end());
+    }
+    Vec3i Dc{2 * c0[0], 2 * c0[1], 2 * c0[2]};
+    Dc[static_cast<std::size_t>(u)] += s;
+    Dc[static_cast<std::size_t>(v)] += s;
+    const Ref centre = lattice(Dc);
+    if (plain && s == 1) {
+      const int32_t m = existing(centre);
+      plain = !(m >= 0 && m < n_dc_);  // the face of a DC voxel is fanned from its centre
+    }
+    if (plain) {
+      tris.push_back({poly[0], poly[1], poly[2]});
+      tris.push_back({poly[0], poly[2], poly[3]});
+      return true;
+    }
+    for (std::size_t i = 0; i < poly.size(); ++i) tris.push_back({centre, poly[i], poly[(i + 1) % poly.size()]});
+    return false;
+  }
+
+  void emit_leaf(int k, const Vec3i& b, uint32_t label, DualContourTetReport& rep) {
+    const int64_t s = int64_t{1} << k;
+    const Vec3i o{b[0] * s, b[1] * s, b[2] * s};
+    std::vector<std::array<Ref, 3>> tris;
+    bool kuhn = true;
+    for (int a = 0; a < 3; ++a)
+      for (int side = 0; side < 2; ++side) {
+        const Vec3i fo = plus(o, a, side * s);
+        const Vec3i nb = plus(b, a, side ? 1 : -1);
+        if (k > 0 && oct_.in(k, nb) && oct_.st(k, nb) == 2) {
+          kuhn = false;
+          const int u = (a + 1) % 3, v = (a + 2) % 3;
+          for (int h = 0; h < 4; ++h) atom(plus(plus(fo, u, (h & 1) * s / 2), v, (h >> 1) * s / 2), s / 2, a, tris);
+        } else {
+          kuhn = atom(fo, s, a, tris) && kuhn;
+        }
+      }
+    if (kuhn) {
+      rep.kuhn_cells++;
+      static constexpr std::array<std::array<int, 3>, 6> perms{{{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}}};
+      for (const auto& pm : perms) {
+        Vec3i c = o;
+        std::array<int32_t, 4> t;
+        t[0] = resolve(corner_point(c));
+        for (int i = 0; i < 3; ++i) {
+          c = plus(c, pm[static_cast<std::size_t>(i)], s);
+          t[static_cast<std::size_t>(i + 1)] = resolve(corner_point(c));
+        }
+        emit(t[0], t[1], t[2], t[3], label);
+      }
+      return;
+    }
+    rep.coned_cells++;
+    const int32_t centre = resolve(lattice({2 * o[0] + s, 2 * o[1] + s, 2 * o[2] + s}));
+    for (const auto& t : tris) emit(centre, resolve(t[0]), resolve(t[1]), resolve(t[2]), label);
+  }
+};
+
+}  // namespace
+
+TetMesh dual_contour_tet_adaptive(const LabelVolume& labels, const AdaptiveTetParams& params, DualContourTetReport* report) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto count = detail::check_dual_contour_input(labels, params.dc);
+  if (params.dc.mass_centre_weight != 0)
+    fail(ErrorKind::InvalidInput, "adaptive dual contouring: mass_centre_weight must be 0 (dual vertices at the "
+                                  "cell centres keep every tet inside one voxel)");
+  if (params.max_level < 0 || params.max_level > 12)
+    fail(ErrorKind::InvalidInput, "adaptive dual contouring: max_level must be in 0..12, got " + std::to_string(params.max_level));
+  DualContourTetReport rep;
+  TetMesh mesh;
+  {
+    Adaptive b(labels, params);
+    b.run(rep);
+    mesh = b.finish(labels.grid);
+  }
+  detail::fill_material_stats(mesh, labels.grid, count, params.dc, rep);
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (report) *report = std::move(rep);
+  return mesh;
+}
+
+}  // namespace hewmesh::mesh
