@@ -1,6 +1,8 @@
-// hewmesh mesh LABELS -o OUT.{vtu,msh,mesh,inp} [--type tet|hex]: a multi-material tetrahedral mesh of a
-// label volume by dual contouring (engine/mesh/dual_contour_tet.h), optionally each material's boundary
-// surface (--surfaces PREFIX.{stl,ply,obj}) and a JSON report (--report); or with --type hex a pillowed,
+// hewmesh mesh LABELS -o OUT.{vtu,msh,mesh,inp} [--type tet|hex] [--adaptive [--max-level B]]: a
+// multi-material tetrahedral mesh of a label volume by dual contouring (engine/mesh/dual_contour_tet.h;
+// with --adaptive on a 2:1 balanced voxel octree with the same interfaces,
+// engine/mesh/dual_contour_tet_adaptive.h), optionally each material's boundary surface
+// (--surfaces PREFIX.{stl,ply,obj}) and a JSON report (--report); or with --type hex a pillowed,
 // optimised hexahedral mesh (engine/mesh/mesh_hex.h, mesh_hex_commands.cpp). The mesh is checked
 // (check_tet_mesh, check_hex_mesh) before anything is written.
 // hewmesh quality MESH [--json] and hewmesh check MESH [--json] read a .vtu or .mesh of tets or hexes back.
@@ -9,6 +11,7 @@
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/mesh/dual_contour_tet_adaptive.h>
 #include <hewmesh/mesh/material_surfaces.h>
 #include <hewmesh/mesh/read_tet_mesh.h>
 #include <hewmesh/mesh/write_tet_mesh.h>
@@ -85,11 +88,14 @@ struct MeshArgs {
   io::ReadOptions read;
   mesh::DualContourTetParams dc;
   double hex_mass_centre = 0.5;
+  bool adaptive = false;
+  int max_level = mesh::AdaptiveTetParams{}.max_level;
 };
 
 void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   if (a.type == "hex") {
+    if (a.adaptive) fail(ErrorKind::InvalidInput, "--adaptive is for --type tet: adaptive hex meshes are not implemented");
     if (!a.surfaces.empty()) fail(ErrorKind::InvalidInput, "--surfaces is for --type tet only");
     MeshHexOptions o{a.in, a.out, a.report, a.pillow == "on", a.repair == "on", a.dc.mesh_background, a.hex_mass_centre};
     io::hex_mesh_format_of(a.out);  // refuse a bad extension before reading
@@ -102,7 +108,10 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   mesh::DualContourTetReport dc;
   TetMesh m;
   try {
-    m = mesh::dual_contour_tet(labels, a.dc, &dc);
+    if (a.adaptive)
+      m = mesh::dual_contour_tet_adaptive(labels, {a.dc, a.max_level}, &dc);
+    else
+      m = mesh::dual_contour_tet(labels, a.dc, &dc);
   } catch (const Error& e) {
     if (e.kind() != ErrorKind::InvalidInput) throw;
     fail(ErrorKind::InvalidInput, a.in + ": " + e.what());
@@ -137,6 +146,12 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     r["cored_cells"] = dc.cored_cells;
     r["relaxed_cells"] = dc.relaxed_cells;
     r["recentred_cells"] = dc.recentred_cells;
+    if (a.adaptive)
+      r["adaptive"] = {{"max_level", a.max_level},
+                       {"cells_per_level", dc.cells_per_level},
+                       {"kuhn_cells", dc.kuhn_cells},
+                       {"coned_cells", dc.coned_cells},
+                       {"dc_voxels", dc.dc_voxels}};
     r["surfaces"] = surface_files;
     r["check"] = check_json(chk);
     const std::string text = r.dump(2) + "\n";
@@ -219,6 +234,15 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
                   "move boundary cells' dual vertices this far (0..1) towards the mass centre of their material change "
                   "edges' midpoints (0 keeps voxel-exact volumes)")
       ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  auto* adaptive = cmd->add_flag("--adaptive", a->adaptive,
+                                 "mesh on a 2:1 balanced octree of voxels: one voxel at material interfaces (the same "
+                                 "interfaces and volumes as the uniform mesh), up to 2^max-level voxels a side inside; "
+                                 "needs --mass-centre 0");
+  cmd->add_option("--max-level", a->max_level, "with --adaptive: coarsest cell 2^B voxels a side (0: a voxel mesh)")
+      ->check(CLI::Range(0, 12))
+      ->needs(adaptive)
+      ->type_name("B")
       ->capture_default_str();
   cmd->add_option("--surfaces", a->surfaces, "also write each material's boundary surface to PREFIX_<material>.{stl,ply,obj}")
       ->type_name("PREFIX.EXT");
