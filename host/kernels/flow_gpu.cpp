@@ -134,6 +134,11 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   const SumsPush sums_push{f32, n32, n_mat, n_slots,
                            {float(centre.x()), float(centre.y()), float(centre.z()), 0.0f}};
   Recorder rec(ctx);
+  auto submit = [&]() {
+    const Timings tm = rec.submit_and_wait();
+    r.kernel_seconds += tm.total_seconds();
+    for (const auto& d : tm.dispatches) r.kernel_breakdown[d.label] += d.seconds;
+  };
   int cur = 0;
   bool pending_correction = false;
   auto geometry_and_flux = [&](const Buffer& x) {
@@ -160,7 +165,7 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
                  {Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_curv), Binding(b_faceq), Binding(b_info),
                   Binding(b_rate), Binding(b_vrate)},
                  GeometryPush{n32, base[0]}, k_rate.groups_for(nv), "flow_rate");
-    r.kernel_seconds += rec.submit_and_wait().total_seconds();
+    submit();
     uint32_t bits = 0;
     b_rate.download(std::span<uint32_t>(&bits, 1));
     float rate_f = 0;
@@ -187,7 +192,7 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
                     Binding(b_partial)},
                    sums_push, sum_groups, "flow_volume_sums");
     }
-    r.kernel_seconds += rec.submit_and_wait().total_seconds();
+    submit();
     if (p.preserve_volume) {
       b_partial.download(std::span<float>(partial));
       std::vector<double> sums(n_slots, 0.0);
@@ -207,7 +212,7 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   }
   if (pending_correction) {
     correction();
-    r.kernel_seconds += rec.submit_and_wait().total_seconds();
+    submit();
   }
   b_pos[cur].download(std::span<std::array<float, 4>>(host));
   for (std::size_t i = 0; i < nv; ++i)

@@ -67,6 +67,7 @@ nlohmann::json report_json(const SmoothInterfacesReport& r, const std::string& d
           {"flow_setup_seconds", s.setup_seconds},
           {"flow_seconds", s.seconds},
           {"kernel_seconds", s.kernel_seconds},
+          {"kernel_breakdown", s.kernel_breakdown},
           {"interior_seconds", r.interior_seconds},
           {"rms_displacement", s.rms_displacement},
           {"max_displacement", s.max_displacement},

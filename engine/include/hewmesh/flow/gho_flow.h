@@ -73,6 +73,7 @@ struct GhoFlowReport {
   double rms_displacement = 0, max_displacement = 0;  // of surface vertices, mm
   double seconds = 0, kernel_seconds = 0;
   double setup_seconds = 0;  // topology, frame and χ (part of seconds)
+  std::map<std::string, double> kernel_breakdown;  // GPU: device seconds per kernel
   std::string device = "cpu";
   double max_relative_volume_change() const;
 };
