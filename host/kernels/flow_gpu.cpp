@@ -24,7 +24,10 @@ struct CountPush {
 struct SumsPush {
   uint32_t n_faces, n_vertices, n_materials, n_slots;
   std::array<float, 4> centre;  // at offset 16, as the shader's vec4
+  uint32_t slot_base;
 };
+constexpr uint32_t kSumSlots = 16;  // = kSlots in flow_volume_sums.comp
+constexpr uint32_t kSumItems = 32;  // = kItems there
 struct UpdatePush {
   uint32_t n;
   float dt;
@@ -61,7 +64,8 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   }
   const auto t0 = std::chrono::steady_clock::now();
   if (p.steps < 0 || !(p.dt > 0) || !(p.cfl_safety > 0)) fail(ErrorKind::InvalidInput, "smooth: steps must be ≥ 0 and dt, cfl_safety > 0");
-  if (wg == 0 || (wg & (wg - 1)) != 0) fail(ErrorKind::InvalidInput, "smooth_surface_gpu: the workgroup size must be a power of two");
+  if (wg < 16 || (wg & (wg - 1)) != 0)
+    fail(ErrorKind::InvalidInput, "smooth_surface_gpu: the workgroup size must be a power of two, at least 16");
   GhoFlowReport r;
   r.flow = p.flow;
   r.device = ctx.info().name;
@@ -127,12 +131,11 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   Kernel k_upd(ctx, shaders::Kernel::flow_update, {8, sizeof(UpdatePush), wg});
   Kernel k_sums(ctx, shaders::Kernel::flow_volume_sums, {6, sizeof(SumsPush), wg});
   Kernel k_corr(ctx, shaders::Kernel::flow_correct, {4, sizeof(CountPush), wg});
-  const uint32_t sum_groups = k_sums.groups_for(std::max(nf, nv));
+  const uint32_t sum_groups = k_sums.groups_for((std::max(nf, nv) + kSumItems - 1) / kSumItems);
   TypedBuffer<float> b_partial(ctx, std::size_t(sum_groups) * std::max(n_slots, 1u)), b_offset(ctx, std::max(n_slots, 1u));
   std::vector<float> partial(b_partial.count()), offset(b_offset.count(), 0.0f);
   const auto n32 = static_cast<uint32_t>(nv), f32 = static_cast<uint32_t>(nf);
-  const SumsPush sums_push{f32, n32, n_mat, n_slots,
-                           {float(centre.x()), float(centre.y()), float(centre.z()), 0.0f}};
+  SumsPush sums_push{f32, n32, n_mat, n_slots, {float(centre.x()), float(centre.y()), float(centre.z()), 0.0f}, 0};
   Recorder rec(ctx);
   auto submit = [&]() {
     const Timings tm = rec.submit_and_wait();
@@ -187,10 +190,13 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
       rec.dispatch(k_geo, {Binding(b_pos[cur]), Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_curv)},
                    GeometryPush{n32, base[0]}, k_geo.groups_for(nv), "flow_vertex_geometry");
       rec.barrier();
-      rec.dispatch(k_sums,
-                   {Binding(b_pos[cur]), Binding(b_tri), Binding(b_face_slot), Binding(b_geo), Binding(b_vertex_slot),
-                    Binding(b_partial)},
-                   sums_push, sum_groups, "flow_volume_sums");
+      for (uint32_t first = 0; first < n_slots; first += kSumSlots) {
+        sums_push.slot_base = first;
+        rec.dispatch(k_sums,
+                     {Binding(b_pos[cur]), Binding(b_tri), Binding(b_face_slot), Binding(b_geo), Binding(b_vertex_slot),
+                      Binding(b_partial)},
+                     sums_push, sum_groups, "flow_volume_sums");
+      }
     }
     submit();
     if (p.preserve_volume) {

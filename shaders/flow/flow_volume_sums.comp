@@ -5,8 +5,8 @@
 //  - faces: the signed volume of (centre, a, b, c) goes + to the slot of the inside material and − to the
 //    outside one (slot ~0u: background, no sum);
 //  - vertices: the mass M_i of a free vertex goes to its patch's slot (after the material slots).
-// Each workgroup writes its partial sums to partial[group · n_slots + slot]; the host adds them in double.
-// The workgroup size must be a power of two.
+// Each invocation sums kItems items in registers; each workgroup writes its partial sums to partial[group · n_slots + slot]; the host adds them in double.
+// The workgroup size must be a power of two and at least kSlots.
 #include "flow_common.glsl"
 
 layout(local_size_x_id = 0) in;
@@ -22,46 +22,40 @@ layout(push_constant) uniform Push {
   uint n_materials;  // slots 0 .. n_materials − 1
   uint n_slots;      // materials, then patches
   vec4 centre;
+  uint slot_base;    // this dispatch sums slots slot_base .. slot_base + kSlots − 1 (the host repeats it)
 } pc;
 
-shared float sums[gl_WorkGroupSize.x];
+const uint kSlots = 16;
+shared float sums[gl_WorkGroupSize.x * kSlots];
 
-float reduce(float v) {
-  const uint l = gl_LocalInvocationID.x;
-  sums[l] = v;
-  barrier();
-  for (uint s = gl_WorkGroupSize.x / 2u; s > 0u; s >>= 1u) {
-    if (l < s) sums[l] += sums[l + s];
-    barrier();
-  }
-  const float total = sums[0];
-  barrier();
-  return total;
-}
+const uint kItems = 32;  // items per invocation: registers first, one shared-memory reduction per workgroup
 
 void main() {
-  const uint id = gl_GlobalInvocationID.x;
-  float vol = 0.0;
-  uvec2 fs = uvec2(~0u);
-  if (id < pc.n_faces) {
-    const vec3 a = pos[tri[3u * id]].xyz - pc.centre.xyz, b = pos[tri[3u * id + 1u]].xyz - pc.centre.xyz,
-               c = pos[tri[3u * id + 2u]].xyz - pc.centre.xyz;
-    vol = dot(a, cross(b, c)) / 6.0;
-    fs = face_slot[id];
+  const uint l = gl_LocalInvocationID.x;
+  float acc[kSlots];
+  for (uint k = 0u; k < kSlots; ++k) acc[k] = 0.0;
+  const uint first = gl_WorkGroupID.x * gl_WorkGroupSize.x * kItems + l;
+  for (uint it = 0u; it < kItems; ++it) {
+    const uint id = first + it * gl_WorkGroupSize.x;
+    if (id < pc.n_faces) {
+      const vec3 a = pos[tri[3u * id]].xyz - pc.centre.xyz, b = pos[tri[3u * id + 1u]].xyz - pc.centre.xyz,
+                 c = pos[tri[3u * id + 2u]].xyz - pc.centre.xyz;
+      const float vol = dot(a, cross(b, c)) / 6.0;
+      const uvec2 fs = face_slot[id];
+      if (fs.x >= pc.slot_base && fs.x < pc.slot_base + kSlots) acc[fs.x - pc.slot_base] += vol;
+      if (fs.y >= pc.slot_base && fs.y < pc.slot_base + kSlots) acc[fs.y - pc.slot_base] -= vol;
+    }
+    if (id < pc.n_vertices) {
+      const uint vs = vertex_slot[id];
+      if (vs >= pc.slot_base && vs < pc.slot_base + kSlots) acc[vs - pc.slot_base] += geo[id].w;
+    }
   }
-  float mass = 0.0;
-  uint vs = ~0u;
-  if (id < pc.n_vertices) {
-    vs = vertex_slot[id];
-    mass = geo[id].w;
+  for (uint k = 0u; k < kSlots; ++k) sums[l * kSlots + k] = acc[k];
+  barrier();
+  for (uint h = gl_WorkGroupSize.x / 2u; h > 0u; h >>= 1u) {
+    if (l < h)
+      for (uint k = 0u; k < kSlots; ++k) sums[l * kSlots + k] += sums[(l + h) * kSlots + k];
+    barrier();
   }
-  const uint base = gl_WorkGroupID.x * pc.n_slots;
-  for (uint s = 0u; s < pc.n_materials; ++s) {
-    const float t = reduce((fs.x == s ? vol : 0.0) - (fs.y == s ? vol : 0.0));
-    if (gl_LocalInvocationID.x == 0u) partial[base + s] = t;
-  }
-  for (uint s = pc.n_materials; s < pc.n_slots; ++s) {
-    const float t = reduce(vs == s ? mass : 0.0);
-    if (gl_LocalInvocationID.x == 0u) partial[base + s] = t;
-  }
+  if (l < kSlots && pc.slot_base + l < pc.n_slots) partial[gl_WorkGroupID.x * pc.n_slots + pc.slot_base + l] = sums[l];
 }
