@@ -24,7 +24,10 @@ struct CountPush {
 struct SumsPush {
   uint32_t n_faces, n_vertices, n_materials, n_slots;
   std::array<float, 4> centre;  // at offset 16, as the shader's vec4
+  uint32_t slot_base;
 };
+constexpr uint32_t kSumSlots = 16;  // = kSlots in flow_volume_sums.comp
+constexpr uint32_t kSumItems = 32;  // = kItems there
 struct UpdatePush {
   uint32_t n;
   float dt;
@@ -61,7 +64,8 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   }
   const auto t0 = std::chrono::steady_clock::now();
   if (p.steps < 0 || !(p.dt > 0) || !(p.cfl_safety > 0)) fail(ErrorKind::InvalidInput, "smooth: steps must be ≥ 0 and dt, cfl_safety > 0");
-  if (wg == 0 || (wg & (wg - 1)) != 0) fail(ErrorKind::InvalidInput, "smooth_surface_gpu: the workgroup size must be a power of two");
+  if (wg < 16 || (wg & (wg - 1)) != 0)
+    fail(ErrorKind::InvalidInput, "smooth_surface_gpu: the workgroup size must be a power of two, at least 16");
   GhoFlowReport r;
   r.flow = p.flow;
   r.device = ctx.info().name;
@@ -127,13 +131,17 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   Kernel k_upd(ctx, shaders::Kernel::flow_update, {8, sizeof(UpdatePush), wg});
   Kernel k_sums(ctx, shaders::Kernel::flow_volume_sums, {6, sizeof(SumsPush), wg});
   Kernel k_corr(ctx, shaders::Kernel::flow_correct, {4, sizeof(CountPush), wg});
-  const uint32_t sum_groups = k_sums.groups_for(std::max(nf, nv));
+  const uint32_t sum_groups = k_sums.groups_for((std::max(nf, nv) + kSumItems - 1) / kSumItems);
   TypedBuffer<float> b_partial(ctx, std::size_t(sum_groups) * std::max(n_slots, 1u)), b_offset(ctx, std::max(n_slots, 1u));
   std::vector<float> partial(b_partial.count()), offset(b_offset.count(), 0.0f);
   const auto n32 = static_cast<uint32_t>(nv), f32 = static_cast<uint32_t>(nf);
-  const SumsPush sums_push{f32, n32, n_mat, n_slots,
-                           {float(centre.x()), float(centre.y()), float(centre.z()), 0.0f}};
+  SumsPush sums_push{f32, n32, n_mat, n_slots, {float(centre.x()), float(centre.y()), float(centre.z()), 0.0f}, 0};
   Recorder rec(ctx);
+  auto submit = [&]() {
+    const Timings tm = rec.submit_and_wait();
+    r.kernel_seconds += tm.total_seconds();
+    for (const auto& d : tm.dispatches) r.kernel_breakdown[d.label] += d.seconds;
+  };
   int cur = 0;
   bool pending_correction = false;
   auto geometry_and_flux = [&](const Buffer& x) {
@@ -160,7 +168,7 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
                  {Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_curv), Binding(b_faceq), Binding(b_info),
                   Binding(b_rate), Binding(b_vrate)},
                  GeometryPush{n32, base[0]}, k_rate.groups_for(nv), "flow_rate");
-    r.kernel_seconds += rec.submit_and_wait().total_seconds();
+    submit();
     uint32_t bits = 0;
     b_rate.download(std::span<uint32_t>(&bits, 1));
     float rate_f = 0;
@@ -182,12 +190,15 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
       rec.dispatch(k_geo, {Binding(b_pos[cur]), Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_curv)},
                    GeometryPush{n32, base[0]}, k_geo.groups_for(nv), "flow_vertex_geometry");
       rec.barrier();
-      rec.dispatch(k_sums,
-                   {Binding(b_pos[cur]), Binding(b_tri), Binding(b_face_slot), Binding(b_geo), Binding(b_vertex_slot),
-                    Binding(b_partial)},
-                   sums_push, sum_groups, "flow_volume_sums");
+      for (uint32_t first = 0; first < n_slots; first += kSumSlots) {
+        sums_push.slot_base = first;
+        rec.dispatch(k_sums,
+                     {Binding(b_pos[cur]), Binding(b_tri), Binding(b_face_slot), Binding(b_geo), Binding(b_vertex_slot),
+                      Binding(b_partial)},
+                     sums_push, sum_groups, "flow_volume_sums");
+      }
     }
-    r.kernel_seconds += rec.submit_and_wait().total_seconds();
+    submit();
     if (p.preserve_volume) {
       b_partial.download(std::span<float>(partial));
       std::vector<double> sums(n_slots, 0.0);
@@ -207,7 +218,7 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   }
   if (pending_correction) {
     correction();
-    r.kernel_seconds += rec.submit_and_wait().total_seconds();
+    submit();
   }
   b_pos[cur].download(std::span<std::array<float, 4>>(host));
   for (std::size_t i = 0; i < nv; ++i)
