@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   bool validation = false;
   app.add_option("image", image, "Grey-level volume (NIfTI, NRRD, MetaImage, raw)");
   app.add_option("--labels", labels, "Label volume on the same grid");
-  app.add_option("--mesh", mesh, "Tetrahedral mesh");
+  app.add_option("--mesh", mesh, "Tetrahedral or hexahedral mesh (.vtu, .mesh)");
   app.add_option("--screenshot", screenshot, "Render offscreen to this PNG and exit (no window system needed)");
   app.add_option("--view", view, "axial | coronal | sagittal | 3d")->capture_default_str();
   app.add_option("--slice", slice, "Slice index along the view's axis (default: the middle)");

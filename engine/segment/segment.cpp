@@ -108,6 +108,7 @@ SegmentResult segment_volume(const Volume& image, const LabelVolume* mask, const
     }
     r.changed_history.push_back(info.changed);
     info.seconds = since(t_it);
+    info.snapshot = [&] { return preview_labels(in, labels, c); };
     if (p.progress) p.progress(info);
     if (done) break;
   }

@@ -253,6 +253,7 @@ SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelV
     if (!done && it < p.max_iterations) info.changed = assign(edges);
     r.changed_history.push_back(info.changed);
     info.seconds = since(t_it);
+    info.snapshot = [&] { return preview_labels(in, host_labels(), c); };
     if (p.progress) p.progress(info);
     if (done) break;
   }

@@ -55,4 +55,11 @@ expect_bad segment img.raw $RAW -o x.nii.gz --mask empty.raw  # empty mask
 expect_bad segment img.raw $RAW -o x.nii.gz --bias-degree 9
 "$BIN" --device cpu segment empty.raw $RAW -o emptymask.nii.gz --bias off -q 2>/dev/null  # constant: refused
 [ -e emptymask.nii.gz ] && fail "a constant image must not produce output"
+# --view: the iterations live in a window under Xvfb (when the viewer is built and a Vulkan device and
+# xvfb-run exist); the labels written are the same as without the window.
+if [ -x "$(dirname "$BIN")/hewmesh-view" ] && command -v xvfb-run > /dev/null && "$BIN" info 2>/dev/null | grep -q chosen; then
+  xvfb-run -a -s "-screen 0 1280x1024x24" "$BIN" --device cpu segment img.raw $RAW -o live.nii.gz --view --view-close \
+      2> live.txt || { cat live.txt; fail "segment --view failed"; }
+  cmp <(gzip -dc live.nii.gz) <(gzip -dc seg.nii.gz) > /dev/null || fail "segment --view wrote other labels"
+fi
 echo "PASS"

@@ -161,3 +161,24 @@ TEST_CASE("bad input is refused with InvalidInput errors", "[segment][errors]") 
   nan.data[17] = std::numeric_limits<float>::quiet_NaN();
   CHECK(kind_of(none, nan, nullptr) == ErrorKind::InvalidInput);
 }
+
+TEST_CASE("the per-iteration snapshot is the partition so far: at the last iteration it equals the unmerged output", "[segment]") {
+  auto ph = test::make_phantom(28, 8.0);
+  for (bool masked : {false, true}) {
+    SegmentParams p = params(SegmentMethod::HEWCVT);
+    p.merge = false;
+    LabelVolume mask(ph.image.grid, 1);
+    for (std::size_t i = 0; i < mask.data.size(); i += 7) mask.data[i] = 0;
+    std::vector<LabelVolume> snaps;
+    p.progress = [&](const SegmentIteration& it) {
+      REQUIRE(it.snapshot);
+      snaps.push_back(it.snapshot());
+    };
+    SegmentResult r = segment_volume(ph.image, masked ? &mask : nullptr, p);
+    INFO("masked " << masked);
+    REQUIRE(snaps.size() == static_cast<std::size_t>(r.report.iterations));
+    CHECK(snaps.back().data == r.labels.data);
+    // The first snapshot already differs from the converged one somewhere (the iterations did something).
+    CHECK(snaps.front().data != snaps.back().data);
+  }
+}

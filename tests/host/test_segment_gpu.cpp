@@ -102,3 +102,21 @@ TEST_CASE("a 400x400x300 float volume, larger than a 128 MiB binding, segments o
   CHECK(gpu.report.iterations == cpu.report.iterations);
   test::require_no_validation_messages();
 }
+
+TEST_CASE("the GPU path's per-iteration snapshot equals its unmerged output at the last iteration", "[gpu][segment]") {
+  HEWMESH_REQUIRE_GPU();
+  auto ph = test::make_phantom(24, 8.0);
+  SegmentParams p = params(SegmentMethod::HEWCVT, true);
+  p.merge = false;
+  LabelVolume last;
+  int calls = 0;
+  p.progress = [&](const SegmentIteration& it) {
+    REQUIRE(it.snapshot);
+    last = it.snapshot();
+    ++calls;
+  };
+  SegmentResult r = gpu::segment_volume_gpu(ctx, ph.image, nullptr, p);
+  CHECK(calls == r.report.iterations);
+  CHECK(last.data == r.labels.data);
+  test::require_no_validation_messages();
+}

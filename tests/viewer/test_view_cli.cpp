@@ -1,6 +1,7 @@
 // The hewmesh-view command: --screenshot writes a PNG of the right size without a window system, and bad
 // input, a missing display or a missing mesh give one clear line and a non-zero exit, never a crash.
 #include <catch2/catch.hpp>
+#include <hewmesh/io/hex_mesh_io.h>
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/report/slice_overlay.h>
 
@@ -117,4 +118,35 @@ TEST_CASE("bad files, a missing display and a 3D view without a mesh fail with o
   Run bad_opt = run_view(dir, {img, "--camera", "1,2", "--screenshot", png});
   CHECK(bad_opt.code == 2);
   CHECK(bad_opt.err.find("--camera") != std::string::npos);
+}
+
+TEST_CASE("a hex mesh file is shown coloured by scaled Jacobian; tet colourings on it fail with one line", "[viewer][cli]") {
+  HEWMESH_REQUIRE_GRAPHICS();
+  auto dir = scratch_dir("view_cli_hex");
+  // Two unit cubes side by side, materials 1 and 2, the second sheared.
+  HexMesh m;
+  for (int z = 0; z < 2; ++z)
+    for (int y = 0; y < 2; ++y)
+      for (int x = 0; x < 3; ++x) m.vertices.emplace_back(x + (x == 2 && z == 1 ? 0.5 : 0.0), y, z);
+  auto id = [](int x, int y, int z) { return (z * 2 + y) * 3 + x; };
+  for (int x = 0; x < 2; ++x) {
+    m.hexes.push_back({id(x, 0, 0), id(x + 1, 0, 0), id(x + 1, 1, 0), id(x, 1, 0), id(x, 0, 1), id(x + 1, 0, 1),
+                       id(x + 1, 1, 1), id(x, 1, 1)});
+    m.materials.push_back(static_cast<uint16_t>(x + 1));
+  }
+  io::write_hex_mesh(m, dir / "two.vtu");
+  auto png = dir / "hex.png";
+  Run r = run_view(dir, {"--mesh", (dir / "two.vtu").string(), "--colour", "scaled-jacobian", "--size", "200x150",
+                        "--screenshot", png.string()});
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  int w = 0, h = 0, n = 0;
+  unsigned char* px = stbi_load(png.string().c_str(), &w, &h, &n, 3);
+  REQUIRE(px);
+  CHECK(w == 200);
+  stbi_image_free(px);
+  Run bad = run_view(dir, {"--mesh", (dir / "two.vtu").string(), "--colour", "joe-liu", "--screenshot", png.string()});
+  CHECK(bad.code == 2);
+  CHECK(lines(bad.err) == 1);
+  CHECK(bad.err.find("hex") != std::string::npos);
 }

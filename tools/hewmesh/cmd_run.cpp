@@ -122,6 +122,7 @@ void run_segment(RunState& s) {
   Progress prog = bar.progress();
   p.progress = [&](const SegmentIteration& it) {
     prog.check_cancelled();
+    if (live_hooks().labels && it.snapshot) live_hooks().labels(it.snapshot());
     bar.update(std::min(1.0, double(it.iteration) / p.max_iterations),
                fmt::format("iteration {}: energy {:.6g}, change {:.2e}, {} voxels moved", it.iteration, it.energy,
                            it.relative_change, it.changed));

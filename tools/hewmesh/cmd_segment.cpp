@@ -19,6 +19,8 @@
 
 #include "commands.h"
 #include "device.h"
+#include "live.h"
+#include "terminal.h"
 #include "volume_options.h"
 
 namespace hewmesh::tool {
@@ -32,6 +34,7 @@ struct SegmentOptions {
   std::optional<int> bias_degree, bias_iterations;
   std::optional<uint64_t> seed;
   io::ReadOptions read;
+  bool view = false, view_close = false;  // --view: live window; --view-close: close it at the end
 };
 
 void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
@@ -130,15 +133,23 @@ void write_text(const std::string& path, const std::string& text) {
 }
 
 void segment_command(const GlobalOptions& g, SegmentOptions& o) {
+  install_interrupt_handlers();  // Ctrl-C stops after the current iteration; nothing is written then
   SegmentParams p = to_params(o);
   Loaded l = load(o);
   auto ctx = open_device(g);
-  if (!g.quiet)
-    p.progress = [](const SegmentIteration& it) {
-      std::fprintf(stderr, "iteration %3d  energy %.6g  relative change %.3e  changed %lld  (%.2f s)\n", it.iteration,
-                   it.energy, it.relative_change, static_cast<long long>(it.changed), it.seconds);
-    };
+  if (live_hooks().image) live_hooks().image(l.image);
+  p.progress = [&g, &p](const SegmentIteration& it) {
+    std::string line = fmt::format("iteration {:3d}  energy {:.6g}  relative change {:.3e}  changed {}  ({:.2f} s)",
+                                   it.iteration, it.energy, it.relative_change, it.changed, it.seconds);
+    if (!g.quiet) std::fprintf(stderr, "%s\n", line.c_str());
+    const auto& live = live_hooks();
+    if (live.status) live.status(fmt::format("segment: {}", line));
+    if (live.labels && it.snapshot) live.labels(it.snapshot());
+    if ((live.stop_requested && live.stop_requested()) || interrupt_requested())
+      fail(ErrorKind::Cancelled, fmt::format("interrupted after iteration {} of at most {}", it.iteration, p.max_iterations));
+  };
   SegmentResult r = run_segment(ctx.get(), l, p);
+  if (live_hooks().labels) live_hooks().labels(r.labels);
   io::write_labels(r.labels, o.output);
   if (!o.report.empty()) write_text(o.report, report_json(r.report).dump(2));
   if (!g.quiet)
@@ -267,7 +278,12 @@ void register_segment(CLI::App& app, GlobalOptions& g) {
     cmd->add_option("-o,--output", o->output, "output labels (.nii/.nii.gz)")->required();
     cmd->add_option("--report", o->report, "write a JSON report here");
     add_segment_options(cmd, *o);
-    cmd->callback([&g, o] { segment_command(g, *o); });
+    cmd->add_flag("--view", o->view, "show the iterations live in a window (closing it lets the job finish)");
+    cmd->add_flag("--view-close", o->view_close, "with --view: close the window when the job ends");
+    cmd->callback([&g, o] {
+      if (o->view) run_with_live_view(g, [&g, o] { segment_command(g, *o); }, o->view_close);
+      else segment_command(g, *o);
+    });
   }
   {
     auto o = std::make_shared<EvaluateOptions>();

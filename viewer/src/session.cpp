@@ -32,7 +32,9 @@ Inputs read_inputs(const std::filesystem::path& image, const std::filesystem::pa
   }
   if (!mesh.empty()) {
     in.mesh_name = mesh.filename().string();
-    in.mesh = hewmesh::mesh::read_tet_mesh(mesh);
+    auto file = hewmesh::mesh::read_volume_mesh(mesh);
+    if (file.hexahedral) in.hex = std::move(file.hexes);
+    else in.mesh = std::move(file.tets);
   }
   return in;
 }

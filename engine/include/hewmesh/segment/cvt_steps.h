@@ -69,6 +69,10 @@ CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const flo
 std::vector<float> centroids_from_sums(const CvtSums& s, std::span<const float> old);
 bool energy_converged(double previous, double current, double tolerance, double* relative_change);
 
+// The current partition as an output label volume (clusters sorted by centroid, mask convention of
+// segment.h) without merging: what a live view shows between iterations.
+LabelVolume preview_labels(const CvtInput& in, std::span<const uint8_t> labels, std::span<const float> centroids);
+
 // Sort clusters by centroid, merge small segments (if params.merge), write the output label volume (see
 // segment.h for the mask convention) and fill the report's centroids, class_voxels and merge counts.
 LabelVolume finish_segmentation(const CvtInput& in, std::vector<uint8_t>& labels, std::span<const float> centroids,

@@ -50,6 +50,9 @@ struct SegmentIteration {
   double relative_change = 0;  // |E_t − E_{t−1}| / E_{t−1}; 0 at the first iteration
   int64_t changed = 0;         // voxels whose label changed in this iteration's reassignment
   double seconds = 0;
+  // The partition after this iteration as output labels (sorted by centroid, not merged), made on demand
+  // (the GPU path downloads it); valid only during the progress call.
+  std::function<LabelVolume()> snapshot;
 };
 
 struct SegmentParams {
