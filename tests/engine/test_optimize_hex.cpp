@@ -61,7 +61,9 @@ TEST_CASE("optimisation untangles an interior vertex pushed through a face", "[o
     if ((m.vertices[v] - Eigen::Vector3d(1.5, 1.5, 1.5)).norm() < 1e-9) centre = v;
   m.vertices[centre] = Eigen::Vector3d(2.7, 1.5, 1.5);
   REQUIRE(quality::measure_hex_quality(m).inverted > 0);
-  quality::optimize_hex(m);
+  quality::OptimizeHexParams p;
+  p.target = 0.95;  // climb on towards the cube once untangled
+  quality::optimize_hex(m, p);
   const auto q = quality::measure_hex_quality(m);
   CHECK(q.inverted == 0);
   CHECK(q.scaled_jacobian_min > 0.9);

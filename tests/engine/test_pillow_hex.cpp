@@ -77,3 +77,27 @@ TEST_CASE("each boundary quad of a lone voxel gets one pillow hex around a shrun
   CHECK(quality::measure_hex_quality(m).scaled_jacobian_min > 0.5);
   CHECK(mesh::check_hex_mesh(m).ok());
 }
+
+TEST_CASE("pillow hexes around staircase corners, edges and L-shaped steps of voxel cubes keep a scaled Jacobian "
+          "of at least 0.35", "[pillow_hex]") {
+  // An L of three voxels (its centre vertex has five boundary quads: three coplanar, two at the side),
+  // a convex and a concave corner, on a voxel-cube mesh: a mean of the quad normals would lean the
+  // L's centre copy towards the coplanar quads (direction (1, 1, 3)/√11) and shear the side quads'
+  // pillow hexes to a scaled Jacobian of about 0.3; the sum of the distinct directions does not.
+  LabelVolume v = test::label_grid(5, 5, 4);
+  for (int z = 1; z < 3; ++z)
+    for (int y = 1; y < 4; ++y)
+      for (int x = 1; x < 4; ++x) v.at(x, y, z) = (x < 3 || y < 3) ? 1 : 0;
+  v.at(1, 1, 3) = 1;
+  mesh::DualContourHexParams dp;
+  dp.mass_centre_weight = 0;
+  HexMesh m = mesh::dual_contour_hex(v, dp);
+  mesh::PillowHexReport r;
+  mesh::pillow_hex(m, {}, &r);
+  CHECK(r.doublets_before > 0);
+  CHECK(r.doublets_after == 0);
+  CHECK(mesh::check_hex_mesh(m).ok());
+  const auto q = quality::measure_hex_quality(m);
+  INFO("min scaled Jacobian " << q.scaled_jacobian_min);
+  CHECK(q.scaled_jacobian_min >= 0.35);
+}

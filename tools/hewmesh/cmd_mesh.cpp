@@ -6,6 +6,7 @@
 // hewmesh quality MESH [--json] and hewmesh check MESH [--json] read a .vtu or .mesh of tets or hexes back.
 #include <hewmesh/error.h>
 #include <hewmesh/io/atomic_write.h>
+#include <hewmesh/io/hex_mesh_io.h>
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
