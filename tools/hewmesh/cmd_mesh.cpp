@@ -85,7 +85,7 @@ struct MeshArgs {
   std::string in, out, type = "tet", report, surfaces, pillow = "on", repair = "on";
   io::ReadOptions read;
   mesh::DualContourTetParams dc;
-  double hex_mass_centre = 0.5;
+  double hex_mass_centre = 0.25;
 };
 
 void run_mesh(const GlobalOptions& g, MeshArgs& a) {

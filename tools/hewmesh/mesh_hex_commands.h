@@ -17,7 +17,7 @@ struct MeshHexOptions {
   bool pillow = true;
   bool repair = true;
   bool mesh_background = false;
-  double mass_centre_weight = 0.5;
+  double mass_centre_weight = 0.25;
 };
 
 void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const MeshHexOptions& o);

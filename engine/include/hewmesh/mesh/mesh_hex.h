@@ -5,7 +5,9 @@
 // min(SJ, 3/κ) = 0.3 there unless it started below), and optimisation of the minimum scaled Jacobian
 // (quality::optimize_hex); then the quality summary. Each stage's report is kept. On the BrainWeb
 // phantom (CSF/GM/WM, 1 mm; tools/bench/bench_mesh_hex) this gives no inverted hex, scaled Jacobian
-// min 0.318, condition number max 9.4 and volumes within 1.4% of the voxels'.
+// min 0.39, condition number max 7.6 and volumes within 1.6% of the voxels'. Going further towards
+// the mass centres smooths the boundary more but shrinks thin CSF: at weight 0.5 a ch2bet
+// segmentation's CSF loses 3%.
 #pragma once
 #include <hewmesh/hex_mesh.h>
 #include <hewmesh/mesh/dual_contour_hex.h>
@@ -20,7 +22,7 @@ struct MeshHexParams {
   DualContourHexParams contour;        // its mass_centre_weight is ignored (cubes first, see below)
   bool pillow = true;
   PillowHexParams pillowing;
-  double mass_centre_weight = 0.5;     // how far towards the mass centres boundary vertices go, [0, 1]
+  double mass_centre_weight = 0.25;    // how far towards the mass centres boundary vertices go, [0, 1]
   bool move_copies = true;            // pillow copies move by the same displacement as their vertex
   quality::MoveTowardsParams move;
   bool optimize = true;
