@@ -8,6 +8,7 @@
 // hewmesh quality MESH [--json] and hewmesh check MESH [--json] read a .vtu or .mesh of tets or hexes back.
 #include <hewmesh/error.h>
 #include <hewmesh/io/atomic_write.h>
+#include <hewmesh/io/hex_mesh_io.h>
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
@@ -87,7 +88,7 @@ struct MeshArgs {
   std::string in, out, type = "tet", report, surfaces, pillow = "on", repair = "on";
   io::ReadOptions read;
   mesh::DualContourTetParams dc;
-  double hex_mass_centre = 0.5;
+  double hex_mass_centre = 0.25;
   bool adaptive = false;
   int max_level = mesh::AdaptiveTetParams{}.max_level;
 };
