@@ -183,22 +183,30 @@ double min_combined_at(const TetConnectivity& mesh, int32_t v, const Eigen::Vect
 }
 
 // Combined quality of each tet around v at x and its gradient in x (analytic for Joe–Liu alone, central
-// differences of step `fd` for the combined measure). False if a tet would be inverted or flat.
+// differences of step `fd` for the combined measure where it can be active, the Joe–Liu gradient elsewhere,
+// which only limits the step). False if a tet would be inverted or flat.
 bool combined_and_gradients(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x,
                             const SmoothVerticesParams& params, double fd,
                             std::vector<std::pair<double, Eigen::Vector3d>>& out) {
-  if (params.dihedral_weight <= 0) return qualities_and_gradients(mesh, v, x, out);
-  out.clear();
-  for (int32_t t : mesh.tets_of(v)) {
-    const double q = combined_at(mesh, t, v, x, params);
-    if (!(q > 0)) return false;
-    Eigen::Vector3d g;
-    for (int i = 0; i < 3; ++i) {
+  // Joe–Liu and its analytic gradient for every tet; then the combined value, and for the tets that can be
+  // active (within active_band of the worst) its gradient by central differences.
+  if (!qualities_and_gradients(mesh, v, x, out)) return false;
+  if (params.dihedral_weight <= 0) return true;
+  const auto& tets = mesh.tets_of(v);
+  double qmin = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    out[i].first = combined_at(mesh, tets[i], v, x, params);
+    if (!(out[i].first > 0)) return false;
+    qmin = std::min(qmin, out[i].first);
+  }
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (out[i].first > qmin + params.active_band) continue;
+    for (int k = 0; k < 3; ++k) {
       Eigen::Vector3d dx = Eigen::Vector3d::Zero();
-      dx[i] = fd;
-      g[i] = (combined_at(mesh, t, v, x + dx, params) - combined_at(mesh, t, v, x - dx, params)) / (2 * fd);
+      dx[k] = fd;
+      out[i].second[k] =
+          (combined_at(mesh, tets[i], v, x + dx, params) - combined_at(mesh, tets[i], v, x - dx, params)) / (2 * fd);
     }
-    out.push_back({q, g});
   }
   return true;
 }

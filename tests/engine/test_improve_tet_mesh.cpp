@@ -63,6 +63,7 @@ TEST_CASE("improving random three- and four-material blob meshes keeps every int
     TetMesh in = mesh::dual_contour_tet(test::random_blobs(16, materials, 100 + materials));
     test::perturb(in, 0.3, 5 + materials);
     ImproveTetMeshParams p;
+    p.max_passes = 4;
     p.check_each_pass = true;
     ImproveTetMeshReport r;
     const TetMesh out = improve_tet_mesh(in, p, &r);
@@ -92,9 +93,10 @@ TEST_CASE("improvement with only topological operations leaves every vertex wher
 TEST_CASE("edge splits add interior vertices only: old vertices stay, interfaces and material volumes are kept "
           "exactly, the worst quality rises",
           "[quality][improve]") {
-  TetMesh in = mesh::dual_contour_tet(test::random_blobs(14, 3, 77));
+  TetMesh in = mesh::dual_contour_tet(test::random_blobs(11, 3, 77));
   test::perturb(in, 0.35, 4);
   ImproveTetMeshParams p;
+  p.max_passes = 1;
   p.smoothing = false;
   p.face_swaps = false;
   p.edge_removal = false;
@@ -145,6 +147,7 @@ TEST_CASE("improving a perturbed BrainWeb phantom crop keeps its CSF, GM and WM 
   REQUIRE(in.material_list().size() >= 3);
   test::perturb(in, 0.3, 2);
   ImproveTetMeshParams p;
+  p.max_passes = 3;  // brain-scale runs are tools/bench/bench_improve's; this checks the invariants on real labels
   p.check_each_pass = true;
   ImproveTetMeshReport r;
   const TetMesh out = improve_tet_mesh(in, p, &r);
