@@ -64,7 +64,7 @@ double eval_row(const std::vector<double>& r, const Tables& T, int64_t x) {
 BiasField fit_bias_field(const Grid& grid, std::span<const float> f, std::span<const uint8_t> inside,
                          std::span<const uint8_t> labels, std::span<const float> centroids, const BiasField& previous,
                          const BiasFieldParams& p) {
-  HEWMESH_ASSERT(p.degree >= 1 && p.degree <= 5, "bias degree out of range");
+  HEWMESH_ASSERT(p.degree >= 1 && p.degree <= 7, "bias degree out of range");
   BiasField out;
   out.degree = p.degree;
   out.terms = terms_of(p.degree);

@@ -52,7 +52,7 @@ double validate_segment_params(const SegmentParams& p) {
   if (p.omega < 1 || p.omega > 10) bad("--omega must be in [1, 10], got " + std::to_string(p.omega));
   if (p.max_iterations < 1) bad("--max-iter must be at least 1, got " + std::to_string(p.max_iterations));
   if (!(p.tolerance >= 0)) bad("the energy tolerance must be >= 0");
-  if (p.bias_degree < 1 || p.bias_degree > 5) bad("the bias-field degree must be in [1, 5]");
+  if (p.bias_degree < 1 || p.bias_degree > 7) bad("the bias-field degree must be in [1, 7]");
   if (p.min_segment_voxels < 0) bad("the minimum segment size must be >= 0");
   if (p.bias_iterations < 0) bad("the bias-field iterations must be >= 0");
   const double lambda = p.lambda ? *p.lambda : default_lambda(p.method);
@@ -400,6 +400,13 @@ bool energy_converged(double previous, double current, double tolerance, double*
   if (std::isfinite(previous)) r = previous > 0 ? std::abs(current - previous) / previous : 0.0;
   if (relative_change) *relative_change = r;
   return std::isfinite(previous) && r < tolerance;
+}
+
+bool energy_cycle_converged(std::span<const double> history, double tolerance) {
+  const std::size_t n = history.size();
+  if (n < 3) return false;
+  const double a = history[n - 3], b = history[n - 1];
+  return a > 0 && std::abs(b - a) / a < tolerance;
 }
 
 LabelVolume finish_segmentation(const CvtInput& in, std::vector<uint8_t>& labels, std::span<const float> centroids,

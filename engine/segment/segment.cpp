@@ -92,9 +92,10 @@ SegmentResult segment_volume(const Volume& image, const LabelVolume* mask, const
     SegmentIteration info;
     info.iteration = it;
     info.energy = s.energy;
-    const bool done = energy_converged(previous, s.energy, p.tolerance, &info.relative_change);
-    previous = s.energy;
     r.energy_history.push_back(s.energy);
+    const bool done = energy_converged(previous, s.energy, p.tolerance, &info.relative_change) ||
+                      energy_cycle_converged(r.energy_history, p.tolerance);
+    previous = s.energy;
     r.iterations = it;
     if (done) r.converged = true;
     if (!done && it < p.max_iterations) {

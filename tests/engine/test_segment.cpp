@@ -161,3 +161,22 @@ TEST_CASE("bad input is refused with InvalidInput errors", "[segment][errors]") 
   nan.data[17] = std::numeric_limits<float>::quiet_NaN();
   CHECK(kind_of(none, nan, nullptr) == ErrorKind::InvalidInput);
 }
+
+TEST_CASE("a 2-cycle of the energy ends the iteration; a steady decrease does not", "[segment]") {
+  const std::vector<double> cycle{100.0, 80.0, 79.0, 79.5, 79.0001};
+  CHECK(energy_cycle_converged(cycle, 1e-4));
+  const std::vector<double> falling{100.0, 80.0, 70.0, 65.0};
+  CHECK_FALSE(energy_cycle_converged(falling, 1e-4));
+  CHECK_FALSE(energy_cycle_converged(std::vector<double>{5.0, 5.0}, 1e-4));  // needs three energies
+}
+
+TEST_CASE("the noise estimate follows the phantom's Gaussian noise and ignores a smooth bias field", "[segment]") {
+  for (double sigma : {2.0, 6.0}) {
+    auto ph = test::make_phantom(48, sigma, 0.4);
+    CvtInput in = prepare_cvt_input(ph.image, nullptr);
+    SegmentParams p = params(SegmentMethod::HEWCVT);
+    const double est = estimate_noise_sigma(in, initial_centroids(in, p)) * (in.hi - in.lo);
+    INFO("sigma " << sigma << " estimated " << est);
+    CHECK(est == Approx(sigma).epsilon(0.2));
+  }
+}

@@ -48,7 +48,7 @@ void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
       ->capture_default_str();
   cmd->add_option("--lambda-noise", o.lambda_noise,
                   "when --lambda is not given: lambda = this x (estimated noise sigma)^2; 0 = fixed lambda");
-  cmd->add_option("--bias-degree", o.bias_degree, "total degree of the log bias-field polynomial, [1, 5]");
+  cmd->add_option("--bias-degree", o.bias_degree, "total degree of the log bias-field polynomial, [1, 7]");
   cmd->add_option("--bias-iterations", o.bias_iterations, "refit the bias field during the first N iterations");
   add_read_options(cmd, o.read);
 }

@@ -68,6 +68,11 @@ CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const flo
 // New centroids from the sums; a class with no weight keeps its centroid.
 std::vector<float> centroids_from_sums(const CvtSums& s, std::span<const float> old);
 bool energy_converged(double previous, double current, double tolerance, double* relative_change);
+// The Jacobi sweep (every voxel reassigned from the same counts) can settle into a 2-cycle where the same
+// few voxels (ties between a voxel's intensity and its neighbours' votes) flip back and forth: E_t then
+// alternates between two values and never meets the tolerance (measured: pn9_rf40 ran all 50 iterations,
+// 4 800 voxels flipping). Stop when |E_t − E_{t−2}| / E_{t−2} < tolerance too. `history` ends with E_t.
+bool energy_cycle_converged(std::span<const double> history, double tolerance);
 
 // Sort clusters by centroid, merge small segments (if params.merge), write the output label volume (see
 // segment.h for the mask convention) and fill the report's centroids, class_voxels and merge counts.

@@ -14,7 +14,8 @@
 //    u_ik = dist⁻²_ik / Σ_l dist⁻²_il is the harmonic soft membership; a voxel at distance 0 from c_k has
 //    u_ik = 1 and u_il = 0 for l ≠ k (the limit), so dist = 0 is guarded.
 //  * Iteration t: fit the bias field to U_t (if on), update C from (C_t, U_t) and record E(C_t; U_t);
-//    stop when |E_t − E_{t−1}| / E_{t−1} < tolerance or after max_iterations; otherwise reassign every voxel
+//    stop when |E_t − E_{t−1}| / E_{t−1} < tolerance, or |E_t − E_{t−2}| / E_{t−2} < tolerance (a 2-cycle of
+//    the Jacobi sweep, see energy_cycle_converged), or after max_iterations; otherwise reassign every voxel
 //    to its nearest centroid by eq. (1) with the counts of U_t (a Jacobi sweep) and update the counts.
 //  * Output labels are sorted by centroid: 0 is the darkest cluster. With a mask, voxels outside are 0 and
 //    clusters are 1..L (darkest = 1), so that 0 always means "outside".
@@ -66,7 +67,7 @@ struct SegmentParams {
   int max_iterations = 50;
   double tolerance = 1e-4;         // ε on the relative energy change
   bool bias = true;                // joint bias-field estimation (see bias_field.h); false = the paper
-  int bias_degree = 3;             // total degree of the log-bias polynomial, [1, 5]
+  int bias_degree = 3;             // total degree of the log-bias polynomial, [1, 7]
   int bias_iterations = 10;        // refit the field during the first iterations only, then keep it
   bool merge = true;               // step (4)
   int64_t min_segment_voxels = 0;  // merge components smaller than this; 0: default_min_segment(grid)
