@@ -183,7 +183,7 @@ TEST_CASE("the per-iteration snapshot is the partition so far: at the last itera
   }
 }
 
-TEST_CASE("a 2-cycle of the energy ends the iteration; a steady decrease does not", "[segment]") {
+TEST_CASE("a 2-cycle of the energy ends the iteration, a steady decrease does not", "[segment]") {
   const std::vector<double> cycle{100.0, 80.0, 79.0, 79.5, 79.0001};
   CHECK(energy_cycle_converged(cycle, 1e-4));
   const std::vector<double> falling{100.0, 80.0, 70.0, 65.0};

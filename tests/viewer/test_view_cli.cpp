@@ -120,7 +120,7 @@ TEST_CASE("bad files, a missing display and a 3D view without a mesh fail with o
   CHECK(bad_opt.err.find("--camera") != std::string::npos);
 }
 
-TEST_CASE("a hex mesh file is shown coloured by scaled Jacobian; tet colourings on it fail with one line", "[viewer][cli]") {
+TEST_CASE("a hex mesh file is shown coloured by scaled Jacobian, and tet colourings on it fail with one line", "[viewer][cli]") {
   HEWMESH_REQUIRE_GRAPHICS();
   auto dir = scratch_dir("view_cli_hex");
   // Two unit cubes side by side, materials 1 and 2, the second sheared.
