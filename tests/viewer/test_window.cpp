@@ -2,12 +2,18 @@
 // device, draws frames that are not blank, follows a resize with a new swapchain of the new size, and
 // closes when asked. Skipped without a display.
 #include <catch2/catch.hpp>
+#include <hewmesh/error.h>
 
+#include "live_feed.h"
 #include "window.h"
 #include "view_test_support.h"
 
 #include <cstdlib>
+#include <atomic>
+#include <chrono>
 #include <set>
+#include <string>
+#include <thread>
 
 using namespace hewmesh;
 using namespace hewmesh::test;
@@ -106,4 +112,49 @@ TEST_CASE("the 3D view in a window shows both materials of a generated mesh", "[
   CHECK(fraction_near(img, 100, 110, 150, 130, label_colour(2), 2) > 0.95);
   CHECK(fraction_near(img, 170, 110, 220, 130, label_colour(1), 2) > 0.95);
   CHECK(w.context().validation_messages().empty());
+}
+
+TEST_CASE("live mode: the window follows the job's posts, and closing it early lets the job finish", "[window]") {
+  if (!have_display()) HEWMESH_SKIP("no X display (run under xvfb-run)");
+  if (!graphics_context()) HEWMESH_SKIP("no Vulkan device (install mesa-vulkan-drivers)");
+  view::WindowOptions wo;
+  wo.width = 320;
+  wo.height = 240;
+  wo.frames = 4;  // the "person" closes the window after 4 frames, long before the job ends
+  std::atomic<bool> job_finished{false};
+  std::atomic<int> posts{0};
+  bool told = false, finished_when_told = true;
+  view::run_live(
+      [&](view::LiveFeed& feed) {
+        auto in = window_inputs();
+        feed.image(*in.image);
+        for (int i = 0; i < 40 && !feed.stop_requested(); ++i) {
+          feed.status("step " + std::to_string(i));
+          feed.labels(*in.labels);
+          ++posts;
+          std::this_thread::sleep_for(std::chrono::milliseconds(25));
+        }
+        feed.tet(*in.mesh);
+        job_finished = true;
+      },
+      {}, wo,
+      [&] {
+        told = true;
+        finished_when_told = job_finished.load();
+      });
+  CHECK(told);                     // the window went first ...
+  CHECK_FALSE(finished_when_told);  // ... while the job was still running ...
+  CHECK(job_finished);             // ... and the job still ran to its end
+  CHECK(posts == 40);
+}
+
+TEST_CASE("live mode: an error in the job reaches the caller after the window closes", "[window]") {
+  if (!have_display()) HEWMESH_SKIP("no X display (run under xvfb-run)");
+  if (!graphics_context()) HEWMESH_SKIP("no Vulkan device (install mesa-vulkan-drivers)");
+  view::WindowOptions wo;
+  wo.width = 200;
+  wo.height = 150;
+  wo.close_when_done = true;
+  CHECK_THROWS_AS(view::run_live([](view::LiveFeed&) { fail(ErrorKind::InvalidInput, "bad stage input"); }, {}, wo),
+                  Error);
 }

@@ -112,6 +112,7 @@ void run_live(const std::function<void(LiveFeed&)>& job, const ViewOptions& view
   });
   bool told_done = false;
   std::string line;
+  std::size_t drawn = 0;
   for (;;) {
     w->edit_inputs([&](Inputs& in) { return feed.take(in, line); });
     if (done.load() && !told_done) {
@@ -130,6 +131,7 @@ void run_live(const std::function<void(LiveFeed&)>& job, const ViewOptions& view
     if (w->stop_requested()) feed.request_stop();
     if (!w->frame()) break;
     if (told_done && options.close_when_done) break;
+    if (options.frames > 0 && ++drawn >= static_cast<std::size_t>(options.frames)) break;  // tests: close early
     glfwWaitEvents();
   }
   feed.attach_window(false);

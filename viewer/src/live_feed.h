@@ -45,7 +45,8 @@ class LiveFeed {
 // Opens the window first (so a missing display fails before the job starts: Error(Device)), then runs
 // job(feed) on a worker thread while the window shows what it posts. Returns when the job has ended and
 // the window is closed (or was closed earlier: on_window_closed is called then, on the main thread). An
-// exception from the job is re-thrown here.
+// exception from the job is re-thrown here. options.frames > 0 closes the window after that many frames
+// as if the person had closed it (tests).
 void run_live(const std::function<void(LiveFeed&)>& job, const ViewOptions& view, WindowOptions options,
               const std::function<void()>& on_window_closed = {});
 
