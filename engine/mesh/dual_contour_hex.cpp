@@ -93,6 +93,51 @@ class Mesher {
     }
   }
 
+  // Makes the repair volume-neutral: while some label has more voxels than the input gave it and a
+  // face neighbour's label fewer, such a voxel takes that neighbour's label (those with most neighbours
+  // of it first, so that pits fill and bumps go), unless a cell around it would then be non-manifold or
+  // twisted. Every cell is clean after repair and each change re-examines the eight cells it touches,
+  // so the result is as clean; each change lowers Σ_l |count_l − input count_l| by 2.
+  int64_t rebalance(const std::vector<int64_t>& want) {
+    std::vector<int64_t> have(want.size(), 0);
+    for (uint32_t l : L_.lab)
+      if (l != kOutside) have[l]++;
+    auto surplus = [&](uint32_t l) { return l != kOutside && have[l] > want[l]; };
+    auto deficit = [&](uint32_t l) { return l != kOutside && have[l] < want[l]; };
+    int64_t n = 0;
+    std::array<std::vector<std::pair<int64_t, uint32_t>>, 7> by_support;
+    for (int pass = 0; pass < 16; ++pass) {
+      for (auto& b : by_support) b.clear();
+      for (int64_t p = 0; p < L_.size(); ++p) {
+        if (!surplus(L_[p])) continue;
+        uint32_t best = kOutside;
+        int best_s = 0;
+        for (int a = 0; a < 6; ++a) {
+          const uint32_t l = L_[p + (a & 1 ? 1 : -1) * L_.stride[static_cast<std::size_t>(a / 2)]];
+          if (l == L_[p] || !deficit(l)) continue;
+          const int s = support(p, l);
+          if (s > best_s || (s == best_s && l < best)) best = l, best_s = s;
+        }
+        if (best_s > 0) by_support[static_cast<std::size_t>(best_s)].emplace_back(p, best);
+      }
+      int64_t changed = 0;
+      for (int s = 6; s >= 1; --s)
+        for (const auto& [p, to] : by_support[static_cast<std::size_t>(s)]) {
+          const uint32_t from = L_[p];
+          if (!surplus(from) || !deficit(to)) continue;
+          L_.lab[static_cast<std::size_t>(p)] = to;
+          if (!clean_around(p)) {
+            L_.lab[static_cast<std::size_t>(p)] = from;
+            continue;
+          }
+          have[from]--, have[to]++, changed++;
+        }
+      n += changed;
+      if (changed == 0) break;
+    }
+    return n;
+  }
+
   HexMesh build(const Grid& grid, DualContourHexReport& rep, std::vector<Eigen::Vector3d>* targets) {
     std::vector<int32_t> vid(static_cast<std::size_t>(L_.size()), -1);
     std::vector<int64_t> cell_of;
@@ -158,6 +203,20 @@ class Mesher {
     int n = 0;
     for (int a = 0; a < 3; ++a) n += (L_[p + L_.stride[static_cast<std::size_t>(a)]] == L_[p]) + (L_[p - L_.stride[static_cast<std::size_t>(a)]] == L_[p]);
     return n;
+  }
+  // Face neighbours of p with label l.
+  int support(int64_t p, uint32_t l) const {
+    int n = 0;
+    for (int a = 0; a < 3; ++a) n += (L_[p + L_.stride[static_cast<std::size_t>(a)]] == l) + (L_[p - L_.stride[static_cast<std::size_t>(a)]] == l);
+    return n;
+  }
+  // No cell containing grid point p has a problem.
+  bool clean_around(int64_t p) const {
+    for (int b = 0; b < 8; ++b) {
+      const int64_t c = p - L_.corner(0, b);
+      if (c >= 0 && L_.is_cell(c) && find_problem(c).found) return false;
+    }
+    return true;
   }
   // The least supported corner of `candidates` that may change (inside the grid, changed < kMaxChanges times).
   int pick(int64_t c, uint32_t candidates) const {
@@ -339,6 +398,7 @@ HexMesh dual_contour_hex(const LabelVolume& labels, const DualContourHexParams& 
   DualContourHexReport rep;
   Mesher mesher(labels, params);
   mesher.repair(rep);
+  if (params.keep_volumes && rep.repaired_voxels > 0) rep.rebalanced_voxels = mesher.rebalance(count);
   HexMesh mesh = mesher.build(g, rep, mass_centres);
   std::vector<MaterialStats> per(65536);
   for (std::size_t h = 0; h < mesh.hexes.size(); ++h) {

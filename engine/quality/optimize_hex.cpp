@@ -341,6 +341,84 @@ void optimize_hex(HexMesh& mesh, const OptimizeHexParams& params, OptimizeHexRep
   if (report) *report = r;
 }
 
+namespace {
+
+std::vector<double> material_volumes(const HexMesh& m) {
+  std::vector<double> vol(65536, 0.0);
+  for (std::size_t h = 0; h < m.hexes.size(); ++h) vol[m.materials[h]] += hex_volume(hex_points(m, h));
+  return vol;
+}
+
+// How the volume of `material` changes when vertex v goes to x (its hexes of that material).
+double volume_change(const HexMesh& m, const Incidence& inc, std::size_t v, const Eigen::Vector3d& x, uint16_t material) {
+  double d = 0;
+  for (int64_t i = inc.start[v]; i < inc.start[v + 1]; ++i) {
+    const auto h = static_cast<std::size_t>(inc.hex[static_cast<std::size_t>(i)]);
+    if (m.materials[h] != material) continue;
+    HexPoints P = hex_points(m, h);
+    const double before = hex_volume(P);
+    for (int k = 0; k < 8; ++k)
+      if (static_cast<std::size_t>(m.hexes[h][static_cast<std::size_t>(k)]) == v) P[static_cast<std::size_t>(k)] = x;
+    d += hex_volume(P) - before;
+  }
+  return d;
+}
+
+// The volume guard of move_towards (see optimize_hex.h): while a material's volume is off its value
+// before the moves by more than max_volume_change, the moved vertices that took most of it (or gave most)
+// go back towards their start, as far as their quality floor allows, until it is within half of that.
+// Returns the number of vertices sent back.
+template <class Local>
+int64_t give_volume_back(HexMesh& mesh, const Incidence& inc, const std::vector<Eigen::Vector3d>& start,
+                         const std::vector<Eigen::Vector3d>& targets, const std::vector<std::size_t>& todo,
+                         std::vector<double>& reached, const std::vector<double>& want, const MoveTowardsParams& params,
+                         const Local& local) {
+  std::vector<double> now = material_volumes(mesh);
+  int64_t returned = 0;
+  for (int round = 0; round < 4; ++round) {
+    bool off = false;
+    for (uint16_t m : mesh.material_list()) {
+      const double tol = params.max_volume_change * want[m];
+      if (!(std::abs(now[m] - want[m]) > tol)) continue;
+      off = true;
+      const double sign = now[m] < want[m] ? 1.0 : -1.0;  // the way going back must change m
+      std::vector<std::pair<double, std::size_t>> gain;  // what going all the way back gives m
+      for (std::size_t v : todo)
+        if (reached[v] > 0)
+          if (const double g = sign * volume_change(mesh, inc, v, start[v], m); g > 0) gain.emplace_back(g, v);
+      std::sort(gain.begin(), gain.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+      for (const auto& [g, v] : gain) {
+        if (!(sign * (want[m] - now[m]) > 0.5 * tol)) break;
+        const double floor = std::min(params.min_quality, local(v));
+        const Eigen::Vector3d keep = mesh.vertices[v];
+        for (double f : {0.0, 0.5 * reached[v]}) {
+          const Eigen::Vector3d x = start[v] + f * (targets[v] - start[v]);
+          std::array<double, 8> delta{};
+          std::array<uint16_t, 8> mats{};
+          int nm = 0;
+          for (int64_t i = inc.start[v]; i < inc.start[v + 1]; ++i) {
+            const uint16_t hm = mesh.materials[static_cast<std::size_t>(inc.hex[static_cast<std::size_t>(i)])];
+            if (std::find(mats.begin(), mats.begin() + nm, hm) == mats.begin() + nm && nm < 8) mats[static_cast<std::size_t>(nm++)] = hm;
+          }
+          for (int k = 0; k < nm; ++k) delta[static_cast<std::size_t>(k)] = volume_change(mesh, inc, v, x, mats[static_cast<std::size_t>(k)]);
+          mesh.vertices[v] = x;
+          if (local(v) >= floor) {
+            for (int k = 0; k < nm; ++k) now[mats[static_cast<std::size_t>(k)]] += delta[static_cast<std::size_t>(k)];
+            reached[v] = f;
+            ++returned;
+            break;
+          }
+          mesh.vertices[v] = keep;
+        }
+      }
+    }
+    if (!off) break;
+  }
+  return returned;
+}
+
+}  // namespace
+
 void move_towards(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, const MoveTowardsParams& params,
                   MoveTowardsReport* report) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -366,6 +444,7 @@ void move_towards(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, co
   for (std::size_t v = 0; v < targets.size(); ++v)
     if ((targets[v] - start[v]).squaredNorm() > 1e-24) todo.push_back(v);
   r.targets = static_cast<int64_t>(todo.size());
+  const std::vector<double> volumes_before = params.max_volume_change > 0 ? material_volumes(mesh) : std::vector<double>();
   for (int pass = 0; pass < params.max_passes; ++pass) {
     bool any = false;
     for (std::size_t v : todo) {
@@ -385,6 +464,8 @@ void move_towards(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, co
     }
     if (!any) break;
   }
+  if (params.max_volume_change > 0)
+    r.returned = give_volume_back(mesh, inc, start, targets, todo, reached, volumes_before, params, local);
   for (std::size_t v : todo) {
     if (reached[v] >= 1.0) r.reached++;
     else if (reached[v] > 0) r.partly++;

@@ -1,7 +1,9 @@
-// Coarser label grids for meshing: majority vote per block, same world frame.
+// Coarser label grids for meshing: majority vote per block, re-voted to keep volumes, same world frame.
 #include <catch2/catch.hpp>
 #include <hewmesh/error.h>
 #include <hewmesh/mesh/downsample_labels.h>
+
+#include <cmath>
 
 using namespace hewmesh;
 
@@ -30,4 +32,36 @@ TEST_CASE("a two-label tie in a block goes to the lower label, and step 1 is the
   CHECK(mesh::downsample_labels(l, 2).at(0, 0, 0) == 4);
   CHECK(mesh::downsample_labels(l, 1).data == l.data);
   CHECK_THROWS_AS(mesh::downsample_labels(l, 0), Error);
+}
+
+namespace {
+std::array<int64_t, 4> counts(const LabelVolume& v) {
+  std::array<int64_t, 4> n{};
+  for (uint16_t l : v.data) n[l]++;
+  return n;
+}
+}  // namespace
+
+TEST_CASE("downsampling keeps each label's volume within a coarse voxel where a majority vote loses thin layers", "[downsample]") {
+  // A ball (label 3) in a box (1) with a one-voxel shell (2) around the ball: by majority the shell is
+  // mostly outvoted at step 3.
+  const int64_t n = 30;
+  LabelVolume l(Grid::axis_aligned({n, n, n}, {1, 1, 1}));
+  for (int64_t z = 0; z < n; ++z)
+    for (int64_t y = 0; y < n; ++y)
+      for (int64_t x = 0; x < n; ++x) {
+        const double r = std::sqrt((x - 14.5) * (x - 14.5) + (y - 14.5) * (y - 14.5) + (z - 14.5) * (z - 14.5));
+        l.at(x, y, z) = r < 9 ? 3 : r < 10 ? 2 : 1;
+      }
+  const auto fine = counts(l);
+  for (int step : {2, 3}) {
+    const int64_t cube = int64_t{step} * step * step;
+    mesh::DownsampleLabelsReport r;
+    const auto kept = counts(mesh::downsample_labels(l, step, true, &r));
+    const auto voted = counts(mesh::downsample_labels(l, step, false));
+    INFO("step " << step << " fine shell " << fine[2] << " majority " << voted[2] * cube << " kept " << kept[2] * cube);
+    CHECK(std::abs(voted[2] * cube - fine[2]) > fine[2] / 10);  // the bias being fixed
+    CHECK(r.revoted_blocks > 0);
+    for (int m = 1; m <= 3; ++m) CHECK(std::abs(kept[static_cast<std::size_t>(m)] * cube - fine[static_cast<std::size_t>(m)]) <= cube);
+  }
 }

@@ -67,6 +67,30 @@ TEST_CASE("random label blobs are relabelled until every material boundary is a 
   }
 }
 
+TEST_CASE("repair gives volume back: each material keeps its input voxel count on random label blobs", "[dual_contour_hex]") {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const LabelVolume v = test::random_blobs(20, 4, seed);
+    mesh::DualContourHexParams p;
+    p.mass_centre_weight = 0;  // voxel cubes: the mesh volume is the relabelled voxel count
+    mesh::DualContourHexReport kept, moved;
+    const HexMesh m = mesh::dual_contour_hex(v, p, &kept);
+    p.keep_volumes = false;
+    mesh::dual_contour_hex(v, p, &moved);
+    require_valid(m);
+    INFO("seed " << seed << " repaired " << kept.repaired_voxels << " rebalanced " << kept.rebalanced_voxels);
+    CHECK(kept.rebalanced_voxels > 0);
+    double error_kept = 0, error_moved = 0;
+    for (std::size_t i = 0; i < kept.materials.size(); ++i) {
+      const auto &a = kept.materials[i], &b = moved.materials[i];
+      INFO("material " << a.material << ": voxels " << a.voxels << ", kept " << a.volume << ", without " << b.volume);
+      CHECK(std::abs(a.volume - a.voxel_volume) <= 0.005 * a.voxel_volume);
+      error_kept += std::abs(a.volume - a.voxel_volume);
+      error_moved += std::abs(b.volume - b.voxel_volume);
+    }
+    CHECK(error_kept < error_moved);
+  }
+}
+
 TEST_CASE("voxels touching only along an edge are an error naming the voxel when repair is off", "[dual_contour_hex]") {
   LabelVolume v = test::label_grid(5, 5, 4);
   v.at(1, 1, 1) = 1;

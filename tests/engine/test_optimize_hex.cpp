@@ -1,6 +1,7 @@
 #include "hex_shapes.h"
 
 #include <hewmesh/mesh/check_hex_mesh.h>
+#include <hewmesh/mesh/downsample_labels.h>
 #include <hewmesh/mesh/dual_contour_hex.h>
 #include <hewmesh/mesh/mesh_hex.h>
 #include <hewmesh/mesh/pillow_hex.h>
@@ -8,6 +9,7 @@
 #include <hewmesh/quality/optimize_hex.h>
 
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -98,4 +100,40 @@ TEST_CASE("the hex pipeline on noisy label blobs stays valid: no inverted hex an
   CHECK(r.quality.scaled_jacobian_min > 0);
   CHECK(r.optimization.scaled_jacobian_min_after >= r.optimization.scaled_jacobian_min_before);
   CHECK(mesh::check_hex_mesh(m).ok());
+}
+
+TEST_CASE("hex meshes of labels coarsened by 2 and 3 keep the fine labels' volumes within 2%", "[optimize_hex]") {
+  // A core (3) in a thin shell (2, 3.5 voxels) in a ball (1), like a cortex meshed at 2–3 mm. (A shell
+  // thinner than a coarse voxel can keep more than its volume: repair closes its holes, and no voxel of
+  // the closed one-voxel sheet can give volume back without opening a non-manifold spot.)
+  const int64_t n = 60;
+  LabelVolume fine(Grid::axis_aligned({n, n, n}, {1, 1, 1}));
+  std::array<double, 4> source{};
+  for (int64_t z = 0; z < n; ++z)
+    for (int64_t y = 0; y < n; ++y)
+      for (int64_t x = 0; x < n; ++x) {
+        const double c = 29.5, r = std::sqrt((x - c) * (x - c) + (y - c) * (y - c) + 0.7 * (z - c) * (z - c));
+        const uint16_t l = r < 17 ? 3 : r < 20.5 ? 2 : r < 26 ? 1 : 0;
+        fine.at(x, y, z) = l;
+        source[l] += 1;
+      }
+  for (int step : {2, 3}) {
+    for (bool keep : {true, false}) {
+      mesh::MeshHexReport r;
+      const HexMesh m = mesh::mesh_hex(mesh::downsample_labels(fine, step, keep), {}, &r);
+      double worst = 0;
+      for (const auto& mv : r.quality.materials)
+        worst = std::max(worst, std::abs(mv.volume - source[mv.material]) / source[mv.material]);
+      INFO("step " << step << (keep ? " keeping volumes" : " majority only") << ": worst volume error " << 100 * worst
+           << "%, repaired " << r.contour.repaired_voxels << ", rebalanced " << r.contour.rebalanced_voxels);
+      if (keep) {
+        CHECK(worst <= 0.02);
+        CHECK(r.quality.inverted == 0);
+        CHECK(r.quality.scaled_jacobian_min >= 0.3);
+        CHECK(mesh::check_hex_mesh(m).ok());
+      } else {
+        CHECK(worst > 0.02);  // what the re-vote fixes
+      }
+    }
+  }
 }

@@ -5,8 +5,10 @@
 // voxels, doublets before/after pillowing) and where the hexes below --bad (default 0.3) are: pillow
 // or original hexes, by the surface role of their worst corner's vertex (interior, on one surface, on a
 // junction of surfaces) and that vertex's number of boundary quads on its surface (3: corner, 5: saddle).
+// Volumes are compared with the given labels' voxels (before --step; the meshed grid's with --crop).
 // Usage: bench_mesh_hex [LABELS (default the phantom)] [--step N] [--crop N] [--pillow off] [--optimise off]
-//        [--mass-centre W] [--thickness T] [--target Q] [--bad 0.3]
+//        [--mass-centre W] [--thickness T] [--target Q] [--bad 0.3] [--keep-volumes off (majority
+//        downsampling, repair not volume-neutral)] [--max-volume-change F (0: no volume guard on the move)]
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/mesh/check_hex_mesh.h>
 #include <hewmesh/mesh/downsample_labels.h>
@@ -17,7 +19,10 @@
 #include <sys/resource.h>
 #include <zlib.h>
 
+#include <Eigen/LU>
+
 #include <algorithm>
+#include <cmath>
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -105,6 +110,7 @@ void where_bad(const HexMesh& m, int64_t original_vertices, int64_t original_hex
 int main(int argc, char** argv) {
   std::string file = "../shared/data/brainweb/phantom_1.0mm_normal_crisp.rawb.gz";
   int step = 1, crop = 0;
+  bool keep_volumes = true;
   double bad = 0.3;
   mesh::MeshHexParams p;
   for (int i = 1; i < argc; ++i) {
@@ -116,11 +122,22 @@ int main(int argc, char** argv) {
     else if (std::strcmp(argv[i], "--thickness") == 0 && i + 1 < argc) p.pillowing.thickness = std::atof(argv[++i]);
     else if (std::strcmp(argv[i], "--target") == 0 && i + 1 < argc) p.optimization.target = std::atof(argv[++i]);
     else if (std::strcmp(argv[i], "--fixed-copies") == 0) p.move_copies = false;
+    else if (std::strcmp(argv[i], "--max-volume-change") == 0 && i + 1 < argc) p.move.max_volume_change = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--keep-volumes") == 0 && i + 1 < argc) {
+      keep_volumes = std::strcmp(argv[++i], "off") != 0;
+      p.contour.keep_volumes = keep_volumes;
+    }
     else if (std::strcmp(argv[i], "--crop") == 0 && i + 1 < argc) crop = std::atoi(argv[++i]);
     else file = argv[i];
   }
   LabelVolume l = file.ends_with(".rawb.gz") ? phantom(file) : io::read_labels(file);
-  if (step > 1) l = mesh::downsample_labels(l, step);
+  // The user's labels are the volume reference (before downsampling and cropping them to the same block).
+  std::vector<double> source_volume(65536, 0);
+  const double source_voxel = std::abs(l.grid.voxel_to_world.topLeftCorner<3, 3>().determinant());
+  if (crop == 0)
+    for (uint16_t v : l.data) source_volume[v] += source_voxel;
+  mesh::DownsampleLabelsReport ds;
+  if (step > 1) l = mesh::downsample_labels(l, step, keep_volumes, &ds);
   if (crop > 0) {  // the central crop³ block, for quick experiments
     LabelVolume b(Grid::axis_aligned({crop, crop, crop}, {l.grid.voxel_to_world(0, 0), l.grid.voxel_to_world(1, 1), l.grid.voxel_to_world(2, 2)}));
     const int64_t ox = (l.grid.dims[0] - crop) / 2, oy = (l.grid.dims[1] - crop) / 2, oz = (l.grid.dims[2] - crop) / 2;
@@ -178,9 +195,10 @@ int main(int argc, char** argv) {
   std::printf("\n");
   const auto& q = r.quality;
   std::printf("mesh_hex stages: %.2f s wall, %.2f s cpu, peak %ld MiB\n", wall, cpu, peak_rss_mib());
-  std::printf("hexes %lld, vertices %lld, repaired voxels %lld, pillowed faces %lld, doublets %lld -> %lld\n",
-              static_cast<long long>(q.elements), static_cast<long long>(q.vertices),
-              static_cast<long long>(r.contour.repaired_voxels), static_cast<long long>(r.pillowing.pillowed_faces),
+  std::printf("hexes %lld, vertices %lld, re-voted blocks %lld, repaired voxels %lld (%lld more relabelled to keep volumes), "
+              "pillowed faces %lld, doublets %lld -> %lld\n",
+              static_cast<long long>(q.elements), static_cast<long long>(q.vertices), static_cast<long long>(ds.revoted_blocks),
+              static_cast<long long>(r.contour.repaired_voxels), static_cast<long long>(r.contour.rebalanced_voxels), static_cast<long long>(r.pillowing.pillowed_faces),
               static_cast<long long>(r.pillowing.doublets_before), static_cast<long long>(r.pillowing.doublets_after));
   std::printf("moved towards mass centres: %lld of %lld fully, %lld partly; optimisation: %lld moves in %lld passes, below target %lld -> %lld\n",
               static_cast<long long>(r.move.reached), static_cast<long long>(r.move.targets),
@@ -189,15 +207,18 @@ int main(int argc, char** argv) {
               static_cast<long long>(r.optimization.below_target_after));
   std::printf("inverted %lld, scaled Jacobian min %.4f mean %.4f, condition max %.3f mean %.4f\n",
               static_cast<long long>(q.inverted), q.scaled_jacobian_min, q.scaled_jacobian_mean, q.condition_max, q.condition_mean);
+  // Deviations from the user's labels (from the meshed grid's voxels with --crop).
   double worst_dev = 0;
   for (const auto& mv : q.materials)
     for (const auto& s : r.contour.materials)
       if (s.material == mv.material) {
-        const double d = 100.0 * (mv.volume - s.voxel_volume) / s.voxel_volume;
+        const double ref = crop == 0 ? source_volume[s.material] : s.voxel_volume;
+        const double d = 100.0 * (mv.volume - ref) / ref;
         worst_dev = std::max(worst_dev, std::abs(d));
-        std::printf("  material %u: %lld hexes, volume %.1f mm3 vs voxels %.1f mm3 (%+.3f%%; after relabelling %+.3f%%)\n",
-                    mv.material, static_cast<long long>(mv.elements), mv.volume, s.voxel_volume, d,
-                    100.0 * (s.volume - s.voxel_volume) / s.voxel_volume);
+        std::printf("  material %u: %lld hexes, volume %.1f mm3 vs source voxels %.1f mm3 (%+.3f%%; meshed grid's voxels %+.3f%%, "
+                    "after relabelling %+.3f%%)\n",
+                    mv.material, static_cast<long long>(mv.elements), mv.volume, ref, d,
+                    100.0 * (s.voxel_volume - ref) / ref, 100.0 * (s.volume - ref) / ref);
       }
   std::printf("scaled Jacobian histogram (0..1, 10 bins):");
   for (auto n : q.scaled_jacobian_histogram) std::printf(" %lld", static_cast<long long>(n));

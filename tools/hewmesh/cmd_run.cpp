@@ -18,10 +18,12 @@
 #include <hewmesh/quality/tet_quality.h>
 #include <hewmesh/segment/segment.h>
 
+#include <Eigen/LU>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -304,9 +306,18 @@ void run_mesh_hex(RunState& s) {
     io::write_hex_mesh(hex, s.dir / f);
     outs.push_back(f);
   }
+  // Volumes against the segmentation's own voxels (not the --mesh-step grid's).
+  std::vector<double> voxels(65536, 0);
+  for (uint16_t l : s.labels.data) voxels[l] += std::abs(s.labels.grid.voxel_to_world.topLeftCorner<3, 3>().determinant());
   nlohmann::json mats = nlohmann::json::object();
-  for (const auto& m : q.materials) mats[std::to_string(m.material)] = {{"elements", m.elements}, {"volume", m.volume}};
+  double deviation = 0;
+  for (const auto& m : q.materials) {
+    const double v = voxels[m.material], d = v > 0 ? 100 * (m.volume - v) / v : 0.0;
+    deviation = std::max(deviation, std::abs(d));
+    mats[std::to_string(m.material)] = {{"elements", m.elements}, {"volume", m.volume}, {"voxel_volume", v}, {"volume_deviation_percent", d}};
+  }
   s.report["stages"]["mesh_hex"] = {{"vertices", q.vertices},
+                                    {"volume_deviation_max_percent", deviation},
                                     {"elements", q.elements},
                                     {"materials", mats},
                                     {"scaled_jacobian_min", q.scaled_jacobian_min},
@@ -317,8 +328,8 @@ void run_mesh_hex(RunState& s) {
                                     {"seconds", r.seconds},
                                     {"outputs", outs}};
   if (live_hooks().hex) live_hooks().hex(s.hex);
-  bar.finish(fmt::format("{} hexes, scaled Jacobian min {:.3f}, condition max {:.2f}", q.elements,
-                         q.scaled_jacobian_min, q.condition_max));
+  bar.finish(fmt::format("{} hexes, scaled Jacobian min {:.3f}, condition max {:.2f}, volumes within {:.2f}%", q.elements,
+                         q.scaled_jacobian_min, q.condition_max, deviation));
 }
 
 void write_pictures(RunState& s) {

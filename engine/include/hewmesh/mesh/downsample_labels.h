@@ -1,14 +1,27 @@
-// downsample_labels: a coarser label grid for meshing, by majority vote over blocks of step³ voxels
-// (ties go to the lowest label; background counts like any label). The result's voxel (i,j,k) covers
-// source voxels [step·i, step·i + step) per axis (partial blocks at the far border vote over what they
-// have); its transform keeps the world frame: voxel centres move to the block centres and the spacing
-// grows by `step`. step = 1 returns a copy. Used by `hewmesh run --mesh-step` to bound the element count
-// on 1 mm brains (a uniform dual-contoured brain at 1 mm has ~3·10^7 tets).
+// downsample_labels: a coarser label grid for meshing that keeps every label's volume. The result's voxel
+// (i,j,k) covers source voxels [step·i, step·i + step) per axis (partial blocks at the far border vote over
+// what they have); its transform keeps the world frame: voxel centres move to the block centres and the
+// spacing grows by `step`. Each block first takes its majority label (ties go to the lowest label;
+// background counts like any label). A majority vote alone biases volumes (thin CSF vanishes, ties favour
+// one side: on a ch2bet segmentation step 2 gives CSF +3.1% and WM −5.3%, step 3 CSF −14.5%), so with
+// keep_volumes the mixed blocks are then re-voted. A label short of volume by more than half a coarse
+// voxel takes a block from the nearest label with as much too much, directly ("block b, majority a, takes
+// its minority label l") or along a chain of such changes (white matter from background through grey
+// matter); each link uses its best candidate first (fewest votes short of the majority, then most face
+// neighbours already l), and each block changes at most once. So every label ends within half a coarse
+// voxel of its source volume unless no chain of mixed blocks reaches it (the part of a partial block past
+// the source's far border counts for the block's majority label). step = 1 returns a copy. Used by `hewmesh run --mesh-step` to
+// bound the element count on 1 mm brains (a uniform dual-contoured brain at 1 mm has ~3·10^7 tets).
 #pragma once
 #include <hewmesh/volume.h>
 
 namespace hewmesh::mesh {
 
-LabelVolume downsample_labels(const LabelVolume& labels, int step);
+struct DownsampleLabelsReport {
+  int64_t revoted_blocks = 0;  // blocks given a label other than their majority to keep volumes
+};
+
+LabelVolume downsample_labels(const LabelVolume& labels, int step, bool keep_volumes = true,
+                              DownsampleLabelsReport* report = nullptr);
 
 }  // namespace hewmesh::mesh

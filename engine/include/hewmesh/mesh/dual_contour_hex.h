@@ -15,7 +15,10 @@
 // offending cell one voxel of the other labels is given the offending material (the one with fewest
 // same-label face neighbours) or, when none may change, one of its voxels takes its most common other
 // neighbour label; each voxel changes at most four times, so repair ends, and cells near each change are
-// re-examined. A configuration that cannot be resolved (or is left after max_repair_sweeps) is an
+// re-examined. Repair alone moves volume (thin layers break up into non-manifold spots that it removes: on a
+// ch2bet segmentation at 2 mm it took 14% of the CSF, at 3 mm 17%), so with keep_volumes the labels that grew then give voxels back to their face
+// neighbours of the labels that shrank, one voxel at a time and only where every cell around it stays
+// manifold and untwisted, until each label has its input count or no such voxel is left. A configuration that cannot be resolved (or is left after max_repair_sweeps) is an
 // Error(InvalidInput) naming the voxel (x, y, z) and material; with repair off the first one is.
 //
 // Dual vertices moved towards mass centres can flatten hexes. With keep_positive, a moved vertex of any
@@ -42,11 +45,14 @@ struct DualContourHexParams {
   bool repair_twists = true;        // also relabel twisted ones (see above), so that pillowing can place
                                     // every inner copy inside its pillow hexes
   int max_repair_sweeps = 200;
+  bool keep_volumes = true;         // after repair, relabel further voxels so that every label keeps
+                                    // its input voxel count where the topology allows (see above)
 };
 
 struct DualContourHexReport {
   int64_t vertices = 0, hexes = 0;
   int64_t repaired_voxels = 0;      // voxels relabelled to make every material's boundary manifold
+  int64_t rebalanced_voxels = 0;    // further voxels relabelled to give each label back its input count
   int64_t moved_vertices = 0;       // dual vertices moved towards their mass centre
   int64_t recentred_vertices = 0;   // of those, put back at the centre to keep hexes positive
   std::vector<MaterialStats> materials;  // meshed materials, ascending (voxels of the input, before repair)

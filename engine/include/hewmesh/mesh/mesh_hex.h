@@ -3,9 +3,12 @@
 // boundary vertices, each with its pillow copies, towards their mass centres as far as quality allows
 // (quality::move_towards, by mass_centre_weight of the way; no corner falls below the corner quality
 // min(SJ, 3/κ) = 0.3 there unless it started below), and optimisation of the minimum scaled Jacobian
-// (quality::optimize_hex); then the quality summary. Each stage's report is kept. On the BrainWeb
+// (quality::optimize_hex); then the quality summary. Each stage's report is kept. Volumes: repair is
+// made volume-neutral (DualContourHexParams::keep_volumes) and the move towards the mass centres gives
+// back what it takes beyond 1% per material (MoveTowardsParams::max_volume_change). On the BrainWeb
 // phantom (CSF/GM/WM, 1 mm; tools/bench/bench_mesh_hex) this gives no inverted hex, scaled Jacobian
-// min 0.39, condition number max 7.6 and volumes within 1.6% of the voxels'. Going further towards
+// min 0.38, condition number max 7.8 and volumes within 0.6% of the voxels'; with downsample_labels'
+// re-vote, within 0.5% of the 1 mm voxels at mesh steps 2 and 3 too. Going further towards
 // the mass centres smooths the boundary more but shrinks thin CSF: at weight 0.5 a ch2bet
 // segmentation's CSF loses 3%.
 #pragma once

@@ -52,15 +52,22 @@ void optimize_hex(HexMesh& mesh, const OptimizeHexParams& params = {}, OptimizeH
 // it takes part in stays at or above min(min_quality, its value before the move); otherwise it stays. Passes
 // repeat while some vertex still short of its target moves. Used after pillowing to put interface
 // vertices on the dual-contouring mass centres (the paper's smooth boundary) without flattening hexes.
+// Moving towards mass centres cuts convex corners, so thin materials lose volume (a ch2bet segmentation's
+// CSF 2.7% at 2 mm): with max_volume_change > 0, while some material's volume differs from its volume
+// before the moves by more than that fraction, the moved vertices whose going back would give most of
+// it back go back (all the way, else half way, as far as the same quality floor allows), until it is
+// within half of that fraction or no such vertex is left.
 struct MoveTowardsParams {
   double min_quality = 0.3;
   int max_passes = 4;
+  double max_volume_change = 0.01;  // per material, relative; 0: no volume guard
 };
 
 struct MoveTowardsReport {
   int64_t targets = 0;          // vertices whose target differs from their position
   int64_t reached = 0;          // moved all the way
   int64_t partly = 0;           // moved part of the way
+  int64_t returned = 0;         // sent back towards their start by the volume guard
   double seconds = 0;
 };
 
