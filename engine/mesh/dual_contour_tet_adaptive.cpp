@@ -76,6 +76,7 @@ class Adaptive {
     rep.dc_tets = static_cast<int64_t>(tets_.size());
     mark_corners();
     rep.cells_per_level.assign(static_cast<std::size_t>(oct_.K + 1), 0);
+    rep.tets_per_level.assign(static_cast<std::size_t>(oct_.K + 1), 0);
     for (int k = 0; k <= oct_.K; ++k) {
       const auto& d = oct_.dims[static_cast<std::size_t>(k)];
       for (int64_t z = 0; z < d[2]; ++z)
@@ -85,8 +86,10 @@ class Adaptive {
             if (oct_.st(k, b) != 1) continue;
             const uint32_t c = leaf_class(k, b);
             if (c == kMixed || c == kUnmeshed) continue;  // DC voxel (done) or nothing to mesh
+            const std::size_t before = tets_.size();
             emit_leaf(k, b, c, rep);
             rep.cells_per_level[static_cast<std::size_t>(k)]++;
+            rep.tets_per_level[static_cast<std::size_t>(k)] += static_cast<int64_t>(tets_.size() - before);
           }
     }
   }
@@ -396,9 +399,55 @@ class Adaptive {
   // uniform mesher leaves whole (not bridged, no cored cell beside it) gives its diamond and pyramid
   // halves (q, m, c, c') on the voxel's side of m; a split face gives the cones (or, for a cored cell,
   // prisms and core cones) on the triangles of the voxel's quadrant.
+  // Which of the voxel's six faces (2 * axis + (side > 0)) are "plain": none of the four grid faces
+  // through its edges is split (bridged or beside a cored cell) and it is not the middle of a whole
+  // diamond between two DC voxels of one label. The uniform mesher fans such a face from its centre into
+  // four pyramids (q, m, c, c') of q's label; they are merged into the two cones (q, triangle) on its
+  // min-max diagonal, which is how the leaf on the other side triangulates it (Kuhn cells stay Kuhn).
+  std::array<bool, 6> plain_faces(const Vec3i& qv) const {
+    std::array<int, 6> unsplit{};
+    for (int n = 0; n < 3; ++n)
+      for (int h = 0; h < 4; ++h) {
+        const int u = (n + 1) % 3, v = (n + 2) % 3, du = h & 1, dv = h >> 1;
+        const Vec3i p = plus(plus(qv, u, -du), v, -dv);
+        if (!dc_face_unsplit(p, n)) continue;
+        // The face's two edges at q lead to q's neighbours along u and along v.
+        unsplit[static_cast<std::size_t>(2 * u + (du == 0))]++;
+        unsplit[static_cast<std::size_t>(2 * v + (dv == 0))]++;
+      }
+    std::array<bool, 6> plain{};
+    for (int f = 0; f < 6; ++f) {
+      const Vec3i nb = plus(qv, f / 2, (f & 1) ? 1 : -1);
+      plain[static_cast<std::size_t>(f)] = unsplit[static_cast<std::size_t>(f)] == 4 && in_grid(nb) &&
+                                           !(lab(nb) == lab(qv) && whole_edge(qv, nb));
+    }
+    return plain;
+  }
+  bool dc_face_unsplit(const Vec3i& p, int n) const {
+    const int u = (n + 1) % 3, v = (n + 2) % 3;
+    const std::array<uint32_t, 4> l{lab(p), lab(plus(p, u, 1)), lab(plus(plus(p, u, 1), v, 1)), lab(plus(p, v, 1))};
+    if (detail::face_bridge(l) >= 0) return false;
+    for (const Vec3i& c : {plus(p, n, -1), p}) {
+      if (!is_cell(c)) return false;
+      if (cored_[static_cast<std::size_t>(L_.index(c[0], c[1], c[2]))]) return false;
+    }
+    return true;
+  }
+
   void emit_dc_voxel(const Vec3i& qv) {
     std::vector<Tri> tris;
     const Ref Q = grid_point(qv);
+    const auto plain = plain_faces(qv);
+    if (meshed(lab(qv)))
+      for (int f = 0; f < 6; ++f) {
+        if (!plain[static_cast<std::size_t>(f)]) continue;
+        const int a = f / 2, u = (a + 1) % 3, v = (a + 2) % 3;
+        const Vec3i c0 = plus(qv, a, f & 1);
+        const std::array<Ref, 4> c{corner_point(c0), corner_point(plus(c0, u, 1)), corner_point(plus(plus(c0, u, 1), v, 1)),
+                                   corner_point(plus(c0, v, 1))};
+        emit(resolve(Q), resolve(c[0]), resolve(c[1]), resolve(c[2]), lab(qv));
+        emit(resolve(Q), resolve(c[0]), resolve(c[2]), resolve(c[3]), lab(qv));
+      }
     for (int n = 0; n < 3; ++n)
       for (int h = 0; h < 4; ++h) {
         const int u = (n + 1) % 3, v = (n + 2) % 3, du = h & 1, dv = h >> 1;
@@ -423,6 +472,12 @@ class Adaptive {
           for (int k : {j, (j + 3) % 4}) {
             const int other = k == j ? (k + 1) % 4 : k;
             const Vec3i& qo = q[static_cast<std::size_t>(other)];
+            {
+              int f = 0;
+              for (int a = 0; a < 3; ++a)
+                if (qo[static_cast<std::size_t>(a)] != qv[static_cast<std::size_t>(a)]) f = 2 * a + (qo[static_cast<std::size_t>(a)] > qv[static_cast<std::size_t>(a)]);
+              if (plain[static_cast<std::size_t>(f)]) continue;  // merged above
+            }
             if (l[static_cast<std::size_t>(other)] == lj && whole_edge(qv, qo)) {
               // The uniform mesher's whole diamond tet, from the lower-index voxel.
               if (L_.index(qv[0], qv[1], qv[2]) < L_.index(qo[0], qo[1], qo[2]))
@@ -545,24 +600,30 @@ class Adaptive {
     return false;
   }
 
+  // A leaf is split into the 6 Kuhn tets when its six faces are single plain atoms. Otherwise, when its
+  // three faces at the highest corner T (or at the lowest, o) are single plain atoms -- whose min-max
+  // diagonals all pass through T (o) -- it is the union of the cones from T (o) over the three other faces,
+  // each with whatever triangles its atoms have (the Kuhn tets are this with plain faces). Otherwise it is
+  // coned from its centre.
   void emit_leaf(int k, const Vec3i& b, uint32_t label, DualContourTetReport& rep) {
     const int64_t s = int64_t{1} << k;
     const Vec3i o{b[0] * s, b[1] * s, b[2] * s};
-    std::vector<std::array<Ref, 3>> tris;
-    bool kuhn = true;
+    std::array<std::vector<std::array<Ref, 3>>, 6> tris;  // per face 2 * axis + side
+    std::array<bool, 6> plain{};
     for (int a = 0; a < 3; ++a)
       for (int side = 0; side < 2; ++side) {
+        auto& ft = tris[static_cast<std::size_t>(2 * a + side)];
         const Vec3i fo = plus(o, a, side * s);
         const Vec3i nb = plus(b, a, side ? 1 : -1);
         if (k > 0 && oct_.in(k, nb) && oct_.st(k, nb) == 2) {
-          kuhn = false;
           const int u = (a + 1) % 3, v = (a + 2) % 3;
-          for (int h = 0; h < 4; ++h) atom(plus(plus(fo, u, (h & 1) * s / 2), v, (h >> 1) * s / 2), s / 2, a, tris);
+          for (int h = 0; h < 4; ++h) atom(plus(plus(fo, u, (h & 1) * s / 2), v, (h >> 1) * s / 2), s / 2, a, ft);
         } else {
-          kuhn = atom(fo, s, a, tris) && kuhn;
+          plain[static_cast<std::size_t>(2 * a + side)] = atom(fo, s, a, ft);
         }
       }
-    if (kuhn) {
+    const bool high = plain[1] && plain[3] && plain[5], low = plain[0] && plain[2] && plain[4];
+    if (high && low) {
       rep.kuhn_cells++;
       static constexpr std::array<std::array<int, 3>, 6> perms{{{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}}};
       for (const auto& pm : perms) {
@@ -577,9 +638,23 @@ class Adaptive {
       }
       return;
     }
+    if (high || low) {
+      rep.corner_coned_cells++;
+      const std::size_t before = tets_.size();
+      const int32_t apex = resolve(corner_point(high ? Vec3i{o[0] + s, o[1] + s, o[2] + s} : o));
+      for (int a = 0; a < 3; ++a)
+        for (const auto& t : tris[static_cast<std::size_t>(2 * a + (high ? 0 : 1))])
+          emit(apex, resolve(t[0]), resolve(t[1]), resolve(t[2]), label);
+      rep.corner_coned_tets += static_cast<int64_t>(tets_.size() - before);
+      return;
+    }
     rep.coned_cells++;
     const int32_t centre = resolve(lattice({2 * o[0] + s, 2 * o[1] + s, 2 * o[2] + s}));
-    for (const auto& t : tris) emit(centre, resolve(t[0]), resolve(t[1]), resolve(t[2]), label);
+    for (const auto& ft : tris)
+      for (const auto& t : ft) {
+        emit(centre, resolve(t[0]), resolve(t[1]), resolve(t[2]), label);
+        rep.coned_tets++;
+      }
   }
 };
 

@@ -1,8 +1,10 @@
 // Benchmark: uniform (or, with --adaptive, voxel-octree) dual-contouring tet mesh of the BrainWeb crisp
 // phantom (merged CSF=1, GM=2 (grey + glial), WM=3), then check_tet_mesh and the quality report. Prints
 // times (wall and process CPU), counts, volumes and peak memory; run the two modes as separate processes so
-// that each peak is its own. Usage:
-//   bench_dual_contour_tet [phantom_1.0mm_normal_crisp.rawb.gz] [--no-check] [--adaptive [--max-level B]]
+// that each peak is its own. A .nii/.nii.gz (or any volume hewmesh reads) is meshed as labels unchanged, e.g.
+// the MNI template's labels from tools/bench/mni_labels.py. Usage:
+//   bench_dual_contour_tet [phantom_1.0mm_normal_crisp.rawb.gz | LABELS.nii.gz] [--no-check] [--adaptive [--max-level B]]
+#include <hewmesh/io/volume_io.h>
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
 #include <hewmesh/mesh/dual_contour_tet_adaptive.h>
@@ -48,17 +50,26 @@ int main(int argc, char** argv) {
     else if (std::strcmp(argv[i], "--max-level") == 0 && i + 1 < argc) ap.max_level = std::atoi(argv[++i]);
     else file = argv[i];
   }
+  const bool raw_phantom = file.size() > 3 && file.substr(file.size() - 3) == ".gz" && file.find(".nii") == std::string::npos;
   LabelVolume l(Grid::axis_aligned({181, 217, 181}, {1, 1, 1}));
-  std::vector<uint8_t> raw(l.data.size());
-  gzFile f = gzopen(file.c_str(), "rb");
-  if (!f || gzread(f, raw.data(), static_cast<unsigned>(raw.size())) != static_cast<int>(raw.size())) {
-    std::fprintf(stderr, "cannot read %s (181x217x181 uint8 gzip)\n", file.c_str());
-    return 2;
+  if (!raw_phantom) {
+    try {
+      l = io::read_labels(file);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      return 2;
+    }
+  } else {
+    std::vector<uint8_t> raw(l.data.size());
+    gzFile f = gzopen(file.c_str(), "rb");
+    if (!f || gzread(f, raw.data(), static_cast<unsigned>(raw.size())) != static_cast<int>(raw.size())) {
+      std::fprintf(stderr, "cannot read %s (181x217x181 uint8 gzip)\n", file.c_str());
+      return 2;
+    }
+    gzclose(f);
+    static constexpr std::array<uint16_t, 10> merge{0, 1, 2, 3, 0, 0, 0, 0, 2, 0};
+    for (std::size_t i = 0; i < raw.size(); ++i) l.data[i] = raw[i] < 10 ? merge[raw[i]] : 0;
   }
-  gzclose(f);
-  static constexpr std::array<uint16_t, 10> merge{0, 1, 2, 3, 0, 0, 0, 0, 2, 0};
-  for (std::size_t i = 0; i < raw.size(); ++i) l.data[i] = raw[i] < 10 ? merge[raw[i]] : 0;
-
   double w0 = wall_seconds(), c0 = cpu_seconds();
   mesh::DualContourTetReport rep;
   TetMesh m = adaptive ? mesh::dual_contour_tet_adaptive(l, ap, &rep) : mesh::dual_contour_tet(l, {}, &rep);
@@ -71,6 +82,11 @@ int main(int argc, char** argv) {
                 ap.max_level, static_cast<long long>(rep.kuhn_cells), static_cast<long long>(rep.coned_cells),
                 static_cast<long long>(rep.dc_voxels), static_cast<long long>(rep.dc_tets));
     for (auto c : rep.cells_per_level) std::printf(" %lld", static_cast<long long>(c));
+    std::printf("\n  tets: %lld in ambiguity (DC) voxels, %lld in Kuhn cells, %lld in %lld corner-coned cells, %lld in centre-coned cells; per level:",
+                static_cast<long long>(rep.dc_tets), static_cast<long long>(6 * rep.kuhn_cells),
+                static_cast<long long>(rep.corner_coned_tets), static_cast<long long>(rep.corner_coned_cells),
+                static_cast<long long>(rep.coned_tets));
+    for (auto c : rep.tets_per_level) std::printf(" %lld", static_cast<long long>(c));
     std::printf("\n");
   }
   for (const auto& mm : rep.materials)
