@@ -125,6 +125,7 @@ class Adaptive {
     }
   };
   std::unordered_map<std::pair<int64_t, int64_t>, int32_t, PairHash> inner_;  // (cored cell, ref) -> inner copy
+  std::unordered_map<int64_t, std::vector<Ref>> split_;  // cored cell -> its split vertices (sorted)
   int32_t n_dc_ = 0;  // vertices made by the DC voxels come first
   std::vector<Eigen::Vector3d> pos_;  // padded voxel units
   std::vector<std::array<int32_t, 4>> tets_;
@@ -504,12 +505,67 @@ class Adaptive {
           std::array<uint32_t, 8> cl;
           for (int b = 0; b < 8; ++b) cl[static_cast<std::size_t>(b)] = L_[L_.corner(ci, b)];
           const uint32_t core = core_label(cl);
+          const std::vector<Ref>& split_v = split_vertices(ci, cell[static_cast<std::size_t>(s)], core);
           for (const auto& t : tris) {
+            if (t.label == core) {
+              if (meshed(core)) emit_core_cone(ci, c, t, split_v);
+              continue;
+            }
             if (meshed(t.label)) emit_prism(ci, c, t);
             if (meshed(core)) emit(resolve(c), inner(ci, c, t.v[0]), inner(ci, c, t.v[1]), inner(ci, c, t.v[2]), core);
           }
         }
       }
+  }
+
+  // The uniform mesher gives every boundary triangle of a cored cell a prism of its label and a core cone
+  // of the core label. For a triangle of the core label both are the core's, so the two are one cone from
+  // the centre, subdivided only where a vertex has an inner copy (a "split" vertex: one of a triangle of
+  // another label), so that every face matches the prisms' and core cones' beside it: 1 tet for no split
+  // vertex, 2 for one, 3 for two, the uniform 4 for three. The material boundaries are unchanged.
+  const std::vector<Ref>& split_vertices(int64_t ci, const Vec3i& cc, uint32_t core) {
+    auto [it, fresh] = split_.try_emplace(ci);
+    if (!fresh) return it->second;
+    std::vector<Ref>& out = it->second;
+    std::vector<Tri> tris;
+    for (int n = 0; n < 3; ++n)
+      for (int s = 0; s < 2; ++s)
+        for (int j = 0; j < 4; ++j) {
+          quadrant(plus(cc, n, s), n, j, tris);
+          for (const auto& t : tris)
+            if (t.label != core) out.insert(out.end(), t.v.begin(), t.v.end());
+        }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+  }
+
+  void emit_core_cone(int64_t cell, Ref centre, const Tri& t, const std::vector<Ref>& split) {
+    std::array<Ref, 3> sp{}, un{};
+    int ns = 0, nu = 0;
+    for (Ref r : t.v) {
+      if (std::binary_search(split.begin(), split.end(), r)) sp[static_cast<std::size_t>(ns++)] = r;
+      else un[static_cast<std::size_t>(nu++)] = r;
+    }
+    const int32_t X = resolve(centre);
+    const uint32_t l = t.label;
+    if (ns == 0) {
+      emit(X, resolve(t.v[0]), resolve(t.v[1]), resolve(t.v[2]), l);
+    } else if (ns == 1) {
+      const int32_t a = resolve(sp[0]), a1 = inner(cell, centre, sp[0]), b = resolve(un[0]), c = resolve(un[1]);
+      emit(X, a1, b, c, l);
+      emit(a1, a, b, c, l);
+    } else if (ns == 2) {
+      // The quad (v, w, w', v') on the face (X, v, w) is split as the prism beside it splits it: v-w' for v < w.
+      const Ref v = std::min(sp[0], sp[1]), w = std::max(sp[0], sp[1]);
+      const int32_t c = resolve(un[0]), V = resolve(v), W = resolve(w), V1 = inner(cell, centre, v), W1 = inner(cell, centre, w);
+      emit(X, V1, W1, c, l);
+      emit(c, V, W, W1, l);
+      emit(c, V, W1, V1, l);
+    } else {
+      emit_prism(cell, centre, t);
+      emit(X, inner(cell, centre, t.v[0]), inner(cell, centre, t.v[1]), inner(cell, centre, t.v[2]), l);
+    }
   }
 
   int32_t inner(int64_t cell, Ref centre, Ref r) {
