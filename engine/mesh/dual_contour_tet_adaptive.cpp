@@ -446,8 +446,9 @@ class Adaptive {
         const Vec3i c0 = plus(qv, a, f & 1);
         const std::array<Ref, 4> c{corner_point(c0), corner_point(plus(c0, u, 1)), corner_point(plus(plus(c0, u, 1), v, 1)),
                                    corner_point(plus(c0, v, 1))};
-        emit(resolve(Q), resolve(c[0]), resolve(c[1]), resolve(c[2]), lab(qv));
-        emit(resolve(Q), resolve(c[0]), resolve(c[2]), resolve(c[3]), lab(qv));
+        const std::size_t d = even_atom(c0, 1) ? 0 : 1;  // the diagonal c[d]-c[d + 2], as atom() has it
+        emit(resolve(Q), resolve(c[d]), resolve(c[d + 1]), resolve(c[d + 2]), lab(qv));
+        emit(resolve(Q), resolve(c[d]), resolve(c[d + 2]), resolve(c[(d + 3) % 4]), lab(qv));
       }
     for (int n = 0; n < 3; ++n)
       for (int h = 0; h < 4; ++h) {
@@ -620,6 +621,12 @@ class Adaptive {
     edge_points(m, axis, len / 2, out);
   }
 
+  // A plain atom (a square of side s, lowest corner c0) is split by the diagonal of the alternating 5-tet
+  // cube split: through c0 (min-max) when the cube of side s on its upper side, c0 / s, is even
+  // (x + y + z), else the other one. Both cubes beside it (one even, one odd) have it as an edge of their
+  // central tet, so every leaf with six plain faces is 5 tets.
+  static bool even_atom(const Vec3i& c0, int64_t s) { return ((c0[0] / s + c0[1] / s + c0[2] / s) & 1) == 0; }
+
   // The triangles of the atom with lowest voxel corner c0, side s, normal a; returns whether it is plain
   // (split by its min-max diagonal).
   bool atom(const Vec3i& c0, int64_t s, int a, std::vector<std::array<Ref, 3>>& tris) const {
@@ -648,19 +655,20 @@ class Adaptive {
       plain = !(m >= 0 && m < n_dc_);  // the face of a DC voxel is fanned from its centre
     }
     if (plain) {
-      tris.push_back({poly[0], poly[1], poly[2]});
-      tris.push_back({poly[0], poly[2], poly[3]});
+      const std::size_t d = even_atom(c0, s) ? 0 : 1;
+      tris.push_back({poly[d], poly[d + 1], poly[d + 2]});
+      tris.push_back({poly[d], poly[d + 2], poly[(d + 3) % 4]});
       return true;
     }
     for (std::size_t i = 0; i < poly.size(); ++i) tris.push_back({centre, poly[i], poly[(i + 1) % poly.size()]});
     return false;
   }
 
-  // A leaf is split into the 6 Kuhn tets when its six faces are single plain atoms. Otherwise, when its
-  // three faces at the highest corner T (or at the lowest, o) are single plain atoms -- whose min-max
-  // diagonals all pass through T (o) -- it is the union of the cones from T (o) over the three other faces,
-  // each with whatever triangles its atoms have (the Kuhn tets are this with plain faces). Otherwise it is
-  // coned from its centre.
+  // A leaf is split into the 5 tets of the alternating cube split (a central tet and four corner tets)
+  // when its six faces are single plain atoms. Otherwise, when the three faces at one of the central tet's
+  // corners A are single plain atoms -- whose diagonals all pass through A -- it is the union of the cones
+  // from A over the three other faces, each with whatever triangles its atoms have. Otherwise it is coned
+  // from its centre.
   void emit_leaf(int k, const Vec3i& b, uint32_t label, DualContourTetReport& rep) {
     const int64_t s = int64_t{1} << k;
     const Vec3i o{b[0] * s, b[1] * s, b[2] * s};
@@ -678,28 +686,31 @@ class Adaptive {
           plain[static_cast<std::size_t>(2 * a + side)] = atom(fo, s, a, ft);
         }
       }
-    const bool high = plain[1] && plain[3] && plain[5], low = plain[0] && plain[2] && plain[4];
-    if (high && low) {
+    // The central tet's corners: even offset sum in an even cube, odd in an odd one.
+    const int par = static_cast<int>((b[0] + b[1] + b[2]) & 1);
+    auto corner = [&](int c) { return corner_point({o[0] + (c & 1) * s, o[1] + ((c >> 1) & 1) * s, o[2] + ((c >> 2) & 1) * s}); };
+    auto central = [&](int c) { return (((c & 1) + ((c >> 1) & 1) + ((c >> 2) & 1)) & 1) == par; };
+    if (std::all_of(plain.begin(), plain.end(), [](bool p) { return p; })) {
       rep.kuhn_cells++;
-      static constexpr std::array<std::array<int, 3>, 6> perms{{{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}}};
-      for (const auto& pm : perms) {
-        Vec3i c = o;
-        std::array<int32_t, 4> t;
-        t[0] = resolve(corner_point(c));
-        for (int i = 0; i < 3; ++i) {
-          c = plus(c, pm[static_cast<std::size_t>(i)], s);
-          t[static_cast<std::size_t>(i + 1)] = resolve(corner_point(c));
-        }
-        emit(t[0], t[1], t[2], t[3], label);
-      }
+      std::array<int32_t, 4> ct{};
+      int nc = 0;
+      for (int c = 0; c < 8; ++c)
+        if (central(c)) ct[static_cast<std::size_t>(nc++)] = resolve(corner(c));
+      emit(ct[0], ct[1], ct[2], ct[3], label);
+      for (int c = 0; c < 8; ++c)
+        if (!central(c)) emit(resolve(corner(c)), resolve(corner(c ^ 1)), resolve(corner(c ^ 2)), resolve(corner(c ^ 4)), label);
       return;
     }
-    if (high || low) {
+    for (int c = 0; c < 8; ++c) {
+      // Cone from a central corner whose three faces are plain (their diagonals pass through it).
+      if (!central(c) || !plain[static_cast<std::size_t>(c & 1)] || !plain[static_cast<std::size_t>(2 + ((c >> 1) & 1))] ||
+          !plain[static_cast<std::size_t>(4 + ((c >> 2) & 1))])
+        continue;
       rep.corner_coned_cells++;
       const std::size_t before = tets_.size();
-      const int32_t apex = resolve(corner_point(high ? Vec3i{o[0] + s, o[1] + s, o[2] + s} : o));
+      const int32_t apex = resolve(corner(c));
       for (int a = 0; a < 3; ++a)
-        for (const auto& t : tris[static_cast<std::size_t>(2 * a + (high ? 0 : 1))])
+        for (const auto& t : tris[static_cast<std::size_t>(2 * a + (1 - ((c >> a) & 1)))])
           emit(apex, resolve(t[0]), resolve(t[1]), resolve(t[2]), label);
       rep.corner_coned_tets += static_cast<int64_t>(tets_.size() - before);
       return;

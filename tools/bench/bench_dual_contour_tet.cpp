@@ -78,12 +78,12 @@ int main(int argc, char** argv) {
               static_cast<long long>(rep.bridged_faces), static_cast<long long>(rep.cored_cells), wall_seconds() - w0,
               cpu_seconds() - c0, peak_rss_mib());
   if (adaptive) {
-    std::printf("  octree (max level %d): %lld Kuhn cells, %lld coned cells, %lld voxels (%lld tets) meshed as the uniform mesher; cells per level:",
+    std::printf("  octree (max level %d): %lld 5-tet cells, %lld centre-coned cells, %lld voxels (%lld tets) meshed as the uniform mesher; cells per level:",
                 ap.max_level, static_cast<long long>(rep.kuhn_cells), static_cast<long long>(rep.coned_cells),
                 static_cast<long long>(rep.dc_voxels), static_cast<long long>(rep.dc_tets));
     for (auto c : rep.cells_per_level) std::printf(" %lld", static_cast<long long>(c));
-    std::printf("\n  tets: %lld in ambiguity (DC) voxels, %lld in Kuhn cells, %lld in %lld corner-coned cells, %lld in centre-coned cells; per level:",
-                static_cast<long long>(rep.dc_tets), static_cast<long long>(6 * rep.kuhn_cells),
+    std::printf("\n  tets: %lld in ambiguity (DC) voxels, %lld in 5-tet cells, %lld in %lld corner-coned cells, %lld in centre-coned cells; per level:",
+                static_cast<long long>(rep.dc_tets), static_cast<long long>(5 * rep.kuhn_cells),
                 static_cast<long long>(rep.corner_coned_tets), static_cast<long long>(rep.corner_coned_cells),
                 static_cast<long long>(rep.coned_tets));
     for (auto c : rep.tets_per_level) std::printf(" %lld", static_cast<long long>(c));
