@@ -67,6 +67,7 @@ class Adaptive {
     find_ambiguities(dc_voxel, rep);
     build_octree(dc_voxel);
     balance();
+    split_surrounded_leaves();
     for (int64_t v = 0; v < L_.size(); ++v)
       if (dc_voxel[static_cast<std::size_t>(v)]) {
         emit_dc_voxel(L_.coords(v));
@@ -310,6 +311,37 @@ class Adaptive {
                   }
                 }
           }
+    }
+  }
+
+  // Step 3b: a coarse leaf with finer leaves beyond four or more faces is coned from its centre over 36 or
+  // more triangles (48 for six), while its eight children are about 8 x 5 tets (their faces there match
+  // the atoms already on them); such leaves are split (and the tree rebalanced) until none is left.
+  void split_surrounded_leaves() {
+    constexpr int need = 4;  // measured on the BrainWeb phantom: 6, 5, 4, 3 give 13.77, 13.70, 13.58, 14.70 M tets
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (int k = 1; k <= oct_.K; ++k) {
+        const auto& d = oct_.dims[static_cast<std::size_t>(k)];
+        for (int64_t z = 0; z < d[2]; ++z)
+          for (int64_t y = 0; y < d[1]; ++y)
+            for (int64_t x = 0; x < d[0]; ++x) {
+              const Vec3i b{x, y, z};
+              if (oct_.st(k, b) != 1) continue;
+              const uint32_t c = leaf_class(k, b);
+              if (c == kMixed || c == kUnmeshed) continue;
+              int refined = 0;
+              for (int a = 0; a < 3; ++a)
+                for (int side = -1; side <= 1; side += 2) {
+                  const Vec3i nb = plus(b, a, side);
+                  refined += oct_.in(k, nb) && oct_.st(k, nb) == 2;
+                }
+              if (refined < need) continue;
+              oct_.split(k, b);
+              changed = true;
+            }
+      }
+      if (changed) balance();
     }
   }
 

@@ -239,3 +239,33 @@ TEST_CASE("adaptive: bad parameters and constant volumes are refused with a clea
   p.max_level = 13;
   CHECK_THROWS_WITH(mesh::dual_contour_tet_adaptive(two, p), Catch::Contains("max_level"));
 }
+
+// The cheaper templates are used, and every tet is one of theirs: 5-tet cells, corner cones, centre cones
+// and the ambiguity voxels (whose cored cells' core-label triangles are single cones where no inner copy
+// touches them). On salt and pepper (nearly all voxels ambiguous) that alone is well below the uniform count.
+TEST_CASE("adaptive: 5-tet cells, corner cones and merged core cones account for every tet", "[dual_contour_adaptive]") {
+  std::mt19937 rng(5);
+  for (int materials = 2; materials <= 4; ++materials) {
+    const LabelVolume l = blobs(materials, 32, rng, 40.0);
+    const auto r = same_as_uniform(l, std::to_string(materials) + " blob materials", false);
+    CHECK(r.kuhn_cells > 0);
+    CHECK(r.corner_coned_cells > 0);
+    int64_t sum = 0;
+    for (auto t : r.tets_per_level) sum += t;
+    CHECK(sum == 5 * r.kuhn_cells + r.corner_coned_tets + r.coned_tets);
+    CHECK(sum + r.dc_tets == r.tets);
+    const auto q = quality::measure_tet_quality(mesh::dual_contour_tet_adaptive(l));
+    CHECK(q.inverted == 0);
+    CHECK(q.dihedral_min > 5.0);
+  }
+  LabelVolume l = make_labels({14, 13, 12});
+  for (auto& v : l.data) v = static_cast<uint16_t>(rng() % 3);
+  mesh::DualContourTetParams u;
+  u.mesh_background = true;
+  mesh::DualContourTetReport ur;
+  mesh::dual_contour_tet(l, u, &ur);
+  const auto r = same_as_uniform(l, "salt and pepper, 3 labels", true);
+  INFO(r.tets << " adaptive vs " << ur.tets << " uniform tets; " << r.cored_cells << " cored cells");
+  CHECK(r.cored_cells > 100);
+  CHECK(10 * r.tets < 9 * ur.tets);
+}
