@@ -11,18 +11,25 @@
 // dual cells of the grid points: leaves are aligned blocks of 2^k voxels of one label, and it
 // tetrahedralises the leaves (the primal form of the same staircase interface):
 //  * "DC voxels" -- the pulled corners of an ambiguous (bridged) face, whose voxels hold the bridge wedge of
-//    another material, and the eight voxels of an ambiguous (cored) cell -- get exactly the uniform
-//    mesher's tets: its pyramids, diamonds, wedges, prisms and core cones, cut at the voxel faces that
-//    they share with other leaves and whole between two DC voxels. So each material boundary is the
-//    uniform mesh's closed 2-manifold there;
+//    another material, and the eight voxels of an ambiguous (cored) cell -- get the uniform mesher's
+//    regions: its pyramids, diamonds, wedges, prisms and core cones, cut at the voxel faces that they
+//    share with other leaves and whole between two DC voxels. So each material boundary is the uniform
+//    mesh's closed 2-manifold there. Fewer tets fill the same regions: a voxel face none of whose four
+//    grid faces is split is two cones on the atom diagonal (not four fan pyramids), and a cored cell's
+//    boundary triangle of the core label is one cone from the cell centre (prism and core cone merged),
+//    subdivided only at vertices that have an inner copy, so that it matches the prisms beside it;
 //  * every other leaf is a single-material cube whose faces are cut into "atoms" (the faces of the smaller
 //    leaf on either side; 2:1 balance makes that at most four per face). An atom with no vertex on its
-//    edges but its corners is split by its min-to-max diagonal, otherwise (a hanging octree corner, a
-//    uniform edge point f, or a DC voxel's face centre) it is fanned from its centre to every vertex on its
-//    edges. A leaf whose six faces are single diagonal-split atoms is cut into the 6 Kuhn tets (which have
-//    exactly those diagonals), else it is coned from its centre. Both sides of an atom triangulate it
-//    alike, so the mesh is conforming; all tets are positive because leaves are convex and the cone apex
-//    is interior.
+//    edges but its corners is split by the diagonal of the alternating 5-tet cube split (through its
+//    lowest corner when the cube of its size above it has an even index sum, else the other one),
+//    otherwise (a hanging octree corner, a uniform edge point f, or a DC voxel's face centre) it is fanned
+//    from its centre to every vertex on its edges. A leaf whose six faces are single plain atoms is cut
+//    into 5 tets (a central tet and four corner tets, which have exactly those diagonals); one whose three
+//    faces at a corner of that central tet are plain is the union of the cones from that corner over its
+//    other three faces; any other is coned from its centre. Both sides of an atom triangulate it alike, so
+//    the mesh is conforming; all tets are positive because leaves are convex and every apex is off the
+//    faces it is coned to. A coarse leaf with finer leaves beyond four or more faces is split before
+//    meshing (its eight children are fewer tets than its centre cone).
 // So each material's region, volume and interface surfaces equal the uniform mesh's (tests compare the
 // volumes and every interface's area); only the triangles differ: an interface voxel face is two
 // triangles instead of four, and an interface between two coarse leaves is the same plane in larger ones.
