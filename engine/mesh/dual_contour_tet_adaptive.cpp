@@ -316,10 +316,13 @@ class Adaptive {
 
   // Step 3b: a coarse leaf with finer leaves beyond four or more faces is coned from its centre over 36 or
   // more triangles (48 for six), while its eight children are about 8 x 5 tets (their faces there match
-  // the atoms already on them); such leaves are split (and the tree rebalanced) until none is left.
+  // the atoms already on them); such leaves are split and the tree rebalanced, in up to 4 passes.
   void split_surrounded_leaves() {
     constexpr int need = 4;  // measured on the BrainWeb phantom: 6, 5, 4, 3 give 13.77, 13.70, 13.58, 14.70 M tets
-    for (bool changed = true; changed;) {
+    // Each pass can make more leaves qualify; on the BrainWeb phantom the cascade runs 24 passes (0.37 s
+    // each) for 13.581 M tets where 4 passes give 13.589 M, so it stops after 4.
+    bool changed = true;
+    for (int pass = 0; changed && pass < 4; ++pass) {
       changed = false;
       for (int k = 1; k <= oct_.K; ++k) {
         const auto& d = oct_.dims[static_cast<std::size_t>(k)];
