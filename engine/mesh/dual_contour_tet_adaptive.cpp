@@ -67,6 +67,7 @@ class Adaptive {
     find_ambiguities(dc_voxel, rep);
     build_octree(dc_voxel);
     balance();
+    split_surrounded_leaves();
     for (int64_t v = 0; v < L_.size(); ++v)
       if (dc_voxel[static_cast<std::size_t>(v)]) {
         emit_dc_voxel(L_.coords(v));
@@ -76,6 +77,7 @@ class Adaptive {
     rep.dc_tets = static_cast<int64_t>(tets_.size());
     mark_corners();
     rep.cells_per_level.assign(static_cast<std::size_t>(oct_.K + 1), 0);
+    rep.tets_per_level.assign(static_cast<std::size_t>(oct_.K + 1), 0);
     for (int k = 0; k <= oct_.K; ++k) {
       const auto& d = oct_.dims[static_cast<std::size_t>(k)];
       for (int64_t z = 0; z < d[2]; ++z)
@@ -85,8 +87,10 @@ class Adaptive {
             if (oct_.st(k, b) != 1) continue;
             const uint32_t c = leaf_class(k, b);
             if (c == kMixed || c == kUnmeshed) continue;  // DC voxel (done) or nothing to mesh
+            const std::size_t before = tets_.size();
             emit_leaf(k, b, c, rep);
             rep.cells_per_level[static_cast<std::size_t>(k)]++;
+            rep.tets_per_level[static_cast<std::size_t>(k)] += static_cast<int64_t>(tets_.size() - before);
           }
     }
   }
@@ -122,6 +126,7 @@ class Adaptive {
     }
   };
   std::unordered_map<std::pair<int64_t, int64_t>, int32_t, PairHash> inner_;  // (cored cell, ref) -> inner copy
+  std::unordered_map<int64_t, std::vector<Ref>> split_;  // cored cell -> its split vertices (sorted)
   int32_t n_dc_ = 0;  // vertices made by the DC voxels come first
   std::vector<Eigen::Vector3d> pos_;  // padded voxel units
   std::vector<std::array<int32_t, 4>> tets_;
@@ -309,6 +314,40 @@ class Adaptive {
     }
   }
 
+  // Step 3b: a coarse leaf with finer leaves beyond four or more faces is coned from its centre over 36 or
+  // more triangles (48 for six), while its eight children are about 8 x 5 tets (their faces there match
+  // the atoms already on them); such leaves are split and the tree rebalanced, in up to 4 passes.
+  void split_surrounded_leaves() {
+    constexpr int need = 4;  // measured on the BrainWeb phantom: 6, 5, 4, 3 give 13.77, 13.70, 13.58, 14.70 M tets
+    // Each pass can make more leaves qualify; on the BrainWeb phantom the cascade runs 24 passes (0.37 s
+    // each) for 13.581 M tets where 4 passes give 13.589 M, so it stops after 4.
+    bool changed = true;
+    for (int pass = 0; changed && pass < 4; ++pass) {
+      changed = false;
+      for (int k = 1; k <= oct_.K; ++k) {
+        const auto& d = oct_.dims[static_cast<std::size_t>(k)];
+        for (int64_t z = 0; z < d[2]; ++z)
+          for (int64_t y = 0; y < d[1]; ++y)
+            for (int64_t x = 0; x < d[0]; ++x) {
+              const Vec3i b{x, y, z};
+              if (oct_.st(k, b) != 1) continue;
+              const uint32_t c = leaf_class(k, b);
+              if (c == kMixed || c == kUnmeshed) continue;
+              int refined = 0;
+              for (int a = 0; a < 3; ++a)
+                for (int side = -1; side <= 1; side += 2) {
+                  const Vec3i nb = plus(b, a, side);
+                  refined += oct_.in(k, nb) && oct_.st(k, nb) == 2;
+                }
+              if (refined < need) continue;
+              oct_.split(k, b);
+              changed = true;
+            }
+      }
+      if (changed) balance();
+    }
+  }
+
   void mark_corners() {
     corner_.assign(static_cast<std::size_t>((P_[0] + 1) * (P_[1] + 1) * (P_[2] + 1)), 0);
     for (int k = 0; k <= oct_.K; ++k) {
@@ -396,9 +435,56 @@ class Adaptive {
   // uniform mesher leaves whole (not bridged, no cored cell beside it) gives its diamond and pyramid
   // halves (q, m, c, c') on the voxel's side of m; a split face gives the cones (or, for a cored cell,
   // prisms and core cones) on the triangles of the voxel's quadrant.
+  // Which of the voxel's six faces (2 * axis + (side > 0)) are "plain": none of the four grid faces
+  // through its edges is split (bridged or beside a cored cell) and it is not the middle of a whole
+  // diamond between two DC voxels of one label. The uniform mesher fans such a face from its centre into
+  // four pyramids (q, m, c, c') of q's label; they are merged into the two cones (q, triangle) on its
+  // min-max diagonal, which is how the leaf on the other side triangulates it (Kuhn cells stay Kuhn).
+  std::array<bool, 6> plain_faces(const Vec3i& qv) const {
+    std::array<int, 6> unsplit{};
+    for (int n = 0; n < 3; ++n)
+      for (int h = 0; h < 4; ++h) {
+        const int u = (n + 1) % 3, v = (n + 2) % 3, du = h & 1, dv = h >> 1;
+        const Vec3i p = plus(plus(qv, u, -du), v, -dv);
+        if (!dc_face_unsplit(p, n)) continue;
+        // The face's two edges at q lead to q's neighbours along u and along v.
+        unsplit[static_cast<std::size_t>(2 * u + (du == 0))]++;
+        unsplit[static_cast<std::size_t>(2 * v + (dv == 0))]++;
+      }
+    std::array<bool, 6> plain{};
+    for (int f = 0; f < 6; ++f) {
+      const Vec3i nb = plus(qv, f / 2, (f & 1) ? 1 : -1);
+      plain[static_cast<std::size_t>(f)] = unsplit[static_cast<std::size_t>(f)] == 4 && in_grid(nb) &&
+                                           !(lab(nb) == lab(qv) && whole_edge(qv, nb));
+    }
+    return plain;
+  }
+  bool dc_face_unsplit(const Vec3i& p, int n) const {
+    const int u = (n + 1) % 3, v = (n + 2) % 3;
+    const std::array<uint32_t, 4> l{lab(p), lab(plus(p, u, 1)), lab(plus(plus(p, u, 1), v, 1)), lab(plus(p, v, 1))};
+    if (detail::face_bridge(l) >= 0) return false;
+    for (const Vec3i& c : {plus(p, n, -1), p}) {
+      if (!is_cell(c)) return false;
+      if (cored_[static_cast<std::size_t>(L_.index(c[0], c[1], c[2]))]) return false;
+    }
+    return true;
+  }
+
   void emit_dc_voxel(const Vec3i& qv) {
     std::vector<Tri> tris;
     const Ref Q = grid_point(qv);
+    const auto plain = plain_faces(qv);
+    if (meshed(lab(qv)))
+      for (int f = 0; f < 6; ++f) {
+        if (!plain[static_cast<std::size_t>(f)]) continue;
+        const int a = f / 2, u = (a + 1) % 3, v = (a + 2) % 3;
+        const Vec3i c0 = plus(qv, a, f & 1);
+        const std::array<Ref, 4> c{corner_point(c0), corner_point(plus(c0, u, 1)), corner_point(plus(plus(c0, u, 1), v, 1)),
+                                   corner_point(plus(c0, v, 1))};
+        const std::size_t d = even_atom(c0, 1) ? 0 : 1;  // the diagonal c[d]-c[d + 2], as atom() has it
+        emit(resolve(Q), resolve(c[d]), resolve(c[d + 1]), resolve(c[d + 2]), lab(qv));
+        emit(resolve(Q), resolve(c[d]), resolve(c[d + 2]), resolve(c[(d + 3) % 4]), lab(qv));
+      }
     for (int n = 0; n < 3; ++n)
       for (int h = 0; h < 4; ++h) {
         const int u = (n + 1) % 3, v = (n + 2) % 3, du = h & 1, dv = h >> 1;
@@ -423,6 +509,12 @@ class Adaptive {
           for (int k : {j, (j + 3) % 4}) {
             const int other = k == j ? (k + 1) % 4 : k;
             const Vec3i& qo = q[static_cast<std::size_t>(other)];
+            {
+              int f = 0;
+              for (int a = 0; a < 3; ++a)
+                if (qo[static_cast<std::size_t>(a)] != qv[static_cast<std::size_t>(a)]) f = 2 * a + (qo[static_cast<std::size_t>(a)] > qv[static_cast<std::size_t>(a)]);
+              if (plain[static_cast<std::size_t>(f)]) continue;  // merged above
+            }
             if (l[static_cast<std::size_t>(other)] == lj && whole_edge(qv, qo)) {
               // The uniform mesher's whole diamond tet, from the lower-index voxel.
               if (L_.index(qv[0], qv[1], qv[2]) < L_.index(qo[0], qo[1], qo[2]))
@@ -449,12 +541,67 @@ class Adaptive {
           std::array<uint32_t, 8> cl;
           for (int b = 0; b < 8; ++b) cl[static_cast<std::size_t>(b)] = L_[L_.corner(ci, b)];
           const uint32_t core = core_label(cl);
+          const std::vector<Ref>& split_v = split_vertices(ci, cell[static_cast<std::size_t>(s)], core);
           for (const auto& t : tris) {
+            if (t.label == core) {
+              if (meshed(core)) emit_core_cone(ci, c, t, split_v);
+              continue;
+            }
             if (meshed(t.label)) emit_prism(ci, c, t);
             if (meshed(core)) emit(resolve(c), inner(ci, c, t.v[0]), inner(ci, c, t.v[1]), inner(ci, c, t.v[2]), core);
           }
         }
       }
+  }
+
+  // The uniform mesher gives every boundary triangle of a cored cell a prism of its label and a core cone
+  // of the core label. For a triangle of the core label both are the core's, so the two are one cone from
+  // the centre, subdivided only where a vertex has an inner copy (a "split" vertex: one of a triangle of
+  // another label), so that every face matches the prisms' and core cones' beside it: 1 tet for no split
+  // vertex, 2 for one, 3 for two, the uniform 4 for three. The material boundaries are unchanged.
+  const std::vector<Ref>& split_vertices(int64_t ci, const Vec3i& cc, uint32_t core) {
+    auto [it, fresh] = split_.try_emplace(ci);
+    if (!fresh) return it->second;
+    std::vector<Ref>& out = it->second;
+    std::vector<Tri> tris;
+    for (int n = 0; n < 3; ++n)
+      for (int s = 0; s < 2; ++s)
+        for (int j = 0; j < 4; ++j) {
+          quadrant(plus(cc, n, s), n, j, tris);
+          for (const auto& t : tris)
+            if (t.label != core) out.insert(out.end(), t.v.begin(), t.v.end());
+        }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+  }
+
+  void emit_core_cone(int64_t cell, Ref centre, const Tri& t, const std::vector<Ref>& split) {
+    std::array<Ref, 3> sp{}, un{};
+    int ns = 0, nu = 0;
+    for (Ref r : t.v) {
+      if (std::binary_search(split.begin(), split.end(), r)) sp[static_cast<std::size_t>(ns++)] = r;
+      else un[static_cast<std::size_t>(nu++)] = r;
+    }
+    const int32_t X = resolve(centre);
+    const uint32_t l = t.label;
+    if (ns == 0) {
+      emit(X, resolve(t.v[0]), resolve(t.v[1]), resolve(t.v[2]), l);
+    } else if (ns == 1) {
+      const int32_t a = resolve(sp[0]), a1 = inner(cell, centre, sp[0]), b = resolve(un[0]), c = resolve(un[1]);
+      emit(X, a1, b, c, l);
+      emit(a1, a, b, c, l);
+    } else if (ns == 2) {
+      // The quad (v, w, w', v') on the face (X, v, w) is split as the prism beside it splits it: v-w' for v < w.
+      const Ref v = std::min(sp[0], sp[1]), w = std::max(sp[0], sp[1]);
+      const int32_t c = resolve(un[0]), V = resolve(v), W = resolve(w), V1 = inner(cell, centre, v), W1 = inner(cell, centre, w);
+      emit(X, V1, W1, c, l);
+      emit(c, V, W, W1, l);
+      emit(c, V, W1, V1, l);
+    } else {
+      emit_prism(cell, centre, t);
+      emit(X, inner(cell, centre, t.v[0]), inner(cell, centre, t.v[1]), inner(cell, centre, t.v[2]), l);
+    }
   }
 
   int32_t inner(int64_t cell, Ref centre, Ref r) {
@@ -509,6 +656,12 @@ class Adaptive {
     edge_points(m, axis, len / 2, out);
   }
 
+  // A plain atom (a square of side s, lowest corner c0) is split by the diagonal of the alternating 5-tet
+  // cube split: through c0 (min-max) when the cube of side s on its upper side, c0 / s, is even
+  // (x + y + z), else the other one. Both cubes beside it (one even, one odd) have it as an edge of their
+  // central tet, so every leaf with six plain faces is 5 tets.
+  static bool even_atom(const Vec3i& c0, int64_t s) { return ((c0[0] / s + c0[1] / s + c0[2] / s) & 1) == 0; }
+
   // The triangles of the atom with lowest voxel corner c0, side s, normal a; returns whether it is plain
   // (split by its min-max diagonal).
   bool atom(const Vec3i& c0, int64_t s, int a, std::vector<std::array<Ref, 3>>& tris) const {
@@ -537,49 +690,73 @@ class Adaptive {
       plain = !(m >= 0 && m < n_dc_);  // the face of a DC voxel is fanned from its centre
     }
     if (plain) {
-      tris.push_back({poly[0], poly[1], poly[2]});
-      tris.push_back({poly[0], poly[2], poly[3]});
+      const std::size_t d = even_atom(c0, s) ? 0 : 1;
+      tris.push_back({poly[d], poly[d + 1], poly[d + 2]});
+      tris.push_back({poly[d], poly[d + 2], poly[(d + 3) % 4]});
       return true;
     }
     for (std::size_t i = 0; i < poly.size(); ++i) tris.push_back({centre, poly[i], poly[(i + 1) % poly.size()]});
     return false;
   }
 
+  // A leaf is split into the 5 tets of the alternating cube split (a central tet and four corner tets)
+  // when its six faces are single plain atoms. Otherwise, when the three faces at one of the central tet's
+  // corners A are single plain atoms -- whose diagonals all pass through A -- it is the union of the cones
+  // from A over the three other faces, each with whatever triangles its atoms have. Otherwise it is coned
+  // from its centre.
   void emit_leaf(int k, const Vec3i& b, uint32_t label, DualContourTetReport& rep) {
     const int64_t s = int64_t{1} << k;
     const Vec3i o{b[0] * s, b[1] * s, b[2] * s};
-    std::vector<std::array<Ref, 3>> tris;
-    bool kuhn = true;
+    std::array<std::vector<std::array<Ref, 3>>, 6> tris;  // per face 2 * axis + side
+    std::array<bool, 6> plain{};
     for (int a = 0; a < 3; ++a)
       for (int side = 0; side < 2; ++side) {
+        auto& ft = tris[static_cast<std::size_t>(2 * a + side)];
         const Vec3i fo = plus(o, a, side * s);
         const Vec3i nb = plus(b, a, side ? 1 : -1);
         if (k > 0 && oct_.in(k, nb) && oct_.st(k, nb) == 2) {
-          kuhn = false;
           const int u = (a + 1) % 3, v = (a + 2) % 3;
-          for (int h = 0; h < 4; ++h) atom(plus(plus(fo, u, (h & 1) * s / 2), v, (h >> 1) * s / 2), s / 2, a, tris);
+          for (int h = 0; h < 4; ++h) atom(plus(plus(fo, u, (h & 1) * s / 2), v, (h >> 1) * s / 2), s / 2, a, ft);
         } else {
-          kuhn = atom(fo, s, a, tris) && kuhn;
+          plain[static_cast<std::size_t>(2 * a + side)] = atom(fo, s, a, ft);
         }
       }
-    if (kuhn) {
+    // The central tet's corners: even offset sum in an even cube, odd in an odd one.
+    const int par = static_cast<int>((b[0] + b[1] + b[2]) & 1);
+    auto corner = [&](int c) { return corner_point({o[0] + (c & 1) * s, o[1] + ((c >> 1) & 1) * s, o[2] + ((c >> 2) & 1) * s}); };
+    auto central = [&](int c) { return (((c & 1) + ((c >> 1) & 1) + ((c >> 2) & 1)) & 1) == par; };
+    if (std::all_of(plain.begin(), plain.end(), [](bool p) { return p; })) {
       rep.kuhn_cells++;
-      static constexpr std::array<std::array<int, 3>, 6> perms{{{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}}};
-      for (const auto& pm : perms) {
-        Vec3i c = o;
-        std::array<int32_t, 4> t;
-        t[0] = resolve(corner_point(c));
-        for (int i = 0; i < 3; ++i) {
-          c = plus(c, pm[static_cast<std::size_t>(i)], s);
-          t[static_cast<std::size_t>(i + 1)] = resolve(corner_point(c));
-        }
-        emit(t[0], t[1], t[2], t[3], label);
-      }
+      std::array<int32_t, 4> ct{};
+      int nc = 0;
+      for (int c = 0; c < 8; ++c)
+        if (central(c)) ct[static_cast<std::size_t>(nc++)] = resolve(corner(c));
+      emit(ct[0], ct[1], ct[2], ct[3], label);
+      for (int c = 0; c < 8; ++c)
+        if (!central(c)) emit(resolve(corner(c)), resolve(corner(c ^ 1)), resolve(corner(c ^ 2)), resolve(corner(c ^ 4)), label);
+      return;
+    }
+    for (int c = 0; c < 8; ++c) {
+      // Cone from a central corner whose three faces are plain (their diagonals pass through it).
+      if (!central(c) || !plain[static_cast<std::size_t>(c & 1)] || !plain[static_cast<std::size_t>(2 + ((c >> 1) & 1))] ||
+          !plain[static_cast<std::size_t>(4 + ((c >> 2) & 1))])
+        continue;
+      rep.corner_coned_cells++;
+      const std::size_t before = tets_.size();
+      const int32_t apex = resolve(corner(c));
+      for (int a = 0; a < 3; ++a)
+        for (const auto& t : tris[static_cast<std::size_t>(2 * a + (1 - ((c >> a) & 1)))])
+          emit(apex, resolve(t[0]), resolve(t[1]), resolve(t[2]), label);
+      rep.corner_coned_tets += static_cast<int64_t>(tets_.size() - before);
       return;
     }
     rep.coned_cells++;
     const int32_t centre = resolve(lattice({2 * o[0] + s, 2 * o[1] + s, 2 * o[2] + s}));
-    for (const auto& t : tris) emit(centre, resolve(t[0]), resolve(t[1]), resolve(t[2]), label);
+    for (const auto& ft : tris)
+      for (const auto& t : ft) {
+        emit(centre, resolve(t[0]), resolve(t[1]), resolve(t[2]), label);
+        rep.coned_tets++;
+      }
   }
 };
 
