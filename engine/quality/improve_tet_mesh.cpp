@@ -57,19 +57,45 @@ bool split_an_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t t, const I
   return false;
 }
 
-void topological_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshParams& params,
-                      const SmoothVerticesParams& smooth, ImprovePassReport& r) {
-  using Item = std::pair<double, int32_t>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    if (!mesh.alive(static_cast<int32_t>(t))) continue;
-    const double q = mesh.quality(static_cast<int32_t>(t));
-    if (q < params.flip_below) queue.push({q, static_cast<int32_t>(t)});
+// Per tet slot, the mesh clock when the slot was last examined by a schedule (grown as slots are added): a
+// tet is worth examining again only if a stamp of its vertices is newer (something around it changed).
+struct Examined {
+  std::vector<uint64_t> at;
+  bool fresh(const TetConnectivity& mesh, int32_t t) {
+    if (at.size() < mesh.tets.size()) at.resize(mesh.tets.size(), 0);
+    return mesh.tet_stamp(t) > at[static_cast<std::size_t>(t)];
   }
+  void mark(const TetConnectivity& mesh, int32_t t) {
+    if (at.size() < mesh.tets.size()) at.resize(mesh.tets.size(), 0);
+    at[static_cast<std::size_t>(t)] = mesh.clock();
+  }
+};
+
+using Item = std::pair<double, int32_t>;
+using MinQueue = std::priority_queue<Item, std::vector<Item>, std::greater<Item>>;
+
+// The live tets below `below` that changed since they were last examined, worst first.
+MinQueue bad_tets(const TetConnectivity& mesh, double below, Examined& examined) {
+  std::vector<Item> items;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    const auto ti = static_cast<int32_t>(t);
+    if (!mesh.alive(ti) || !examined.fresh(mesh, ti)) continue;
+    const double q = mesh.quality(ti);
+    if (q < below) items.push_back({q, ti});
+  }
+  return MinQueue(std::greater<Item>{}, std::move(items));
+}
+
+// One topological pass: the bad tets that changed since the last pass, worst first; for each the best
+// improving 2-3 swap or edge removal; the new tets that are still bad are queued again.
+void topological_pass(TetConnectivity& mesh, const ImproveTetMeshParams& params, Examined& examined,
+                      ImprovePassReport& r) {
+  MinQueue queue = bad_tets(mesh, params.flip_below, examined);
   while (!queue.empty()) {
     const auto [q, t] = queue.top();
     queue.pop();
     if (!mesh.alive(t) || mesh.quality(t) != q) continue;  // replaced or changed since it was queued
+    examined.mark(mesh, t);
     const auto tet = mesh.tets[static_cast<std::size_t>(t)];
     double best = -std::numeric_limits<double>::infinity();
     EdgeRemovalPlan best_edge, edge_plan;
@@ -112,12 +138,29 @@ void topological_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTe
       added = mesh.replace({best_flip.removed[0], best_flip.removed[1]},
                            {best_flip.added.begin(), best_flip.added.end()}, best_flip.material);
       r.flip_23.successes++;
-    } else if (params.edge_split && q < params.split_below) {
-      split_an_edge(mesh, roles, t, params, smooth, r, added);
     }
     for (int32_t n : added) {
       const double qn = mesh.quality(n);
       if (qn < params.flip_below) queue.push({qn, n});
+    }
+  }
+}
+
+// The edge splits: after swaps and smoothing, the tets still below split_below that changed since they
+// were last tried, worst first (only where nothing else worked, so the mesh grows little).
+void split_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshParams& params,
+                const SmoothVerticesParams& smooth, Examined& examined, ImprovePassReport& r) {
+  MinQueue queue = bad_tets(mesh, params.split_below, examined);
+  while (!queue.empty()) {
+    const auto [q, t] = queue.top();
+    queue.pop();
+    if (!mesh.alive(t) || mesh.quality(t) != q) continue;
+    examined.mark(mesh, t);
+    std::vector<int32_t> added;
+    if (!split_an_edge(mesh, roles, t, params, smooth, r, added)) continue;
+    for (int32_t n : added) {  // halves still bad are split again
+      const double qn = mesh.quality(n);
+      if (qn < params.split_below) queue.push({qn, n});
     }
   }
 }
@@ -174,17 +217,22 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
   VolumeBudget budget = make_volume_budget(mesh, params.max_volume_change);
 
   double last_min = rep.before.joe_liu_min;
-  int64_t last_bad = std::numeric_limits<int64_t>::max();
+  double last_dmin = rep.before.dihedral_min, last_dmax = rep.before.dihedral_max;
   rep.stop_reason = "max_passes";
+  // What each schedule last looked at (mesh clock per tet slot / vertex): later passes revisit only what
+  // changed since.
+  Examined topo_examined, split_examined;
+  std::vector<uint64_t> smooth_tried;
   for (int pass = 1; pass <= params.max_passes; ++pass) {
     const auto tp = Clock::now();
     ImprovePassReport pr;
     pr.pass = pass;
-    if (params.face_swaps || params.edge_removal || params.edge_split) topological_pass(mesh, roles, params, smooth, pr);
+    if (params.face_swaps || params.edge_removal) topological_pass(mesh, params, topo_examined, pr);
     if (params.smoothing) {
-      const SmoothPassCounts c = smooth_vertices(mesh, roles, smooth, &budget);
+      const SmoothPassCounts c = smooth_vertices(mesh, roles, smooth, &budget, &smooth_tried);
       pr.smoothing = {c.attempts, c.successes};
     }
+    if (params.edge_split) split_pass(mesh, roles, params, smooth, split_examined, pr);
     measure_pass(mesh, params, pr);
     pr.seconds = since(tp);
     if (params.check_each_pass) {
@@ -201,12 +249,20 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
       rep.stop_reason = "target_min_dihedral";
       break;
     }
-    if (pr.joe_liu_min < last_min + params.min_pass_gain && pr.bad_tets >= last_bad) {
+    if (pr.flip_23.successes + pr.flip_32.successes + pr.flip_44.successes + pr.edge_removal_5plus.successes +
+            pr.edge_split.successes + pr.smoothing.successes == 0) {
+      rep.stop_reason = "converged";  // nothing changed, so a further pass would look at nothing
+      break;
+    }
+    // Progress: the worst Joe–Liu or one of the dihedral extremes moved by a useful amount.
+    if (pr.joe_liu_min < last_min + params.min_pass_gain && pr.dihedral_min < last_dmin + params.min_pass_angle &&
+        pr.dihedral_max > last_dmax - params.min_pass_angle) {
       rep.stop_reason = "no_improvement";
       break;
     }
     last_min = std::max(last_min, pr.joe_liu_min);
-    last_bad = std::min(last_bad, pr.bad_tets);
+    last_dmin = std::max(last_dmin, pr.dihedral_min);
+    last_dmax = std::min(last_dmax, pr.dihedral_max);
   }
   TetMesh out = mesh.to_mesh();
   rep.after = measure_tet_quality(out, params.histograms);

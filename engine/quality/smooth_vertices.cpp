@@ -183,7 +183,7 @@ double min_combined_at(const TetConnectivity& mesh, int32_t v, const Eigen::Vect
 }
 
 // Combined quality of each tet around v at x and its gradient in x (analytic for Joe–Liu alone, central
-// differences of step `fd` for the combined measure where it can be active, the Joe–Liu gradient elsewhere,
+// differences of step `fd` for the combined measure (forward: half the evaluations of central ones) where it can be active, the Joe–Liu gradient elsewhere,
 // which only limits the step). False if a tet would be inverted or flat.
 bool combined_and_gradients(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x,
                             const SmoothVerticesParams& params, double fd,
@@ -204,8 +204,7 @@ bool combined_and_gradients(const TetConnectivity& mesh, int32_t v, const Eigen:
     for (int k = 0; k < 3; ++k) {
       Eigen::Vector3d dx = Eigen::Vector3d::Zero();
       dx[k] = fd;
-      out[i].second[k] =
-          (combined_at(mesh, tets[i], v, x + dx, params) - combined_at(mesh, tets[i], v, x - dx, params)) / (2 * fd);
+      out[i].second[k] = (combined_at(mesh, tets[i], v, x + dx, params) - out[i].first) / fd;
     }
   }
   return true;
@@ -296,23 +295,27 @@ double smoothing_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, con
   if (params.dihedral_weight <= 0 || !(jl > 0)) return jl;
   // Outward face normals n_i (face opposite vertex i); the dihedral angle at the edge shared by faces k
   // and l has cos θ = −n_k·n_l / (|n_k||n_l|).
+  // With squared norms and products only, one square root at the end: sin²θ = 1 − (n_k·n_l)²/(|n_k|²|n_l|²),
+  // the obtuse ones (n_k·n_l > 0 for outward normals) scaled by bias².
   const Eigen::Vector3d* p[4] = {&a, &b, &c, &d};
   Eigen::Vector3d n[4];
+  double n2[4];
   for (int i = 0; i < 4; ++i) {
     const Eigen::Vector3d& x0 = *p[(i + 1) % 4];
     n[i] = (*p[(i + 2) % 4] - x0).cross(*p[(i + 3) % 4] - x0);
     if (n[i].dot(*p[i] - x0) > 0) n[i] = -n[i];
-    const double len = n[i].norm();
-    if (!(len > 0)) return 0;
-    n[i] /= len;
+    n2[i] = n[i].squaredNorm();
+    if (!(n2[i] > 0)) return 0;
   }
-  double worst = 1;
+  const double bias2 = params.obtuse_bias * params.obtuse_bias;
+  double worst2 = 1;
   for (int k = 0; k < 4; ++k)
     for (int l = k + 1; l < 4; ++l) {
-      const double cs = -n[k].dot(n[l]);
-      const double sn = std::sqrt(std::max(0.0, 1 - cs * cs));
-      worst = std::min(worst, cs < 0 ? params.obtuse_bias * sn : sn);
+      const double nn = n[k].dot(n[l]);
+      const double s2 = std::max(0.0, 1 - nn * nn / (n2[k] * n2[l]));
+      worst2 = std::min(worst2, nn > 0 ? bias2 * s2 : s2);  // nn > 0: cos θ < 0, obtuse
     }
+  const double worst = std::sqrt(worst2);
   return std::min(jl, params.dihedral_weight * worst);
 }
 
@@ -390,9 +393,9 @@ OpOutcome smooth_vertex(TetConnectivity& mesh, const VertexRoles& roles, int32_t
   const double qx = min_combined_at(mesh, v, x, params);
   // Kept if the worst tet got better, or ε went down without the worst getting worse.
   const auto improves = [&](const Eigen::Vector3d& y, double qy) {
-    if (qy > c0 + 1e-12) return true;
+    if (qy > c0 + params.min_gain) return true;
     if (qy < c0) return false;
-    return smoothing_energy(mesh, v, y, params.q, params.p) < e0;
+    return smoothing_energy(mesh, v, y, params.q, params.p) < (1 - params.min_energy_drop) * e0;
   };
   if ((x - start).squaredNorm() == 0 || !improves(x, qx)) return OpOutcome::Failed;
   if (role != VertexRole::Interior) {
@@ -412,11 +415,13 @@ OpOutcome smooth_vertex(TetConnectivity& mesh, const VertexRoles& roles, int32_t
       for (const auto& [m, d] : volume_changes(mesh, v, x)) budget->change[m] += d;
   }
   mesh.vertices[vi] = x;
+  mesh.moved(v);
   return OpOutcome::Applied;
 }
 
 SmoothPassCounts smooth_vertices(TetConnectivity& mesh, const VertexRoles& roles, const SmoothVerticesParams& params,
-                                 VolumeBudget* budget) {
+                                 VolumeBudget* budget, std::vector<uint64_t>* tried) {
+  if (tried) tried->resize(mesh.vertices.size(), 0);
   // Worst incident quality per vertex, for the vertices of the bad tets.
   std::vector<double> worst(mesh.vertices.size(), std::numeric_limits<double>::infinity());
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
@@ -427,12 +432,15 @@ SmoothPassCounts smooth_vertices(TetConnectivity& mesh, const VertexRoles& roles
   }
   std::vector<std::pair<double, int32_t>> order;
   for (std::size_t v = 0; v < worst.size(); ++v)
-    if (std::isfinite(worst[v]) && roles.role[v] != VertexRole::Corner) order.push_back({worst[v], static_cast<int32_t>(v)});
+    if (std::isfinite(worst[v]) && roles.role[v] != VertexRole::Corner &&
+        (!tried || mesh.stamp(static_cast<int32_t>(v)) > (*tried)[v]))
+      order.push_back({worst[v], static_cast<int32_t>(v)});
   std::sort(order.begin(), order.end());
   SmoothPassCounts c;
   for (const auto& [q, v] : order) {
     ++c.attempts;
     if (smooth_vertex(mesh, roles, v, params, budget) == OpOutcome::Applied) ++c.successes;
+    if (tried) (*tried)[static_cast<std::size_t>(v)] = mesh.clock();
   }
   return c;
 }

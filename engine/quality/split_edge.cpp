@@ -51,6 +51,9 @@ OpOutcome split_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t a, int32
   for (int32_t t : ring) old_tets.push_back(mesh.tets[static_cast<std::size_t>(t)]);
   const Eigen::Vector3d mid =
       0.5 * (mesh.vertices[static_cast<std::size_t>(a)] + mesh.vertices[static_cast<std::size_t>(b)]);
+  // A trial that may be undone: nothing is stamped until it is kept.
+  const bool stamping = mesh.stamping;
+  mesh.stamping = false;
   const int32_t m = mesh.add_vertex(mid);
   add_interior_vertex(roles, mid);
   // Each tet with a replaced by m and with b replaced by m keeps its orientation (m lies on ab).
@@ -65,11 +68,15 @@ OpOutcome split_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t a, int32
   for (int round = 0; round < params.smoothing_rounds; ++round)
     if (smooth_vertex(mesh, roles, m, smooth) != OpOutcome::Applied) break;
   const Worst after = worst_of(mesh, ids, smooth);
+  mesh.stamping = stamping;
   if (after.smooth > before.smooth + params.min_gain && after.joe_liu >= before.joe_liu && after.joe_liu > 0) {
+    mesh.stamp_tets(ids);
     if (new_tets) *new_tets = std::move(ids);
     return OpOutcome::Applied;
   }
+  mesh.stamping = false;
   mesh.replace(ids, old_tets, material);
+  mesh.stamping = stamping;
   mesh.remove_last_vertex();
   remove_last_interior(roles);
   return OpOutcome::Failed;

@@ -20,7 +20,8 @@ double joe_liu_fast(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Ei
 }
 
 TetConnectivity::TetConnectivity(const TetMesh& mesh)
-    : vertices(mesh.vertices), tets(mesh.tets), materials(mesh.materials), vert_tets_(mesh.vertices.size()) {
+    : vertices(mesh.vertices), tets(mesh.tets), materials(mesh.materials), vert_tets_(mesh.vertices.size()),
+      stamp_(mesh.vertices.size(), 1) {
   if (mesh.materials.size() != mesh.tets.size())
     fail(ErrorKind::InvalidInput, "tet mesh has " + std::to_string(mesh.tets.size()) + " tets but " +
                                       std::to_string(mesh.materials.size()) + " material values");
@@ -108,12 +109,35 @@ std::vector<int32_t> TetConnectivity::replace(const std::vector<int32_t>& remove
     link(t);
     ids.push_back(t);
   }
+  stamp_tets(ids);
   return ids;
+}
+
+uint64_t TetConnectivity::tet_stamp(int32_t t) const {
+  const auto& k = tets[static_cast<std::size_t>(t)];
+  return std::max(std::max(stamp_[static_cast<std::size_t>(k[0])], stamp_[static_cast<std::size_t>(k[1])]),
+                  std::max(stamp_[static_cast<std::size_t>(k[2])], stamp_[static_cast<std::size_t>(k[3])]));
+}
+
+void TetConnectivity::stamp_tets(const std::vector<int32_t>& ts) {
+  if (!stamping || ts.empty()) return;
+  ++clock_;
+  for (int32_t t : ts)
+    for (int32_t v : tets[static_cast<std::size_t>(t)]) stamp_[static_cast<std::size_t>(v)] = clock_;
+}
+
+void TetConnectivity::moved(int32_t v) {
+  if (!stamping) return;
+  ++clock_;
+  stamp_[static_cast<std::size_t>(v)] = clock_;
+  for (int32_t t : tets_of(v))
+    for (int32_t w : tets[static_cast<std::size_t>(t)]) stamp_[static_cast<std::size_t>(w)] = clock_;
 }
 
 int32_t TetConnectivity::add_vertex(const Eigen::Vector3d& x) {
   vertices.push_back(x);
   vert_tets_.emplace_back();
+  stamp_.push_back(clock_);
   return static_cast<int32_t>(vertices.size() - 1);
 }
 
@@ -121,6 +145,7 @@ void TetConnectivity::remove_last_vertex() {
   HEWMESH_ASSERT(!vertices.empty() && vert_tets_.back().empty(), "removing a vertex that still has tets");
   vertices.pop_back();
   vert_tets_.pop_back();
+  stamp_.pop_back();
 }
 
 TetMesh TetConnectivity::to_mesh() const {

@@ -2,11 +2,13 @@
 // Leng et al. 2013; in the spirit of Klingner & Shewchuk's Stellar). Each pass
 //   1. takes the tets with Joe–Liu below flip_below from a priority queue, worst first, and applies the best
 //      improving topological operation among the 2-3 swaps of its faces (flip_faces.h) and the removals of
-//      its edges (remove_edge.h: 3-2, 4-4 and larger rings), or, for a tet still below split_below that no
-//      swap improves, the split of one of its edges interior to one material with the new vertex smoothed
-//      (split_edge.h), pushing the new tets that are still bad;
+//      its edges (remove_edge.h: 3-2, 4-4 and larger rings), pushing the new tets that are still bad;
 //   2. smooths the vertices of the tets below smooth.smooth_below, worst first (smooth_vertices.h);
-// and passes repeat until the worst Joe–Liu and the count of bad tets stop improving, the target minimum
+//   3. for the tets still below split_below after both (nothing else worked), worst first, splits one of
+//      their edges interior to one material with the new vertex smoothed (split_edge.h);
+// each step after the first pass looking only at the tets and vertices around which something changed
+// since it last looked at them (TetConnectivity's change stamps), so the work follows the bad tets;
+// and passes repeat until nothing changes, the worst Joe–Liu and the dihedral extremes stop improving, the target minimum
 // dihedral angle is reached or max_passes have run. Every operation is rejected if it would invert a tet,
 // lower the worst Joe–Liu among the tets it touches, or change an interface: topological operations only
 // touch faces and edges inside one material, and vertex moves stay on the original interface (vertex_roles.h)
@@ -34,7 +36,7 @@ namespace hewmesh::quality {
 struct ImproveTetMeshParams {
   int max_passes = 8;
   double target_min_dihedral = 0;   // degrees; > 0: stop once the mesh's minimum dihedral reaches it
-  double flip_below = 0.45;         // tets with Joe–Liu below this are queued for topological operations
+  double flip_below = 0.4;          // tets with Joe–Liu below this are queued for topological operations
   bool smoothing = true, face_swaps = true, edge_removal = true, edge_split = true;
   double split_below = 0.35;        // tets still below this Joe–Liu after swaps try splitting their edges
   SmoothVerticesParams smooth{};
@@ -44,7 +46,8 @@ struct ImproveTetMeshParams {
   FlipFacesParams flip{};
   RemoveEdgeParams edge{};
   SplitEdgeParams split{};
-  double min_pass_gain = 1e-4;      // stop when the worst Joe–Liu gains less and no bad tet went away
+  double min_pass_gain = 1e-3;      // stop when the worst Joe–Liu gains less than this and
+  double min_pass_angle = 0.1;      // neither dihedral extreme improves by this (degrees) in a pass
 #ifdef NDEBUG
   bool check_each_pass = false;     // run check_tet_mesh after every pass (throws Error(Internal) on a violation)
 #else

@@ -8,7 +8,8 @@
 // Ollivier-Gooch 1997): the direction is the least-norm point of the convex hull of the active tets'
 // quality gradients (projected on the surface's tangent plane or the curve's chord), the step the one
 // where an inactive tet's linear model would become the worst, halved until the true worst improves.
-// A move is kept only if the worst Joe–Liu around v rises (or ε decreases and the worst does not fall),
+// A move is kept only if the worst quality around v rises by min_gain (or ε drops by min_energy_drop and the
+// worst does not fall),
 // every tet around v stays positive, v's interface star stays within max_surface_deviation (mm, both directions) of the
 // original surface and, with a VolumeBudget, no material's accumulated volume change leaves its budget;
 // otherwise v is not moved (Failed). Moving an interior vertex keeps every material volume exactly (all
@@ -23,15 +24,19 @@
 namespace hewmesh::quality {
 
 struct SmoothVerticesParams {
-  double q = 1.0;                     // ε's offset: tets with 1/Q <= q (Q >= 1/q) do not count
+  double q = 2.5;                     // ε's offset: tets with 1/Q <= q (Q >= 1/q = 0.4) do not count
   double p = 4.0;                     // ε's exponent
   int max_iterations = 6;             // descent steps per vertex
   int max_halvings = 12;              // line-search halvings per step
   double initial_step = 0.3;          // largest first step, as a fraction of the mean edge length around v
   double max_surface_deviation = 0.2; // mm
-  double smooth_below = 0.6;          // a pass smooths the vertices of tets with Joe–Liu below this
+  double smooth_below = 0.4;          // a pass smooths the vertices of tets with Joe–Liu below this
   int max_min_iterations = 8;         // then max-min ascent steps on the worst tets (0: ε descent only)
-  double active_band = 0.02;          // tets within this of the worst quality are active in the max-min step
+  double active_band = 0.02;
+  // A move is kept if the worst quality around v rises by more than min_gain, or it does not fall and ε
+  // drops by more than min_energy_drop (relative): no endless micro-moves that only keep the schedule busy.
+  double min_gain = 1e-4;
+  double min_energy_drop = 0.01;          // tets within this of the worst quality are active in the max-min step
   // The max-min phase's quality: min(Joe–Liu, dihedral_weight · biased sine of the dihedral angles), obtuse
   // angles' sines scaled by obtuse_bias (see smooth_vertices.cpp); dihedral_weight 0: Joe–Liu alone.
   double dihedral_weight = 0.3 / 0.3420201433256687;  // Joe–Liu 0.3 <-> 20° (and 150°)
@@ -65,8 +70,10 @@ struct SmoothPassCounts {
   int64_t attempts = 0, successes = 0;
 };
 
-// One pass over the vertices of tets with Joe–Liu below params.smooth_below, worst first.
+// One pass over the vertices of tets with Joe–Liu below params.smooth_below, worst first. With `tried`
+// (per vertex, the mesh clock when it was last attempted; grown as needed), only the vertices whose
+// neighbourhood changed since their last attempt (TetConnectivity stamps) are attempted.
 SmoothPassCounts smooth_vertices(TetConnectivity& mesh, const VertexRoles& roles, const SmoothVerticesParams& params,
-                                 VolumeBudget* budget = nullptr);
+                                 VolumeBudget* budget = nullptr, std::vector<uint64_t>* tried = nullptr);
 
 }  // namespace hewmesh::quality

@@ -58,11 +58,25 @@ class TetConnectivity {
   // The live tets as a TetMesh (vertices unchanged, tets in slot order).
   TetMesh to_mesh() const;
 
+  // Change stamps, so that passes after the first only revisit what changed: a counter that every change
+  // advances, and per vertex the counter's value when a tet around it last changed (replace() stamps the
+  // vertices of the added tets, moved(v) the vertices of the tets around v). A schedule that remembers the
+  // clock when it last looked at something revisits it only if a stamp has moved past that. While
+  // stamping is off (a trial that may be undone) nothing is stamped.
+  uint64_t clock() const { return clock_; }
+  uint64_t stamp(int32_t v) const { return stamp_[static_cast<std::size_t>(v)]; }
+  uint64_t tet_stamp(int32_t t) const;  // the newest stamp of t's vertices
+  void moved(int32_t v);                // call after changing vertices[v]
+  void stamp_tets(const std::vector<int32_t>& ts);
+  bool stamping = true;
+
  private:
   void link(int32_t t);
   void unlink(int32_t t);
   std::vector<std::vector<int32_t>> vert_tets_;
   std::vector<int32_t> free_;
+  std::vector<uint64_t> stamp_;
+  uint64_t clock_ = 1;
 };
 
 // Joe–Liu Q3 from four points (same as tet_quality.h's joe_liu, inlined for the inner loops).
