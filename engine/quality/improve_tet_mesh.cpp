@@ -29,7 +29,8 @@ OpCounts& ring_counts(ImprovePassReport& r, int ring) {
 }
 
 // One topological pass: the bad tets, worst first; for each the best improving 2-3 swap or edge removal.
-// Split the longest edge of tet t that split_edge accepts (edges interior to one material), if any.
+// Split the longest edge of tet t that split_edge accepts (edges interior to one material), if any, trying
+// at most split_edges_per_tet of them, longest first.
 bool split_an_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t t, const ImproveTetMeshParams& params,
                    const SmoothVerticesParams& smooth, ImprovePassReport& r, std::vector<int32_t>& added) {
   const auto tet = mesh.tets[static_cast<std::size_t>(t)];
@@ -40,7 +41,9 @@ bool split_an_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t t, const I
     order[static_cast<std::size_t>(e)] = {-(mesh.vertices[static_cast<std::size_t>(a)] - mesh.vertices[static_cast<std::size_t>(b)]).squaredNorm(), e};
   }
   std::sort(order.begin(), order.end());
+  int tried = 0;
   for (const auto& [len, e] : order) {
+    if (tried >= params.split_edges_per_tet) break;
     const int32_t a = tet[static_cast<std::size_t>(kTetEdges[static_cast<std::size_t>(e)][0])];
     const int32_t b = tet[static_cast<std::size_t>(kTetEdges[static_cast<std::size_t>(e)][1])];
     const OpOutcome o = split_edge(mesh, roles, a, b, params.split, smooth, &added);
@@ -49,6 +52,7 @@ bool split_an_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t t, const I
       continue;
     }
     r.edge_split.attempts++;
+    ++tried;
     if (o == OpOutcome::Applied) {
       r.edge_split.successes++;
       return true;

@@ -182,6 +182,29 @@ double min_combined_at(const TetConnectivity& mesh, int32_t v, const Eigen::Vect
   return q;
 }
 
+// Whether every tet around v, with v at y, has combined quality above `threshold`, looking at the tets in
+// `order` (indices into tets_of(v), the likely worst first) and stopping at the first that is not; q is
+// the minimum when true.
+bool combined_above(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& y, const SmoothVerticesParams& params,
+                    double threshold, const std::vector<int>& order, double& q) {
+  const auto& tets = mesh.tets_of(v);
+  q = std::numeric_limits<double>::infinity();
+  for (int i : order) {
+    const auto& k = mesh.tets[static_cast<std::size_t>(tets[static_cast<std::size_t>(i)])];
+    const auto P = [&](int j) -> const Eigen::Vector3d& {
+      const int32_t w = k[static_cast<std::size_t>(j)];
+      return w == v ? y : mesh.vertices[static_cast<std::size_t>(w)];
+    };
+    // Joe–Liu bounds the combined quality from above: no need for the dihedral part when it already fails.
+    const double jl = joe_liu_fast(P(0), P(1), P(2), P(3));
+    if (!(jl > threshold)) return false;
+    const double c = params.dihedral_weight > 0 ? smoothing_quality(P(0), P(1), P(2), P(3), params) : jl;
+    if (!(c > threshold)) return false;
+    q = std::min(q, c);
+  }
+  return true;
+}
+
 // Combined quality of each tet around v at x and its gradient in x (analytic for Joe–Liu alone, central
 // differences of step `fd` for the combined measure (forward: half the evaluations of central ones) where it can be active, the Joe–Liu gradient elsewhere,
 // which only limits the step). False if a tet would be inverted or flat.
@@ -217,6 +240,7 @@ double max_min_ascent(const TetConnectivity& mesh, const VertexRoles& roles, int
                       const SmoothVerticesParams& params, double h) {
   std::vector<std::pair<double, Eigen::Vector3d>> qg;
   std::vector<Eigen::Vector3d> active;
+  std::vector<int> order;
   const Eigen::Matrix3d P = tangent_projector(mesh, roles, v);
   double qmin = min_combined_at(mesh, v, x, params);
   for (int it = 0; it < params.max_min_iterations; ++it) {
@@ -234,11 +258,17 @@ double max_min_ascent(const TetConnectivity& mesh, const VertexRoles& roles, int
       const double slope = (P * g).dot(d);
       if (q > qmin + params.active_band && slope < d2) alpha = std::min(alpha, (q - qmin) / (d2 - slope));
     }
+    // Trial points are checked worst tets first, so a failing one is usually rejected after one or two.
+    order.resize(qg.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+      return qg[static_cast<std::size_t>(a)].first < qg[static_cast<std::size_t>(b)].first;
+    });
     bool improved = false;
     for (int half = 0; half <= params.max_halvings; ++half, alpha *= 0.5) {
       const Eigen::Vector3d y = constrain_position(roles, v, x + alpha * d);
-      const double qy = min_combined_at(mesh, v, y, params);
-      if (qy > qmin + 1e-9) {
+      double qy = 0;
+      if (combined_above(mesh, v, y, params, qmin + 1e-9, order, qy)) {
         x = y;
         qmin = qy;
         improved = true;

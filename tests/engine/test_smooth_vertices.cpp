@@ -171,3 +171,37 @@ TEST_CASE("each applied vertex move, with and without the max-min phase, raises 
   CHECK(final_min[0] > initial_min);
   CHECK(final_min[1] > initial_min);
 }
+
+TEST_CASE("change stamps: a smoothing pass with `tried` revisits only vertices whose neighbourhood changed",
+          "[quality][smooth]") {
+  TetMesh m = mesh::dual_contour_tet(test::nested_spheres(10, 2.5, 4.0));
+  test::perturb(m, 0.3, 5);
+  TetConnectivity c(m);
+  const VertexRoles roles = classify_vertices(c);
+  SmoothVerticesParams p;
+  p.max_surface_deviation = 0.15;
+  std::vector<uint64_t> tried;
+  const auto first = smooth_vertices(c, roles, p, nullptr, &tried);
+  REQUIRE(first.attempts > 0);
+  // Repeat until nothing moves: then a further pass attempts nothing, since no stamp is newer than its try.
+  SmoothPassCounts k = first;
+  for (int pass = 0; pass < 50 && k.successes > 0; ++pass) k = smooth_vertices(c, roles, p, nullptr, &tried);
+  REQUIRE(k.successes == 0);
+  CHECK(smooth_vertices(c, roles, p, nullptr, &tried).attempts == 0);
+  // A vertex move stamps the vertices of the tets around it (only those) past the clock of their last try.
+  const int32_t v = c.tets[0][0];
+  const uint64_t before = c.clock();
+  c.moved(v);
+  CHECK(c.clock() > before);
+  for (int32_t t : c.tets_of(v))
+    for (int32_t w : c.tets[static_cast<std::size_t>(t)]) CHECK(c.stamp(w) > tried[static_cast<std::size_t>(w)]);
+  int64_t newer = 0;
+  for (int32_t w = 0; w < static_cast<int32_t>(c.vertices.size()); ++w) newer += c.stamp(w) > before;
+  CHECK(newer < static_cast<int64_t>(c.vertices.size()));
+  // With stamping off (a trial that may be undone) nothing is stamped.
+  c.stamping = false;
+  const uint64_t now = c.clock();
+  c.moved(v);
+  c.stamp_tets({0});
+  CHECK(c.clock() == now);
+}
