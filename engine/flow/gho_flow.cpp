@@ -75,7 +75,9 @@ SubstepPlan substep_plan_for_rate(double rate_bound, const GhoFlowParams& p) {
   plan.count = static_cast<int>(std::clamp(want, 1.0, double(std::max(p.max_substeps, 1))));
   plan.limited = want > double(plan.count);
   plan.dt_sub = plan.limited && !p.scale_stiff ? dt_max : p.dt / double(plan.count);
-  if (plan.limited && p.scale_stiff) plan.rate_cap = p.cfl_safety * 2.0 / plan.dt_sub;
+  // The cap applies whenever stiff vertices are slowed: a plan made from an earlier rate bound (the
+  // flow plans each step from the previous one's) still keeps every vertex within its stable step.
+  if (p.scale_stiff) plan.rate_cap = p.cfl_safety * 2.0 / plan.dt_sub;
   return plan;
 }
 
@@ -152,31 +154,38 @@ GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p) {
   const std::vector<double> chi = flow_weights(mesh, topo, p, &r);
   r.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (p.flow != FlowKind::None) {
+    // Each step is planned from the largest rate bound of the previous step's first sub-step (the input's
+    // for the first step), so that the device can evaluate the bounds inside its first update instead of
+    // in a pass of their own before the plan; the stiff scaling uses the current bounds.
+    double planning_rate = 0;
+    if (p.flow != FlowKind::Laplace) {
+      const auto geo = gho_vertex_pass(y, mesh, topo);
+      const std::vector<double> rates = gho_vertex_rates(mesh, topo, geo, gho_face_pass(y, mesh, geo, chi));
+      planning_rate = rates.empty() ? 0.0 : *std::max_element(rates.begin(), rates.end());
+    }
     for (int s = 0; s < p.steps; ++s) {
       if (p.flow == FlowKind::Laplace) {
         laplace_step(y, next, topo, p.laplace_lambda);
       } else {
-        auto geo = gho_vertex_pass(y, mesh, topo);
-        auto faces = gho_face_pass(y, mesh, geo, chi);
-        const std::vector<double> rates = gho_vertex_rates(mesh, topo, geo, faces);
-        const SubstepPlan plan =
-            substep_plan_for_rate(rates.empty() ? 0.0 : *std::max_element(rates.begin(), rates.end()), p);
+        const SubstepPlan plan = substep_plan_for_rate(planning_rate, p);
         r.cfl_limited_steps += plan.limited ? 1 : 0;
         r.substeps += plan.count;
         std::vector<double> scale;
-        if (plan.rate_cap > 0) {
-          scale.resize(rates.size());
-          std::size_t slowed = 0;
-          for (std::size_t i = 0; i < rates.size(); ++i) {
-            scale[i] = stiff_scale(plan, rates[i]);
-            slowed += scale[i] < 1.0;
-          }
-          r.scaled_vertices = std::max(r.scaled_vertices, slowed);
-        }
         for (int k = 0; k < plan.count; ++k) {
-          if (k > 0) {
-            geo = gho_vertex_pass(y, mesh, topo);
-            faces = gho_face_pass(y, mesh, geo, chi);
+          const auto geo = gho_vertex_pass(y, mesh, topo);
+          const auto faces = gho_face_pass(y, mesh, geo, chi);
+          if (k == 0) {
+            const std::vector<double> rates = gho_vertex_rates(mesh, topo, geo, faces);
+            planning_rate = rates.empty() ? 0.0 : *std::max_element(rates.begin(), rates.end());
+            if (plan.rate_cap > 0) {
+              scale.resize(rates.size());
+              std::size_t slowed = 0;
+              for (std::size_t i = 0; i < rates.size(); ++i) {
+                scale[i] = stiff_scale(plan, rates[i]);
+                slowed += scale[i] < 1.0;
+              }
+              r.scaled_vertices = std::max(r.scaled_vertices, slowed);
+            }
           }
           gho_substep(y, next, mesh, topo, chi, p.tangential, plan.dt_sub, geo, faces, scale);
         }

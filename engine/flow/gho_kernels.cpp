@@ -175,16 +175,17 @@ std::vector<GhoFaceFlux> gho_face_pass(const std::vector<Vector3d>& x, const Sur
   return q;
 }
 
-double gho_vertex_rate(const SurfaceMesh& m, const SurfaceTopology& t, std::size_t i,
+double gho_vertex_rate(const SurfaceMesh&, const SurfaceTopology& t, std::size_t i,
                        const std::vector<GhoVertexGeometry>& geo, const std::vector<GhoFaceFlux>& faces) {
   if (!t.free[i] || geo[i].mass <= 1e-300) return 0.0;
   double row = 0, rl = geo[i].rate_bound;
   for (int32_t k = t.vf_offset[i]; k < t.vf_offset[i + 1]; ++k) {
     const int32_t fc = t.vf_corner[static_cast<std::size_t>(k)];
-    const auto f = static_cast<std::size_t>(fc / 3);
-    row += faces[f].rate[fc % 3];
-    for (int32_t v : m.triangles[f]) rl = std::max(rl, geo[static_cast<std::size_t>(v)].rate_bound);
+    row += faces[static_cast<std::size_t>(fc / 3)].rate[fc % 3];
   }
+  // A free vertex's triangles form one closed fan: their other vertices are exactly its edge neighbours.
+  for (int32_t k = t.vv_offset[i]; k < t.vv_offset[i + 1]; ++k)
+    rl = std::max(rl, geo[static_cast<std::size_t>(t.vv_neighbor[static_cast<std::size_t>(k)])].rate_bound);
   return row / geo[i].mass * rl;
 }
 

@@ -15,25 +15,23 @@ namespace hewmesh::gpu {
 namespace {
 
 struct GeometryPush {
-  uint32_t n;
-  uint32_t vf_corner;
+  uint32_t n, vf_corner, vf_jk, sums, n_slots, slot_base, pad0 = 0, pad1 = 0;
+  std::array<float, 4> centre;  // at offset 32, as the shader's vec4
+};
+struct RatePush {
+  uint32_t n, vf_corner, vv_offset, vv_neighbor;
 };
 struct CountPush {
   uint32_t n;
 };
-struct SumsPush {
-  uint32_t n_faces, n_vertices, n_materials, n_slots;
-  std::array<float, 4> centre;  // at offset 16, as the shader's vec4
-  uint32_t slot_base;
-};
-constexpr uint32_t kSumSlots = 16;  // = kSlots in flow_volume_sums.comp
-constexpr uint32_t kSumItems = 32;  // = kItems there
+constexpr uint32_t kSumSlots = 16;  // = kSlots in flow_vertex_geometry.comp
 struct UpdatePush {
   uint32_t n;
   float dt;
   float tangential;
   uint32_t vf_corner, vv_offset, vv_neighbor;
   float rate_cap;
+  uint32_t first;
 };
 
 template <class T>
@@ -43,13 +41,21 @@ TypedBuffer<T> upload(Context& ctx, const std::vector<T>& v) {
   return b;
 }
 
-// The four CSR arrays in one buffer (vf_offset first); returns the bases of the other three.
-std::vector<uint32_t> pack_topology(const SurfaceTopology& t, std::array<uint32_t, 3>& base) {
+// The CSR arrays in one buffer (vf_offset first), then per corner the other two vertices (j, k) of its
+// triangle in cyclic order; returns the bases of vf_corner, vv_offset, vv_neighbor and the (j, k) table.
+std::vector<uint32_t> pack_topology(const SurfaceMesh& m, const SurfaceTopology& t, std::array<uint32_t, 4>& base) {
   std::vector<uint32_t> out(t.vf_offset.begin(), t.vf_offset.end());
   int k = 0;
   for (const std::vector<int32_t>* v : {&t.vf_corner, &t.vv_offset, &t.vv_neighbor}) {
     base[static_cast<std::size_t>(k++)] = static_cast<uint32_t>(out.size());
     out.insert(out.end(), v->begin(), v->end());
+  }
+  base[3] = static_cast<uint32_t>(out.size());
+  for (int32_t fc : t.vf_corner) {
+    const auto& tri = m.triangles[static_cast<std::size_t>(fc / 3)];
+    const int c = fc % 3;
+    out.push_back(static_cast<uint32_t>(tri[(c + 1) % 3]));
+    out.push_back(static_cast<uint32_t>(tri[(c + 2) % 3]));
   }
   return out;
 }
@@ -112,10 +118,16 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   std::vector<uint32_t> vertex_slot(nv, ~0u);
   for (std::size_t i = 0; i < nv; ++i)
     if (topo.free[i]) vertex_slot[i] = n_mat + static_cast<uint32_t>(topo.patch[i]);
-  std::array<uint32_t, 3> base{};
+  std::vector<float> face_chi(nf);
+  for (std::size_t f = 0; f < nf; ++f) {
+    const auto& t = mesh.triangles[f];
+    face_chi[f] = float((chi[static_cast<std::size_t>(t[0])] + chi[static_cast<std::size_t>(t[1])] + chi[static_cast<std::size_t>(t[2])]) / 3.0);
+  }
+  std::array<uint32_t, 4> base{};
   auto b_tri = upload(ctx, tri);
-  auto b_topo = upload(ctx, pack_topology(topo, base));
+  auto b_topo = upload(ctx, pack_topology(mesh, topo, base));
   auto b_info = upload(ctx, info);
+  auto b_face_chi = upload(ctx, face_chi);
   auto b_face_slot = upload(ctx, face_slot);
   auto b_vertex_slot = upload(ctx, vertex_slot);
   std::array<TypedBuffer<std::array<float, 4>>, 2> b_pos{TypedBuffer<std::array<float, 4>>(ctx, nv),
@@ -123,32 +135,48 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   b_pos[0].upload(std::span<const std::array<float, 4>>(host));
   TypedBuffer<std::array<float, 4>> b_geo(ctx, nv), b_faceq(ctx, 2 * nf);
   TypedBuffer<std::array<float, 2>> b_curv(ctx, nv);
-  TypedBuffer<uint32_t> b_rate(ctx, 1);
-  TypedBuffer<float> b_vrate(ctx, nv);
-  Kernel k_geo(ctx, shaders::Kernel::flow_vertex_geometry, {5, sizeof(GeometryPush), wg});
+  // Per-vertex rate bounds (float bits), then their maximum at index nv.
+  TypedBuffer<uint32_t> b_rate(ctx, nv + 1);
+  const VkDeviceSize max_offset = VkDeviceSize(nv) * sizeof(uint32_t);
+  Kernel k_geo(ctx, shaders::Kernel::flow_vertex_geometry, {7, sizeof(GeometryPush), wg});
   Kernel k_flux(ctx, shaders::Kernel::flow_face_flux, {6, sizeof(CountPush), wg});
-  Kernel k_rate(ctx, shaders::Kernel::flow_rate, {8, sizeof(GeometryPush), wg});
+  Kernel k_rate(ctx, shaders::Kernel::flow_rate, {6, sizeof(RatePush), wg});
   Kernel k_upd(ctx, shaders::Kernel::flow_update, {8, sizeof(UpdatePush), wg});
-  Kernel k_sums(ctx, shaders::Kernel::flow_volume_sums, {6, sizeof(SumsPush), wg});
   Kernel k_corr(ctx, shaders::Kernel::flow_correct, {4, sizeof(CountPush), wg});
-  const uint32_t sum_groups = k_sums.groups_for((std::max(nf, nv) + kSumItems - 1) / kSumItems);
-  TypedBuffer<float> b_partial(ctx, std::size_t(sum_groups) * std::max(n_slots, 1u)), b_offset(ctx, std::max(n_slots, 1u));
+  const uint32_t geo_groups = k_geo.groups_for(nv);
+  TypedBuffer<float> b_partial(ctx, std::size_t(geo_groups) * std::max(n_slots, 1u)), b_offset(ctx, std::max(n_slots, 1u));
   std::vector<float> partial(b_partial.count()), offset(b_offset.count(), 0.0f);
   const auto n32 = static_cast<uint32_t>(nv), f32 = static_cast<uint32_t>(nf);
-  SumsPush sums_push{f32, n32, n_mat, n_slots, {float(centre.x()), float(centre.y()), float(centre.z()), 0.0f}, 0};
+  const std::array<float, 4> centre4{float(centre.x()), float(centre.y()), float(centre.z()), 0.0f};
   Recorder rec(ctx);
   auto submit = [&]() {
     const Timings tm = rec.submit_and_wait();
     r.kernel_seconds += tm.total_seconds();
     for (const auto& d : tm.dispatches) r.kernel_breakdown[d.label] += d.seconds;
   };
+  auto read_rate = [&]() {
+    uint32_t bits = 0;
+    b_rate.download(std::span<uint32_t>(&bits, 1), nv);
+    float rate_f = 0;
+    std::memcpy(&rate_f, &bits, sizeof(float));
+    return double(rate_f);
+  };
   int cur = 0;
   bool pending_correction = false;
-  auto geometry_and_flux = [&](const Buffer& x) {
-    rec.dispatch(k_geo, {Binding(x), Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_curv)},
-                 GeometryPush{n32, base[0]}, k_geo.groups_for(nv), "flow_vertex_geometry");
+  // The vertex pass; with_sums: also the volume sums (repeated per kSumSlots slots, see the shader).
+  auto geometry = [&](const Buffer& x, bool with_sums) {
+    const uint32_t passes = with_sums ? std::max(1u, (n_slots + kSumSlots - 1) / kSumSlots) : 1u;
+    for (uint32_t k = 0; k < passes; ++k)
+      rec.dispatch(k_geo,
+                   {Binding(x), Binding(b_topo), Binding(b_geo), Binding(b_curv), Binding(b_face_slot),
+                    Binding(b_vertex_slot), Binding(b_partial)},
+                   GeometryPush{n32, base[0], base[3], with_sums ? 1u : 0u, n_slots, k * kSumSlots, 0, 0, centre4}, geo_groups,
+                   with_sums ? "flow_vertex_geometry_sums" : "flow_vertex_geometry");
     rec.barrier();
-    rec.dispatch(k_flux, {Binding(x), Binding(b_tri), Binding(b_geo), Binding(b_curv), Binding(b_info), Binding(b_faceq)},
+  };
+  auto geometry_and_flux = [&](const Buffer& x) {
+    geometry(x, false);
+    rec.dispatch(k_flux, {Binding(x), Binding(b_tri), Binding(b_geo), Binding(b_curv), Binding(b_face_chi), Binding(b_faceq)},
                  CountPush{f32}, k_flux.groups_for(nf), "flow_face_flux");
     rec.barrier();
   };
@@ -157,52 +185,44 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
                  k_corr.groups_for(nv), "flow_correct");
     rec.barrier();
   };
-  // Everything stays on the device; per step the host reads one float (the rate bound, to plan the
-  // sub-steps exactly like gho_substep_plan) and the per-workgroup volume/mass partial sums.
+  // The rate bound of the input plans the first step; each step's first update evaluates the bounds
+  // again (flow_update, first = 1) and their maximum plans the next step (as smooth_surface does).
+  geometry_and_flux(b_pos[0]);
+  rec.fill(b_rate, 0u, max_offset, sizeof(uint32_t));
+  rec.barrier();
+  rec.dispatch(k_rate,
+               {Binding(b_topo), Binding(b_geo), Binding(b_curv), Binding(b_faceq), Binding(b_info), Binding(b_rate)},
+               RatePush{n32, base[0], base[1], base[2]}, k_rate.groups_for(nv), "flow_rate");
+  submit();
+  double planning_rate = read_rate();
+  // One submission per step: [correction of the previous step, sub-steps, vertex pass with the volume
+  // sums]; the host then reads the rate bound and the partial sums, solves the tiny correction system
+  // (volume_offsets) and uploads one offset per patch.
   for (int s = 0; s < p.steps; ++s) {
-    if (pending_correction) correction();
-    geometry_and_flux(b_pos[cur]);
-    rec.fill(b_rate, 0u);
-    rec.barrier();
-    rec.dispatch(k_rate,
-                 {Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_curv), Binding(b_faceq), Binding(b_info),
-                  Binding(b_rate), Binding(b_vrate)},
-                 GeometryPush{n32, base[0]}, k_rate.groups_for(nv), "flow_rate");
-    submit();
-    uint32_t bits = 0;
-    b_rate.download(std::span<uint32_t>(&bits, 1));
-    float rate_f = 0;
-    std::memcpy(&rate_f, &bits, sizeof(float));
-    const SubstepPlan plan = substep_plan_for_rate(double(rate_f), p);
+    const SubstepPlan plan = substep_plan_for_rate(planning_rate, p);
     r.cfl_limited_steps += plan.limited ? 1 : 0;
     r.substeps += plan.count;
+    if (pending_correction) correction();
+    rec.fill(b_rate, 0u, max_offset, sizeof(uint32_t));
+    rec.barrier();
     for (int k = 0; k < plan.count; ++k) {
-      if (k > 0) geometry_and_flux(b_pos[cur]);
+      geometry_and_flux(b_pos[cur]);
       rec.dispatch(k_upd,
-                   {Binding(b_pos[cur]), Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_faceq), Binding(b_info),
-                    Binding(b_pos[1 - cur]), Binding(b_vrate)},
-                   UpdatePush{n32, float(plan.dt_sub), float(p.tangential), base[0], base[1], base[2], float(plan.rate_cap)},
+                   {Binding(b_pos[cur]), Binding(b_topo), Binding(b_geo), Binding(b_curv), Binding(b_faceq), Binding(b_info),
+                    Binding(b_pos[1 - cur]), Binding(b_rate)},
+                   UpdatePush{n32, float(plan.dt_sub), float(p.tangential), base[0], base[1], base[2], float(plan.rate_cap),
+                              k == 0 ? 1u : 0u},
                    k_upd.groups_for(nv), "flow_update");
       rec.barrier();
       cur = 1 - cur;
     }
-    if (p.preserve_volume) {
-      rec.dispatch(k_geo, {Binding(b_pos[cur]), Binding(b_tri), Binding(b_topo), Binding(b_geo), Binding(b_curv)},
-                   GeometryPush{n32, base[0]}, k_geo.groups_for(nv), "flow_vertex_geometry");
-      rec.barrier();
-      for (uint32_t first = 0; first < n_slots; first += kSumSlots) {
-        sums_push.slot_base = first;
-        rec.dispatch(k_sums,
-                     {Binding(b_pos[cur]), Binding(b_tri), Binding(b_face_slot), Binding(b_geo), Binding(b_vertex_slot),
-                      Binding(b_partial)},
-                     sums_push, sum_groups, "flow_volume_sums");
-      }
-    }
+    if (p.preserve_volume) geometry(b_pos[cur], true);
     submit();
+    planning_rate = read_rate();
     if (p.preserve_volume) {
       b_partial.download(std::span<float>(partial));
       std::vector<double> sums(n_slots, 0.0);
-      for (uint32_t g = 0; g < sum_groups; ++g)
+      for (uint32_t g = 0; g < geo_groups; ++g)
         for (uint32_t k = 0; k < n_slots; ++k) sums[k] += double(partial[std::size_t(g) * n_slots + k]);
       std::map<uint16_t, double> now;
       for (uint32_t k = 0; k < n_mat; ++k) now[mats[k]] = sums[k];

@@ -12,7 +12,7 @@ layout(std430, set = 0, binding = 0) readonly buffer Pos { vec4 pos[]; };
 layout(std430, set = 0, binding = 1) readonly buffer Tri { uint tri[]; };
 layout(std430, set = 0, binding = 2) readonly buffer Geo { vec4 geo[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Curv { vec2 curv[]; };  // H, row bound
-layout(std430, set = 0, binding = 4) readonly buffer Info { vec2 info[]; };  // χ, free
+layout(std430, set = 0, binding = 4) readonly buffer FaceChi { float face_chi[]; };  // χ_T, the mean of its vertices' χ
 layout(std430, set = 0, binding = 5) writeonly buffer FaceQ { vec4 faceq[]; };  // 2 per face
 layout(push_constant) uniform Push { uint n_faces; } pc;
 
@@ -20,20 +20,21 @@ void main() {
   const uint f = gl_GlobalInvocationID.x;
   if (f >= pc.n_faces) return;
   const uint v[3] = uint[3](tri[3u * f], tri[3u * f + 1u], tri[3u * f + 2u]);
-  const vec3 x0 = pos[v[0]].xyz, x1 = pos[v[1]].xyz, x2 = pos[v[2]].xyz;
-  const FaceGradients fg = face_gradients(x0, x1, x2);
-  const vec3 e01 = x1 - x0;
+  // Each vertex's position and normal loaded once (the edge loop below indexes these locals).
+  const vec3 x[3] = vec3[3](pos[v[0]].xyz, pos[v[1]].xyz, pos[v[2]].xyz);
+  const vec3 nv[3] = vec3[3](geo[v[0]].xyz, geo[v[1]].xyz, geo[v[2]].xyz);
+  const FaceGradients fg = face_gradients(x[0], x[1], x[2]);
+  const vec3 e01 = x[1] - x[0];
   faceq[2u * f] = vec4(0.0);
   faceq[2u * f + 1u] = vec4(0.0);
   if (fg.area <= 1e-30 || length(e01) <= 1e-30) return;
   const vec3 u = normalize(e01);
   const vec3 w = cross(fg.normal, u);
-  const uint from[3] = uint[3](v[1], v[2], v[0]);
-  const uint to[3] = uint[3](v[2], v[0], v[1]);
   float m00 = 0.0, m01 = 0.0, m11 = 0.0, m12 = 0.0, m22 = 0.0, r0 = 0.0, r1 = 0.0, r2 = 0.0;
   for (int e = 0; e < 3; ++e) {
-    const vec3 ed = pos[to[e]].xyz - pos[from[e]].xyz;
-    const vec3 dn = geo[to[e]].xyz - geo[from[e]].xyz;
+    const int from = (e + 1) % 3, to = (e + 2) % 3;  // edges (1,2), (2,0), (0,1)
+    const vec3 ed = x[to] - x[from];
+    const vec3 dn = nv[to] - nv[from];
     const float eu = dot(ed, u), ew = dot(ed, w), nu = dot(dn, u), nw = dot(dn, w);
     m00 += eu * eu;
     m01 += eu * ew;
@@ -53,7 +54,7 @@ void main() {
   const float r = sqrt(half_d * half_d + s12 * s12);
   const float l1 = abs(mean + r), l2 = abs(mean - r);
   const float iso = 0.5 * (l1 + l2), aniso = r > 1e-30 ? 0.5 * (l2 - l1) / r : 0.0;
-  const float chi_t = (info[v[0]].x + info[v[1]].x + info[v[2]].x) / 3.0;
+  const float chi_t = face_chi[f];
   const vec3 gradH = curv[v[0]].x * fg.g0 + curv[v[1]].x * fg.g1 + curv[v[2]].x * fg.g2;
   const float gu = dot(gradH, u), gw = dot(gradH, w);
   const float au = iso * gu + aniso * (half_d * gu + s12 * gw);

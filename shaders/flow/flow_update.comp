@@ -1,22 +1,24 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // GHO flow, pass 3 (CPU reference: gho_vertex_velocity): one invocation per vertex gathers
-// □H_i = −(1/M_i) Σ_T ∇φ_i · q_T over its triangles (the face pass's per-corner ∇φ_c · q_T), adds the tangential pull τ χ_i P_i (c_i − x_i)
-// towards its neighbours' nb_mean (CSR vv_offset/vv_neighbor) and writes x_i + dt · v_i to `out`
-// (dt scaled down for stiff vertices, see stiff_scale in gho_flow.h).
-// Fixed (feature) vertices are copied unchanged.
+// □H_i = −(1/M_i) Σ_T ∇φ_i · q_T over its triangles (the face pass's per-corner ∇φ_c · q_T), adds the
+// tangential pull τ χ_i P_i (c_i − x_i) towards its neighbours' nb_mean (CSR vv_offset/vv_neighbor) and
+// writes x_i + dt · v_i to `out` (dt scaled down for stiff vertices, see stiff_scale in gho_flow.h).
+// In the first sub-step of a step (pc.first = 1) the vertex's rate bound is evaluated here
+// (flow_rate_common.glsl), its float bits written to rate[i] for the later sub-steps, and the maximum goes
+// to rate[n_vertices] for the next step's plan; later sub-steps read rate[i]. Fixed (feature) vertices are copied unchanged.
 #include "flow_common.glsl"
 
 layout(local_size_x_id = 0) in;
 layout(std430, set = 0, binding = 0) readonly buffer Pos { vec4 pos[]; };
-layout(std430, set = 0, binding = 1) readonly buffer Tri { uint tri[]; };
 // Packed CSR: vf_offset at 0, vf_corner, vv_offset and vv_neighbor from the push-constant bases.
-layout(std430, set = 0, binding = 2) readonly buffer Topo { uint topo[]; };
-layout(std430, set = 0, binding = 3) readonly buffer Geo { vec4 geo[]; };
+layout(std430, set = 0, binding = 1) readonly buffer Topo { uint topo[]; };
+layout(std430, set = 0, binding = 2) readonly buffer Geo { vec4 geo[]; };
+layout(std430, set = 0, binding = 3) readonly buffer Curv { vec2 curv[]; };  // H, row bound
 layout(std430, set = 0, binding = 4) readonly buffer FaceQ { vec4 faceq[]; };  // 2 per face
 layout(std430, set = 0, binding = 5) readonly buffer Info { vec2 info[]; };  // χ, free (1 or 0)
 layout(std430, set = 0, binding = 6) writeonly buffer Out { vec4 out_pos[]; };
-layout(std430, set = 0, binding = 7) readonly buffer VertexRate { float vertex_rate[]; };  // flow_rate
+layout(std430, set = 0, binding = 7) buffer Rate { uint rate[]; };  // per vertex (float bits), then the maximum
 layout(push_constant) uniform Push {
   uint n_vertices;
   float dt;
@@ -25,32 +27,45 @@ layout(push_constant) uniform Push {
   uint vv_offset;
   uint vv_neighbor;
   float rate_cap;  // > 0: a vertex with a larger rate bound moves with dt · rate_cap / rate (stiff_scale)
+  uint first;      // 1: evaluate the rate bounds (first sub-step of a step)
 } pc;
+
+#include "flow_rate_common.glsl"
 
 void main() {
   const uint i = gl_GlobalInvocationID.x;
-  if (i >= pc.n_vertices) return;
-  const vec4 xi = pos[i];
-  const vec4 g = geo[i];
-  const vec2 inf = info[i];
-  if (inf.y == 0.0 || g.w <= 1e-30) {
-    out_pos[i] = xi;
-    return;
+  const bool first = pc.first != 0u;
+  float rate_i = 0.0;
+  if (i < pc.n_vertices) {
+    const vec4 xi = pos[i];
+    const vec4 g = geo[i];
+    const vec2 inf = info[i];
+    if (inf.y == 0.0 || g.w <= 1e-30) {
+      out_pos[i] = xi;
+      if (first) rate[i] = 0u;
+    } else {
+      float box = 0.0;
+      for (uint k = topo[i]; k < topo[i + 1u]; ++k) {
+        const uint fc = topo[pc.vf_corner + k];
+        box -= faceq[2u * (fc / 3u)][fc % 3u];
+      }
+      box /= g.w;
+      vec3 nb_mean = vec3(0.0);
+      const uint b = topo[pc.vv_offset + i], e = topo[pc.vv_offset + i + 1u];
+      for (uint k = b; k < e; ++k) nb_mean += pos[topo[pc.vv_neighbor + k]].xyz;
+      nb_mean /= float(e - b);
+      const vec3 n = g.xyz;
+      vec3 d = nb_mean - xi.xyz;
+      d -= n * dot(n, d);
+      if (first) {
+        rate_i = vertex_rate_bound(i, g.w);
+        rate[i] = floatBitsToUint(rate_i);
+      } else {
+        rate_i = uintBitsToFloat(rate[i]);
+      }
+      const float h = pc.rate_cap > 0.0 && rate_i > pc.rate_cap ? pc.dt * (pc.rate_cap / rate_i) : pc.dt;
+      out_pos[i] = vec4(xi.xyz + h * (box * n + pc.tangential * inf.x * d), xi.w);
+    }
   }
-  float box = 0.0;
-  for (uint k = topo[i]; k < topo[i + 1u]; ++k) {
-    const uint fc = topo[pc.vf_corner + k];
-    box -= faceq[2u * (fc / 3u)][fc % 3u];
-  }
-  box /= g.w;
-  vec3 nb_mean = vec3(0.0);
-  const uint b = topo[pc.vv_offset + i], e = topo[pc.vv_offset + i + 1u];
-  for (uint k = b; k < e; ++k) nb_mean += pos[topo[pc.vv_neighbor + k]].xyz;
-  nb_mean /= float(e - b);
-  const vec3 n = g.xyz;
-  vec3 d = nb_mean - xi.xyz;
-  d -= n * dot(n, d);
-  const float rate = vertex_rate[i];
-  const float h = pc.rate_cap > 0.0 && rate > pc.rate_cap ? pc.dt * (pc.rate_cap / rate) : pc.dt;
-  out_pos[i] = vec4(xi.xyz + h * (box * n + pc.tangential * inf.x * d), xi.w);
+  if (first) workgroup_rate_max(rate_i);  // uniform branch: the whole dispatch takes it
 }

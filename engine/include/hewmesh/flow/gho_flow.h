@@ -24,7 +24,11 @@
 // e^(−ρ_cap · steps · dt) ≈ e^(−400) over 100 steps with the defaults, so the slowed vertices lose
 // nothing visible; the slow, long-wavelength modes that carry the smoothing are below the cap and
 // evolve exactly. With the older global product max(rl)·max(ra), safety 4 was measured stable; with
-// the tighter local bound safety 4 blew up on the brain mesh, safety 1 did not. After each step the
+// the tighter local bound safety 4 blew up on the brain mesh, safety 1 did not. Each step is planned from
+// the largest rate bound of the previous step's first sub-step (the input's for the first step), so that
+// the GPU evaluates the bounds inside its first update instead of in a separate pass read back before the
+// plan; the stiff scaling always uses the current bounds (and applies whenever scale_stiff is on), so a
+// lagging plan still keeps every vertex within its stable step. After each step the
 // per-material volumes are restored by correct_volumes (preserve_volume; off for laplace). Vertices on curves where three or more
 // materials/surfaces meet, and non-manifold vertices, are features and stay fixed (surface_topology.h).
 // Precondition: check_surface_mesh holds. The mesh's vertices are updated in place.

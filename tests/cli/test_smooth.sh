@@ -1,0 +1,88 @@
+#!/bin/bash
+# hewmesh smooth on generated meshes of both kinds: a 3-material label volume (a ball inside a slab, a block
+# in a corner) meshed with `hewmesh mesh --type hex` and `--type tet`, smoothed with the GHO flow (and the
+# hex mesh also with gho-iso, laplace and none). Checks the report's keys, that no element is inverted,
+# that every material's volume changes by < 1% under gho, that interface vertices moved (and none did
+# under none), that laplace moves more volume than gho, that `check` passes on the outputs and that the
+# output keeps the input's elements; bad input exits 2 with nothing written.
+# Usage: test_smooth.sh HEWMESH SOURCE_DIR WORK_DIR
+set -u
+HEWMESH=$1
+WORK=$3
+PY=${HEWMESH_PYTHON:-/usr/bin/python3}
+rm -rf "$WORK" && mkdir -p "$WORK" && cd "$WORK" || exit 1
+fail() { echo "FAIL: $*"; exit 1; }
+
+"$PY" - <<'PYEOF' || fail "cannot generate inputs"
+nx, ny, nz = 18, 16, 14
+b = bytearray()
+for z in range(nz):
+    for y in range(ny):
+        for x in range(nx):
+            v = 1 if 2 <= z < 10 and 2 <= x < 16 and 2 <= y < 14 else 0
+            if (x - 8.5) ** 2 + (y - 7.5) ** 2 + (z - 6.5) ** 2 < 16: v = 2
+            if 12 <= x < 16 and 10 <= y < 14 and 6 <= z < 10: v = 3
+            b.append(v)
+open("labels.raw", "wb").write(b)
+PYEOF
+RAW="--dims 18,16,14 --raw-type uint8"
+"$HEWMESH" -q mesh labels.raw $RAW --type hex -o hex.vtu || fail "mesh --type hex exited $?"
+"$HEWMESH" -q mesh labels.raw $RAW --type tet -o tet.vtu || fail "mesh --type tet exited $?"
+
+for kind in hex tet; do
+  for flow in gho gho-iso laplace none; do
+    [ $kind = tet ] && [ $flow != gho ] && continue
+    "$HEWMESH" -q smooth $kind.vtu -o ${kind}_$flow.vtu --flow $flow --steps 30 --report ${kind}_$flow.json \
+      || fail "smooth $kind --flow $flow exited $?"
+    [ -s ${kind}_$flow.vtu ] || fail "no ${kind}_$flow.vtu"
+    out=$("$HEWMESH" check ${kind}_$flow.vtu) || fail "check on ${kind}_$flow.vtu exited $?: $out"
+  done
+  "$PY" - $kind <<'PYEOF' || fail "$kind reports"
+import json, sys
+kind = sys.argv[1]
+flows = ["gho", "gho-iso", "laplace", "none"] if kind == "hex" else ["gho"]
+rep = {f: json.load(open(f"{kind}_{f}.json")) for f in flows}
+for f, r in rep.items():
+    for k in ["volume", "rms_displacement", "max_displacement", "steps", "seconds", "kernel_seconds", "inverted",
+              "interface_vertices", "max_relative_volume_change"]:
+        assert k in r, (f, k)
+    assert r["type"] == kind and r["flow"] == f and r["inverted"] == 0, r
+    assert sorted(r["volume"]) == ["1", "2", "3"], r["volume"]
+    for m, v in r["volume"].items():
+        assert v["before"] > 0 and abs(v["after"] - v["before"]) / v["before"] == abs(v["relative_change"]), (f, m, v)
+g = rep["gho"]
+assert g["steps"] == 30 and g["interface_vertices"] > 0, g
+assert g["max_relative_volume_change"] < 0.01, g["volume"]
+assert g["rms_displacement"] > 0.01 and g["max_displacement"] >= g["rms_displacement"], g
+if kind == "hex":
+    # none: no interface vertex moves (the interior relaxation still runs; volumes change by rounding only)
+    assert rep["none"]["rms_displacement"] == 0 and rep["none"]["max_relative_volume_change"] < 1e-9, rep["none"]
+    assert rep["gho-iso"]["max_relative_volume_change"] < 0.01, rep["gho-iso"]["volume"]
+    assert rep["laplace"]["max_relative_volume_change"] > g["max_relative_volume_change"], (rep["laplace"]["volume"], g["volume"])
+PYEOF
+done
+
+# The outputs keep the input's elements and materials (topology never changes).
+"$HEWMESH" quality hex.vtu --json > q0.json && "$HEWMESH" quality hex_gho.vtu --json > q1.json || fail "quality exited $?"
+"$PY" -c "
+import json
+a, b = json.load(open('q0.json')), json.load(open('q1.json'))
+assert a['elements'] == b['elements'] and a['vertices'] == b['vertices'], (a['elements'], b['elements'])
+" || fail "smoothing changed the hex mesh's elements"
+
+expect_2() {
+  local what=$1
+  shift
+  local err rc
+  err=$("$HEWMESH" "$@" 2>&1 >/dev/null)
+  rc=$?
+  [ $rc -eq 2 ] || fail "$what: exit $rc, expected 2 ($err)"
+  [ $(echo "$err" | wc -l) -le 2 ] || fail "$what: more than a short error: $err"
+}
+echo "not a mesh" > junk.vtu
+expect_2 "junk input" smooth junk.vtu -o junk_out.vtu
+[ -e junk_out.vtu ] && fail "junk input wrote an output"
+expect_2 "missing input" smooth nothere.vtu -o missing_out.vtu
+expect_2 "negative steps" smooth hex.vtu -o neg.vtu --steps -3
+[ -e neg.vtu ] && fail "negative steps wrote an output"
+echo "ok"
