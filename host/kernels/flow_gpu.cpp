@@ -5,6 +5,9 @@
 #include <hewmesh/gpu/submit.h>
 #include <hewmesh/shaders/registry.h>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
 #include <array>
 #include <chrono>
 #include <cstring>
@@ -15,16 +18,14 @@ namespace hewmesh::gpu {
 namespace {
 
 struct GeometryPush {
-  uint32_t n, vf_corner, vf_jk, sums, n_slots, slot_base, pad0 = 0, pad1 = 0;
-  std::array<float, 4> centre;  // at offset 32, as the shader's vec4
+  uint32_t n, vf_corner, vf_jk;
 };
 struct RatePush {
-  uint32_t n, vf_corner, vv_offset, vv_neighbor;
+  uint32_t n, vf_corner, vv_offset, vv_neighbor, corner_rate;
 };
 struct CountPush {
   uint32_t n;
 };
-constexpr uint32_t kSumSlots = 16;  // = kSlots in flow_vertex_geometry.comp
 struct UpdatePush {
   uint32_t n;
   float dt;
@@ -32,6 +33,7 @@ struct UpdatePush {
   uint32_t vf_corner, vv_offset, vv_neighbor;
   float rate_cap;
   uint32_t first;
+  uint32_t corner_rate;
 };
 
 template <class T>
@@ -58,6 +60,43 @@ std::vector<uint32_t> pack_topology(const SurfaceMesh& m, const SurfaceTopology&
     out.push_back(static_cast<uint32_t>(tri[(c + 2) % 3]));
   }
   return out;
+}
+
+// The volume-correction inputs from the device's positions and vertex pass, in double (CPU reference:
+// material_volumes and the patch masses in correct_volumes): per slot, the signed volumes of the faces
+// about `centre` (+ for the inside material, − for the outside one; ~0u is background) and the masses of
+// the free vertices of each patch. Summing on the host costs two copies of the vertex buffers per step
+// and is cheaper than a reduction into per-slot sums on lavapipe (measured: that pass took longer than
+// the vertex pass itself), and exact in double.
+std::vector<double> slot_sums(const std::vector<std::array<float, 4>>& pos, const std::vector<std::array<float, 4>>& geo,
+                              const std::vector<uint32_t>& tri, const std::vector<std::array<uint32_t, 2>>& face_slot,
+                              const std::vector<uint32_t>& vertex_slot, const Eigen::Vector3d& centre, uint32_t n_slots) {
+  using Sums = std::vector<double>;
+  const double c[3] = {centre.x(), centre.y(), centre.z()};
+  auto volume = [&](std::size_t f) {  // of (centre, a, b, c), in double
+    double q[3][3];
+    for (int k = 0; k < 3; ++k)
+      for (int d = 0; d < 3; ++d) q[k][d] = double(pos[tri[3 * f + std::size_t(k)]][std::size_t(d)]) - c[d];
+    return (q[0][0] * (q[1][1] * q[2][2] - q[1][2] * q[2][1]) - q[0][1] * (q[1][0] * q[2][2] - q[1][2] * q[2][0]) +
+            q[0][2] * (q[1][0] * q[2][1] - q[1][1] * q[2][0])) /
+           6.0;
+  };
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, std::max(face_slot.size(), vertex_slot.size()), 16384), Sums(n_slots, 0.0),
+      [&](const tbb::blocked_range<std::size_t>& r, Sums acc) {
+        for (std::size_t f = r.begin(); f < std::min(r.end(), face_slot.size()); ++f) {
+          const double vol = volume(f);
+          if (face_slot[f][0] < n_slots) acc[face_slot[f][0]] += vol;
+          if (face_slot[f][1] < n_slots) acc[face_slot[f][1]] -= vol;
+        }
+        for (std::size_t i = r.begin(); i < std::min(r.end(), vertex_slot.size()); ++i)
+          if (vertex_slot[i] < n_slots) acc[vertex_slot[i]] += double(geo[i][3]);
+        return acc;
+      },
+      [](Sums a, const Sums& b) {
+        for (std::size_t k = 0; k < a.size(); ++k) a[k] += b[k];
+        return a;
+      });
 }
 
 }  // namespace
@@ -128,26 +167,25 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   auto b_topo = upload(ctx, pack_topology(mesh, topo, base));
   auto b_info = upload(ctx, info);
   auto b_face_chi = upload(ctx, face_chi);
-  auto b_face_slot = upload(ctx, face_slot);
   auto b_vertex_slot = upload(ctx, vertex_slot);
   std::array<TypedBuffer<std::array<float, 4>>, 2> b_pos{TypedBuffer<std::array<float, 4>>(ctx, nv),
                                                         TypedBuffer<std::array<float, 4>>(ctx, nv)};
   b_pos[0].upload(std::span<const std::array<float, 4>>(host));
-  TypedBuffer<std::array<float, 4>> b_geo(ctx, nv), b_faceq(ctx, 2 * nf);
+  TypedBuffer<std::array<float, 4>> b_geo(ctx, nv);
+  TypedBuffer<float> b_faceq(ctx, 6 * nf);  // per corner: 3F box terms, then 3F rate terms
   TypedBuffer<std::array<float, 2>> b_curv(ctx, nv);
   // Per-vertex rate bounds (float bits), then their maximum at index nv.
   TypedBuffer<uint32_t> b_rate(ctx, nv + 1);
   const VkDeviceSize max_offset = VkDeviceSize(nv) * sizeof(uint32_t);
-  Kernel k_geo(ctx, shaders::Kernel::flow_vertex_geometry, {7, sizeof(GeometryPush), wg});
+  Kernel k_geo(ctx, shaders::Kernel::flow_vertex_geometry, {4, sizeof(GeometryPush), wg});
   Kernel k_flux(ctx, shaders::Kernel::flow_face_flux, {6, sizeof(CountPush), wg});
   Kernel k_rate(ctx, shaders::Kernel::flow_rate, {6, sizeof(RatePush), wg});
   Kernel k_upd(ctx, shaders::Kernel::flow_update, {8, sizeof(UpdatePush), wg});
   Kernel k_corr(ctx, shaders::Kernel::flow_correct, {4, sizeof(CountPush), wg});
-  const uint32_t geo_groups = k_geo.groups_for(nv);
-  TypedBuffer<float> b_partial(ctx, std::size_t(geo_groups) * std::max(n_slots, 1u)), b_offset(ctx, std::max(n_slots, 1u));
-  std::vector<float> partial(b_partial.count()), offset(b_offset.count(), 0.0f);
+  TypedBuffer<float> b_offset(ctx, std::max(n_slots, 1u));
+  std::vector<float> offset(b_offset.count(), 0.0f);
+  std::vector<std::array<float, 4>> geo_host(nv);
   const auto n32 = static_cast<uint32_t>(nv), f32 = static_cast<uint32_t>(nf);
-  const std::array<float, 4> centre4{float(centre.x()), float(centre.y()), float(centre.z()), 0.0f};
   Recorder rec(ctx);
   auto submit = [&]() {
     const Timings tm = rec.submit_and_wait();
@@ -163,19 +201,13 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   };
   int cur = 0;
   bool pending_correction = false;
-  // The vertex pass; with_sums: also the volume sums (repeated per kSumSlots slots, see the shader).
-  auto geometry = [&](const Buffer& x, bool with_sums) {
-    const uint32_t passes = with_sums ? std::max(1u, (n_slots + kSumSlots - 1) / kSumSlots) : 1u;
-    for (uint32_t k = 0; k < passes; ++k)
-      rec.dispatch(k_geo,
-                   {Binding(x), Binding(b_topo), Binding(b_geo), Binding(b_curv), Binding(b_face_slot),
-                    Binding(b_vertex_slot), Binding(b_partial)},
-                   GeometryPush{n32, base[0], base[3], with_sums ? 1u : 0u, n_slots, k * kSumSlots, 0, 0, centre4}, geo_groups,
-                   with_sums ? "flow_vertex_geometry_sums" : "flow_vertex_geometry");
+  auto geometry = [&](const Buffer& x) {
+    rec.dispatch(k_geo, {Binding(x), Binding(b_topo), Binding(b_geo), Binding(b_curv)}, GeometryPush{n32, base[0], base[3]},
+                 k_geo.groups_for(nv), "flow_vertex_geometry");
     rec.barrier();
   };
   auto geometry_and_flux = [&](const Buffer& x) {
-    geometry(x, false);
+    geometry(x);
     rec.dispatch(k_flux, {Binding(x), Binding(b_tri), Binding(b_geo), Binding(b_curv), Binding(b_face_chi), Binding(b_faceq)},
                  CountPush{f32}, k_flux.groups_for(nf), "flow_face_flux");
     rec.barrier();
@@ -192,12 +224,12 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
   rec.barrier();
   rec.dispatch(k_rate,
                {Binding(b_topo), Binding(b_geo), Binding(b_curv), Binding(b_faceq), Binding(b_info), Binding(b_rate)},
-               RatePush{n32, base[0], base[1], base[2]}, k_rate.groups_for(nv), "flow_rate");
+               RatePush{n32, base[0], base[1], base[2], 3 * f32}, k_rate.groups_for(nv), "flow_rate");
   submit();
   double planning_rate = read_rate();
-  // One submission per step: [correction of the previous step, sub-steps, vertex pass with the volume
-  // sums]; the host then reads the rate bound and the partial sums, solves the tiny correction system
-  // (volume_offsets) and uploads one offset per patch.
+  // One submission per step: [correction of the previous step, sub-steps, vertex pass]; the host then
+  // reads the rate bound, the positions and the vertex pass, sums the volumes and patch masses in double
+  // (slot_sums), solves the tiny correction system (volume_offsets) and uploads one offset per patch.
   for (int s = 0; s < p.steps; ++s) {
     const SubstepPlan plan = substep_plan_for_rate(planning_rate, p);
     r.cfl_limited_steps += plan.limited ? 1 : 0;
@@ -211,19 +243,18 @@ GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const GhoFlowP
                    {Binding(b_pos[cur]), Binding(b_topo), Binding(b_geo), Binding(b_curv), Binding(b_faceq), Binding(b_info),
                     Binding(b_pos[1 - cur]), Binding(b_rate)},
                    UpdatePush{n32, float(plan.dt_sub), float(p.tangential), base[0], base[1], base[2], float(plan.rate_cap),
-                              k == 0 ? 1u : 0u},
+                              k == 0 ? 1u : 0u, 3 * f32},
                    k_upd.groups_for(nv), "flow_update");
       rec.barrier();
       cur = 1 - cur;
     }
-    if (p.preserve_volume) geometry(b_pos[cur], true);
+    if (p.preserve_volume) geometry(b_pos[cur]);
     submit();
     planning_rate = read_rate();
     if (p.preserve_volume) {
-      b_partial.download(std::span<float>(partial));
-      std::vector<double> sums(n_slots, 0.0);
-      for (uint32_t g = 0; g < geo_groups; ++g)
-        for (uint32_t k = 0; k < n_slots; ++k) sums[k] += double(partial[std::size_t(g) * n_slots + k]);
+      b_pos[cur].download(std::span<std::array<float, 4>>(host));
+      b_geo.download(std::span<std::array<float, 4>>(geo_host));
+      const std::vector<double> sums = slot_sums(host, geo_host, tri, face_slot, vertex_slot, centre, n_slots);
       std::map<uint16_t, double> now;
       for (uint32_t k = 0; k < n_mat; ++k) now[mats[k]] = sums[k];
       const std::vector<double> G(sums.begin() + n_mat, sums.end());

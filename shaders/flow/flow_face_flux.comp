@@ -3,8 +3,9 @@
 // GHO flow, pass 2 (CPU reference: gho_face_flux). One invocation per triangle: the shape operator S_T
 // from the vertex-normal differences along its edges (Rusinkiewicz least squares in the face frame),
 // the tensor |adj S_T| (eigenvalues |k2|, |k1| on the principal directions) and the flux
-// q_T = area · χ_T · |adj S_T| ∇H_T; written per corner c as ∇φ_c · q_T (faceq[2f]) with the Gershgorin
-// row terms area · χ_T max(|k1|,|k2|) · |∇φ_c| · Σ|∇φ_m| (faceq[2f + 1]).
+// q_T = area · χ_T · |adj S_T| ∇H_T; written per corner 3f + c as ∇φ_c · q_T (faceq[3f + c]) with the
+// Gershgorin row terms area · χ_T max(|k1|,|k2|) · |∇φ_c| · Σ|∇φ_m| (faceq[3F + 3f + c]): flat scalars,
+// so the vertex gathers load one float per corner (no dynamic vec4 component).
 #include "flow_common.glsl"
 
 layout(local_size_x_id = 0) in;
@@ -13,7 +14,7 @@ layout(std430, set = 0, binding = 1) readonly buffer Tri { uint tri[]; };
 layout(std430, set = 0, binding = 2) readonly buffer Geo { vec4 geo[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Curv { vec2 curv[]; };  // H, row bound
 layout(std430, set = 0, binding = 4) readonly buffer FaceChi { float face_chi[]; };  // χ_T, the mean of its vertices' χ
-layout(std430, set = 0, binding = 5) writeonly buffer FaceQ { vec4 faceq[]; };  // 2 per face
+layout(std430, set = 0, binding = 5) writeonly buffer FaceQ { float faceq[]; };  // 3F box terms, then 3F rate terms
 layout(push_constant) uniform Push { uint n_faces; } pc;
 
 void main() {
@@ -25,8 +26,8 @@ void main() {
   const vec3 nv[3] = vec3[3](geo[v[0]].xyz, geo[v[1]].xyz, geo[v[2]].xyz);
   const FaceGradients fg = face_gradients(x[0], x[1], x[2]);
   const vec3 e01 = x[1] - x[0];
-  faceq[2u * f] = vec4(0.0);
-  faceq[2u * f + 1u] = vec4(0.0);
+  const uint rb = 3u * pc.n_faces;
+  for (uint c = 0u; c < 3u; ++c) faceq[3u * f + c] = faceq[rb + 3u * f + c] = 0.0;
   if (fg.area <= 1e-30 || length(e01) <= 1e-30) return;
   const vec3 u = normalize(e01);
   const vec3 w = cross(fg.normal, u);
@@ -60,7 +61,12 @@ void main() {
   const float au = iso * gu + aniso * (half_d * gu + s12 * gw);
   const float aw = iso * gw + aniso * (s12 * gu - half_d * gw);
   const vec3 q = fg.area * chi_t * (au * u + aw * w);
-  faceq[2u * f] = vec4(dot(fg.g0, q), dot(fg.g1, q), dot(fg.g2, q), 0.0);
+  faceq[3u * f] = dot(fg.g0, q);
+  faceq[3u * f + 1u] = dot(fg.g1, q);
+  faceq[3u * f + 2u] = dot(fg.g2, q);
   const vec3 norms = vec3(length(fg.g0), length(fg.g1), length(fg.g2));
-  faceq[2u * f + 1u] = vec4(fg.area * chi_t * max(l1, l2) * (norms.x + norms.y + norms.z) * norms, 0.0);
+  const vec3 rate = fg.area * chi_t * max(l1, l2) * (norms.x + norms.y + norms.z) * norms;
+  faceq[rb + 3u * f] = rate.x;
+  faceq[rb + 3u * f + 1u] = rate.y;
+  faceq[rb + 3u * f + 2u] = rate.z;
 }

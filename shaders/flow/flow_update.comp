@@ -1,5 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_KHR_shader_subgroup_basic : require
+#extension GL_KHR_shader_subgroup_arithmetic : require
 // GHO flow, pass 3 (CPU reference: gho_vertex_velocity): one invocation per vertex gathers
 // □H_i = −(1/M_i) Σ_T ∇φ_i · q_T over its triangles (the face pass's per-corner ∇φ_c · q_T), adds the
 // tangential pull τ χ_i P_i (c_i − x_i) towards its neighbours' nb_mean (CSR vv_offset/vv_neighbor) and
@@ -15,7 +17,7 @@ layout(std430, set = 0, binding = 0) readonly buffer Pos { vec4 pos[]; };
 layout(std430, set = 0, binding = 1) readonly buffer Topo { uint topo[]; };
 layout(std430, set = 0, binding = 2) readonly buffer Geo { vec4 geo[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Curv { vec2 curv[]; };  // H, row bound
-layout(std430, set = 0, binding = 4) readonly buffer FaceQ { vec4 faceq[]; };  // 2 per face
+layout(std430, set = 0, binding = 4) readonly buffer FaceQ { float faceq[]; };  // flow_face_flux: 3F box terms, 3F rate terms
 layout(std430, set = 0, binding = 5) readonly buffer Info { vec2 info[]; };  // χ, free (1 or 0)
 layout(std430, set = 0, binding = 6) writeonly buffer Out { vec4 out_pos[]; };
 layout(std430, set = 0, binding = 7) buffer Rate { uint rate[]; };  // per vertex (float bits), then the maximum
@@ -28,6 +30,7 @@ layout(push_constant) uniform Push {
   uint vv_neighbor;
   float rate_cap;  // > 0: a vertex with a larger rate bound moves with dt · rate_cap / rate (stiff_scale)
   uint first;      // 1: evaluate the rate bounds (first sub-step of a step)
+  uint corner_rate;  // 3 · n_faces
 } pc;
 
 #include "flow_rate_common.glsl"
@@ -46,8 +49,7 @@ void main() {
     } else {
       float box = 0.0;
       for (uint k = topo[i]; k < topo[i + 1u]; ++k) {
-        const uint fc = topo[pc.vf_corner + k];
-        box -= faceq[2u * (fc / 3u)][fc % 3u];
+        box -= faceq[topo[pc.vf_corner + k]];
       }
       box /= g.w;
       vec3 nb_mean = vec3(0.0);
@@ -67,5 +69,5 @@ void main() {
       out_pos[i] = vec4(xi.xyz + h * (box * n + pc.tangential * inf.x * d), xi.w);
     }
   }
-  if (first) workgroup_rate_max(rate_i);  // uniform branch: the whole dispatch takes it
+  if (first) rate_max(rate_i);  // uniform branch: the whole dispatch takes it
 }

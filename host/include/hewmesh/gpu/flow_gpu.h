@@ -4,11 +4,12 @@
 // that stay on the device for the whole flow: per sub-step the vertex pass (geometry and mean curvature),
 // the face pass (shape-operator flux, per-corner □H and rate terms) and the update (with the stiff-vertex
 // scaling; the first sub-step of a step also evaluates the per-vertex rate bounds and their maximum, which
-// plans the next step); after the sub-steps one more vertex pass that also sums the per-material volumes
-// and per-patch masses (per workgroup), and at the start of the next step the volume correction
-// (flow_correct). One submission per step: the host reads one float (the rate bound) and the partial sums
-// (workgroups × slots floats, added in double), solves the tiny correction system (volume_offsets) and
-// uploads one offset per patch; positions are uploaded once and downloaded once. laplace and none run the
+// plans the next step); after the sub-steps one more vertex pass (the normals and masses of the volume
+// correction), and at the start of the next step the correction itself (flow_correct). One submission
+// per step: the host reads one float (the rate bound), the positions and the vertex pass, sums the
+// per-material volumes and per-patch masses in double (on lavapipe far cheaper than a device reduction
+// into per-slot sums), solves the tiny correction system (volume_offsets) and uploads one offset per
+// patch. Positions are uploaded once; laplace and none run the
 // CPU reference (nothing to gain). Agreement with the CPU reference: tests/host/test_flow_gpu.cpp.
 #pragma once
 #include <hewmesh/flow/gho_flow.h>
