@@ -52,7 +52,7 @@ TEST_CASE("GPU GHO flow matches the CPU reference within 1e-4 edge lengths after
   test::require_no_validation_messages();
 }
 
-TEST_CASE("GPU GHO flow on two materials (three interface patches, device-side volume sums) matches the CPU reference", "[flow][gpu]") {
+TEST_CASE("GPU GHO flow on two materials (three interface patches, volume sums in double on the host) matches the CPU reference", "[flow][gpu]") {
   HEWMESH_REQUIRE_GPU();
   // Two half-balls of labels 2 and 1: interfaces {1,0}, {2,0}, {2,1}, junction curve fixed.
   const test::Sphere ball{Eigen::Vector3d(11.3, 11.6, 11.45), 8.0};
