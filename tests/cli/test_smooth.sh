@@ -32,7 +32,9 @@ RAW="--dims 18,16,14 --raw-type uint8"
 for kind in hex tet; do
   for flow in gho gho-iso laplace none; do
     [ $kind = tet ] && [ $flow != gho ] && continue
-    "$HEWMESH" -q smooth $kind.vtu -o ${kind}_$flow.vtu --flow $flow --steps 30 --report ${kind}_$flow.json \
+    dev=""  # gho on the default device (lavapipe when present); the comparison flows on the CPU reference
+    [ $flow != gho ] && dev="--device cpu"
+    "$HEWMESH" -q $dev smooth $kind.vtu -o ${kind}_$flow.vtu --flow $flow --steps 30 --report ${kind}_$flow.json \
       || fail "smooth $kind --flow $flow exited $?"
     [ -s ${kind}_$flow.vtu ] || fail "no ${kind}_$flow.vtu"
     out=$("$HEWMESH" check ${kind}_$flow.vtu) || fail "check on ${kind}_$flow.vtu exited $?: $out"
