@@ -1,4 +1,6 @@
+#include <hewmesh/flow/gho_kernels.h>
 #include <hewmesh/flow/smooth_hex_interfaces.h>
+#include <hewmesh/flow/volume_correction.h>
 #include <hewmesh/quality/hex_quality.h>
 
 #include "face_matching.h"
@@ -92,6 +94,39 @@ bool acceptable(HexMesh& m, const HexAdjacency& a, std::size_t i, const Vector3d
   return ok;
 }
 
+
+// After the pull-back, restore each material's hex volume (the pull-back is not volume preserving:
+// thin pillowed layers pull many surface vertices back) by the same minimum-norm normal offset per
+// interface patch as correct_volumes, on the hex volumes, moving only free surface vertices; a vertex
+// moves only if its hexes stay positive. A few Newton rounds; returns the vertices moved.
+std::size_t restore_hex_volumes(HexMesh& m, const HexAdjacency& a, const InterfaceSurface& s,
+                                const std::map<uint16_t, double>& target) {
+  const SurfaceTopology topo = build_surface_topology(s.surface);
+  if (topo.patch_pairs.empty()) return 0;
+  std::map<uint16_t, double> goal;
+  for (const auto& [mat, v] : target)
+    if (mat != 0) goal[mat] = v;
+  const std::vector<double> zero(m.hexes.size(), 0.0);
+  std::size_t moved = 0;
+  std::vector<Vector3d> x(s.tet_vertex.size());
+  for (int round = 0; round < 4; ++round) {
+    for (std::size_t i = 0; i < x.size(); ++i) x[i] = m.vertices[static_cast<std::size_t>(s.tet_vertex[i])];
+    const std::vector<GhoVertexGeometry> geo = gho_vertex_pass(x, s.surface, topo);
+    std::vector<double> G(topo.patch_pairs.size(), 0.0);
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (topo.free[i]) G[static_cast<std::size_t>(topo.patch[i])] += geo[i].mass;
+    double worst = 0;
+    const std::vector<double> off = volume_offsets(goal, hex_material_volumes(m), G, topo.patch_pairs, &worst);
+    if (worst < 1e-6) break;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (!topo.free[i]) continue;
+      const auto v = static_cast<std::size_t>(s.tet_vertex[i]);
+      const Vector3d p = x[i] + off[static_cast<std::size_t>(topo.patch[i])] * geo[i].normal;
+      if (acceptable(m, a, v, p, zero)) m.vertices[v] = p, ++moved;
+    }
+  }
+  return moved;
+}
 }  // namespace
 
 SmoothInterfacesReport smooth_hex_interfaces(HexMesh& m, const SmoothInterfacesParams& p) {
@@ -161,6 +196,9 @@ SmoothInterfacesReport smooth_hex_interfaces_with(HexMesh& m, const SmoothInterf
     }
     if (!any) break;
   }
+  // The volume-preserving flows only (laplace is the shrinking baseline; none moves no surface vertex).
+  const bool keeps_volume = p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso;
+  if (keeps_volume && p.flow.preserve_volume) r.volume_restored = restore_hex_volumes(m, a, s, r.volume_before);
   r.inverted = 0;
   for (std::size_t h = 0; h < m.hexes.size(); ++h) r.inverted += min_jacobian(m, h) <= 0;
   r.volume_after = hex_material_volumes(m);

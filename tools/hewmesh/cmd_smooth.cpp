@@ -64,6 +64,7 @@ nlohmann::json report_json(const SmoothArgs& a, bool hex, std::size_t elements, 
           {"interior_seconds", r.interior_seconds},
           {"interior_moves", r.interior_moves},
           {"pulled_back", r.pulled_back},
+          {"volume_restored", r.volume_restored},
           {"inverted", r.inverted}};
 }
 

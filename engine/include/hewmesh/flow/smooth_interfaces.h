@@ -35,6 +35,7 @@ struct SmoothInterfacesReport {
   GhoFlowReport surface;
   std::map<uint16_t, double> volume_before, volume_after;  // Σ tet volumes per material, mm³
   std::size_t interior_moves = 0, interior_rejected = 0, pulled_back = 0;
+  std::size_t volume_restored = 0;  // hex meshes: surface vertex moves that restored the volumes after the pull-back
   std::size_t inverted = 0;  // tets with volume ≤ 0 at the end (must be 0)
   double seconds = 0, extract_seconds = 0, interior_seconds = 0;  // whole smoothing; its extraction and interior parts
   double max_relative_volume_change() const;
