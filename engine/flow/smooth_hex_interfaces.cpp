@@ -100,13 +100,14 @@ bool acceptable(HexMesh& m, const HexAdjacency& a, std::size_t i, const Vector3d
 // interface patch as correct_volumes, on the hex volumes, moving only free surface vertices; a vertex
 // moves only if its hexes stay positive. A few Newton rounds; returns the vertices moved.
 std::size_t restore_hex_volumes(HexMesh& m, const HexAdjacency& a, const InterfaceSurface& s,
-                                const std::map<uint16_t, double>& target) {
+                                const std::map<uint16_t, double>& target, const std::vector<double>& floor0) {
   const SurfaceTopology topo = build_surface_topology(s.surface);
   if (topo.patch_pairs.empty()) return 0;
   std::map<uint16_t, double> goal;
   for (const auto& [mat, v] : target)
     if (mat != 0) goal[mat] = v;
-  const std::vector<double> zero(m.hexes.size(), 0.0);
+  // As in the relaxation: no hex may end below min(its value now, min_volume_fraction × its input value).
+  std::vector<double> floor(m.hexes.size(), 0.0);
   std::size_t moved = 0;
   std::vector<Vector3d> x(s.tet_vertex.size());
   for (int round = 0; round < 4; ++round) {
@@ -122,7 +123,10 @@ std::size_t restore_hex_volumes(HexMesh& m, const HexAdjacency& a, const Interfa
       if (!topo.free[i]) continue;
       const auto v = static_cast<std::size_t>(s.tet_vertex[i]);
       const Vector3d p = x[i] + off[static_cast<std::size_t>(topo.patch[i])] * geo[i].normal;
-      if (acceptable(m, a, v, p, zero)) m.vertices[v] = p, ++moved;
+      for (int32_t h : a.hexes[v])
+        floor[static_cast<std::size_t>(h)] =
+            std::max(0.0, std::min(min_jacobian(m, static_cast<std::size_t>(h)), floor0[static_cast<std::size_t>(h)]));
+      if (acceptable(m, a, v, p, floor)) m.vertices[v] = p, ++moved;
     }
   }
   return moved;
@@ -198,7 +202,7 @@ SmoothInterfacesReport smooth_hex_interfaces_with(HexMesh& m, const SmoothInterf
   }
   // The volume-preserving flows only (laplace is the shrinking baseline; none moves no surface vertex).
   const bool keeps_volume = p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso;
-  if (keeps_volume && p.flow.preserve_volume) r.volume_restored = restore_hex_volumes(m, a, s, r.volume_before);
+  if (keeps_volume && p.flow.preserve_volume) r.volume_restored = restore_hex_volumes(m, a, s, r.volume_before, floor0);
   r.inverted = 0;
   for (std::size_t h = 0; h < m.hexes.size(); ++h) r.inverted += min_jacobian(m, h) <= 0;
   r.volume_after = hex_material_volumes(m);

@@ -7,7 +7,7 @@
 // input value) (halved up to 4 times); surface vertices of a hex still inverted are pulled back towards
 // their input positions. For gho and gho-iso (preserve_volume) the per-material hex volumes are then
 // restored by minimum-norm normal offsets of the interface patches (as correct_volumes, a few rounds, each
-// move accepted only if its hexes stay positive): the pull-back is not volume preserving, and on thin
+// move accepted only if no hex drops below min(its value, min_volume_fraction × its input value)): the pull-back is not volume preserving, and on thin
 // pillowed layers it moves many vertices (ch2bet at 3 mm: 34 346 pulled back, CSF −1.14% without this).
 // Topology never changes. inverted counts hexes with a corner Jacobian ≤ 0.
 #pragma once
