@@ -69,7 +69,8 @@ BiasField fit_bias_field(const Grid& grid, std::span<const float> f, std::span<c
   out.degree = p.degree;
   out.terms = terms_of(p.degree);
   const std::size_t T = out.terms.size(), L = centroids.size();
-  const Tables tab(grid, p.degree);
+  const bool have_prev = previous.fitted();
+  const Tables tab(grid, std::max(p.degree, have_prev ? previous.degree : 1));
   const float cmax = *std::max_element(centroids.begin(), centroids.end());
   std::vector<uint8_t> use(L);
   std::vector<double> logc(L);
@@ -77,7 +78,6 @@ BiasField fit_bias_field(const Grid& grid, std::span<const float> f, std::span<c
     use[k] = centroids[k] > 0 && centroids[k] >= p.min_class_fraction * cmax;
     logc[k] = use[k] ? std::log(double(centroids[k])) : 0.0;
   }
-  const bool have_prev = previous.fitted() && previous.degree == p.degree;
   const int64_t nx = grid.dims[0], ny = grid.dims[1], nz = grid.dims[2], s = std::max(1, p.subsample);
   const int threads = detail::resolve_threads(p.threads);
   // Per-class residual variance about the previous field gives the weights.

@@ -220,9 +220,51 @@ std::vector<float> random_centroids(const CvtInput& in, int L, uint64_t seed) {
 
 }  // namespace
 
+std::vector<float> kmeans_1d_refine(const CvtInput& in, std::vector<float> c, int max_iterations) {
+  constexpr int kBins = 4096;
+  std::vector<double> count(kBins, 0.0), sum(kBins, 0.0);
+  for (std::size_t i = 0; i < in.f.size(); ++i) {
+    if (!in.inside[i]) continue;
+    const int b = std::clamp(static_cast<int>(in.f[i] * kBins), 0, kBins - 1);
+    count[static_cast<std::size_t>(b)] += 1.0;
+    sum[static_cast<std::size_t>(b)] += in.f[i];
+  }
+  std::vector<int> bins;  // non-empty bins, ascending; value = the bin's mean intensity
+  std::vector<double> value;
+  for (int b = 0; b < kBins; ++b)
+    if (count[static_cast<std::size_t>(b)] > 0) {
+      bins.push_back(b);
+      value.push_back(sum[static_cast<std::size_t>(b)] / count[static_cast<std::size_t>(b)]);
+    }
+  const std::size_t L = c.size();
+  std::vector<int> owner(bins.size(), -1);
+  for (int it = 0; it < max_iterations; ++it) {
+    std::sort(c.begin(), c.end());
+    bool moved = false;
+    std::vector<double> ws(L, 0.0), wn(L, 0.0);
+    for (std::size_t j = 0; j < bins.size(); ++j) {
+      std::size_t best = 0;
+      for (std::size_t k = 1; k < L; ++k)
+        if (std::abs(value[j] - double(c[k])) < std::abs(value[j] - double(c[best]))) best = k;
+      if (owner[j] != static_cast<int>(best)) moved = true;
+      owner[j] = static_cast<int>(best);
+      ws[best] += sum[static_cast<std::size_t>(bins[j])];
+      wn[best] += count[static_cast<std::size_t>(bins[j])];
+    }
+    if (!moved && it > 0) break;
+    for (std::size_t k = 0; k < L; ++k)
+      if (wn[k] > 0) c[k] = static_cast<float>(ws[k] / wn[k]);
+  }
+  std::sort(c.begin(), c.end());
+  return c;
+}
+
 std::vector<float> initial_centroids(const CvtInput& in, const SegmentParams& p) {
   switch (p.init) {
-    case SegmentInit::Random: return random_centroids(in, p.classes, p.seed);
+    case SegmentInit::Random: {
+      std::vector<float> c = random_centroids(in, p.classes, p.seed);
+      return p.bias ? kmeans_1d_refine(in, std::move(c)) : c;
+    }
     case SegmentInit::Quantile: return quantile_centroids(in, p.classes);
     case SegmentInit::Histogram: return histogram_centroids(in, p.classes);
   }

@@ -22,9 +22,13 @@ namespace hewmesh {
 struct BiasFieldParams {
   int degree = 3;
   float min_intensity = 0.01f;     // in [0,1] scaled units
-  double min_class_fraction = 0.15;
+  // 0.5: in T1 only GM and WM; CSF (about 0.4 of WM) is mostly partial volume at 1–3 mm and its residuals
+  // say more about the sulci than about the field (0.15, which let CSF in, measured 0.3 SA lower on the
+  // real 3 mm T1 and GM Dice 0.896 instead of 0.928 against FAST on nii2mesh).
+  double min_class_fraction = 0.5;
   int subsample = 2;
-  double max_log_residual = 0.4;
+  // Voxels more than 10% off the previous field (partial volume, deep-GM nuclei labelled WM) are left out.
+  double max_log_residual = 0.1;
   int threads = 0;
 };
 
@@ -36,7 +40,8 @@ struct BiasField {
   bool fitted() const { return !coefficients.empty(); }
 };
 
-// Fit log b to the residuals; `previous` (may be unfitted) gives the class weights and the outlier test.
+// Fit log b to the residuals; `previous` (may be unfitted, of any degree) gives the class weights and the
+// outlier test.
 BiasField fit_bias_field(const Grid& grid, std::span<const float> f, std::span<const uint8_t> inside,
                          std::span<const uint8_t> labels, std::span<const float> centroids, const BiasField& previous,
                          const BiasFieldParams& p);

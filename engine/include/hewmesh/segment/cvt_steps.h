@@ -28,7 +28,16 @@ struct CvtInput {
 double validate_segment_params(const SegmentParams& p);
 // Validates image and mask and scales the intensities.
 CvtInput prepare_cvt_input(const Volume& image, const LabelVolume* mask);
+// The initial generators of p.init. Random with the bias field on: the L random voxels' intensities
+// (the paper's init, from p.seed) are then converged by intensity-only k-means (kmeans_1d_refine) before the
+// first bias fit, so that the field is fitted from a seed-independent partition (most seeds reach the same
+// k-means minimum); without it the fit from random partitions spreads the final energies (SCV 1.1% on
+// the real 3 mm T1). With the bias field off the random intensities are used as they are (the paper).
 std::vector<float> initial_centroids(const CvtInput& in, const SegmentParams& p);
+// Lloyd iterations of 1D k-means on a 4096-bin histogram of the clustered [0,1] intensities (each bin
+// stands for its voxels at their mean intensity), from `c`, until no bin changes cluster; returns sorted
+// centroids (an empty cluster keeps its centroid).
+std::vector<float> kmeans_1d_refine(const CvtInput& in, std::vector<float> c, int max_iterations = 500);
 // Robust noise level of the [0,1] intensities: σ̂ = 1.4826 · median |f_i − mean of its 6 face neighbours| ·
 // √(6/7) over voxels (every second one along each axis) whose 6 neighbours are clustered and have the same
 // nearest initial centroid as i, that centroid not the darkest (background/air carries no tissue noise).
