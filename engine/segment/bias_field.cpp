@@ -82,15 +82,24 @@ BiasField fit_bias_field(const Grid& grid, std::span<const float> f, std::span<c
   const int threads = detail::resolve_threads(p.threads);
   // Per-class residual variance about the previous field gives the weights.
   std::vector<double> wclass(L, 1.0);
+  // Outlier band per class: the spread pass uses max_log_residual; the fit then keeps voxels within
+  // band_sigmas · σ_k of the previous field, σ_k the class's spread, never narrower than min_log_band.
+  std::vector<double> band(L, p.max_log_residual);
   auto residual = [&](int64_t x, int64_t y, int64_t z, const std::vector<double>& prow, double* r, std::size_t* k) {
     const auto i = static_cast<std::size_t>(x + nx * (y + ny * z));
     if (!inside[i] || f[i] < p.min_intensity) return false;
     *k = labels[i];
     if (!use[*k]) return false;
+    if (p.interior_only) {  // a face neighbour in another class or outside: partial volume, left out
+      if (x == 0 || y == 0 || z == 0 || x + 1 == nx || y + 1 == ny || z + 1 == nz) return false;
+      const std::size_t sy = static_cast<std::size_t>(nx), sz = static_cast<std::size_t>(nx * ny);
+      for (const std::size_t j : {i - 1, i + 1, i - sy, i + sy, i - sz, i + sz})
+        if (!inside[j] || labels[j] != *k) return false;
+    }
     *r = std::log(double(f[i])) - logc[*k];
     if (have_prev) {
       const double dev = *r - eval_row(prow, tab, x);
-      if (std::abs(dev) > p.max_log_residual) return false;
+      if (std::abs(dev) > band[*k]) return false;
     }
     return true;
   };
@@ -114,6 +123,14 @@ BiasField fit_bias_field(const Grid& grid, std::span<const float> f, std::span<c
         const double var = std::max(1e-6, sq[k] / cnt[k] - (sum[k] / cnt[k]) * (sum[k] / cnt[k]));
         wclass[k] = 1.0 / var;
       }
+    // Each class's own mean log-residual replaces log c_k (Jensen's bias of log under noise, and the
+    // partial-volume shift of thin classes, would otherwise show up as a spatial field where that class
+    // gathers).
+    if (p.class_log_offsets)
+      for (std::size_t k = 0; k < L; ++k)
+        if (cnt[k] > 1) logc[k] += sum[k] / cnt[k];
+    for (std::size_t k = 0; k < L; ++k)
+      if (cnt[k] > 1) band[k] = std::clamp(p.band_sigmas * std::sqrt(1.0 / wclass[k]), p.min_log_band, p.max_log_residual);
   }
   // Weighted normal equations, accumulated per z-slab of the subsampled grid.
   const int64_t zs = (nz + s - 1) / s;

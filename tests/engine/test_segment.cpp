@@ -98,6 +98,39 @@ TEST_CASE("random initialisation is reproducible per seed and most seeds reach t
   CHECK(near >= 4);
 }
 
+TEST_CASE("with the bias field on, random seeds are converged by 1D k-means to one start", "[segment][bias]") {
+  auto ph = test::make_phantom(28, 6.0, 0.4);
+  CvtInput in = prepare_cvt_input(ph.image, nullptr);
+  SegmentParams p = params(SegmentMethod::HEWCVT, true);
+  p.init = SegmentInit::Random;
+  std::vector<std::vector<float>> starts;
+  std::vector<double> energies;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    p.seed = seed;
+    starts.push_back(initial_centroids(in, p));
+    energies.push_back(segment_volume(ph.image, nullptr, p).report.final_energy);
+  }
+  int same = 0;
+  for (std::size_t s = 1; s < starts.size(); ++s) {
+    bool eq = true;
+    for (std::size_t k = 0; k < starts[0].size(); ++k) eq = eq && std::abs(starts[s][k] - starts[0][k]) < 1e-6f;
+    same += eq;
+  }
+  CHECK(same >= 4);  // most seeds reach the same k-means minimum
+  CHECK(segmentation_coefficient_of_variation(energies) < 0.5);
+  // A 1D k-means fixed point: every centroid is the mean of the bins nearest to it, so refining it again
+  // changes nothing.
+  const std::vector<float> again = kmeans_1d_refine(in, starts[0]);
+  for (std::size_t k = 0; k < again.size(); ++k) CHECK(again[k] == Approx(starts[0][k]).margin(1e-6));
+  // Without the bias field the random intensities are the paper's init, unrefined.
+  p.bias = false;
+  p.seed = 1;
+  const std::vector<float> raw = initial_centroids(in, p);
+  bool differs = false;
+  for (std::size_t k = 0; k < raw.size(); ++k) differs = differs || std::abs(raw[k] - starts[0][k]) > 1e-4f;
+  CHECK(differs);
+}
+
 TEST_CASE("with a mask only inside voxels are clustered, labelled 1..L, and outside is 0", "[segment]") {
   auto ph = test::make_phantom(30, 3.0);
   LabelVolume mask(ph.image.grid, 0);

@@ -8,8 +8,8 @@
 // clustered voxels with f_i > min_intensity whose class centroid is at least min_class_fraction of the
 // brightest one (the dark background/air class carries no bias information), on every `subsample`-th voxel
 // along each axis. Weights: 1 / variance of each class's residuals about the previous field (equal weights
-// at the first fit); residuals further than max_log_residual from the previous field are left out (partial
-// volume). The field is normalised to mean log b = 0 over the fitted voxels, so centroids keep their scale.
+// at the first fit); residuals outside a per-class band about the previous field are left out (partial
+// volume; see BiasFieldParams). The field is normalised to mean log b = 0 over the fitted voxels, so centroids keep their scale.
 #pragma once
 #include <hewmesh/volume.h>
 
@@ -22,13 +22,19 @@ namespace hewmesh {
 struct BiasFieldParams {
   int degree = 3;
   float min_intensity = 0.01f;     // in [0,1] scaled units
-  // 0.5: in T1 only GM and WM; CSF (about 0.4 of WM) is mostly partial volume at 1–3 mm and its residuals
-  // say more about the sulci than about the field (0.15, which let CSF in, measured 0.3 SA lower on the
-  // real 3 mm T1 and GM Dice 0.896 instead of 0.928 against FAST on nii2mesh).
-  double min_class_fraction = 0.5;
+  double min_class_fraction = 0.15;
+  // Only voxels whose 6 face neighbours are clustered and share their label: boundary voxels are partial
+  // volume (thin sulcal CSF above all), whose residuals say more about the anatomy than about the field.
+  bool interior_only = true;
+  // With a previous field: fit r_i − m_k, m_k the class's mean log-residual about it, instead of r_i.
+  bool class_log_offsets = true;
   int subsample = 2;
-  // Voxels more than 10% off the previous field (partial volume, deep-GM nuclei labelled WM) are left out.
-  double max_log_residual = 0.1;
+  // Outliers (partial volume, deep-GM nuclei labelled WM): the class spreads σ_k are measured on voxels
+  // within max_log_residual of the previous field; the fit keeps those within band_sigmas · σ_k, clamped
+  // to [min_log_band, max_log_residual] (a wide band while the field is still far off, ~10% once it fits).
+  double max_log_residual = 0.4;
+  double band_sigmas = 2.0;
+  double min_log_band = 0.1;
   int threads = 0;
 };
 

@@ -70,7 +70,7 @@ struct SegmentParams {
   int max_iterations = 50;
   double tolerance = 1e-4;         // ε on the relative energy change
   bool bias = true;                // joint bias-field estimation (see bias_field.h); false = the paper
-  int bias_degree = 4;             // total degree of the log-bias polynomial, [1, 7] (README: 4 measured best)
+  int bias_degree = 3;             // total degree of the log-bias polynomial, [1, 7]
   int bias_iterations = 10;        // refit the field during the first iterations only, then keep it
   bool merge = true;               // step (4)
   int64_t min_segment_voxels = 0;  // merge components smaller than this; 0: default_min_segment(grid)
