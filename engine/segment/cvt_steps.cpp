@@ -444,6 +444,12 @@ bool energy_converged(double previous, double current, double tolerance, double*
   return std::isfinite(previous) && r < tolerance;
 }
 
+bool bias_still_moving(const SegmentParams& p, int iteration, std::span<const int64_t> changed_history,
+                       int64_t clustered) {
+  if (!p.bias || iteration > p.bias_iterations || changed_history.empty()) return false;
+  return double(changed_history.back()) > 1e-3 * double(clustered);
+}
+
 bool energy_cycle_converged(std::span<const double> history, double tolerance) {
   const std::size_t n = history.size();
   if (n < 3) return false;

@@ -246,8 +246,9 @@ SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelV
     info.iteration = it;
     info.energy = s.energy;
     r.energy_history.push_back(s.energy);
-    const bool done = energy_converged(previous, s.energy, p.tolerance, &info.relative_change) ||
-                      energy_cycle_converged(r.energy_history, p.tolerance);
+    const bool done = (energy_converged(previous, s.energy, p.tolerance, &info.relative_change) ||
+                       energy_cycle_converged(r.energy_history, p.tolerance)) &&
+                      !bias_still_moving(p, it, r.changed_history, in.clustered);
     previous = s.energy;
     r.iterations = it;
     if (done) r.converged = true;

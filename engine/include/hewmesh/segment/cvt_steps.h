@@ -81,6 +81,12 @@ bool energy_converged(double previous, double current, double tolerance, double*
 // few voxels (ties between a voxel's intensity and its neighbours' votes) flip back and forth: E_t then
 // alternates between two values and never meets the tolerance (measured: pn9_rf40 ran all 50 iterations,
 // 4 800 voxels flipping). Stop when |E_t − E_{t−2}| / E_{t−2} < tolerance too. `history` ends with E_t.
+// While the bias field is still refitted (iteration ≤ p.bias_iterations), the energy can stall by chance
+// while the field moves the labels (nii2mesh: 31 k voxels changed, energy flat, stopped at iteration 5
+// with GM Dice 0.85): no convergence while the last reassignment changed more than 0.1% of the clustered
+// voxels.
+bool bias_still_moving(const SegmentParams& p, int iteration, std::span<const int64_t> changed_history,
+                       int64_t clustered);
 bool energy_cycle_converged(std::span<const double> history, double tolerance);
 
 // The current partition as an output label volume (clusters sorted by centroid, mask convention of
