@@ -28,7 +28,16 @@ struct CvtInput {
 double validate_segment_params(const SegmentParams& p);
 // Validates image and mask and scales the intensities.
 CvtInput prepare_cvt_input(const Volume& image, const LabelVolume* mask);
+// The initial generators of p.init. Random with the bias field on: the L random voxels' intensities
+// (the paper's init, from p.seed) are then converged by intensity-only k-means (kmeans_1d_refine) before the
+// first bias fit, so that the field is fitted from a seed-independent partition (most seeds reach the same
+// k-means minimum); without it the fit from random partitions spreads the final energies (SCV 1.1% on
+// the real 3 mm T1). With the bias field off the random intensities are used as they are (the paper).
 std::vector<float> initial_centroids(const CvtInput& in, const SegmentParams& p);
+// Lloyd iterations of 1D k-means on a 4096-bin histogram of the clustered [0,1] intensities (each bin
+// stands for its voxels at their mean intensity), from `c`, until no bin changes cluster; returns sorted
+// centroids (an empty cluster keeps its centroid).
+std::vector<float> kmeans_1d_refine(const CvtInput& in, std::vector<float> c, int max_iterations = 500);
 // Robust noise level of the [0,1] intensities: σ̂ = 1.4826 · median |f_i − mean of its 6 face neighbours| ·
 // √(6/7) over voxels (every second one along each axis) whose 6 neighbours are clustered and have the same
 // nearest initial centroid as i, that centroid not the darkest (background/air carries no tissue noise).
@@ -72,6 +81,12 @@ bool energy_converged(double previous, double current, double tolerance, double*
 // few voxels (ties between a voxel's intensity and its neighbours' votes) flip back and forth: E_t then
 // alternates between two values and never meets the tolerance (measured: pn9_rf40 ran all 50 iterations,
 // 4 800 voxels flipping). Stop when |E_t − E_{t−2}| / E_{t−2} < tolerance too. `history` ends with E_t.
+// While the bias field is still refitted (iteration ≤ p.bias_iterations), the energy can stall by chance
+// while the field moves the labels (nii2mesh: 31 k voxels changed, energy flat, stopped at iteration 5
+// with GM Dice 0.85): no convergence while the last reassignment changed more than 0.1% of the clustered
+// voxels.
+bool bias_still_moving(const SegmentParams& p, int iteration, std::span<const int64_t> changed_history,
+                       int64_t clustered);
 bool energy_cycle_converged(std::span<const double> history, double tolerance);
 
 // The current partition as an output label volume (clusters sorted by centroid, mask convention of
