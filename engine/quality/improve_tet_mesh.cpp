@@ -169,6 +169,23 @@ void split_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshP
   }
 }
 
+// The bad boundary caps among the tets below flip_below that changed since they were last looked at,
+// worst first (remove_cap.h decides which are caps and bad enough).
+void cap_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshParams& params, double deviation,
+              VolumeBudget& budget, Examined& examined, ImprovePassReport& r) {
+  MinQueue queue = bad_tets(mesh, params.flip_below, examined);
+  while (!queue.empty()) {
+    const auto [q, t] = queue.top();
+    queue.pop();
+    if (!mesh.alive(t) || mesh.quality(t) != q) continue;
+    examined.mark(mesh, t);
+    const OpOutcome o = remove_boundary_cap(mesh, roles, t, params.cap, deviation, &budget);
+    if (o == OpOutcome::NotApplicable) continue;  // not counted: most bad tets are no caps
+    r.cap_removal.attempts++;
+    if (o == OpOutcome::Applied) r.cap_removal.successes++;
+  }
+}
+
 void measure_pass(const TetConnectivity& mesh, const ImproveTetMeshParams& params, ImprovePassReport& r) {
   r.joe_liu_min = std::numeric_limits<double>::infinity();
   r.dihedral_min = 180;
@@ -225,7 +242,7 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
   rep.stop_reason = "max_passes";
   // What each schedule last looked at (mesh clock per tet slot / vertex): later passes revisit only what
   // changed since.
-  Examined topo_examined, split_examined;
+  Examined topo_examined, split_examined, cap_examined;
   std::vector<uint64_t> smooth_tried;
   for (int pass = 1; pass <= params.max_passes; ++pass) {
     const auto tp = Clock::now();
@@ -237,6 +254,8 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
       pr.smoothing = {c.attempts, c.successes};
     }
     if (params.edge_split) split_pass(mesh, roles, params, smooth, split_examined, pr);
+    if (params.cap_removal)
+      cap_pass(mesh, roles, params, smooth.max_surface_deviation, budget, cap_examined, pr);
     measure_pass(mesh, params, pr);
     pr.seconds = since(tp);
     if (params.check_each_pass) {
@@ -246,7 +265,7 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     }
     for (auto [total, c] : {std::pair{&rep.flip_23, pr.flip_23}, {&rep.flip_32, pr.flip_32}, {&rep.flip_44, pr.flip_44},
                             {&rep.edge_removal_5plus, pr.edge_removal_5plus}, {&rep.edge_split, pr.edge_split},
-                            {&rep.smoothing, pr.smoothing}})
+                            {&rep.smoothing, pr.smoothing}, {&rep.cap_removal, pr.cap_removal}})
       add(*total, c);
     rep.passes.push_back(pr);
     if (params.target_min_dihedral > 0 && pr.dihedral_min >= params.target_min_dihedral) {
@@ -254,7 +273,7 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
       break;
     }
     if (pr.flip_23.successes + pr.flip_32.successes + pr.flip_44.successes + pr.edge_removal_5plus.successes +
-            pr.edge_split.successes + pr.smoothing.successes == 0) {
+            pr.edge_split.successes + pr.smoothing.successes + pr.cap_removal.successes == 0) {
       rep.stop_reason = "converged";  // nothing changed, so a further pass would look at nothing
       break;
     }

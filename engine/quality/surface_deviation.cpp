@@ -56,7 +56,44 @@ double triangle_to_stars(const VertexRoles& roles, const Geometry& from, const G
   return worst;
 }
 
+// Squared distance from s to the original stars of tri's vertices (not tri itself, which for an exposed cap
+// face is no reference triangle).
+double dist2_to_original_stars(const VertexRoles& roles, const std::array<int32_t, 3>& tri, const Eigen::Vector3d& s) {
+  double best = std::numeric_limits<double>::infinity();
+  for (int32_t w : tri) {
+    auto [b, e] = roles.star_of(w);
+    for (const int32_t* it = b; it != e; ++it) {
+      const auto& t = roles.triangles[static_cast<std::size_t>(*it)].v;
+      best = std::min(best, (closest_point_on_triangle(s, roles.original[static_cast<std::size_t>(t[0])],
+                                                       roles.original[static_cast<std::size_t>(t[1])],
+                                                       roles.original[static_cast<std::size_t>(t[2])]) - s)
+                                .squaredNorm());
+    }
+  }
+  return best;
+}
+
+double cap_deviation2(const VertexRoles& roles, const Geometry& now, const VertexRoles::Cap& cap) {
+  const Geometry original{roles.original};
+  double worst = 0;
+  for (const auto& tri : cap.exposed)
+    for (const auto& s : samples(now, tri)) worst = std::max(worst, dist2_to_original_stars(roles, tri, s));
+  for (const auto& tri : cap.removed)
+    for (const auto& s : samples(original, tri)) {
+      double best = std::numeric_limits<double>::infinity();
+      for (const auto& e : cap.exposed)
+        best = std::min(best, (closest_point_on_triangle(s, now.at(e[0]), now.at(e[1]), now.at(e[2])) - s).squaredNorm());
+      worst = std::max(worst, best);
+    }
+  return worst;
+}
+
 }  // namespace
+
+double cap_deviation(const VertexRoles& roles, const Positions& current, std::size_t c, int32_t v,
+                     const Eigen::Vector3d& x) {
+  return std::sqrt(cap_deviation2(roles, Geometry{current, v, x}, roles.caps[c]));
+}
 
 bool fan_within(const VertexRoles& roles, const Positions& current, int32_t v, const Eigen::Vector3d& x,
                 double tolerance) {
@@ -69,6 +106,9 @@ bool fan_within(const VertexRoles& roles, const Positions& current, int32_t v, c
     if (triangle_to_stars(roles, moved, original, tri, t2) > t2) return false;
     if (triangle_to_stars(roles, original, moved, tri, t2) > t2) return false;
   }
+  auto it = std::lower_bound(roles.cap_vertices.begin(), roles.cap_vertices.end(), std::pair<int32_t, int32_t>{v, -1});
+  for (; it != roles.cap_vertices.end() && it->first == v; ++it)
+    if (cap_deviation2(roles, moved, roles.caps[static_cast<std::size_t>(it->second)]) > t2) return false;
   return true;
 }
 
@@ -81,6 +121,7 @@ SurfaceDeviation measure_surface_deviation(const VertexRoles& roles, const Posit
     worst = std::max(worst, triangle_to_stars(roles, now, original, tri.v, 0.0, &sum));
     worst = std::max(worst, triangle_to_stars(roles, original, now, tri.v, worst));
   }
+  for (const auto& cap : roles.caps) worst = std::max(worst, cap_deviation2(roles, now, cap));
   d.triangles = static_cast<int64_t>(roles.triangles.size());
   d.hausdorff = std::sqrt(worst);
   d.mean = d.triangles ? sum / (7.0 * static_cast<double>(d.triangles)) : 0;

@@ -6,6 +6,12 @@
 
 #include <zlib.h>
 
+#include <algorithm>
+#include <iterator>
+#include <set>
+#include <tuple>
+#include <vector>
+
 #include "improve_meshes.h"
 #include "test_support.h"
 
@@ -25,8 +31,22 @@ void check_improved(const TetMesh& in, const TetMesh& out, const ImproveTetMeshR
   CHECK(r.after.inverted == 0);
   CHECK(r.after.joe_liu_min > r.before.joe_liu_min);
   CHECK(r.after.dihedral_min > r.before.dihedral_min);
-  // Interfaces: the same faces with the same material pairs, within the deviation gate of the input.
-  CHECK(test::interface_faces(out) == test::interface_faces(in));
+  // Interfaces: the same faces with the same material pairs, within the deviation gate of the input. The
+  // outer boundary changes only by cap removals: each takes two boundary faces away and exposes two.
+  auto split = [](const TetMesh& m) {
+    std::pair<std::set<std::tuple<int32_t, int32_t, int32_t, int, int>>, std::set<std::tuple<int32_t, int32_t, int32_t, int, int>>> s;
+    for (const auto& f : test::interface_faces(m)) (std::get<3>(f) < 0 ? s.second : s.first).insert(f);
+    return s;
+  };
+  const auto [faces_in, boundary_in] = split(in);
+  const auto [faces_out, boundary_out] = split(out);
+  CHECK(faces_out == faces_in);
+  CHECK(boundary_out.size() == boundary_in.size());
+  std::vector<std::tuple<int32_t, int32_t, int32_t, int, int>> gone;
+  std::set_difference(boundary_in.begin(), boundary_in.end(), boundary_out.begin(), boundary_out.end(),
+                      std::back_inserter(gone));
+  INFO("cap removals " << r.cap_removal.successes);
+  CHECK(static_cast<int64_t>(gone.size()) <= 2 * r.cap_removal.successes);
   // The gate bounds each moved vertex's own star; neighbours' later moves can add a little to a triangle's
   // distance from the input, so the whole surface is held to 1.5 × the gate (and below half a voxel).
   CHECK(r.interface_after.hausdorff <= 1.5 * r.max_surface_deviation);
@@ -79,6 +99,7 @@ TEST_CASE("improvement with only topological operations leaves every vertex wher
   ImproveTetMeshParams p;
   p.smoothing = false;
   p.edge_split = false;  // a split adds a vertex and places it
+  p.cap_removal = false;  // exposes boundary faces off the input surface (test_remove_cap.cpp)
   p.check_each_pass = true;
   ImproveTetMeshReport r;
   const TetMesh out = improve_tet_mesh(in, p, &r);

@@ -7,7 +7,7 @@
 // tet positive) to imitate an interface smoothing that moved vertices off the grid; --gho STEPS runs the
 // engine's GHO interface smoothing (flow/smooth_interfaces.h) for STEPS steps first, as the pipeline does;
 // --save-input writes the mesh that goes into the improvement (so a smoothed crop can be reused with --mesh),
-// --save-output the improved one; --max-min 0 switches the max-min smoothing phase off, --split 0 the edge splits, --dihedral-weight 0
+// --save-output the improved one; --max-min 0 switches the max-min smoothing phase off, --split 0 the edge splits, --caps 0 the boundary cap removal, --dihedral-weight 0
 // makes it raise Joe–Liu alone. Prints one line per
 // stage and a summary of before/after quality, counts per operation per pass, interface deviation, time.
 #include <hewmesh/flow/smooth_interfaces.h>
@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
   bool diagnose = false;
   int max_min = -1;
   double dihedral_weight = -1;
-  bool split = true;
+  bool split = true, caps = true;
   std::string mesh_in, save_input, save_output;
   long crop[6] = {0, 0, 0, 181, 217, 181};
   int first = 2;
@@ -111,6 +111,7 @@ int main(int argc, char** argv) {
     else if (a == "--save-output") save_output = argv[i + 1];
     else if (a == "--max-min") max_min = std::atoi(argv[i + 1]);
     else if (a == "--split") split = std::atoi(argv[i + 1]) != 0;
+    else if (a == "--caps") caps = std::atoi(argv[i + 1]) != 0;
     else if (a == "--dihedral-weight") dihedral_weight = std::atof(argv[i + 1]);
     else if (a == "--step") step = std::atoi(argv[i + 1]);
     else if (a == "--passes") passes = std::atoi(argv[i + 1]);
@@ -171,6 +172,7 @@ int main(int argc, char** argv) {
   if (flip_below > 0) ip.flip_below = flip_below;
   if (max_min >= 0) ip.smooth.max_min_iterations = max_min;
   ip.edge_split = split;
+  ip.cap_removal = caps;
   if (dihedral_weight >= 0) ip.smooth.dihedral_weight = dihedral_weight;
   quality::ImproveTetMeshReport r;
   const auto t0 = std::chrono::steady_clock::now();
@@ -182,7 +184,7 @@ int main(int argc, char** argv) {
               static_cast<long long>(r.interior_vertices), static_cast<long long>(r.surface_vertices),
               static_cast<long long>(r.curve_vertices), static_cast<long long>(r.corner_vertices));
   for (const auto& p : r.passes)
-    std::printf("pass %d: 2-3 %lld/%lld, 3-2 %lld/%lld, 4-4 %lld/%lld, edge>=5 %lld/%lld, split %lld/%lld, smooth %lld/%lld; "
+    std::printf("pass %d: 2-3 %lld/%lld, 3-2 %lld/%lld, 4-4 %lld/%lld, edge>=5 %lld/%lld, split %lld/%lld, smooth %lld/%lld, caps %lld/%lld; "
                 "JL min %.4f, dihedral %.2f..%.2f, bad %lld, %.2f s\n",
                 p.pass, static_cast<long long>(p.flip_23.successes), static_cast<long long>(p.flip_23.attempts),
                 static_cast<long long>(p.flip_32.successes), static_cast<long long>(p.flip_32.attempts),
@@ -190,6 +192,7 @@ int main(int argc, char** argv) {
                 static_cast<long long>(p.edge_removal_5plus.successes), static_cast<long long>(p.edge_removal_5plus.attempts),
                 static_cast<long long>(p.edge_split.successes), static_cast<long long>(p.edge_split.attempts),
                 static_cast<long long>(p.smoothing.successes), static_cast<long long>(p.smoothing.attempts),
+                static_cast<long long>(p.cap_removal.successes), static_cast<long long>(p.cap_removal.attempts),
                 p.joe_liu_min, p.dihedral_min, p.dihedral_max, static_cast<long long>(p.bad_tets), p.seconds);
   std::printf("interface deviation: Hausdorff %.4f mm (%.3f voxel), mean %.5f mm; gate %.4f mm\n",
               r.interface_after.hausdorff, r.interface_after.hausdorff / step, r.interface_after.mean,

@@ -56,7 +56,8 @@ json operations_json(const R& r) {
           {"flip_44", ops_json(r.flip_44)},
           {"edge_removal_5plus", ops_json(r.edge_removal_5plus)},
           {"edge_split", ops_json(r.edge_split)},
-          {"smoothing", ops_json(r.smoothing)}};
+          {"smoothing", ops_json(r.smoothing)},
+          {"cap_removal", ops_json(r.cap_removal)}};
 }
 
 json report_json(const ImproveArgs& a, const quality::ImproveTetMeshReport& r, double seconds) {
@@ -135,7 +136,7 @@ void run_improve(const GlobalOptions& g, const ImproveArgs& a) {
 
 void register_improve(CLI::App& app, GlobalOptions& g) {
   auto a = std::make_shared<ImproveArgs>();
-  auto* cmd = app.add_subcommand("improve", "Improve tet quality (smoothing, face swaps, edge removal, edge splits) keeping the material interfaces");
+  auto* cmd = app.add_subcommand("improve", "Improve tet quality (smoothing, face swaps, edge removal, edge splits, boundary cap removal) keeping the material interfaces");
   cmd->add_option("MESH", a->in, "input tet mesh (.vtu, .mesh)")->required();
   cmd->add_option("-o,--output", a->out, "output tet mesh (.vtu, .msh, .mesh, .inp)")->required();
   cmd->add_option("--target-min-dihedral", a->target_min_dihedral, "stop once the minimum dihedral angle reaches D degrees (0: run all passes)")

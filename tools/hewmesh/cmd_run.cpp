@@ -274,7 +274,8 @@ void run_improve(RunState& s) {
                         {"flip_44", {r.flip_44.attempts, r.flip_44.successes}},
                         {"edge_removal_5plus", {r.edge_removal_5plus.attempts, r.edge_removal_5plus.successes}},
                         {"edge_split", {r.edge_split.attempts, r.edge_split.successes}},
-                        {"smoothing", {r.smoothing.attempts, r.smoothing.successes}}};
+                        {"smoothing", {r.smoothing.attempts, r.smoothing.successes}},
+                        {"cap_removal", {r.cap_removal.attempts, r.cap_removal.successes}}};
   s.report["stages"]["improve"] = {{"before", tet_quality_json(r.before)},
                                    {"after", tet_quality_json(r.after)},
                                    {"operations_attempts_successes", ops},

@@ -6,6 +6,8 @@
 //   2. smooths the vertices of the tets below smooth.smooth_below, worst first (smooth_vertices.h);
 //   3. for the tets still below split_below after both (nothing else worked), worst first, splits one of
 //      their edges interior to one material with the new vertex smoothed (split_edge.h);
+//   4. removes the bad boundary caps left (tets with two faces on the outer boundary, remove_cap.h), whose
+//      bad angle sits at a boundary edge no other operation reaches, within the volume and deviation gates;
 // each step after the first pass looking only at the tets and vertices around which something changed
 // since it last looked at them (TetConnectivity's change stamps), so the work follows the bad tets;
 // and passes repeat until nothing changes, the worst Joe–Liu and the dihedral extremes stop improving, the target minimum
@@ -19,6 +21,7 @@
 // holds before/after quality, per-pass counts per operation, the interface deviation and the time.
 #pragma once
 #include <hewmesh/quality/flip_faces.h>
+#include <hewmesh/quality/remove_cap.h>
 #include <hewmesh/quality/remove_edge.h>
 #include <hewmesh/quality/smooth_vertices.h>
 #include <hewmesh/quality/split_edge.h>
@@ -37,7 +40,7 @@ struct ImproveTetMeshParams {
   int max_passes = 8;
   double target_min_dihedral = 0;   // degrees; > 0: stop once the mesh's minimum dihedral reaches it
   double flip_below = 0.4;          // tets with Joe–Liu below this are queued for topological operations
-  bool smoothing = true, face_swaps = true, edge_removal = true, edge_split = true;
+  bool smoothing = true, face_swaps = true, edge_removal = true, edge_split = true, cap_removal = true;
   double split_below = 0.35;        // tets still below this Joe–Liu after swaps try splitting their edges
   int split_edges_per_tet = 6;      // the longest this many edges interior to one material (each trial costs)
   SmoothVerticesParams smooth{};
@@ -47,6 +50,7 @@ struct ImproveTetMeshParams {
   FlipFacesParams flip{};
   RemoveEdgeParams edge{};
   SplitEdgeParams split{};
+  RemoveCapParams cap{};            // which boundary caps count as bad (the targets: Joe–Liu 0.3, 20°, 150°)
   double min_pass_gain = 1e-3;      // stop when the worst Joe–Liu gains less than this and
   double min_pass_angle = 0.1;      // neither dihedral extreme improves by this (degrees) in a pass
 #ifdef NDEBUG
@@ -64,6 +68,7 @@ struct OpCounts {
 struct ImprovePassReport {
   int pass = 0;
   OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // edge removal split by ring size
+  OpCounts cap_removal;
   int64_t not_applicable = 0;   // topological evaluations whose preconditions failed (interface, boundary)
   int64_t tets = 0, bad_tets = 0;  // after the pass; bad: Joe–Liu below flip_below
   double joe_liu_min = 0, dihedral_min = 0, dihedral_max = 0;
@@ -74,6 +79,7 @@ struct ImproveTetMeshReport {
   TetQualityReport before, after;
   std::vector<ImprovePassReport> passes;
   OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // totals
+  OpCounts cap_removal;
   int64_t interior_vertices = 0, surface_vertices = 0, curve_vertices = 0, corner_vertices = 0;
   SurfaceDeviation interface_before{};  // always 0: the input against itself (kept for the report's symmetry)
   SurfaceDeviation interface_after{};   // output interfaces against the input's, mm

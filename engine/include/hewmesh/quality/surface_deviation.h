@@ -7,6 +7,8 @@
 // which is the Hausdorff distance between the sampled surfaces).
 //   fan_within: the gate for moving one vertex v to x (its star, both directions).
 //   measure_surface_deviation: the whole surface, for the report.
+// Removed boundary caps (remove_cap.h) expose faces that are not reference triangles: those are measured
+// separately (cap_deviation), in fan_within for the caps around v and in the report's Hausdorff distance.
 #pragma once
 #include <hewmesh/quality/vertex_roles.h>
 
@@ -20,6 +22,12 @@ namespace hewmesh::quality {
 // surface. True for an interior vertex.
 bool fan_within(const VertexRoles& roles, const std::vector<Eigen::Vector3d>& current, int32_t v,
                 const Eigen::Vector3d& x, double tolerance);
+
+// Max distance (mm) between cap `c`'s exposed faces at `current` (v, if >= 0, at x) and the reference
+// surface: exposed-face samples to the original stars of their vertices, and the removed faces' original
+// samples to the exposed faces.
+double cap_deviation(const VertexRoles& roles, const std::vector<Eigen::Vector3d>& current, std::size_t c,
+                     int32_t v = -1, const Eigen::Vector3d& x = Eigen::Vector3d::Zero());
 
 struct SurfaceDeviation {
   double hausdorff = 0;  // mm, max over both directions

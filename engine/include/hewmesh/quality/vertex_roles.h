@@ -35,6 +35,14 @@ struct VertexRoles {
   std::vector<int32_t> star_offsets, star;     // CSR: surface triangles around each vertex
   std::vector<std::array<int32_t, 2>> curve;   // #V: the two feature-edge neighbours of a Curve vertex, else {-1,-1}
   int64_t counts[4] = {0, 0, 0, 0};            // vertices per role
+  // Boundary caps removed (remove_cap.h): the two surface faces each removal took away (`removed`, still
+  // in `triangles`, which stay the reference surface) and the two it exposed (`exposed`), so the deviation
+  // gates and the report also measure the exposed faces against the reference surface.
+  struct Cap {
+    std::array<std::array<int32_t, 3>, 2> removed, exposed;
+  };
+  std::vector<Cap> caps;
+  std::vector<std::pair<int32_t, int32_t>> cap_vertices;  // (vertex, cap index), sorted by vertex
 
   std::pair<const int32_t*, const int32_t*> star_of(int32_t v) const {
     return {star.data() + star_offsets[static_cast<std::size_t>(v)],
