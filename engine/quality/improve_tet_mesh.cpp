@@ -169,7 +169,7 @@ void split_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshP
   }
 }
 
-// The bad boundary caps among the tets below flip_below that changed since they were last looked at,
+// The bad boundary and interface caps among the tets below flip_below that changed since they were last looked at,
 // worst first (remove_cap.h decides which are caps and bad enough).
 void cap_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshParams& params, double deviation,
               VolumeBudget& budget, Examined& examined, ImprovePassReport& r) {
@@ -179,10 +179,12 @@ void cap_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshPar
     queue.pop();
     if (!mesh.alive(t) || mesh.quality(t) != q) continue;
     examined.mark(mesh, t);
-    const OpOutcome o = remove_boundary_cap(mesh, roles, t, params.cap, deviation, &budget);
+    CapKind kind = CapKind::Boundary;
+    const OpOutcome o = remove_cap(mesh, roles, t, params.cap, deviation, &budget, &kind);
     if (o == OpOutcome::NotApplicable) continue;  // not counted: most bad tets are no caps
-    r.cap_removal.attempts++;
-    if (o == OpOutcome::Applied) r.cap_removal.successes++;
+    OpCounts& c = kind == CapKind::Boundary ? r.cap_removal : r.cap_relabel;
+    c.attempts++;
+    if (o == OpOutcome::Applied) c.successes++;
   }
 }
 
@@ -265,7 +267,8 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     }
     for (auto [total, c] : {std::pair{&rep.flip_23, pr.flip_23}, {&rep.flip_32, pr.flip_32}, {&rep.flip_44, pr.flip_44},
                             {&rep.edge_removal_5plus, pr.edge_removal_5plus}, {&rep.edge_split, pr.edge_split},
-                            {&rep.smoothing, pr.smoothing}, {&rep.cap_removal, pr.cap_removal}})
+                            {&rep.smoothing, pr.smoothing}, {&rep.cap_removal, pr.cap_removal},
+                            {&rep.cap_relabel, pr.cap_relabel}})
       add(*total, c);
     rep.passes.push_back(pr);
     if (params.target_min_dihedral > 0 && pr.dihedral_min >= params.target_min_dihedral) {
@@ -273,7 +276,8 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
       break;
     }
     if (pr.flip_23.successes + pr.flip_32.successes + pr.flip_44.successes + pr.edge_removal_5plus.successes +
-            pr.edge_split.successes + pr.smoothing.successes + pr.cap_removal.successes == 0) {
+            pr.edge_split.successes + pr.smoothing.successes + pr.cap_removal.successes +
+            pr.cap_relabel.successes == 0) {
       rep.stop_reason = "converged";  // nothing changed, so a further pass would look at nothing
       break;
     }

@@ -15,31 +15,51 @@ std::array<int32_t, 3> face_of(const std::array<int32_t, 4>& k, int f) {
 
 
 
-// Whether edge (c, d) lies on a boundary face.
-bool boundary_edge(const TetConnectivity& mesh, int32_t c, int32_t d) {
-  for (int32_t u : mesh.edge_tets(c, d)) {
-    const auto& k = mesh.tets[static_cast<std::size_t>(u)];
+// Whether every tet around edge (u, w) other than `skip` has material m and every face through (u, w) of
+// those tets has a neighbour (so (u, w) lies on no boundary or interface face of m's but possibly skip's).
+bool edge_inside(const TetConnectivity& mesh, int32_t u, int32_t w, int32_t skip, uint16_t m) {
+  for (int32_t t : mesh.edge_tets(u, w)) {
+    if (t == skip) continue;
+    if (mesh.materials[static_cast<std::size_t>(t)] != m) return false;
+    const auto& k = mesh.tets[static_cast<std::size_t>(t)];
     for (int f = 0; f < 4; ++f) {
-      if (k[static_cast<std::size_t>(f)] == c || k[static_cast<std::size_t>(f)] == d) continue;  // f lacks c or d
-      if (mesh.face_neighbour(u, face_of(k, f)) < 0) return true;
+      if (k[static_cast<std::size_t>(f)] == u || k[static_cast<std::size_t>(f)] == w) continue;  // f lacks u or w
+      if (mesh.face_neighbour(t, face_of(k, f)) < 0) return false;
     }
   }
-  return false;
+  return true;
+}
+
+bool within(const VolumeBudget& b, uint16_t m, double d) {
+  const double now = b.change[m], next = now + d;
+  return std::abs(next) <= b.fraction * b.reference[m] || std::abs(next) <= std::abs(now);
 }
 
 }  // namespace
 
-OpOutcome remove_boundary_cap(TetConnectivity& mesh, VertexRoles& roles, int32_t t, const RemoveCapParams& params,
-                              double max_surface_deviation, VolumeBudget* budget) {
+OpOutcome remove_cap(TetConnectivity& mesh, VertexRoles& roles, int32_t t, const RemoveCapParams& params,
+                     double max_surface_deviation, VolumeBudget* budget, CapKind* kind) {
   const auto k = mesh.tets[static_cast<std::size_t>(t)];
   const uint16_t m = mesh.materials[static_cast<std::size_t>(t)];
+  // The cap's outer faces: both on the boundary, or both against tets of one other material m2; the
+  // other two against tets of m.
   std::array<int32_t, 4> nb{};
-  int boundary = 0;
+  std::array<bool, 4> outer{};
+  int n_outer = 0;
+  int32_t other = kOutside - 1;  // none seen yet
   for (int f = 0; f < 4; ++f) {
     nb[static_cast<std::size_t>(f)] = mesh.face_neighbour(t, face_of(k, f));
-    if (nb[static_cast<std::size_t>(f)] < 0) ++boundary;
+    const int32_t u = nb[static_cast<std::size_t>(f)];
+    const int32_t mu = u < 0 ? kOutside : mesh.materials[static_cast<std::size_t>(u)];
+    if (mu == m) continue;
+    if (other != kOutside - 1 && mu != other) return OpOutcome::NotApplicable;  // three materials meet
+    other = mu;
+    outer[static_cast<std::size_t>(f)] = true;
+    ++n_outer;
   }
-  if (boundary != 2) return OpOutcome::NotApplicable;
+  if (n_outer != 2) return OpOutcome::NotApplicable;
+  const bool boundary = other == kOutside;
+  if (kind) *kind = boundary ? CapKind::Boundary : CapKind::Interface;
   const auto& p = mesh.vertices;
   const Eigen::Vector3d& x0 = p[static_cast<std::size_t>(k[0])];
   const Eigen::Vector3d& x1 = p[static_cast<std::size_t>(k[1])];
@@ -49,26 +69,24 @@ OpOutcome remove_boundary_cap(TetConnectivity& mesh, VertexRoles& roles, int32_t
   if (!bad)
     for (double a : dihedral_angles(x0, x1, x2, x3)) bad = bad || a < params.min_dihedral || a > params.max_dihedral;
   if (!bad) return OpOutcome::NotApplicable;
-  // Faces opposite c and d are the boundary faces (they share ab); faces opposite a and b are exposed.
+  // Faces opposite c and d are the outer faces (they share ab); faces opposite a and b are exposed.
   std::array<int, 2> cd_local{}, ab_local{};
   int nc = 0, na = 0;
   for (int f = 0; f < 4; ++f) {
-    if (nb[static_cast<std::size_t>(f)] < 0) cd_local[static_cast<std::size_t>(nc++)] = f;
+    if (outer[static_cast<std::size_t>(f)]) cd_local[static_cast<std::size_t>(nc++)] = f;
     else ab_local[static_cast<std::size_t>(na++)] = f;
   }
-  for (int f : ab_local)
-    if (mesh.materials[static_cast<std::size_t>(nb[static_cast<std::size_t>(f)])] != m) return OpOutcome::NotApplicable;
   const int32_t a = k[static_cast<std::size_t>(ab_local[0])], b = k[static_cast<std::size_t>(ab_local[1])];
   const int32_t c = k[static_cast<std::size_t>(cd_local[0])], d = k[static_cast<std::size_t>(cd_local[1])];
-  if (mesh.edge_tets(a, b).size() != 1) return OpOutcome::NotApplicable;
-  if (boundary_edge(mesh, c, d)) return OpOutcome::NotApplicable;
-  // Volume budget: the material loses the cap.
+  // ab: only in the cap (boundary), or inside m2 but for the cap (interface), so it leaves m's surface.
+  if (boundary ? mesh.edge_tets(a, b).size() != 1 : !edge_inside(mesh, a, b, t, static_cast<uint16_t>(other)))
+    return OpOutcome::NotApplicable;
+  // cd: inside m (on no surface face), so its two new surface faces keep every material's surface manifold.
+  if (!edge_inside(mesh, c, d, -1, m)) return OpOutcome::NotApplicable;
+  // Volume budget: m loses the cap (and m2 gains it).
   const double volume = signed_volume(x0, x1, x2, x3);
-  if (budget) {
-    const double now = budget->change[m], next = now - volume;
-    if (std::abs(next) > budget->fraction * budget->reference[m] && std::abs(next) > std::abs(now))
-      return OpOutcome::Failed;
-  }
+  if (budget && (!within(*budget, m, -volume) || (!boundary && !within(*budget, static_cast<uint16_t>(other), volume))))
+    return OpOutcome::Failed;
   VertexRoles::Cap cap;
   cap.removed = {face_of(k, cd_local[0]), face_of(k, cd_local[1])};
   cap.exposed = {face_of(k, ab_local[0]), face_of(k, ab_local[1])};
@@ -82,8 +100,12 @@ OpOutcome remove_boundary_cap(TetConnectivity& mesh, VertexRoles& roles, int32_t
     const std::pair<int32_t, int32_t> key{v, index};
     roles.cap_vertices.insert(std::lower_bound(roles.cap_vertices.begin(), roles.cap_vertices.end(), key), key);
   }
-  if (budget) budget->change[m] -= volume;
-  mesh.replace({t}, {}, m);
+  if (budget) {
+    budget->change[m] -= volume;
+    if (!boundary) budget->change[static_cast<std::size_t>(other)] += volume;
+  }
+  if (boundary) mesh.replace({t}, {}, m);
+  else mesh.materials[static_cast<std::size_t>(t)] = static_cast<uint16_t>(other);
   for (int32_t v : k) mesh.moved(v);  // the tets around the cap are worth revisiting
 
   return OpOutcome::Applied;

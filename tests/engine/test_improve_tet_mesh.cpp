@@ -40,7 +40,12 @@ void check_improved(const TetMesh& in, const TetMesh& out, const ImproveTetMeshR
   };
   const auto [faces_in, boundary_in] = split(in);
   const auto [faces_out, boundary_out] = split(out);
-  CHECK(faces_out == faces_in);
+  // Interface caps moved to the other material change two interface faces each.
+  std::vector<std::tuple<int32_t, int32_t, int32_t, int, int>> moved;
+  std::set_difference(faces_in.begin(), faces_in.end(), faces_out.begin(), faces_out.end(), std::back_inserter(moved));
+  INFO("cap relabels " << r.cap_relabel.successes);
+  CHECK(static_cast<int64_t>(moved.size()) <= 2 * r.cap_relabel.successes);
+  CHECK(faces_out.size() == faces_in.size());
   CHECK(boundary_out.size() == boundary_in.size());
   std::vector<std::tuple<int32_t, int32_t, int32_t, int, int>> gone;
   std::set_difference(boundary_in.begin(), boundary_in.end(), boundary_out.begin(), boundary_out.end(),
@@ -121,6 +126,7 @@ TEST_CASE("edge splits add interior vertices only: old vertices stay, interfaces
   p.smoothing = false;
   p.face_swaps = false;
   p.edge_removal = false;
+  p.cap_removal = false;  // moves surface faces (test_remove_cap.cpp)
   p.split_below = 0.6;
   p.check_each_pass = true;
   ImproveTetMeshReport r;

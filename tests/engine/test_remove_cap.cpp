@@ -7,6 +7,7 @@
 #include <hewmesh/quality/surface_deviation.h>
 #include <hewmesh/quality/tet_quality.h>
 
+#include <algorithm>
 #include <utility>
 
 using namespace hewmesh;
@@ -80,7 +81,7 @@ TEST_CASE("a flat boundary cap is removed, leaving a valid mesh within the volum
     TetConnectivity mesh(in);
     VertexRoles roles = classify_vertices(mesh);
     VolumeBudget budget = make_volume_budget(mesh, 0.005);
-    REQUIRE(remove_boundary_cap(mesh, roles, cap_id, {}, 0.2, &budget) == OpOutcome::Applied);
+    REQUIRE(remove_cap(mesh, roles, cap_id, {}, 0.2, &budget) == OpOutcome::Applied);
     const TetMesh out = mesh.to_mesh();
     const auto check = mesh::check_tet_mesh(out);
     INFO(check.summary());
@@ -101,8 +102,8 @@ TEST_CASE("a flat boundary cap is removed, leaving a valid mesh within the volum
     TetConnectivity mesh(in);
     VertexRoles roles = classify_vertices(mesh);
     VolumeBudget budget = make_volume_budget(mesh, 0.0);
-    CHECK(remove_boundary_cap(mesh, roles, cap_id, {}, 0.2, &budget) == OpOutcome::Failed);
-    CHECK(remove_boundary_cap(mesh, roles, cap_id, {}, 0.01, nullptr) == OpOutcome::Failed);
+    CHECK(remove_cap(mesh, roles, cap_id, {}, 0.2, &budget) == OpOutcome::Failed);
+    CHECK(remove_cap(mesh, roles, cap_id, {}, 0.01, nullptr) == OpOutcome::Failed);
     CHECK(mesh.alive(cap_id));
     CHECK(roles.caps.empty());
   }
@@ -113,7 +114,7 @@ TEST_CASE("a flat boundary cap is removed, leaving a valid mesh within the volum
     p.below_joe_liu = 0;
     p.min_dihedral = 0;
     p.max_dihedral = 180;
-    CHECK(remove_boundary_cap(mesh, roles, cap_id, p, 0.2, nullptr) == OpOutcome::NotApplicable);
+    CHECK(remove_cap(mesh, roles, cap_id, p, 0.2, nullptr) == OpOutcome::NotApplicable);
   }
   SECTION("improve_tet_mesh removes it and reports the removal") {
     ImproveTetMeshParams p;
@@ -155,6 +156,60 @@ TEST_CASE("a cap whose removal would make a non-manifold boundary edge is left",
   CHECK_FALSE(mesh::check_tet_mesh(removed).ok());
   TetConnectivity mesh(in);
   VertexRoles roles = classify_vertices(mesh);
-  CHECK(remove_boundary_cap(mesh, roles, 0, {}, 10.0, nullptr) == OpOutcome::NotApplicable);
+  CHECK(remove_cap(mesh, roles, 0, {}, 10.0, nullptr) == OpOutcome::NotApplicable);
   CHECK(mesh.live_tet_count() == 3);
+}
+
+TEST_CASE("an interface cap goes to the material on its other side, keeping every material's surface manifold",
+          "[quality][improve][cap]") {
+  // The capped box with two tets of material 2 over the cap's faces abc and abd (apex e above ab).
+  TetMesh in;
+  const auto v = capped_box(in, 3, 1, 1, 0.15);
+  const int32_t a = v[0], b = v[1], c = v[2], d = v[3];
+  in.vertices.push_back(0.5 * (in.vertices[static_cast<std::size_t>(a)] + in.vertices[static_cast<std::size_t>(b)]) +
+                        Eigen::Vector3d(0, 0, 0.5));
+  const auto e = static_cast<int32_t>(in.vertices.size() - 1);
+  add_tet(in, {a, b, c, e}, 2);
+  add_tet(in, {a, b, d, e}, 2);
+  const auto check_in = mesh::check_tet_mesh(in);
+  INFO(check_in.summary());
+  REQUIRE(check_in.ok());
+  const auto cap_id = static_cast<int32_t>(in.tets.size() - 3);
+  SECTION("relabelled: valid, material 2 gains what material 1 loses") {
+    TetConnectivity mesh(in);
+    VertexRoles roles = classify_vertices(mesh);
+    CapKind kind = CapKind::Boundary;
+    REQUIRE(remove_cap(mesh, roles, cap_id, {}, 0.2, nullptr, &kind) == OpOutcome::Applied);
+    CHECK(kind == CapKind::Interface);
+    const TetMesh out = mesh.to_mesh();
+    const auto check = mesh::check_tet_mesh(out);
+    INFO(check.summary());
+    CHECK(check.ok());
+    CHECK(out.tets.size() == in.tets.size());
+    CHECK(out.materials[static_cast<std::size_t>(cap_id)] == 2);
+    CHECK(std::abs(volume(out) - volume(in)) < 1e-12);
+    REQUIRE(roles.caps.size() == 1);
+    CHECK(cap_deviation(roles, mesh.vertices, 0) <= 0.2);
+  }
+  SECTION("refused by material 2's volume budget (the cap is a large part of it)") {
+    TetConnectivity mesh(in);
+    VertexRoles roles = classify_vertices(mesh);
+    VolumeBudget budget = make_volume_budget(mesh, 0.005);
+    CHECK(remove_cap(mesh, roles, cap_id, {}, 0.2, &budget) == OpOutcome::Failed);
+    CHECK(mesh.materials[static_cast<std::size_t>(cap_id)] == 1);
+  }
+  SECTION("refused when cd lies on an interface (material 1 would get four surface faces at cd)") {
+    TetMesh in2 = in;
+    // Make one box tet at cd (not the cap) material 3.
+    for (std::size_t t = 0; t + 3 < in2.tets.size(); ++t) {
+      const auto& k = in2.tets[t];
+      if (std::count(k.begin(), k.end(), c) && std::count(k.begin(), k.end(), d)) {
+        in2.materials[t] = 3;
+        break;
+      }
+    }
+    TetConnectivity mesh(in2);
+    VertexRoles roles = classify_vertices(mesh);
+    CHECK(remove_cap(mesh, roles, cap_id, {}, 0.2, nullptr) == OpOutcome::NotApplicable);
+  }
 }

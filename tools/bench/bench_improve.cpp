@@ -184,7 +184,7 @@ int main(int argc, char** argv) {
               static_cast<long long>(r.interior_vertices), static_cast<long long>(r.surface_vertices),
               static_cast<long long>(r.curve_vertices), static_cast<long long>(r.corner_vertices));
   for (const auto& p : r.passes)
-    std::printf("pass %d: 2-3 %lld/%lld, 3-2 %lld/%lld, 4-4 %lld/%lld, edge>=5 %lld/%lld, split %lld/%lld, smooth %lld/%lld, caps %lld/%lld; "
+    std::printf("pass %d: 2-3 %lld/%lld, 3-2 %lld/%lld, 4-4 %lld/%lld, edge>=5 %lld/%lld, split %lld/%lld, smooth %lld/%lld, caps %lld/%lld, relabel %lld/%lld; "
                 "JL min %.4f, dihedral %.2f..%.2f, bad %lld, %.2f s\n",
                 p.pass, static_cast<long long>(p.flip_23.successes), static_cast<long long>(p.flip_23.attempts),
                 static_cast<long long>(p.flip_32.successes), static_cast<long long>(p.flip_32.attempts),
@@ -193,6 +193,7 @@ int main(int argc, char** argv) {
                 static_cast<long long>(p.edge_split.successes), static_cast<long long>(p.edge_split.attempts),
                 static_cast<long long>(p.smoothing.successes), static_cast<long long>(p.smoothing.attempts),
                 static_cast<long long>(p.cap_removal.successes), static_cast<long long>(p.cap_removal.attempts),
+                static_cast<long long>(p.cap_relabel.successes), static_cast<long long>(p.cap_relabel.attempts),
                 p.joe_liu_min, p.dihedral_min, p.dihedral_max, static_cast<long long>(p.bad_tets), p.seconds);
   std::printf("interface deviation: Hausdorff %.4f mm (%.3f voxel), mean %.5f mm; gate %.4f mm\n",
               r.interface_after.hausdorff, r.interface_after.hausdorff / step, r.interface_after.mean,
@@ -237,9 +238,19 @@ int main(int argc, char** argv) {
       }
       const auto a = quality::dihedral_angles(out.vertices[static_cast<std::size_t>(k[0])], out.vertices[static_cast<std::size_t>(k[1])],
                                               out.vertices[static_cast<std::size_t>(k[2])], out.vertices[static_cast<std::size_t>(k[3])]);
-      std::printf("  JL %.4f dihedral %.1f..%.1f roles %s faces b%d f%d material %d\n", order[i].first,
+      // For a boundary cap: what remove_cap says now (without the volume budget, gate as used; A applied,
+      // N not applicable, F failed), on a copy.
+      char cap = '-';
+      if (boundary == 2 || interface == 2) {
+        quality::TetConnectivity trial(out);
+        auto trial_roles = quality::classify_vertices(trial);
+        const auto o = quality::remove_cap(trial, trial_roles, static_cast<int32_t>(t), ip.cap,
+                                                    r.max_surface_deviation, nullptr);
+        cap = o == quality::OpOutcome::Applied ? 'A' : o == quality::OpOutcome::Failed ? 'F' : 'N';
+      }
+      std::printf("  JL %.4f dihedral %.1f..%.1f roles %s faces b%d f%d material %d cap %c\n", order[i].first,
                   *std::min_element(a.begin(), a.end()), *std::max_element(a.begin(), a.end()), roles_s.c_str(), boundary,
-                  interface, out.materials[t]);
+                  interface, out.materials[t], cap);
     }
   }
   if (!save_output.empty()) mesh::write_tet_mesh(out, save_output);

@@ -57,7 +57,8 @@ json operations_json(const R& r) {
           {"edge_removal_5plus", ops_json(r.edge_removal_5plus)},
           {"edge_split", ops_json(r.edge_split)},
           {"smoothing", ops_json(r.smoothing)},
-          {"cap_removal", ops_json(r.cap_removal)}};
+          {"cap_removal", ops_json(r.cap_removal)},
+          {"cap_relabel", ops_json(r.cap_relabel)}};
 }
 
 json report_json(const ImproveArgs& a, const quality::ImproveTetMeshReport& r, double seconds) {

@@ -275,7 +275,8 @@ void run_improve(RunState& s) {
                         {"edge_removal_5plus", {r.edge_removal_5plus.attempts, r.edge_removal_5plus.successes}},
                         {"edge_split", {r.edge_split.attempts, r.edge_split.successes}},
                         {"smoothing", {r.smoothing.attempts, r.smoothing.successes}},
-                        {"cap_removal", {r.cap_removal.attempts, r.cap_removal.successes}}};
+                        {"cap_removal", {r.cap_removal.attempts, r.cap_removal.successes}},
+                        {"cap_relabel", {r.cap_relabel.attempts, r.cap_relabel.successes}}};
   s.report["stages"]["improve"] = {{"before", tet_quality_json(r.before)},
                                    {"after", tet_quality_json(r.after)},
                                    {"operations_attempts_successes", ops},

@@ -7,7 +7,9 @@
 //   3. for the tets still below split_below after both (nothing else worked), worst first, splits one of
 //      their edges interior to one material with the new vertex smoothed (split_edge.h);
 //   4. removes the bad boundary caps left (tets with two faces on the outer boundary, remove_cap.h), whose
-//      bad angle sits at a boundary edge no other operation reaches, within the volume and deviation gates;
+//      bad angle sits at a boundary edge no other operation reaches, and gives interface caps (two faces
+//      against one other material) to that material, within the volume and deviation gates (so caps
+//      change the surface: the exposed faces are held to the deviation gate instead of being kept);
 // each step after the first pass looking only at the tets and vertices around which something changed
 // since it last looked at them (TetConnectivity's change stamps), so the work follows the bad tets;
 // and passes repeat until nothing changes, the worst Joe–Liu and the dihedral extremes stop improving, the target minimum
@@ -40,7 +42,8 @@ struct ImproveTetMeshParams {
   int max_passes = 8;
   double target_min_dihedral = 0;   // degrees; > 0: stop once the mesh's minimum dihedral reaches it
   double flip_below = 0.4;          // tets with Joe–Liu below this are queued for topological operations
-  bool smoothing = true, face_swaps = true, edge_removal = true, edge_split = true, cap_removal = true;
+  bool smoothing = true, face_swaps = true, edge_removal = true, edge_split = true;
+  bool cap_removal = true;          // boundary cap removal and interface cap relabelling (remove_cap.h)
   double split_below = 0.35;        // tets still below this Joe–Liu after swaps try splitting their edges
   int split_edges_per_tet = 6;      // the longest this many edges interior to one material (each trial costs)
   SmoothVerticesParams smooth{};
@@ -68,7 +71,7 @@ struct OpCounts {
 struct ImprovePassReport {
   int pass = 0;
   OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // edge removal split by ring size
-  OpCounts cap_removal;
+  OpCounts cap_removal, cap_relabel;  // boundary caps removed, interface caps moved to the other material
   int64_t not_applicable = 0;   // topological evaluations whose preconditions failed (interface, boundary)
   int64_t tets = 0, bad_tets = 0;  // after the pass; bad: Joe–Liu below flip_below
   double joe_liu_min = 0, dihedral_min = 0, dihedral_max = 0;
@@ -79,7 +82,7 @@ struct ImproveTetMeshReport {
   TetQualityReport before, after;
   std::vector<ImprovePassReport> passes;
   OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // totals
-  OpCounts cap_removal;
+  OpCounts cap_removal, cap_relabel;  // boundary caps removed, interface caps moved to the other material
   int64_t interior_vertices = 0, surface_vertices = 0, curve_vertices = 0, corner_vertices = 0;
   SurfaceDeviation interface_before{};  // always 0: the input against itself (kept for the report's symmetry)
   SurfaceDeviation interface_after{};   // output interfaces against the input's, mm
