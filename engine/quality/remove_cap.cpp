@@ -59,6 +59,7 @@ OpOutcome remove_cap(TetConnectivity& mesh, VertexRoles& roles, int32_t t, const
   }
   if (n_outer != 2) return OpOutcome::NotApplicable;
   const bool boundary = other == kOutside;
+  if (!boundary && !params.interfaces) return OpOutcome::NotApplicable;
   if (kind) *kind = boundary ? CapKind::Boundary : CapKind::Interface;
   const auto& p = mesh.vertices;
   const Eigen::Vector3d& x0 = p[static_cast<std::size_t>(k[0])];

@@ -175,11 +175,18 @@ TEST_CASE("an interface cap goes to the material on its other side, keeping ever
   INFO(check_in.summary());
   REQUIRE(check_in.ok());
   const auto cap_id = static_cast<int32_t>(in.tets.size() - 3);
+  RemoveCapParams on;
+  on.interfaces = true;
+  SECTION("left alone by default (boundary caps only)") {
+    TetConnectivity mesh(in);
+    VertexRoles roles = classify_vertices(mesh);
+    CHECK(remove_cap(mesh, roles, cap_id, {}, 0.2, nullptr) == OpOutcome::NotApplicable);
+  }
   SECTION("relabelled: valid, material 2 gains what material 1 loses") {
     TetConnectivity mesh(in);
     VertexRoles roles = classify_vertices(mesh);
     CapKind kind = CapKind::Boundary;
-    REQUIRE(remove_cap(mesh, roles, cap_id, {}, 0.2, nullptr, &kind) == OpOutcome::Applied);
+    REQUIRE(remove_cap(mesh, roles, cap_id, on, 0.2, nullptr, &kind) == OpOutcome::Applied);
     CHECK(kind == CapKind::Interface);
     const TetMesh out = mesh.to_mesh();
     const auto check = mesh::check_tet_mesh(out);
@@ -195,7 +202,7 @@ TEST_CASE("an interface cap goes to the material on its other side, keeping ever
     TetConnectivity mesh(in);
     VertexRoles roles = classify_vertices(mesh);
     VolumeBudget budget = make_volume_budget(mesh, 0.005);
-    CHECK(remove_cap(mesh, roles, cap_id, {}, 0.2, &budget) == OpOutcome::Failed);
+    CHECK(remove_cap(mesh, roles, cap_id, on, 0.2, &budget) == OpOutcome::Failed);
     CHECK(mesh.materials[static_cast<std::size_t>(cap_id)] == 1);
   }
   SECTION("refused when cd lies on an interface (material 1 would get four surface faces at cd)") {
@@ -210,6 +217,6 @@ TEST_CASE("an interface cap goes to the material on its other side, keeping ever
     }
     TetConnectivity mesh(in2);
     VertexRoles roles = classify_vertices(mesh);
-    CHECK(remove_cap(mesh, roles, cap_id, {}, 0.2, nullptr) == OpOutcome::NotApplicable);
+    CHECK(remove_cap(mesh, roles, cap_id, on, 0.2, nullptr) == OpOutcome::NotApplicable);
   }
 }

@@ -7,7 +7,7 @@
 // tet positive) to imitate an interface smoothing that moved vertices off the grid; --gho STEPS runs the
 // engine's GHO interface smoothing (flow/smooth_interfaces.h) for STEPS steps first, as the pipeline does;
 // --save-input writes the mesh that goes into the improvement (so a smoothed crop can be reused with --mesh),
-// --save-output the improved one; --max-min 0 switches the max-min smoothing phase off, --split 0 the edge splits, --caps 0 the boundary cap removal, --dihedral-weight 0
+// --save-output the improved one; --max-min 0 switches the max-min smoothing phase off, --split 0 the edge splits, --caps 0 the boundary cap removal and interface cap relabelling, --relabel 1 adds interface cap relabelling, --dihedral-weight 0
 // makes it raise Joe–Liu alone. Prints one line per
 // stage and a summary of before/after quality, counts per operation per pass, interface deviation, time.
 #include <hewmesh/flow/smooth_interfaces.h>
@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
   bool diagnose = false;
   int max_min = -1;
   double dihedral_weight = -1;
-  bool split = true, caps = true;
+  bool split = true, caps = true, relabel = false;
   std::string mesh_in, save_input, save_output;
   long crop[6] = {0, 0, 0, 181, 217, 181};
   int first = 2;
@@ -112,6 +112,7 @@ int main(int argc, char** argv) {
     else if (a == "--max-min") max_min = std::atoi(argv[i + 1]);
     else if (a == "--split") split = std::atoi(argv[i + 1]) != 0;
     else if (a == "--caps") caps = std::atoi(argv[i + 1]) != 0;
+    else if (a == "--relabel") relabel = std::atoi(argv[i + 1]) != 0;
     else if (a == "--dihedral-weight") dihedral_weight = std::atof(argv[i + 1]);
     else if (a == "--step") step = std::atoi(argv[i + 1]);
     else if (a == "--passes") passes = std::atoi(argv[i + 1]);
@@ -173,6 +174,7 @@ int main(int argc, char** argv) {
   if (max_min >= 0) ip.smooth.max_min_iterations = max_min;
   ip.edge_split = split;
   ip.cap_removal = caps;
+  ip.cap.interfaces = relabel;
   if (dihedral_weight >= 0) ip.smooth.dihedral_weight = dihedral_weight;
   quality::ImproveTetMeshReport r;
   const auto t0 = std::chrono::steady_clock::now();

@@ -7,8 +7,8 @@
 //   3. for the tets still below split_below after both (nothing else worked), worst first, splits one of
 //      their edges interior to one material with the new vertex smoothed (split_edge.h);
 //   4. removes the bad boundary caps left (tets with two faces on the outer boundary, remove_cap.h), whose
-//      bad angle sits at a boundary edge no other operation reaches, and gives interface caps (two faces
-//      against one other material) to that material, within the volume and deviation gates (so caps
+//      bad angle sits at a boundary edge no other operation reaches, and (with cap.interfaces) gives interface
+//      caps (two faces against one other material) to that material, within the volume and deviation gates (so caps
 //      change the surface: the exposed faces are held to the deviation gate instead of being kept);
 // each step after the first pass looking only at the tets and vertices around which something changed
 // since it last looked at them (TetConnectivity's change stamps), so the work follows the bad tets;
