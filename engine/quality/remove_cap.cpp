@@ -79,6 +79,17 @@ OpOutcome remove_cap(TetConnectivity& mesh, VertexRoles& roles, int32_t t, const
   }
   const int32_t a = k[static_cast<std::size_t>(ab_local[0])], b = k[static_cast<std::size_t>(ab_local[1])];
   const int32_t c = k[static_cast<std::size_t>(cd_local[0])], d = k[static_cast<std::size_t>(cd_local[1])];
+  // The outer faces must be reference faces, not faces an earlier cap exposed (whose record would then
+  // gate on faces no longer on the surface).
+  auto sorted = [](std::array<int32_t, 3> f) {
+    std::sort(f.begin(), f.end());
+    return f;
+  };
+  const std::array<std::array<int32_t, 3>, 2> outer_faces{sorted(face_of(k, cd_local[0])), sorted(face_of(k, cd_local[1]))};
+  for (auto it = std::lower_bound(roles.cap_vertices.begin(), roles.cap_vertices.end(), std::pair<int32_t, int32_t>{a, -1});
+       it != roles.cap_vertices.end() && it->first == a; ++it)
+    for (const auto& e : roles.caps[static_cast<std::size_t>(it->second)].exposed)
+      if (sorted(e) == outer_faces[0] || sorted(e) == outer_faces[1]) return OpOutcome::NotApplicable;
   // ab: only in the cap (boundary), or inside m2 but for the cap (interface), so it leaves m's surface.
   if (boundary ? mesh.edge_tets(a, b).size() != 1 : !edge_inside(mesh, a, b, t, static_cast<uint16_t>(other)))
     return OpOutcome::NotApplicable;

@@ -6,6 +6,7 @@
 //     the boundary, ab is in no other tet (so it goes away), cd is on no surface face (every tet around it
 //     is of the cap's material m, its ring closed), so both exposed faces have a neighbour of m (each
 //     vertex's m-surface link loses an ear or a triangle with one boundary edge, so it stays one fan);
+//   - its outer faces are no faces an earlier cap exposed (no chains: every cap's record stays on the surface);
 //   - the material's accumulated volume change stays within the VolumeBudget (moves back towards 0 allowed);
 //   - the exposed faces stay within max_surface_deviation (mm, both directions) of the reference surface
 //     (the removed faces and the original stars of the vertices, surface_deviation.h's cap_deviation).
