@@ -314,11 +314,14 @@ class Adaptive {
     }
   }
 
-  // Step 3b: a coarse leaf with finer leaves beyond four or more faces is coned from its centre over 36 or
+  // Step 3b: a coarse leaf with finer leaves beyond five or more faces is coned from its centre over 40 or
   // more triangles (48 for six), while its eight children are about 8 x 5 tets (their faces there match
-  // the atoms already on them); such leaves are split and the tree rebalanced, in up to 4 passes.
+  // the atoms already on them); such leaves are split and the tree rebalanced, in up to 4 passes. (With
+  // four, a corner cone over the three refined faces is usually possible and cheaper than the children.)
   void split_surrounded_leaves() {
-    constexpr int need = 4;  // measured on the BrainWeb phantom: 6, 5, 4, 3 give 13.77, 13.70, 13.58, 14.70 M tets
+    // Measured on the BrainWeb phantom with the fan-from-a-vertex atoms and general corner cones: 7, 6, 5,
+    // 4, 3 give 12.51, 12.50, 12.46, 12.56, 14.69 M tets (with centre-fanned atoms 4 was best, 13.59 M).
+    constexpr int need = 5;
     // Each pass can make more leaves qualify; on the BrainWeb phantom the cascade runs 24 passes (0.37 s
     // each) for 13.581 M tets where 4 passes give 13.589 M, so it stops after 4.
     bool changed = true;
@@ -663,14 +666,23 @@ class Adaptive {
   static bool even_atom(const Vec3i& c0, int64_t s) { return ((c0[0] / s + c0[1] / s + c0[2] / s) & 1) == 0; }
 
   // The triangles of the atom with lowest voxel corner c0, side s, normal a; returns whether it is plain
-  // (split by its min-max diagonal).
-  bool atom(const Vec3i& c0, int64_t s, int a, std::vector<std::array<Ref, 3>>& tris) const {
+  // (split by its min-max diagonal). *fans gets the atom corners k (bit k; corners in cyclic order c0,
+  // c0 + u, c0 + u + v, c0 + v) from which every triangle is a fan: both ends of a plain atom's diagonal,
+  // the apex of a fan from a corner, none for a fan from a midpoint or the centre.
+  // A non-plain atom (hanging octree corners or uniform edge points on its edges) is fanned from one of its
+  // polygon's vertices into n - 2 triangles: a corner whose two edges have no point (the diagonal's ends
+  // first), else the first edge point (2:1 balance leaves at most one point on an edge). Only the face of a
+  // DC voxel, whose centre the uniform mesher's tets use, is still fanned from its centre. The choice
+  // depends on the atom alone, so both leaves beside it triangulate it alike.
+  bool atom(const Vec3i& c0, int64_t s, int a, std::vector<std::array<Ref, 3>>& tris, int* fans = nullptr) const {
     const int u = (a + 1) % 3, v = (a + 2) % 3;
     const std::array<Vec3i, 4> c{c0, plus(c0, u, s), plus(plus(c0, u, s), v, s), plus(c0, v, s)};
     std::vector<Ref> poly;
     std::vector<Ref> pts;
+    std::array<std::size_t, 5> at{};  // index of corner k in poly (at[4] = poly.size())
     bool plain = true;
     for (int k = 0; k < 4; ++k) {
+      at[static_cast<std::size_t>(k)] = poly.size();
       poly.push_back(corner_point(c[static_cast<std::size_t>(k)]));
       pts.clear();
       // Edges in cyclic order: c0c1 (u at c0), c1c2 (v at c1), c2c3 (u at c3, reversed), c3c0 (v at c0, reversed).
@@ -681,21 +693,46 @@ class Adaptive {
       plain = plain && pts.empty();
       poly.insert(poly.end(), pts.begin(), pts.end());
     }
+    at[4] = poly.size();
     Vec3i Dc{2 * c0[0], 2 * c0[1], 2 * c0[2]};
     Dc[static_cast<std::size_t>(u)] += s;
     Dc[static_cast<std::size_t>(v)] += s;
     const Ref centre = lattice(Dc);
-    if (plain && s == 1) {
+    bool dc_face = false;
+    if (s == 1) {
       const int32_t m = existing(centre);
-      plain = !(m >= 0 && m < n_dc_);  // the face of a DC voxel is fanned from its centre
+      dc_face = m >= 0 && m < n_dc_;  // the face of a DC voxel is fanned from its centre
     }
-    if (plain) {
-      const std::size_t d = even_atom(c0, s) ? 0 : 1;
+    const std::size_t d = even_atom(c0, s) ? 0 : 1;
+    if (fans) *fans = 0;
+    if (plain && !dc_face) {
       tris.push_back({poly[d], poly[d + 1], poly[d + 2]});
       tris.push_back({poly[d], poly[d + 2], poly[(d + 3) % 4]});
+      if (fans) *fans = (1 << d) | (1 << (d + 2));
       return true;
     }
-    for (std::size_t i = 0; i < poly.size(); ++i) tris.push_back({centre, poly[i], poly[(i + 1) % poly.size()]});
+    const std::size_t n = poly.size();
+    if (!dc_face) {
+      // Edge k has points iff corner k + 1 does not follow corner k directly in poly.
+      auto free_edge = [&](int k) { return at[static_cast<std::size_t>(k) + 1] == at[static_cast<std::size_t>(k)] + 1; };
+      std::size_t apex = n;
+      int apex_corner = -1;
+      for (int k : {static_cast<int>(d), static_cast<int>(d + 2), static_cast<int>(d + 1), static_cast<int>((d + 3) % 4)})
+        if (free_edge(k) && free_edge((k + 3) % 4)) {
+          apex = at[static_cast<std::size_t>(k)], apex_corner = k;
+          break;
+        }
+      if (apex == n)
+        for (std::size_t i = 0; i < n; ++i)
+          if (std::find(at.begin(), at.begin() + 4, i) == at.begin() + 4) {
+            apex = i;
+            break;
+          }
+      for (std::size_t i = 1; i + 1 < n; ++i) tris.push_back({poly[apex], poly[(apex + i) % n], poly[(apex + i + 1) % n]});
+      if (fans && apex_corner >= 0) *fans = 1 << apex_corner;
+      return false;
+    }
+    for (std::size_t i = 0; i < n; ++i) tris.push_back({centre, poly[i], poly[(i + 1) % n]});
     return false;
   }
 
@@ -709,16 +746,23 @@ class Adaptive {
     const Vec3i o{b[0] * s, b[1] * s, b[2] * s};
     std::array<std::vector<std::array<Ref, 3>>, 6> tris;  // per face 2 * axis + side
     std::array<bool, 6> plain{};
+    std::array<uint8_t, 6> fans{};  // per face: the cube corners (bits) from which its triangles are a fan
     for (int a = 0; a < 3; ++a)
       for (int side = 0; side < 2; ++side) {
         auto& ft = tris[static_cast<std::size_t>(2 * a + side)];
         const Vec3i fo = plus(o, a, side * s);
         const Vec3i nb = plus(b, a, side ? 1 : -1);
+        const int u = (a + 1) % 3, v = (a + 2) % 3;
         if (k > 0 && oct_.in(k, nb) && oct_.st(k, nb) == 2) {
-          const int u = (a + 1) % 3, v = (a + 2) % 3;
           for (int h = 0; h < 4; ++h) atom(plus(plus(fo, u, (h & 1) * s / 2), v, (h >> 1) * s / 2), s / 2, a, ft);
         } else {
-          plain[static_cast<std::size_t>(2 * a + side)] = atom(fo, s, a, ft);
+          int f = 0;
+          plain[static_cast<std::size_t>(2 * a + side)] = atom(fo, s, a, ft, &f);
+          static constexpr std::array<std::array<int, 2>, 4> uv{{{0, 0}, {1, 0}, {1, 1}, {0, 1}}};
+          for (int kk = 0; kk < 4; ++kk)
+            if (f & (1 << kk))
+              fans[static_cast<std::size_t>(2 * a + side)] |= static_cast<uint8_t>(
+                  1u << ((side << a) | (uv[static_cast<std::size_t>(kk)][0] << u) | (uv[static_cast<std::size_t>(kk)][1] << v)));
         }
       }
     // The central tet's corners: even offset sum in an even cube, odd in an odd one.
@@ -736,11 +780,22 @@ class Adaptive {
         if (!central(c)) emit(resolve(corner(c)), resolve(corner(c ^ 1)), resolve(corner(c ^ 2)), resolve(corner(c ^ 4)), label);
       return;
     }
+    // Cone from a corner A whose three faces are single atoms fanned from A (plain ones have A on their
+    // diagonal): it is the union of the cones from A over the other three faces, whose triangles on A's
+    // faces are exactly those fans. The corner with the fewest triangles on its far faces is taken.
+    int best = -1;
+    std::size_t best_count = 0;
     for (int c = 0; c < 8; ++c) {
-      // Cone from a central corner whose three faces are plain (their diagonals pass through it).
-      if (!central(c) || !plain[static_cast<std::size_t>(c & 1)] || !plain[static_cast<std::size_t>(2 + ((c >> 1) & 1))] ||
-          !plain[static_cast<std::size_t>(4 + ((c >> 2) & 1))])
-        continue;
+      bool ok = true;
+      std::size_t count = 0;
+      for (int a = 0; a < 3; ++a) {
+        ok = ok && (fans[static_cast<std::size_t>(2 * a + ((c >> a) & 1))] >> c & 1);
+        count += tris[static_cast<std::size_t>(2 * a + (1 - ((c >> a) & 1)))].size();
+      }
+      if (ok && (best < 0 || count < best_count)) best = c, best_count = count;
+    }
+    if (best >= 0) {
+      const int c = best;
       rep.corner_coned_cells++;
       const std::size_t before = tets_.size();
       const int32_t apex = resolve(corner(c));

@@ -22,14 +22,17 @@
 //    leaf on either side; 2:1 balance makes that at most four per face). An atom with no vertex on its
 //    edges but its corners is split by the diagonal of the alternating 5-tet cube split (through its
 //    lowest corner when the cube of its size above it has an even index sum, else the other one),
-//    otherwise (a hanging octree corner, a uniform edge point f, or a DC voxel's face centre) it is fanned
-//    from its centre to every vertex on its edges. A leaf whose six faces are single plain atoms is cut
-//    into 5 tets (a central tet and four corner tets, which have exactly those diagonals); one whose three
-//    faces at a corner of that central tet are plain is the union of the cones from that corner over its
-//    other three faces; any other is coned from its centre. Both sides of an atom triangulate it alike, so
-//    the mesh is conforming; all tets are positive because leaves are convex and every apex is off the
-//    faces it is coned to. A coarse leaf with finer leaves beyond four or more faces is split before
-//    meshing (its eight children are fewer tets than its centre cone).
+//    otherwise (a hanging octree corner or a uniform edge point f on its edges) it is fanned from one of its
+//    polygon's vertices into n - 2 triangles: from a corner whose two edges carry no point (the diagonal's
+//    ends first), else from its first edge point; only a DC voxel's face, whose centre the uniform tets
+//    use, is fanned from its centre. A leaf whose six faces are single plain atoms is cut into 5 tets (a
+//    central tet and four corner tets, which have exactly those diagonals); one whose three faces at some
+//    corner A are single atoms fanned from A (a plain atom is a fan from both ends of its diagonal) is the
+//    union of the cones from A over its other three faces (the corner with the fewest triangles there is
+//    taken); any other is coned from its centre. Both sides of an atom triangulate it alike, so the mesh
+//    is conforming; all tets are positive because leaves are convex and every apex is off the faces it is
+//    coned to. A coarse leaf with finer leaves beyond five or more faces is split before meshing (its
+//    eight children are fewer tets than its centre cone).
 // So each material's region, volume and interface surfaces equal the uniform mesh's (tests compare the
 // volumes and every interface's area); only the triangles differ: an interface voxel face is two
 // triangles instead of four, and an interface between two coarse leaves is the same plane in larger ones.
