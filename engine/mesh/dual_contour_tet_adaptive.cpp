@@ -314,14 +314,16 @@ class Adaptive {
     }
   }
 
-  // Step 3b: a coarse leaf with finer leaves beyond five or more faces is coned from its centre over 40 or
-  // more triangles (48 for six), while its eight children are about 8 x 5 tets (their faces there match
-  // the atoms already on them); such leaves are split and the tree rebalanced, in up to 4 passes. (With
-  // four, a corner cone over the three refined faces is usually possible and cheaper than the children.)
+  // Step 3b: a coarse leaf with finer leaves beyond all six faces would be coned from a face centre over
+  // 40 or more triangles, while its eight children are about 8 x 5 tets (their faces there match the
+  // atoms already on them); such leaves are split and the tree rebalanced, in up to 4 passes. (With fewer
+  // refined faces a corner or face-centre cone is cheaper than the children.)
   void split_surrounded_leaves() {
-    // Measured on the BrainWeb phantom with the fan-from-a-vertex atoms and general corner cones: 7, 6, 5,
-    // 4, 3 give 12.51, 12.50, 12.46, 12.56, 14.69 M tets (with centre-fanned atoms 4 was best, 13.59 M).
-    constexpr int need = 5;
+    // Measured on the BrainWeb phantom with vertex-fanned atoms, general corner cones and face-centre
+    // cones: 7 (never), 6, 4 give 12.0337, 12.0337, 12.45 M tets (with centre-fanned atoms and centre cones
+    // only, 4 was best at 13.59 M). A leaf refined all round is split: its face-centre cone (40) is no
+    // cheaper than its children.
+    constexpr int need = 6;
     // Each pass can make more leaves qualify; on the BrainWeb phantom the cascade runs 24 passes (0.37 s
     // each) for 13.581 M tets where 4 passes give 13.589 M, so it stops after 4.
     bool changed = true;
@@ -717,7 +719,12 @@ class Adaptive {
       auto free_edge = [&](int k) { return at[static_cast<std::size_t>(k) + 1] == at[static_cast<std::size_t>(k)] + 1; };
       std::size_t apex = n;
       int apex_corner = -1;
-      for (int k : {static_cast<int>(d), static_cast<int>(d + 2), static_cast<int>(d + 1), static_cast<int>((d + 3) % 4)})
+      // The diagonal's end whose u and v are odd multiples of s first: it is the centre of the face of the
+      // leaf of side 2s that this atom may be a quarter of, so that leaf can be coned from there.
+      const auto& e = c[d];
+      const bool odd = ((e[static_cast<std::size_t>(u)] / s) & 1) && ((e[static_cast<std::size_t>(v)] / s) & 1);
+      const int first = odd ? static_cast<int>(d) : static_cast<int>(d + 2), second = odd ? static_cast<int>(d + 2) : static_cast<int>(d);
+      for (int k : {first, second, static_cast<int>(d + 1), static_cast<int>((d + 3) % 4)})
         if (free_edge(k) && free_edge((k + 3) % 4)) {
           apex = at[static_cast<std::size_t>(k)], apex_corner = k;
           break;
@@ -793,6 +800,40 @@ class Adaptive {
         count += tris[static_cast<std::size_t>(2 * a + (1 - ((c >> a) & 1)))].size();
       }
       if (ok && (best < 0 || count < best_count)) best = c, best_count = count;
+    }
+    // Cone from the centre X of a face all of whose triangles have X as a vertex (a face of four plain atoms
+    // is such a pinwheel around its centre; so is a face fanned from its centre): the union of the cones
+    // from X over the other five faces. Taken when it has fewer tets than the best corner cone.
+    int best_face = -1;
+    std::size_t total = 0, best_face_count = 0;
+    for (const auto& ft : tris) total += ft.size();
+    for (int f = 0; f < 6; ++f) {
+      const int a = f / 2, u = (a + 1) % 3, v = (a + 2) % 3;
+      const Ref X = corner_point(plus(plus(plus(o, a, (f & 1) * s), u, s / 2), v, s / 2));
+      Vec3i D{2 * o[0] + s, 2 * o[1] + s, 2 * o[2] + s};
+      D[static_cast<std::size_t>(a)] = 2 * (o[static_cast<std::size_t>(a)] + (f & 1) * s);
+      const Ref Xc = lattice(D);  // the face centre on the doubled lattice (X for s > 1, a voxel face centre for s = 1)
+      const Ref centre_ref = s > 1 ? X : Xc;
+      const auto& ft = tris[static_cast<std::size_t>(f)];
+      if (ft.empty()) continue;
+      bool all = true;
+      for (const auto& t : ft) all = all && (t[0] == centre_ref || t[1] == centre_ref || t[2] == centre_ref);
+      if (!all) continue;
+      const std::size_t count = total - ft.size();
+      if (best_face < 0 || count < best_face_count) best_face = f, best_face_count = count;
+    }
+    if (best_face >= 0 && (best < 0 || best_face_count < best_count)) {
+      const int f = best_face, a = f / 2;
+      Vec3i D{2 * o[0] + s, 2 * o[1] + s, 2 * o[2] + s};
+      D[static_cast<std::size_t>(a)] = 2 * (o[static_cast<std::size_t>(a)] + (f & 1) * s);
+      rep.corner_coned_cells++;
+      const std::size_t before = tets_.size();
+      const int32_t apex = resolve(lattice(D));
+      for (int g = 0; g < 6; ++g)
+        if (g != f)
+          for (const auto& t : tris[static_cast<std::size_t>(g)]) emit(apex, resolve(t[0]), resolve(t[1]), resolve(t[2]), label);
+      rep.corner_coned_tets += static_cast<int64_t>(tets_.size() - before);
+      return;
     }
     if (best >= 0) {
       const int c = best;

@@ -191,16 +191,17 @@ TEST_CASE("adaptive: a sphere's interior is coarse, balanced 2:1 and of good qua
   REQUIRE(r.cells_per_level.size() >= 3);
   CHECK(r.cells_per_level[2] > 0);  // 4-voxel leaves inside
   CHECK(r.kuhn_cells > 0);
-  CHECK(r.coned_cells > 0);
+  CHECK(r.corner_coned_cells > 0);  // transition leaves: corner and face-centre cones (no centre cone is left)
   mesh::DualContourTetReport ur;
   mesh::dual_contour_tet(l, {}, &ur);
   CHECK(3 * r.tets < ur.tets);
   TetMesh m = mesh::dual_contour_tet_adaptive(l);
   const auto q = quality::measure_tet_quality(m);
   CHECK(q.inverted == 0);
-  // Cones of fanned atoms; Kuhn tets have 45 deg. A corner cone over a 2:1 atom fanned from its corner
-  // (a triangle with legs 1 and 2 seen from the far corner of a 2-voxel leaf) gives 14.0 deg here.
-  CHECK(q.dihedral_min > 12.0);
+  // Cones of fanned atoms; Kuhn tets have 45 deg. A corner or face-centre cone over a 2:1 atom fanned from
+  // a vertex (a triangle with legs 1 and 2) gives 10.9 deg here; the centre-fanned atoms and centre cones
+  // that cost 1.5 M more tets on the BrainWeb phantom kept this above 15 deg.
+  CHECK(q.dihedral_min > 10.0);
   CHECK(q.dihedral_max < 160.0);
   // max_level 0 is a voxel mesh, still with the same interfaces; max_level 1 allows 2-voxel leaves only.
   const auto r0 = same_as_uniform(l, "sphere, max level 0", false, 0);

@@ -63,7 +63,8 @@ struct DualContourTetReport {
   int64_t dc_voxels = 0;                 // voxels meshed exactly as the uniform mesher (ambiguities)
   int64_t dc_tets = 0;                   // the tets in them
   int64_t kuhn_cells = 0, coned_cells = 0;  // meshed octree leaves split into 5 tets (no new point) / coned from the centre
-  int64_t corner_coned_cells = 0;           // leaves coned from a corner over their other three faces
+  int64_t corner_coned_cells = 0;           // leaves coned from a corner over their other three faces, or
+                                            // from a face centre over the other five
   int64_t corner_coned_tets = 0, coned_tets = 0;  // the tets in those and in the centre-coned leaves
   std::vector<int64_t> cells_per_level;  // meshed octree leaves of 2^level voxels per side
   std::vector<int64_t> tets_per_level;   // the tets in them

@@ -29,10 +29,12 @@
 //    central tet and four corner tets, which have exactly those diagonals); one whose three faces at some
 //    corner A are single atoms fanned from A (a plain atom is a fan from both ends of its diagonal) is the
 //    union of the cones from A over its other three faces (the corner with the fewest triangles there is
-//    taken); any other is coned from its centre. Both sides of an atom triangulate it alike, so the mesh
-//    is conforming; all tets are positive because leaves are convex and every apex is off the faces it is
-//    coned to. A coarse leaf with finer leaves beyond five or more faces is split before meshing (its
-//    eight children are fewer tets than its centre cone).
+//    taken), or from the centre X of a face all of whose triangles have X as a vertex (four plain atoms
+//    always make such a pinwheel; so does a DC voxel's face fanned from its centre) over its other five
+//    faces, whichever has fewer tets; any other is coned from its centre. Both sides of an atom
+//    triangulate it alike, so the mesh is conforming; all tets are positive because leaves are convex and
+//    every apex is off the faces it is coned to. A coarse leaf with finer leaves beyond all six faces is
+//    split before meshing (its eight children are no more tets than its cones).
 // So each material's region, volume and interface surfaces equal the uniform mesh's (tests compare the
 // volumes and every interface's area); only the triangles differ: an interface voxel face is two
 // triangles instead of four, and an interface between two coarse leaves is the same plane in larger ones.
