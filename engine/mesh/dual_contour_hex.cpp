@@ -188,6 +188,16 @@ class Mesher {
     return m;
   }
 
+ // The current labels without the padding, on the input's grid.
+  LabelVolume labels(const Grid& g) const {
+    LabelVolume out(g, 0);
+    for (int64_t z = 0; z < g.dims[2]; ++z)
+      for (int64_t y = 0; y < g.dims[1]; ++y)
+        for (int64_t x = 0; x < g.dims[0]; ++x)
+          out.data[static_cast<std::size_t>(g.index(x, y, z))] = static_cast<uint16_t>(L_[L_.index(x + 1, y + 1, z + 1)]);
+    return out;
+  }
+
  private:
   const DualContourHexParams& prm_;
   PaddedLabels L_;
@@ -372,11 +382,8 @@ class Mesher {
   }
 };
 
-}  // namespace
-
-HexMesh dual_contour_hex(const LabelVolume& labels, const DualContourHexParams& params, DualContourHexReport* report,
-                         std::vector<Eigen::Vector3d>* mass_centres) {
-  const auto t0 = std::chrono::steady_clock::now();
+// Input checks shared by dual_contour_hex and repair_hex_labels; returns the voxel count of every label.
+std::vector<int64_t> check_input(const LabelVolume& labels, const DualContourHexParams& params) {
   const Grid& g = labels.grid;
   if (g.dims[0] < 1 || g.dims[1] < 1 || g.dims[2] < 1 || labels.data.size() != static_cast<std::size_t>(g.voxel_count()))
     fail(ErrorKind::InvalidInput, "hex dual contouring: the label volume is empty or its data does not match its dims");
@@ -395,6 +402,37 @@ HexMesh dual_contour_hex(const LabelVolume& labels, const DualContourHexParams& 
       !(params.min_scaled_jacobian < 1))
     fail(ErrorKind::InvalidInput, "hex dual contouring: mass_centre_weight must be in [0, 1], max_repair_sweeps >= 0 "
                                   "and min_scaled_jacobian < 1");
+  return count;
+}
+
+}  // namespace
+
+LabelVolume repair_hex_labels(const LabelVolume& labels, const DualContourHexParams& params, DualContourHexReport* report) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<int64_t> count = check_input(labels, params);
+  DualContourHexReport rep;
+  Mesher mesher(labels, params);
+  mesher.repair(rep);
+  if (params.keep_volumes && rep.repaired_voxels > 0) rep.rebalanced_voxels = mesher.rebalance(count);
+  const double voxel_volume = std::abs(labels.grid.voxel_to_world.topLeftCorner<3, 3>().determinant());
+  for (std::size_t m = 0; m < count.size(); ++m) {
+    if (count[m] == 0 || (m == 0 && !params.mesh_background)) continue;
+    MaterialStats st;
+    st.material = static_cast<uint16_t>(m);
+    st.voxels = count[m];
+    st.voxel_volume = static_cast<double>(count[m]) * voxel_volume;
+    rep.materials.push_back(st);
+  }
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (report) *report = std::move(rep);
+  return mesher.labels(labels.grid);
+}
+
+HexMesh dual_contour_hex(const LabelVolume& labels, const DualContourHexParams& params, DualContourHexReport* report,
+                         std::vector<Eigen::Vector3d>* mass_centres) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Grid& g = labels.grid;
+  const std::vector<int64_t> count = check_input(labels, params);
   DualContourHexReport rep;
   Mesher mesher(labels, params);
   mesher.repair(rep);

@@ -7,13 +7,14 @@
 // junction of surfaces) and that vertex's number of boundary quads on its surface (3: corner, 5: saddle).
 // Volumes are compared with the given labels' voxels (before --step; the meshed grid's with --crop).
 // Usage: bench_mesh_hex [LABELS (default the phantom)] [--step N] [--crop N] [--pillow off] [--optimise off]
-//        [--mass-centre W] [--thickness T] [--target Q] [--bad 0.3] [--keep-volumes off (majority
+//        [--adaptive B (mesh_hex_adaptive, coarsest cubes 3^B voxels)] [--mass-centre W] [--thickness T] [--target Q] [--bad 0.3] [--keep-volumes off (majority
 //        downsampling, repair not volume-neutral)] [--max-volume-change F (0: no volume guard on the move)]
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/mesh/check_hex_mesh.h>
 #include <hewmesh/mesh/downsample_labels.h>
 #include <hewmesh/mesh/hex_topology.h>
 #include <hewmesh/mesh/mesh_hex.h>
+#include <hewmesh/mesh/mesh_hex_adaptive.h>
 #include <hewmesh/quality/hex_quality.h>
 
 #include <sys/resource.h>
@@ -113,6 +114,7 @@ int main(int argc, char** argv) {
   bool keep_volumes = true;
   double bad = 0.3;
   mesh::MeshHexParams p;
+  int adaptive_levels = -1;  // --adaptive B: mesh_hex_adaptive with coarsest cubes of 3^B voxels
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--step") == 0 && i + 1 < argc) step = std::atoi(argv[++i]);
     else if (std::strcmp(argv[i], "--bad") == 0 && i + 1 < argc) bad = std::atof(argv[++i]);
@@ -128,6 +130,7 @@ int main(int argc, char** argv) {
       p.contour.keep_volumes = keep_volumes;
     }
     else if (std::strcmp(argv[i], "--crop") == 0 && i + 1 < argc) crop = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--adaptive") == 0 && i + 1 < argc) adaptive_levels = std::atoi(argv[++i]);
     else file = argv[i];
   }
   LabelVolume l = file.ends_with(".rawb.gz") ? phantom(file) : io::read_labels(file);
@@ -148,6 +151,49 @@ int main(int argc, char** argv) {
   }
   std::printf("%s: %lld x %lld x %lld voxels, step %d\n", file.c_str(), static_cast<long long>(l.grid.dims[0]),
               static_cast<long long>(l.grid.dims[1]), static_cast<long long>(l.grid.dims[2]), step);
+  if (adaptive_levels >= 0) {
+    mesh::MeshHexAdaptiveParams ap;
+    ap.hex = p;
+    ap.levels = adaptive_levels;
+    mesh::MeshHexAdaptiveReport ar;
+    const double w0 = wall_seconds(), c0 = cpu_seconds();
+    const HexMesh m = mesh::mesh_hex_adaptive(l, ap, &ar);
+    const double wall = wall_seconds() - w0, cpu = cpu_seconds() - c0;
+    const auto& q = ar.quality;
+    std::printf("mesh_hex_adaptive (levels %d): %.2f s wall, %.2f s cpu (refinement %.2f s wall), peak %ld MiB\n", adaptive_levels,
+                wall, cpu, ar.refine_seconds, peak_rss_mib());
+    for (std::size_t k = 0; k < ar.refined_cubes.size(); ++k)
+      std::printf("  level %zu: %lld cubes of %lld voxels refined\n", k, static_cast<long long>(ar.refined_cubes[k]),
+                  static_cast<long long>(ar.cube_size[k]));
+    std::printf("hexes %lld (before pillowing %lld, of them voxel cubes %lld; lattice with background %lld), vertices %lld, "
+                "repaired voxels %lld (+%lld rebalanced), pillowed faces %lld\n",
+                static_cast<long long>(q.elements), static_cast<long long>(ar.hexes_before_pillow), static_cast<long long>(ar.voxel_hexes),
+                static_cast<long long>(ar.lattice_hexes), static_cast<long long>(q.vertices), static_cast<long long>(ar.contour.repaired_voxels),
+                static_cast<long long>(ar.contour.rebalanced_voxels), static_cast<long long>(ar.pillowing.pillowed_faces));
+    std::printf("optimisation: SJ min %.4f -> %.4f, below target %lld -> %lld, %lld moves in %lld passes, %.2f s\n",
+                ar.optimization.scaled_jacobian_min_before, ar.optimization.scaled_jacobian_min_after,
+                static_cast<long long>(ar.optimization.below_target_before), static_cast<long long>(ar.optimization.below_target_after),
+                static_cast<long long>(ar.optimization.moves), static_cast<long long>(ar.optimization.passes), ar.optimization.seconds);
+    double worst_dev = 0;
+    for (const auto& mv : q.materials)
+      for (const auto& st : ar.contour.materials)
+        if (st.material == mv.material) {
+          const double ref = crop == 0 ? source_volume[st.material] : st.voxel_volume;
+          const double d = 100.0 * (mv.volume - ref) / ref;
+          worst_dev = std::max(worst_dev, std::abs(d));
+          std::printf("  material %u: %lld hexes, volume %.1f mm3 vs source voxels %.1f mm3 (%+.3f%%)\n", mv.material,
+                      static_cast<long long>(mv.elements), mv.volume, ref, d);
+        }
+    std::printf("scaled Jacobian histogram (0..1, 10 bins):");
+    for (auto n : q.scaled_jacobian_histogram) std::printf(" %lld", static_cast<long long>(n));
+    std::printf("\n");
+    const auto chk = mesh::check_hex_mesh(m);
+    std::printf("check_hex_mesh: %s\n", chk.ok() ? "ok" : chk.summary().c_str());
+    std::printf("SUMMARY adaptive=%d hexes=%lld inverted=%lld sj_min=%.4f sj_mean=%.4f cond_max=%.3f vol_dev_max=%.3f%% wall=%.2f cpu=%.2f\n",
+                adaptive_levels, static_cast<long long>(q.elements), static_cast<long long>(q.inverted), q.scaled_jacobian_min,
+                q.scaled_jacobian_mean, q.condition_max, worst_dev, wall, cpu);
+    return chk.ok() ? 0 : 1;
+  }
   // The stages of mesh::mesh_hex, run one by one here to time each in CPU seconds.
   const double w0 = wall_seconds(), c0 = cpu_seconds();
   mesh::MeshHexReport r;

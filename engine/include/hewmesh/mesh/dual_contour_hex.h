@@ -59,6 +59,13 @@ struct DualContourHexReport {
   double seconds = 0;
 };
 
+// The labels dual_contour_hex meshes: the input after repair (and, with keep_volumes, rebalancing), on
+// the same grid. The report gets repaired_voxels, rebalanced_voxels, the input's per-material voxel
+// counts (materials; elements and volume 0) and seconds. For meshers that build their own hexes on the
+// repaired voxels (mesh_hex_adaptive). Same errors as dual_contour_hex.
+LabelVolume repair_hex_labels(const LabelVolume& labels, const DualContourHexParams& params = {},
+                              DualContourHexReport* report = nullptr);
+
 // mass_centres, when given, receives each vertex's full mass-centre position (world mm, weight 1), for
 // stages that move vertices there later (after pillowing, see quality::move_towards).
 HexMesh dual_contour_hex(const LabelVolume& labels, const DualContourHexParams& params = {},
