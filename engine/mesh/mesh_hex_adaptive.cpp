@@ -425,8 +425,15 @@ HexMesh to_mesh(const Work& w, const Refiner& ref, const LabelVolume& labels, st
     const uint16_t l = ref.label(static_cast<int64_t>(std::floor(c[0])), static_cast<int64_t>(std::floor(c[1])),
                                  static_cast<int64_t>(std::floor(c[2])));
     if (l == 0) continue;
-    const Vec d = w.x[static_cast<std::size_t>(w.h[h][6])] - w.x[static_cast<std::size_t>(w.h[h][0])];
-    voxel_hexes += (d - Vec::Ones()).cwiseAbs().maxCoeff() < 1e-12;
+    // A voxel cube: integer corners spanning a unit box (pillow hexes may list its corners rotated).
+    Vec lo = w.x[static_cast<std::size_t>(w.h[h][0])], hi = lo;
+    bool integral = true;
+    for (int32_t v : w.h[h]) {
+      const Vec& p = w.x[static_cast<std::size_t>(v)];
+      lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+      integral = integral && (p - p.array().round().matrix()).cwiseAbs().maxCoeff() < 1e-12;
+    }
+    voxel_hexes += integral && ((hi - lo) - Vec::Ones()).cwiseAbs().maxCoeff() < 1e-12;
     Hex out{};
     for (int k = 0; k < 8; ++k) {
       const auto v = static_cast<std::size_t>(w.h[h][static_cast<std::size_t>(k)]);
@@ -502,6 +509,9 @@ HexMesh mesh_hex_adaptive(const LabelVolume& labels, const MeshHexAdaptiveParams
   r.hexes_before_pillow = static_cast<int64_t>(m.hexes.size());
   r.refine_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
+  // Untangle and improve the transition hexes while every interface is still among voxel cubes (only
+  // the vertices of hexes below the target move, so the voxel cubes stay).
+  if (params.untangle) quality::optimize_hex(m, params.untangling, &r.untangling);
   const MeshHexParams& hp = params.hex;
   std::vector<Vec> targets = mass_centres(m, lattice, repaired);
   if (hp.pillow) pillow_hex(m, hp.pillowing, &r.pillowing);

@@ -1,12 +1,15 @@
 #include "hex_shapes.h"
 
 #include <hewmesh/error.h>
+#include <hewmesh/io/volume_io.h>
 #include <hewmesh/mesh/check_hex_mesh.h>
+#include <hewmesh/mesh/downsample_labels.h>
 #include <hewmesh/mesh/mesh_hex.h>
 #include <hewmesh/mesh/mesh_hex_adaptive.h>
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <test_support.h>
 
 using namespace hewmesh;
 
@@ -69,10 +72,13 @@ TEST_CASE("adaptive hex mesh of a sphere passes the checker with volumes within 
   require_volumes(r, 0.02);
   mesh::MeshHexReport u;
   mesh::mesh_hex(v, {}, &u);
-  INFO("adaptive " << r.quality.elements << " uniform " << u.quality.elements << " SJ min " << r.quality.scaled_jacobian_min);
+  WARN("sphere r=20: adaptive " << r.quality.elements << " hexes (" << r.hexes_before_pillow << " before pillowing, "
+       << r.voxel_hexes << " voxel cubes), uniform " << u.quality.elements << "; SJ min " << r.quality.scaled_jacobian_min
+       << " (uniform " << u.quality.scaled_jacobian_min << "), condition max " << r.quality.condition_max);
   CHECK(r.quality.elements < u.quality.elements);
   CHECK(r.pillowing.pillowed_faces > 0);
-  CHECK(r.quality.scaled_jacobian_min > 0.2);
+  CHECK(r.quality.scaled_jacobian_min >= 0.3);
+  CHECK(r.quality.condition_max < 10);
 }
 
 TEST_CASE("adaptive hex mesh of two nested shells passes the checker with volumes within 2%", "[mesh_hex_adaptive]") {
@@ -124,4 +130,21 @@ TEST_CASE("levels 0 is the voxel mesh; bad parameters are refused", "[mesh_hex_a
   p.levels = 2;
   p.transition = {0.2, 0.3, 0.1};
   CHECK_THROWS_AS(mesh::mesh_hex_adaptive(v, p), Error);
+}
+
+TEST_CASE("adaptive hex mesh of the BrainWeb phantom (CSF/GM/WM) at step 3 passes the checker with volumes within 2%", "[mesh_hex_adaptive][data]") {
+  const auto file = test::shared_data_file("brainweb/phantom_1.0mm_normal_crisp.rawb.gz");
+  if (file.empty()) HEWMESH_SKIP("../shared/data/brainweb/phantom_1.0mm_normal_crisp.rawb.gz not found");
+  io::ReadOptions ro;
+  ro.raw.dims = std::array<int64_t, 3>{181, 217, 181};
+  LabelVolume l = io::read_labels(file, ro);
+  for (auto& x : l.data) x = x == 1 ? 1 : (x == 2 || x == 8) ? 2 : x == 3 ? 3 : 0;
+  const LabelVolume d = mesh::downsample_labels(l, 3);
+  mesh::MeshHexAdaptiveReport r;
+  const HexMesh m = mesh::mesh_hex_adaptive(d, {}, &r);
+  require_valid(m);
+  require_volumes(r, 0.02);
+  CHECK(r.quality.inverted == 0);
+  WARN("phantom step 3 adaptive: " << r.quality.elements << " hexes, SJ min " << r.quality.scaled_jacobian_min
+                                   << ", condition max " << r.quality.condition_max << ", " << r.seconds << " s");
 }

@@ -28,8 +28,9 @@
 // decreasing, so that each later sheet lies between the boundary and the earlier one). Those first
 // positions fold at some concave corners of R, so the vertices each level made in R's boundary cubes
 // are then relaxed (relax_iterations Jacobi steps to the mean of their edge neighbours; the vertices of
-// R's boundary faces, of clean cubes and of coarser levels stay), and optimize_hex untangles the few
-// hexes still inverted (on the BrainWeb phantom none is left; the optimiser starts from SJ min 0.30).
+// R's boundary faces, of clean cubes and of coarser levels stay); then optimize_hex (`untangling`,
+// target 0.3, 40 passes) untangles and improves the transition hexes while every interface is still
+// among voxel cubes (only vertices of hexes below target move), before pillowing.
 //
 // Pipeline: repair_hex_labels (the uniform mesher's manifold repair, volume-neutral), the refinement
 // above on a lattice padded by three coarse cubes of background, each hex given the label of the voxel
@@ -54,7 +55,9 @@ struct MeshHexAdaptiveParams {
   MeshHexParams hex;   // repair, pillowing, move and optimisation as in the uniform pipeline
   int levels = 2;      // coarsest cube 3^levels voxels a side; 0 gives the uniform voxel mesh
   std::array<double, 3> transition{0.45, 0.3, 0.15};  // boundary sheet thickness per round, × cube size
-  int relax_iterations = 30;  // Jacobi smoothing steps of each level's transition vertices
+  int relax_iterations = 100;  // Jacobi smoothing steps of each level's transition vertices
+  bool untangle = true;        // optimise the transition hexes before pillowing (see above)
+  quality::OptimizeHexParams untangling{0.3, 40};
 };
 
 struct MeshHexAdaptiveReport {
@@ -64,6 +67,7 @@ struct MeshHexAdaptiveReport {
   int64_t lattice_hexes = 0;            // after refinement, background included
   int64_t hexes_before_pillow = 0;      // after dropping background
   int64_t voxel_hexes = 0;              // of those, voxel cubes
+  quality::OptimizeHexReport untangling;  // the transition hexes, before pillowing
   PillowHexReport pillowing;
   quality::MoveTowardsReport move;
   quality::OptimizeHexReport optimization;
