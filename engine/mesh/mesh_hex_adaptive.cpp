@@ -98,6 +98,27 @@ void close_edges(CubeSet& s) {
   }
 }
 
+// Adds every cube outside the set that has set cubes on both sides along some axis (a coarse gap one
+// cube thick, or a single coarse cube inside the set), then closes edges again, until neither changes:
+// the transition sheets of such a gap would wrap round it from all sides, at concave corners only,
+// where their first positions fold too far for the optimiser to untangle.
+void fill_gaps(CubeSet& s) {
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (int64_t k = 0; k < s.n[2]; ++k)
+      for (int64_t j = 0; j < s.n[1]; ++j)
+        for (int64_t i = 0; i < s.n[0]; ++i) {
+          if (s.has(i, j, k)) continue;
+          if ((s.has(i - 1, j, k) && s.has(i + 1, j, k)) || (s.has(i, j - 1, k) && s.has(i, j + 1, k)) ||
+              (s.has(i, j, k - 1) && s.has(i, j, k + 1))) {
+            s.set(i, j, k);
+            changed = true;
+          }
+        }
+    if (changed) close_edges(s);
+  }
+}
+
 // The hexes under construction, in lattice coordinates.
 struct Work {
   std::vector<Vec> x;
@@ -306,6 +327,7 @@ class Refiner {
       }
       R[static_cast<std::size_t>(k)] = dilate26(seeds);
       close_edges(R[static_cast<std::size_t>(k)]);
+      fill_gaps(R[static_cast<std::size_t>(k)]);
     }
     return R;
   }

@@ -3,7 +3,8 @@
 # mesh in every format (meshio reads each back with the same hexes and materials), a report carrying the
 # issue's keys with no doublet left after pillowing, `check` and `quality` reading the hex files back,
 # `check` failing on a hex turned inside out, and clear errors (exit 2, nothing written) for bad input,
-# including labels whose boundaries are not manifold when repair is off (the message names the voxel).
+# including labels whose boundaries are not manifold when repair is off (the message names the voxel);
+# --adaptive (mesh_hex_adaptive) checked and reported the same way.
 # Usage: test_mesh_hex.sh HEWMESH SOURCE_DIR WORK_DIR
 set -u
 HEWMESH=$1
@@ -88,6 +89,19 @@ r = json.load(open('nopillow.json'))
 assert r['pillowed_faces'] == 0 and r['inverted'] == 0 and r['pillow'] == 'off', r
 " || fail "--pillow off report"
 
+# --adaptive: 3-refinement (cubes of 3 voxels inside at --max-level 1), checked and reported.
+"$HEWMESH" -q mesh labels.raw $RAW --type hex --adaptive --max-level 1 -o ad.vtu --report ad.json || fail "--adaptive exited $?"
+"$PY" -c "
+import json
+r = json.load(open('ad.json'))
+assert r['check']['ok'] and r['inverted'] == 0 and r['pillowed_faces'] > 0, r['check']
+assert r['adaptive']['levels'] == 1 and r['adaptive']['cube_size'] == [3], r['adaptive']
+assert r['adaptive']['refined_cubes'][0] > 0 and r['adaptive']['voxel_hexes'] > 0, r['adaptive']
+for m, v in r['materials'].items():
+    assert abs(v['volume'] - v['voxel_volume']) <= 0.1 * v['voxel_volume'], (m, v)
+" || fail "--adaptive report"
+"$HEWMESH" check ad.vtu > /dev/null || fail "check on the adaptive hex mesh"
+
 # A broken hex mesh: one hex turned inside out (its two quads swapped).
 "$PY" - <<'PYEOF' || fail "cannot write broken.mesh"
 lines = open("m.mesh").read().split("\n")
@@ -114,5 +128,6 @@ expect_error() {  # expect_error WHAT PATTERN ARGS...
 expect_error "constant labels" "label 4" mesh const.raw $RAW --type hex -o bad.vtu
 expect_error "unknown mesh extension" "expected .vtu" mesh labels.raw $RAW --type hex -o bad.xyz
 expect_error "non-manifold labels without repair" "not a manifold at voxel (3, 3, 3)" mesh edge.raw $RAW --type hex --repair off -o bad.vtu
+expect_error "hex --adaptive --max-level 5" "at most 4" mesh labels.raw $RAW --type hex --adaptive --max-level 5 -o bad.vtu
 expect_error "--surfaces with hex" "tet only" mesh labels.raw $RAW --type hex --surfaces s.stl -o bad.vtu
 echo "PASS"

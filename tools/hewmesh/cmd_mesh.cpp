@@ -4,7 +4,8 @@
 // engine/mesh/dual_contour_tet_adaptive.h), optionally each material's boundary surface
 // (--surfaces PREFIX.{stl,ply,obj}) and a JSON report (--report); or with --type hex a pillowed,
 // optimised hexahedral mesh (engine/mesh/mesh_hex.h, mesh_hex_commands.cpp). The mesh is checked
-// (check_tet_mesh, check_hex_mesh) before anything is written.
+// (check_tet_mesh, check_hex_mesh) before anything is written. --type hex --adaptive: voxel cubes at
+// the interfaces, cubes of up to 3^B voxels inside (engine/mesh/mesh_hex_adaptive.h).
 // hewmesh quality MESH [--json] and hewmesh check MESH [--json] read a .vtu or .mesh of tets or hexes back.
 #include <hewmesh/error.h>
 #include <hewmesh/io/atomic_write.h>
@@ -91,14 +92,17 @@ struct MeshArgs {
   double hex_mass_centre = 0.25;
   bool adaptive = false;
   int max_level = mesh::AdaptiveTetParams{}.max_level;
+  bool max_level_set = false;
 };
 
 void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   if (a.type == "hex") {
-    if (a.adaptive) fail(ErrorKind::InvalidInput, "--adaptive is for --type tet: adaptive hex meshes are not implemented");
+    if (a.adaptive && a.max_level_set && a.max_level > 4)
+      fail(ErrorKind::InvalidInput, "--type hex --adaptive: --max-level B gives coarsest cubes of 3^B voxels; B must be at most 4");
     if (!a.surfaces.empty()) fail(ErrorKind::InvalidInput, "--surfaces is for --type tet only");
-    MeshHexOptions o{a.in, a.out, a.report, a.pillow == "on", a.repair == "on", a.dc.mesh_background, a.hex_mass_centre};
+    MeshHexOptions o{a.in, a.out, a.report, a.pillow == "on", a.repair == "on", a.dc.mesh_background, a.hex_mass_centre,
+                     a.adaptive, a.max_level_set ? a.max_level : 2};
     io::hex_mesh_format_of(a.out);  // refuse a bad extension before reading
     mesh_hex_command(g, io::read_labels(a.in, a.read), o);
     return;
@@ -237,10 +241,11 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   auto* adaptive = cmd->add_flag("--adaptive", a->adaptive,
-                                 "mesh on a 2:1 balanced octree of voxels: one voxel at material interfaces (the same "
+                                 "tet: mesh on a 2:1 balanced octree of voxels: one voxel at material interfaces (the same "
                                  "interfaces and volumes as the uniform mesh), up to 2^max-level voxels a side inside; "
-                                 "needs --mass-centre 0");
-  cmd->add_option("--max-level", a->max_level, "with --adaptive: coarsest cell 2^B voxels a side (0: a voxel mesh)")
+                                 "needs --mass-centre 0. hex: 3-refinement by pillowed sheets (mesh_hex_adaptive.h), "
+                                 "voxel cubes at interfaces, up to 3^max-level voxels a side inside (default 2 for hex)");
+  auto* max_level = cmd->add_option("--max-level", a->max_level, "with --adaptive: coarsest cell 2^B (tet) or 3^B (hex) voxels a side (0: a voxel mesh)")
       ->check(CLI::Range(0, 12))
       ->needs(adaptive)
       ->type_name("B")
@@ -248,7 +253,10 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--surfaces", a->surfaces, "also write each material's boundary surface to PREFIX_<material>.{stl,ply,obj}")
       ->type_name("PREFIX.EXT");
   cmd->add_option("--report", a->report, "write a JSON report (counts, per-material volumes, quality, histogram, seconds)");
-  cmd->callback([&g, a] { run_mesh(g, *a); });
+  cmd->callback([&g, a, max_level] {
+    a->max_level_set = max_level->count() > 0;
+    run_mesh(g, *a);
+  });
 }
 
 void register_quality(CLI::App& app, GlobalOptions&) {

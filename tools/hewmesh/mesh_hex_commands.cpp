@@ -5,6 +5,7 @@
 #include <hewmesh/io/hex_mesh_io.h>
 #include <hewmesh/mesh/check_hex_mesh.h>
 #include <hewmesh/mesh/mesh_hex.h>
+#include <hewmesh/mesh/mesh_hex_adaptive.h>
 #include <hewmesh/quality/hex_quality.h>
 
 #include <fmt/format.h>
@@ -78,9 +79,23 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
   p.contour.mesh_background = o.mesh_background;
   p.mass_centre_weight = o.mass_centre_weight;
   mesh::MeshHexReport r;
+  mesh::MeshHexAdaptiveReport ar;
   HexMesh m;
   try {
-    m = mesh::mesh_hex(labels, p, &r);
+    if (o.adaptive) {
+      mesh::MeshHexAdaptiveParams ap;
+      ap.hex = p;
+      ap.levels = o.adaptive_levels;
+      m = mesh::mesh_hex_adaptive(labels, ap, &ar);
+      r.contour = ar.contour;
+      r.pillowing = ar.pillowing;
+      r.move = ar.move;
+      r.optimization = ar.optimization;
+      r.quality = ar.quality;
+      r.seconds = ar.seconds;
+    } else {
+      m = mesh::mesh_hex(labels, p, &r);
+    }
   } catch (const Error& e) {
     if (e.kind() != ErrorKind::InvalidInput) throw;
     fail(ErrorKind::InvalidInput, o.in + ": " + e.what());
@@ -117,6 +132,12 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
     j["output"] = o.out;
     j["type"] = "hex";
     j["pillow"] = o.pillow ? "on" : "off";
+    if (o.adaptive)
+      j["adaptive"] = {{"levels", o.adaptive_levels},
+                       {"refined_cubes", ar.refined_cubes},
+                       {"cube_size", ar.cube_size},
+                       {"hexes_before_pillow", ar.hexes_before_pillow},
+                       {"voxel_hexes", ar.voxel_hexes}};
     j["check"] = check_json(chk);
     const std::string text = j.dump(2) + "\n";
     io::write_atomic(o.report, [&](std::ostream& os) { os << text; });

@@ -18,6 +18,8 @@ struct MeshHexOptions {
   bool repair = true;
   bool mesh_background = false;
   double mass_centre_weight = 0.25;
+  bool adaptive = false;   // mesh_hex_adaptive: voxel cubes at interfaces, up to 3^adaptive_levels voxels inside
+  int adaptive_levels = 2;
 };
 
 void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const MeshHexOptions& o);

@@ -21,7 +21,8 @@
 // edge- or corner-adjacent to it carry more than one label; the cubes of 3 refined to voxels are the
 // mixed ones and their 26 neighbours; at each coarser level the cubes refined are the parents of the
 // finer level's and their 26 neighbours; each set is then closed (two cubes around an edge on a diagonal
-// only gain the other two). So every transition lies in a cube that is one material with a one-voxel
+// only gain the other two) and loses its one-cube gaps (a cube outside with set cubes on both sides
+// along an axis joins: transitions wrapped round such a gap fold at concave corners only). So every transition lies in a cube that is one material with a one-voxel
 // margin, and every material interface is among whole voxel cubes exactly as in dual_contour_hex.
 // Geometry: inside R each pillow copy moves s/3 off its slab's face, so the cubes there are exact; a
 // copy on R's boundary moves `transition` × s along each of its inward normals (x, y, z rounds;
