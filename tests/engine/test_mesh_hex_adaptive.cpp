@@ -148,3 +148,20 @@ TEST_CASE("adaptive hex mesh of the BrainWeb phantom (CSF/GM/WM) at step 3 passe
   WARN("phantom step 3 adaptive: " << r.quality.elements << " hexes, SJ min " << r.quality.scaled_jacobian_min
                                    << ", condition max " << r.quality.condition_max << ", " << r.seconds << " s");
 }
+
+// Measurement, hidden from ctest: `test_engine "[hexadapt_ratio]"` prints hexes, quality and seconds of
+// the adaptive and uniform meshes of nested balls in a 96³ grid (outer radius 40, inner 25).
+TEST_CASE("adaptive vs uniform hex counts on large nested balls", "[.][hexadapt_ratio]") {
+  const LabelVolume v = test::nested_balls(96, 40, 25);
+  mesh::MeshHexAdaptiveReport r;
+  const HexMesh m = mesh::mesh_hex_adaptive(v, {}, &r);
+  require_valid(m);
+  require_volumes(r, 0.02);
+  mesh::MeshHexReport u;
+  mesh::mesh_hex(v, {}, &u);
+  WARN("nested balls 96^3: adaptive " << r.quality.elements << " hexes (SJ min " << r.quality.scaled_jacobian_min
+       << ", condition max " << r.quality.condition_max << ", " << r.seconds << " s), uniform " << u.quality.elements
+       << " (SJ min " << u.quality.scaled_jacobian_min << ", condition max " << u.quality.condition_max << ", "
+       << u.seconds << " s), ratio " << static_cast<double>(u.quality.elements) / static_cast<double>(r.quality.elements));
+  CHECK(r.quality.elements < u.quality.elements);
+}
