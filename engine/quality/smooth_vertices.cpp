@@ -2,6 +2,10 @@
 #include <hewmesh/quality/surface_deviation.h>
 
 #include <Eigen/Geometry>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <array>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -403,16 +407,39 @@ double smoothing_energy(const TetConnectivity& mesh, int32_t v, const Eigen::Vec
   return energy;
 }
 
-OpOutcome smooth_vertex(TetConnectivity& mesh, const VertexRoles& roles, int32_t v, const SmoothVerticesParams& params,
-                        VolumeBudget* budget) {
+namespace {
+
+// A vertex's smoothing move computed on a fixed snapshot of the mesh, before its volume gate: the
+// candidate positions in the order they are tried (the optimum, then up to three halvings back towards the
+// start; for interior vertices only the optimum), each already known to improve the tets around v, and
+// the interface deviation gate's verdict on the snapshot up to the first candidate that passes it (1 pass,
+// 0 fail, -1 not evaluated: the later ones are needed only if the volume budget refuses the earlier).
+struct Proposal {
+  OpOutcome outcome = OpOutcome::Failed;  // Applied: some candidate exists (pending the volume gate)
+  int count = 0;
+  std::array<Eigen::Vector3d, 4> x;
+  std::array<int8_t, 4> fan{};
+};
+
+// Everything of smooth_vertex that reads the mesh only (so vertices no tet shares can be proposed in
+// parallel): the optimisation and, for surface and curve vertices, the deviation gate at each candidate.
+void propose(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v, const SmoothVerticesParams& params,
+             Proposal& out) {
+  out = {};
   const auto vi = static_cast<std::size_t>(v);
   const VertexRole role = roles.role[vi];
-  if (role == VertexRole::Corner) return OpOutcome::NotApplicable;
+  if (role == VertexRole::Corner) {
+    out.outcome = OpOutcome::NotApplicable;
+    return;
+  }
   const Eigen::Vector3d start = mesh.vertices[vi];
   Eigen::Vector3d x = start;
   double q0 = 0;
   const double e0 = descend_energy(mesh, roles, v, x, params, q0);
-  if (!std::isfinite(e0)) return OpOutcome::NotApplicable;
+  if (!std::isfinite(e0)) {
+    out.outcome = OpOutcome::NotApplicable;
+    return;
+  }
   const double h = mean_edge_length(mesh, v);
   // Then the non-smooth max-min ascent on the worst tets, for vertices whose worst tet is still bad. The
   // move is judged in the max-min phase's measure (combined_quality; Joe–Liu when dihedral_weight is 0).
@@ -427,26 +454,84 @@ OpOutcome smooth_vertex(TetConnectivity& mesh, const VertexRoles& roles, int32_t
     if (qy < c0) return false;
     return smoothing_energy(mesh, v, y, params.q, params.p) < (1 - params.min_energy_drop) * e0;
   };
-  if ((x - start).squaredNorm() == 0 || !improves(x, qx)) return OpOutcome::Failed;
-  if (role != VertexRole::Interior) {
-    // The interface gates, checked once at the optimum and then on the way back towards the start (every
-    // point of that segment, once constrained, must still improve on the start).
-    bool ok = false;
-    for (int back = 0; back < 4 && !ok; ++back) {
-      if (back > 0) {
-        x = constrain_position(roles, v, 0.5 * (x + start));
-        if (!improves(x, min_combined_at(mesh, v, x, params))) continue;
-      }
-      ok = fan_within(roles, mesh.vertices, v, x, params.max_surface_deviation) &&
-           (!budget || within_budget(*budget, volume_changes(mesh, v, x)));
-    }
-    if (!ok) return OpOutcome::Failed;
-    if (budget)
-      for (const auto& [m, d] : volume_changes(mesh, v, x)) budget->change[m] += d;
+  if ((x - start).squaredNorm() == 0 || !improves(x, qx)) return;
+  out.outcome = OpOutcome::Applied;
+  if (role == VertexRole::Interior) {
+    out.x[0] = x;
+    out.fan[0] = 1;
+    out.count = 1;
+    return;
   }
-  mesh.vertices[vi] = x;
-  mesh.moved(v);
-  return OpOutcome::Applied;
+  // The interface gates are checked at the optimum and then on the way back towards the start (every point
+  // of that segment, once constrained, must still improve on the start).
+  bool passed = false;
+  for (int back = 0; back < 4; ++back) {
+    if (back > 0) {
+      x = constrain_position(roles, v, 0.5 * (x + start));
+      if (!improves(x, min_combined_at(mesh, v, x, params))) continue;
+    }
+    const auto k = static_cast<std::size_t>(out.count++);
+    out.x[k] = x;
+    out.fan[k] = -1;
+    if (!passed) {
+      passed = fan_within(roles, mesh.vertices, v, x, params.max_surface_deviation);
+      out.fan[k] = passed ? 1 : 0;
+    }
+  }
+}
+
+// The vertices whose positions v's deviation gate reads (beyond v): those of the surface triangles around
+// the vertices of v's star, and of the exposed faces of the removed caps around v.
+template <class F>
+void for_gate_vertices(const VertexRoles& roles, int32_t v, F&& f) {
+  auto [b, e] = roles.star_of(v);
+  for (const int32_t* it = b; it != e; ++it)
+    for (int32_t w : roles.triangles[static_cast<std::size_t>(*it)].v) {
+      auto [wb, we] = roles.star_of(w);
+      for (const int32_t* jt = wb; jt != we; ++jt)
+        for (int32_t u : roles.triangles[static_cast<std::size_t>(*jt)].v) f(u);
+    }
+  auto it = std::lower_bound(roles.cap_vertices.begin(), roles.cap_vertices.end(), std::pair<int32_t, int32_t>{v, -1});
+  for (; it != roles.cap_vertices.end() && it->first == v; ++it)
+    for (const auto& tri : roles.caps[static_cast<std::size_t>(it->second)].exposed)
+      for (int32_t u : tri) f(u);
+}
+
+// Apply a proposal: the first candidate within the volume budget whose deviation gate passes (re-checked on
+// the current mesh when `stale`, i.e. a vertex it reads moved after the proposal was made).
+OpOutcome commit(TetConnectivity& mesh, const VertexRoles& roles, int32_t v, const SmoothVerticesParams& params,
+                 VolumeBudget* budget, Proposal& prop, bool stale) {
+  if (prop.outcome != OpOutcome::Applied) return prop.outcome;
+  const auto vi = static_cast<std::size_t>(v);
+  if (roles.role[vi] == VertexRole::Interior) {
+    mesh.vertices[vi] = prop.x[0];
+    mesh.moved(v);
+    return OpOutcome::Applied;
+  }
+  for (int i = 0; i < prop.count; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const Eigen::Vector3d& x = prop.x[k];
+    const auto dv = volume_changes(mesh, v, x);
+    if (budget && !within_budget(*budget, dv)) continue;
+    const bool fan = stale || prop.fan[k] < 0 ? fan_within(roles, mesh.vertices, v, x, params.max_surface_deviation)
+                                              : prop.fan[k] == 1;
+    if (!fan) continue;
+    if (budget)
+      for (const auto& [m, d] : dv) budget->change[m] += d;
+    mesh.vertices[vi] = x;
+    mesh.moved(v);
+    return OpOutcome::Applied;
+  }
+  return OpOutcome::Failed;
+}
+
+}  // namespace
+
+OpOutcome smooth_vertex(TetConnectivity& mesh, const VertexRoles& roles, int32_t v, const SmoothVerticesParams& params,
+                        VolumeBudget* budget) {
+  Proposal prop;
+  propose(mesh, roles, v, params, prop);
+  return commit(mesh, roles, v, params, budget, prop, false);
 }
 
 SmoothPassCounts smooth_vertices(TetConnectivity& mesh, const VertexRoles& roles, const SmoothVerticesParams& params,
@@ -467,10 +552,84 @@ SmoothPassCounts smooth_vertices(TetConnectivity& mesh, const VertexRoles& roles
       order.push_back({worst[v], static_cast<int32_t>(v)});
   std::sort(order.begin(), order.end());
   SmoothPassCounts c;
-  for (const auto& [q, v] : order) {
-    ++c.attempts;
-    if (smooth_vertex(mesh, roles, v, params, budget) == OpOutcome::Applied) ++c.successes;
-    if (tried) (*tried)[static_cast<std::size_t>(v)] = mesh.clock();
+  if (!params.rounds) {
+    for (const auto& [q, v] : order) {
+      ++c.attempts;
+      if (smooth_vertex(mesh, roles, v, params, budget) == OpOutcome::Applied) ++c.successes;
+      if (tried) (*tried)[static_cast<std::size_t>(v)] = mesh.clock();
+    }
+    return c;
+  }
+  // Rounds of independent vertices (no two share a tet): greedy colouring in worst-first order, each vertex
+  // taking the first round none of its earlier-coloured neighbours has. Within a round every vertex's move
+  // is proposed on the same snapshot (in parallel with params.parallel; the tets around the vertices are
+  // disjoint, so the proposals do not interact), then committed in worst-first order, which is where the
+  // volume budget is charged and a deviation gate whose surface neighbourhood moved in this round is re-run.
+  // The result does not depend on the number of threads.
+  const std::size_t n = order.size();
+  std::vector<int32_t> colour_of(mesh.vertices.size(), -1);
+  std::vector<int32_t> rounds_of(n);
+  int32_t rounds = 0;
+  {
+    std::vector<uint64_t> used;  // bit set of neighbour colours (colours beyond 63 scanned linearly)
+    std::vector<int32_t> neighbour_colours;
+    for (std::size_t i = 0; i < n; ++i) {
+      const int32_t v = order[i].second;
+      neighbour_colours.clear();
+      uint64_t bits = 0;
+      for (int32_t t : mesh.tets_of(v))
+        for (int32_t w : mesh.tets[static_cast<std::size_t>(t)]) {
+          const int32_t cw = colour_of[static_cast<std::size_t>(w)];
+          if (w == v || cw < 0) continue;
+          if (cw < 64) bits |= uint64_t{1} << cw;
+          else neighbour_colours.push_back(cw);
+        }
+      int32_t col = 0;
+      while (col < 64 && (bits >> col & 1)) ++col;
+      if (col == 64)
+        while (std::find(neighbour_colours.begin(), neighbour_colours.end(), col) != neighbour_colours.end()) ++col;
+      colour_of[static_cast<std::size_t>(v)] = col;
+      rounds_of[i] = col;
+      rounds = std::max(rounds, col + 1);
+    }
+  }
+  // Members of each round, in worst-first order.
+  std::vector<int32_t> offsets(static_cast<std::size_t>(rounds) + 1, 0), members(n);
+  for (std::size_t i = 0; i < n; ++i) ++offsets[static_cast<std::size_t>(rounds_of[i]) + 1];
+  for (int32_t r = 0; r < rounds; ++r) offsets[static_cast<std::size_t>(r) + 1] += offsets[static_cast<std::size_t>(r)];
+  {
+    std::vector<int32_t> fill(offsets.begin(), offsets.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) members[static_cast<std::size_t>(fill[static_cast<std::size_t>(rounds_of[i])]++)] = order[i].second;
+  }
+  std::vector<Proposal> props;
+  std::vector<int32_t> moved_in_round(mesh.vertices.size(), -1);
+  for (int32_t r = 0; r < rounds; ++r) {
+    const int32_t b = offsets[static_cast<std::size_t>(r)], e = offsets[static_cast<std::size_t>(r) + 1];
+    props.resize(static_cast<std::size_t>(e - b));
+    const auto work = [&](int32_t i) {
+      propose(mesh, roles, members[static_cast<std::size_t>(i)], params, props[static_cast<std::size_t>(i - b)]);
+    };
+    if (params.parallel)
+      tbb::parallel_for(tbb::blocked_range<int32_t>(b, e, 16), [&](const tbb::blocked_range<int32_t>& range) {
+        for (int32_t i = range.begin(); i != range.end(); ++i) work(i);
+      });
+    else
+      for (int32_t i = b; i < e; ++i) work(i);
+    for (int32_t i = b; i < e; ++i) {
+      const int32_t v = members[static_cast<std::size_t>(i)];
+      Proposal& prop = props[static_cast<std::size_t>(i - b)];
+      bool stale = false;
+      if (prop.outcome == OpOutcome::Applied && roles.role[static_cast<std::size_t>(v)] != VertexRole::Interior)
+        for_gate_vertices(roles, v, [&](int32_t u) {
+          if (u != v && moved_in_round[static_cast<std::size_t>(u)] == r) stale = true;
+        });
+      ++c.attempts;
+      if (commit(mesh, roles, v, params, budget, prop, stale) == OpOutcome::Applied) {
+        ++c.successes;
+        moved_in_round[static_cast<std::size_t>(v)] = r;
+      }
+      if (tried) (*tried)[static_cast<std::size_t>(v)] = mesh.clock();
+    }
   }
   return c;
 }

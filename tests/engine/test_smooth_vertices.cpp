@@ -205,3 +205,43 @@ TEST_CASE("change stamps: a smoothing pass with `tried` revisits only vertices w
   c.stamp_tets({0});
   CHECK(c.clock() == now);
 }
+
+TEST_CASE("smoothing in rounds of independent vertices gives the same mesh on one thread and on many, keeps "
+          "the volume budget and interfaces, and raises the worst quality",
+          "[quality][smooth]") {
+  TetMesh m = mesh::dual_contour_tet(test::random_blobs(14, 3, 4));
+  test::perturb(m, 0.35, 9);
+  const double before = measure_tet_quality(m).joe_liu_min;
+  std::vector<Eigen::Vector3d> result[2];
+  for (int par : {0, 1}) {
+    TetConnectivity c(m);
+    const VertexRoles roles = classify_vertices(c);
+    SmoothVerticesParams p;
+    p.max_surface_deviation = 0.15;
+    p.rounds = true;
+    p.parallel = par == 1;
+    VolumeBudget budget = make_volume_budget(c, 0.002);
+    std::vector<uint64_t> tried;
+    SmoothPassCounts k;
+    for (int pass = 0; pass < 4; ++pass) {
+      const auto r = smooth_vertices(c, roles, p, &budget, &tried);
+      k.attempts += r.attempts;
+      k.successes += r.successes;
+    }
+    INFO("parallel " << par);
+    CHECK(k.successes > 0);
+    for (std::size_t mat = 0; mat < budget.reference.size(); ++mat)
+      if (budget.reference[mat] > 0) CHECK(std::abs(budget.change[mat]) <= 0.002 * budget.reference[mat] * (1 + 1e-9));
+    const TetMesh out = c.to_mesh();
+    const auto q = measure_tet_quality(out);
+    CHECK(q.inverted == 0);
+    CHECK(q.joe_liu_min > before);
+    CHECK(measure_surface_deviation(roles, out.vertices).hausdorff <= 1.5 * 0.15);
+    CHECK(mesh::check_tet_mesh(out).ok());
+    result[par] = out.vertices;
+  }
+  REQUIRE(result[0].size() == result[1].size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < result[0].size(); ++i) differ += result[0][i] != result[1][i];
+  CHECK(differ == 0);
+}

@@ -8,7 +8,10 @@
 // engine's GHO interface smoothing (flow/smooth_interfaces.h) for STEPS steps first, as the pipeline does;
 // --save-input writes the mesh that goes into the improvement (so a smoothed crop can be reused with --mesh),
 // --save-output the improved one; --max-min 0 switches the max-min smoothing phase off, --split 0 the edge splits, --caps 0 the boundary cap removal and interface cap relabelling, --relabel 1 adds interface cap relabelling, --dihedral-weight 0
-// makes it raise Joe–Liu alone. Prints one line per
+// makes it raise Joe–Liu alone; --rounds 0 smooths one vertex at a time (no independent-set rounds), --parallel 0
+// runs the rounds' proposals on one thread; --volume-budget F is the per-material volume drift allowed;
+// --min-gain, --energy-drop, --smooth-below and --descent-iterations set SmoothVerticesParams' min_gain,
+// min_energy_drop, smooth_below and max_iterations. Prints one line per
 // stage and a summary of before/after quality, counts per operation per pass, interface deviation, time.
 #include <hewmesh/flow/smooth_interfaces.h>
 #include <hewmesh/mesh/check_tet_mesh.h>
@@ -95,7 +98,8 @@ int main(int argc, char** argv) {
   unsigned seed = 1;
   double mass_centre = 0, perturb_amount = 0, deviation = -1, budget = -1, p_exp = -1, flip_below = -1;
   bool diagnose = false;
-  int max_min = -1;
+  int max_min = -1, rounds = -1, parallel = -1, descent = -1;
+  double min_gain = -1, energy_drop = -1, smooth_below = -1;
   double dihedral_weight = -1;
   bool split = true, caps = true, relabel = false;
   std::string mesh_in, save_input, save_output;
@@ -118,6 +122,12 @@ int main(int argc, char** argv) {
     else if (a == "--passes") passes = std::atoi(argv[i + 1]);
     else if (a == "--deviation") deviation = std::atof(argv[i + 1]);
     else if (a == "--volume-budget") budget = std::atof(argv[i + 1]);
+    else if (a == "--rounds") rounds = std::atoi(argv[i + 1]);
+    else if (a == "--min-gain") min_gain = std::atof(argv[i + 1]);
+    else if (a == "--descent-iterations") descent = std::atoi(argv[i + 1]);
+    else if (a == "--energy-drop") energy_drop = std::atof(argv[i + 1]);
+    else if (a == "--smooth-below") smooth_below = std::atof(argv[i + 1]);
+    else if (a == "--parallel") parallel = std::atoi(argv[i + 1]);
     else if (a == "--p") p_exp = std::atof(argv[i + 1]);
     else if (a == "--flip-below") flip_below = std::atof(argv[i + 1]);
     else if (a == "--diagnose") diagnose = std::atoi(argv[i + 1]) != 0;
@@ -172,6 +182,12 @@ int main(int argc, char** argv) {
   if (p_exp > 0) ip.smooth.p = p_exp;
   if (flip_below > 0) ip.flip_below = flip_below;
   if (max_min >= 0) ip.smooth.max_min_iterations = max_min;
+  if (rounds >= 0) ip.smooth.rounds = rounds != 0;
+  if (min_gain >= 0) ip.smooth.min_gain = min_gain;
+  if (descent >= 0) ip.smooth.max_iterations = descent;
+  if (energy_drop >= 0) ip.smooth.min_energy_drop = energy_drop;
+  if (smooth_below >= 0) ip.smooth.smooth_below = smooth_below;
+  if (parallel >= 0) ip.smooth.parallel = parallel != 0;
   ip.edge_split = split;
   ip.cap_removal = caps;
   ip.cap.interfaces = relabel;

@@ -28,6 +28,7 @@ struct ImproveArgs {
   std::string in, out, report;
   double target_min_dihedral = 0;
   int max_passes = quality::ImproveTetMeshParams{}.max_passes;
+  double volume_budget = quality::ImproveTetMeshParams{}.max_volume_change;
 };
 
 json quality_json(const quality::TetQualityReport& q) {
@@ -108,6 +109,7 @@ void run_improve(const GlobalOptions& g, const ImproveArgs& a) {
   quality::ImproveTetMeshParams p;
   p.max_passes = a.max_passes;
   p.target_min_dihedral = a.target_min_dihedral;
+  p.max_volume_change = a.volume_budget;
   quality::ImproveTetMeshReport r;
   TetMesh out;
   try {
@@ -143,6 +145,8 @@ void register_improve(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--target-min-dihedral", a->target_min_dihedral, "stop once the minimum dihedral angle reaches D degrees (0: run all passes)")
       ->check(CLI::Range(0.0, 70.0));
   cmd->add_option("--max-passes", a->max_passes, "passes of swaps + smoothing at most")->check(CLI::Range(1, 1000))->capture_default_str();
+  cmd->add_option("--volume-budget", a->volume_budget, "per-material volume drift the surface moves and cap removals may accumulate (relative)")
+      ->check(CLI::Range(0.0, 0.05))->capture_default_str();
   cmd->add_option("--report", a->report, "write a JSON report (before/after quality and histograms, operations per pass, interface Hausdorff, seconds)");
   cmd->callback([&g, a] { run_improve(g, *a); });
 }

@@ -49,7 +49,9 @@ struct ImproveTetMeshParams {
   SmoothVerticesParams smooth{};
   double max_surface_deviation = -1;  // mm; < 0: surface_deviation_fraction × the input's mean edge length
   double surface_deviation_fraction = 0.3;
-  double max_volume_change = 0.005;   // per material, relative: the drift surface moves may accumulate
+  // Per material, relative: the drift surface moves and cap removals may accumulate (the issue allows < 1%;
+  // 0.5% was used up in every brain run, and 0.9% raised the step-6 ch2bet Joe–Liu min from 0.271 to 0.287).
+  double max_volume_change = 0.009;
   FlipFacesParams flip{};
   RemoveEdgeParams edge{};
   SplitEdgeParams split{};

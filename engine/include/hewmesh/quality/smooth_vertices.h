@@ -41,6 +41,14 @@ struct SmoothVerticesParams {
   // angles' sines scaled by obtuse_bias (see smooth_vertices.cpp); dihedral_weight 0: Joe–Liu alone.
   double dihedral_weight = 0.3 / 0.3420201433256687;  // Joe–Liu 0.3 <-> 20° (and 150°)
   double obtuse_bias = 0.3420201433256687 / 0.5;      // sin 20° / sin 30°
+  // rounds: a pass smooths in rounds of independent vertices (no two share a tet; greedy colouring, worst
+  // first), each round's moves proposed on one snapshot and committed worst first, the proposals on TBB
+  // threads with `parallel` (the result is the same with any number of threads). Off by default: on the
+  // step-6 ch2bet mesh it ended at 11.6° / Joe–Liu 0.176 against 18.5° / 0.287 one vertex at a time (the
+  // four vertices of a bad tet land in four different rounds instead of being moved one after another),
+  // and under this machine's load the second core bought no wall time.
+  bool rounds = false;
+  bool parallel = true;
 };
 
 // Per-material volume drift allowed to surface moves: |Σ ΔV_m| <= fraction × V_m (moves that bring the
