@@ -63,6 +63,13 @@ assert q["elements"] == a["elements"]
 PYEOF
 done
 
+# --volume-budget bounds the per-material volume drift the report measures.
+"$HEWMESH" improve smooth.vtu -o budget_imp.vtu --max-passes 4 --volume-budget 0.0005 --report budget_r.json > budget_out.txt 2>&1 ||
+  fail "improve --volume-budget exited $?: $(cat budget_out.txt)"
+"$PY" -c 'import json; r = json.load(open("budget_r.json")); assert r["max_relative_volume_change"] <= 0.0005 + 1e-9, r["max_relative_volume_change"]' ||
+  fail "volume change above --volume-budget 0.0005"
+"$HEWMESH" improve smooth.vtu -o x.vtu --volume-budget 0.5 > /dev/null 2>&1 && fail "--volume-budget 0.5 accepted"
+
 # The inverted-tet input: one tet of the Medit file turned inside out.
 "$HEWMESH" -q mesh labels.raw --dims 14,13,12 --raw-type uint8 -o m.mesh || fail "mesh -o m.mesh"
 "$PY" - <<'PYEOF' || fail "cannot write broken.mesh"
