@@ -49,11 +49,12 @@ struct ImproveTetMeshParams {
   SmoothVerticesParams smooth{};
   double max_surface_deviation = -1;  // mm; < 0: surface_deviation_fraction × the input's mean edge length
   double surface_deviation_fraction = 0.3;
-  // Per material, relative: the drift surface moves and cap removals may accumulate (the issue allows < 1%;
-  // 0.5% was used up in every brain run). 0.9% against 0.5%, Joe–Liu min after 8 passes: step-6 ch2bet
-  // 0.271 -> 0.287, phantom step 6 0.234 -> 0.242, a 16³ phantom crop 0.232 -> 0.305, but step-3 ch2bet
-  // 0.253 -> 0.214 (both still improving when max_passes stopped them).
-  double max_volume_change = 0.009;
+  // Per material, relative: the drift surface moves and cap removals may accumulate (the issue allows < 1%,
+  // and the GHO flow before it adds up to ~0.02%). 0.5% is used up in every brain run; 0.9% against 0.5%,
+  // Joe–Liu min after 8 passes: step-6 ch2bet 0.271 -> 0.287, phantom step 6 0.234 -> 0.242, a 16³ phantom
+  // crop 0.232 -> 0.305, but step-3 ch2bet (the pipeline's mesh) 0.253 -> 0.214 and 17.1° -> 14.7° (both
+  // still improving when max_passes stopped them). The default stays 0.5%; --volume-budget raises it.
+  double max_volume_change = 0.005;
   FlipFacesParams flip{};
   RemoveEdgeParams edge{};
   SplitEdgeParams split{};
