@@ -171,8 +171,9 @@ GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p) {
         r.cfl_limited_steps += plan.limited ? 1 : 0;
         r.substeps += plan.count;
         std::vector<double> scale;
+        std::vector<GhoVertexGeometry> geo;
         for (int k = 0; k < plan.count; ++k) {
-          const auto geo = gho_vertex_pass(y, mesh, topo);
+          geo = gho_vertex_pass(y, mesh, topo);
           const auto faces = gho_face_pass(y, mesh, geo, chi);
           if (k == 0) {
             const std::vector<double> rates = gho_vertex_rates(mesh, topo, geo, faces);
@@ -189,7 +190,9 @@ GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p) {
           }
           gho_substep(y, next, mesh, topo, chi, p.tangential, plan.dt_sub, geo, faces, scale);
         }
-        if (p.preserve_volume) r.max_step_volume_drift = std::max(r.max_step_volume_drift, correct_volumes(y, mesh, topo, target));
+        // The correction moves along the last sub-step's normals (see correct_volumes).
+        if (p.preserve_volume)
+          r.max_step_volume_drift = std::max(r.max_step_volume_drift, correct_volumes(y, mesh, topo, target, geo));
       }
       ++r.steps;
     }

@@ -14,9 +14,9 @@ namespace {
 
 using Eigen::Vector3d;
 
-double clamped_cot(const Vector3d& a, const Vector3d& b) {
-  const double s = a.cross(b).norm();
-  const double c = a.dot(b);
+// The clamped cotangent of a triangle's corner from its edges' dot product c and the triangle's doubled
+// area s (|a × b| of the corner's edges a, b: the same at every corner).
+double corner_cot(double c, double s) {
   if (s <= 1e-300) return c >= 0 ? kGhoCotClamp : -kGhoCotClamp;
   return std::clamp(c / s, -kGhoCotClamp, kGhoCotClamp);
 }
@@ -68,9 +68,12 @@ GhoVertexGeometry gho_vertex_geometry(const std::vector<Vector3d>& x, const Surf
     const Vector3d& xi = x[i];
     const Vector3d& xj = x[static_cast<std::size_t>(c.j)];
     const Vector3d& xk = x[static_cast<std::size_t>(c.k)];
-    grad += (xj - xi).cross(xk - xi) / 6.0;
-    const double cot_j = clamped_cot(xi - xj, xk - xj);  // angle at j, opposite edge i–k
-    const double cot_k = clamped_cot(xi - xk, xj - xk);  // angle at k, opposite edge i–j
+    // |a × b| of any corner's two edges is the triangle's doubled area: one cross product per corner.
+    const Vector3d cr = (xj - xi).cross(xk - xi);
+    grad += cr / 6.0;
+    const double s = cr.norm();
+    const double cot_j = corner_cot((xi - xj).dot(xk - xj), s);  // angle at j, opposite edge i–k
+    const double cot_k = corner_cot((xi - xk).dot(xj - xk), s);  // angle at k, opposite edge i–j
     lap += cot_k * (xi - xj) + cot_j * (xi - xk);
     cot_abs += std::abs(cot_j) + std::abs(cot_k);
   }

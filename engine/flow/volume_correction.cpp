@@ -37,8 +37,13 @@ std::vector<double> volume_offsets(const std::map<uint16_t, double>& target, con
 double correct_volumes(std::vector<Eigen::Vector3d>& x, const SurfaceMesh& m, const SurfaceTopology& t,
                        const std::map<uint16_t, double>& target) {
   if (target.empty() || t.patch_pairs.empty()) return 0.0;
+  return correct_volumes(x, m, t, target, gho_vertex_pass(x, m, t));
+}
+
+double correct_volumes(std::vector<Eigen::Vector3d>& x, const SurfaceMesh& m, const SurfaceTopology& t,
+                       const std::map<uint16_t, double>& target, const std::vector<GhoVertexGeometry>& geo) {
+  if (target.empty() || t.patch_pairs.empty()) return 0.0;
   const std::map<uint16_t, double> now = material_volumes(m, x);
-  const std::vector<GhoVertexGeometry> geo = gho_vertex_pass(x, m, t);
   std::vector<double> G(t.patch_pairs.size(), 0.0);
   for (std::size_t i = 0; i < x.size(); ++i)
     if (t.free[i]) G[static_cast<std::size_t>(t.patch[i])] += geo[i].mass;

@@ -7,7 +7,7 @@ namespace hewmesh::gpu {
 
 namespace {
 constexpr uint32_t kSetsPerPool = 256;
-constexpr uint32_t kBuffersPerSet = 8;
+constexpr uint32_t kBuffersPerSet = 12;  // flow_update binds 9 (lavapipe allows far more per stage)
 constexpr uint32_t kQueriesPerPool = 256;  // two per timed dispatch
 }  // namespace
 

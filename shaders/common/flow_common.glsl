@@ -5,9 +5,9 @@
 
 const float kCotClamp = 100.0;  // = kGhoCotClamp
 
-float clamped_cot(vec3 a, vec3 b) {
-  float s = length(cross(a, b));
-  float c = dot(a, b);
+// The cotangent of a triangle's corner from its edges' dot product c and the triangle's doubled area s
+// (= |a × b| for the corner's two edges a, b, the same at every corner).
+float corner_cot(float c, float s) {
   if (s <= 1e-30) return c >= 0.0 ? kCotClamp : -kCotClamp;
   return clamp(c / s, -kCotClamp, kCotClamp);
 }

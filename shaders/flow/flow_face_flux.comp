@@ -15,7 +15,10 @@ layout(std430, set = 0, binding = 2) readonly buffer Geo { vec4 geo[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Curv { vec2 curv[]; };  // H, row bound
 layout(std430, set = 0, binding = 4) readonly buffer FaceChi { float face_chi[]; };  // χ_T, the mean of its vertices' χ
 layout(std430, set = 0, binding = 5) writeonly buffer FaceQ { float faceq[]; };  // 3F box terms, then 3F rate terms
-layout(push_constant) uniform Push { uint n_faces; } pc;
+layout(push_constant) uniform Push {
+  uint n_faces;
+  uint rates;  // 1: also write the rate terms (only the first sub-step of a step reads them)
+} pc;
 
 void main() {
   const uint f = gl_GlobalInvocationID.x;
@@ -27,7 +30,10 @@ void main() {
   const FaceGradients fg = face_gradients(x[0], x[1], x[2]);
   const vec3 e01 = x[1] - x[0];
   const uint rb = 3u * pc.n_faces;
-  for (uint c = 0u; c < 3u; ++c) faceq[3u * f + c] = faceq[rb + 3u * f + c] = 0.0;
+  const bool rates = pc.rates != 0u;
+  for (uint c = 0u; c < 3u; ++c) faceq[3u * f + c] = 0.0;
+  if (rates)
+    for (uint c = 0u; c < 3u; ++c) faceq[rb + 3u * f + c] = 0.0;
   if (fg.area <= 1e-30 || length(e01) <= 1e-30) return;
   const vec3 u = normalize(e01);
   const vec3 w = cross(fg.normal, u);
@@ -64,6 +70,7 @@ void main() {
   faceq[3u * f] = dot(fg.g0, q);
   faceq[3u * f + 1u] = dot(fg.g1, q);
   faceq[3u * f + 2u] = dot(fg.g2, q);
+  if (!rates) return;
   const vec3 norms = vec3(length(fg.g0), length(fg.g1), length(fg.g2));
   const vec3 rate = fg.area * chi_t * max(l1, l2) * (norms.x + norms.y + norms.z) * norms;
   faceq[rb + 3u * f] = rate.x;

@@ -4,7 +4,7 @@
 #extension GL_KHR_shader_subgroup_arithmetic : require
 // GHO flow, pass 3 (CPU reference: gho_vertex_velocity): one invocation per vertex gathers
 // □H_i = −(1/M_i) Σ_T ∇φ_i · q_T over its triangles (the face pass's per-corner ∇φ_c · q_T), adds the
-// tangential pull τ χ_i P_i (c_i − x_i) towards its neighbours' nb_mean (CSR vv_offset/vv_neighbor) and
+// tangential pull τ χ_i P_i (c_i − x_i) towards its neighbours' centroid (from flow_vertex_geometry) and
 // writes x_i + dt · v_i to `out` (dt scaled down for stiff vertices, see stiff_scale in gho_flow.h).
 // In the first sub-step of a step (pc.first = 1) the vertex's rate bound is evaluated here
 // (flow_rate_common.glsl), its float bits written to rate[i] for the later sub-steps, and the maximum goes
@@ -21,6 +21,7 @@ layout(std430, set = 0, binding = 4) readonly buffer FaceQ { float faceq[]; };  
 layout(std430, set = 0, binding = 5) readonly buffer Info { vec2 info[]; };  // χ, free (1 or 0)
 layout(std430, set = 0, binding = 6) writeonly buffer Out { vec4 out_pos[]; };
 layout(std430, set = 0, binding = 7) buffer Rate { uint rate[]; };  // per vertex (float bits), then the maximum
+layout(std430, set = 0, binding = 8) readonly buffer FanMean { vec4 fan_mean[]; };  // flow_vertex_geometry
 layout(push_constant) uniform Push {
   uint n_vertices;
   float dt;
@@ -31,6 +32,7 @@ layout(push_constant) uniform Push {
   float rate_cap;  // > 0: a vertex with a larger rate bound moves with dt · rate_cap / rate (stiff_scale)
   uint first;      // 1: evaluate the rate bounds (first sub-step of a step)
   uint corner_rate;  // 3 · n_faces
+  uint vf_jk;        // per corner the other two vertices (j, k) of its triangle
 } pc;
 
 #include "flow_rate_common.glsl"
@@ -47,20 +49,27 @@ void main() {
       out_pos[i] = xi;
       if (first) rate[i] = 0u;
     } else {
-      float box = 0.0;
-      for (uint k = topo[i]; k < topo[i + 1u]; ++k) {
-        box -= faceq[topo[pc.vf_corner + k]];
+      // One loop over the fan's corners. A free vertex's triangles form one closed fan, so the first
+      // other vertex j of its corners runs over its edge neighbours once each (the vv CSR's set): the
+      // vertex pass stored their centroid, and the rate bound's star maximum reads them from the (j, k) table.
+      float box = 0.0, row = 0.0, rl = curv[i].y;
+      const uint b = topo[i], e = topo[i + 1u];
+      if (first) {
+        for (uint k = b; k < e; ++k) {
+          const uint c = topo[pc.vf_corner + k];
+          box -= faceq[c];
+          row += faceq[pc.corner_rate + c];
+          rl = max(rl, curv[topo[pc.vf_jk + 2u * k]].y);
+        }
+      } else {
+        for (uint k = b; k < e; ++k) box -= faceq[topo[pc.vf_corner + k]];
       }
       box /= g.w;
-      vec3 nb_mean = vec3(0.0);
-      const uint b = topo[pc.vv_offset + i], e = topo[pc.vv_offset + i + 1u];
-      for (uint k = b; k < e; ++k) nb_mean += pos[topo[pc.vv_neighbor + k]].xyz;
-      nb_mean /= float(e - b);
       const vec3 n = g.xyz;
-      vec3 d = nb_mean - xi.xyz;
+      vec3 d = fan_mean[i].xyz - xi.xyz;
       d -= n * dot(n, d);
       if (first) {
-        rate_i = vertex_rate_bound(i, g.w);
+        rate_i = row / g.w * rl;  // vertex_rate_bound (flow_rate_common.glsl), fused into the loop above
         rate[i] = floatBitsToUint(rate_i);
       } else {
         rate_i = uintBitsToFloat(rate[i]);

@@ -4,7 +4,7 @@
 // per vertex gathers its incident triangles (CSR vf_offset, and per corner the other two vertices (j, k)
 // in the face's cyclic order from pc.vf_jk, so no triangle lookup): the volume gradient g_i (normal
 // n_i = g/|g|, mass |g|), the cotan mean curvature H_i and the Gershgorin row bound of x → H,
-// Σ(|cot|)/(2 M_i).
+// Σ(|cot|)/(2 M_i), and the centroid of its fan's vertices.
 #include "flow_common.glsl"
 
 layout(local_size_x_id = 0) in;
@@ -13,6 +13,9 @@ layout(std430, set = 0, binding = 0) readonly buffer Pos { vec4 pos[]; };
 layout(std430, set = 0, binding = 1) readonly buffer Topo { uint topo[]; };
 layout(std430, set = 0, binding = 2) writeonly buffer Geo { vec4 geo[]; };  // n, mass
 layout(std430, set = 0, binding = 3) writeonly buffer Curv { vec2 curv[]; };  // H, row bound
+// The mean of the corners' first other vertices j: for a free vertex (one closed fan) its edge neighbours'
+// centroid, which flow_update's tangential term needs (so the update gathers no positions).
+layout(std430, set = 0, binding = 4) writeonly buffer FanMean { vec4 fan_mean[]; };
 layout(push_constant) uniform Push {
   uint n_vertices;
   uint vf_corner;
@@ -23,14 +26,18 @@ void main() {
   const uint i = gl_GlobalInvocationID.x;
   if (i >= pc.n_vertices) return;
   const vec3 xi = pos[i].xyz;
-  vec3 grad = vec3(0.0), lap = vec3(0.0);
+  vec3 grad = vec3(0.0), lap = vec3(0.0), sum_j = vec3(0.0);
   float cot_abs = 0.0;
   for (uint k = topo[i]; k < topo[i + 1u]; ++k) {
     const vec3 xj = pos[topo[pc.vf_jk + 2u * k]].xyz;
     const vec3 xk = pos[topo[pc.vf_jk + 2u * k + 1u]].xyz;
-    grad += cross(xj - xi, xk - xi) / 6.0;
-    const float cot_j = clamped_cot(xi - xj, xk - xj);
-    const float cot_k = clamped_cot(xi - xk, xj - xk);
+    sum_j += xj;
+    // Both corner angles' |sin|·lengths equal the triangle's doubled area |c|: one cross per corner.
+    const vec3 c = cross(xj - xi, xk - xi);
+    grad += c / 6.0;
+    const float s = length(c);
+    const float cot_j = corner_cot(dot(xi - xj, xk - xj), s);
+    const float cot_k = corner_cot(dot(xi - xk, xj - xk), s);
     lap += cot_k * (xi - xj) + cot_j * (xi - xk);
     cot_abs += abs(cot_j) + abs(cot_k);
   }
@@ -44,4 +51,6 @@ void main() {
   }
   geo[i] = vec4(n, mass);
   curv[i] = vec2(h, rl);
+  const uint corners = topo[i + 1u] - topo[i];
+  fan_mean[i] = vec4(corners > 0u ? sum_j / float(corners) : xi, 0.0);
 }

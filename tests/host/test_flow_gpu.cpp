@@ -80,3 +80,33 @@ TEST_CASE("GPU GHO flow on two materials (three interface patches, volume sums i
   CHECK(rg.max_relative_volume_change() < 1e-5);  // float partial sums on the device, double on the host
   test::require_no_validation_messages();
 }
+
+TEST_CASE("GPU GHO flow gives the same surface whatever the device's vertex order (valence batches)", "[flow][gpu]") {
+  HEWMESH_REQUIRE_GPU();
+  // Two materials, so fixed junction vertices and several valences are mixed in each run of vertices.
+  const test::Sphere ball{Eigen::Vector3d(11.3, 11.6, 11.45), 8.0};
+  LabelVolume v = test::voxelise(24, [&](const Eigen::Vector3d& q) { return ball.inside(q); });
+  for (int z = 0; z < 24; ++z)
+    for (int y = 0; y < 24; ++y)
+      for (int x = 12; x < 24; ++x)
+        if (v.at(x, y, z)) v.at(x, y, z) = 2;
+  const SurfaceMesh shape = label_surface(v);
+  const double edge = flow_frame(shape).scale;
+  GhoFlowParams p;
+  p.steps = 10;
+  SurfaceMesh identity = shape;
+  const GhoFlowReport r0 = gpu::smooth_surface_gpu(ctx, identity, p, 64, 0);
+  REQUIRE(r0.rms_displacement > 0.01);
+  for (uint32_t chunk : {16u, 1024u, 1u << 30}) {
+    SurfaceMesh sorted = shape;
+    const GhoFlowReport r = gpu::smooth_surface_gpu(ctx, sorted, p, 64, chunk);
+    const double diff = max_difference(identity, sorted, edge);
+    INFO("chunk " << chunk << ": max difference " << diff << " edge lengths");
+    CHECK(r.substeps == r0.substeps);
+    // Each vertex sums its corners in the same order; only the host's double sums (hence the float
+    // volume offsets) may round differently.
+    CHECK(diff < 1e-6);
+    CHECK(std::abs(r.max_relative_volume_change() - r0.max_relative_volume_change()) < 1e-7);
+  }
+  test::require_no_validation_messages();
+}

@@ -1,10 +1,14 @@
-// hewmesh bench gho LABELS [--mesh-step S] [--merge brainweb] [--steps N] [--flow gho|gho-iso] [--mesh tet,hex]:
-// the GHO interface flow at brain scale. The labels are downsampled (--mesh-step, majority vote, as
+// hewmesh bench gho LABELS [--mesh-step S] [--merge brainweb] [--keep L,..] [--crop x0:x1,y0:y1,z0:z1] [--steps N]
+// [--flow gho|gho-iso] [--mesh tet,hex] [--workgroup W]:
+// the GHO interface flow at brain scale. The labels are merged (--merge), reduced to the --keep labels
+// (others become background), cropped to a voxel box of the input (--crop, half-open ranges; sizes the mesh,
+// e.g. to the issue's ~1.5 M tets), downsampled (--mesh-step, majority vote, as
 // `hewmesh run` does), meshed by dual contouring (tets) and mesh_hex (hexes, pillowed), and each mesh's
 // interfaces are smoothed for N steps on --device (GPU kernels, else the CPU reference), the interior
 // following. Meshing is not timed. One JSON line per mesh: elements, interface size, seconds (whole
 // smoothing) and its phases (extract, flow setup, flow steps, interior), kernel_seconds, sub-steps,
-// per-material volume change and inverted elements. Never passes or fails on a time.
+// per-material volume change and inverted elements, and cpu_seconds (user + system of the process during the
+// smoothing, device threads included). Never passes or fails on a time.
 #include <hewmesh/error.h>
 #include <hewmesh/flow/gho_kernels.h>
 #include <hewmesh/flow/smooth_hex_interfaces.h>
@@ -22,6 +26,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+
+#include <sys/resource.h>
 
 #include "commands.h"
 #include "device.h"
@@ -42,7 +48,39 @@ struct GhoBenchOptions {
   int max_substeps = GhoFlowParams{}.max_substeps;
   double cfl_safety = GhoFlowParams{}.cfl_safety;
   std::string scale_stiff = GhoFlowParams{}.scale_stiff ? "on" : "off";
+  std::vector<int> keep;  // labels kept after --merge (empty: all)
+  std::string crop;       // "x0:x1,y0:y1,z0:z1" voxel ranges of the input (empty: whole volume)
+  uint32_t workgroup = 64;
+  uint32_t sort_chunk = 1024;
 };
+
+// The half-open voxel box "x0:x1,y0:y1,z0:z1" of `in` (clamped to it), with its world transform kept.
+LabelVolume crop_labels(const LabelVolume& in, const std::string& box) {
+  std::array<int64_t, 3> lo{}, hi{};
+  if (std::sscanf(box.c_str(), "%ld:%ld,%ld:%ld,%ld:%ld", &lo[0], &hi[0], &lo[1], &hi[1], &lo[2], &hi[2]) != 6)
+    fail(ErrorKind::InvalidInput, "--crop must be x0:x1,y0:y1,z0:z1 (voxel ranges, half open)");
+  for (int d = 0; d < 3; ++d) {
+    lo[d] = std::clamp<int64_t>(lo[d], 0, in.grid.dims[d]);
+    hi[d] = std::clamp<int64_t>(hi[d], lo[d], in.grid.dims[d]);
+    if (hi[d] == lo[d]) fail(ErrorKind::InvalidInput, "--crop: empty range on axis " + std::to_string(d));
+  }
+  Grid g = in.grid;
+  g.dims = {hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
+  g.voxel_to_world.col(3).head<3>() = in.grid.to_world(double(lo[0]), double(lo[1]), double(lo[2]));
+  LabelVolume out(g);
+  for (int64_t z = 0; z < g.dims[2]; ++z)
+    for (int64_t y = 0; y < g.dims[1]; ++y)
+      for (int64_t x = 0; x < g.dims[0]; ++x) out.at(x, y, z) = in.at(x + lo[0], y + lo[1], z + lo[2]);
+  return out;
+}
+
+// User + system CPU seconds of this process so far (lavapipe's worker threads included): next to the wall
+// time, what a smoothing costs when the machine is shared.
+double process_cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 
 // BrainWeb crisp labels -> CSF 1, GM 2 (grey + glial), WM 3, everything else background.
 uint16_t merge_brainweb(uint16_t l) { return l == 1 ? 1 : (l == 2 || l == 8) ? 2 : l == 3 ? 3 : 0; }
@@ -112,22 +150,29 @@ void bench_gho(const GlobalOptions& g, const GhoBenchOptions& o) {
   LabelVolume labels = io::read_labels(o.labels, o.read);
   if (o.merge == "brainweb")
     for (auto& l : labels.data) l = merge_brainweb(l);
+  if (!o.keep.empty())
+    for (auto& l : labels.data)
+      if (std::find(o.keep.begin(), o.keep.end(), int(l)) == o.keep.end()) l = 0;
+  if (!o.crop.empty()) labels = crop_labels(labels, o.crop);
   const LabelVolume grid = mesh::downsample_labels(labels, o.mesh_step);
   auto ctx = open_device(g);
   gpu::Context* c = ctx.get();
   const std::string device = device_label(c);
-  auto flow = [c](SurfaceMesh& s, const GhoFlowParams& fp) {
-    return c ? gpu::smooth_surface_gpu(*c, s, fp) : smooth_surface(s, fp);
+  auto flow = [c, &o](SurfaceMesh& s, const GhoFlowParams& fp) {
+    return c ? gpu::smooth_surface_gpu(*c, s, fp, o.workgroup, o.sort_chunk) : smooth_surface(s, fp);
   };
   const nlohmann::json common = {{"bench", "gho"},       {"labels", o.labels}, {"max_substeps", o.max_substeps},
                                  {"cfl_safety", o.cfl_safety}, {"scale_stiff", o.scale_stiff},
-                                 {"merge", o.merge},     {"mesh_step", o.mesh_step},
+                                 {"merge", o.merge},     {"mesh_step", o.mesh_step}, {"keep", o.keep},
+                                 {"crop", o.crop},       {"workgroup", o.workgroup}, {"sort_chunk", o.sort_chunk},
                                  {"grid", grid.grid.dims}};
   if (o.meshes.find("tet") != std::string::npos) {
     TetMesh m = mesh::dual_contour_tet(grid);
     const nlohmann::json rates = rate_profile(extract_interfaces(m).surface, p.flow);
+    const double cpu0 = process_cpu_seconds();
     const SmoothInterfacesReport r = smooth_interfaces_with(m, p, flow);
     nlohmann::json j = common;
+    j["cpu_seconds"] = process_cpu_seconds() - cpu0;
     j["mesh"] = "tet";
     j["rate_profile"] = rates;
     j["elements"] = m.tets.size();
@@ -139,8 +184,10 @@ void bench_gho(const GlobalOptions& g, const GhoBenchOptions& o) {
   if (o.meshes.find("hex") != std::string::npos) {
     HexMesh h = mesh::mesh_hex(grid);
     const nlohmann::json rates = rate_profile(extract_hex_interfaces(h).surface, p.flow);
+    const double cpu0 = process_cpu_seconds();
     const SmoothInterfacesReport r = smooth_hex_interfaces_with(h, p, flow);
     nlohmann::json j = common;
+    j["cpu_seconds"] = process_cpu_seconds() - cpu0;
     j["mesh"] = "hex";
     j["rate_profile"] = rates;
     j["elements"] = h.hexes.size();
@@ -160,6 +207,11 @@ void register_bench_gho(CLI::App& bench, GlobalOptions& g) {
   cmd->add_option("--mesh-step", o->mesh_step, "mesh a grid this many voxels coarser (majority vote)")->capture_default_str();
   cmd->add_option("--merge", o->merge, "none, or brainweb (CSF 1, GM+glial 2, WM 3, rest 0)")
       ->check(CLI::IsMember({"none", "brainweb"}))
+      ->capture_default_str();
+  cmd->add_option("--keep", o->keep, "labels kept after --merge, the rest become background (default all)")->delimiter(',');
+  cmd->add_option("--crop", o->crop, "mesh only the voxel box x0:x1,y0:y1,z0:z1 of the input (half-open, input voxels)");
+  cmd->add_option("--workgroup", o->workgroup, "GPU workgroup size of the flow kernels (power of two, >= 16)")->capture_default_str();
+  cmd->add_option("--sort-chunk", o->sort_chunk, "GPU vertex order: sort by freedom and valence within runs of this many (0 off)")
       ->capture_default_str();
   cmd->add_option("--flow", o->flow, "gho or gho-iso")->check(CLI::IsMember({"gho", "gho-iso", "laplace", "none"}))->capture_default_str();
   cmd->add_option("--steps", o->steps, "flow steps (default 100 for gho, 150 for gho-iso)");

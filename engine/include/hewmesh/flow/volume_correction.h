@@ -6,6 +6,7 @@
 // The GHO flow conserves volume to first order by itself; this removes the second-order drift of finite
 // steps and of the tangential term.
 #pragma once
+#include <hewmesh/flow/gho_kernels.h>
 #include <hewmesh/flow/surface_topology.h>
 #include <hewmesh/surface_mesh.h>
 
@@ -25,5 +26,12 @@ std::vector<double> volume_offsets(const std::map<uint16_t, double>& target, con
 // Moves x in place; returns the largest |V_target − V| / |V_target| before the correction.
 double correct_volumes(std::vector<Eigen::Vector3d>& x, const SurfaceMesh& mesh, const SurfaceTopology& topo,
                        const std::map<uint16_t, double>& target);
+
+// The same with given normals and masses (the GHO flow passes its last sub-step's vertex pass, taken at
+// that sub-step's start: one vertex pass per step less). Volumes are measured at x; the offsets along the
+// slightly older normals restore them to first order in s_P times the sub-step's motion, and what is left
+// is corrected with the next step's drift.
+double correct_volumes(std::vector<Eigen::Vector3d>& x, const SurfaceMesh& mesh, const SurfaceTopology& topo,
+                       const std::map<uint16_t, double>& target, const std::vector<GhoVertexGeometry>& geometry);
 
 }  // namespace hewmesh
