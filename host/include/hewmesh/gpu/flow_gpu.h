@@ -4,8 +4,8 @@
 // that stay on the device for the whole flow: per sub-step the vertex pass (geometry and mean curvature),
 // the face pass (shape-operator flux, per-corner □H and rate terms) and the update (with the stiff-vertex
 // scaling; the first sub-step of a step also evaluates the per-vertex rate bounds and their maximum, which
-// plans the next step); after the sub-steps one more vertex pass (the normals and masses of the volume
-// correction), and at the start of the next step the correction itself (flow_correct). One submission
+// plans the next step); the volume correction (flow_correct, at the start of the next step) moves along
+// the normals of the last sub-step's vertex pass, as correct_volumes with given geometry does. One submission
 // per step: the host reads one float (the rate bound), the positions and the vertex pass, sums the
 // per-material volumes and per-patch masses in double (on lavapipe far cheaper than a device reduction
 // into per-slot sums), solves the tiny correction system (volume_offsets) and uploads one offset per
