@@ -1,12 +1,16 @@
 // Label volumes and hexes made by code for the hex meshing tests.
 #pragma once
 #include <hewmesh/hex_mesh.h>
+#include <hewmesh/mesh/check_hex_mesh.h>
 #include <hewmesh/volume.h>
 
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <string>
+
+#include <catch2/catch.hpp>
 
 namespace hewmesh::test {
 
@@ -57,6 +61,13 @@ inline LabelVolume random_blobs(int64_t n, int labels, unsigned seed) {
     v = w;
   }
   return v;
+}
+
+// The invariant checker must pass; its first example goes to the failure message.
+inline void require_valid(const HexMesh& m) {
+  const auto c = mesh::check_hex_mesh(m);
+  INFO(c.summary() << (c.examples.empty() ? std::string() : c.examples[0].kind + " " + c.examples[0].detail));
+  REQUIRE(c.ok());
 }
 
 }  // namespace hewmesh::test

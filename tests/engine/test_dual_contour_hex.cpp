@@ -9,14 +9,9 @@
 #include <cmath>
 
 using namespace hewmesh;
+using test::require_valid;
 
 namespace {
-
-void require_valid(const HexMesh& m) {
-  const auto c = mesh::check_hex_mesh(m);
-  INFO(c.summary() << (c.examples.empty() ? std::string() : c.examples[0].kind + " " + c.examples[0].detail));
-  REQUIRE(c.ok());
-}
 
 int64_t count_label(const LabelVolume& v, uint16_t l) {
   int64_t n = 0;

@@ -12,14 +12,9 @@
 #include <test_support.h>
 
 using namespace hewmesh;
+using test::require_valid;
 
 namespace {
-
-void require_valid(const HexMesh& m) {
-  const auto c = mesh::check_hex_mesh(m);
-  INFO(c.summary() << (c.examples.empty() ? std::string() : c.examples[0].kind + " " + c.examples[0].detail));
-  REQUIRE(c.ok());
-}
 
 // Each material's mesh volume within `tol` of its input voxel volume.
 void require_volumes(const mesh::MeshHexAdaptiveReport& r, double tol) {

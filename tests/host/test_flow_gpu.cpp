@@ -20,6 +20,18 @@ double max_difference(const SurfaceMesh& a, const SurfaceMesh& b, double edge) {
   return d / edge;
 }
 
+// A ball of radius 8 in a 24³ grid, label 2 for x >= 12 and 1 below: interfaces {1,0}, {2,0}, {2,1} and a
+// fixed junction curve.
+SurfaceMesh two_half_balls() {
+  const test::Sphere ball{Eigen::Vector3d(11.3, 11.6, 11.45), 8.0};
+  LabelVolume v = test::voxelise(24, [&](const Eigen::Vector3d& q) { return ball.inside(q); });
+  for (int z = 0; z < 24; ++z)
+    for (int y = 0; y < 24; ++y)
+      for (int x = 12; x < 24; ++x)
+        if (v.at(x, y, z)) v.at(x, y, z) = 2;
+  return label_surface(v);
+}
+
 }  // namespace
 
 TEST_CASE("GPU GHO flow matches the CPU reference within 1e-4 edge lengths after 20 steps on a voxel cube and sphere", "[flow][gpu]") {
@@ -55,13 +67,7 @@ TEST_CASE("GPU GHO flow matches the CPU reference within 1e-4 edge lengths after
 TEST_CASE("GPU GHO flow on two materials (three interface patches, volume sums in double on the host) matches the CPU reference", "[flow][gpu]") {
   HEWMESH_REQUIRE_GPU();
   // Two half-balls of labels 2 and 1: interfaces {1,0}, {2,0}, {2,1}, junction curve fixed.
-  const test::Sphere ball{Eigen::Vector3d(11.3, 11.6, 11.45), 8.0};
-  LabelVolume v = test::voxelise(24, [&](const Eigen::Vector3d& q) { return ball.inside(q); });
-  for (int z = 0; z < 24; ++z)
-    for (int y = 0; y < 24; ++y)
-      for (int x = 12; x < 24; ++x)
-        if (v.at(x, y, z)) v.at(x, y, z) = 2;
-  const SurfaceMesh shape = label_surface(v);
+  const SurfaceMesh shape = two_half_balls();
   GhoFlowParams p;
   p.steps = 20;
   SurfaceMesh cpu = shape, gpu = shape;
@@ -84,13 +90,7 @@ TEST_CASE("GPU GHO flow on two materials (three interface patches, volume sums i
 TEST_CASE("GPU GHO flow gives the same surface whatever the device's vertex order (valence batches)", "[flow][gpu]") {
   HEWMESH_REQUIRE_GPU();
   // Two materials, so fixed junction vertices and several valences are mixed in each run of vertices.
-  const test::Sphere ball{Eigen::Vector3d(11.3, 11.6, 11.45), 8.0};
-  LabelVolume v = test::voxelise(24, [&](const Eigen::Vector3d& q) { return ball.inside(q); });
-  for (int z = 0; z < 24; ++z)
-    for (int y = 0; y < 24; ++y)
-      for (int x = 12; x < 24; ++x)
-        if (v.at(x, y, z)) v.at(x, y, z) = 2;
-  const SurfaceMesh shape = label_surface(v);
+  const SurfaceMesh shape = two_half_balls();
   const double edge = flow_frame(shape).scale;
   GhoFlowParams p;
   p.steps = 10;
