@@ -180,6 +180,8 @@ BiasField fit_bias_field(const Grid& grid, std::span<const float> f, std::span<c
   const double mean_log = wsum > 0 ? M.col(0).dot(coef) / wsum : 0.0;
   coef[0] -= mean_log;
   out.coefficients.assign(coef.data(), coef.data() + T);
+  // Weighted spread of log b over the fitted voxels: c^T M c / Σw (the mean is now 0).
+  out.log_sd = wsum > 0 ? std::sqrt(std::max(0.0, coef.dot(M * coef) / wsum)) : 0.0;
   return out;
 }
 

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <cstdlib>
+#include <cstdio>
 
 #include "parallel.h"
 
@@ -55,6 +57,8 @@ double validate_segment_params(const SegmentParams& p) {
   if (p.bias_degree < 1 || p.bias_degree > 7) bad("the bias-field degree must be in [1, 7]");
   if (p.min_segment_voxels < 0) bad("the minimum segment size must be >= 0");
   if (p.bias_iterations < 0) bad("the bias-field iterations must be >= 0");
+  if (p.random_candidates < 1 || p.random_candidates > 1000)
+    bad("the random-start candidates must be in [1, 1000], got " + std::to_string(p.random_candidates));
   const double lambda = p.lambda ? *p.lambda : default_lambda(p.method);
   if (!std::isfinite(lambda) || lambda < 0) bad("--lambda must be a finite number >= 0, got " + std::to_string(lambda));
   if (!std::isfinite(p.lambda_noise_scale) || p.lambda_noise_scale < 0) bad("the lambda noise scale must be >= 0");
@@ -200,8 +204,8 @@ std::vector<float> histogram_centroids(const CvtInput& in, int L) {
   return c;
 }
 
-std::vector<float> random_centroids(const CvtInput& in, int L, uint64_t seed) {
-  std::mt19937_64 rng(seed);
+// The intensities of L random clustered voxels with distinct intensities, drawn from `rng`.
+std::vector<float> random_centroids(const CvtInput& in, int L, std::mt19937_64& rng) {
   std::uniform_int_distribution<int64_t> pick(0, static_cast<int64_t>(in.f.size()) - 1);
   std::vector<float> c;
   for (int64_t tries = 0; static_cast<int>(c.size()) < L && tries < 200000; ++tries) {
@@ -218,10 +222,15 @@ std::vector<float> random_centroids(const CvtInput& in, int L, uint64_t seed) {
   return c;
 }
 
-}  // namespace
+constexpr int kRandomStartCoarseBins = 64;
 
-std::vector<float> kmeans_1d_refine(const CvtInput& in, std::vector<float> c, int max_iterations) {
-  constexpr int kBins = 4096;
+// The 4096-bin histogram of the clustered [0,1] intensities that the 1D k-means works on: non-empty bins
+// only, each standing for its voxels at their mean intensity.
+struct Histogram1D {
+  std::vector<double> value, count, sum;
+};
+
+Histogram1D histogram_1d(const CvtInput& in, int kBins = 4096) {
   std::vector<double> count(kBins, 0.0), sum(kBins, 0.0);
   for (std::size_t i = 0; i < in.f.size(); ++i) {
     if (!in.inside[i]) continue;
@@ -229,42 +238,139 @@ std::vector<float> kmeans_1d_refine(const CvtInput& in, std::vector<float> c, in
     count[static_cast<std::size_t>(b)] += 1.0;
     sum[static_cast<std::size_t>(b)] += in.f[i];
   }
-  std::vector<int> bins;  // non-empty bins, ascending; value = the bin's mean intensity
-  std::vector<double> value;
+  Histogram1D h;
   for (int b = 0; b < kBins; ++b)
     if (count[static_cast<std::size_t>(b)] > 0) {
-      bins.push_back(b);
-      value.push_back(sum[static_cast<std::size_t>(b)] / count[static_cast<std::size_t>(b)]);
+      h.value.push_back(sum[static_cast<std::size_t>(b)] / count[static_cast<std::size_t>(b)]);
+      h.count.push_back(count[static_cast<std::size_t>(b)]);
+      h.sum.push_back(sum[static_cast<std::size_t>(b)]);
     }
-  const std::size_t L = c.size();
-  std::vector<int> owner(bins.size(), -1);
-  for (int it = 0; it < max_iterations; ++it) {
-    std::sort(c.begin(), c.end());
-    bool moved = false;
-    std::vector<double> ws(L, 0.0), wn(L, 0.0);
-    for (std::size_t j = 0; j < bins.size(); ++j) {
-      std::size_t best = 0;
-      for (std::size_t k = 1; k < L; ++k)
-        if (std::abs(value[j] - double(c[k])) < std::abs(value[j] - double(c[best]))) best = k;
-      if (owner[j] != static_cast<int>(best)) moved = true;
-      owner[j] = static_cast<int>(best);
-      ws[best] += sum[static_cast<std::size_t>(bins[j])];
-      wn[best] += count[static_cast<std::size_t>(bins[j])];
-    }
-    if (!moved && it > 0) break;
-    for (std::size_t k = 0; k < L; ++k)
-      if (wn[k] > 0) c[k] = static_cast<float>(ws[k] / wn[k]);
+  return h;
+}
+
+// Lloyd iterations on the histogram from c, until no bin changes cluster (or max_iterations); returns the
+// sorted fixed point and (in *sse) its k-means energy Σ_bins count · (value − c_nearest)². The bins are
+// sorted, so each cluster is a run of bins between two splits: an iteration finds the L − 1 splits by
+// binary search and the means from prefix sums, O(L log bins). (Where classes overlap, Lloyd creeps towards
+// its fixed point over thousands of iterations; stopping early leaves seed-dependent centroids.)
+std::vector<float> lloyd_1d(const Histogram1D& h, std::vector<float> c, int max_iterations, bool polish, double* sse) {
+  const std::size_t L = c.size(), B = h.value.size();
+  std::vector<double> pn(B + 1, 0.0), ps(B + 1, 0.0), pq(B + 1, 0.0);
+  for (std::size_t j = 0; j < B; ++j) {
+    pn[j + 1] = pn[j] + h.count[j];
+    ps[j + 1] = ps[j] + h.sum[j];
+    pq[j + 1] = pq[j] + h.count[j] * h.value[j] * h.value[j];
   }
   std::sort(c.begin(), c.end());
+  // split[k]: the first bin of cluster k + 1 (k = 0..L−2): the first bin nearer to c[k+1] than to c[k].
+  std::vector<std::size_t> split(L > 0 ? L - 1 : 0, 0), prev;
+  auto find_splits = [&] {
+    for (std::size_t k = 0; k + 1 < L; ++k) {
+      const double lo = c[k], hi = c[k + 1];
+      const std::size_t from = k ? split[k - 1] : 0;
+      split[k] = static_cast<std::size_t>(
+          std::partition_point(h.value.begin() + static_cast<std::ptrdiff_t>(from), h.value.end(),
+                               [&](double v) { return !(std::abs(v - hi) < std::abs(v - lo)); }) -
+          h.value.begin());
+    }
+  };
+  auto range = [&](std::size_t k, std::size_t* b0, std::size_t* b1) {
+    *b0 = k ? split[k - 1] : 0;
+    *b1 = k + 1 < L ? split[k] : B;
+  };
+  for (int it = 0; it < max_iterations; ++it) {
+    find_splits();
+    if (it > 0 && split == prev) break;
+    prev = split;
+    for (std::size_t k = 0; k < L; ++k) {
+      std::size_t b0, b1;
+      range(k, &b0, &b1);
+      const double n = pn[b1] - pn[b0];
+      if (n > 0) c[k] = static_cast<float>((ps[b1] - ps[b0]) / n);
+    }
+    std::sort(c.begin(), c.end());
+  }
+  find_splits();
+  if (polish) {
+    // Coordinate descent on the splits: move each split to the position between its neighbours that
+    // minimises the two adjacent clusters' SSE (exact, by prefix sums), until no split moves. A Lloyd fixed
+    // point on a fine histogram can be one of many shallow local minima; no single-split move improves
+    // at the result.
+    auto cost = [&](std::size_t b0, std::size_t b1) {
+      const double n = pn[b1] - pn[b0];
+      if (n <= 0) return 0.0;
+      const double sm = ps[b1] - ps[b0];
+      return (pq[b1] - pq[b0]) - sm * sm / n;
+    };
+    for (int sweep = 0; sweep < 10000; ++sweep) {
+      bool moved = false;
+      for (std::size_t k = 0; k + 1 < L; ++k) {
+        const std::size_t lo = k ? split[k - 1] : 0, hi = k + 2 < L ? split[k + 1] : B;
+        std::size_t best = split[k];
+        double best_cost = cost(lo, best) + cost(best, hi);
+        for (std::size_t q = lo; q <= hi; ++q) {
+          const double v = cost(lo, q) + cost(q, hi);
+          if (v < best_cost - 1e-12 * std::abs(best_cost)) {
+            best_cost = v;
+            best = q;
+          }
+        }
+        if (best != split[k]) {
+          split[k] = best;
+          moved = true;
+        }
+      }
+      if (!moved) break;
+    }
+    for (std::size_t k = 0; k < L; ++k) {
+      std::size_t b0, b1;
+      range(k, &b0, &b1);
+      const double n = pn[b1] - pn[b0];
+      if (n > 0) c[k] = static_cast<float>((ps[b1] - ps[b0]) / n);
+    }
+  }
+  if (sse) {
+    double e = 0;
+    for (std::size_t k = 0; k < L; ++k) {
+      std::size_t b0, b1;
+      range(k, &b0, &b1);
+      const double n = pn[b1] - pn[b0], sm = ps[b1] - ps[b0], ck = c[k];
+      e += (pq[b1] - pq[b0]) - 2.0 * ck * sm + ck * ck * n;
+    }
+    *sse = e;
+  }
   return c;
+}
+
+}  // namespace
+
+std::vector<float> kmeans_1d_refine(const CvtInput& in, std::vector<float> c, int max_iterations) {
+  return lloyd_1d(histogram_1d(in), std::move(c), max_iterations, false, nullptr);
+}
+
+std::vector<float> random_start(const CvtInput& in, int classes, uint64_t seed, int candidates) {
+  std::mt19937_64 rng(seed);
+  if (candidates <= 0) return random_centroids(in, classes, rng);
+  // Coarse to fine: the candidates descend on a 64-bin histogram, whose k-means energy has few local
+  // minima (a 4096-bin one has many shallow ones, and the bias fit and HEWCVT amplify a 0.02% difference
+  // in the start into a 2-4% spread of final energies); the best is then refined on the 4096 bins.
+  const Histogram1D coarse = histogram_1d(in, kRandomStartCoarseBins);
+  std::vector<float> best;
+  double best_sse = std::numeric_limits<double>::infinity();
+  for (int t = 0; t < candidates; ++t) {
+    double sse = 0;
+    std::vector<float> c = lloyd_1d(coarse, random_centroids(in, classes, rng), 1000000, true, &sse);
+    if (sse < best_sse) {  // the first of equal energies wins
+      best_sse = sse;
+      best = std::move(c);
+    }
+  }
+  return lloyd_1d(histogram_1d(in), std::move(best), 1000000, true, nullptr);
 }
 
 std::vector<float> initial_centroids(const CvtInput& in, const SegmentParams& p) {
   switch (p.init) {
-    case SegmentInit::Random: {
-      std::vector<float> c = random_centroids(in, p.classes, p.seed);
-      return p.bias ? kmeans_1d_refine(in, std::move(c)) : c;
-    }
+    case SegmentInit::Random: return random_start(in, p.classes, p.seed, p.bias ? p.random_candidates : 0);
     case SegmentInit::Quantile: return quantile_centroids(in, p.classes);
     case SegmentInit::Histogram: return histogram_centroids(in, p.classes);
   }
@@ -396,6 +502,8 @@ CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const flo
         s.weight[static_cast<std::size_t>(own)] += 1.0;
         continue;
       }
+      static const bool exp_pure = std::getenv("HEWMESH_EXP_PURE") != nullptr;
+      const bool boundary = exp_pure && w != 0.0f && m != counts->count(i, own);
       int zero = -1;
       for (int k = 0; k < L; ++k) {
         const uint32_t notk = w != 0.0f ? m - counts->count(i, k) : 0u;
@@ -403,6 +511,7 @@ CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const flo
         if (zero < 0 && d2[static_cast<std::size_t>(k)] <= 0.0f) zero = k;
       }
       if (zero >= 0) {  // dist = 0: the harmonic energy is 0 and all the membership is on that generator
+        if (boundary) continue;
         s.weighted_sum[static_cast<std::size_t>(zero)] += f;
         s.weight[static_cast<std::size_t>(zero)] += 1.0;
         continue;
@@ -410,6 +519,7 @@ CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const flo
       double S = 0;
       for (int k = 0; k < L; ++k) S += 1.0 / double(d2[static_cast<std::size_t>(k)]);
       s.energy += double(L) / S;
+      if (boundary) continue;
       for (int k = 0; k < L; ++k) {
         const double uk = 1.0 / (double(d2[static_cast<std::size_t>(k)]) * S);
         s.weighted_sum[static_cast<std::size_t>(k)] += uk * uk * f;

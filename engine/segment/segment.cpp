@@ -5,6 +5,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <cstdio>
+#include <algorithm>
 #include <limits>
 #include <memory>
 
@@ -85,7 +88,10 @@ SegmentResult segment_volume(const Volume& image, const LabelVolume* mask, const
       const auto t0 = std::chrono::steady_clock::now();
       field = fit_bias_field(in.grid, in.f, in.inside, labels, c, field, bp);
       correct_bias(in.grid, field, in.f, in.inside, g, &r.bias_min, &r.bias_max, threads);
+      if (const char* e = std::getenv("HEWMESH_EXP_DEGRANGE"))
+        if (field.log_sd > std::atof(e)) bp.degree = std::max(bp.degree, std::atoi(std::getenv("HEWMESH_EXP_DEG2")));
       r.seconds_bias += since(t0);
+      if (std::getenv("HEWMESH_EXP_VERBOSE")) fprintf(stderr, "it %d degree %d log_sd %.4f\n", it, field.degree, field.log_sd);
     }
     CvtSums s = cvt_update(p.method, in, g, counts.get(), table, c, labels, threads);
     c = centroids_from_sums(s, c);

@@ -7,6 +7,7 @@
 #include <hewmesh/segment/segment.h>
 #include <hewmesh/segment/segmentation_metrics.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -110,25 +111,46 @@ TEST_CASE("with the bias field on, random seeds are converged by 1D k-means to o
     starts.push_back(initial_centroids(in, p));
     energies.push_back(segment_volume(ph.image, nullptr, p).report.final_energy);
   }
-  int same = 0;
-  for (std::size_t s = 1; s < starts.size(); ++s) {
-    bool eq = true;
-    for (std::size_t k = 0; k < starts[0].size(); ++k) eq = eq && std::abs(starts[s][k] - starts[0][k]) < 1e-6f;
-    same += eq;
-  }
-  CHECK(same >= 4);  // most seeds reach the same k-means minimum
-  CHECK(segmentation_coefficient_of_variation(energies) < 0.5);
-  // A 1D k-means fixed point: every centroid is the mean of the bins nearest to it, so refining it again
-  // changes nothing.
+  for (std::size_t s = 1; s < starts.size(); ++s)
+    for (std::size_t k = 0; k < starts[0].size(); ++k) CHECK(starts[s][k] == starts[0][k]);  // one start
+  CHECK(segmentation_coefficient_of_variation(energies) < 0.01);
+  // A 1D k-means fixed point: Lloyd from it moves no centroid by more than a bin.
   const std::vector<float> again = kmeans_1d_refine(in, starts[0]);
-  for (std::size_t k = 0; k < again.size(); ++k) CHECK(again[k] == Approx(starts[0][k]).margin(1e-6));
+  for (std::size_t k = 0; k < again.size(); ++k) CHECK(again[k] == Approx(starts[0][k]).margin(2.0 / 4096));
   // Without the bias field the random intensities are the paper's init, unrefined.
   p.bias = false;
   p.seed = 1;
   const std::vector<float> raw = initial_centroids(in, p);
+  CHECK(raw == random_start(in, p.classes, 1, 0));
   bool differs = false;
   for (std::size_t k = 0; k < raw.size(); ++k) differs = differs || std::abs(raw[k] - starts[0][k]) > 1e-4f;
   CHECK(differs);
+}
+
+TEST_CASE("the random start is L distinct clustered intensities, reproducible per seed, and candidates only lower its k-means energy", "[segment]") {
+  auto ph = test::make_phantom(24, 8.0, 0.3);
+  CvtInput in = prepare_cvt_input(ph.image, nullptr);
+  auto sse = [&](const std::vector<float>& c) {  // 1D k-means energy over the voxels
+    double e = 0;
+    for (std::size_t i = 0; i < in.f.size(); ++i) {
+      double best = 1e300;
+      for (float ck : c) best = std::min(best, double(in.f[i] - ck) * double(in.f[i] - ck));
+      e += best;
+    }
+    return e;
+  };
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    const std::vector<float> raw = random_start(in, 4, seed, 0);
+    REQUIRE(raw.size() == 4);
+    CHECK(std::is_sorted(raw.begin(), raw.end()));
+    CHECK(std::adjacent_find(raw.begin(), raw.end()) == raw.end());
+    for (float v : raw) CHECK(std::find(in.f.begin(), in.f.end(), v) != in.f.end());
+    CHECK(random_start(in, 4, seed, 0) == raw);
+    const std::vector<float> one = random_start(in, 4, seed, 1), many = random_start(in, 4, seed, 16);
+    CHECK(random_start(in, 4, seed, 16) == many);
+    CHECK(sse(one) <= sse(raw) * (1 + 1e-9));
+    CHECK(sse(many) <= sse(one) * (1 + 1e-3));
+  }
 }
 
 TEST_CASE("with a mask only inside voxels are clustered, labelled 1..L, and outside is 0", "[segment]") {

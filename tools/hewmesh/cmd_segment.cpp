@@ -31,7 +31,7 @@ struct SegmentOptions {
   std::string input, output, mask, report, method = "hewcvt", bias = "on", init;
   int classes = 4, omega = 1, max_iter = 50;
   std::optional<double> lambda, lambda_noise;
-  std::optional<int> bias_degree, bias_iterations;
+  std::optional<int> bias_degree, bias_iterations, random_candidates;
   std::optional<uint64_t> seed;
   io::ReadOptions read;
   bool view = false, view_close = false;  // --view: live window; --view-close: close it at the end
@@ -43,6 +43,9 @@ void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
   cmd->add_option("--lambda", o.lambda, "edge-term weight (intensities in [0,1], n̂ a fraction); default 0.01");
   cmd->add_option("--omega", o.omega, "ω-ring radius in voxels, [1, 10]")->capture_default_str();
   cmd->add_option("--seed", o.seed, "random initialisation from this seed (default: deterministic histogram init)");
+  cmd->add_option("--random-candidates", o.random_candidates,
+                  "random init with --bias on: converge this many seeded random starts by 1D k-means, keep the "
+                  "lowest-energy one (default 16)");
   cmd->add_option("--init", o.init, "histogram | quantile | random (default histogram; random when --seed is given)");
   cmd->add_option("--max-iter", o.max_iter, "maximum iterations")->capture_default_str();
   cmd->add_option("--mask", o.mask, "only voxels where this label image is non-zero are clustered (labels 1..L; outside 0)");
@@ -67,6 +70,7 @@ SegmentParams to_params(const SegmentOptions& o) {
   if (o.lambda_noise) p.lambda_noise_scale = *o.lambda_noise;
   if (o.bias_degree) p.bias_degree = *o.bias_degree;
   if (o.bias_iterations) p.bias_iterations = *o.bias_iterations;
+  if (o.random_candidates) p.random_candidates = *o.random_candidates;
   if (o.seed) {
     p.seed = *o.seed;
     p.init = SegmentInit::Random;

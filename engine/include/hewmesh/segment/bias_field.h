@@ -43,6 +43,7 @@ struct BiasField {
   std::vector<std::array<int, 3>> terms;  // Legendre degrees (a, b, c) of each term
   std::vector<double> coefficients;       // empty: b ≡ 1
   int64_t fitted_voxels = 0;
+  double log_sd = 0;                      // weighted standard deviation of log b over the fitted voxels
   bool fitted() const { return !coefficients.empty(); }
 };
 

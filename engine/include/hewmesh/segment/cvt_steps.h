@@ -28,16 +28,21 @@ struct CvtInput {
 double validate_segment_params(const SegmentParams& p);
 // Validates image and mask and scales the intensities.
 CvtInput prepare_cvt_input(const Volume& image, const LabelVolume* mask);
-// The initial generators of p.init. Random with the bias field on: the L random voxels' intensities
-// (the paper's init, from p.seed) are then converged by intensity-only k-means (kmeans_1d_refine) before the
-// first bias fit, so that the field is fitted from a seed-independent partition (most seeds reach the same
-// k-means minimum); without it the fit from random partitions spreads the final energies (SCV 1.1% on
-// the real 3 mm T1). With the bias field off the random intensities are used as they are (the paper).
+// The initial generators of p.init. Random with the bias field on: random_start with
+// p.random_candidates candidates, so that the first bias fit starts from a seed-independent partition
+// (without it the fit from random partitions spreads the final energies: SCV 1.1% on the real 3 mm T1, and
+// one candidate per seed left 3.99% on nii2mesh, where some seeds' k-means settles in another minimum).
+// With the bias field off the random intensities are used as they are (the paper).
 std::vector<float> initial_centroids(const CvtInput& in, const SegmentParams& p);
 // Lloyd iterations of 1D k-means on a 4096-bin histogram of the clustered [0,1] intensities (each bin
 // stands for its voxels at their mean intensity), from `c`, until no bin changes cluster; returns sorted
 // centroids (an empty cluster keeps its centroid).
-std::vector<float> kmeans_1d_refine(const CvtInput& in, std::vector<float> c, int max_iterations = 500);
+std::vector<float> kmeans_1d_refine(const CvtInput& in, std::vector<float> c, int max_iterations = 1000000);
+// The paper's random start from `seed`: with candidates = 0 the intensities of L random clustered voxels
+// with distinct intensities, sorted. With candidates ≥ 1: that many such random L-tuples drawn in turn from
+// the one seeded generator (the first is the candidates = 0 start), each converged by kmeans_1d_refine on the
+// histogram; the one with the lowest 1D k-means energy is returned (the first on ties). Reproducible per seed.
+std::vector<float> random_start(const CvtInput& in, int classes, uint64_t seed, int candidates);
 // Robust noise level of the [0,1] intensities: σ̂ = 1.4826 · median |f_i − mean of its 6 face neighbours| ·
 // √(6/7) over voxels (every second one along each axis) whose 6 neighbours are clustered and have the same
 // nearest initial centroid as i, that centroid not the darkest (background/air carries no tissue noise).

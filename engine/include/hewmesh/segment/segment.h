@@ -67,11 +67,14 @@ struct SegmentParams {
   int omega = 1;                   // ω-ring radius in voxels, [1, 10] (the paper: 3; 1 measured better, README)
   SegmentInit init = SegmentInit::Histogram;
   uint64_t seed = 1;               // for SegmentInit::Random
+  // SegmentInit::Random with the bias field on: converge this many seeded random starts by 1D k-means on
+  // the histogram and keep the lowest-energy one (random_start in cvt_steps.h); ≥ 1.
+  int random_candidates = 16;
   int max_iterations = 50;
   double tolerance = 1e-4;         // ε on the relative energy change
   bool bias = true;                // joint bias-field estimation (see bias_field.h); false = the paper
   int bias_degree = 3;             // total degree of the log-bias polynomial, [1, 7]
-  int bias_iterations = 10;        // refit the field during the first iterations only, then keep it
+  int bias_iterations = 30;        // refit the field during the first iterations only, then keep it
   bool merge = true;               // step (4)
   int64_t min_segment_voxels = 0;  // merge components smaller than this; 0: default_min_segment(grid)
   int threads = 0;                 // 0 = all hardware threads
