@@ -64,13 +64,20 @@ double eval_row(const std::vector<double>& r, const Tables& T, int64_t x) {
 BiasField fit_bias_field(const Grid& grid, std::span<const float> f, std::span<const uint8_t> inside,
                          std::span<const uint8_t> labels, std::span<const float> centroids, const BiasField& previous,
                          const BiasFieldParams& p) {
-  HEWMESH_ASSERT(p.degree >= 1 && p.degree <= 7, "bias degree out of range");
+  HEWMESH_ASSERT(p.degree >= 1 && p.degree <= 7 && p.strong_degree <= 7, "bias degree out of range");
   BiasField out;
-  out.degree = p.degree;
-  out.terms = terms_of(p.degree);
-  const std::size_t T = out.terms.size(), L = centroids.size();
   const bool have_prev = previous.fitted();
-  const Tables tab(grid, std::max(p.degree, have_prev ? previous.degree : 1));
+  out.degree = p.degree;
+  // A strong field (rf40: log b spreads 0.06-0.08; rf20: at most 0.045) leaves a residual that scales with
+  // it at the base degree, while the anatomy a higher degree would also absorb does not: raise the degree
+  // once a refined fit (one made with a previous field) spreads more than strong_log_sd, and keep it.
+  if (have_prev && p.strong_degree > p.degree &&
+      (previous.degree >= p.strong_degree || (previous.refined && previous.log_sd > p.strong_log_sd)))
+    out.degree = p.strong_degree;
+  out.refined = have_prev;
+  out.terms = terms_of(out.degree);
+  const std::size_t T = out.terms.size(), L = centroids.size();
+  const Tables tab(grid, std::max(out.degree, have_prev ? previous.degree : 1));
   const float cmax = *std::max_element(centroids.begin(), centroids.end());
   std::vector<uint8_t> use(L);
   std::vector<double> logc(L);

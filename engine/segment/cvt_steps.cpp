@@ -8,8 +8,6 @@
 #include <cmath>
 #include <numeric>
 #include <random>
-#include <cstdlib>
-#include <cstdio>
 
 #include "parallel.h"
 
@@ -55,6 +53,8 @@ double validate_segment_params(const SegmentParams& p) {
   if (p.max_iterations < 1) bad("--max-iter must be at least 1, got " + std::to_string(p.max_iterations));
   if (!(p.tolerance >= 0)) bad("the energy tolerance must be >= 0");
   if (p.bias_degree < 1 || p.bias_degree > 7) bad("the bias-field degree must be in [1, 7]");
+  if (p.bias_strong_degree < 0 || p.bias_strong_degree > 7) bad("the strong bias-field degree must be in [0, 7]");
+  if (!(p.bias_strong_log_sd >= 0)) bad("the strong-field threshold must be >= 0");
   if (p.min_segment_voxels < 0) bad("the minimum segment size must be >= 0");
   if (p.bias_iterations < 0) bad("the bias-field iterations must be >= 0");
   if (p.random_candidates < 1 || p.random_candidates > 1000)
@@ -471,9 +471,13 @@ int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCount
   return static_cast<int64_t>(changed.size());
 }
 
+bool interior_centroids(const SegmentParams& p) {
+  return p.interior_centroids && p.bias && p.method == SegmentMethod::HEWCVT;
+}
+
 CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const float> g, const RingCounts* counts,
                    std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
-                   int threads) {
+                   int threads, bool interior) {
   const int64_t n = in.grid.voxel_count();
   const int L = static_cast<int>(centroids.size());
   const auto Ls = static_cast<std::size_t>(L);
@@ -502,8 +506,8 @@ CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const flo
         s.weight[static_cast<std::size_t>(own)] += 1.0;
         continue;
       }
-      static const bool exp_pure = std::getenv("HEWMESH_EXP_PURE") != nullptr;
-      const bool boundary = exp_pure && w != 0.0f && m != counts->count(i, own);
+      // A voxel with a ring neighbour outside its own class: partial volume, left out of the centroid sums.
+      const bool boundary = interior && w != 0.0f && m != counts->count(i, own);
       int zero = -1;
       for (int k = 0; k < L; ++k) {
         const uint32_t notk = w != 0.0f ? m - counts->count(i, k) : 0u;

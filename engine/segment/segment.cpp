@@ -5,9 +5,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
-#include <cstdio>
-#include <algorithm>
 #include <limits>
 #include <memory>
 
@@ -19,7 +16,7 @@ double default_lambda(SegmentMethod m) {
   switch (m) {
     case SegmentMethod::KMeans: return 0.0;
     case SegmentMethod::EWCVT: return 0.01;
-    case SegmentMethod::HEWCVT: return 0.01;
+    case SegmentMethod::HEWCVT: return 0.015;
   }
   return 0.0;
 }
@@ -54,6 +51,7 @@ SegmentResult segment_volume(const Volume& image, const LabelVolume* mask, const
   r.seed = p.seed;
   r.init = to_string(p.init);
   r.bias = p.bias;
+  r.interior_centroids = interior_centroids(p);
   r.clustered_voxels = in.clustered;
   r.intensity_lo = in.lo;
   r.intensity_hi = in.hi;
@@ -79,6 +77,8 @@ SegmentResult segment_volume(const Volume& image, const LabelVolume* mask, const
 
   BiasFieldParams bp;
   bp.degree = p.bias_degree;
+  bp.strong_degree = p.bias_strong_degree;
+  bp.strong_log_sd = p.bias_strong_log_sd;
   bp.threads = threads;
   BiasField field;
   double previous = std::numeric_limits<double>::quiet_NaN();
@@ -88,12 +88,11 @@ SegmentResult segment_volume(const Volume& image, const LabelVolume* mask, const
       const auto t0 = std::chrono::steady_clock::now();
       field = fit_bias_field(in.grid, in.f, in.inside, labels, c, field, bp);
       correct_bias(in.grid, field, in.f, in.inside, g, &r.bias_min, &r.bias_max, threads);
-      if (const char* e = std::getenv("HEWMESH_EXP_DEGRANGE"))
-        if (field.log_sd > std::atof(e)) bp.degree = std::max(bp.degree, std::atoi(std::getenv("HEWMESH_EXP_DEG2")));
       r.seconds_bias += since(t0);
-      if (std::getenv("HEWMESH_EXP_VERBOSE")) fprintf(stderr, "it %d degree %d log_sd %.4f\n", it, field.degree, field.log_sd);
+      r.bias_degree = field.fitted() ? field.degree : 0;
+      r.bias_log_sd = field.log_sd;
     }
-    CvtSums s = cvt_update(p.method, in, g, counts.get(), table, c, labels, threads);
+    CvtSums s = cvt_update(p.method, in, g, counts.get(), table, c, labels, threads, interior_centroids(p));
     c = centroids_from_sums(s, c);
     SegmentIteration info;
     info.iteration = it;

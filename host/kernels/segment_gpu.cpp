@@ -26,7 +26,7 @@ struct ScatterPush {
   uint32_t base, first, count, words, nx, ny, nz, ring;
 };
 struct UpdatePush {
-  uint32_t base, first, count, classes, words, method, first_partial, class_first, per_thread;
+  uint32_t base, first, count, classes, words, method, first_partial, class_first, per_thread, interior;
 };
 // seg_update / seg_assign: classes per seg_update dispatch (SEG_BLOCK in the shader) and voxels per
 // invocation (each invocation loops over that many voxels, strided by the workgroup size, so that the
@@ -107,6 +107,7 @@ SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelV
   r.seed = p.seed;
   r.init = to_string(p.init);
   r.bias = p.bias;
+  r.interior_centroids = interior_centroids(p);
   r.clustered_voxels = in.clustered;
   r.intensity_lo = in.lo;
   r.intensity_hi = in.hi;
@@ -190,7 +191,7 @@ SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelV
     for (uint32_t blk = 0; blk < class_blocks; ++blk)
       for (const Piece& q : pieces) {
         UpdatePush push{uint32_t(q.base), uint32_t(q.first), uint32_t(q.count), uint32_t(L), W, method, part,
-                        blk * kUpdateBlock, kPerThread};
+                        blk * kUpdateBlock, kPerThread, interior_centroids(p) ? 1u : 0u};
         const Binding cb = edges ? win(counts, q, 4ull * W) : Binding(counts);
         rec.dispatch(k_update, {win(g_buf, q, 4), cb, win(prev, q, 4), Binding(table_buf), Binding(cent), Binding(partials)},
                      push, loop_groups(q.count), "seg_update");
@@ -225,6 +226,8 @@ SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelV
 
   BiasFieldParams bp;
   bp.degree = p.bias_degree;
+  bp.strong_degree = p.bias_strong_degree;
+  bp.strong_log_sd = p.bias_strong_log_sd;
   bp.threads = p.threads;
   BiasField field;
   std::vector<float> gcorr(n);
@@ -238,6 +241,8 @@ SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelV
       correct_bias(in.grid, field, in.f, in.inside, gcorr, &r.bias_min, &r.bias_max, p.threads);
       g_buf.upload(gcorr);
       r.seconds_bias += since(t0);
+      r.bias_degree = field.fitted() ? field.degree : 0;
+      r.bias_log_sd = field.log_sd;
     }
     CvtSums s = update();
     c = centroids_from_sums(s, c);

@@ -4,7 +4,7 @@
 // Energy and centroid-update sums of the CVT segmentation (engine cvt_update). method 0 k-means,
 // 1 EWCVT (weight 1 on the voxel's own class, energy = its distance²), 2 HEWCVT (weights u_k² with the
 // harmonic membership u_k = d_k⁻² / Σ_l d_l⁻², energy L / Σ_l d_l⁻², a zero distance takes all the
-// weight).
+// weight; with `interior`, voxels with a ring neighbour in another class add to the energy only).
 //
 // Cost: this pass must visit every clustered voxel (the centroids move, so every soft weight moves), so
 // it is written to be bandwidth-bound: each invocation accumulates `per_thread` voxels (strided by the
@@ -38,6 +38,7 @@ layout(push_constant) uniform Push {
   uint first_partial;
   uint class_first;  // first class of this dispatch's block
   uint per_thread;   // voxels per invocation
+  uint interior;     // 1: HEWCVT centroid sums over interior voxels only (engine interior_centroids)
 } pc;
 
 const uint kValues = 1u + 2u * SEG_BLOCK;
@@ -100,6 +101,8 @@ void main() {
     } else {
       [[unroll]] for (uint j = 0u; j < SEG_BLOCK; ++j) d[j] = j < block ? dist2(v, f, m, w, c0 + j) : 1.0;
     }
+    // A voxel with a ring neighbour outside its own class is left out of the centroid sums (partial volume).
+    const bool boundary = pc.interior != 0u && w != 0.0 && m != seg_count(counts[v * pc.words + own / 2u], own);
     uint zero = 0xFFFFFFFFu;
     float S = 0.0;
     if (small) {
@@ -116,6 +119,7 @@ void main() {
       }
     }
     if (zero != 0xFFFFFFFFu) {  // dist = 0: the harmonic energy is 0 and all the membership is on that generator
+      if (boundary) continue;
       const uint j0 = zero - c0;  // wraps past SEG_BLOCK when the zero is in an earlier block
       [[unroll]] for (uint j = 0u; j < SEG_BLOCK; ++j)
         if (j0 == j) {
@@ -125,6 +129,7 @@ void main() {
       continue;
     }
     energy += float(pc.classes) / S;
+    if (boundary) continue;
     [[unroll]] for (uint j = 0u; j < SEG_BLOCK; ++j)
       if (j < block) {
         const float u = 1.0 / (d[j] * S);

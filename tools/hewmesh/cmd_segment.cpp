@@ -28,10 +28,10 @@ namespace hewmesh::tool {
 namespace {
 
 struct SegmentOptions {
-  std::string input, output, mask, report, method = "hewcvt", bias = "on", init;
+  std::string input, output, mask, report, method = "hewcvt", bias = "on", init, interior = "on";
   int classes = 4, omega = 1, max_iter = 50;
   std::optional<double> lambda, lambda_noise;
-  std::optional<int> bias_degree, bias_iterations, random_candidates;
+  std::optional<int> bias_degree, bias_strong_degree, bias_iterations, random_candidates;
   std::optional<uint64_t> seed;
   io::ReadOptions read;
   bool view = false, view_close = false;  // --view: live window; --view-close: close it at the end
@@ -55,6 +55,14 @@ void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
   cmd->add_option("--lambda-noise", o.lambda_noise,
                   "when --lambda is not given: lambda = this x (estimated noise sigma)^2; 0 = fixed lambda");
   cmd->add_option("--bias-degree", o.bias_degree, "total degree of the log bias-field polynomial, [1, 7]");
+  cmd->add_option("--bias-degree-strong", o.bias_strong_degree,
+                  "degree once the fitted log field spreads more than 0.05 (strong non-uniformity); <= --bias-degree: "
+                  "never (default 5)");
+  cmd->add_option("--interior-centroids", o.interior,
+                  "with --bias on, HEWCVT: centroids from voxels whose ring neighbours share their label (partial "
+                  "volume left out): on (default) | off")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
   cmd->add_option("--bias-iterations", o.bias_iterations, "refit the bias field during the first N iterations");
   add_read_options(cmd, o.read);
 }
@@ -67,8 +75,10 @@ SegmentParams to_params(const SegmentOptions& o) {
   p.omega = o.omega;
   p.max_iterations = o.max_iter;
   p.bias = o.bias == "on";
+  p.interior_centroids = o.interior == "on";
   if (o.lambda_noise) p.lambda_noise_scale = *o.lambda_noise;
   if (o.bias_degree) p.bias_degree = *o.bias_degree;
+  if (o.bias_strong_degree) p.bias_strong_degree = *o.bias_strong_degree;
   if (o.bias_iterations) p.bias_iterations = *o.bias_iterations;
   if (o.random_candidates) p.random_candidates = *o.random_candidates;
   if (o.seed) {
@@ -110,6 +120,9 @@ nlohmann::json report_json(const SegmentReport& r) {
   j["seed"] = r.seed;
   j["init"] = r.init;
   j["bias"] = r.bias;
+  j["bias_degree"] = r.bias_degree;
+  j["interior_centroids"] = r.interior_centroids;
+  j["bias_log_sd"] = r.bias_log_sd;
   j["iterations"] = r.iterations;
   j["converged"] = r.converged;
   j["energy_history"] = r.energy_history;

@@ -3,7 +3,8 @@
 // global clustering separates the tissues).
 //
 // Model: f_i = b(x_i) · c_{l(i)} · (1 + noise), log b a polynomial of total degree ≤ `degree` in Legendre
-// polynomials of the grid coordinates scaled to [−1, 1] (degree 3: 20 terms). Given the current labels and
+// polynomials of the grid coordinates scaled to [−1, 1] (degree 3: 20 terms; 5: 56 terms for strong fields,
+// see BiasFieldParams::strong_degree). Given the current labels and
 // centroids, log b is the weighted least-squares fit of the log-residuals r_i = log f_i − log c_{l(i)} over
 // clustered voxels with f_i > min_intensity whose class centroid is at least min_class_fraction of the
 // brightest one (the dark background/air class carries no bias information), on every `subsample`-th voxel
@@ -21,6 +22,11 @@ namespace hewmesh {
 
 struct BiasFieldParams {
   int degree = 3;
+  // Strong fields: once a fit made with a previous field has a weighted SD of log b over its fitted voxels
+  // above strong_log_sd, that and every later fit use strong_degree (≤ degree: never). Measured on the
+  // shared data: 20% non-uniformity gives 0.025-0.045, 40% gives 0.06-0.08 (README).
+  int strong_degree = 5;
+  double strong_log_sd = 0.05;
   float min_intensity = 0.01f;     // in [0,1] scaled units
   double min_class_fraction = 0.15;
   // Only voxels whose 6 face neighbours are clustered and share their label: boundary voxels are partial
@@ -44,6 +50,7 @@ struct BiasField {
   std::vector<double> coefficients;       // empty: b ≡ 1
   int64_t fitted_voxels = 0;
   double log_sd = 0;                      // weighted standard deviation of log b over the fitted voxels
+  bool refined = false;                   // fitted with a previous field (class weights, offsets, band)
   bool fitted() const { return !coefficients.empty(); }
 };
 

@@ -69,16 +69,20 @@ int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCount
                    std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
                    std::span<uint8_t> next, std::vector<int64_t>& changed, int threads);
 
+// HEWCVT with the bias field on and p.interior_centroids: centroids from interior voxels only.
+bool interior_centroids(const SegmentParams& p);
+
 struct CvtSums {
   double energy = 0;
   std::vector<double> weighted_sum;  // Σ_i w_ik g_i per class
   std::vector<double> weight;        // Σ_i w_ik
 };
 // E(C; U) and the centroid-update sums for the method (k-means/EWCVT: w = 1 on the voxel's own class;
-// HEWCVT: w_ik = u_ik², see segment.h).
+// HEWCVT: w_ik = u_ik², see segment.h). interior (HEWCVT with counts): voxels with a ring neighbour outside
+// their own class add to the energy but not to the sums (interior_centroids).
 CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const float> g, const RingCounts* counts,
                    std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
-                   int threads);
+                   int threads, bool interior = false);
 // New centroids from the sums; a class with no weight keeps its centroid.
 std::vector<float> centroids_from_sums(const CvtSums& s, std::span<const float> old);
 bool energy_converged(double previous, double current, double tolerance, double* relative_change);

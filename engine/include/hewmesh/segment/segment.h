@@ -74,7 +74,16 @@ struct SegmentParams {
   double tolerance = 1e-4;         // ε on the relative energy change
   bool bias = true;                // joint bias-field estimation (see bias_field.h); false = the paper
   int bias_degree = 3;             // total degree of the log-bias polynomial, [1, 7]
+  // Strong fields (BiasFieldParams::strong_degree): this degree once a refined fit's log b spreads more than
+  // bias_strong_log_sd; a value ≤ bias_degree keeps bias_degree throughout. [0, 7].
+  int bias_strong_degree = 5;
+  double bias_strong_log_sd = 0.05;
   int bias_iterations = 30;        // refit the field during the first iterations only, then keep it
+  // Beyond the paper, with the bias field on (HEWCVT only): the centroid update sums over interior voxels
+  // only, those whose ω-ring neighbours all share their label. Boundary voxels are partial volume (a
+  // 0.9-voxel blur makes most thin-CSF voxels mixtures) and pull the CSF centroid up and WM's down; they
+  // still count in the energy and are still assigned. --bias off: every voxel, the paper's update.
+  bool interior_centroids = true;
   bool merge = true;               // step (4)
   int64_t min_segment_voxels = 0;  // merge components smaller than this; 0: default_min_segment(grid)
   int threads = 0;                 // 0 = all hardware threads
@@ -107,6 +116,9 @@ struct SegmentReport {
   int64_t merged_voxels = 0;
   int64_t min_segment_voxels = 0;
   double bias_min = 1, bias_max = 1;   // range of the multiplicative field over clustered voxels
+  int bias_degree = 0;                 // degree of the last fitted field (0: none fitted)
+  bool interior_centroids = false;     // the centroid update used interior voxels only
+  double bias_log_sd = 0;              // its weighted SD of log b over the fitted voxels
   double intensity_lo = 0, intensity_hi = 1;  // the [0,1] normalisation
   double seconds = 0;                  // whole segmentation, wall clock
   double seconds_per_iteration = 0;
