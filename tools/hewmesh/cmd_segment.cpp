@@ -40,7 +40,7 @@ struct SegmentOptions {
 void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
   cmd->add_option("--classes,-L", o.classes, "number of clusters L, in [2, 255]")->capture_default_str();
   cmd->add_option("--method", o.method, "hewcvt | ewcvt | kmeans")->capture_default_str();
-  cmd->add_option("--lambda", o.lambda, "edge-term weight (intensities in [0,1], n̂ a fraction); default 0.01");
+  cmd->add_option("--lambda", o.lambda, "edge-term weight (intensities in [0,1], n̂ a fraction); default 0.015 for hewcvt, 0.01 for ewcvt");
   cmd->add_option("--omega", o.omega, "ω-ring radius in voxels, [1, 10]")->capture_default_str();
   cmd->add_option("--seed", o.seed, "random initialisation from this seed (default: deterministic histogram init)");
   cmd->add_option("--random-candidates", o.random_candidates,

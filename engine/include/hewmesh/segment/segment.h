@@ -90,7 +90,8 @@ struct SegmentParams {
   std::function<void(const SegmentIteration&)> progress;  // called after each iteration (may be empty)
 };
 
-// λ defaults chosen on the shared BrainWeb data (README "Benchmark protocol"). k-means ignores λ.
+// λ defaults chosen on the shared BrainWeb data (README "Benchmark protocol"): HEWCVT 0.015 (with interior
+// centroids and the strong-field degree; 0.01 before), EWCVT 0.01. k-means ignores λ.
 double default_lambda(SegmentMethod m);
 // Default merge threshold: components of fewer voxels than max(4, 10 mm³ / voxel volume) are specks.
 int64_t default_min_segment(const Grid& g);
