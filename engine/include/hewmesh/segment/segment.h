@@ -67,18 +67,31 @@ struct SegmentParams {
   int omega = 1;                   // ω-ring radius in voxels, [1, 10] (the paper: 3; 1 measured better, README)
   SegmentInit init = SegmentInit::Histogram;
   uint64_t seed = 1;               // for SegmentInit::Random
+  // SegmentInit::Random with the bias field on: converge this many seeded random starts by 1D k-means on
+  // the histogram and keep the lowest-energy one (random_start in cvt_steps.h); ≥ 1.
+  int random_candidates = 16;
   int max_iterations = 50;
   double tolerance = 1e-4;         // ε on the relative energy change
   bool bias = true;                // joint bias-field estimation (see bias_field.h); false = the paper
   int bias_degree = 3;             // total degree of the log-bias polynomial, [1, 7]
-  int bias_iterations = 10;        // refit the field during the first iterations only, then keep it
+  // Strong fields (BiasFieldParams::strong_degree): this degree once a refined fit's log b spreads more than
+  // bias_strong_log_sd; a value ≤ bias_degree keeps bias_degree throughout. [0, 7].
+  int bias_strong_degree = 5;
+  double bias_strong_log_sd = 0.05;
+  int bias_iterations = 30;        // refit the field during the first iterations only, then keep it
+  // Beyond the paper, with the bias field on (HEWCVT only): the centroid update sums over interior voxels
+  // only, those whose ω-ring neighbours all share their label. Boundary voxels are partial volume (a
+  // 0.9-voxel blur makes most thin-CSF voxels mixtures) and pull the CSF centroid up and WM's down; they
+  // still count in the energy and are still assigned. --bias off: every voxel, the paper's update.
+  bool interior_centroids = true;
   bool merge = true;               // step (4)
   int64_t min_segment_voxels = 0;  // merge components smaller than this; 0: default_min_segment(grid)
   int threads = 0;                 // 0 = all hardware threads
   std::function<void(const SegmentIteration&)> progress;  // called after each iteration (may be empty)
 };
 
-// λ defaults chosen on the shared BrainWeb data (README "Benchmark protocol"). k-means ignores λ.
+// λ defaults chosen on the shared BrainWeb data (README "Benchmark protocol"): HEWCVT 0.015 (with interior
+// centroids and the strong-field degree; 0.01 before), EWCVT 0.01. k-means ignores λ.
 double default_lambda(SegmentMethod m);
 // Default merge threshold: components of fewer voxels than max(4, 10 mm³ / voxel volume) are specks.
 int64_t default_min_segment(const Grid& g);
@@ -104,6 +117,9 @@ struct SegmentReport {
   int64_t merged_voxels = 0;
   int64_t min_segment_voxels = 0;
   double bias_min = 1, bias_max = 1;   // range of the multiplicative field over clustered voxels
+  int bias_degree = 0;                 // degree of the last fitted field (0: none fitted)
+  bool interior_centroids = false;     // the centroid update used interior voxels only
+  double bias_log_sd = 0;              // its weighted SD of log b over the fitted voxels
   double intensity_lo = 0, intensity_hi = 1;  // the [0,1] normalisation
   double seconds = 0;                  // whole segmentation, wall clock
   double seconds_per_iteration = 0;
