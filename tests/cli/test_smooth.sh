@@ -4,7 +4,8 @@
 # hex mesh also with gho-iso, laplace and none). Checks the report's keys, that no element is inverted,
 # that every material's volume changes by < 1% under gho, that interface vertices moved (and none did
 # under none), that laplace moves more volume than gho, that `check` passes on the outputs and that the
-# output keeps the input's elements; bad input exits 2 with nothing written.
+# output keeps the input's elements; the same through `hewmesh mesh --flow/--improve`; bad input exits 2
+# with nothing written.
 # Usage: test_smooth.sh HEWMESH SOURCE_DIR WORK_DIR
 set -u
 HEWMESH=$1
@@ -81,10 +82,36 @@ expect_2() {
   [ $rc -eq 2 ] || fail "$what: exit $rc, expected 2 ($err)"
   [ $(echo "$err" | wc -l) -le 2 ] || fail "$what: more than a short error: $err"
 }
+# The same flow inside `hewmesh mesh` (--flow, --steps, and --improve for tets): one command gives the
+# smoothed (and improved) mesh, its report has the raw quality, the smoothing's and the improvement's
+# sections, the written mesh passes check with every material within 1% of its voxel volume.
+"$HEWMESH" -q mesh labels.raw $RAW --type tet -o tet_mesh_flow.vtu --flow gho --steps 30 --improve on \
+  --report tet_mesh_flow.json || fail "mesh --flow gho --improve on exited $?"
+"$HEWMESH" check tet_mesh_flow.vtu > /dev/null || fail "check on mesh --flow --improve output failed"
+"$HEWMESH" -q mesh labels.raw $RAW --type hex -o hex_mesh_flow.vtu --flow gho --steps 30 --report hex_mesh_flow.json \
+  || fail "mesh --type hex --flow gho exited $?"
+"$HEWMESH" check hex_mesh_flow.vtu > /dev/null || fail "check on mesh --type hex --flow output failed"
+"$PY" -c "
+import json
+t = json.load(open('tet_mesh_flow.json'))
+for k in ('raw', 'smooth', 'improve'): assert k in t, k
+assert t['smooth']['steps'] == 30 and t['smooth']['inverted'] == 0, t['smooth']
+assert t['smooth']['rms_displacement'] > 0
+assert t['inverted'] == 0 and t['elements'] == t['improve']['after']['elements']
+assert t['dihedral_min'] >= t['raw']['dihedral_min'] - 1e-9, (t['dihedral_min'], t['raw']['dihedral_min'])
+for m, v in t['materials'].items(): assert abs(v['volume'] - v['voxel_volume']) < 0.01 * v['voxel_volume'], (m, v)
+h = json.load(open('hex_mesh_flow.json'))
+assert h['smooth']['steps'] == 30 and h['smooth']['inverted'] == 0 and h['inverted'] == 0, h['smooth']
+assert h['smooth']['max_relative_volume_change'] < 0.01
+" || fail "mesh --flow/--improve reports"
+
 echo "not a mesh" > junk.vtu
 expect_2 "junk input" smooth junk.vtu -o junk_out.vtu
 [ -e junk_out.vtu ] && fail "junk input wrote an output"
 expect_2 "missing input" smooth nothere.vtu -o missing_out.vtu
 expect_2 "negative steps" smooth hex.vtu -o neg.vtu --steps -3
+expect_2 "hex --improve" mesh labels.raw $RAW --type hex -o hex_imp.vtu --improve on
+[ -e hex_imp.vtu ] && fail "mesh --type hex --improve on wrote an output"
+expect_2 "bad --flow in mesh" mesh labels.raw $RAW -o badflow.vtu --flow sideways
 [ -e neg.vtu ] && fail "negative steps wrote an output"
 echo "ok"

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "mesh_postprocess.h"
 #include "terminal.h"
 
 namespace hewmesh::tool {
@@ -31,73 +32,12 @@ struct ImproveArgs {
   double volume_budget = quality::ImproveTetMeshParams{}.max_volume_change;
 };
 
-json quality_json(const quality::TetQualityReport& q) {
-  json mats = json::object();
-  for (const auto& m : q.materials) mats[std::to_string(m.material)] = {{"elements", m.elements}, {"volume", m.volume}};
-  return {{"vertices", q.vertices},
-          {"elements", q.elements},
-          {"materials", mats},
-          {"dihedral_min", q.dihedral_min},
-          {"dihedral_max", q.dihedral_max},
-          {"joe_liu_min", q.joe_liu_min},
-          {"joe_liu_mean", q.joe_liu_mean},
-          {"inverted", q.inverted},
-          {"histogram",
-           {{"joe_liu", {{"range", {0.0, 1.0}}, {"counts", q.joe_liu_histogram}}},
-            {"dihedral_min", {{"range", {0.0, 90.0}}, {"counts", q.dihedral_min_histogram}}},
-            {"dihedral_max", {{"range", {90.0, 180.0}}, {"counts", q.dihedral_max_histogram}}}}}};
-}
-
-json ops_json(const quality::OpCounts& c) { return {{"attempts", c.attempts}, {"successes", c.successes}}; }
-
-template <class R>
-json operations_json(const R& r) {
-  return {{"flip_23", ops_json(r.flip_23)},
-          {"flip_32", ops_json(r.flip_32)},
-          {"flip_44", ops_json(r.flip_44)},
-          {"edge_removal_5plus", ops_json(r.edge_removal_5plus)},
-          {"edge_split", ops_json(r.edge_split)},
-          {"smoothing", ops_json(r.smoothing)},
-          {"cap_removal", ops_json(r.cap_removal)},
-          {"cap_relabel", ops_json(r.cap_relabel)}};
-}
-
 json report_json(const ImproveArgs& a, const quality::ImproveTetMeshReport& r, double seconds) {
-  json passes = json::array();
-  for (const auto& p : r.passes)
-    passes.push_back({{"pass", p.pass},
-                      {"operations", operations_json(p)},
-                      {"not_applicable", p.not_applicable},
-                      {"tets", p.tets},
-                      {"bad_tets", p.bad_tets},
-                      {"joe_liu_min", p.joe_liu_min},
-                      {"dihedral_min", p.dihedral_min},
-                      {"dihedral_max", p.dihedral_max},
-                      {"seconds", p.seconds}});
-  json vol = json::object();
-  for (const auto& mb : r.before.materials)
-    for (const auto& ma : r.after.materials)
-      if (ma.material == mb.material)
-        vol[std::to_string(mb.material)] = {{"before", mb.volume}, {"after", ma.volume},
-                                            {"relative_change", mb.volume != 0 ? (ma.volume - mb.volume) / mb.volume : 0.0}};
-  return {{"input", a.in},
-          {"output", a.out},
-          {"before", quality_json(r.before)},
-          {"after", quality_json(r.after)},
-          {"operations", operations_json(r)},
-          {"passes", passes},
-          {"vertex_roles",
-           {{"interior", r.interior_vertices}, {"surface", r.surface_vertices}, {"curve", r.curve_vertices},
-            {"corner", r.corner_vertices}}},
-          {"interface_hausdorff_before", r.interface_before.hausdorff},
-          {"interface_hausdorff_after", r.interface_after.hausdorff},
-          {"interface_mean_deviation_after", r.interface_after.mean},
-          {"interface_gate", r.max_surface_deviation},
-          {"material_volumes", vol},
-          {"max_relative_volume_change", r.max_relative_volume_change},
-          {"stop_reason", r.stop_reason},
-          {"improve_seconds", r.seconds},
-          {"seconds", seconds}};
+  json j = improve_report_json(r);
+  j["input"] = a.in;
+  j["output"] = a.out;
+  j["seconds"] = seconds;
+  return j;
 }
 
 void run_improve(const GlobalOptions& g, const ImproveArgs& a) {

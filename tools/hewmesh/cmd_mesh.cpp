@@ -28,6 +28,7 @@
 
 #include "commands.h"
 #include "mesh_hex_commands.h"
+#include "mesh_postprocess.h"
 #include "terminal.h"
 #include "volume_options.h"
 
@@ -35,23 +36,6 @@ namespace hewmesh::tool {
 namespace {
 
 using json = nlohmann::json;
-
-json quality_json(const quality::TetQualityReport& q) {
-  json mats = json::object();
-  for (const auto& m : q.materials) mats[std::to_string(m.material)] = {{"elements", m.elements}, {"volume", m.volume}};
-  return {{"vertices", q.vertices},
-          {"elements", q.elements},
-          {"materials", mats},
-          {"dihedral_min", q.dihedral_min},
-          {"dihedral_max", q.dihedral_max},
-          {"joe_liu_min", q.joe_liu_min},
-          {"joe_liu_mean", q.joe_liu_mean},
-          {"inverted", q.inverted},
-          {"histogram",
-           {{"joe_liu", {{"range", {0.0, 1.0}}, {"counts", q.joe_liu_histogram}}},
-            {"dihedral_min", {{"range", {0.0, 90.0}}, {"counts", q.dihedral_min_histogram}}},
-            {"dihedral_max", {{"range", {90.0, 180.0}}, {"counts", q.dihedral_max_histogram}}}}}};
-}
 
 json check_json(const mesh::TetMeshCheckReport& c) {
   json ex = json::array();
@@ -93,6 +77,8 @@ struct MeshArgs {
   bool adaptive = false;
   int max_level = mesh::AdaptiveTetParams{}.max_level;
   bool max_level_set = false;
+  FlowOptions flow;             // --flow (default none here), --steps, --dt: GHO smoothing after meshing
+  std::string improve = "off";  // tets: quality improvement after the smoothing
 };
 
 void run_mesh(const GlobalOptions& g, MeshArgs& a) {
@@ -101,8 +87,10 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     if (a.adaptive && a.max_level_set && a.max_level > 4)
       fail(ErrorKind::InvalidInput, "--type hex --adaptive: --max-level B gives coarsest cubes of 3^B voxels; B must be at most 4");
     if (!a.surfaces.empty()) fail(ErrorKind::InvalidInput, "--surfaces is for --type tet only");
+    if (a.improve == "on")
+      fail(ErrorKind::InvalidInput, "--improve is for --type tet only (hex meshes are always optimised for the scaled Jacobian)");
     MeshHexOptions o{a.in, a.out, a.report, a.pillow == "on", a.repair == "on", a.dc.mesh_background, a.hex_mass_centre,
-                     a.adaptive, a.max_level_set ? a.max_level : 2};
+                     a.adaptive, a.max_level_set ? a.max_level : 2, a.flow};
     io::hex_mesh_format_of(a.out);  // refuse a bad extension before reading
     mesh_hex_command(g, io::read_labels(a.in, a.read), o);
     return;
@@ -122,8 +110,28 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     fail(ErrorKind::InvalidInput, a.in + ": " + e.what());
   }
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
-  const auto chk = mesh::check_tet_mesh(m);
+  auto chk = mesh::check_tet_mesh(m);
   if (!chk.ok()) fail(ErrorKind::Internal, check_failure(a.in, chk));
+  // --flow / --improve: smoothing then improvement, each checked again before anything is written.
+  json post = json::object();
+  const SmoothInterfacesParams sp = smooth_params(a.flow);
+  if (sp.flow.flow != FlowKind::None) {
+    const auto ts = std::chrono::steady_clock::now();
+    const SmoothInterfacesReport sr = smooth_tet_mesh(g, m, sp);
+    post["smooth"] = smooth_report_json(sr, std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count());
+    post["raw"] = tet_quality_report_json(quality::measure_tet_quality(m));
+  }
+  if (a.improve == "on") {
+    if (!post.contains("raw")) post["raw"] = tet_quality_report_json(quality::measure_tet_quality(m));
+    quality::ImproveTetMeshReport ir;
+    m = quality::improve_tet_mesh(m, {}, &ir);
+    if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+    post["improve"] = improve_report_json(ir);
+  }
+  if (!post.empty()) {
+    chk = mesh::check_tet_mesh(m);
+    if (!chk.ok()) fail(ErrorKind::Internal, check_failure(a.in + " after smoothing/improvement", chk));
+  }
   const auto q = quality::measure_tet_quality(m);
   mesh::write_tet_mesh(m, a.out, format);
   std::vector<std::string> surface_files;
@@ -137,11 +145,18 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!a.report.empty()) {
-    json r = quality_json(q);
+    json r = tet_quality_report_json(q);
     json mats = json::object();
-    for (const auto& s : dc.materials)
-      mats[std::to_string(s.material)] = {{"elements", s.elements}, {"volume", s.volume}, {"voxels", s.voxels}, {"voxel_volume", s.voxel_volume}};
+    for (const auto& s : dc.materials) {
+      // The written mesh's elements and volume (after --flow / --improve when given).
+      int64_t elements = s.elements;
+      double volume = s.volume;
+      for (const auto& mq : q.materials)
+        if (mq.material == s.material) elements = mq.elements, volume = mq.volume;
+      mats[std::to_string(s.material)] = {{"elements", elements}, {"volume", volume}, {"voxels", s.voxels}, {"voxel_volume", s.voxel_volume}};
+    }
     r["materials"] = mats;
+    r.update(post);
     r["seconds"] = seconds;
     r["mesh_seconds"] = dc.seconds;
     r["input"] = a.in;
@@ -164,7 +179,9 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   }
   std::string vols;
   for (const auto& s : dc.materials)
-    vols += fmt::format(" {}:{:+.3f}%", s.material, s.voxel_volume > 0 ? 100 * (s.volume - s.voxel_volume) / s.voxel_volume : 0.0);
+    for (const auto& mq : q.materials)
+      if (mq.material == s.material)
+        vols += fmt::format(" {}:{:+.3f}%", s.material, s.voxel_volume > 0 ? 100 * (mq.volume - s.voxel_volume) / s.voxel_volume : 0.0);
   notice(g, fmt::format("{} -> {}: {} tets, {} vertices, dihedral {:.1f}..{:.1f} deg, Joe-Liu min {:.3f}, volume vs voxels{}, {:.1f} s",
                         a.in, a.out, q.elements, q.vertices, q.dihedral_min, q.dihedral_max, q.joe_liu_min, vols, seconds));
 }
@@ -175,7 +192,7 @@ void run_quality(const std::string& in, bool as_json) {
   const TetMesh& m = file.tets;
   const auto q = quality::measure_tet_quality(m);
   if (as_json) {
-    std::fputs((quality_json(q).dump(2) + "\n").c_str(), stdout);
+    std::fputs((tet_quality_report_json(q).dump(2) + "\n").c_str(), stdout);
     return;
   }
   std::string out = fmt::format("{}: {} vertices, {} tets, {} inverted\n", in, q.vertices, q.elements, q.inverted);
@@ -235,6 +252,10 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   cmd->add_flag("--mesh-background", a->dc.mesh_background, "also mesh label 0");
+  add_flow_options(cmd, a->flow, "none");
+  cmd->add_option("--improve", a->improve, "tet: quality improvement after the smoothing (as hewmesh improve): on | off")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
   cmd->add_option("--mass-centre", a->dc.mass_centre_weight,
                   "move boundary cells' dual vertices this far (0..1) towards the mass centre of their material change "
                   "edges' midpoints (0 keeps voxel-exact volumes)")

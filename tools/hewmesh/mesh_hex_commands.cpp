@@ -101,6 +101,14 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
     fail(ErrorKind::InvalidInput, o.in + ": " + e.what());
   }
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  json smooth;
+  const SmoothInterfacesParams sp = smooth_params(o.flow);
+  if (sp.flow.flow != FlowKind::None) {
+    const auto ts = std::chrono::steady_clock::now();
+    const SmoothInterfacesReport sr = smooth_hex_mesh(g, m, sp);
+    smooth = smooth_report_json(sr, std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count());
+    r.quality = quality::measure_hex_quality(m);
+  }
   const auto chk = mesh::check_hex_mesh(m);
   if (!chk.ok()) fail(ErrorKind::Internal, check_failure(o.in, chk));
   const auto& q = r.quality;
@@ -138,6 +146,7 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
                        {"cube_size", ar.cube_size},
                        {"hexes_before_pillow", ar.hexes_before_pillow},
                        {"voxel_hexes", ar.voxel_hexes}};
+    if (!smooth.is_null()) j["smooth"] = smooth;
     j["check"] = check_json(chk);
     const std::string text = j.dump(2) + "\n";
     io::write_atomic(o.report, [&](std::ostream& os) { os << text; });

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "commands.h"
+#include "mesh_postprocess.h"
 
 namespace hewmesh::tool {
 
@@ -20,6 +21,7 @@ struct MeshHexOptions {
   double mass_centre_weight = 0.25;
   bool adaptive = false;   // mesh_hex_adaptive: voxel cubes at interfaces, up to 3^adaptive_levels voxels inside
   int adaptive_levels = 2;
+  FlowOptions flow{"none"};  // --flow: GHO smoothing of the interfaces after meshing (volumes restored, no inversion)
 };
 
 void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const MeshHexOptions& o);

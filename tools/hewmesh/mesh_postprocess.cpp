@@ -1,0 +1,161 @@
+#include "mesh_postprocess.h"
+
+#include <hewmesh/error.h>
+#include <hewmesh/flow/smooth_hex_interfaces.h>
+#include <hewmesh/gpu/flow_gpu.h>
+
+#include <fmt/format.h>
+
+#include <memory>
+
+#include "device.h"
+#include "terminal.h"
+
+namespace hewmesh::tool {
+
+using json = nlohmann::json;
+
+void add_flow_options(CLI::App* cmd, FlowOptions& o, const std::string& default_flow) {
+  o.flow = default_flow;
+  cmd->add_option("--flow", o.flow, "interface smoothing: gho (anisotropic), gho-iso (chi = 1), laplace (umbrella, shrinks) or none")
+      ->check(CLI::IsMember({"gho", "gho-iso", "laplace", "none"}))
+      ->capture_default_str();
+  cmd->add_option("--steps", o.steps, "flow steps (default 100 for gho, 150 for gho-iso)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--dt", o.dt, "step in units of the mean edge length^5 (default 0.02)")->check(CLI::PositiveNumber);
+}
+
+SmoothInterfacesParams smooth_params(const FlowOptions& o) {
+  SmoothInterfacesParams p;
+  p.flow.flow = parse_flow_kind(o.flow);
+  p.flow.steps = o.steps >= 0 ? o.steps : (p.flow.flow == FlowKind::GhoIso ? 150 : 100);
+  p.flow.dt = o.dt;
+  return p;
+}
+
+namespace {
+
+template <class Mesh, class Smooth>
+SmoothInterfacesReport smooth_on_device(const GlobalOptions& g, Mesh& m, const SmoothInterfacesParams& p, Smooth smooth,
+                                        const char* kind) {
+  std::unique_ptr<gpu::Context> ctx = open_device(g);
+  gpu::Context* c = ctx.get();
+  auto flow = [c](SurfaceMesh& s, const GhoFlowParams& fp) { return c ? gpu::smooth_surface_gpu(*c, s, fp) : smooth_surface(s, fp); };
+  SmoothInterfacesReport r = smooth(m, p, flow);
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  if (r.inverted != 0)
+    fail(ErrorKind::Internal, fmt::format("internal error: smoothing left {} inverted {}; nothing written", r.inverted, kind));
+  return r;
+}
+
+}  // namespace
+
+SmoothInterfacesReport smooth_tet_mesh(const GlobalOptions& g, TetMesh& m, const SmoothInterfacesParams& p) {
+  return smooth_on_device(g, m, p, [](TetMesh& t, const SmoothInterfacesParams& q, const SurfaceFlowFn& f) { return smooth_interfaces_with(t, q, f); }, "tets");
+}
+
+SmoothInterfacesReport smooth_hex_mesh(const GlobalOptions& g, HexMesh& m, const SmoothInterfacesParams& p) {
+  return smooth_on_device(g, m, p, [](HexMesh& h, const SmoothInterfacesParams& q, const SurfaceFlowFn& f) { return smooth_hex_interfaces_with(h, q, f); }, "hexes");
+}
+
+json smooth_report_json(const SmoothInterfacesReport& r, double seconds) {
+  json mats = json::object();
+  for (const auto& [m, v0] : r.volume_before) {
+    const double v1 = r.volume_after.count(m) ? r.volume_after.at(m) : 0.0;
+    mats[std::to_string(m)] = {{"before", v0}, {"after", v1}, {"relative_change", v0 != 0 ? (v1 - v0) / v0 : 0.0}};
+  }
+  const GhoFlowReport& s = r.surface;
+  return {{"device", s.device},
+          {"flow", to_string(s.flow)},
+          {"steps", s.steps},
+          {"substeps", s.substeps},
+          {"interface_vertices", s.free_vertices + s.fixed_vertices},
+          {"fixed_vertices", s.fixed_vertices},
+          {"volume", mats},
+          {"max_relative_volume_change", r.max_relative_volume_change()},
+          {"rms_displacement", s.rms_displacement},
+          {"max_displacement", s.max_displacement},
+          {"seconds", seconds},
+          {"smoothing_seconds", r.seconds},
+          {"extract_seconds", r.extract_seconds},
+          {"flow_seconds", s.seconds},
+          {"flow_setup_seconds", s.setup_seconds},
+          {"kernel_seconds", s.kernel_seconds},
+          {"kernel_breakdown", s.kernel_breakdown},
+          {"interior_seconds", r.interior_seconds},
+          {"interior_moves", r.interior_moves},
+          {"pulled_back", r.pulled_back},
+          {"volume_restored", r.volume_restored},
+          {"inverted", r.inverted}};
+}
+
+json tet_quality_report_json(const quality::TetQualityReport& q) {
+  json mats = json::object();
+  for (const auto& m : q.materials) mats[std::to_string(m.material)] = {{"elements", m.elements}, {"volume", m.volume}};
+  return {{"vertices", q.vertices},
+          {"elements", q.elements},
+          {"materials", mats},
+          {"dihedral_min", q.dihedral_min},
+          {"dihedral_max", q.dihedral_max},
+          {"joe_liu_min", q.joe_liu_min},
+          {"joe_liu_mean", q.joe_liu_mean},
+          {"inverted", q.inverted},
+          {"histogram",
+           {{"joe_liu", {{"range", {0.0, 1.0}}, {"counts", q.joe_liu_histogram}}},
+            {"dihedral_min", {{"range", {0.0, 90.0}}, {"counts", q.dihedral_min_histogram}}},
+            {"dihedral_max", {{"range", {90.0, 180.0}}, {"counts", q.dihedral_max_histogram}}}}}};
+}
+
+namespace {
+
+json ops_json(const quality::OpCounts& c) { return {{"attempts", c.attempts}, {"successes", c.successes}}; }
+
+template <class R>
+json operations_json(const R& r) {
+  return {{"flip_23", ops_json(r.flip_23)},
+          {"flip_32", ops_json(r.flip_32)},
+          {"flip_44", ops_json(r.flip_44)},
+          {"edge_removal_5plus", ops_json(r.edge_removal_5plus)},
+          {"edge_split", ops_json(r.edge_split)},
+          {"smoothing", ops_json(r.smoothing)},
+          {"cap_removal", ops_json(r.cap_removal)},
+          {"cap_relabel", ops_json(r.cap_relabel)}};
+}
+
+}  // namespace
+
+json improve_report_json(const quality::ImproveTetMeshReport& r) {
+  json passes = json::array();
+  for (const auto& p : r.passes)
+    passes.push_back({{"pass", p.pass},
+                      {"operations", operations_json(p)},
+                      {"not_applicable", p.not_applicable},
+                      {"tets", p.tets},
+                      {"bad_tets", p.bad_tets},
+                      {"joe_liu_min", p.joe_liu_min},
+                      {"dihedral_min", p.dihedral_min},
+                      {"dihedral_max", p.dihedral_max},
+                      {"seconds", p.seconds}});
+  json vol = json::object();
+  for (const auto& mb : r.before.materials)
+    for (const auto& ma : r.after.materials)
+      if (ma.material == mb.material)
+        vol[std::to_string(mb.material)] = {{"before", mb.volume}, {"after", ma.volume},
+                                            {"relative_change", mb.volume != 0 ? (ma.volume - mb.volume) / mb.volume : 0.0}};
+  return {{"before", tet_quality_report_json(r.before)},
+          {"after", tet_quality_report_json(r.after)},
+          {"operations", operations_json(r)},
+          {"passes", passes},
+          {"vertex_roles",
+           {{"interior", r.interior_vertices}, {"surface", r.surface_vertices}, {"curve", r.curve_vertices},
+            {"corner", r.corner_vertices}}},
+          {"interface_hausdorff_before", r.interface_before.hausdorff},
+          {"interface_hausdorff_after", r.interface_after.hausdorff},
+          {"interface_mean_deviation_after", r.interface_after.mean},
+          {"interface_gate", r.max_surface_deviation},
+          {"material_volumes", vol},
+          {"max_relative_volume_change", r.max_relative_volume_change},
+          {"stop_reason", r.stop_reason},
+          {"improve_seconds", r.seconds}};
+}
+
+}  // namespace hewmesh::tool
