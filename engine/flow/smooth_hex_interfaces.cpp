@@ -1,5 +1,6 @@
 #include <hewmesh/flow/gho_kernels.h>
 #include <hewmesh/flow/smooth_hex_interfaces.h>
+#include <hewmesh/quality/optimize_hex.h>
 #include <hewmesh/flow/volume_correction.h>
 #include <hewmesh/quality/hex_quality.h>
 
@@ -203,6 +204,13 @@ SmoothInterfacesReport smooth_hex_interfaces_with(HexMesh& m, const SmoothInterf
   // The volume-preserving flows only (laplace is the shrinking baseline; none moves no surface vertex).
   const bool keeps_volume = p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso;
   if (keeps_volume && p.flow.preserve_volume) r.volume_restored = restore_hex_volumes(m, a, s, r.volume_before, floor0);
+  if (p.hex_optimize && p.flow.flow != FlowKind::None) {
+    quality::OptimizeHexReport o;
+    quality::optimize_hex(m, p.hex_optimize_params, &o);
+    r.hex_quality_before_optimize = o.scaled_jacobian_min_before;
+    r.hex_quality_after_optimize = o.scaled_jacobian_min_after;
+    r.hex_optimize_moves = o.moves;
+  }
   r.inverted = 0;
   for (std::size_t h = 0; h < m.hexes.size(); ++h) r.inverted += min_jacobian(m, h) <= 0;
   r.volume_after = hex_material_volumes(m);

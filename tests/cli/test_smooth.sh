@@ -103,6 +103,9 @@ for m, v in t['materials'].items(): assert abs(v['volume'] - v['voxel_volume']) 
 h = json.load(open('hex_mesh_flow.json'))
 assert h['smooth']['steps'] == 30 and h['smooth']['inverted'] == 0 and h['inverted'] == 0, h['smooth']
 assert h['smooth']['max_relative_volume_change'] < 0.01
+# the scaled-Jacobian optimisation after the flow never lowers the worst corner
+assert h['smooth']['hex_scaled_jacobian_min_after_optimisation'] >= h['smooth']['hex_scaled_jacobian_min_before_optimisation'] > 0
+assert abs(h['scaled_jacobian_min'] - h['smooth']['hex_scaled_jacobian_min_after_optimisation']) < 1e-6
 " || fail "mesh --flow/--improve reports"
 
 echo "not a mesh" > junk.vtu

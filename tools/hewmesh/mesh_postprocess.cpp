@@ -85,6 +85,9 @@ json smooth_report_json(const SmoothInterfacesReport& r, double seconds) {
           {"interior_moves", r.interior_moves},
           {"pulled_back", r.pulled_back},
           {"volume_restored", r.volume_restored},
+          {"hex_scaled_jacobian_min_before_optimisation", r.hex_quality_before_optimize},
+          {"hex_scaled_jacobian_min_after_optimisation", r.hex_quality_after_optimize},
+          {"hex_optimisation_moves", r.hex_optimize_moves},
           {"inverted", r.inverted}};
 }
 

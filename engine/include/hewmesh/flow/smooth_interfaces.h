@@ -11,6 +11,7 @@
 // Topology never changes. The report gives per-material tet volumes before/after and the inverted count.
 #pragma once
 #include <hewmesh/flow/gho_flow.h>
+#include <hewmesh/quality/optimize_hex.h>
 #include <hewmesh/tet_mesh.h>
 
 #include <chrono>
@@ -29,6 +30,11 @@ struct SmoothInterfacesParams {
   GhoFlowParams flow{};
   int relax_sweeps = 10;
   double min_volume_fraction = 0.05;
+  // Hex meshes only: the flow leaves near-flat hexes on thin layers, so the scaled-Jacobian optimisation
+  // (quality/optimize_hex.h: interior vertices free, single-surface vertices in their tangent plane, never
+  // lowering the worst corner) runs after it.
+  bool hex_optimize = true;
+  quality::OptimizeHexParams hex_optimize_params{};
 };
 
 struct SmoothInterfacesReport {
@@ -37,6 +43,8 @@ struct SmoothInterfacesReport {
   std::size_t interior_moves = 0, interior_rejected = 0, pulled_back = 0;
   std::size_t volume_restored = 0;  // hex meshes: surface vertex moves that restored the volumes after the pull-back
   std::size_t inverted = 0;  // tets with volume ≤ 0 at the end (must be 0)
+  double hex_quality_before_optimize = 0, hex_quality_after_optimize = 0;  // hex meshes: worst scaled Jacobian
+  int64_t hex_optimize_moves = 0;
   double seconds = 0, extract_seconds = 0, interior_seconds = 0;  // whole smoothing; its extraction and interior parts
   double max_relative_volume_change() const;
 };
