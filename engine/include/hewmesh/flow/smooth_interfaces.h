@@ -32,9 +32,11 @@ struct SmoothInterfacesParams {
   double min_volume_fraction = 0.05;
   // Hex meshes only: the flow leaves near-flat hexes on thin layers, so the scaled-Jacobian optimisation
   // (quality/optimize_hex.h: interior vertices free, single-surface vertices in their tangent plane, never
-  // lowering the worst corner) runs after it.
+  // lowering the worst corner) runs after it. Its feature angle is 60° here, not 35°: the smoothed
+  // surface's quads turn more than the voxel surface's, and at 35° most thin-layer vertices were held as
+  // creases (ch2bet at 3 mm: worst corner 0.107 at 35°, 0.242 at 60°, 0.253 at 90° with more passes).
   bool hex_optimize = true;
-  quality::OptimizeHexParams hex_optimize_params{};
+  quality::OptimizeHexParams hex_optimize_params{.feature_angle = 60};
 };
 
 struct SmoothInterfacesReport {
