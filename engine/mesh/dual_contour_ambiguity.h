@@ -6,7 +6,7 @@
 // q1-q3, -1 when the face is not ambiguous; a two-label checkerboard bridges the higher label.
 // needs_core: whether a cell (corner labels, bit 0: +x, bit 1: +y, bit 2: +z) cannot be coned from its
 // centre, i.e. some material's part of the cell boundary (after face bridging) or its complement is not
-// connected.
+// connected; lifted_labels: which labels of such a cell are lifted off its centre by the core.
 #pragma once
 #include <hewmesh/mesh/dual_contour_tet.h>
 #include <hewmesh/tet_mesh.h>
@@ -46,7 +46,11 @@ inline int cell_components(uint32_t set, const std::array<uint8_t, 8>& extra) {
   return n;
 }
 
-inline bool needs_core(const std::array<uint32_t, 8>& l) {
+// Whether the cell can be coned from its centre once every label l of its corners and bridges reads as
+// map(l): no material's part of the cell boundary (after the face bridging of the original labels), nor
+// its complement, falls apart. The bridges stay where the original labels put them.
+template <class Map>
+inline bool coneable(const std::array<uint32_t, 8>& l, Map map) {
   struct Diag {
     int a, b;
     uint32_t label;
@@ -59,16 +63,18 @@ inline bool needs_core(const std::array<uint32_t, 8>& l) {
       const int u = 1 << ((n + 1) % 3), v = 1 << ((n + 2) % 3), o = s << n;
       const std::array<int, 4> q{o, o | u, o | u | v, o | v};
       const int d = face_bridge({L(q[0]), L(q[1]), L(q[2]), L(q[3])});
-      if (d >= 0) diags[static_cast<std::size_t>(nd++)] = {q[static_cast<std::size_t>(d)], q[static_cast<std::size_t>(d + 2)], L(q[static_cast<std::size_t>(d)])};
+      if (d >= 0) diags[static_cast<std::size_t>(nd++)] = {q[static_cast<std::size_t>(d)], q[static_cast<std::size_t>(d + 2)], map(L(q[static_cast<std::size_t>(d)]))};
     }
+  std::array<uint32_t, 8> m;
+  for (int b = 0; b < 8; ++b) m[static_cast<std::size_t>(b)] = map(L(b));
   for (int b = 0; b < 8; ++b) {
-    const uint32_t mat = L(b);
+    const uint32_t mat = m[static_cast<std::size_t>(b)];
     bool first = true;
-    for (int b0 = 0; b0 < b; ++b0) first = first && L(b0) != mat;
+    for (int b0 = 0; b0 < b; ++b0) first = first && m[static_cast<std::size_t>(b0)] != mat;
     if (!first) continue;
     uint32_t in = 0;
     for (int k = 0; k < 8; ++k)
-      if (L(k) == mat) in |= 1u << k;
+      if (m[static_cast<std::size_t>(k)] == mat) in |= 1u << k;
     std::array<uint8_t, 8> in_extra{}, out_extra{};
     for (int k = 0; k < nd; ++k) {
       const auto& dg = diags[static_cast<std::size_t>(k)];
@@ -77,9 +83,68 @@ inline bool needs_core(const std::array<uint32_t, 8>& l) {
       e[static_cast<std::size_t>(dg.b)] |= static_cast<uint8_t>(1u << dg.a);
     }
     const uint32_t out = ~in & 0xFFu;
-    if (cell_components(in, in_extra) > 1 || (out && cell_components(out, out_extra) > 1)) return true;
+    if (cell_components(in, in_extra) > 1 || (out && cell_components(out, out_extra) > 1)) return false;
   }
-  return false;
+  return true;
+}
+
+inline bool needs_core(const std::array<uint32_t, 8>& l) {
+  return !coneable(l, [](uint32_t x) { return x; });
+}
+
+// The labels of a cored cell whose boundary triangles are lifted off the centre (extruded to prisms with
+// the core label inside): the fewest corners' labels (then the first such set, labels ascending) such
+// that the cell reads as coneable when they read as the core label. The other labels' triangles are
+// coned from the centre as in an uncored cell; lifting every non-core label, as both meshers once did,
+// always qualifies but costs each of their triangles a prism and a core cone. Shared by both meshers so
+// that they lift the same triangles and keep the same interfaces.
+struct LiftedLabels {
+  std::array<uint32_t, 8> label{};
+  int n = 0;
+  bool has(uint32_t l) const {
+    for (int i = 0; i < n; ++i)
+      if (label[static_cast<std::size_t>(i)] == l) return true;
+    return false;
+  }
+};
+
+inline LiftedLabels lifted_labels(const std::array<uint32_t, 8>& l, uint32_t core) {
+  std::array<uint32_t, 8> other{};
+  std::array<int, 8> corners{};
+  int no = 0;
+  for (int b = 0; b < 8; ++b) {
+    const uint32_t x = l[static_cast<std::size_t>(b)];
+    if (x == core) continue;
+    int i = 0;
+    while (i < no && other[static_cast<std::size_t>(i)] != x) ++i;
+    if (i == no) other[static_cast<std::size_t>(no++)] = x;
+    corners[static_cast<std::size_t>(i)]++;
+  }
+  // Labels ascending (with their corner counts), so that the choice depends on the labels alone.
+  for (int i = 1; i < no; ++i)
+    for (int j = i; j > 0 && other[static_cast<std::size_t>(j)] < other[static_cast<std::size_t>(j - 1)]; --j) {
+      std::swap(other[static_cast<std::size_t>(j)], other[static_cast<std::size_t>(j - 1)]);
+      std::swap(corners[static_cast<std::size_t>(j)], corners[static_cast<std::size_t>(j - 1)]);
+    }
+  const uint32_t all = (1u << no) - 1;
+  uint32_t best = all;
+  int best_cost = 9;
+  for (uint32_t mask = 1; mask <= all; ++mask) {
+    int cost = 0;
+    for (int i = 0; i < no; ++i)
+      if (mask >> i & 1) cost += corners[static_cast<std::size_t>(i)];
+    if (cost >= best_cost) continue;
+    const bool ok = coneable(l, [&](uint32_t x) {
+      for (int i = 0; i < no; ++i)
+        if ((mask >> i & 1) && other[static_cast<std::size_t>(i)] == x) return core;
+      return x;
+    });
+    if (ok) best = mask, best_cost = cost;
+  }
+  LiftedLabels r;
+  for (int i = 0; i < no; ++i)
+    if (best >> i & 1) r.label[static_cast<std::size_t>(r.n++)] = other[static_cast<std::size_t>(i)];
+  return r;
 }
 
 // The input checks every dual-contouring mesher makes (empty grid, a constant volume, bad parameters),

@@ -309,7 +309,8 @@ class Builder {
 
   // Step 3: cored cells. Each boundary triangle T is extruded to its copy T' scaled by core_radius
   // about the cell centre (a prism of T's label, split by the lower-key diagonal rule so that
-  // neighbouring prisms agree); the core label fills the cones from the centre to every T'.
+  // neighbouring prisms agree); the core label fills the cones from the centre to the T' of the lifted
+  // labels (detail::lifted_labels), the other triangles' cones keep their own labels.
   void emit_cored_cells() {
     std::vector<FaceTri> tris;
     std::vector<std::pair<uint64_t, int32_t>> inner;
@@ -318,6 +319,7 @@ class Builder {
       std::array<uint32_t, 8> l;
       for (int b = 0; b < 8; ++b) l[static_cast<std::size_t>(b)] = lab(corner(c, b));
       const uint32_t core = core_label(l);
+      const detail::LiftedLabels lifted = detail::lifted_labels(l, core);
       const Eigen::Vector3d centre = point(c) + Eigen::Vector3d::Constant(0.5);
       inner.clear();
       auto inner_vertex = [&](const VRef& r) {
@@ -332,9 +334,12 @@ class Builder {
         for (int s = 0; s < 2; ++s) {
           face_triangles(c + s * stride_[static_cast<std::size_t>(n)], n, tris);
           for (const auto& t : tris) {
+            // A lifted triangle's cone to T' holds the core; any other's keeps the triangle's label, so
+            // that its prism and cone are the uncored cell's cone from the centre.
+            const uint32_t inside = lifted.has(t.label) ? core : t.label;
             if (meshed(t.label)) emit_prism(t, inner_vertex);
-            if (meshed(core))
-              emit(cell_vertex(c), inner_vertex(t.v[0]), inner_vertex(t.v[1]), inner_vertex(t.v[2]), core);
+            if (meshed(inside))
+              emit(cell_vertex(c), inner_vertex(t.v[0]), inner_vertex(t.v[1]), inner_vertex(t.v[2]), inside);
           }
         }
     }

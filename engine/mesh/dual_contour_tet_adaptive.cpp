@@ -546,10 +546,11 @@ class Adaptive {
           std::array<uint32_t, 8> cl;
           for (int b = 0; b < 8; ++b) cl[static_cast<std::size_t>(b)] = L_[L_.corner(ci, b)];
           const uint32_t core = core_label(cl);
-          const std::vector<Ref>& split_v = split_vertices(ci, cell[static_cast<std::size_t>(s)], core);
+          const detail::LiftedLabels lifted = detail::lifted_labels(cl, core);
+          const std::vector<Ref>& split_v = split_vertices(ci, cell[static_cast<std::size_t>(s)], lifted);
           for (const auto& t : tris) {
-            if (t.label == core) {
-              if (meshed(core)) emit_core_cone(ci, c, t, split_v);
+            if (!lifted.has(t.label)) {
+              if (meshed(t.label)) emit_core_cone(ci, c, t, split_v);
               continue;
             }
             if (meshed(t.label)) emit_prism(ci, c, t);
@@ -559,12 +560,13 @@ class Adaptive {
       }
   }
 
-  // The uniform mesher gives every boundary triangle of a cored cell a prism of its label and a core cone
-  // of the core label. For a triangle of the core label both are the core's, so the two are one cone from
-  // the centre, subdivided only where a vertex has an inner copy (a "split" vertex: one of a triangle of
-  // another label), so that every face matches the prisms' and core cones' beside it: 1 tet for no split
-  // vertex, 2 for one, 3 for two, the uniform 4 for three. The material boundaries are unchanged.
-  const std::vector<Ref>& split_vertices(int64_t ci, const Vec3i& cc, uint32_t core) {
+  // The uniform mesher gives every boundary triangle of a cored cell a prism of its label and a cone to its
+  // inner copy, of the core label for a lifted label (detail::lifted_labels), else of its own label. For a
+  // triangle that is not lifted both are its own label's, so the two are one cone from the centre,
+  // subdivided only where a vertex has an inner copy (a "split" vertex: one of a lifted triangle), so that
+  // every face matches the prisms' and core cones' beside it: 1 tet for no split vertex, 2 for one, 3 for
+  // two, the uniform 4 for three. The material boundaries are unchanged.
+  const std::vector<Ref>& split_vertices(int64_t ci, const Vec3i& cc, const detail::LiftedLabels& lifted) {
     auto [it, fresh] = split_.try_emplace(ci);
     if (!fresh) return it->second;
     std::vector<Ref>& out = it->second;
@@ -574,13 +576,14 @@ class Adaptive {
         for (int j = 0; j < 4; ++j) {
           quadrant(plus(cc, n, s), n, j, tris);
           for (const auto& t : tris)
-            if (t.label != core) out.insert(out.end(), t.v.begin(), t.v.end());
+            if (lifted.has(t.label)) out.insert(out.end(), t.v.begin(), t.v.end());
         }
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
     return out;
   }
 
+  // (Despite the name: the cone of any triangle that is not lifted, core label or not.)
   void emit_core_cone(int64_t cell, Ref centre, const Tri& t, const std::vector<Ref>& split) {
     std::array<Ref, 3> sp{}, un{};
     int ns = 0, nu = 0;
