@@ -6,7 +6,7 @@
 // q1-q3, -1 when the face is not ambiguous; a two-label checkerboard bridges the higher label.
 // needs_core: whether a cell (corner labels, bit 0: +x, bit 1: +y, bit 2: +z) cannot be coned from its
 // centre, i.e. some material's part of the cell boundary (after face bridging) or its complement is not
-// connected; lifted_labels: which labels of such a cell are lifted off its centre by the core.
+// connected; choose_core: how such a cell's core is made.
 #pragma once
 #include <hewmesh/mesh/dual_contour_tet.h>
 #include <hewmesh/tet_mesh.h>
@@ -46,27 +46,36 @@ inline int cell_components(uint32_t set, const std::array<uint8_t, 8>& extra) {
   return n;
 }
 
-// Whether the cell can be coned from its centre once every label l of its corners and bridges reads as
-// map(l): no material's part of the cell boundary (after the face bridging of the original labels), nor
-// its complement, falls apart. The bridges stay where the original labels put them.
-template <class Map>
-inline bool coneable(const std::array<uint32_t, 8>& l, Map map) {
+// The bridged face diagonals of a cell: corners a, b (bit 0: +x, bit 1: +y, bit 2: +z) joined through the
+// face by their label's wedge.
+struct CellDiagonals {
   struct Diag {
     int a, b;
     uint32_t label;
   };
-  std::array<Diag, 6> diags{};
-  int nd = 0;
+  std::array<Diag, 6> d{};
+  int n = 0;
+};
+
+inline CellDiagonals cell_diagonals(const std::array<uint32_t, 8>& l) {
+  CellDiagonals r;
   auto L = [&](int b) { return l[static_cast<std::size_t>(b)]; };
   for (int n = 0; n < 3; ++n)
     for (int s = 0; s < 2; ++s) {
       const int u = 1 << ((n + 1) % 3), v = 1 << ((n + 2) % 3), o = s << n;
       const std::array<int, 4> q{o, o | u, o | u | v, o | v};
       const int d = face_bridge({L(q[0]), L(q[1]), L(q[2]), L(q[3])});
-      if (d >= 0) diags[static_cast<std::size_t>(nd++)] = {q[static_cast<std::size_t>(d)], q[static_cast<std::size_t>(d + 2)], map(L(q[static_cast<std::size_t>(d)]))};
+      if (d >= 0) r.d[static_cast<std::size_t>(r.n++)] = {q[static_cast<std::size_t>(d)], q[static_cast<std::size_t>(d + 2)], L(q[static_cast<std::size_t>(d)])};
     }
+  return r;
+}
+
+// Whether the cell can be coned from its centre once the corners in `lift` (bits) read as label `core`,
+// and so do the bridges between them: no material's part of the cell boundary (after the face bridging
+// of the original labels), nor its complement, falls apart. With lift = 0 this is the uncored test.
+inline bool coneable(const std::array<uint32_t, 8>& l, const CellDiagonals& dg, uint32_t lift, uint32_t core) {
   std::array<uint32_t, 8> m;
-  for (int b = 0; b < 8; ++b) m[static_cast<std::size_t>(b)] = map(L(b));
+  for (int b = 0; b < 8; ++b) m[static_cast<std::size_t>(b)] = (lift >> b & 1) ? core : l[static_cast<std::size_t>(b)];
   for (int b = 0; b < 8; ++b) {
     const uint32_t mat = m[static_cast<std::size_t>(b)];
     bool first = true;
@@ -76,11 +85,12 @@ inline bool coneable(const std::array<uint32_t, 8>& l, Map map) {
     for (int k = 0; k < 8; ++k)
       if (m[static_cast<std::size_t>(k)] == mat) in |= 1u << k;
     std::array<uint8_t, 8> in_extra{}, out_extra{};
-    for (int k = 0; k < nd; ++k) {
-      const auto& dg = diags[static_cast<std::size_t>(k)];
-      auto& e = dg.label == mat ? in_extra : out_extra;
-      e[static_cast<std::size_t>(dg.a)] |= static_cast<uint8_t>(1u << dg.b);
-      e[static_cast<std::size_t>(dg.b)] |= static_cast<uint8_t>(1u << dg.a);
+    for (int k = 0; k < dg.n; ++k) {
+      const auto& g = dg.d[static_cast<std::size_t>(k)];
+      const uint32_t gl = (lift >> g.a & 1) ? core : g.label;
+      auto& e = gl == mat ? in_extra : out_extra;
+      e[static_cast<std::size_t>(g.a)] |= static_cast<uint8_t>(1u << g.b);
+      e[static_cast<std::size_t>(g.b)] |= static_cast<uint8_t>(1u << g.a);
     }
     const uint32_t out = ~in & 0xFFu;
     if (cell_components(in, in_extra) > 1 || (out && cell_components(out, out_extra) > 1)) return false;
@@ -88,63 +98,93 @@ inline bool coneable(const std::array<uint32_t, 8>& l, Map map) {
   return true;
 }
 
-inline bool needs_core(const std::array<uint32_t, 8>& l) {
-  return !coneable(l, [](uint32_t x) { return x; });
+inline bool needs_core(const std::array<uint32_t, 8>& l) { return !coneable(l, cell_diagonals(l), 0, 0); }
+
+// The cell corner (bits) of corner k (cyclic order p, p + u, p + u + v, p + v; u = n + 1, v = n + 2 mod 3)
+// of the cell's face normal to axis n on side s (0: lower, 1: upper).
+inline int face_corner_in_cell(int n, int s, int k) {
+  const int u = (n + 1) % 3, v = (n + 2) % 3;
+  return (s << n) | ((k == 1 || k == 2) << u) | ((k >= 2) << v);
 }
 
-// The labels of a cored cell whose boundary triangles are lifted off the centre (extruded to prisms with
-// the core label inside): the fewest corners' labels (then the first such set, labels ascending) such
-// that the cell reads as coneable when they read as the core label. The other labels' triangles are
-// coned from the centre as in an uncored cell; lifting every non-core label, as both meshers once did,
-// always qualifies but costs each of their triangles a prism and a core cone. Shared by both meshers so
-// that they lift the same triangles and keep the same interfaces.
-struct LiftedLabels {
-  std::array<uint32_t, 8> label{};
-  int n = 0;
-  bool has(uint32_t l) const {
-    for (int i = 0; i < n; ++i)
-      if (label[static_cast<std::size_t>(i)] == l) return true;
-    return false;
-  }
+// How a cored cell is meshed: its core label, and the corners whose boundary triangles are lifted off the
+// centre (extruded to prisms around the core); every other triangle is coned from the centre as in an
+// uncored cell. A corner's triangles are those in its octant of the cell boundary, except a bridge
+// wedge's, which go with the corners it joins. Lifting is by component (corners of one label joined by
+// cell edges or their bridges), so that no triangle straddles a lifted and an unlifted corner, and the
+// fewest corners are lifted that make the cell coneable once they read as the core label (lifting every
+// non-core corner, as both meshers once did, always qualifies). Among the meshed labels (all labels if
+// none is meshed, so that no volume is lost to the background), the core is the one that lifts fewest
+// corners, then the most frequent, then the lower label; ties between lifts go to the lowest corner
+// bits. Shared by both meshers so that they lift the same triangles and keep the same interfaces.
+struct CoreLift {
+  uint32_t core = 0;
+  uint32_t lift = 0;  // corner bits
+  bool lifted(int corner) const { return (lift >> corner & 1) != 0; }
 };
 
-inline LiftedLabels lifted_labels(const std::array<uint32_t, 8>& l, uint32_t core) {
-  std::array<uint32_t, 8> other{};
-  std::array<int, 8> corners{};
-  int no = 0;
+template <class Meshed>
+inline CoreLift choose_core(const std::array<uint32_t, 8>& l, Meshed meshed) {
+  const CellDiagonals dg = cell_diagonals(l);
+  // Components of each label's corners: joined by cell edges and by that label's bridges.
+  std::array<uint8_t, 8> extra{};
+  for (int k = 0; k < dg.n; ++k) {
+    const auto& g = dg.d[static_cast<std::size_t>(k)];
+    extra[static_cast<std::size_t>(g.a)] |= static_cast<uint8_t>(1u << g.b);
+    extra[static_cast<std::size_t>(g.b)] |= static_cast<uint8_t>(1u << g.a);
+  }
+  std::array<uint32_t, 8> comp{};  // corner bits of each component, in order of their lowest corner
+  int nc = 0;
+  uint32_t done = 0;
   for (int b = 0; b < 8; ++b) {
-    const uint32_t x = l[static_cast<std::size_t>(b)];
-    if (x == core) continue;
-    int i = 0;
-    while (i < no && other[static_cast<std::size_t>(i)] != x) ++i;
-    if (i == no) other[static_cast<std::size_t>(no++)] = x;
-    corners[static_cast<std::size_t>(i)]++;
-  }
-  // Labels ascending (with their corner counts), so that the choice depends on the labels alone.
-  for (int i = 1; i < no; ++i)
-    for (int j = i; j > 0 && other[static_cast<std::size_t>(j)] < other[static_cast<std::size_t>(j - 1)]; --j) {
-      std::swap(other[static_cast<std::size_t>(j)], other[static_cast<std::size_t>(j - 1)]);
-      std::swap(corners[static_cast<std::size_t>(j)], corners[static_cast<std::size_t>(j - 1)]);
+    if (done >> b & 1) continue;
+    uint32_t same = 0;
+    for (int k = 0; k < 8; ++k)
+      if (l[static_cast<std::size_t>(k)] == l[static_cast<std::size_t>(b)]) same |= 1u << k;
+    uint32_t seen = 1u << b, front = seen;
+    while (front) {
+      uint32_t next = 0;
+      for (int k = 0; k < 8; ++k)
+        if (front >> k & 1) next |= (1u << (k ^ 1)) | (1u << (k ^ 2)) | (1u << (k ^ 4)) | extra[static_cast<std::size_t>(k)];
+      front = next & same & ~seen;
+      seen |= front;
     }
-  const uint32_t all = (1u << no) - 1;
-  uint32_t best = all;
-  int best_cost = 9;
-  for (uint32_t mask = 1; mask <= all; ++mask) {
-    int cost = 0;
-    for (int i = 0; i < no; ++i)
-      if (mask >> i & 1) cost += corners[static_cast<std::size_t>(i)];
-    if (cost >= best_cost) continue;
-    const bool ok = coneable(l, [&](uint32_t x) {
-      for (int i = 0; i < no; ++i)
-        if ((mask >> i & 1) && other[static_cast<std::size_t>(i)] == x) return core;
-      return x;
-    });
-    if (ok) best = mask, best_cost = cost;
+    comp[static_cast<std::size_t>(nc++)] = seen;
+    done |= seen;
   }
-  LiftedLabels r;
-  for (int i = 0; i < no; ++i)
-    if (best >> i & 1) r.label[static_cast<std::size_t>(r.n++)] = other[static_cast<std::size_t>(i)];
-  return r;
+  bool any = false;
+  for (uint32_t x : l) any = any || meshed(x);
+  CoreLift best;
+  int best_cost = 99, best_count = -1;
+  for (int b = 0; b < 8; ++b) {
+    const uint32_t cand = l[static_cast<std::size_t>(b)];
+    if (any && !meshed(cand)) continue;
+    bool seen = false;
+    for (int b0 = 0; b0 < b; ++b0) seen = seen || l[static_cast<std::size_t>(b0)] == cand;
+    if (seen) continue;
+    int count = 0;
+    for (uint32_t x : l) count += x == cand;
+    // The other labels' components; every union of them, fewest corners first, then lowest bits.
+    std::array<uint32_t, 8> units{};
+    int nu = 0;
+    for (int c = 0; c < nc; ++c)
+      if (l[static_cast<std::size_t>(__builtin_ctz(comp[static_cast<std::size_t>(c)]))] != cand) units[static_cast<std::size_t>(nu++)] = comp[static_cast<std::size_t>(c)];
+    uint32_t lift = 0;
+    int cost = 99;
+    for (uint32_t mask = 1; mask < (1u << nu); ++mask) {
+      uint32_t bits = 0;
+      for (int i = 0; i < nu; ++i)
+        if (mask >> i & 1) bits |= units[static_cast<std::size_t>(i)];
+      const int c = __builtin_popcount(bits);
+      if (c > cost || (c == cost && bits >= lift) || c > best_cost) continue;
+      if (coneable(l, dg, bits, cand)) lift = bits, cost = c;
+    }
+    if (cost < best_cost || (cost == best_cost && (count > best_count || (count == best_count && cand < best.core)))) {
+      best.core = cand, best.lift = lift;
+      best_cost = cost, best_count = count;
+    }
+  }
+  return best;
 }
 
 // The input checks every dual-contouring mesher makes (empty grid, a constant volume, bad parameters),

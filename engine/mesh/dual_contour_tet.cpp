@@ -33,6 +33,7 @@ struct VRef {
 struct FaceTri {
   std::array<VRef, 3> v;
   uint32_t label;
+  int corner;  // the face corner whose component it belongs to (a bridge wedge's: a bridged corner)
 };
 
 class Builder {
@@ -228,7 +229,7 @@ class Builder {
     for (int k = 0; k < 4; ++k) {
       const int k1 = (k + 1) % 4;
       if (l[static_cast<std::size_t>(k)] == l[static_cast<std::size_t>(k1)]) {
-        out.push_back({{grid(k), grid(k1), F}, l[static_cast<std::size_t>(k)]});
+        out.push_back({{grid(k), grid(k1), F}, l[static_cast<std::size_t>(k)], k});
         continue;
       }
       // Edges in cyclic order: q0q1 (axis u at q0), q1q2 (v at q1), q2q3 (u at q3), q3q0 (v at q0).
@@ -237,11 +238,11 @@ class Builder {
       for (int j : {k, k1}) {
         const bool pulled = d >= 0 && (j % 2) != d;
         if (!pulled) {
-          out.push_back({{grid(j), M, F}, l[static_cast<std::size_t>(j)]});
+          out.push_back({{grid(j), M, F}, l[static_cast<std::size_t>(j)], j});
         } else {
           const VRef G{VRef::Bridge, static_cast<int8_t>(n), static_cast<int8_t>(j), p};
-          out.push_back({{grid(j), M, G}, l[static_cast<std::size_t>(j)]});
-          out.push_back({{G, M, F}, l[static_cast<std::size_t>(d)]});
+          out.push_back({{grid(j), M, G}, l[static_cast<std::size_t>(j)], j});
+          out.push_back({{G, M, F}, l[static_cast<std::size_t>(d)], d});
         }
       }
     }
@@ -310,7 +311,7 @@ class Builder {
   // Step 3: cored cells. Each boundary triangle T is extruded to its copy T' scaled by core_radius
   // about the cell centre (a prism of T's label, split by the lower-key diagonal rule so that
   // neighbouring prisms agree); the core label fills the cones from the centre to the T' of the lifted
-  // labels (detail::lifted_labels), the other triangles' cones keep their own labels.
+  // corners (detail::choose_core), the other triangles' cones keep their own labels.
   void emit_cored_cells() {
     std::vector<FaceTri> tris;
     std::vector<std::pair<uint64_t, int32_t>> inner;
@@ -318,8 +319,7 @@ class Builder {
       if (!cored_[static_cast<std::size_t>(c)]) continue;
       std::array<uint32_t, 8> l;
       for (int b = 0; b < 8; ++b) l[static_cast<std::size_t>(b)] = lab(corner(c, b));
-      const uint32_t core = core_label(l);
-      const detail::LiftedLabels lifted = detail::lifted_labels(l, core);
+      const detail::CoreLift cl = detail::choose_core(l, [&](uint32_t x) { return meshed(x); });
       const Eigen::Vector3d centre = point(c) + Eigen::Vector3d::Constant(0.5);
       inner.clear();
       auto inner_vertex = [&](const VRef& r) {
@@ -336,7 +336,7 @@ class Builder {
           for (const auto& t : tris) {
             // A lifted triangle's cone to T' holds the core; any other's keeps the triangle's label, so
             // that its prism and cone are the uncored cell's cone from the centre.
-            const uint32_t inside = lifted.has(t.label) ? core : t.label;
+            const uint32_t inside = cl.lifted(detail::face_corner_in_cell(n, s, t.corner)) ? cl.core : t.label;
             if (meshed(t.label)) emit_prism(t, inner_vertex);
             if (meshed(inside))
               emit(cell_vertex(c), inner_vertex(t.v[0]), inner_vertex(t.v[1]), inner_vertex(t.v[2]), inside);
@@ -354,20 +354,6 @@ class Builder {
     emit(a, b, c, c1, t.label);
     emit(a, b, b1, c1, t.label);
     emit(a, a1, b1, c1, t.label);
-  }
-
-  // The core of a cored cell: a meshed label if there is one (so that no volume is lost when the
-  // background is meshed), the most frequent such, then the lower label.
-  uint32_t core_label(const std::array<uint32_t, 8>& l) const {
-    uint32_t best = l[0];
-    int best_score = -1;
-    for (int b = 0; b < 8; ++b) {
-      const uint32_t cand = l[static_cast<std::size_t>(b)];
-      int score = meshed(cand) ? 16 : 0;
-      for (int k = 0; k < 8; ++k) score += l[static_cast<std::size_t>(k)] == cand;
-      if (score > best_score || (score == best_score && cand < best)) best = cand, best_score = score;
-    }
-    return best;
   }
 
   // Step 4 (mass_centre_weight > 0): undo moves that flatten a tet below min_volume_ratio of its

@@ -375,6 +375,7 @@ class Adaptive {
   struct Tri {
     std::array<Ref, 3> v;
     uint32_t label;
+    int corner;  // the grid face's corner whose component it belongs to (a bridge wedge's: a bridged corner)
   };
 
   // The midpoint of edge k of grid face (p, n) (corners in cyclic order p, p+u, p+u+v, p+v; edge k joins
@@ -410,13 +411,13 @@ class Adaptive {
         // Both voxels are meshed here: the uniform mesher's whole triangle, from the lower-index one.
         if (L_.index(q[static_cast<std::size_t>(j)][0], q[static_cast<std::size_t>(j)][1], q[static_cast<std::size_t>(j)][2]) <
             L_.index(q[static_cast<std::size_t>(other)][0], q[static_cast<std::size_t>(other)][1], q[static_cast<std::size_t>(other)][2]))
-          out.push_back({{Q, grid_point(q[static_cast<std::size_t>(other)]), F}, lj});
+          out.push_back({{Q, grid_point(q[static_cast<std::size_t>(other)]), F}, lj, j});
       } else if (!pulled) {
-        out.push_back({{Q, M, F}, lj});
+        out.push_back({{Q, M, F}, lj, j});
       } else {
         const Ref G = -(1 + (4 * (3 * L_.index(p[0], p[1], p[2]) + n) + j));
-        out.push_back({{Q, M, G}, lj});
-        out.push_back({{G, M, F}, l[static_cast<std::size_t>(d)]});
+        out.push_back({{Q, M, G}, lj, j});
+        out.push_back({{G, M, F}, l[static_cast<std::size_t>(d)], d});
       }
     }
   }
@@ -545,11 +546,12 @@ class Adaptive {
                                       cell[static_cast<std::size_t>(s)][2]);
           std::array<uint32_t, 8> cl;
           for (int b = 0; b < 8; ++b) cl[static_cast<std::size_t>(b)] = L_[L_.corner(ci, b)];
-          const uint32_t core = core_label(cl);
-          const detail::LiftedLabels lifted = detail::lifted_labels(cl, core);
-          const std::vector<Ref>& split_v = split_vertices(ci, cell[static_cast<std::size_t>(s)], lifted);
+          const detail::CoreLift lift = detail::choose_core(cl, [&](uint32_t x) { return meshed(x); });
+          const uint32_t core = lift.core;
+          const std::vector<Ref>& split_v = split_vertices(ci, cell[static_cast<std::size_t>(s)], lift);
           for (const auto& t : tris) {
-            if (!lifted.has(t.label)) {
+            // The face is the upper one of cell[0], the lower one of cell[1].
+            if (!lift.lifted(detail::face_corner_in_cell(n, 1 - s, t.corner))) {
               if (meshed(t.label)) emit_core_cone(ci, c, t, split_v);
               continue;
             }
@@ -561,12 +563,12 @@ class Adaptive {
   }
 
   // The uniform mesher gives every boundary triangle of a cored cell a prism of its label and a cone to its
-  // inner copy, of the core label for a lifted label (detail::lifted_labels), else of its own label. For a
+  // inner copy, of the core label for a lifted corner (detail::choose_core), else of its own label. For a
   // triangle that is not lifted both are its own label's, so the two are one cone from the centre,
   // subdivided only where a vertex has an inner copy (a "split" vertex: one of a lifted triangle), so that
   // every face matches the prisms' and core cones' beside it: 1 tet for no split vertex, 2 for one, 3 for
   // two, the uniform 4 for three. The material boundaries are unchanged.
-  const std::vector<Ref>& split_vertices(int64_t ci, const Vec3i& cc, const detail::LiftedLabels& lifted) {
+  const std::vector<Ref>& split_vertices(int64_t ci, const Vec3i& cc, const detail::CoreLift& lift) {
     auto [it, fresh] = split_.try_emplace(ci);
     if (!fresh) return it->second;
     std::vector<Ref>& out = it->second;
@@ -576,7 +578,7 @@ class Adaptive {
         for (int j = 0; j < 4; ++j) {
           quadrant(plus(cc, n, s), n, j, tris);
           for (const auto& t : tris)
-            if (lifted.has(t.label)) out.insert(out.end(), t.v.begin(), t.v.end());
+            if (lift.lifted(detail::face_corner_in_cell(n, s, t.corner))) out.insert(out.end(), t.v.begin(), t.v.end());
         }
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -631,18 +633,6 @@ class Adaptive {
     emit(a, b, c, c1, t.label);
     emit(a, b, b1, c1, t.label);
     emit(a, a1, b1, c1, t.label);
-  }
-
-  uint32_t core_label(const std::array<uint32_t, 8>& l) const {
-    uint32_t best = l[0];
-    int best_score = -1;
-    for (int b = 0; b < 8; ++b) {
-      const uint32_t cand = l[static_cast<std::size_t>(b)];
-      int score = meshed(cand) ? 16 : 0;
-      for (int k = 0; k < 8; ++k) score += l[static_cast<std::size_t>(k)] == cand;
-      if (score > best_score || (score == best_score && cand < best)) best = cand, best_score = score;
-    }
-    return best;
   }
 
   // --- Step 5: single-material leaves -----------------------------------------------------------------
