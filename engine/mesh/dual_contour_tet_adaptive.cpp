@@ -127,6 +127,8 @@ class Adaptive {
   };
   std::unordered_map<std::pair<int64_t, int64_t>, int32_t, PairHash> inner_;  // (cored cell, ref) -> inner copy
   std::unordered_map<int64_t, std::vector<Ref>> split_;  // cored cell -> its split vertices (sorted)
+  std::unordered_map<int64_t, detail::CoreLift> lift_;    // cored cell -> its core and lifted corners
+  std::unordered_map<int64_t, bool> quiet_;               // 6 * cored cell + face -> quiet_face
   int32_t n_dc_ = 0;  // vertices made by the DC voxels come first
   std::vector<Eigen::Vector3d> pos_;  // padded voxel units
   std::vector<std::array<int32_t, 4>> tets_;
@@ -446,7 +448,7 @@ class Adaptive {
   // diamond between two DC voxels of one label. The uniform mesher fans such a face from its centre into
   // four pyramids (q, m, c, c') of q's label; they are merged into the two cones (q, triangle) on its
   // min-max diagonal, which is how the leaf on the other side triangulates it (Kuhn cells stay Kuhn).
-  std::array<bool, 6> plain_faces(const Vec3i& qv) const {
+  std::array<bool, 6> plain_faces(const Vec3i& qv) {
     std::array<int, 6> unsplit{};
     for (int n = 0; n < 3; ++n)
       for (int h = 0; h < 4; ++h) {
@@ -465,15 +467,51 @@ class Adaptive {
     }
     return plain;
   }
-  bool dc_face_unsplit(const Vec3i& p, int n) const {
+  // A grid face is split unless it is unbridged and each cell beside it is uncored or "quiet" on it: no
+  // lifted triangle and no split vertex there, so that the cored cell's cones over its triangles are
+  // single tets from the centre, as in an uncored cell. Its tets are then the pyramids and diamonds
+  // (q, m, c, c') of an unsplit face, the same regions as the cones from both sides (same interfaces).
+  bool dc_face_unsplit(const Vec3i& p, int n) {
     const int u = (n + 1) % 3, v = (n + 2) % 3;
     const std::array<uint32_t, 4> l{lab(p), lab(plus(p, u, 1)), lab(plus(plus(p, u, 1), v, 1)), lab(plus(p, v, 1))};
     if (detail::face_bridge(l) >= 0) return false;
-    for (const Vec3i& c : {plus(p, n, -1), p}) {
+    for (int side = 0; side < 2; ++side) {
+      const Vec3i c = side == 0 ? plus(p, n, -1) : p;  // the face is the upper side of the first cell
       if (!is_cell(c)) return false;
-      if (cored_[static_cast<std::size_t>(L_.index(c[0], c[1], c[2]))]) return false;
+      const int64_t ci = L_.index(c[0], c[1], c[2]);
+      if (cored_[static_cast<std::size_t>(ci)] && !quiet_face(ci, c, n, 1 - side)) return false;
     }
     return true;
+  }
+
+  // Whether cored cell ci (lowest grid point cc) has no lifted triangle and no split vertex on its face
+  // normal to n on side s (0 lower, 1 upper); cached per cell and face.
+  bool quiet_face(int64_t ci, const Vec3i& cc, int n, int s) {
+    auto [it, fresh] = quiet_.try_emplace(6 * ci + 2 * n + s, false);
+    if (!fresh) return it->second;
+    const detail::CoreLift& lift = core_lift(ci);
+    const std::vector<Ref>& split_v = split_vertices(ci, cc, lift);
+    std::vector<Tri> tris;
+    bool quiet = true;
+    for (int j = 0; j < 4 && quiet; ++j) {
+      quadrant(plus(cc, n, s), n, j, tris);
+      for (const auto& t : tris) {
+        quiet = quiet && !lift.lifted(detail::face_corner_in_cell(n, s, t.corner));
+        for (Ref r : t.v) quiet = quiet && !std::binary_search(split_v.begin(), split_v.end(), r);
+      }
+    }
+    it->second = quiet;
+    return quiet;
+  }
+
+  const detail::CoreLift& core_lift(int64_t ci) {
+    auto [it, fresh] = lift_.try_emplace(ci);
+    if (fresh) {
+      std::array<uint32_t, 8> cl;
+      for (int b = 0; b < 8; ++b) cl[static_cast<std::size_t>(b)] = L_[L_.corner(ci, b)];
+      it->second = detail::choose_core(cl, [&](uint32_t x) { return meshed(x); });
+    }
+    return it->second;
   }
 
   void emit_dc_voxel(const Vec3i& qv) {
@@ -505,7 +543,7 @@ class Adaptive {
           cored[static_cast<std::size_t>(s)] = exists[static_cast<std::size_t>(s)] &&
                                                 cored_[static_cast<std::size_t>(L_.index(cell[static_cast<std::size_t>(s)][0], cell[static_cast<std::size_t>(s)][1], cell[static_cast<std::size_t>(s)][2]))];
         }
-        const bool split = detail::face_bridge(l) >= 0 || cored[0] || cored[1];
+        const bool split = !dc_face_unsplit(p, n);
         const std::array<Ref, 2> centre{lattice({2 * cell[0][0] + 2, 2 * cell[0][1] + 2, 2 * cell[0][2] + 2}),
                                         lattice({2 * cell[1][0] + 2, 2 * cell[1][1] + 2, 2 * cell[1][2] + 2})};
         if (!split) {
@@ -544,9 +582,7 @@ class Adaptive {
           // A cored cell's core is coned to all six faces, meshed corners or not.
           const int64_t ci = L_.index(cell[static_cast<std::size_t>(s)][0], cell[static_cast<std::size_t>(s)][1],
                                       cell[static_cast<std::size_t>(s)][2]);
-          std::array<uint32_t, 8> cl;
-          for (int b = 0; b < 8; ++b) cl[static_cast<std::size_t>(b)] = L_[L_.corner(ci, b)];
-          const detail::CoreLift lift = detail::choose_core(cl, [&](uint32_t x) { return meshed(x); });
+          const detail::CoreLift& lift = core_lift(ci);
           const uint32_t core = lift.core;
           const std::vector<Ref>& split_v = split_vertices(ci, cell[static_cast<std::size_t>(s)], lift);
           for (const auto& t : tris) {
