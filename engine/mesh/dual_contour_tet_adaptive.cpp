@@ -485,7 +485,8 @@ class Adaptive {
   }
 
   // Whether cored cell ci (lowest grid point cc) has no lifted triangle and no split vertex on its face
-  // normal to n on side s (0 lower, 1 upper); cached per cell and face.
+  // normal to n on side s (0 lower, 1 upper); cached per cell and face. (A face without a lifted corner has
+  // neither, since a lifted corner's triangles and wedges lie on its own three faces; both are checked.)
   bool quiet_face(int64_t ci, const Vec3i& cc, int n, int s) {
     auto [it, fresh] = quiet_.try_emplace(6 * ci + 2 * n + s, false);
     if (!fresh) return it->second;

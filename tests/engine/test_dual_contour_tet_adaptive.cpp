@@ -272,3 +272,36 @@ TEST_CASE("adaptive: 5-tet cells, corner cones and merged core cones account for
   CHECK(r.cored_cells > 100);
   CHECK(10 * r.tets < 9 * ur.tets);
 }
+
+// Cored cells that lift only some components (the others coned from the centre) and grid faces beside
+// them left unsplit where the cell is quiet: four- and five-label cells, where lifts are most partial,
+// and 4x4x4 volumes, where cored cells, bridges and quiet faces meet, keep the uniform interfaces.
+TEST_CASE("adaptive: four- and five-label cells and 4x4x4 volumes keep the uniform volumes and interfaces", "[dual_contour_adaptive]") {
+  std::mt19937 rng(23);
+  // The uniform mesh's cored cells changed with the lifts too: its invariants, here as well.
+  auto same_as_valid_uniform = [](const LabelVolume& l, const std::string& what, bool bg) {
+    mesh::DualContourTetParams u;
+    u.mesh_background = bg;
+    const auto chk = mesh::check_tet_mesh(mesh::dual_contour_tet(l, u));
+    INFO(what << " (uniform): " << chk.summary());
+    REQUIRE(chk.ok());
+    return same_as_uniform(l, what, bg);
+  };
+  for (int i = 0; i < 1500; ++i) {
+    LabelVolume l = make_labels({2, 2, 2});
+    const unsigned labels = 4 + static_cast<unsigned>(i % 2);
+    for (auto& v : l.data) v = static_cast<uint16_t>(rng() % labels);
+    if (std::all_of(l.data.begin(), l.data.end(), [&](uint16_t v) { return v == l.data[0]; })) continue;
+    if (std::all_of(l.data.begin(), l.data.end(), [](uint16_t v) { return v == 0; })) continue;
+    same_as_valid_uniform(l, "2x2x2 case " + std::to_string(i), i % 3 == 0);
+  }
+  int64_t cored = 0;
+  for (int i = 0; i < 150; ++i) {
+    LabelVolume l = make_labels({4, 4, 4});
+    const unsigned labels = 2 + static_cast<unsigned>(i % 4);
+    for (auto& v : l.data) v = static_cast<uint16_t>(rng() % labels);
+    if (std::all_of(l.data.begin(), l.data.end(), [&](uint16_t v) { return v == l.data[0]; })) continue;
+    cored += same_as_valid_uniform(l, "4x4x4 case " + std::to_string(i), i % 2 == 0).cored_cells;
+  }
+  CHECK(cored > 1000);
+}
