@@ -65,7 +65,7 @@ class Builder {
     base_.reserve(static_cast<std::size_t>(3 * meshed_points));
     classify_cells(rep);
     for (int n = 0; n < 3; ++n) emit_faces(n, rep);
-    emit_cored_cells();
+    emit_cored_cells(rep);
     relax(rep);
   }
 
@@ -312,7 +312,7 @@ class Builder {
   // about the cell centre (a prism of T's label, split by the lower-key diagonal rule so that
   // neighbouring prisms agree); the core label fills the cones from the centre to the T' of the lifted
   // corners (detail::choose_core), the other triangles' cones keep their own labels.
-  void emit_cored_cells() {
+  void emit_cored_cells(DualContourTetReport& rep) {
     std::vector<FaceTri> tris;
     std::vector<std::pair<uint64_t, int32_t>> inner;
     for (int64_t c = 0; c < static_cast<int64_t>(cored_.size()); ++c) {
@@ -320,6 +320,7 @@ class Builder {
       std::array<uint32_t, 8> l;
       for (int b = 0; b < 8; ++b) l[static_cast<std::size_t>(b)] = lab(corner(c, b));
       const detail::CoreLift cl = detail::choose_core(l, [&](uint32_t x) { return meshed(x); });
+      rep.lifted_corners += __builtin_popcount(cl.lift);
       const Eigen::Vector3d centre = point(c) + Eigen::Vector3d::Constant(0.5);
       inner.clear();
       auto inner_vertex = [&](const VRef& r) {

@@ -75,6 +75,8 @@ class Adaptive {
       }
     n_dc_ = static_cast<int32_t>(pos_.size());
     rep.dc_tets = static_cast<int64_t>(tets_.size());
+    rep.cored_tets = cored_tets_;
+    rep.lifted_corners = lifted_corners_;
     mark_corners();
     rep.cells_per_level.assign(static_cast<std::size_t>(oct_.K + 1), 0);
     rep.tets_per_level.assign(static_cast<std::size_t>(oct_.K + 1), 0);
@@ -129,6 +131,7 @@ class Adaptive {
   std::unordered_map<int64_t, std::vector<Ref>> split_;  // cored cell -> its split vertices (sorted)
   std::unordered_map<int64_t, detail::CoreLift> lift_;    // cored cell -> its core and lifted corners
   std::unordered_map<int64_t, bool> quiet_;               // 6 * cored cell + face -> quiet_face
+  int64_t cored_tets_ = 0, lifted_corners_ = 0;
   int32_t n_dc_ = 0;  // vertices made by the DC voxels come first
   std::vector<Eigen::Vector3d> pos_;  // padded voxel units
   std::vector<std::array<int32_t, 4>> tets_;
@@ -511,6 +514,7 @@ class Adaptive {
       std::array<uint32_t, 8> cl;
       for (int b = 0; b < 8; ++b) cl[static_cast<std::size_t>(b)] = L_[L_.corner(ci, b)];
       it->second = detail::choose_core(cl, [&](uint32_t x) { return meshed(x); });
+      lifted_corners_ += __builtin_popcount(it->second.lift);
     }
     return it->second;
   }
@@ -586,6 +590,7 @@ class Adaptive {
           const detail::CoreLift& lift = core_lift(ci);
           const uint32_t core = lift.core;
           const std::vector<Ref>& split_v = split_vertices(ci, cell[static_cast<std::size_t>(s)], lift);
+          const std::size_t before = tets_.size();
           for (const auto& t : tris) {
             // The face is the upper one of cell[0], the lower one of cell[1].
             if (!lift.lifted(detail::face_corner_in_cell(n, 1 - s, t.corner))) {
@@ -595,6 +600,7 @@ class Adaptive {
             if (meshed(t.label)) emit_prism(ci, c, t);
             if (meshed(core)) emit(resolve(c), inner(ci, c, t.v[0]), inner(ci, c, t.v[1]), inner(ci, c, t.v[2]), core);
           }
+          cored_tets_ += static_cast<int64_t>(tets_.size() - before);
         }
       }
   }

@@ -77,6 +77,8 @@ mesh::DualContourTetReport same_as_uniform(const LabelVolume& l, const std::stri
   }
   CHECK(ar.bridged_faces == ur.bridged_faces);
   CHECK(ar.cored_cells == ur.cored_cells);
+  CHECK(ar.lifted_corners == ur.lifted_corners);  // the same lifts, hence the same interfaces
+  CHECK(ar.cored_tets <= ar.dc_tets);
   if (compare_areas) {
     const auto ua = interface_areas(um), aa = interface_areas(am);
     REQUIRE(ua.size() == aa.size());

@@ -82,6 +82,8 @@ int main(int argc, char** argv) {
                 ap.max_level, static_cast<long long>(rep.kuhn_cells), static_cast<long long>(rep.coned_cells),
                 static_cast<long long>(rep.dc_voxels), static_cast<long long>(rep.dc_tets));
     for (auto c : rep.cells_per_level) std::printf(" %lld", static_cast<long long>(c));
+    std::printf("\n  cored cells: %lld corners lifted, %lld tets in the cored cells (of the DC voxels' tets)",
+                static_cast<long long>(rep.lifted_corners), static_cast<long long>(rep.cored_tets));
     std::printf("\n  tets: %lld in ambiguity (DC) voxels, %lld in 5-tet cells, %lld in %lld corner-coned cells, %lld in centre-coned cells; per level:",
                 static_cast<long long>(rep.dc_tets), static_cast<long long>(5 * rep.kuhn_cells),
                 static_cast<long long>(rep.corner_coned_tets), static_cast<long long>(rep.corner_coned_cells),

@@ -164,6 +164,7 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     r["type"] = a.type;
     r["bridged_faces"] = dc.bridged_faces;
     r["cored_cells"] = dc.cored_cells;
+    r["lifted_corners"] = dc.lifted_corners;
     r["relaxed_cells"] = dc.relaxed_cells;
     r["recentred_cells"] = dc.recentred_cells;
     if (a.adaptive)
@@ -171,7 +172,11 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
                        {"cells_per_level", dc.cells_per_level},
                        {"kuhn_cells", dc.kuhn_cells},
                        {"coned_cells", dc.coned_cells},
-                       {"dc_voxels", dc.dc_voxels}};
+                       {"dc_voxels", dc.dc_voxels},
+                       {"dc_tets", dc.dc_tets},
+                       {"cored_tets", dc.cored_tets},
+                       {"corner_coned_cells", dc.corner_coned_cells},
+                       {"tets_per_level", dc.tets_per_level}};
     r["surfaces"] = surface_files;
     r["check"] = check_json(chk);
     const std::string text = r.dump(2) + "\n";

@@ -55,6 +55,7 @@ struct DualContourTetReport {
   int64_t vertices = 0, tets = 0;
   int64_t bridged_faces = 0;        // ambiguous faces
   int64_t cored_cells = 0;          // ambiguous cells meshed with a core
+  int64_t lifted_corners = 0;       // of their corners, those whose triangles are lifted off the centre
   int64_t relaxed_cells = 0;        // boundary cells whose dual vertex moved towards the mass centre
   int64_t recentred_cells = 0;      // of those, put back at the centre to keep tets positive
   std::vector<MaterialStats> materials;  // meshed materials, ascending
@@ -62,6 +63,7 @@ struct DualContourTetReport {
   // Adaptive meshes only (dual_contour_tet_adaptive.h):
   int64_t dc_voxels = 0;                 // voxels meshed exactly as the uniform mesher (ambiguities)
   int64_t dc_tets = 0;                   // the tets in them
+  int64_t cored_tets = 0;                // of those, the tets inside cored cells (cones from their centres, prisms)
   int64_t kuhn_cells = 0, coned_cells = 0;  // meshed octree leaves split into 5 tets (no new point) / coned from the centre
   int64_t corner_coned_cells = 0;           // leaves coned from a corner over their other three faces, or
                                             // from a face centre over the other five
