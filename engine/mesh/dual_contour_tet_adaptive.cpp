@@ -198,8 +198,8 @@ class Adaptive {
     mats_.push_back(static_cast<uint16_t>(l));
   }
 
-  // Step 1: the uniform mesher's ambiguities: bridged faces (their four voxels) and cored cells (their
-  // eight voxels) are meshed as it does.
+  // Step 1: the uniform mesher's ambiguities: bridged faces (their pulled corners' voxels) and cored
+  // cells (their voxels that the core reaches) are meshed as it does.
   void find_ambiguities(std::vector<uint8_t>& dc, DualContourTetReport& rep) {
     dc.assign(static_cast<std::size_t>(L_.size()), 0);
     cored_.assign(static_cast<std::size_t>(L_.size()), 0);
@@ -234,7 +234,13 @@ class Adaptive {
           if (!mixed || !any || !detail::needs_core(l)) continue;
           cored_[static_cast<std::size_t>(c)] = 1;
           rep.cored_cells++;
-          for (int b = 0; b < 8; ++b) dc[static_cast<std::size_t>(L_.corner(c, b))] = 1;
+          // A corner's octant is untouched by the core when no lifted corner shares a cell face with it,
+          // i.e. only the opposite corner is lifted: no prism, inner copy or split face reaches its voxel,
+          // whose part of the cell is then its own label's cone from the centre, as in an uncored cell.
+          // That voxel is left to the octree (unless another ambiguity claims it).
+          const uint32_t lift = core_lift(c).lift;
+          for (int b = 0; b < 8; ++b)
+            if (lift != (1u << (b ^ 7))) dc[static_cast<std::size_t>(L_.corner(c, b))] = 1;
         }
   }
 
