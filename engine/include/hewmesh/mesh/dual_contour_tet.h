@@ -15,9 +15,11 @@
 //    through the face centre f, the other two corners' quadrants are pulled away from f to points g on
 //    their diagonals (the higher label wins a two-label checkerboard, so both cells agree);
 //  * a cell in which, after bridging, some material's part of the cell boundary is not a disk (it is
-//    disconnected, or its complement is) cannot be coned from one centre. Its boundary triangles are
+//    disconnected, or its complement is) cannot be coned from one centre. The boundary triangles of the
+//    fewest corners that must leave the centre (whole components of one label, detail::choose_core) are
 //    instead extruded inwards to a scaled copy (prisms keep each material's part a product of its
-//    boundary patch with an interval) and one core material fills the inner ball.
+//    boundary patch with an interval) and one core material fills the cones to those copies; every other
+//    triangle keeps its own label's cone from the centre.
 // Faces next to either kind are split at f so both sides share the same triangles. The result is
 // conforming, positively oriented and each material's boundary is a closed 2-manifold (check_tet_mesh).
 //

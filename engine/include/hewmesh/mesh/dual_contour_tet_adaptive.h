@@ -11,13 +11,16 @@
 // dual cells of the grid points: leaves are aligned blocks of 2^k voxels of one label, and it
 // tetrahedralises the leaves (the primal form of the same staircase interface):
 //  * "DC voxels" -- the pulled corners of an ambiguous (bridged) face, whose voxels hold the bridge wedge of
-//    another material, and the eight voxels of an ambiguous (cored) cell -- get the uniform mesher's
+//    another material, and the voxels of an ambiguous (cored) cell that its core reaches (all but the one
+//    opposite a single lifted corner, which is a plain cone there and left to the octree) -- get the uniform mesher's
 //    regions: its pyramids, diamonds, wedges, prisms and core cones, cut at the voxel faces that they
 //    share with other leaves and whole between two DC voxels. So each material boundary is the uniform
 //    mesh's closed 2-manifold there. Fewer tets fill the same regions: a voxel face none of whose four
 //    grid faces is split is two cones on the atom diagonal (not four fan pyramids), and a cored cell's
-//    boundary triangle of the core label is one cone from the cell centre (prism and core cone merged),
-//    subdivided only at vertices that have an inner copy, so that it matches the prisms beside it;
+//    boundary triangle that is not lifted is one cone from the cell centre (prism and cone merged),
+//    subdivided only at vertices that have an inner copy, so that it matches the prisms beside it; a grid
+//    face beside a cored cell with no lifted corner on it is left unsplit (pyramids and diamonds, not
+//    cones from both sides);
 //  * every other leaf is a single-material cube whose faces are cut into "atoms" (the faces of the smaller
 //    leaf on either side; 2:1 balance makes that at most four per face). An atom with no vertex on its
 //    edges but its corners is split by the diagonal of the alternating 5-tet cube split (through its
