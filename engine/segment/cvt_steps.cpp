@@ -62,6 +62,8 @@ double validate_segment_params(const SegmentParams& p) {
   const double lambda = p.lambda ? *p.lambda : default_lambda(p.method);
   if (!std::isfinite(lambda) || lambda < 0) bad("--lambda must be a finite number >= 0, got " + std::to_string(lambda));
   if (!std::isfinite(p.lambda_noise_scale) || p.lambda_noise_scale < 0) bad("the lambda noise scale must be >= 0");
+  if (!std::isfinite(p.lambda_noise_scale_no_bias) || p.lambda_noise_scale_no_bias < 0)
+    bad("the bias-off lambda noise scale must be >= 0");
   return lambda;
 }
 
@@ -417,11 +419,16 @@ double estimate_noise_sigma(const CvtInput& in, std::span<const float> centroids
 
 double resolve_lambda(const SegmentParams& p, const CvtInput& in, SegmentReport& r) {
   const double fixed = validate_segment_params(p);
-  if (p.method == SegmentMethod::KMeans) return fixed;
-  if (p.lambda || !(p.lambda_noise_scale > 0)) return fixed;
+  if (p.method == SegmentMethod::KMeans || p.lambda) return fixed;
+  // The explicit noise rule, else (HEWCVT, bias off) the no-bias rule with the default as its floor.
+  const bool no_bias_rule = !(p.lambda_noise_scale > 0) && !p.bias && p.method == SegmentMethod::HEWCVT &&
+                            p.lambda_noise_scale_no_bias > 0;
+  const double scale = p.lambda_noise_scale > 0 ? p.lambda_noise_scale : no_bias_rule ? p.lambda_noise_scale_no_bias : 0.0;
+  if (!(scale > 0)) return fixed;
   r.noise_sigma = estimate_noise_sigma(in, histogram_centroids(in, p.classes));
   if (!(r.noise_sigma > 0)) return fixed;
-  return p.lambda_noise_scale * r.noise_sigma * r.noise_sigma;
+  const double lambda = scale * r.noise_sigma * r.noise_sigma;
+  return no_bias_rule ? std::max(fixed, lambda) : lambda;
 }
 
 std::vector<float> edge_weight_table(double lambda, int ring_size) {
@@ -472,7 +479,7 @@ int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCount
 }
 
 bool interior_centroids(const SegmentParams& p) {
-  return p.interior_centroids && p.bias && p.method == SegmentMethod::HEWCVT;
+  return p.interior_centroids && p.method == SegmentMethod::HEWCVT;
 }
 
 CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const float> g, const RingCounts* counts,

@@ -261,6 +261,45 @@ TEST_CASE("the noise estimate follows the phantom's Gaussian noise and ignores a
   }
 }
 
+TEST_CASE("HEWCVT with the bias off raises lambda to 8 noise-sigma squared, never below the default", "[segment]") {
+  const double def = default_lambda(SegmentMethod::HEWCVT);
+  for (double sigma : {3.0, 14.0}) {
+    auto ph = test::make_phantom(32, sigma);
+    CvtInput in = prepare_cvt_input(ph.image, nullptr);
+    SegmentParams p = params(SegmentMethod::HEWCVT);  // bias off
+    SegmentReport r;
+    const double lambda = resolve_lambda(p, in, r);
+    INFO("sigma " << sigma << " estimated " << r.noise_sigma << " lambda " << lambda);
+    REQUIRE(r.noise_sigma > 0);
+    CHECK(lambda == Approx(std::max(def, 8.0 * r.noise_sigma * r.noise_sigma)));
+    if (sigma > 10) CHECK(lambda > 2 * def);  // noisy: the rule, not the floor
+    else CHECK(lambda == def);               // quiet: the floor
+    // The segmentation reports the λ it used.
+    CHECK(segment_volume(ph.image, nullptr, p).report.lambda == Approx(lambda));
+    // Not with the bias on, not for EWCVT, not with an explicit λ or the rule switched off.
+    SegmentReport r2;
+    SegmentParams q = p;
+    q.bias = true;
+    CHECK(resolve_lambda(q, in, r2) == def);
+    q = p;
+    q.method = SegmentMethod::EWCVT;
+    CHECK(resolve_lambda(q, in, r2) == default_lambda(SegmentMethod::EWCVT));
+    q = p;
+    q.lambda = 0.002;
+    CHECK(resolve_lambda(q, in, r2) == 0.002);
+    q = p;
+    q.lambda_noise_scale_no_bias = 0;
+    CHECK(resolve_lambda(q, in, r2) == def);
+    // The explicit rule has no floor.
+    q = p;
+    q.lambda_noise_scale = 0.5;
+    CHECK(resolve_lambda(q, in, r2) == Approx(0.5 * r.noise_sigma * r.noise_sigma));
+  }
+  SegmentParams bad = params(SegmentMethod::HEWCVT);
+  bad.lambda_noise_scale_no_bias = -1;
+  CHECK_THROWS_AS(validate_segment_params(bad), Error);
+}
+
 TEST_CASE("interior centroids: boundary voxels add to the energy but not to the centroid sums", "[segment][bias]") {
   auto ph = test::make_phantom(24, 4.0);
   CvtInput in = prepare_cvt_input(ph.image, nullptr);
@@ -282,12 +321,17 @@ TEST_CASE("interior centroids: boundary voxels add to the energy but not to the 
   const CvtSums a1 = cvt_update(SegmentMethod::HEWCVT, in, in.f, &counts, table, c, one, 2, false);
   const CvtSums i1 = cvt_update(SegmentMethod::HEWCVT, in, in.f, &counts, table, c, one, 2, true);
   for (std::size_t k = 0; k < 4; ++k) CHECK(i1.weight[k] == a1.weight[k]);
-  // On by default only for HEWCVT with the bias field; --bias off is the paper's update.
+  // On by default for HEWCVT with the bias field on or off; off only when asked (the paper's update) and
+  // never for EWCVT or k-means.
   SegmentParams p = params(SegmentMethod::HEWCVT, true);
   CHECK(interior_centroids(p));
   p.bias = false;
+  CHECK(interior_centroids(p));
+  p.interior_centroids = false;
   CHECK_FALSE(interior_centroids(p));
   p = params(SegmentMethod::EWCVT, true);
+  CHECK_FALSE(interior_centroids(p));
+  p = params(SegmentMethod::EWCVT, false);
   CHECK_FALSE(interior_centroids(p));
 }
 

@@ -40,7 +40,8 @@ struct SegmentOptions {
 void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
   cmd->add_option("--classes,-L", o.classes, "number of clusters L, in [2, 255]")->capture_default_str();
   cmd->add_option("--method", o.method, "hewcvt | ewcvt | kmeans")->capture_default_str();
-  cmd->add_option("--lambda", o.lambda, "edge-term weight (intensities in [0,1], n̂ a fraction); default 0.015 for hewcvt, 0.01 for ewcvt");
+  cmd->add_option("--lambda", o.lambda, "edge-term weight (intensities in [0,1], n̂ a fraction); default 0.015 for hewcvt (with --bias off: "
+                  "max(0.015, 8 x noise sigma^2)), 0.01 for ewcvt");
   cmd->add_option("--omega", o.omega, "ω-ring radius in voxels, [1, 10]")->capture_default_str();
   cmd->add_option("--seed", o.seed, "random initialisation from this seed (default: deterministic histogram init)");
   cmd->add_option("--random-candidates", o.random_candidates,
@@ -53,14 +54,14 @@ void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   cmd->add_option("--lambda-noise", o.lambda_noise,
-                  "when --lambda is not given: lambda = this x (estimated noise sigma)^2; 0 = fixed lambda");
+                  "when --lambda is not given: lambda = this x (estimated noise sigma)^2; 0 = fixed lambda (also with --bias off)");
   cmd->add_option("--bias-degree", o.bias_degree, "total degree of the log bias-field polynomial, [1, 7]");
   cmd->add_option("--bias-degree-strong", o.bias_strong_degree,
                   "degree once the fitted log field spreads more than 0.05 (strong non-uniformity); <= --bias-degree: "
                   "never (default 5)");
   cmd->add_option("--interior-centroids", o.interior,
-                  "with --bias on, HEWCVT: centroids from voxels whose ring neighbours share their label (partial "
-                  "volume left out): on (default) | off")
+                  "HEWCVT: centroids from voxels whose ring neighbours share their label (partial volume left out): "
+                  "on (default, bias on or off) | off (the paper's update)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   cmd->add_option("--bias-iterations", o.bias_iterations, "refit the bias field during the first N iterations");
@@ -76,7 +77,10 @@ SegmentParams to_params(const SegmentOptions& o) {
   p.max_iterations = o.max_iter;
   p.bias = o.bias == "on";
   p.interior_centroids = o.interior == "on";
-  if (o.lambda_noise) p.lambda_noise_scale = *o.lambda_noise;
+  if (o.lambda_noise) {
+    p.lambda_noise_scale = *o.lambda_noise;
+    if (*o.lambda_noise == 0) p.lambda_noise_scale_no_bias = 0;  // 0: a fixed λ, with the bias off too
+  }
   if (o.bias_degree) p.bias_degree = *o.bias_degree;
   if (o.bias_strong_degree) p.bias_strong_degree = *o.bias_strong_degree;
   if (o.bias_iterations) p.bias_iterations = *o.bias_iterations;

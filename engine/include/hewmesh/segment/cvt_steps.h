@@ -49,7 +49,8 @@ std::vector<float> random_start(const CvtInput& in, int classes, uint64_t seed, 
 // White noise of σ gives σ̂ ≈ σ; a smooth bias field or edges barely move the median.
 double estimate_noise_sigma(const CvtInput& in, std::span<const float> centroids);
 // λ for these params and data (params' λ, else the noise rule with the histogram initialisation's
-// centroids, whatever p.init is, so that λ does not depend on the seed; else default_lambda). Fills
+// centroids, whatever p.init is, so that λ does not depend on the seed; HEWCVT with the bias off and no
+// explicit rule: max(default_lambda, lambda_noise_scale_no_bias · σ̂²); else default_lambda). Fills
 // r.noise_sigma.
 double resolve_lambda(const SegmentParams& p, const CvtInput& in, SegmentReport& r);
 // table[m] = float(2λ/m) for m = 1..ring_size, table[0] = 0.
@@ -69,7 +70,7 @@ int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCount
                    std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
                    std::span<uint8_t> next, std::vector<int64_t>& changed, int threads);
 
-// HEWCVT with the bias field on and p.interior_centroids: centroids from interior voxels only.
+// HEWCVT with p.interior_centroids (bias field on or off): centroids from interior voxels only.
 bool interior_centroids(const SegmentParams& p);
 
 struct CvtSums {

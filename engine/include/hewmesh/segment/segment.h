@@ -59,11 +59,17 @@ struct SegmentIteration {
 struct SegmentParams {
   SegmentMethod method = SegmentMethod::HEWCVT;
   int classes = 4;                 // L, in [2, 255]
-  std::optional<double> lambda;    // ≥ 0; unset: default_lambda(method), or the noise rule below
+  std::optional<double> lambda;    // ≥ 0; unset: default_lambda(method), or the noise rules below
   // Unset λ with lambda_noise_scale > 0: λ = lambda_noise_scale · σ̂², σ̂ the image's noise (estimate_noise_sigma,
   // [0,1] units). The edge term then keeps its weight relative to (f − c)², which scales with σ², as the
   // Potts prior does in a Gaussian MRF (λ plays σ²·β). 0: the fixed default_lambda(method).
   double lambda_noise_scale = 0;
+  // HEWCVT with the bias field off, λ unset and lambda_noise_scale = 0: λ = max(default_lambda(HEWCVT),
+  // lambda_noise_scale_no_bias · σ̂²). Without a field the noisy 40%-field simulations want a stronger edge
+  // term (pn9_rf40: 86.55 at 0.015, 86.85 at 8σ̂² = 0.0217) while the floor keeps low-noise images at the
+  // default (below it the interior-centroid update drifts on nii2mesh: SA 42.8 at 8σ̂² = 0.0017). 0: the
+  // fixed default. README "Benchmark protocol".
+  double lambda_noise_scale_no_bias = 8;
   int omega = 1;                   // ω-ring radius in voxels, [1, 10] (the paper: 3; 1 measured better, README)
   SegmentInit init = SegmentInit::Histogram;
   uint64_t seed = 1;               // for SegmentInit::Random
@@ -79,10 +85,12 @@ struct SegmentParams {
   int bias_strong_degree = 5;
   double bias_strong_log_sd = 0.05;
   int bias_iterations = 30;        // refit the field during the first iterations only, then keep it
-  // Beyond the paper, with the bias field on (HEWCVT only): the centroid update sums over interior voxels
-  // only, those whose ω-ring neighbours all share their label. Boundary voxels are partial volume (a
-  // 0.9-voxel blur makes most thin-CSF voxels mixtures) and pull the CSF centroid up and WM's down; they
-  // still count in the energy and are still assigned. --bias off: every voxel, the paper's update.
+  // Beyond the paper (HEWCVT only, with the bias field on or off): the centroid update sums over interior
+  // voxels only, those whose ω-ring neighbours all share their label. Boundary voxels are partial volume (a
+  // 0.9-voxel blur makes most thin-CSF voxels mixtures) and pull the CSF centroid up and WM's down (bias
+  // off, pn5_rf40: CSF 56.6 with every voxel, 50.0 from interior voxels, 45 in the phantom); they still
+  // count in the energy and are still assigned. false: every voxel, the paper's update (the paper exactly
+  // is bias = false, interior_centroids = false and a fixed λ).
   bool interior_centroids = true;
   bool merge = true;               // step (4)
   int64_t min_segment_voxels = 0;  // merge components smaller than this; 0: default_min_segment(grid)
@@ -91,7 +99,8 @@ struct SegmentParams {
 };
 
 // λ defaults chosen on the shared BrainWeb data (README "Benchmark protocol"): HEWCVT 0.015 (with interior
-// centroids and the strong-field degree; 0.01 before), EWCVT 0.01. k-means ignores λ.
+// centroids and the strong-field degree; 0.01 before), EWCVT 0.01. k-means ignores λ. HEWCVT with the bias
+// field off raises it with the noise (SegmentParams::lambda_noise_scale_no_bias).
 double default_lambda(SegmentMethod m);
 // Default merge threshold: components of fewer voxels than max(4, 10 mm³ / voxel volume) are specks.
 int64_t default_min_segment(const Grid& g);
