@@ -372,7 +372,8 @@ std::vector<float> random_start(const CvtInput& in, int classes, uint64_t seed, 
 
 std::vector<float> initial_centroids(const CvtInput& in, const SegmentParams& p) {
   switch (p.init) {
-    case SegmentInit::Random: return random_start(in, p.classes, p.seed, p.bias ? p.random_candidates : 0);
+    case SegmentInit::Random:
+      return random_start(in, p.classes, p.seed, p.bias || interior_centroids(p) ? p.random_candidates : 0);
     case SegmentInit::Quantile: return quantile_centroids(in, p.classes);
     case SegmentInit::Histogram: return histogram_centroids(in, p.classes);
   }

@@ -87,8 +87,10 @@ TEST_CASE("random initialisation is reproducible per seed and most seeds reach t
   auto ph = test::make_phantom(28, 8.0);
   SegmentParams p = params(SegmentMethod::HEWCVT);
   // The paper's raw random start (bias off) at the former default λ = 0.01: 4 of 5 seeds within 1% here;
-  // at the current default 0.015, 3 of 5 (the bias-on start is robust, see the tests below).
+  // at the current default 0.015, 3 of 5 (the bias-on start is robust, see the tests below). Every voxel in
+  // the update: interior centroids would use the converged start too.
   p.lambda = 0.01;
+  p.interior_centroids = false;
   const double reference = segment_volume(ph.image, nullptr, p).report.final_energy;
   p.init = SegmentInit::Random;
   std::vector<double> energies;
@@ -121,9 +123,13 @@ TEST_CASE("with the bias field on, random seeds are converged by 1D k-means to o
   // A 1D k-means fixed point: Lloyd from it moves no centroid by more than a bin.
   const std::vector<float> again = kmeans_1d_refine(in, starts[0]);
   for (std::size_t k = 0; k < again.size(); ++k) CHECK(again[k] == Approx(starts[0][k]).margin(2.0 / 4096));
-  // Without the bias field the random intensities are the paper's init, unrefined.
+  // Without the bias field but with HEWCVT's interior centroids (the default): the same converged start.
   p.bias = false;
   p.seed = 1;
+  const std::vector<float> off = initial_centroids(in, p);
+  for (std::size_t k = 0; k < off.size(); ++k) CHECK(off[k] == starts[0][k]);
+  // Without either (the paper's update) the random intensities are the paper's init, unrefined.
+  p.interior_centroids = false;
   const std::vector<float> raw = initial_centroids(in, p);
   CHECK(raw == random_start(in, p.classes, 1, 0));
   bool differs = false;

@@ -45,7 +45,7 @@ void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
   cmd->add_option("--omega", o.omega, "ω-ring radius in voxels, [1, 10]")->capture_default_str();
   cmd->add_option("--seed", o.seed, "random initialisation from this seed (default: deterministic histogram init)");
   cmd->add_option("--random-candidates", o.random_candidates,
-                  "random init with --bias on: converge this many seeded random starts by 1D k-means, keep the "
+                  "random init with --bias on or HEWCVT's interior centroids: converge this many seeded random starts by 1D k-means, keep the "
                   "lowest-energy one (default 16)");
   cmd->add_option("--init", o.init, "histogram | quantile | random (default histogram; random when --seed is given)");
   cmd->add_option("--max-iter", o.max_iter, "maximum iterations")->capture_default_str();

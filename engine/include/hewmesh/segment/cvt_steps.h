@@ -32,7 +32,10 @@ CvtInput prepare_cvt_input(const Volume& image, const LabelVolume* mask);
 // p.random_candidates candidates, so that the first bias fit starts from a seed-independent partition
 // (without it the fit from random partitions spreads the final energies: SCV 1.1% on the real 3 mm T1, and
 // one candidate per seed left 3.99% on nii2mesh, where some seeds' k-means settles in another minimum).
-// With the bias field off the random intensities are used as they are (the paper).
+// The same with the bias field off while HEWCVT uses interior centroids: that update is not the energy's
+// minimiser and locked one raw random start of five into another minimum on pn9_rf40 (E 66075 against
+// 55.3-55.7 k; SCV 7.3%). With the bias off and every voxel in the update, the random intensities are
+// used as they are (the paper).
 std::vector<float> initial_centroids(const CvtInput& in, const SegmentParams& p);
 // Lloyd iterations of 1D k-means on a 4096-bin histogram of the clustered [0,1] intensities (each bin
 // stands for its voxels at their mean intensity), from `c`, until no bin changes cluster; returns sorted

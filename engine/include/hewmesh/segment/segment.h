@@ -73,8 +73,9 @@ struct SegmentParams {
   int omega = 1;                   // ω-ring radius in voxels, [1, 10] (the paper: 3; 1 measured better, README)
   SegmentInit init = SegmentInit::Histogram;
   uint64_t seed = 1;               // for SegmentInit::Random
-  // SegmentInit::Random with the bias field on: converge this many seeded random starts by 1D k-means on
-  // the histogram and keep the lowest-energy one (random_start in cvt_steps.h); ≥ 1.
+  // SegmentInit::Random with the bias field on, or HEWCVT with interior centroids: converge this many
+  // seeded random starts by 1D k-means on the histogram and keep the lowest-energy one (random_start in
+  // cvt_steps.h); ≥ 1. The bias off with interior_centroids = false: the paper's raw start.
   int random_candidates = 16;
   int max_iterations = 50;
   double tolerance = 1e-4;         // ε on the relative energy change
