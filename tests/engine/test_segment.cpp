@@ -87,8 +87,10 @@ TEST_CASE("random initialisation is reproducible per seed and most seeds reach t
   auto ph = test::make_phantom(28, 8.0);
   SegmentParams p = params(SegmentMethod::HEWCVT);
   // The paper's raw random start (bias off) at the former default λ = 0.01: 4 of 5 seeds within 1% here;
-  // at the current default 0.015, 3 of 5 (the bias-on start is robust, see the tests below).
+  // at the current default 0.015, 3 of 5 (the bias-on start is robust, see the tests below). Every voxel in
+  // the update: interior centroids would use the converged start too.
   p.lambda = 0.01;
+  p.interior_centroids = false;
   const double reference = segment_volume(ph.image, nullptr, p).report.final_energy;
   p.init = SegmentInit::Random;
   std::vector<double> energies;
@@ -121,9 +123,13 @@ TEST_CASE("with the bias field on, random seeds are converged by 1D k-means to o
   // A 1D k-means fixed point: Lloyd from it moves no centroid by more than a bin.
   const std::vector<float> again = kmeans_1d_refine(in, starts[0]);
   for (std::size_t k = 0; k < again.size(); ++k) CHECK(again[k] == Approx(starts[0][k]).margin(2.0 / 4096));
-  // Without the bias field the random intensities are the paper's init, unrefined.
+  // Without the bias field but with HEWCVT's interior centroids (the default): the same converged start.
   p.bias = false;
   p.seed = 1;
+  const std::vector<float> off = initial_centroids(in, p);
+  for (std::size_t k = 0; k < off.size(); ++k) CHECK(off[k] == starts[0][k]);
+  // Without either (the paper's update) the random intensities are the paper's init, unrefined.
+  p.interior_centroids = false;
   const std::vector<float> raw = initial_centroids(in, p);
   CHECK(raw == random_start(in, p.classes, 1, 0));
   bool differs = false;
@@ -261,6 +267,45 @@ TEST_CASE("the noise estimate follows the phantom's Gaussian noise and ignores a
   }
 }
 
+TEST_CASE("HEWCVT with the bias off raises lambda to 8 noise-sigma squared, never below the default", "[segment]") {
+  const double def = default_lambda(SegmentMethod::HEWCVT);
+  for (double sigma : {3.0, 14.0}) {
+    auto ph = test::make_phantom(32, sigma);
+    CvtInput in = prepare_cvt_input(ph.image, nullptr);
+    SegmentParams p = params(SegmentMethod::HEWCVT);  // bias off
+    SegmentReport r;
+    const double lambda = resolve_lambda(p, in, r);
+    INFO("sigma " << sigma << " estimated " << r.noise_sigma << " lambda " << lambda);
+    REQUIRE(r.noise_sigma > 0);
+    CHECK(lambda == Approx(std::max(def, 8.0 * r.noise_sigma * r.noise_sigma)));
+    if (sigma > 10) CHECK(lambda > 2 * def);  // noisy: the rule, not the floor
+    else CHECK(lambda == def);               // quiet: the floor
+    // The segmentation reports the λ it used.
+    CHECK(segment_volume(ph.image, nullptr, p).report.lambda == Approx(lambda));
+    // Not with the bias on, not for EWCVT, not with an explicit λ or the rule switched off.
+    SegmentReport r2;
+    SegmentParams q = p;
+    q.bias = true;
+    CHECK(resolve_lambda(q, in, r2) == def);
+    q = p;
+    q.method = SegmentMethod::EWCVT;
+    CHECK(resolve_lambda(q, in, r2) == default_lambda(SegmentMethod::EWCVT));
+    q = p;
+    q.lambda = 0.002;
+    CHECK(resolve_lambda(q, in, r2) == 0.002);
+    q = p;
+    q.lambda_noise_scale_no_bias = 0;
+    CHECK(resolve_lambda(q, in, r2) == def);
+    // The explicit rule has no floor.
+    q = p;
+    q.lambda_noise_scale = 0.5;
+    CHECK(resolve_lambda(q, in, r2) == Approx(0.5 * r.noise_sigma * r.noise_sigma));
+  }
+  SegmentParams bad = params(SegmentMethod::HEWCVT);
+  bad.lambda_noise_scale_no_bias = -1;
+  CHECK_THROWS_AS(validate_segment_params(bad), Error);
+}
+
 TEST_CASE("interior centroids: boundary voxels add to the energy but not to the centroid sums", "[segment][bias]") {
   auto ph = test::make_phantom(24, 4.0);
   CvtInput in = prepare_cvt_input(ph.image, nullptr);
@@ -282,12 +327,17 @@ TEST_CASE("interior centroids: boundary voxels add to the energy but not to the 
   const CvtSums a1 = cvt_update(SegmentMethod::HEWCVT, in, in.f, &counts, table, c, one, 2, false);
   const CvtSums i1 = cvt_update(SegmentMethod::HEWCVT, in, in.f, &counts, table, c, one, 2, true);
   for (std::size_t k = 0; k < 4; ++k) CHECK(i1.weight[k] == a1.weight[k]);
-  // On by default only for HEWCVT with the bias field; --bias off is the paper's update.
+  // On by default for HEWCVT with the bias field on or off; off only when asked (the paper's update) and
+  // never for EWCVT or k-means.
   SegmentParams p = params(SegmentMethod::HEWCVT, true);
   CHECK(interior_centroids(p));
   p.bias = false;
+  CHECK(interior_centroids(p));
+  p.interior_centroids = false;
   CHECK_FALSE(interior_centroids(p));
   p = params(SegmentMethod::EWCVT, true);
+  CHECK_FALSE(interior_centroids(p));
+  p = params(SegmentMethod::EWCVT, false);
   CHECK_FALSE(interior_centroids(p));
 }
 

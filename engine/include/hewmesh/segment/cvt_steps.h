@@ -32,7 +32,10 @@ CvtInput prepare_cvt_input(const Volume& image, const LabelVolume* mask);
 // p.random_candidates candidates, so that the first bias fit starts from a seed-independent partition
 // (without it the fit from random partitions spreads the final energies: SCV 1.1% on the real 3 mm T1, and
 // one candidate per seed left 3.99% on nii2mesh, where some seeds' k-means settles in another minimum).
-// With the bias field off the random intensities are used as they are (the paper).
+// The same with the bias field off while HEWCVT uses interior centroids: that update is not the energy's
+// minimiser and locked one raw random start of five into another minimum on pn9_rf40 (E 66075 against
+// 55.3-55.7 k; SCV 7.3%). With the bias off and every voxel in the update, the random intensities are
+// used as they are (the paper).
 std::vector<float> initial_centroids(const CvtInput& in, const SegmentParams& p);
 // Lloyd iterations of 1D k-means on a 4096-bin histogram of the clustered [0,1] intensities (each bin
 // stands for its voxels at their mean intensity), from `c`, until no bin changes cluster; returns sorted
@@ -49,7 +52,8 @@ std::vector<float> random_start(const CvtInput& in, int classes, uint64_t seed, 
 // White noise of σ gives σ̂ ≈ σ; a smooth bias field or edges barely move the median.
 double estimate_noise_sigma(const CvtInput& in, std::span<const float> centroids);
 // λ for these params and data (params' λ, else the noise rule with the histogram initialisation's
-// centroids, whatever p.init is, so that λ does not depend on the seed; else default_lambda). Fills
+// centroids, whatever p.init is, so that λ does not depend on the seed; HEWCVT with the bias off and no
+// explicit rule: max(default_lambda, lambda_noise_scale_no_bias · σ̂²); else default_lambda). Fills
 // r.noise_sigma.
 double resolve_lambda(const SegmentParams& p, const CvtInput& in, SegmentReport& r);
 // table[m] = float(2λ/m) for m = 1..ring_size, table[0] = 0.
@@ -69,7 +73,7 @@ int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCount
                    std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
                    std::span<uint8_t> next, std::vector<int64_t>& changed, int threads);
 
-// HEWCVT with the bias field on and p.interior_centroids: centroids from interior voxels only.
+// HEWCVT with p.interior_centroids (bias field on or off): centroids from interior voxels only.
 bool interior_centroids(const SegmentParams& p);
 
 struct CvtSums {
