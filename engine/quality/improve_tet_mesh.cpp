@@ -2,7 +2,10 @@
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/quality/improve_tet_mesh.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -188,26 +191,48 @@ void cap_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshPar
   }
 }
 
+// The pass's quality summary. The dihedral extremes are tracked as the extreme cosines of the face normals
+// (the angle is monotone in them), so only two arccosines are taken instead of six per tet.
 void measure_pass(const TetConnectivity& mesh, const ImproveTetMeshParams& params, ImprovePassReport& r) {
+  static constexpr std::array<std::array<int, 2>, 6> kFacesAtEdge{{{2, 3}, {1, 3}, {1, 2}, {0, 3}, {0, 2}, {0, 1}}};
   r.joe_liu_min = std::numeric_limits<double>::infinity();
-  r.dihedral_min = 180;
-  r.dihedral_max = 0;
+  double cmin = 3, cmax = -3;  // cosines of the normals, clamped to [−1, 1]
+  bool flat = false;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     if (!mesh.alive(static_cast<int32_t>(t))) continue;
     const auto& k = mesh.tets[t];
-    const auto& a = mesh.vertices[static_cast<std::size_t>(k[0])];
-    const auto& b = mesh.vertices[static_cast<std::size_t>(k[1])];
-    const auto& c = mesh.vertices[static_cast<std::size_t>(k[2])];
-    const auto& d = mesh.vertices[static_cast<std::size_t>(k[3])];
-    const double q = joe_liu_fast(a, b, c, d);
+    const std::array<const Eigen::Vector3d*, 4> p{&mesh.vertices[static_cast<std::size_t>(k[0])],
+                                                  &mesh.vertices[static_cast<std::size_t>(k[1])],
+                                                  &mesh.vertices[static_cast<std::size_t>(k[2])],
+                                                  &mesh.vertices[static_cast<std::size_t>(k[3])]};
+    const double q = joe_liu_fast(*p[0], *p[1], *p[2], *p[3]);
     r.joe_liu_min = std::min(r.joe_liu_min, q);
     if (q < params.flip_below) ++r.bad_tets;
     ++r.tets;
-    for (double angle : dihedral_angles(a, b, c, d)) {
-      r.dihedral_min = std::min(r.dihedral_min, angle);
-      r.dihedral_max = std::max(r.dihedral_max, angle);
+    std::array<Eigen::Vector3d, 4> n;
+    std::array<double, 4> n2;
+    for (std::size_t i = 0; i < 4; ++i) {
+      const auto& f = kTetFaces[i];
+      const Eigen::Vector3d& p0 = *p[static_cast<std::size_t>(f[0])];
+      n[i] = (*p[static_cast<std::size_t>(f[1])] - p0).cross(*p[static_cast<std::size_t>(f[2])] - p0);
+      n2[i] = n[i].squaredNorm();
+    }
+    for (const auto& e : kFacesAtEdge) {
+      const auto i = static_cast<std::size_t>(e[0]), j = static_cast<std::size_t>(e[1]);
+      const double len2 = n2[i] * n2[j];
+      if (!(len2 > 0)) {
+        flat = true;
+        continue;
+      }
+      const double c = std::clamp(n[i].dot(n[j]) / std::sqrt(len2), -1.0, 1.0);
+      cmin = std::min(cmin, c);
+      cmax = std::max(cmax, c);
     }
   }
+  // As tet_quality.cpp: the dihedral angle is 180° − the angle between the two faces' normals.
+  const auto angle_of = [](double c) { return 180.0 - std::acos(c) * 180.0 / 3.14159265358979323846; };
+  r.dihedral_min = flat ? 0.0 : cmin > 2 ? 180 : angle_of(cmin);
+  r.dihedral_max = cmax < -2 ? 0.0 : angle_of(cmax);
 }
 
 void add(OpCounts& total, const OpCounts& c) {

@@ -16,19 +16,6 @@ namespace {
 // Even permutations of a tet that bring local vertex i first (orientation kept).
 constexpr int kEven[4][4] = {{0, 1, 2, 3}, {1, 0, 3, 2}, {2, 3, 0, 1}, {3, 2, 1, 0}};
 
-double mean_edge_length(const TetConnectivity& mesh, int32_t v) {
-  double sum = 0;
-  int n = 0;
-  const Eigen::Vector3d& x = mesh.vertices[static_cast<std::size_t>(v)];
-  for (int32_t t : mesh.tets_of(v))
-    for (int32_t w : mesh.tets[static_cast<std::size_t>(t)])
-      if (w != v) {
-        sum += (mesh.vertices[static_cast<std::size_t>(w)] - x).norm();
-        ++n;
-      }
-  return n ? sum / n : 0;
-}
-
 // x^p, with the common integer exponents done by multiplication.
 double power(double x, double p) {
   if (p == 2) return x * x;
@@ -66,39 +53,6 @@ bool within_budget(const VolumeBudget& b, const std::vector<std::pair<uint16_t, 
   return true;
 }
 
-
-// Joe–Liu quality of every tet around v with v at x, and its gradient with respect to x (false if a tet
-// would be inverted or flat).
-bool qualities_and_gradients(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x,
-                             std::vector<std::pair<double, Eigen::Vector3d>>& out) {
-  static const double k = 8.0 * std::pow(3.0, 2.5);
-  out.clear();
-  for (int32_t t : mesh.tets_of(v)) {
-    const auto& tet = mesh.tets[static_cast<std::size_t>(t)];
-    int li = 0;
-    while (tet[static_cast<std::size_t>(li)] != v) ++li;
-    const auto* perm = kEven[li];
-    const Eigen::Vector3d& b = mesh.vertices[static_cast<std::size_t>(tet[static_cast<std::size_t>(perm[1])])];
-    const Eigen::Vector3d& c = mesh.vertices[static_cast<std::size_t>(tet[static_cast<std::size_t>(perm[2])])];
-    const Eigen::Vector3d& d = mesh.vertices[static_cast<std::size_t>(tet[static_cast<std::size_t>(perm[3])])];
-    const Eigen::Vector3d xb = b - x, xc = c - x, xd = d - x;
-    const double vol = xb.dot(xc.cross(xd)) / 6.0;
-    const double s = xb.squaredNorm() + xc.squaredNorm() + xd.squaredNorm() + (c - b).squaredNorm() +
-                     (d - b).squaredNorm() + (d - c).squaredNorm();
-    if (!(vol > 0) || !(s > 0)) return false;
-    const double s15 = s * std::sqrt(s);
-    const Eigen::Vector3d dV = -(c - b).cross(d - b) / 6.0;
-    const Eigen::Vector3d dS = -2.0 * (xb + xc + xd);
-    out.push_back({k * vol / s15, k * (dV / s15 - 1.5 * vol / (s15 * s) * dS)});
-  }
-  return true;
-}
-
-double min_quality_at(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x) {
-  double q = 0;
-  smoothing_energy(mesh, v, x, 1.0, 1.0, nullptr, &q);
-  return q;
-}
 
 // The point of least norm in the convex hull of the vectors g (at most a few): the steepest ascent
 // direction of min_i g_i·d (Freitag & Ollivier-Gooch's non-smooth max-min direction). Zero when the
@@ -167,100 +121,224 @@ Eigen::Matrix3d tangent_projector(const TetConnectivity& mesh, const VertexRoles
   return Eigen::Matrix3d::Identity();
 }
 
-// The combined quality of tet t with v at x.
-double combined_at(const TetConnectivity& mesh, int32_t t, int32_t v, const Eigen::Vector3d& x,
-                   const SmoothVerticesParams& params) {
-  const auto& k = mesh.tets[static_cast<std::size_t>(t)];
-  const auto P = [&](int i) -> const Eigen::Vector3d& {
-    const int32_t w = k[static_cast<std::size_t>(i)];
-    return w == v ? x : mesh.vertices[static_cast<std::size_t>(w)];
-  };
-  return smoothing_quality(P(0), P(1), P(2), P(3), params);
-}
+// The tets around v as seen from v, gathered once per vertex: the other vertices do not move while v is
+// optimised, so every trial position is evaluated on this copy (no index chasing through the mesh). Per tet
+// the opposite face (b, c, d) in an even order, so that (x, b, c, d) is positively oriented like the tet,
+// and the constants of Joe–Liu as a function of x: with N = (c−b)×(d−b) the volume is N·(b−x)/6 (linear in
+// x, gradient −N/6) and Σe² = |b−x|² + |c−x|² + |d−x|² + F, F the face's own squared edges. For a positive
+// tet (x, b, c, d) the outward face normals are N (opposite x), (d−x)×(c−x) (opposite b), (b−x)×(d−x)
+// (opposite c) and (c−x)×(b−x) (opposite d), which is what smoothing_quality's orientation test picks.
+struct StarTet {
+  Eigen::Vector3d b, c, d, N;
+  double F = 0, N2 = 0;
+};
 
-double min_combined_at(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x,
-                       const SmoothVerticesParams& params) {
-  if (params.dihedral_weight <= 0) return min_quality_at(mesh, v, x);
-  double q = std::numeric_limits<double>::infinity();
-  for (int32_t t : mesh.tets_of(v)) q = std::min(q, combined_at(mesh, t, v, x, params));
-  return q;
-}
+class Star {
+ public:
+  std::vector<StarTet> tets;  // in tets_of(v) order
+  double h = 0;               // mean edge length around v
+  const SmoothVerticesParams* params = nullptr;
 
-// Whether every tet around v, with v at y, has combined quality above `threshold`, looking at the tets in
-// `order` (indices into tets_of(v), the likely worst first) and stopping at the first that is not; q is
-// the minimum when true.
-bool combined_above(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& y, const SmoothVerticesParams& params,
-                    double threshold, const std::vector<int>& order, double& q) {
-  const auto& tets = mesh.tets_of(v);
-  q = std::numeric_limits<double>::infinity();
-  for (int i : order) {
-    const auto& k = mesh.tets[static_cast<std::size_t>(tets[static_cast<std::size_t>(i)])];
-    const auto P = [&](int j) -> const Eigen::Vector3d& {
-      const int32_t w = k[static_cast<std::size_t>(j)];
-      return w == v ? y : mesh.vertices[static_cast<std::size_t>(w)];
-    };
-    // Joe–Liu bounds the combined quality from above: no need for the dihedral part when it already fails.
-    const double jl = joe_liu_fast(P(0), P(1), P(2), P(3));
-    if (!(jl > threshold)) return false;
-    const double c = params.dihedral_weight > 0 ? smoothing_quality(P(0), P(1), P(2), P(3), params) : jl;
-    if (!(c > threshold)) return false;
-    q = std::min(q, c);
-  }
-  return true;
-}
-
-// Combined quality of each tet around v at x and its gradient in x (analytic for Joe–Liu alone, central
-// differences of step `fd` for the combined measure (forward: half the evaluations of central ones) where it can be active, the Joe–Liu gradient elsewhere,
-// which only limits the step). False if a tet would be inverted or flat.
-bool combined_and_gradients(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x,
-                            const SmoothVerticesParams& params, double fd,
-                            std::vector<std::pair<double, Eigen::Vector3d>>& out) {
-  // Joe–Liu and its analytic gradient for every tet; then the combined value, and for the tets that can be
-  // active (within active_band of the worst) its gradient by central differences.
-  if (!qualities_and_gradients(mesh, v, x, out)) return false;
-  if (params.dihedral_weight <= 0) return true;
-  const auto& tets = mesh.tets_of(v);
-  double qmin = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    out[i].first = combined_at(mesh, tets[i], v, x, params);
-    if (!(out[i].first > 0)) return false;
-    qmin = std::min(qmin, out[i].first);
-  }
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    if (out[i].first > qmin + params.active_band) continue;
-    for (int k = 0; k < 3; ++k) {
-      Eigen::Vector3d dx = Eigen::Vector3d::Zero();
-      dx[k] = fd;
-      out[i].second[k] = (combined_at(mesh, tets[i], v, x + dx, params) - out[i].first) / fd;
+  void gather(const TetConnectivity& mesh, int32_t v, const SmoothVerticesParams& p) {
+    params = &p;
+    const auto& ts = mesh.tets_of(v);
+    tets.resize(ts.size());
+    const Eigen::Vector3d& x = mesh.vertices[static_cast<std::size_t>(v)];
+    double sum = 0;
+    for (std::size_t i = 0; i < ts.size(); ++i) {
+      const auto& tet = mesh.tets[static_cast<std::size_t>(ts[i])];
+      int li = 0;
+      while (tet[static_cast<std::size_t>(li)] != v) ++li;
+      const auto* perm = kEven[li];
+      StarTet& s = tets[i];
+      s.b = mesh.vertices[static_cast<std::size_t>(tet[static_cast<std::size_t>(perm[1])])];
+      s.c = mesh.vertices[static_cast<std::size_t>(tet[static_cast<std::size_t>(perm[2])])];
+      s.d = mesh.vertices[static_cast<std::size_t>(tet[static_cast<std::size_t>(perm[3])])];
+      s.N = (s.c - s.b).cross(s.d - s.b);
+      s.N2 = s.N.squaredNorm();
+      s.F = (s.c - s.b).squaredNorm() + (s.d - s.b).squaredNorm() + (s.d - s.c).squaredNorm();
+      sum += (s.b - x).norm() + (s.c - x).norm() + (s.d - x).norm();
     }
+    h = ts.empty() ? 0 : sum / (3.0 * static_cast<double>(ts.size()));
   }
-  return true;
-}
+  std::size_t size() const { return tets.size(); }
 
-// Max-min ascent: from x, move v to raise the worst Joe–Liu around it, the active set being the tets
-// within active_band of the worst; the step is the one where a linearised inactive tet would become the
-// worst, halved until the true worst improves. Returns the final worst quality (x updated).
-double max_min_ascent(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v, Eigen::Vector3d& x,
-                      const SmoothVerticesParams& params, double h) {
-  std::vector<std::pair<double, Eigen::Vector3d>> qg;
-  std::vector<Eigen::Vector3d> active;
-  std::vector<int> order;
+  // Joe–Liu of tet i with v at x (<= 0 when inverted or flat), as joe_liu_fast.
+  double jl(std::size_t i, const Eigen::Vector3d& x) const {
+    const StarTet& s = tets[i];
+    const Eigen::Vector3d xb = s.b - x;
+    const double S = xb.squaredNorm() + (s.c - x).squaredNorm() + (s.d - x).squaredNorm() + s.F;
+    if (S <= 0) return 0;
+    return kJoeLiu * (s.N.dot(xb) / 6.0) / (S * std::sqrt(S));
+  }
+
+  // smoothing_quality of tet i with v at x.
+  double combined(std::size_t i, const Eigen::Vector3d& x) const {
+    const StarTet& s = tets[i];
+    const Eigen::Vector3d xb = s.b - x, xc = s.c - x, xd = s.d - x;
+    const double S = xb.squaredNorm() + xc.squaredNorm() + xd.squaredNorm() + s.F;
+    if (S <= 0) return 0;
+    const double jl = kJoeLiu * (s.N.dot(xb) / 6.0) / (S * std::sqrt(S));
+    if (params->dihedral_weight <= 0 || !(jl > 0)) return jl;
+    return std::min(jl, params->dihedral_weight * biased_sine(s, xb, xc, xd));
+  }
+
+  // The least biased dihedral sine of tet i (see smoothing_quality), its outward normals as above.
+  double biased_sine(const StarTet& s, const Eigen::Vector3d& xb, const Eigen::Vector3d& xc,
+                     const Eigen::Vector3d& xd) const {
+    const Eigen::Vector3d n[4] = {s.N, xd.cross(xc), xb.cross(xd), xc.cross(xb)};
+    const double n2[4] = {s.N2, n[1].squaredNorm(), n[2].squaredNorm(), n[3].squaredNorm()};
+    for (double q : n2)
+      if (!(q > 0)) return 0;
+    const double bias2 = params->obtuse_bias * params->obtuse_bias;
+    double worst2 = 1;
+    for (int k = 0; k < 4; ++k)
+      for (int l = k + 1; l < 4; ++l) {
+        const double nn = n[k].dot(n[l]);
+        const double s2 = std::max(0.0, 1 - nn * nn / (n2[k] * n2[l]));
+        worst2 = std::min(worst2, nn > 0 ? bias2 * s2 : s2);  // nn > 0: cos θ < 0, obtuse
+      }
+    return std::sqrt(worst2);
+  }
+
+  // The worst Joe–Liu around v at x (0 if a tet would be inverted or flat).
+  double min_jl(const Eigen::Vector3d& x) const {
+    double q = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < tets.size(); ++i) {
+      const double qi = jl(i, x);
+      if (!(qi > 0)) return 0;
+      q = std::min(q, qi);
+    }
+    return q;
+  }
+
+  double min_combined(const Eigen::Vector3d& x) const {
+    if (params->dihedral_weight <= 0) return min_jl(x);
+    double q = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < tets.size(); ++i) q = std::min(q, combined(i, x));
+    return q;
+  }
+
+  // ε at x (as smoothing_energy: +∞ if a tet would be inverted or flat), optionally its gradient and the
+  // worst Joe–Liu. With `floor`, stops (returning +∞) as soon as a tet's Joe–Liu is below it: a trial point
+  // that would lower the worst quality is refused anyway.
+  double energy(const Eigen::Vector3d& x, double q, double p, Eigen::Vector3d* gradient, double* min_quality,
+                double floor = -std::numeric_limits<double>::infinity()) const {
+    double e = 0, qmin = std::numeric_limits<double>::infinity();
+    if (gradient) gradient->setZero();
+    for (const StarTet& s : tets) {
+      const Eigen::Vector3d xb = s.b - x, xc = s.c - x, xd = s.d - x;
+      const double vol = s.N.dot(xb) / 6.0;
+      const double S = xb.squaredNorm() + xc.squaredNorm() + xd.squaredNorm() + s.F;
+      if (!(vol > 0) || !(S > 0)) {
+        if (min_quality) *min_quality = 0;
+        return std::numeric_limits<double>::infinity();
+      }
+      const double s15 = S * std::sqrt(S);
+      const double Q = kJoeLiu * vol / s15;
+      if (Q < floor) return std::numeric_limits<double>::infinity();
+      qmin = std::min(qmin, Q);
+      const double excess = 1.0 / Q - q;
+      if (excess <= 0) continue;
+      e += power(excess, p);
+      if (gradient) {
+        const Eigen::Vector3d dQ = kJoeLiu * (-s.N / 6.0 / s15 + 3.0 * vol / (s15 * S) * (xb + xc + xd));
+        *gradient += p * power(excess, p - 1) * (-dQ / (Q * Q));
+      }
+    }
+    if (min_quality) *min_quality = qmin;
+    return e;
+  }
+
+  // Joe–Liu of every tet at x and its analytic gradient (false if a tet would be inverted or flat).
+  bool qualities_and_gradients(const Eigen::Vector3d& x, std::vector<std::pair<double, Eigen::Vector3d>>& out) const {
+    out.resize(tets.size());
+    for (std::size_t i = 0; i < tets.size(); ++i) {
+      const StarTet& s = tets[i];
+      const Eigen::Vector3d xb = s.b - x, xc = s.c - x, xd = s.d - x;
+      const double vol = s.N.dot(xb) / 6.0;
+      const double S = xb.squaredNorm() + xc.squaredNorm() + xd.squaredNorm() + s.F;
+      if (!(vol > 0) || !(S > 0)) return false;
+      const double s15 = S * std::sqrt(S);
+      out[i] = {kJoeLiu * vol / s15, kJoeLiu * (-s.N / 6.0 / s15 + 3.0 * vol / (s15 * S) * (xb + xc + xd))};
+    }
+    return true;
+  }
+
+  // Combined quality of each tet at x and its gradient (analytic for Joe–Liu alone; forward differences of
+  // step fd for the combined measure where it can be active, within active_band of the worst, and the
+  // Joe–Liu gradient elsewhere, which only limits the step). False if a tet would be inverted or flat.
+  bool combined_and_gradients(const Eigen::Vector3d& x, double fd,
+                              std::vector<std::pair<double, Eigen::Vector3d>>& out) const {
+    if (!qualities_and_gradients(x, out)) return false;
+    if (params->dihedral_weight <= 0) return true;
+    double qmin = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      out[i].first = combined(i, x);
+      if (!(out[i].first > 0)) return false;
+      qmin = std::min(qmin, out[i].first);
+    }
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      if (out[i].first > qmin + params->active_band) continue;
+      for (int k = 0; k < 3; ++k) {
+        Eigen::Vector3d dx = Eigen::Vector3d::Zero();
+        dx[k] = fd;
+        out[i].second[k] = (combined(i, x + dx) - out[i].first) / fd;
+      }
+    }
+    return true;
+  }
+
+  // Whether every tet with v at y has combined quality above `threshold`, looking at the tets in `order`
+  // (the likely worst first) and stopping at the first that is not; q is the minimum when true.
+  bool combined_above(const Eigen::Vector3d& y, double threshold, const std::vector<int>& order, double& q) const {
+    q = std::numeric_limits<double>::infinity();
+    for (int i : order) {
+      const StarTet& s = tets[static_cast<std::size_t>(i)];
+      const Eigen::Vector3d xb = s.b - y, xc = s.c - y, xd = s.d - y;
+      const double S = xb.squaredNorm() + xc.squaredNorm() + xd.squaredNorm() + s.F;
+      const double jl = S > 0 ? kJoeLiu * (s.N.dot(xb) / 6.0) / (S * std::sqrt(S)) : 0;
+      // Joe–Liu bounds the combined quality from above: no need for the dihedral part when it already fails.
+      if (!(jl > threshold)) return false;
+      const double c = params->dihedral_weight > 0 ? std::min(jl, params->dihedral_weight * biased_sine(s, xb, xc, xd)) : jl;
+      if (!(c > threshold)) return false;
+      q = std::min(q, c);
+    }
+    return true;
+  }
+
+ private:
+  static constexpr double kJoeLiu = 8.0 * 15.588457268119896;  // 8 · 3^(5/2)
+};
+
+// Max-min ascent: from x, move v to raise the worst combined quality around it (qmin at x on entry), the
+// active set being the tets within active_band of the worst; the step is the one where a linearised
+// inactive tet would become the worst, halved until the true worst improves. Returns the final worst
+// quality (x updated).
+double max_min_ascent(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v, const Star& star,
+                      Eigen::Vector3d& x, double qmin) {
+  const SmoothVerticesParams& params = *star.params;
+  thread_local std::vector<std::pair<double, Eigen::Vector3d>> qg;
+  thread_local std::vector<Eigen::Vector3d> active;
+  thread_local std::vector<int> order;
   const Eigen::Matrix3d P = tangent_projector(mesh, roles, v);
-  double qmin = min_combined_at(mesh, v, x, params);
+  const bool interior = roles.role[static_cast<std::size_t>(v)] == VertexRole::Interior;
   for (int it = 0; it < params.max_min_iterations; ++it) {
-    if (!combined_and_gradients(mesh, v, x, params, 1e-6 * h, qg)) break;
+    if (!star.combined_and_gradients(x, 1e-6 * star.h, qg)) break;
     active.clear();
     for (const auto& [q, g] : qg)
-      if (q <= qmin + params.active_band) active.push_back(P * g);
+      if (q <= qmin + params.active_band) active.push_back(interior ? g : Eigen::Vector3d(P * g));
     if (active.size() > 8) active.resize(8);
     const Eigen::Vector3d d = min_norm_in_hull(active);
     const double d2 = d.squaredNorm();
     if (!(d2 > 1e-24)) break;
     // The first inactive tet whose linear model crosses the rising minimum limits the step.
-    double alpha = params.initial_step * h / std::sqrt(d2);
+    double alpha = params.initial_step * star.h / std::sqrt(d2);
+    const Eigen::Vector3d Pd = P.transpose() * d;  // (P g)·d = g·(Pᵀ d)
     for (const auto& [q, g] : qg) {
-      const double slope = (P * g).dot(d);
-      if (q > qmin + params.active_band && slope < d2) alpha = std::min(alpha, (q - qmin) / (d2 - slope));
+      if (!(q > qmin + params.active_band)) continue;
+      const double slope = interior ? g.dot(d) : g.dot(Pd);
+      if (slope < d2) alpha = std::min(alpha, (q - qmin) / (d2 - slope));
     }
     // Trial points are checked worst tets first, so a failing one is usually rejected after one or two.
     order.resize(qg.size());
@@ -272,7 +350,7 @@ double max_min_ascent(const TetConnectivity& mesh, const VertexRoles& roles, int
     for (int half = 0; half <= params.max_halvings; ++half, alpha *= 0.5) {
       const Eigen::Vector3d y = constrain_position(roles, v, x + alpha * d);
       double qy = 0;
-      if (combined_above(mesh, v, y, params, qmin + 1e-9, order, qy)) {
+      if (star.combined_above(y, qmin + 1e-9, order, qy)) {
         x = y;
         qmin = qy;
         improved = true;
@@ -287,28 +365,28 @@ double max_min_ascent(const TetConnectivity& mesh, const VertexRoles& roles, int
 // Steepest descent of ε from x (the paper's objective), each step kept only if ε decreases and the worst
 // quality around v does not. Returns ε at the start (+∞ when a tet around v is already flat) and sets q0
 // to the starting worst quality; x ends at the last accepted point.
-double descend_energy(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v, Eigen::Vector3d& x,
-                      const SmoothVerticesParams& params, double& q0) {
-  Eigen::Vector3d g;
-  double e = smoothing_energy(mesh, v, x, params.q, params.p, &g, &q0);
+double descend_energy(const VertexRoles& roles, int32_t v, const Star& star, Eigen::Vector3d& x, double& q0) {
+  const SmoothVerticesParams& params = *star.params;
+  Eigen::Vector3d g, gy;
+  double e = star.energy(x, params.q, params.p, &g, &q0);
   if (!std::isfinite(e)) return e;
   const double e0 = e;
   if (!(e > 0)) return e0;
-  const double h = mean_edge_length(mesh, v);
   for (int it = 0; it < params.max_iterations; ++it) {
     const double gn = g.norm();
     if (!(gn > 0)) break;
     // First try the step that would zero a linear model of ε, capped at a fraction of the edge length.
-    double step = std::min(params.initial_step * h, e / gn);
+    double step = std::min(params.initial_step * star.h, e / gn);
     bool improved = false;
     for (int half = 0; half <= params.max_halvings; ++half, step *= 0.5) {
       const Eigen::Vector3d y = constrain_position(roles, v, x - (step / gn) * g);
       if ((y - x).squaredNorm() == 0) continue;
-      double qy = 0;
-      const double ey = smoothing_energy(mesh, v, y, params.q, params.p, nullptr, &qy);
-      if (!(ey < e) || qy < q0) continue;
+      // A trial whose worst Joe–Liu falls below q0 is refused, so its evaluation stops there.
+      const double ey = star.energy(y, params.q, params.p, &gy, nullptr, q0);
+      if (!(ey < e)) continue;
       x = y;
-      e = smoothing_energy(mesh, v, x, params.q, params.p, &g);
+      e = ey;
+      g = gy;
       improved = true;
       break;
     }
@@ -434,25 +512,29 @@ void propose(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v, c
   }
   const Eigen::Vector3d start = mesh.vertices[vi];
   Eigen::Vector3d x = start;
+  thread_local Star star;
+  star.gather(mesh, v, params);
   double q0 = 0;
-  const double e0 = descend_energy(mesh, roles, v, x, params, q0);
+  const double e0 = descend_energy(roles, v, star, x, q0);
   if (!std::isfinite(e0)) {
     out.outcome = OpOutcome::NotApplicable;
     return;
   }
-  const double h = mean_edge_length(mesh, v);
   // Then the non-smooth max-min ascent on the worst tets, for vertices whose worst tet is still bad. The
   // move is judged in the max-min phase's measure (combined_quality; Joe–Liu when dihedral_weight is 0).
-  const double c0 = min_combined_at(mesh, v, start, params);
-  if (min_combined_at(mesh, v, x, params) < c0) x = start;  // ε descent traded dihedral angles for Joe–Liu
-  if (params.max_min_iterations > 0 && min_quality_at(mesh, v, x) < params.smooth_below)
-    max_min_ascent(mesh, roles, v, x, params, h);
-  const double qx = min_combined_at(mesh, v, x, params);
+  const double c0 = star.min_combined(start);
+  double qx = x == start ? c0 : star.min_combined(x);
+  if (qx < c0) {  // ε descent traded dihedral angles for Joe–Liu
+    x = start;
+    qx = c0;
+  }
+  if (params.max_min_iterations > 0 && star.min_jl(x) < params.smooth_below)
+    qx = max_min_ascent(mesh, roles, v, star, x, qx);
   // Kept if the worst tet got better, or ε went down without the worst getting worse.
   const auto improves = [&](const Eigen::Vector3d& y, double qy) {
     if (qy > c0 + params.min_gain) return true;
     if (qy < c0) return false;
-    return smoothing_energy(mesh, v, y, params.q, params.p) < (1 - params.min_energy_drop) * e0;
+    return star.energy(y, params.q, params.p, nullptr, nullptr) < (1 - params.min_energy_drop) * e0;
   };
   if ((x - start).squaredNorm() == 0 || !improves(x, qx)) return;
   out.outcome = OpOutcome::Applied;
@@ -468,7 +550,7 @@ void propose(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v, c
   for (int back = 0; back < 4; ++back) {
     if (back > 0) {
       x = constrain_position(roles, v, 0.5 * (x + start));
-      if (!improves(x, min_combined_at(mesh, v, x, params))) continue;
+      if (!improves(x, star.min_combined(x))) continue;
     }
     const auto k = static_cast<std::size_t>(out.count++);
     out.x[k] = x;
