@@ -265,27 +265,72 @@ class Star {
     return true;
   }
 
-  // Combined quality of each tet at x and its gradient (analytic for Joe–Liu alone; forward differences of
-  // step fd for the combined measure where it can be active, within active_band of the worst, and the
-  // Joe–Liu gradient elsewhere, which only limits the step). False if a tet would be inverted or flat.
+  // Combined quality of each tet at x and its gradient: Joe–Liu's analytic one, and where the combined
+  // measure can be active (within active_band of the worst) the gradient of its active piece, the biased
+  // sine of the worst dihedral angle when that is below Joe–Liu (analytic; forward differences of step fd
+  // where that sine is ~0). Elsewhere the Joe–Liu gradient, which only limits the step. False if a tet
+  // would be inverted or flat.
   bool combined_and_gradients(const Eigen::Vector3d& x, double fd,
                               std::vector<std::pair<double, Eigen::Vector3d>>& out) const {
     if (!qualities_and_gradients(x, out)) return false;
     if (params->dihedral_weight <= 0) return true;
+    thread_local std::vector<double> jls;
+    jls.resize(out.size());
     double qmin = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < out.size(); ++i) {
+      jls[i] = out[i].first;
       out[i].first = combined(i, x);
       if (!(out[i].first > 0)) return false;
       qmin = std::min(qmin, out[i].first);
     }
     for (std::size_t i = 0; i < out.size(); ++i) {
-      if (out[i].first > qmin + params->active_band) continue;
+      if (out[i].first > qmin + params->active_band || out[i].first >= jls[i]) continue;  // Joe–Liu's is right
+      if (sine_gradient(tets[i], x, out[i].second)) continue;
       for (int k = 0; k < 3; ++k) {
         Eigen::Vector3d dx = Eigen::Vector3d::Zero();
         dx[k] = fd;
         out[i].second[k] = (combined(i, x + dx) - out[i].first) / fd;
       }
     }
+    return true;
+  }
+
+  // The gradient in x of dihedral_weight × the least biased dihedral sine of tet s (false where that sine is
+  // ~0, so its square root has no usable derivative). With c = n_k·n_l, A = |n_k|², B = |n_l|², the squared
+  // sine is 1 − c²/(AB), whose derivative in n_k is 2c/(AB)·(c n_k/A − n_l); n_1 = (d−x)×(c−x) moves by
+  // δ×(d−c) when x moves by δ, so its part of the x-gradient is (d−c)×∂/∂n_1, likewise (b−d)× for n_2 and
+  // (c−b)× for n_3 (n_0 does not depend on x).
+  bool sine_gradient(const StarTet& s, const Eigen::Vector3d& x, Eigen::Vector3d& grad) const {
+    const Eigen::Vector3d xb = s.b - x, xc = s.c - x, xd = s.d - x;
+    const Eigen::Vector3d n[4] = {s.N, xd.cross(xc), xb.cross(xd), xc.cross(xb)};
+    const double n2[4] = {s.N2, n[1].squaredNorm(), n[2].squaredNorm(), n[3].squaredNorm()};
+    for (double q : n2)
+      if (!(q > 0)) return false;
+    const double bias2 = params->obtuse_bias * params->obtuse_bias;
+    double worst2 = 1, scale2 = 1;
+    int wk = -1, wl = -1;
+    for (int k = 0; k < 4; ++k)
+      for (int l = k + 1; l < 4; ++l) {
+        const double nn = n[k].dot(n[l]);
+        const double s2 = std::max(0.0, 1 - nn * nn / (n2[k] * n2[l]));
+        const double b2 = nn > 0 ? bias2 : 1.0;
+        if (b2 * s2 < worst2) {
+          worst2 = b2 * s2;
+          scale2 = b2;
+          wk = k;
+          wl = l;
+        }
+      }
+    if (wk < 0 || !(worst2 > 1e-12)) return false;
+    const double c = n[wk].dot(n[wl]), A = n2[wk], B = n2[wl];
+    const double f = 2 * c / (A * B);
+    const Eigen::Vector3d dk = f * (c / A * n[wk] - n[wl]), dl = f * (c / B * n[wl] - n[wk]);
+    const Eigen::Vector3d axis[4] = {Eigen::Vector3d::Zero(), s.d - s.c, s.b - s.d, s.c - s.b};
+    Eigen::Vector3d ds2 = Eigen::Vector3d::Zero();
+    if (wk > 0) ds2 += axis[wk].cross(dk);
+    ds2 += axis[wl].cross(dl);  // wl > wk >= 0
+    // d(w·√(b²·s²)) = w·b²·ds² / (2√(b²·s²)).
+    grad = params->dihedral_weight * scale2 / (2 * std::sqrt(worst2)) * ds2;
     return true;
   }
 
@@ -429,6 +474,27 @@ double smoothing_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, con
     }
   const double worst = std::sqrt(worst2);
   return std::min(jl, params.dihedral_weight * worst);
+}
+
+double smoothing_quality_gradient(const Eigen::Vector3d& x, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                                  const Eigen::Vector3d& d, const SmoothVerticesParams& params,
+                                  Eigen::Vector3d& gradient) {
+  Star star;
+  star.params = &params;
+  StarTet& s = star.tets.emplace_back();
+  s.b = b;
+  s.c = c;
+  s.d = d;
+  s.N = (c - b).cross(d - b);
+  s.N2 = s.N.squaredNorm();
+  s.F = (c - b).squaredNorm() + (d - b).squaredNorm() + (d - c).squaredNorm();
+  std::vector<std::pair<double, Eigen::Vector3d>> qg;
+  gradient.setZero();
+  if (!star.qualities_and_gradients(x, qg)) return 0;
+  const double q = star.combined(0, x);
+  gradient = qg[0].second;
+  if (q < qg[0].first && !star.sine_gradient(s, x, gradient)) gradient.setZero();
+  return q;
 }
 
 VolumeBudget make_volume_budget(const TetConnectivity& mesh, double fraction) {

@@ -39,6 +39,20 @@ Worst worst_of(const TetConnectivity& mesh, const std::vector<int32_t>& tets, co
   return w;
 }
 
+// The worst smoothing quality of the halves of `old` (the tets around ab) with the new vertex at x.
+double midpoint_quality(const TetConnectivity& mesh, int32_t a, int32_t b, const Eigen::Vector3d& x,
+                        const std::vector<std::array<int32_t, 4>>& old, const SmoothVerticesParams& p) {
+  double q = std::numeric_limits<double>::infinity();
+  for (const auto& k : old)
+    for (int32_t replaced : {a, b}) {
+      std::array<const Eigen::Vector3d*, 4> pts{};
+      for (std::size_t i = 0; i < 4; ++i)
+        pts[i] = k[i] == replaced ? &x : &mesh.vertices[static_cast<std::size_t>(k[i])];
+      q = std::min(q, smoothing_quality(*pts[0], *pts[1], *pts[2], *pts[3], p));
+    }
+  return q;
+}
+
 }  // namespace
 
 OpOutcome split_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t a, int32_t b, const SplitEdgeParams& params,
@@ -51,6 +65,10 @@ OpOutcome split_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t a, int32
   for (int32_t t : ring) old_tets.push_back(mesh.tets[static_cast<std::size_t>(t)]);
   const Eigen::Vector3d mid =
       0.5 * (mesh.vertices[static_cast<std::size_t>(a)] + mesh.vertices[static_cast<std::size_t>(b)]);
+  // Hopeless trials are not smoothed: those whose halves start far below the ring's worst at the midpoint,
+  // and (below) those that the first smoothing round leaves well short of the gate.
+  if (midpoint_quality(mesh, a, b, mid, old_tets, smooth) < params.min_midpoint_ratio * before.smooth)
+    return OpOutcome::Failed;
   // A trial that may be undone: nothing is stamped until it is kept.
   const bool stamping = mesh.stamping;
   mesh.stamping = false;
@@ -65,8 +83,12 @@ OpOutcome split_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t a, int32
       added.push_back(half);
     }
   std::vector<int32_t> ids = mesh.replace(ring, added, material);
-  for (int round = 0; round < params.smoothing_rounds; ++round)
+  for (int round = 0; round < params.smoothing_rounds; ++round) {
     if (smooth_vertex(mesh, roles, m, smooth) != OpOutcome::Applied) break;
+    if (round + 1 < params.smoothing_rounds &&
+        worst_of(mesh, ids, smooth).smooth < before.smooth + params.min_gain - params.give_up_margin)
+      break;
+  }
   const Worst after = worst_of(mesh, ids, smooth);
   mesh.stamping = stamping;
   if (after.smooth > before.smooth + params.min_gain && after.joe_liu >= before.joe_liu && after.joe_liu > 0) {

@@ -1,9 +1,15 @@
 // Optimisation-based smoothing of ε = Σ max(1/Q − q, 0)^p, with interface vertices kept on their surface.
 #include <catch2/catch.hpp>
+
+#include <random>
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/quality/smooth_vertices.h>
 #include <hewmesh/quality/surface_deviation.h>
 #include <hewmesh/quality/vertex_roles.h>
+
+#include <hewmesh/quality/tet_quality.h>
+
+#include <random>
 
 #include "improve_meshes.h"
 
@@ -121,6 +127,36 @@ TEST_CASE("the smoothing quality is Joe–Liu, capped by the biased dihedral sin
   CHECK(p.dihedral_weight * p.obtuse_bias * std::sin(150 * 3.14159265358979323846 / 180) == Approx(0.3));
   p.dihedral_weight = 0;
   CHECK(smoothing_quality(a, b, c, e, p) == Approx(joe_liu(a, b, c, e)));
+}
+
+TEST_CASE("the smoothing quality's gradient in one vertex matches central differences away from its kinks",
+          "[quality][smooth]") {
+  SmoothVerticesParams p;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int compared = 0, sine_active = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const Eigen::Vector3d x(u(rng), u(rng), u(rng)), b(u(rng), u(rng), u(rng)), c(u(rng), u(rng), u(rng)),
+        d(u(rng), u(rng), u(rng));
+    if (!(signed_volume(x, b, c, d) > 1e-3)) continue;
+    Eigen::Vector3d g;
+    const double q = smoothing_quality_gradient(x, b, c, d, p, g);
+    REQUIRE(q == Approx(smoothing_quality(x, b, c, d, p)).epsilon(1e-9));
+    // Central differences at two step sizes; skipped where they disagree (a kink of the min within reach).
+    Eigen::Vector3d fd1, fd2;
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d dx = Eigen::Vector3d::Zero();
+      dx[k] = 1e-6;
+      fd1[k] = (smoothing_quality(x + dx, b, c, d, p) - smoothing_quality(x - dx, b, c, d, p)) / 2e-6;
+      fd2[k] = (smoothing_quality(x + 2 * dx, b, c, d, p) - smoothing_quality(x - 2 * dx, b, c, d, p)) / 4e-6;
+    }
+    if ((fd1 - fd2).norm() > 1e-6 * (1 + fd1.norm())) continue;
+    ++compared;
+    if (q < joe_liu(x, b, c, d) - 1e-9) ++sine_active;
+    CHECK((g - fd1).norm() <= 1e-5 * (1 + fd1.norm()));
+  }
+  CHECK(compared > 100);
+  CHECK(sine_active > 20);  // both pieces of the min were exercised
 }
 
 TEST_CASE("each applied vertex move, with and without the max-min phase, raises or keeps the worst quality "

@@ -69,6 +69,13 @@ double smoothing_energy(const TetConnectivity& mesh, int32_t v, const Eigen::Vec
 double smoothing_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                          const Eigen::Vector3d& d, const SmoothVerticesParams& params);
 
+// smoothing_quality of the positive tet (x, b, c, d) and its gradient in x: Joe–Liu's where Joe–Liu is the
+// smaller term, else that of dihedral_weight × the least biased dihedral sine (what the max-min phase
+// ascends; zero where that sine is ~0 or the tet is not positive).
+double smoothing_quality_gradient(const Eigen::Vector3d& x, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                                  const Eigen::Vector3d& d, const SmoothVerticesParams& params,
+                                  Eigen::Vector3d& gradient);
+
 // Move vertex v (Applied), or leave it (NotApplicable: a corner, or nothing to gain; Failed: no
 // admissible improving position).
 OpOutcome smooth_vertex(TetConnectivity& mesh, const VertexRoles& roles, int32_t v, const SmoothVerticesParams& params,

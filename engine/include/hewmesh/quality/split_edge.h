@@ -10,7 +10,8 @@
 // tets (ab is on no interface or boundary face, so the interfaces and every material volume are kept
 // exactly); the new worst smoothing quality (smoothing_quality) must exceed the ring's old worst by
 // min_gain and the new worst Joe–Liu must not be lower than the old. Otherwise the mesh and the roles are
-// left as they were (NotApplicable / Failed). The new vertex gets the next index (roles extended with it).
+// left as they were (NotApplicable / Failed). Trials that are very unlikely to pass are cut short (see
+// min_midpoint_ratio and give_up_margin). The new vertex gets the next index (roles extended with it).
 #pragma once
 #include <hewmesh/quality/smooth_vertices.h>
 #include <hewmesh/quality/tet_connectivity.h>
@@ -24,6 +25,12 @@ namespace hewmesh::quality {
 struct SplitEdgeParams {
   double min_gain = 1e-4;  // required increase of the worst smoothing quality among the touched tets
   int smoothing_rounds = 3;  // smooth_vertex calls placing the new vertex
+  // Trials not worth smoothing (Failed at once): with the new vertex at the midpoint the worst half is below
+  // min_midpoint_ratio × the ring's old worst smoothing quality (on a BrainWeb crop 1 of 112 such trials
+  // passed the gate, against 92 of 228 others); and after the first round the worst is still more than
+  // give_up_margin short of the gate (0 of 93 passing trials were, 96 of 247 failing ones).
+  double min_midpoint_ratio = 0.5;
+  double give_up_margin = 0.01;
 };
 
 OpOutcome split_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t a, int32_t b, const SplitEdgeParams& params,
