@@ -98,6 +98,9 @@ MinQueue bad_tets(const TetConnectivity& mesh, double below, Examined& examined)
 void topological_pass(TetConnectivity& mesh, const ImproveTetMeshParams& params, Examined& examined,
                       ImprovePassReport& r) {
   MinQueue queue = bad_tets(mesh, params.flip_below, examined);
+  EdgeRemovalPlan best_edge, edge_plan;  // reused: their vectors keep their capacity
+  Flip23Plan best_flip, flip_plan;
+  std::vector<int32_t> added;
   while (!queue.empty()) {
     const auto [q, t] = queue.top();
     queue.pop();
@@ -105,8 +108,6 @@ void topological_pass(TetConnectivity& mesh, const ImproveTetMeshParams& params,
     examined.mark(mesh, t);
     const auto tet = mesh.tets[static_cast<std::size_t>(t)];
     double best = -std::numeric_limits<double>::infinity();
-    EdgeRemovalPlan best_edge, edge_plan;
-    Flip23Plan best_flip, flip_plan;
     int kind = 0;  // 1: edge removal, 2: 2-3 swap
     if (params.edge_removal)
       for (const auto& e : kTetEdges) {
@@ -119,7 +120,7 @@ void topological_pass(TetConnectivity& mesh, const ImproveTetMeshParams& params,
         ring_counts(r, edge_plan.ring).attempts++;
         if (o == OpOutcome::Applied && edge_plan.new_min > best) {
           best = edge_plan.new_min;
-          best_edge = std::move(edge_plan);
+          std::swap(best_edge, edge_plan);
           kind = 1;
         }
       }
@@ -137,7 +138,7 @@ void topological_pass(TetConnectivity& mesh, const ImproveTetMeshParams& params,
           kind = 2;
         }
       }
-    std::vector<int32_t> added;
+    added.clear();
     if (kind == 1) {
       added = mesh.replace(best_edge.removed, best_edge.added, best_edge.material);
       ring_counts(r, best_edge.ring).successes++;

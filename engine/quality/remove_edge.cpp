@@ -34,7 +34,8 @@ bool other_pair(const std::array<int32_t, 4>& k, int32_t a, int32_t b, int32_t& 
 bool order_ring(const TetConnectivity& mesh, const std::vector<int32_t>& ring_tets, int32_t a, int32_t b,
                 std::vector<int32_t>& ring) {
   const std::size_t n = ring_tets.size();
-  std::vector<std::pair<int32_t, int32_t>> links(n);
+  thread_local std::vector<std::pair<int32_t, int32_t>> links;
+  links.resize(n);
   for (std::size_t i = 0; i < n; ++i)
     if (!other_pair(mesh.tets[static_cast<std::size_t>(ring_tets[i])], a, b, links[i].first, links[i].second))
       return false;
@@ -53,7 +54,8 @@ bool order_ring(const TetConnectivity& mesh, const std::vector<int32_t>& ring_te
   }
   if (cur != ring[0]) return false;
   // Every vertex once (a ring that winds twice would repeat one).
-  std::vector<int32_t> sorted = ring;
+  thread_local std::vector<int32_t> sorted;
+  sorted.assign(ring.begin(), ring.end());
   std::sort(sorted.begin(), sorted.end());
   return std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end();
 }
@@ -62,30 +64,34 @@ bool order_ring(const TetConnectivity& mesh, const std::vector<int32_t>& ring_te
 
 OpOutcome plan_edge_removal(const TetConnectivity& mesh, int32_t a, int32_t b, const RemoveEdgeParams& params,
                             EdgeRemovalPlan& plan) {
-  plan = {};
-  plan.removed = mesh.edge_tets(a, b);
+  // The plan's vectors keep their capacity from one call to the next (the schedule plans millions).
+  plan.added.clear();
+  plan.material = 0;
+  plan.old_min = plan.new_min = 0;
+  mesh.edge_tets(a, b, plan.removed);
   const int n = static_cast<int>(plan.removed.size());
   plan.ring = n;
   if (n < 3 || n > params.max_ring) return OpOutcome::NotApplicable;
   plan.material = mesh.materials[static_cast<std::size_t>(plan.removed[0])];
-  plan.old_min = std::numeric_limits<double>::infinity();
-  for (int32_t t : plan.removed) {
+  for (int32_t t : plan.removed)
     if (mesh.materials[static_cast<std::size_t>(t)] != plan.material) return OpOutcome::NotApplicable;  // interface
-    plan.old_min = std::min(plan.old_min, mesh.quality(t));
-  }
-  std::vector<int32_t> u;
+  thread_local std::vector<int32_t> u;
   if (!order_ring(mesh, plan.removed, a, b, u)) return OpOutcome::NotApplicable;  // boundary edge
+  plan.old_min = std::numeric_limits<double>::infinity();
+  for (int32_t t : plan.removed) plan.old_min = std::min(plan.old_min, mesh.quality(t));
   const auto P = [&](int i) -> const Eigen::Vector3d& { return mesh.vertices[static_cast<std::size_t>(u[static_cast<std::size_t>(i)])]; };
   const Eigen::Vector3d& pa = mesh.vertices[static_cast<std::size_t>(a)];
   const Eigen::Vector3d& pb = mesh.vertices[static_cast<std::size_t>(b)];
   // Triangle (i, k, j), i < k < j, gives (u_k u_i u_j a) and (u_i u_k u_j b): a lies on the side of the
-  // ring polygon from which the ring runs clockwise.
-  const auto tri_q = [&](int i, int k, int j) {
-    return std::min(joe_liu_fast(P(k), P(i), P(j), pa), joe_liu_fast(P(i), P(k), P(j), pb));
-  };
+  // ring polygon from which the ring runs clockwise. Only triangulations whose worst tet beats
+  // `needed` can be applied, so a candidate whose sub-polygons (or first tet) already fall short of both
+  // it and the best so far is not evaluated further (the outcome is the same).
+  const double needed = plan.old_min + params.min_gain;
   const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> best(static_cast<std::size_t>(n * n), inf);
-  std::vector<int> pick(static_cast<std::size_t>(n * n), -1);
+  thread_local std::vector<double> best;
+  thread_local std::vector<int> pick;
+  best.assign(static_cast<std::size_t>(n * n), inf);
+  pick.assign(static_cast<std::size_t>(n * n), -1);
   const auto at = [n](int i, int j) { return static_cast<std::size_t>(i * n + j); };
   for (int len = 2; len < n; ++len)
     for (int i = 0; i + len < n; ++i) {
@@ -93,8 +99,18 @@ OpOutcome plan_edge_removal(const TetConnectivity& mesh, int32_t a, int32_t b, c
       double bq = -inf;
       int bk = -1;
       for (int k = i + 1; k < j; ++k) {
-        const double q = std::min({best[at(i, k)], best[at(k, j)], tri_q(i, k, j)});
-        if (q > bq) {
+        const double floor = std::max(bq, needed);
+        double q = std::min(best[at(i, k)], best[at(k, j)]);
+        if (!(q > floor)) {
+          if (bk < 0) {  // keep a (failing) choice so that every sub-polygon has one
+            bq = -inf;
+            bk = k;
+          }
+          continue;
+        }
+        q = std::min(q, joe_liu_fast(P(k), P(i), P(j), pa));
+        if (q > floor) q = std::min(q, joe_liu_fast(P(i), P(k), P(j), pb));
+        if (q > bq || bk < 0) {
           bq = q;
           bk = k;
         }
@@ -103,9 +119,10 @@ OpOutcome plan_edge_removal(const TetConnectivity& mesh, int32_t a, int32_t b, c
       pick[at(i, j)] = bk;
     }
   plan.new_min = best[at(0, n - 1)];
-  if (!(plan.new_min > 0) || plan.new_min < plan.old_min + params.min_gain) return OpOutcome::Failed;
+  if (!(plan.new_min > 0) || plan.new_min < needed) return OpOutcome::Failed;
   // Read the triangulation back; its interior diagonals must be new edges.
-  std::vector<std::pair<int, int>> stack{{0, n - 1}};
+  thread_local std::vector<std::pair<int, int>> stack;
+  stack.assign(1, {0, n - 1});
   while (!stack.empty()) {
     auto [i, j] = stack.back();
     stack.pop_back();

@@ -50,9 +50,16 @@ static bool contains(const std::array<int32_t, 4>& t, int32_t v) {
 
 std::vector<int32_t> TetConnectivity::edge_tets(int32_t a, int32_t b) const {
   std::vector<int32_t> out;
+  edge_tets(a, b, out);
+  return out;
+}
+
+void TetConnectivity::edge_tets(int32_t a, int32_t b, std::vector<int32_t>& out) const {
+  out.clear();
+  // From the end with fewer tets.
+  if (vert_tets_[static_cast<std::size_t>(b)].size() < vert_tets_[static_cast<std::size_t>(a)].size()) std::swap(a, b);
   for (int32_t t : tets_of(a))
     if (contains(tets[static_cast<std::size_t>(t)], b)) out.push_back(t);
-  return out;
 }
 
 bool TetConnectivity::has_edge(int32_t a, int32_t b) const {

@@ -42,6 +42,7 @@ class TetConnectivity {
   double quality(int32_t t) const;
   // The tets containing edge (a, b), in no order.
   std::vector<int32_t> edge_tets(int32_t a, int32_t b) const;
+  void edge_tets(int32_t a, int32_t b, std::vector<int32_t>& out) const;  // into out (its capacity reused)
   bool has_edge(int32_t a, int32_t b) const;
   // The tet other than t that has face f (three vertex ids) or -1 if the face is on the boundary.
   int32_t face_neighbour(int32_t t, const std::array<int32_t, 3>& f) const;
