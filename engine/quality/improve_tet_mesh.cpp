@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <queue>
@@ -274,18 +275,31 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
   std::vector<uint64_t> smooth_tried;
   for (int pass = 1; pass <= params.max_passes; ++pass) {
     const auto tp = Clock::now();
+    const std::clock_t cp = std::clock();
     ImprovePassReport pr;
     pr.pass = pass;
+    auto ts = Clock::now();
+    const auto stage = [&ts](double& seconds) {
+      const auto now = Clock::now();
+      seconds = std::chrono::duration<double>(now - ts).count();
+      ts = now;
+    };
     if (params.face_swaps || params.edge_removal) topological_pass(mesh, params, topo_examined, pr);
+    stage(pr.topological_seconds);
     if (params.smoothing) {
       const SmoothPassCounts c = smooth_vertices(mesh, roles, smooth, &budget, &smooth_tried);
       pr.smoothing = {c.attempts, c.successes};
     }
+    stage(pr.smoothing_seconds);
     if (params.edge_split) split_pass(mesh, roles, params, smooth, split_examined, pr);
+    stage(pr.split_seconds);
     if (params.cap_removal)
       cap_pass(mesh, roles, params, smooth.max_surface_deviation, budget, cap_examined, pr);
+    stage(pr.cap_seconds);
     measure_pass(mesh, params, pr);
+    stage(pr.measure_seconds);
     pr.seconds = since(tp);
+    pr.cpu_seconds = static_cast<double>(std::clock() - cp) / CLOCKS_PER_SEC;
     if (params.check_each_pass) {
       const auto check = mesh::check_tet_mesh(mesh.to_mesh());
       if (!check.ok())

@@ -137,7 +137,11 @@ json improve_report_json(const quality::ImproveTetMeshReport& r) {
                       {"joe_liu_min", p.joe_liu_min},
                       {"dihedral_min", p.dihedral_min},
                       {"dihedral_max", p.dihedral_max},
-                      {"seconds", p.seconds}});
+                      {"seconds", p.seconds},
+                      {"cpu_seconds", p.cpu_seconds},
+                      {"stage_seconds",
+                       {{"topological", p.topological_seconds}, {"smoothing", p.smoothing_seconds},
+                        {"split", p.split_seconds}, {"caps", p.cap_seconds}, {"measure", p.measure_seconds}}}});
   json vol = json::object();
   for (const auto& mb : r.before.materials)
     for (const auto& ma : r.after.materials)

@@ -81,6 +81,10 @@ struct ImprovePassReport {
   int64_t tets = 0, bad_tets = 0;  // after the pass; bad: Joe–Liu below flip_below
   double joe_liu_min = 0, dihedral_min = 0, dihedral_max = 0;
   double seconds = 0;
+  // Wall seconds of the pass's stages (swaps and edge removal, smoothing, splits, caps, the quality sweep)
+  // and the process CPU seconds of the whole pass (all threads).
+  double topological_seconds = 0, smoothing_seconds = 0, split_seconds = 0, cap_seconds = 0, measure_seconds = 0;
+  double cpu_seconds = 0;
 };
 
 struct ImproveTetMeshReport {
