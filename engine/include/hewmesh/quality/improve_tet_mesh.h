@@ -45,7 +45,7 @@ struct ImproveTetMeshParams {
   bool smoothing = true, face_swaps = true, edge_removal = true, edge_split = true;
   bool cap_removal = true;          // boundary cap removal and interface cap relabelling (remove_cap.h)
   double split_below = 0.35;        // tets still below this Joe–Liu after swaps try splitting their edges
-  int split_edges_per_tet = 3;      // the longest this many edges interior to one material (each trial costs)
+  int split_edges_per_tet = 6;      // the longest this many edges interior to one material (each trial costs)
   SmoothVerticesParams smooth{};
   double max_surface_deviation = -1;  // mm; < 0: surface_deviation_fraction × the input's mean edge length
   double surface_deviation_fraction = 0.3;
