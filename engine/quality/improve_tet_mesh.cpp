@@ -2,8 +2,12 @@
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/quality/improve_tet_mesh.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <limits>
 #include <queue>
@@ -95,6 +99,9 @@ MinQueue bad_tets(const TetConnectivity& mesh, double below, Examined& examined)
 void topological_pass(TetConnectivity& mesh, const ImproveTetMeshParams& params, Examined& examined,
                       ImprovePassReport& r) {
   MinQueue queue = bad_tets(mesh, params.flip_below, examined);
+  EdgeRemovalPlan best_edge, edge_plan;  // reused: their vectors keep their capacity
+  Flip23Plan best_flip, flip_plan;
+  std::vector<int32_t> added;
   while (!queue.empty()) {
     const auto [q, t] = queue.top();
     queue.pop();
@@ -102,8 +109,6 @@ void topological_pass(TetConnectivity& mesh, const ImproveTetMeshParams& params,
     examined.mark(mesh, t);
     const auto tet = mesh.tets[static_cast<std::size_t>(t)];
     double best = -std::numeric_limits<double>::infinity();
-    EdgeRemovalPlan best_edge, edge_plan;
-    Flip23Plan best_flip, flip_plan;
     int kind = 0;  // 1: edge removal, 2: 2-3 swap
     if (params.edge_removal)
       for (const auto& e : kTetEdges) {
@@ -116,7 +121,7 @@ void topological_pass(TetConnectivity& mesh, const ImproveTetMeshParams& params,
         ring_counts(r, edge_plan.ring).attempts++;
         if (o == OpOutcome::Applied && edge_plan.new_min > best) {
           best = edge_plan.new_min;
-          best_edge = std::move(edge_plan);
+          std::swap(best_edge, edge_plan);
           kind = 1;
         }
       }
@@ -134,7 +139,7 @@ void topological_pass(TetConnectivity& mesh, const ImproveTetMeshParams& params,
           kind = 2;
         }
       }
-    std::vector<int32_t> added;
+    added.clear();
     if (kind == 1) {
       added = mesh.replace(best_edge.removed, best_edge.added, best_edge.material);
       ring_counts(r, best_edge.ring).successes++;
@@ -188,26 +193,48 @@ void cap_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshPar
   }
 }
 
+// The pass's quality summary. The dihedral extremes are tracked as the extreme cosines of the face normals
+// (the angle is monotone in them), so only two arccosines are taken instead of six per tet.
 void measure_pass(const TetConnectivity& mesh, const ImproveTetMeshParams& params, ImprovePassReport& r) {
+  static constexpr std::array<std::array<int, 2>, 6> kFacesAtEdge{{{2, 3}, {1, 3}, {1, 2}, {0, 3}, {0, 2}, {0, 1}}};
   r.joe_liu_min = std::numeric_limits<double>::infinity();
-  r.dihedral_min = 180;
-  r.dihedral_max = 0;
+  double cmin = 3, cmax = -3;  // cosines of the normals, clamped to [−1, 1]
+  bool flat = false;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     if (!mesh.alive(static_cast<int32_t>(t))) continue;
     const auto& k = mesh.tets[t];
-    const auto& a = mesh.vertices[static_cast<std::size_t>(k[0])];
-    const auto& b = mesh.vertices[static_cast<std::size_t>(k[1])];
-    const auto& c = mesh.vertices[static_cast<std::size_t>(k[2])];
-    const auto& d = mesh.vertices[static_cast<std::size_t>(k[3])];
-    const double q = joe_liu_fast(a, b, c, d);
+    const std::array<const Eigen::Vector3d*, 4> p{&mesh.vertices[static_cast<std::size_t>(k[0])],
+                                                  &mesh.vertices[static_cast<std::size_t>(k[1])],
+                                                  &mesh.vertices[static_cast<std::size_t>(k[2])],
+                                                  &mesh.vertices[static_cast<std::size_t>(k[3])]};
+    const double q = joe_liu_fast(*p[0], *p[1], *p[2], *p[3]);
     r.joe_liu_min = std::min(r.joe_liu_min, q);
     if (q < params.flip_below) ++r.bad_tets;
     ++r.tets;
-    for (double angle : dihedral_angles(a, b, c, d)) {
-      r.dihedral_min = std::min(r.dihedral_min, angle);
-      r.dihedral_max = std::max(r.dihedral_max, angle);
+    std::array<Eigen::Vector3d, 4> n;
+    std::array<double, 4> n2;
+    for (std::size_t i = 0; i < 4; ++i) {
+      const auto& f = kTetFaces[i];
+      const Eigen::Vector3d& p0 = *p[static_cast<std::size_t>(f[0])];
+      n[i] = (*p[static_cast<std::size_t>(f[1])] - p0).cross(*p[static_cast<std::size_t>(f[2])] - p0);
+      n2[i] = n[i].squaredNorm();
+    }
+    for (const auto& e : kFacesAtEdge) {
+      const auto i = static_cast<std::size_t>(e[0]), j = static_cast<std::size_t>(e[1]);
+      const double len2 = n2[i] * n2[j];
+      if (!(len2 > 0)) {
+        flat = true;
+        continue;
+      }
+      const double c = std::clamp(n[i].dot(n[j]) / std::sqrt(len2), -1.0, 1.0);
+      cmin = std::min(cmin, c);
+      cmax = std::max(cmax, c);
     }
   }
+  // As tet_quality.cpp: the dihedral angle is 180° − the angle between the two faces' normals.
+  const auto angle_of = [](double c) { return 180.0 - std::acos(c) * 180.0 / 3.14159265358979323846; };
+  r.dihedral_min = flat ? 0.0 : cmin > 2 ? 180 : angle_of(cmin);
+  r.dihedral_max = cmax < -2 ? 0.0 : angle_of(cmax);
 }
 
 void add(OpCounts& total, const OpCounts& c) {
@@ -248,18 +275,31 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
   std::vector<uint64_t> smooth_tried;
   for (int pass = 1; pass <= params.max_passes; ++pass) {
     const auto tp = Clock::now();
+    const std::clock_t cp = std::clock();
     ImprovePassReport pr;
     pr.pass = pass;
+    auto ts = Clock::now();
+    const auto stage = [&ts](double& seconds) {
+      const auto now = Clock::now();
+      seconds = std::chrono::duration<double>(now - ts).count();
+      ts = now;
+    };
     if (params.face_swaps || params.edge_removal) topological_pass(mesh, params, topo_examined, pr);
+    stage(pr.topological_seconds);
     if (params.smoothing) {
       const SmoothPassCounts c = smooth_vertices(mesh, roles, smooth, &budget, &smooth_tried);
       pr.smoothing = {c.attempts, c.successes};
     }
+    stage(pr.smoothing_seconds);
     if (params.edge_split) split_pass(mesh, roles, params, smooth, split_examined, pr);
+    stage(pr.split_seconds);
     if (params.cap_removal)
       cap_pass(mesh, roles, params, smooth.max_surface_deviation, budget, cap_examined, pr);
+    stage(pr.cap_seconds);
     measure_pass(mesh, params, pr);
+    stage(pr.measure_seconds);
     pr.seconds = since(tp);
+    pr.cpu_seconds = static_cast<double>(std::clock() - cp) / CLOCKS_PER_SEC;
     if (params.check_each_pass) {
       const auto check = mesh::check_tet_mesh(mesh.to_mesh());
       if (!check.ok())
