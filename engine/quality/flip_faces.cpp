@@ -25,10 +25,10 @@ OpOutcome plan_flip_23(const TetConnectivity& mesh, int32_t t, int face, const F
   plan.added = {{{d, q, r, e}, {p, d, r, e}, {p, q, d, e}}};
   plan.new_min = 1e300;
   for (const auto& n : plan.added)
-    plan.new_min = std::min(plan.new_min, joe_liu_fast(mesh.vertices[static_cast<std::size_t>(n[0])],
-                                                       mesh.vertices[static_cast<std::size_t>(n[1])],
-                                                       mesh.vertices[static_cast<std::size_t>(n[2])],
-                                                       mesh.vertices[static_cast<std::size_t>(n[3])]));
+    plan.new_min = std::min(plan.new_min, mesh.quality_of(mesh.vertices[static_cast<std::size_t>(n[0])],
+                                                          mesh.vertices[static_cast<std::size_t>(n[1])],
+                                                          mesh.vertices[static_cast<std::size_t>(n[2])],
+                                                          mesh.vertices[static_cast<std::size_t>(n[3])]));
   if (!(plan.new_min > 0) || plan.new_min < plan.old_min + params.min_gain) return OpOutcome::Failed;
   return OpOutcome::Applied;
 }

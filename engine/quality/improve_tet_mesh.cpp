@@ -188,6 +188,39 @@ void cap_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshPar
   }
 }
 
+// The interface edge flips: the tets below flip_below that changed since they were last looked at, worst
+// first; for each the best flip among its edges that passes every gate.
+void interface_flip_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshParams& params, double deviation,
+                         VolumeBudget& budget, Examined& examined, ImprovePassReport& r) {
+  MinQueue queue = bad_tets(mesh, params.flip_below, examined);
+  InterfaceFlipPlan plan, best;
+  while (!queue.empty()) {
+    const auto [q, t] = queue.top();
+    queue.pop();
+    if (!mesh.alive(t) || mesh.quality(t) != q) continue;
+    examined.mark(mesh, t);
+    const auto tet = mesh.tets[static_cast<std::size_t>(t)];
+    bool found = false;
+    for (const auto& e : kTetEdges) {
+      const OpOutcome o = plan_interface_flip(mesh, roles, tet[static_cast<std::size_t>(e[0])],
+                                              tet[static_cast<std::size_t>(e[1])], params.interface_flip, plan);
+      if (o == OpOutcome::NotApplicable) continue;  // not counted: most edges are inside one material
+      r.interface_flip.attempts++;
+      if (o == OpOutcome::Applied && (!found || plan.new_min > best.new_min)) {
+        std::swap(best, plan);
+        found = true;
+      }
+    }
+    std::vector<int32_t> added;
+    if (!found || apply_interface_flip(mesh, roles, best, deviation, &budget, &added) != OpOutcome::Applied) continue;
+    r.interface_flip.successes++;
+    for (int32_t n : added) {
+      const double qn = mesh.quality(n);
+      if (qn < params.flip_below) queue.push({qn, n});
+    }
+  }
+}
+
 void measure_pass(const TetConnectivity& mesh, const ImproveTetMeshParams& params, ImprovePassReport& r) {
   r.joe_liu_min = std::numeric_limits<double>::infinity();
   r.dihedral_min = 180;
@@ -227,6 +260,10 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     fail(ErrorKind::InvalidInput, "improve_tet_mesh: the input has " + std::to_string(rep.before.inverted) +
                                       " inverted or flat tets; quality improvement needs a positively oriented mesh");
   TetConnectivity mesh(input);
+  if (params.dihedral_schedule) {
+    mesh.dihedral_weight = params.smooth.dihedral_weight;
+    mesh.obtuse_bias = params.smooth.obtuse_bias;
+  }
   VertexRoles roles = classify_vertices(mesh);
   rep.interior_vertices = roles.counts[0];
   rep.surface_vertices = roles.counts[1];
@@ -244,7 +281,7 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
   rep.stop_reason = "max_passes";
   // What each schedule last looked at (mesh clock per tet slot / vertex): later passes revisit only what
   // changed since.
-  Examined topo_examined, split_examined, cap_examined;
+  Examined topo_examined, split_examined, cap_examined, iflip_examined;
   std::vector<uint64_t> smooth_tried;
   for (int pass = 1; pass <= params.max_passes; ++pass) {
     const auto tp = Clock::now();
@@ -258,6 +295,8 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     if (params.edge_split) split_pass(mesh, roles, params, smooth, split_examined, pr);
     if (params.cap_removal)
       cap_pass(mesh, roles, params, smooth.max_surface_deviation, budget, cap_examined, pr);
+    if (params.interface_flips)
+      interface_flip_pass(mesh, roles, params, smooth.max_surface_deviation, budget, iflip_examined, pr);
     measure_pass(mesh, params, pr);
     pr.seconds = since(tp);
     if (params.check_each_pass) {
@@ -268,7 +307,7 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     for (auto [total, c] : {std::pair{&rep.flip_23, pr.flip_23}, {&rep.flip_32, pr.flip_32}, {&rep.flip_44, pr.flip_44},
                             {&rep.edge_removal_5plus, pr.edge_removal_5plus}, {&rep.edge_split, pr.edge_split},
                             {&rep.smoothing, pr.smoothing}, {&rep.cap_removal, pr.cap_removal},
-                            {&rep.cap_relabel, pr.cap_relabel}})
+                            {&rep.cap_relabel, pr.cap_relabel}, {&rep.interface_flip, pr.interface_flip}})
       add(*total, c);
     rep.passes.push_back(pr);
     if (params.target_min_dihedral > 0 && pr.dihedral_min >= params.target_min_dihedral) {
@@ -277,7 +316,7 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     }
     if (pr.flip_23.successes + pr.flip_32.successes + pr.flip_44.successes + pr.edge_removal_5plus.successes +
             pr.edge_split.successes + pr.smoothing.successes + pr.cap_removal.successes +
-            pr.cap_relabel.successes == 0) {
+            pr.cap_relabel.successes + pr.interface_flip.successes == 0) {
       rep.stop_reason = "converged";  // nothing changed, so a further pass would look at nothing
       break;
     }

@@ -81,7 +81,7 @@ OpOutcome plan_edge_removal(const TetConnectivity& mesh, int32_t a, int32_t b, c
   // Triangle (i, k, j), i < k < j, gives (u_k u_i u_j a) and (u_i u_k u_j b): a lies on the side of the
   // ring polygon from which the ring runs clockwise.
   const auto tri_q = [&](int i, int k, int j) {
-    return std::min(joe_liu_fast(P(k), P(i), P(j), pa), joe_liu_fast(P(i), P(k), P(j), pb));
+    return std::min(mesh.quality_of(P(k), P(i), P(j), pa), mesh.quality_of(P(i), P(k), P(j), pb));
   };
   const double inf = std::numeric_limits<double>::infinity();
   std::vector<double> best(static_cast<std::size_t>(n * n), inf);

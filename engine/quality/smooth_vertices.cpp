@@ -325,32 +325,7 @@ double descend_energy(const TetConnectivity& mesh, const VertexRoles& roles, int
 // puts Joe–Liu 0.3 and the dihedral bounds (20°, 150°) at the same value. With w = 0: Joe–Liu alone.
 double smoothing_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                         const Eigen::Vector3d& d, const SmoothVerticesParams& params) {
-  const double jl = joe_liu_fast(a, b, c, d);
-  if (params.dihedral_weight <= 0 || !(jl > 0)) return jl;
-  // Outward face normals n_i (face opposite vertex i); the dihedral angle at the edge shared by faces k
-  // and l has cos θ = −n_k·n_l / (|n_k||n_l|).
-  // With squared norms and products only, one square root at the end: sin²θ = 1 − (n_k·n_l)²/(|n_k|²|n_l|²),
-  // the obtuse ones (n_k·n_l > 0 for outward normals) scaled by bias².
-  const Eigen::Vector3d* p[4] = {&a, &b, &c, &d};
-  Eigen::Vector3d n[4];
-  double n2[4];
-  for (int i = 0; i < 4; ++i) {
-    const Eigen::Vector3d& x0 = *p[(i + 1) % 4];
-    n[i] = (*p[(i + 2) % 4] - x0).cross(*p[(i + 3) % 4] - x0);
-    if (n[i].dot(*p[i] - x0) > 0) n[i] = -n[i];
-    n2[i] = n[i].squaredNorm();
-    if (!(n2[i] > 0)) return 0;
-  }
-  const double bias2 = params.obtuse_bias * params.obtuse_bias;
-  double worst2 = 1;
-  for (int k = 0; k < 4; ++k)
-    for (int l = k + 1; l < 4; ++l) {
-      const double nn = n[k].dot(n[l]);
-      const double s2 = std::max(0.0, 1 - nn * nn / (n2[k] * n2[l]));
-      worst2 = std::min(worst2, nn > 0 ? bias2 * s2 : s2);  // nn > 0: cos θ < 0, obtuse
-    }
-  const double worst = std::sqrt(worst2);
-  return std::min(jl, params.dihedral_weight * worst);
+  return combined_quality(a, b, c, d, params.dihedral_weight, params.obtuse_bias);
 }
 
 VolumeBudget make_volume_budget(const TetConnectivity& mesh, double fraction) {
@@ -445,7 +420,7 @@ void propose(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v, c
   // move is judged in the max-min phase's measure (combined_quality; Joe–Liu when dihedral_weight is 0).
   const double c0 = min_combined_at(mesh, v, start, params);
   if (min_combined_at(mesh, v, x, params) < c0) x = start;  // ε descent traded dihedral angles for Joe–Liu
-  if (params.max_min_iterations > 0 && min_quality_at(mesh, v, x) < params.smooth_below)
+  if (params.max_min_iterations > 0 && min_combined_at(mesh, v, x, params) < params.smooth_below)
     max_min_ascent(mesh, roles, v, x, params, h);
   const double qx = min_combined_at(mesh, v, x, params);
   // Kept if the worst tet got better, or ε went down without the worst getting worse.

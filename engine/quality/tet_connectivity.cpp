@@ -40,8 +40,41 @@ TetConnectivity::TetConnectivity(const TetMesh& mesh)
 
 double TetConnectivity::quality(int32_t t) const {
   const auto& k = tets[static_cast<std::size_t>(t)];
-  return joe_liu_fast(vertices[static_cast<std::size_t>(k[0])], vertices[static_cast<std::size_t>(k[1])],
-                      vertices[static_cast<std::size_t>(k[2])], vertices[static_cast<std::size_t>(k[3])]);
+  return quality_of(vertices[static_cast<std::size_t>(k[0])], vertices[static_cast<std::size_t>(k[1])],
+                    vertices[static_cast<std::size_t>(k[2])], vertices[static_cast<std::size_t>(k[3])]);
+}
+
+double TetConnectivity::quality_of(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                                   const Eigen::Vector3d& d) const {
+  return dihedral_weight > 0 ? combined_quality(a, b, c, d, dihedral_weight, obtuse_bias) : joe_liu_fast(a, b, c, d);
+}
+
+double combined_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                        const Eigen::Vector3d& d, double w, double bias) {
+  const double jl = joe_liu_fast(a, b, c, d);
+  if (w <= 0 || !(jl > 0)) return jl;
+  // Outward face normals n_i (face opposite vertex i); the dihedral angle at the edge shared by faces k
+  // and l has cos θ = −n_k·n_l / (|n_k||n_l|). With squared norms and products only, one square root at
+  // the end: sin²θ = 1 − (n_k·n_l)²/(|n_k|²|n_l|²), the obtuse ones (n_k·n_l > 0) scaled by bias².
+  const Eigen::Vector3d* p[4] = {&a, &b, &c, &d};
+  Eigen::Vector3d n[4];
+  double n2[4];
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector3d& x0 = *p[(i + 1) % 4];
+    n[i] = (*p[(i + 2) % 4] - x0).cross(*p[(i + 3) % 4] - x0);
+    if (n[i].dot(*p[i] - x0) > 0) n[i] = -n[i];
+    n2[i] = n[i].squaredNorm();
+    if (!(n2[i] > 0)) return 0;
+  }
+  const double bias2 = bias * bias;
+  double worst2 = 1;
+  for (int k = 0; k < 4; ++k)
+    for (int l = k + 1; l < 4; ++l) {
+      const double nn = n[k].dot(n[l]);
+      const double s2 = std::max(0.0, 1 - nn * nn / (n2[k] * n2[l]));
+      worst2 = std::min(worst2, nn > 0 ? bias2 * s2 : s2);  // nn > 0: cos θ < 0, obtuse
+    }
+  return std::min(jl, w * std::sqrt(worst2));
 }
 
 static bool contains(const std::array<int32_t, 4>& t, int32_t v) {

@@ -7,7 +7,8 @@
 // tet positive) to imitate an interface smoothing that moved vertices off the grid; --gho STEPS runs the
 // engine's GHO interface smoothing (flow/smooth_interfaces.h) for STEPS steps first, as the pipeline does;
 // --save-input writes the mesh that goes into the improvement (so a smoothed crop can be reused with --mesh),
-// --save-output the improved one; --max-min 0 switches the max-min smoothing phase off, --split 0 the edge splits, --caps 0 the boundary cap removal and interface cap relabelling, --relabel 1 adds interface cap relabelling, --dihedral-weight 0
+// --save-output the improved one; --max-min 0 switches the max-min smoothing phase off, --split 0 the edge splits, --caps 0 the boundary cap removal and interface cap relabelling, --relabel 1 adds interface cap relabelling, --iflip 0 the interface edge flips
+// (--min-hinge D their flatness gate), --dihedral-schedule 0 schedules on Joe–Liu alone, --dihedral-weight 0
 // makes it raise Joe–Liu alone; --rounds 0 smooths one vertex at a time (no independent-set rounds), --parallel 0
 // runs the rounds' proposals on one thread; --volume-budget F is the per-material volume drift allowed;
 // --min-gain, --energy-drop, --smooth-below and --descent-iterations set SmoothVerticesParams' min_gain,
@@ -102,6 +103,8 @@ int main(int argc, char** argv) {
   double min_gain = -1, energy_drop = -1, smooth_below = -1;
   double dihedral_weight = -1;
   bool split = true, caps = true, relabel = false;
+  int iflip = -1, dihedral_schedule = -1;
+  double min_hinge = -1;
   std::string mesh_in, save_input, save_output;
   long crop[6] = {0, 0, 0, 181, 217, 181};
   int first = 2;
@@ -117,6 +120,9 @@ int main(int argc, char** argv) {
     else if (a == "--split") split = std::atoi(argv[i + 1]) != 0;
     else if (a == "--caps") caps = std::atoi(argv[i + 1]) != 0;
     else if (a == "--relabel") relabel = std::atoi(argv[i + 1]) != 0;
+    else if (a == "--iflip") iflip = std::atoi(argv[i + 1]);
+    else if (a == "--min-hinge") min_hinge = std::atof(argv[i + 1]);
+    else if (a == "--dihedral-schedule") dihedral_schedule = std::atoi(argv[i + 1]);
     else if (a == "--dihedral-weight") dihedral_weight = std::atof(argv[i + 1]);
     else if (a == "--step") step = std::atoi(argv[i + 1]);
     else if (a == "--passes") passes = std::atoi(argv[i + 1]);
@@ -191,6 +197,9 @@ int main(int argc, char** argv) {
   ip.edge_split = split;
   ip.cap_removal = caps;
   ip.cap.interfaces = relabel;
+  if (iflip >= 0) ip.interface_flips = iflip != 0;
+  if (min_hinge >= 0) ip.interface_flip.min_hinge = min_hinge;
+  if (dihedral_schedule >= 0) ip.dihedral_schedule = dihedral_schedule != 0;
   if (dihedral_weight >= 0) ip.smooth.dihedral_weight = dihedral_weight;
   quality::ImproveTetMeshReport r;
   const auto t0 = std::chrono::steady_clock::now();
@@ -202,7 +211,7 @@ int main(int argc, char** argv) {
               static_cast<long long>(r.interior_vertices), static_cast<long long>(r.surface_vertices),
               static_cast<long long>(r.curve_vertices), static_cast<long long>(r.corner_vertices));
   for (const auto& p : r.passes)
-    std::printf("pass %d: 2-3 %lld/%lld, 3-2 %lld/%lld, 4-4 %lld/%lld, edge>=5 %lld/%lld, split %lld/%lld, smooth %lld/%lld, caps %lld/%lld, relabel %lld/%lld; "
+    std::printf("pass %d: 2-3 %lld/%lld, 3-2 %lld/%lld, 4-4 %lld/%lld, edge>=5 %lld/%lld, split %lld/%lld, smooth %lld/%lld, caps %lld/%lld, relabel %lld/%lld, iflip %lld/%lld; "
                 "JL min %.4f, dihedral %.2f..%.2f, bad %lld, %.2f s\n",
                 p.pass, static_cast<long long>(p.flip_23.successes), static_cast<long long>(p.flip_23.attempts),
                 static_cast<long long>(p.flip_32.successes), static_cast<long long>(p.flip_32.attempts),
@@ -212,6 +221,7 @@ int main(int argc, char** argv) {
                 static_cast<long long>(p.smoothing.successes), static_cast<long long>(p.smoothing.attempts),
                 static_cast<long long>(p.cap_removal.successes), static_cast<long long>(p.cap_removal.attempts),
                 static_cast<long long>(p.cap_relabel.successes), static_cast<long long>(p.cap_relabel.attempts),
+                static_cast<long long>(p.interface_flip.successes), static_cast<long long>(p.interface_flip.attempts),
                 p.joe_liu_min, p.dihedral_min, p.dihedral_max, static_cast<long long>(p.bad_tets), p.seconds);
   std::printf("interface deviation: Hausdorff %.4f mm (%.3f voxel), mean %.5f mm; gate %.4f mm\n",
               r.interface_after.hausdorff, r.interface_after.hausdorff / step, r.interface_after.mean,

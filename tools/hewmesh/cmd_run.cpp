@@ -278,7 +278,8 @@ void run_improve(RunState& s) {
                         {"edge_split", {r.edge_split.attempts, r.edge_split.successes}},
                         {"smoothing", {r.smoothing.attempts, r.smoothing.successes}},
                         {"cap_removal", {r.cap_removal.attempts, r.cap_removal.successes}},
-                        {"cap_relabel", {r.cap_relabel.attempts, r.cap_relabel.successes}}};
+                        {"cap_relabel", {r.cap_relabel.attempts, r.cap_relabel.successes}},
+                        {"interface_flip", {r.interface_flip.attempts, r.interface_flip.successes}}};
   s.report["stages"]["improve"] = {{"before", tet_quality_json(r.before)},
                                    {"after", tet_quality_json(r.after)},
                                    {"operations_attempts_successes", ops},

@@ -121,7 +121,8 @@ json operations_json(const R& r) {
           {"edge_split", ops_json(r.edge_split)},
           {"smoothing", ops_json(r.smoothing)},
           {"cap_removal", ops_json(r.cap_removal)},
-          {"cap_relabel", ops_json(r.cap_relabel)}};
+          {"cap_relabel", ops_json(r.cap_relabel)},
+          {"interface_flip", ops_json(r.interface_flip)}};
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 // holds before/after quality, per-pass counts per operation, the interface deviation and the time.
 #pragma once
 #include <hewmesh/quality/flip_faces.h>
+#include <hewmesh/quality/flip_interface_edge.h>
 #include <hewmesh/quality/remove_cap.h>
 #include <hewmesh/quality/remove_edge.h>
 #include <hewmesh/quality/smooth_vertices.h>
@@ -41,7 +42,13 @@ namespace hewmesh::quality {
 struct ImproveTetMeshParams {
   int max_passes = 8;
   double target_min_dihedral = 0;   // degrees; > 0: stop once the mesh's minimum dihedral reaches it
-  double flip_below = 0.4;          // tets with Joe–Liu below this are queued for topological operations
+  double flip_below = 0.4;          // tets with quality below this are queued for topological operations
+  // The quality that schedules every operation and gates the topological ones (TetConnectivity::quality):
+  // true, the combined quality min(Joe–Liu, smooth.dihedral_weight · biased dihedral sine) (at the defaults
+  // Joe–Liu 0.3, 20° and 150° all give 0.3); false, Joe–Liu alone. With Joe–Liu alone the tets with a bad
+  // dihedral angle but a fair Joe–Liu are never looked at: after improving step-3 ch2bet 869 of the 1000
+  // tets with the smallest minimum dihedral (15.6°..20.7°) had Joe–Liu 0.4..0.5, above every threshold.
+  bool dihedral_schedule = true;
   bool smoothing = true, face_swaps = true, edge_removal = true, edge_split = true;
   bool cap_removal = true;          // boundary cap removal and interface cap relabelling (remove_cap.h)
   double split_below = 0.35;        // tets still below this Joe–Liu after swaps try splitting their edges
@@ -59,6 +66,11 @@ struct ImproveTetMeshParams {
   RemoveEdgeParams edge{};
   SplitEdgeParams split{};
   RemoveCapParams cap{};            // which boundary caps count as bad (the targets: Joe–Liu 0.3, 20°, 150°)
+  // Interface edge flips (flip_interface_edge.h) for the tets below flip_below, after the cap pass: the
+  // worst tets left by the other operations mostly have their bad angle at, or a face on, a nearly flat
+  // interface edge, which no operation inside one material reaches.
+  bool interface_flips = true;
+  FlipInterfaceEdgeParams interface_flip{};
   double min_pass_gain = 1e-3;      // stop when the worst Joe–Liu gains less than this and
   double min_pass_angle = 0.1;      // neither dihedral extreme improves by this (degrees) in a pass
 #ifdef NDEBUG
@@ -77,6 +89,7 @@ struct ImprovePassReport {
   int pass = 0;
   OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // edge removal split by ring size
   OpCounts cap_removal, cap_relabel;  // boundary caps removed, interface caps moved to the other material
+  OpCounts interface_flip;            // interface edge flips (flip_interface_edge.h)
   int64_t not_applicable = 0;   // topological evaluations whose preconditions failed (interface, boundary)
   int64_t tets = 0, bad_tets = 0;  // after the pass; bad: Joe–Liu below flip_below
   double joe_liu_min = 0, dihedral_min = 0, dihedral_max = 0;
@@ -88,6 +101,7 @@ struct ImproveTetMeshReport {
   std::vector<ImprovePassReport> passes;
   OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // totals
   OpCounts cap_removal, cap_relabel;  // boundary caps removed, interface caps moved to the other material
+  OpCounts interface_flip;            // interface edge flips (flip_interface_edge.h)
   int64_t interior_vertices = 0, surface_vertices = 0, curve_vertices = 0, corner_vertices = 0;
   SurfaceDeviation interface_before{};  // always 0: the input against itself (kept for the report's symmetry)
   SurfaceDeviation interface_after{};   // output interfaces against the input's, mm

@@ -38,8 +38,14 @@ class TetConnectivity {
   std::size_t live_tet_count() const { return tets.size() - free_.size(); }
   const std::vector<int32_t>& tets_of(int32_t v) const { return vert_tets_[static_cast<std::size_t>(v)]; }
 
-  // Joe–Liu of tet t at the current positions.
+  // The quality the local operations schedule on and gate on: Joe–Liu, or with dihedral_weight > 0 the
+  // combined quality min(Joe–Liu, dihedral_weight · biased sine of the dihedral angles) (combined_quality),
+  // so that tets whose dihedral angles are bad but whose Joe–Liu is fair are seen and repaired too.
+  double dihedral_weight = 0, obtuse_bias = 1;
+  // That quality of tet t at the current positions, and of four points.
   double quality(int32_t t) const;
+  double quality_of(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                    const Eigen::Vector3d& d) const;
   // The tets containing edge (a, b), in no order.
   std::vector<int32_t> edge_tets(int32_t a, int32_t b) const;
   bool has_edge(int32_t a, int32_t b) const;
@@ -82,5 +88,12 @@ class TetConnectivity {
 // Joe–Liu Q3 from four points (same as tet_quality.h's joe_liu, inlined for the inner loops).
 double joe_liu_fast(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                     const Eigen::Vector3d& d);
+
+// With w > 0: min(Joe–Liu, w · the least over the six dihedral angles θ of sin θ, times bias where θ > 90°);
+// Joe–Liu alone when w <= 0. Points as in tet_quality.h (positive orientation). With bias = sin 20° / sin 30°
+// the sine term is equal at 20° and at 150°, and w = 0.3 / sin 20° puts Joe–Liu 0.3 and the dihedral
+// bounds (20°, 150°) at the same value.
+double combined_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                        const Eigen::Vector3d& d, double w, double bias);
 
 }  // namespace hewmesh::quality
