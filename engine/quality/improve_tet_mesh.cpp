@@ -260,10 +260,15 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     fail(ErrorKind::InvalidInput, "improve_tet_mesh: the input has " + std::to_string(rep.before.inverted) +
                                       " inverted or flat tets; quality improvement needs a positively oriented mesh");
   TetConnectivity mesh(input);
-  if (params.dihedral_schedule) {
-    mesh.dihedral_weight = params.smooth.dihedral_weight;
-    mesh.obtuse_bias = params.smooth.obtuse_bias;
-  }
+  // The combined quality (dihedral_schedule 2: for every operation; 1: for choosing the vertices to smooth).
+  const auto use_combined = [&](bool on) {
+    mesh.dihedral_weight = !on ? 0
+                           : params.dihedral_schedule_angle > 0
+                               ? params.smooth.smooth_below / std::sin(params.dihedral_schedule_angle * M_PI / 180)
+                               : params.smooth.dihedral_weight;
+    mesh.obtuse_bias = on ? params.smooth.obtuse_bias : 1;
+  };
+  use_combined(params.dihedral_schedule >= 2);
   VertexRoles roles = classify_vertices(mesh);
   rep.interior_vertices = roles.counts[0];
   rep.surface_vertices = roles.counts[1];
@@ -287,9 +292,13 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     const auto tp = Clock::now();
     ImprovePassReport pr;
     pr.pass = pass;
+    if (params.volume_ramp_passes > 0)
+      budget.fraction = params.max_volume_change * std::min(1.0, pass / params.volume_ramp_passes);
     if (params.face_swaps || params.edge_removal) topological_pass(mesh, params, topo_examined, pr);
     if (params.smoothing) {
+      use_combined(params.dihedral_schedule >= 1);
       const SmoothPassCounts c = smooth_vertices(mesh, roles, smooth, &budget, &smooth_tried);
+      use_combined(params.dihedral_schedule >= 2);
       pr.smoothing = {c.attempts, c.successes};
     }
     if (params.edge_split) split_pass(mesh, roles, params, smooth, split_examined, pr);

@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
   double dihedral_weight = -1;
   bool split = true, caps = true, relabel = false;
   int iflip = -1, dihedral_schedule = -1;
-  double min_hinge = -1;
+  double min_hinge = -1, volume_ramp = -1, schedule_angle = -1;
   std::string mesh_in, save_input, save_output;
   long crop[6] = {0, 0, 0, 181, 217, 181};
   int first = 2;
@@ -121,6 +121,8 @@ int main(int argc, char** argv) {
     else if (a == "--caps") caps = std::atoi(argv[i + 1]) != 0;
     else if (a == "--relabel") relabel = std::atoi(argv[i + 1]) != 0;
     else if (a == "--iflip") iflip = std::atoi(argv[i + 1]);
+    else if (a == "--volume-ramp") volume_ramp = std::atof(argv[i + 1]);
+    else if (a == "--schedule-angle") schedule_angle = std::atof(argv[i + 1]);
     else if (a == "--min-hinge") min_hinge = std::atof(argv[i + 1]);
     else if (a == "--dihedral-schedule") dihedral_schedule = std::atoi(argv[i + 1]);
     else if (a == "--dihedral-weight") dihedral_weight = std::atof(argv[i + 1]);
@@ -198,8 +200,10 @@ int main(int argc, char** argv) {
   ip.cap_removal = caps;
   ip.cap.interfaces = relabel;
   if (iflip >= 0) ip.interface_flips = iflip != 0;
+  if (volume_ramp >= 0) ip.volume_ramp_passes = volume_ramp;
+  if (schedule_angle >= 0) ip.dihedral_schedule_angle = schedule_angle;
   if (min_hinge >= 0) ip.interface_flip.min_hinge = min_hinge;
-  if (dihedral_schedule >= 0) ip.dihedral_schedule = dihedral_schedule != 0;
+  if (dihedral_schedule >= 0) ip.dihedral_schedule = dihedral_schedule;
   if (dihedral_weight >= 0) ip.smooth.dihedral_weight = dihedral_weight;
   quality::ImproveTetMeshReport r;
   const auto t0 = std::chrono::steady_clock::now();

@@ -43,12 +43,17 @@ struct ImproveTetMeshParams {
   int max_passes = 8;
   double target_min_dihedral = 0;   // degrees; > 0: stop once the mesh's minimum dihedral reaches it
   double flip_below = 0.4;          // tets with quality below this are queued for topological operations
-  // The quality that schedules every operation and gates the topological ones (TetConnectivity::quality):
-  // true, the combined quality min(Joe–Liu, smooth.dihedral_weight · biased dihedral sine) (at the defaults
-  // Joe–Liu 0.3, 20° and 150° all give 0.3); false, Joe–Liu alone. With Joe–Liu alone the tets with a bad
+  // The quality that schedules the operations (TetConnectivity::quality): Joe–Liu, or the combined quality
+  // min(Joe–Liu, smooth.dihedral_weight · biased dihedral sine) (at the defaults Joe–Liu 0.3, 20° and 150°
+  // all give 0.3). With Joe–Liu alone the tets with a bad
   // dihedral angle but a fair Joe–Liu are never looked at: after improving step-3 ch2bet 869 of the 1000
   // tets with the smallest minimum dihedral (15.6°..20.7°) had Joe–Liu 0.4..0.5, above every threshold.
-  bool dihedral_schedule = true;
+  // 0: Joe–Liu everywhere; 1: the combined quality selects the vertices to smooth (the smoothing's own
+  // gate is the combined quality anyway); 2: it also schedules and gates the topological operations.
+  int dihedral_schedule = 1;
+  // The combined quality used for scheduling puts smooth_below at this dihedral angle (degrees; its weight
+  // is smooth.smooth_below / sin(angle)); <= 0: smooth.dihedral_weight (27° at the defaults).
+  double dihedral_schedule_angle = 0;
   bool smoothing = true, face_swaps = true, edge_removal = true, edge_split = true;
   bool cap_removal = true;          // boundary cap removal and interface cap relabelling (remove_cap.h)
   double split_below = 0.35;        // tets still below this Joe–Liu after swaps try splitting their edges
@@ -62,14 +67,21 @@ struct ImproveTetMeshParams {
   // crop 0.232 -> 0.305, but step-3 ch2bet (the pipeline's mesh) 0.253 -> 0.214 and 17.1° -> 14.7° (both
   // still improving when max_passes stopped them). The default stays 0.5%; --volume-budget raises it.
   double max_volume_change = 0.005;
+  // Pass p may spend only min(1, p / volume_ramp_passes) of max_volume_change (0: all from the first pass):
+  // the first passes move surface vertices of tets that only need to become fair, and would otherwise spend
+  // the budget that the worst tets need later.
+  double volume_ramp_passes = 0;
   FlipFacesParams flip{};
   RemoveEdgeParams edge{};
   SplitEdgeParams split{};
   RemoveCapParams cap{};            // which boundary caps count as bad (the targets: Joe–Liu 0.3, 20°, 150°)
   // Interface edge flips (flip_interface_edge.h) for the tets below flip_below, after the cap pass: the
-  // worst tets left by the other operations mostly have their bad angle at, or a face on, a nearly flat
-  // interface edge, which no operation inside one material reaches.
-  bool interface_flips = true;
+  // worst tets left by the other operations often have their bad angle at a nearly flat interface edge,
+  // which no operation inside one material reaches. Off by default: on three 16³ phantom crops at 3 mm
+  // (dihedral_schedule 1) they ended worse on two (20.9°/149.0°/0.322 -> 17.1°/154.6°/0.267, 18.6°/150.8°/
+  // 0.281 -> 16.6°/153.7°/0.251) and level on the third: each flip spends volume budget (the tet abuw
+  // changes sides) that the surface moves of the worst tets need later.
+  bool interface_flips = false;
   FlipInterfaceEdgeParams interface_flip{};
   double min_pass_gain = 1e-3;      // stop when the worst Joe–Liu gains less than this and
   double min_pass_angle = 0.1;      // neither dihedral extreme improves by this (degrees) in a pass
