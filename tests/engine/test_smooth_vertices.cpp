@@ -184,8 +184,10 @@ TEST_CASE("change stamps: a smoothing pass with `tried` revisits only vertices w
   const auto first = smooth_vertices(c, roles, p, nullptr, &tried);
   REQUIRE(first.attempts > 0);
   // Repeat until nothing moves: then a further pass attempts nothing, since no stamp is newer than its try.
+  // (The max-min phase now also runs for vertices whose worst tet is bad by its dihedral angles, not only
+  // by Joe–Liu, so the last few vertices settle after more passes: 2 still moved after 50, none by 100.)
   SmoothPassCounts k = first;
-  for (int pass = 0; pass < 50 && k.successes > 0; ++pass) k = smooth_vertices(c, roles, p, nullptr, &tried);
+  for (int pass = 0; pass < 100 && k.successes > 0; ++pass) k = smooth_vertices(c, roles, p, nullptr, &tried);
   REQUIRE(k.successes == 0);
   CHECK(smooth_vertices(c, roles, p, nullptr, &tried).attempts == 0);
   // A vertex move stamps the vertices of the tets around it (only those) past the clock of their last try.
