@@ -108,8 +108,8 @@ OpOutcome plan_edge_removal(const TetConnectivity& mesh, int32_t a, int32_t b, c
           }
           continue;
         }
-        q = std::min(q, joe_liu_fast(P(k), P(i), P(j), pa));
-        if (q > floor) q = std::min(q, joe_liu_fast(P(i), P(k), P(j), pb));
+        q = std::min(q, mesh.quality_of(P(k), P(i), P(j), pa));
+        if (q > floor) q = std::min(q, mesh.quality_of(P(i), P(k), P(j), pb));
         if (q > bq || bk < 0) {
           bq = q;
           bk = k;
