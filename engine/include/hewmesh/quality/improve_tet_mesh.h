@@ -50,10 +50,11 @@ struct ImproveTetMeshParams {
   // tets with the smallest minimum dihedral (15.6°..20.7°) had Joe–Liu 0.4..0.5, above every threshold.
   // 0: Joe–Liu everywhere; 1: the combined quality selects the vertices to smooth (the smoothing's own
   // gate is the combined quality anyway); 2: it also schedules and gates the topological operations.
-  // Default 0: with the star-based smoothing, schedule 1 ended the step-3 ch2bet mesh (1.65 M tets) at
-  // 14.68°..153.56°, Joe–Liu 0.212 in 119.8 s CPU against schedule 0's 15.34°..155.19°, 0.221 in 115.1 s,
-  // with 17 against 9 tets below 20° (it had cut 490 to 61 before the smoothing's rewrite).
-  int dihedral_schedule = 0;
+  // Default 1. With the star-based smoothing the two are close on one step-3 ch2bet mesh (schedule 1
+  // 14.68°..153.56°, Joe–Liu 0.212, 17 tets below 20°; schedule 0 15.34°..155.19°, 0.221, 9) and far
+  // apart on the same input meshed after the cored cells' lift change (schedule 1 17.31°..156.15°, 0.243,
+  // 6 tets below 20° and 3 above 150°; schedule 0 11.96°..161.44°, 0.182, 63 and 27), for 5–10% more CPU.
+  int dihedral_schedule = 1;
   // The combined quality used for scheduling puts smooth_below at this dihedral angle (degrees; its weight
   // is smooth.smooth_below / sin(angle)); <= 0: smooth.dihedral_weight (27° at the defaults).
   double dihedral_schedule_angle = 0;
