@@ -3,6 +3,8 @@
 #include <hewmesh/quality/tet_quality.h>
 
 #include <Eigen/Geometry>
+#include "tet_ring.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -11,29 +13,6 @@ namespace hewmesh::quality {
 namespace {
 
 const Eigen::Vector3d& P(const TetConnectivity& mesh, int32_t v) { return mesh.vertices[static_cast<std::size_t>(v)]; }
-
-// The two vertices of tet k other than a and b, ordered (x, y) so that (a, b, x, y) is an even permutation
-// of k (positively oriented like k).
-bool other_pair(const std::array<int32_t, 4>& k, int32_t a, int32_t b, int32_t& x, int32_t& y) {
-  int ia = -1, ib = -1;
-  for (int i = 0; i < 4; ++i) {
-    if (k[static_cast<std::size_t>(i)] == a) ia = i;
-    if (k[static_cast<std::size_t>(i)] == b) ib = i;
-  }
-  if (ia < 0 || ib < 0) return false;
-  int rest[2], n = 0;
-  for (int i = 0; i < 4; ++i)
-    if (i != ia && i != ib) rest[n++] = i;
-  const int p[4] = {ia, ib, rest[0], rest[1]};
-  int inversions = 0;
-  for (int i = 0; i < 4; ++i)
-    for (int j = i + 1; j < 4; ++j)
-      if (p[i] > p[j]) ++inversions;
-  x = k[static_cast<std::size_t>(rest[0])];
-  y = k[static_cast<std::size_t>(rest[1])];
-  if (inversions % 2) std::swap(x, y);
-  return true;
-}
 
 // The ring r_0..r_{n-1} and its tets (tet i is (a, b, r_i, r_{i+1})); false if open or not simple.
 bool order_ring(const TetConnectivity& mesh, const std::vector<int32_t>& ring_tets, int32_t a, int32_t b,

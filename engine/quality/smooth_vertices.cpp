@@ -190,14 +190,7 @@ class Star {
     const double n2[4] = {s.N2, n[1].squaredNorm(), n[2].squaredNorm(), n[3].squaredNorm()};
     for (double q : n2)
       if (!(q > 0)) return 0;
-    const double bias2 = params->obtuse_bias * params->obtuse_bias;
-    double worst2 = 1;
-    for (int k = 0; k < 4; ++k)
-      for (int l = k + 1; l < 4; ++l) {
-        const double nn = n[k].dot(n[l]);
-        const double s2 = std::max(0.0, 1 - nn * nn / (n2[k] * n2[l]));
-        worst2 = std::min(worst2, nn > 0 ? bias2 * s2 : s2);  // nn > 0: cos θ < 0, obtuse
-      }
+    const double worst2 = least_biased_sine2(n, n2, params->obtuse_bias);
     return std::sqrt(worst2);
   }
 

@@ -66,14 +66,7 @@ double combined_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, cons
     n2[i] = n[i].squaredNorm();
     if (!(n2[i] > 0)) return 0;
   }
-  const double bias2 = bias * bias;
-  double worst2 = 1;
-  for (int k = 0; k < 4; ++k)
-    for (int l = k + 1; l < 4; ++l) {
-      const double nn = n[k].dot(n[l]);
-      const double s2 = std::max(0.0, 1 - nn * nn / (n2[k] * n2[l]));
-      worst2 = std::min(worst2, nn > 0 ? bias2 * s2 : s2);  // nn > 0: cos θ < 0, obtuse
-    }
+  const double worst2 = least_biased_sine2(n, n2, bias);
   return std::min(jl, w * std::sqrt(worst2));
 }
 

@@ -11,6 +11,7 @@
 #pragma once
 #include <hewmesh/tet_mesh.h>
 
+#include <algorithm>
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
@@ -94,6 +95,21 @@ double joe_liu_fast(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Ei
 // Joe–Liu alone when w <= 0. Points as in tet_quality.h (positive orientation). With bias = sin 20° / sin 30°
 // the sine term is equal at 20° and at 150°, and w = 0.3 / sin 20° puts Joe–Liu 0.3 and the dihedral
 // bounds (20°, 150°) at the same value.
+// The least squared sine of a tet's dihedral angles from its four outward face normals n and their squared
+// norms n2 (all > 0): the angle at the edge shared by faces k and l has cos θ = −n_k·n_l/(|n_k||n_l|), and
+// sin²θ = 1 − (n_k·n_l)²/(|n_k|²|n_l|²); the obtuse ones (n_k·n_l > 0) are scaled by bias².
+inline double least_biased_sine2(const Eigen::Vector3d (&n)[4], const double (&n2)[4], double bias) {
+  const double bias2 = bias * bias;
+  double worst2 = 1;
+  for (int k = 0; k < 4; ++k)
+    for (int l = k + 1; l < 4; ++l) {
+      const double nn = n[k].dot(n[l]);
+      const double s2 = 1 - nn * nn / (n2[k] * n2[l]);
+      worst2 = std::min(worst2, (nn > 0 ? bias2 : 1.0) * (s2 > 0 ? s2 : 0.0));  // nn > 0: obtuse
+    }
+  return worst2;
+}
+
 double combined_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                         const Eigen::Vector3d& d, double w, double bias);
 
