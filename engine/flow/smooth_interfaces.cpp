@@ -3,7 +3,10 @@
 
 #include "face_matching.h"
 
+#include <hewmesh/flow/volume_correction.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <unordered_map>
 
@@ -115,6 +118,99 @@ bool acceptable(TetMesh& m, const TetAdjacency& a, std::size_t i, const Vector3d
   return ok;
 }
 
+// May vertex i move to p? Every incident tet that is positive stays positive, no non-positive one loses
+// volume, and tet `target` gains some: a step that never undoes a repair elsewhere.
+bool improves(TetMesh& m, const TetAdjacency& a, std::size_t i, const Vector3d& p, std::size_t target) {
+  const Vector3d old = m.vertices[i];
+  std::array<double, 64> before_small;
+  const int32_t n = a.vt_offset[i + 1] - a.vt_offset[i];
+  std::vector<double> before_big;
+  double* before = n <= 64 ? before_small.data() : (before_big.resize(static_cast<std::size_t>(n)), before_big.data());
+  double target_before = 0;
+  for (int32_t k = 0; k < n; ++k) {
+    const auto t = static_cast<std::size_t>(a.vt[static_cast<std::size_t>(a.vt_offset[i] + k)]);
+    before[k] = tet_volume(m, t);
+    if (t == target) target_before = before[k];
+  }
+  m.vertices[i] = p;
+  bool ok = true;
+  for (int32_t k = 0; k < n && ok; ++k) {
+    const auto t = static_cast<std::size_t>(a.vt[static_cast<std::size_t>(a.vt_offset[i] + k)]);
+    const double v = tet_volume(m, t);
+    ok = before[k] > 0 ? v > 0 : v >= before[k];
+    if (t == target) ok = ok && v > target_before;
+  }
+  m.vertices[i] = old;
+  return ok;
+}
+
+// Puts the vertices of inverted tets back towards their input positions until no tet is inverted.
+// Why a full revert is needed: a cluster of adjacent inverted tets (BrainWeb step 3: three tets around
+// one interior vertex and one interface vertex moved 0.62 mm, two more interface vertices moved 0.42
+// and 0.10 mm) is unfixable one vertex at a time if every move must leave all of that vertex's tets
+// positive: each vertex's pull-back is vetoed by a neighbour tet that another vertex inverts.
+// 1. Gentle (a few passes): per vertex of an inverted tet, interior vertices first, the largest
+//    remaining displacement d·2^-k (k = 1..8) that makes all its tets positive, else the exact input if
+//    that is monotone (improves(): no positive tet inverts, no inverted tet loses volume).
+// 2. Guaranteed: every vertex of a tet still inverted goes exactly to its input position; tets this
+//    inverts are handled in the next round. The input is valid, so an inverted tet always has a vertex
+//    off its input position, each round puts at least one more vertex back, and the loop ends (in the
+//    worst case at the input mesh).
+void repair_inverted(TetMesh& m, const TetAdjacency& a, const std::vector<Vector3d>& input,
+                     const std::vector<uint8_t>& on_surface, SmoothInterfacesReport& r) {
+  const std::vector<double> zero(m.tets.size(), 0.0);
+  auto input_volume = [&](std::size_t t) {
+    const auto& q = m.tets[t];
+    const Vector3d& o = input[static_cast<std::size_t>(q[0])];
+    return (input[static_cast<std::size_t>(q[1])] - o)
+               .dot((input[static_cast<std::size_t>(q[2])] - o).cross(input[static_cast<std::size_t>(q[3])] - o)) /
+           6.0;
+  };
+  // Inverted tets that a repair can fix (a tet inverted in the input itself stays counted in r.inverted).
+  std::vector<int32_t> bad;
+  for (std::size_t t = 0; t < m.tets.size(); ++t)
+    if (tet_volume(m, t) <= 0 && input_volume(t) > 0) bad.push_back(static_cast<int32_t>(t));
+  for (int pass = 0; pass < 4 && !bad.empty(); ++pass) {
+    std::vector<int32_t> still;
+    for (int32_t tt : bad) {
+      const auto t = static_cast<std::size_t>(tt);
+      for (int phase = 0; phase < 2 && tet_volume(m, t) <= 0; ++phase)
+        for (int32_t v : m.tets[t]) {
+          const auto i = static_cast<std::size_t>(v);
+          if (bool(on_surface[i]) != bool(phase) || m.vertices[i] == input[i] || tet_volume(m, t) > 0) continue;
+          Vector3d d = m.vertices[i] - input[i];
+          bool done = false;
+          for (int h = 0; h < 8 && !done; ++h) {
+            d *= 0.5;
+            if (acceptable(m, a, i, input[i] + d, zero)) m.vertices[i] = input[i] + d, done = true;
+          }
+          if (!done && improves(m, a, i, input[i], t)) m.vertices[i] = input[i], done = true;
+          r.pulled_back += done;
+        }
+      if (tet_volume(m, t) <= 0) still.push_back(tt);
+    }
+    bad.swap(still);
+  }
+  std::vector<uint8_t> seen(m.tets.size(), 0);
+  while (!bad.empty()) {
+    std::vector<std::size_t> moved;
+    for (int32_t tt : bad)
+      for (int32_t v : m.tets[static_cast<std::size_t>(tt)]) {
+        const auto i = static_cast<std::size_t>(v);
+        if (m.vertices[i] != input[i]) m.vertices[i] = input[i], moved.push_back(i), ++r.reverted;
+      }
+    bad.clear();
+    for (std::size_t i : moved)
+      for (int32_t k = a.vt_offset[i]; k < a.vt_offset[i + 1]; ++k) {
+        const auto t = static_cast<std::size_t>(a.vt[static_cast<std::size_t>(k)]);
+        if (!seen[t] && tet_volume(m, t) <= 0 && input_volume(t) > 0) seen[t] = 1, bad.push_back(static_cast<int32_t>(t));
+      }
+    for (int32_t t : bad) seen[static_cast<std::size_t>(t)] = 0;
+  }
+  r.inverted = 0;
+  for (std::size_t t = 0; t < m.tets.size(); ++t) r.inverted += tet_volume(m, t) <= 0;
+}
+
 }  // namespace
 
 void relax_interior(TetMesh& m, const std::vector<Vector3d>& input, const std::vector<uint8_t>& on_surface,
@@ -147,27 +243,50 @@ void relax_interior(TetMesh& m, const std::vector<Vector3d>& input, const std::v
         if (acceptable(m, a, i, m.vertices[i] + d, floor)) m.vertices[i] += d, moved = true;
       ++(moved ? r.interior_moves : r.interior_rejected);
     }
-  // Surface vertices of tets that are still inverted go back towards their input positions.
-  std::vector<double> zero(m.tets.size(), 0.0);
-  for (int pass = 0; pass < 4; ++pass)
-    for (std::size_t t = 0; t < m.tets.size(); ++t) {
-      if (tet_volume(m, t) > 0) continue;
-      for (int32_t v : m.tets[t]) {
-        const auto i = static_cast<std::size_t>(v);
-        if (!on_surface[i]) continue;
-        Vector3d d = m.vertices[i] - input[i];
-        for (int h = 0; h < 8; ++h) {
-          d *= 0.5;
-          if (acceptable(m, a, i, input[i] + d, zero)) {
-            m.vertices[i] = input[i] + d;
-            ++r.pulled_back;
-            break;
-          }
-        }
+  repair_inverted(m, a, input, on_surface, r);
+}
+
+std::size_t restore_tet_volumes(TetMesh& m, const InterfaceSurface& s, const std::vector<Vector3d>& input,
+                                const SmoothInterfacesParams& p, const std::map<uint16_t, double>& target) {
+  const SurfaceTopology topo = build_surface_topology(s.surface);
+  if (topo.patch_pairs.empty()) return 0;
+  const TetAdjacency a = tet_adjacency(m);
+  std::map<uint16_t, double> goal;
+  for (const auto& [mat, v] : target)
+    if (mat != 0) goal[mat] = v;
+  // As in the relaxation: no tet may end below min(its volume now, min_volume_fraction × its input
+  // volume), and never at or below 0.
+  std::vector<double> floor(m.tets.size(), 0.0);
+  auto input_volume = [&](std::size_t t) {
+    const auto& q = m.tets[t];
+    const Vector3d& o = input[static_cast<std::size_t>(q[0])];
+    return (input[static_cast<std::size_t>(q[1])] - o)
+               .dot((input[static_cast<std::size_t>(q[2])] - o).cross(input[static_cast<std::size_t>(q[3])] - o)) /
+           6.0;
+  };
+  std::size_t moved = 0;
+  std::vector<Vector3d> x(s.tet_vertex.size());
+  for (int round = 0; round < 4; ++round) {
+    for (std::size_t i = 0; i < x.size(); ++i) x[i] = m.vertices[static_cast<std::size_t>(s.tet_vertex[i])];
+    const std::vector<GhoVertexGeometry> geo = gho_vertex_pass(x, s.surface, topo);
+    std::vector<double> G(topo.patch_pairs.size(), 0.0);
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (topo.free[i]) G[static_cast<std::size_t>(topo.patch[i])] += geo[i].mass;
+    double worst = 0;
+    const std::vector<double> off = volume_offsets(goal, tet_material_volumes(m), G, topo.patch_pairs, &worst);
+    if (worst < 1e-7) break;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (!topo.free[i]) continue;
+      const auto v = static_cast<std::size_t>(s.tet_vertex[i]);
+      const Vector3d q = x[i] + off[static_cast<std::size_t>(topo.patch[i])] * geo[i].normal;
+      for (int32_t k = a.vt_offset[v]; k < a.vt_offset[v + 1]; ++k) {
+        const auto t = static_cast<std::size_t>(a.vt[static_cast<std::size_t>(k)]);
+        floor[t] = std::max(0.0, std::min(tet_volume(m, t), p.min_volume_fraction * input_volume(t)));
       }
+      if (acceptable(m, a, v, q, floor)) m.vertices[v] = q, ++moved;
     }
-  r.inverted = 0;
-  for (std::size_t t = 0; t < m.tets.size(); ++t) r.inverted += tet_volume(m, t) <= 0;
+  }
+  return moved;
 }
 
 SmoothInterfacesReport smooth_interfaces(TetMesh& mesh, const SmoothInterfacesParams& params) {

@@ -9,6 +9,9 @@
 
 #include "flow_shapes.h"
 
+#include <algorithm>
+#include <random>
+
 using namespace hewmesh;
 
 namespace {
@@ -84,4 +87,132 @@ TEST_CASE("hex interfaces after 100 GHO steps (quads split in two): no inverted 
   REQUIRE(r.volume_after.size() == 2);
   CHECK(r.max_relative_volume_change() < 0.01);
   CHECK(r.surface.rms_displacement > 0.05);
+}
+
+namespace {
+
+// n³ unit cubes, each cut into the 6 positive Kuhn tets around its 0–7 diagonal; material 1.
+TetMesh kuhn_grid(int n) {
+  TetMesh m;
+  const int s = n + 1;
+  auto id = [&](int x, int y, int z) { return int32_t(x + s * (y + s * z)); };
+  for (int z = 0; z < s; ++z)
+    for (int y = 0; y < s; ++y)
+      for (int x = 0; x < s; ++x) m.vertices.emplace_back(x, y, z);
+  const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x)
+        for (const auto& p : perms) {
+          int c[3] = {x, y, z};
+          std::array<int32_t, 4> t{};
+          t[0] = id(c[0], c[1], c[2]);
+          for (int k = 0; k < 3; ++k) {
+            ++c[p[k]];
+            t[static_cast<std::size_t>(k) + 1] = id(c[0], c[1], c[2]);
+          }
+          if (tet_volume(TetMesh{{m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
+                                  m.vertices[static_cast<std::size_t>(t[2])], m.vertices[static_cast<std::size_t>(t[3])]},
+                                 {{0, 1, 2, 3}},
+                                 {1}},
+                         0) < 0)
+            std::swap(t[2], t[3]);
+          m.tets.push_back(t);
+          m.materials.push_back(1);
+        }
+  return m;
+}
+
+std::size_t inverted_tets(const TetMesh& m) {
+  std::size_t n = 0;
+  for (std::size_t t = 0; t < m.tets.size(); ++t) n += tet_volume(m, t) <= 0;
+  return n;
+}
+
+// Is some tet holding both a and b inverted with a at `pa` and b at `pb`?
+bool shared_tet_inverted(TetMesh& m, int32_t a, int32_t b, const Eigen::Vector3d& pa, const Eigen::Vector3d& pb,
+                         std::vector<std::size_t>* which) {
+  const Eigen::Vector3d oa = m.vertices[static_cast<std::size_t>(a)], ob = m.vertices[static_cast<std::size_t>(b)];
+  m.vertices[static_cast<std::size_t>(a)] = pa, m.vertices[static_cast<std::size_t>(b)] = pb;
+  bool any = false;
+  for (std::size_t t = 0; t < m.tets.size(); ++t) {
+    const auto& q = m.tets[t];
+    if (std::count(q.begin(), q.end(), a) && std::count(q.begin(), q.end(), b) && tet_volume(m, t) <= 0) {
+      any = true;
+      if (which) which->push_back(t);
+    }
+  }
+  m.vertices[static_cast<std::size_t>(a)] = oa, m.vertices[static_cast<std::size_t>(b)] = ob;
+  return any;
+}
+
+}  // namespace
+
+// The failure of the BrainWeb step-3 phantom (3 of 3.13 M tets left inverted): adjacent inverted tets
+// where pulling any one vertex back cannot make all of its tets positive, because a tet it shares with
+// another moved vertex stays inverted whatever this vertex does. Two surface vertices a, b on one edge:
+// a's move alone inverts a tet T1 of the edge, b's alone another T2, and with both moved both stay
+// inverted, so neither a nor b can be pulled back on its own (volume is linear in one vertex).
+TEST_CASE("the post-flow repair leaves no inverted tet where two moved vertices block each other's pull-back", "[flow]") {
+  const TetMesh grid = kuhn_grid(4);
+  const int32_t a = 1 + 5 * (2 + 5 * 2), b = 2 + 5 * (2 + 5 * 2);  // (1,2,2) and (2,2,2): an interior edge
+  TetMesh m = grid;
+  const Eigen::Vector3d xa = grid.vertices[static_cast<std::size_t>(a)], xb = grid.vertices[static_cast<std::size_t>(b)];
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-0.9, 0.9);
+  Eigen::Vector3d da, db;
+  bool found = false;
+  for (int trial = 0; trial < 200000 && !found; ++trial) {
+    da = Eigen::Vector3d(u(rng), u(rng), u(rng)), db = Eigen::Vector3d(u(rng), u(rng), u(rng));
+    std::vector<std::size_t> t1_a, t1_ab, t2_b, t2_ab;
+    // T1: inverted with a moved (b home) and with both moved; T2 the same for b.
+    if (!shared_tet_inverted(m, a, b, xa + da, xb, &t1_a) || !shared_tet_inverted(m, a, b, xa, xb + db, &t2_b)) continue;
+    shared_tet_inverted(m, a, b, xa + da, xb + db, &t1_ab);
+    auto both = [&](const std::vector<std::size_t>& x) {
+      for (std::size_t t : x)
+        if (std::count(t1_ab.begin(), t1_ab.end(), t)) return true;
+      return false;
+    };
+    found = both(t1_a) && both(t2_b);
+  }
+  REQUIRE(found);
+  m.vertices[static_cast<std::size_t>(a)] = xa + da;
+  m.vertices[static_cast<std::size_t>(b)] = xb + db;
+  REQUIRE(inverted_tets(m) > 0);
+  const std::vector<uint8_t> on_surface(m.vertices.size(), 1);  // no interior relaxation: the repair alone
+  SmoothInterfacesParams p;
+  SmoothInterfacesReport r;
+  relax_interior(m, grid.vertices, on_surface, p, r);
+  INFO("pulled back " << r.pulled_back << ", reverted " << r.reverted);
+  CHECK(r.inverted == 0);
+  CHECK(inverted_tets(m) == 0);
+  CHECK(mesh::check_tet_mesh(m).ok());
+  for (std::size_t i = 0; i < m.vertices.size(); ++i)
+    if (int32_t(i) != a && int32_t(i) != b) CHECK(m.vertices[i] == grid.vertices[i]);
+}
+
+TEST_CASE("the post-flow repair leaves no inverted tet after large random moves of half the vertices", "[flow]") {
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const TetMesh grid = kuhn_grid(6);
+    TetMesh m = grid;
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-0.7, 0.7);
+    std::vector<uint8_t> on_surface(m.vertices.size(), 0);
+    for (std::size_t i = 0; i < m.vertices.size(); ++i)
+      if (rng() % 2) on_surface[i] = 1, m.vertices[i] += Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const std::size_t before = inverted_tets(m);
+    REQUIRE(before > 50);
+    SmoothInterfacesParams p;
+    SmoothInterfacesReport r;
+    relax_interior(m, grid.vertices, on_surface, p, r);
+    INFO("seed " << seed << ": " << before << " inverted before, pulled back " << r.pulled_back << ", reverted "
+                 << r.reverted << ", interior moves " << r.interior_moves);
+    CHECK(r.inverted == 0);
+    CHECK(inverted_tets(m) == 0);
+    // The repair does not simply revert everything: most moved vertices keep some of their move.
+    std::size_t kept = 0, moved = 0;
+    for (std::size_t i = 0; i < m.vertices.size(); ++i)
+      if (on_surface[i]) ++moved, kept += m.vertices[i] != grid.vertices[i];
+    CHECK(kept > moved / 2);
+  }
 }

@@ -28,6 +28,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <random>
 #include <string>
 #include <vector>
@@ -89,7 +90,7 @@ void print_quality(const char* what, const quality::TetQualityReport& q) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr, "usage: bench_improve PHANTOM.rawb.gz [--step S] [--crop X0,Y0,Z0,NX,NY,NZ] "
                          "[--mass-centre W] [--perturb A] [--passes N] [--seed K] [--gho STEPS]\n");
@@ -289,4 +290,14 @@ int main(int argc, char** argv) {
   const auto check = mesh::check_tet_mesh(out);
   std::printf("check_tet_mesh: %s\n", check.ok() ? "ok" : check.summary().c_str());
   return check.ok() ? 0 : 1;
+}
+
+// A library error (an invalid input mesh, an unreadable file) ends the bench with one line, not an abort.
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_improve: %s\n", e.what());
+    return 1;
+  }
 }

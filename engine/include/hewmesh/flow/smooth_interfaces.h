@@ -6,8 +6,12 @@
 // 3. Interior vertices relax towards their edge neighbours' centroid for `relax_sweeps` Jacobi-free
 //    (Gauss–Seidel) sweeps; a move is accepted only if no incident tet ends with a volume below
 //    min(its volume before, min_volume_fraction · its volume in the input), and halved up to 4 times.
-// 4. A surface vertex still on an inverted tet is pulled back towards its input position (halving the
-//    displacement up to 8 times) until its tets are positive.
+// 4. Vertices of tets still inverted go back towards their input positions (halvings of the
+//    displacement, interior vertices first), and where that cannot fix a tet, exactly to them, until no
+//    tet is inverted (always reached: the input is valid).
+// 5. The volume-preserving flows only: each material's tet volume is restored after the pull-back by a
+//    minimum-norm normal offset per interface patch (volume_correction.h) on moves that keep every tet
+//    above its floor.
 // Topology never changes. The report gives per-material tet volumes before/after and the inverted count.
 #pragma once
 #include <hewmesh/flow/gho_flow.h>
@@ -43,7 +47,8 @@ struct SmoothInterfacesReport {
   GhoFlowReport surface;
   std::map<uint16_t, double> volume_before, volume_after;  // Σ tet volumes per material, mm³
   std::size_t interior_moves = 0, interior_rejected = 0, pulled_back = 0;
-  std::size_t volume_restored = 0;  // hex meshes: surface vertex moves that restored the volumes after the pull-back
+  std::size_t reverted = 0;  // tet meshes: vertices put exactly back at their input positions by the repair
+  std::size_t volume_restored = 0;  // surface vertex moves that restored the volumes after the pull-back
   std::size_t inverted = 0;  // tets with volume ≤ 0 at the end (must be 0)
   double hex_quality_before_optimize = 0, hex_quality_after_optimize = 0;  // hex meshes: worst scaled Jacobian
   int64_t hex_optimize_moves = 0;
@@ -64,6 +69,12 @@ SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfa
 void relax_interior(TetMesh& mesh, const std::vector<Eigen::Vector3d>& input, const std::vector<uint8_t>& on_surface,
                     const SmoothInterfacesParams& params, SmoothInterfacesReport& report);
 
+// Step 5 alone: moves free surface vertices of s (s.tet_vertex maps them into the mesh) along their
+// normals until the per-material tet volumes are `target` again (a few Newton rounds); no tet ends at or
+// below min(its volume now, min_volume_fraction × its `input` volume) or 0. Returns the moves made.
+std::size_t restore_tet_volumes(TetMesh& mesh, const InterfaceSurface& s, const std::vector<Eigen::Vector3d>& input,
+                                const SmoothInterfacesParams& params, const std::map<uint16_t, double>& target);
+
 template <class SurfaceFlow>
 SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfacesParams& p, SurfaceFlow&& flow) {
   using clock = std::chrono::steady_clock;
@@ -82,6 +93,9 @@ SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfa
     on_surface[static_cast<std::size_t>(s.tet_vertex[i])] = 1;
   }
   relax_interior(mesh, input, on_surface, p, r);
+  const bool keeps_volume = p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso;
+  if (keeps_volume && p.flow.preserve_volume && r.pulled_back + r.reverted > 0)
+    r.volume_restored = restore_tet_volumes(mesh, s, input, p, r.volume_before);
   r.volume_after = tet_material_volumes(mesh);
   r.interior_seconds = since(t1);
   r.seconds = since(t0);
