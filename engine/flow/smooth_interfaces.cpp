@@ -4,11 +4,18 @@
 #include "face_matching.h"
 
 #include <hewmesh/flow/volume_correction.h>
+#include <hewmesh/quality/tet_quality.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <unordered_map>
+#include <utility>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 namespace hewmesh {
 
@@ -213,22 +220,23 @@ void repair_inverted(TetMesh& m, const TetAdjacency& a, const std::vector<Vector
 
 }  // namespace
 
-void relax_interior(TetMesh& m, const std::vector<Vector3d>& input, const std::vector<uint8_t>& on_surface,
+namespace {
+
+double input_tet_volume(const TetMesh& m, const std::vector<Vector3d>& input, std::size_t t) {
+  const auto& q = m.tets[t];
+  const Vector3d& o = input[static_cast<std::size_t>(q[0])];
+  return (input[static_cast<std::size_t>(q[1])] - o)
+             .dot((input[static_cast<std::size_t>(q[2])] - o).cross(input[static_cast<std::size_t>(q[3])] - o)) /
+         6.0;
+}
+
+// The centroid relaxation (the earlier default): Gauss–Seidel sweeps towards the edge neighbours'
+// centroid, each move the largest of 5 halvings that keeps every incident tet above its floor.
+void relax_centroid(TetMesh& m, const TetAdjacency& a, const std::vector<uint8_t>& on_surface, const std::vector<double>& floor0,
                     const SmoothInterfacesParams& p, SmoothInterfacesReport& r) {
-  const TetAdjacency a = tet_adjacency(m);
-  const std::size_t nv = m.vertices.size();
-  std::vector<double> floor0(m.tets.size());
-  for (std::size_t t = 0; t < m.tets.size(); ++t) {
-    const auto& q = m.tets[t];
-    const Vector3d& o = input[static_cast<std::size_t>(q[0])];
-    const double v0 = (input[static_cast<std::size_t>(q[1])] - o)
-                          .dot((input[static_cast<std::size_t>(q[2])] - o).cross(input[static_cast<std::size_t>(q[3])] - o)) /
-                      6.0;
-    floor0[t] = p.min_volume_fraction * std::max(v0, 0.0);
-  }
   std::vector<double> floor(m.tets.size());
   for (int sweep = 0; sweep < p.relax_sweeps; ++sweep)
-    for (std::size_t i = 0; i < nv; ++i) {
+    for (std::size_t i = 0; i < m.vertices.size(); ++i) {
       if (on_surface[i] || a.vv_offset[i + 1] == a.vv_offset[i]) continue;
       Vector3d c = Vector3d::Zero();
       for (int32_t k = a.vv_offset[i]; k < a.vv_offset[i + 1]; ++k) c += m.vertices[static_cast<std::size_t>(a.vv[static_cast<std::size_t>(k)])];
@@ -243,6 +251,243 @@ void relax_interior(TetMesh& m, const std::vector<Vector3d>& input, const std::v
         if (acceptable(m, a, i, m.vertices[i] + d, floor)) m.vertices[i] += d, moved = true;
       ++(moved ? r.interior_moves : r.interior_rejected);
     }
+}
+
+// Harmonic extension of the interface displacement: the interior displacements u solve the graph
+// Laplace equation Σ_j (u_i − u_j) = 0 over edge neighbours j, the surface vertices' displacements as
+// Dirichlet data; matrix-free conjugate gradients (the system is SPD: every interior component touches
+// a surface vertex or is left at 0). Returns the CG iterations.
+int harmonic_displacement(const TetAdjacency& a, const std::vector<uint8_t>& on_surface, std::vector<Vector3d>& u,
+                          int max_iterations, double tolerance) {
+  std::vector<int32_t> interior;
+  for (std::size_t i = 0; i < on_surface.size(); ++i)
+    if (!on_surface[i] && a.vv_offset[i + 1] > a.vv_offset[i]) interior.push_back(static_cast<int32_t>(i));
+  const std::size_t n = interior.size(), nv = on_surface.size();
+  if (n == 0) return 0;
+  // (A x)_i = deg_i x_i − Σ_{j interior} x_j, on full-length arrays whose surface entries are 0.
+  auto apply = [&](const std::vector<Vector3d>& x, std::vector<Vector3d>& y) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& range) {
+      for (std::size_t k = range.begin(); k < range.end(); ++k) {
+        const auto i = static_cast<std::size_t>(interior[k]);
+        Vector3d s = double(a.vv_offset[i + 1] - a.vv_offset[i]) * x[i];
+        for (int32_t e = a.vv_offset[i]; e < a.vv_offset[i + 1]; ++e) s -= x[static_cast<std::size_t>(a.vv[static_cast<std::size_t>(e)])];
+        y[i] = s;
+      }
+    });
+  };
+  auto dot = [&](const std::vector<Vector3d>& x, const std::vector<Vector3d>& y) {
+    return tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, n, 4096), Vector3d(Vector3d::Zero()),
+        [&](const tbb::blocked_range<std::size_t>& range, Vector3d acc) {
+          for (std::size_t k = range.begin(); k < range.end(); ++k) {
+            const auto i = static_cast<std::size_t>(interior[k]);
+            acc += x[i].cwiseProduct(y[i]);
+          }
+          return acc;
+        },
+        [](const Vector3d& l, const Vector3d& r) { return Vector3d(l + r); });
+  };
+  // b_i = Σ_{j surface} u_j; x starts at 0.
+  std::vector<Vector3d> x(nv, Vector3d::Zero()), res(nv, Vector3d::Zero()), d(nv, Vector3d::Zero()), q(nv, Vector3d::Zero());
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto i = static_cast<std::size_t>(interior[k]);
+    for (int32_t e = a.vv_offset[i]; e < a.vv_offset[i + 1]; ++e) {
+      const auto j = static_cast<std::size_t>(a.vv[static_cast<std::size_t>(e)]);
+      if (on_surface[j]) res[i] += u[j];
+    }
+    d[i] = res[i];
+  }
+  Vector3d rr = dot(res, res);
+  const double stop = tolerance * tolerance * std::max(rr.maxCoeff(), 1e-300);
+  int it = 0;
+  for (; it < max_iterations && rr.maxCoeff() > stop; ++it) {
+    apply(d, q);
+    const Vector3d dq = dot(d, q);
+    const Vector3d alpha = rr.cwiseQuotient(dq.cwiseMax(1e-300));
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& range) {
+      for (std::size_t k = range.begin(); k < range.end(); ++k) {
+        const auto i = static_cast<std::size_t>(interior[k]);
+        x[i] += alpha.cwiseProduct(d[i]);
+        res[i] -= alpha.cwiseProduct(q[i]);
+      }
+    });
+    const Vector3d rr_new = dot(res, res);
+    const Vector3d beta = rr_new.cwiseQuotient(rr.cwiseMax(1e-300));
+    rr = rr_new;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& range) {
+      for (std::size_t k = range.begin(); k < range.end(); ++k) {
+        const auto i = static_cast<std::size_t>(interior[k]);
+        d[i] = res[i] + beta.cwiseProduct(d[i]);
+      }
+    });
+  }
+  for (int32_t i : interior) u[static_cast<std::size_t>(i)] = x[static_cast<std::size_t>(i)];
+  return it;
+}
+
+// Signed volume and Joe–Liu quality of tet t with vertex i at p (the others where they are).
+double tet_volume_with(const TetMesh& m, std::size_t t, std::size_t i, const Vector3d& p, double* quality) {
+  std::array<Vector3d, 4> x;
+  for (int k = 0; k < 4; ++k) {
+    const auto v = static_cast<std::size_t>(m.tets[t][static_cast<std::size_t>(k)]);
+    x[static_cast<std::size_t>(k)] = v == i ? p : m.vertices[v];
+  }
+  if (quality) *quality = quality::joe_liu(x[0], x[1], x[2], x[3]);
+  return (x[1] - x[0]).dot((x[2] - x[0]).cross(x[3] - x[0])) / 6.0;
+}
+
+// Worst Joe–Liu of vertex i's tets with i at p, or −∞ where one ends at or below its floor.
+double star_quality(const TetMesh& m, const TetAdjacency& a, std::size_t i, const Vector3d& p, const std::vector<double>& floor) {
+  double worst = std::numeric_limits<double>::infinity();
+  for (int32_t k = a.vt_offset[i]; k < a.vt_offset[i + 1]; ++k) {
+    const auto t = static_cast<std::size_t>(a.vt[static_cast<std::size_t>(k)]);
+    double q = 0;
+    if (tet_volume_with(m, t, i, p, &q) <= floor[t]) return -std::numeric_limits<double>::infinity();
+    worst = std::min(worst, q);
+  }
+  return worst;
+}
+
+// Greedy colouring of the interior vertices: no two of one colour share an edge, hence no tet, so a
+// colour's moves are independent and run in parallel.
+std::vector<std::vector<int32_t>> colour_interior(const TetAdjacency& a, const std::vector<uint8_t>& on_surface) {
+  const std::size_t nv = on_surface.size();
+  std::vector<int32_t> colour(nv, -1);
+  std::vector<std::vector<int32_t>> classes;
+  std::vector<int32_t> used;
+  for (std::size_t i = 0; i < nv; ++i) {
+    if (on_surface[i] || a.vv_offset[i + 1] == a.vv_offset[i]) continue;
+    used.clear();
+    for (int32_t e = a.vv_offset[i]; e < a.vv_offset[i + 1]; ++e) {
+      const int32_t c = colour[static_cast<std::size_t>(a.vv[static_cast<std::size_t>(e)])];
+      if (c >= 0) used.push_back(c);
+    }
+    std::sort(used.begin(), used.end());
+    int32_t c = 0;
+    for (int32_t u : used)
+      if (u == c) ++c;
+      else if (u > c) break;
+    colour[i] = c;
+    if (std::size_t(c) >= classes.size()) classes.resize(static_cast<std::size_t>(c) + 1);
+    classes[static_cast<std::size_t>(c)].push_back(static_cast<int32_t>(i));
+  }
+  return classes;
+}
+
+// The mean of the edge neighbours.
+Vector3d neighbour_centroid(const TetMesh& m, const TetAdjacency& a, std::size_t i) {
+  Vector3d c = Vector3d::Zero();
+  for (int32_t e = a.vv_offset[i]; e < a.vv_offset[i + 1]; ++e) c += m.vertices[static_cast<std::size_t>(a.vv[static_cast<std::size_t>(e)])];
+  return c / double(a.vv_offset[i + 1] - a.vv_offset[i]);
+}
+
+// The mean over vertex i's tets of the apex that would make each tet regular on its face opposite i:
+// that face's centroid plus sqrt(2/3) × its RMS edge length along its inward normal (kTetFaces are
+// oriented outwards). Unlike the centroid, this keeps an apex off a flat ring of interface neighbours.
+Vector3d ideal_apex_mean(const TetMesh& m, const TetAdjacency& a, std::size_t i) {
+  Vector3d sum = Vector3d::Zero();
+  int n = 0;
+  for (int32_t k = a.vt_offset[i]; k < a.vt_offset[i + 1]; ++k) {
+    const auto& q = m.tets[static_cast<std::size_t>(a.vt[static_cast<std::size_t>(k)])];
+    int at = 0;
+    while (static_cast<std::size_t>(q[static_cast<std::size_t>(at)]) != i) ++at;
+    const auto& f = kTetFaces[static_cast<std::size_t>(at)];
+    const Vector3d& x0 = m.vertices[static_cast<std::size_t>(q[static_cast<std::size_t>(f[0])])];
+    const Vector3d& x1 = m.vertices[static_cast<std::size_t>(q[static_cast<std::size_t>(f[1])])];
+    const Vector3d& x2 = m.vertices[static_cast<std::size_t>(q[static_cast<std::size_t>(f[2])])];
+    const Vector3d nrm = (x1 - x0).cross(x2 - x0);
+    const double len = nrm.norm();
+    if (len <= 0) continue;
+    const double edge = std::sqrt(((x1 - x0).squaredNorm() + (x2 - x1).squaredNorm() + (x0 - x2).squaredNorm()) / 3.0);
+    sum += (x0 + x1 + x2) / 3.0 - std::sqrt(2.0 / 3.0) * edge * nrm / len;
+    ++n;
+  }
+  return n ? Vector3d(sum / n) : m.vertices[i];
+}
+
+void quality_sweeps(TetMesh& m, const TetAdjacency& a, const std::vector<uint8_t>& on_surface, const std::vector<double>& floor0,
+                    int sweeps, const SmoothInterfacesParams& p, SmoothInterfacesReport& r);
+
+// The harmonic relaxation: interior vertices go to input + harmonic extension of the interface
+// displacement (a tet that this puts at or below its floor gets its interior vertices back, repeated until
+// none is), then `relax_sweeps` quality-gated umbrella sweeps: an interior vertex moves towards its edge
+// neighbours' centroid (the largest of 3 halvings) if its tets stay above their floors and its worst
+// tet's Joe–Liu ends at least min(its value before, good_quality).
+void relax_harmonic(TetMesh& m, const TetAdjacency& a, const std::vector<Vector3d>& input, const std::vector<uint8_t>& on_surface,
+                    const std::vector<double>& floor0, const SmoothInterfacesParams& p, SmoothInterfacesReport& r) {
+  const std::size_t nv = m.vertices.size();
+  std::vector<double> floor(m.tets.size());
+  for (std::size_t t = 0; t < m.tets.size(); ++t) floor[t] = std::min(tet_volume(m, t), floor0[t]);
+  const std::vector<Vector3d> before = m.vertices;
+  std::vector<Vector3d> u(nv, Vector3d::Zero());
+  for (std::size_t i = 0; i < nv; ++i)
+    if (on_surface[i]) u[i] = m.vertices[i] - input[i];
+  r.harmonic_iterations = harmonic_displacement(a, on_surface, u, p.harmonic_max_iterations, p.harmonic_tolerance);
+  for (std::size_t i = 0; i < nv; ++i)
+    if (!on_surface[i]) m.vertices[i] = input[i] + u[i];
+  std::vector<int32_t> bad;
+  for (std::size_t t = 0; t < m.tets.size(); ++t)
+    if (tet_volume(m, t) <= floor[t]) bad.push_back(static_cast<int32_t>(t));
+  std::vector<uint8_t> seen(m.tets.size(), 0);
+  while (!bad.empty()) {  // ends: with every interior vertex back, each tet is at its `before` volume ≥ floor
+    std::vector<std::size_t> back;
+    for (int32_t t : bad)
+      for (int32_t v : m.tets[static_cast<std::size_t>(t)]) {
+        const auto i = static_cast<std::size_t>(v);
+        if (!on_surface[i] && m.vertices[i] != before[i]) m.vertices[i] = before[i], back.push_back(i), ++r.harmonic_reverted;
+      }
+    bad.clear();
+    for (std::size_t i : back)
+      for (int32_t k = a.vt_offset[i]; k < a.vt_offset[i + 1]; ++k) {
+        const auto t = static_cast<std::size_t>(a.vt[static_cast<std::size_t>(k)]);
+        if (!seen[t] && tet_volume(m, t) <= floor[t]) seen[t] = 1, bad.push_back(static_cast<int32_t>(t));
+      }
+    for (int32_t t : bad) seen[static_cast<std::size_t>(t)] = 0;
+  }
+  quality_sweeps(m, a, on_surface, floor0, p.relax_sweeps, p, r);
+}
+
+// Quality-gated umbrella sweeps, parallel over a vertex colouring: an interior vertex moves towards its
+// edge neighbours' centroid (the largest of 3 halvings) if its tets stay above min(their volume now,
+// floor0) and its star's worst Joe–Liu ends at least min(its value before, p.good_quality).
+void quality_sweeps(TetMesh& m, const TetAdjacency& a, const std::vector<uint8_t>& on_surface, const std::vector<double>& floor0,
+                    int sweeps, const SmoothInterfacesParams& p, SmoothInterfacesReport& r) {
+  if (sweeps <= 0) return;
+  std::vector<double> floor(m.tets.size());
+  for (std::size_t t = 0; t < m.tets.size(); ++t) floor[t] = std::min(tet_volume(m, t), floor0[t]);
+  const auto classes = colour_interior(a, on_surface);
+  for (int sweep = 0; sweep < sweeps; ++sweep)
+    for (const auto& cls : classes) {
+      const auto [moves, rejected] = tbb::parallel_reduce(
+          tbb::blocked_range<std::size_t>(0, cls.size(), 256), std::pair<std::size_t, std::size_t>{0, 0},
+          [&](const tbb::blocked_range<std::size_t>& range, std::pair<std::size_t, std::size_t> acc) {
+            for (std::size_t k = range.begin(); k < range.end(); ++k) {
+              const auto i = static_cast<std::size_t>(cls[k]);
+              const Vector3d c = p.umbrella_target == UmbrellaTarget::IdealApex ? ideal_apex_mean(m, a, i) : neighbour_centroid(m, a, i);
+              const double q0 = std::min(star_quality(m, a, i, m.vertices[i], floor), p.good_quality);
+              Vector3d d = c - m.vertices[i];
+              bool moved = false;
+              for (int h = 0; h < 3 && !moved; ++h, d *= 0.5)
+                if (star_quality(m, a, i, m.vertices[i] + d, floor) >= q0) m.vertices[i] += d, moved = true;
+              ++(moved ? acc.first : acc.second);
+            }
+            return acc;
+          },
+          [](auto l, auto rr) { return std::pair<std::size_t, std::size_t>{l.first + rr.first, l.second + rr.second}; });
+      r.interior_moves += moves, r.interior_rejected += rejected;
+    }
+}
+
+}  // namespace
+
+void relax_interior(TetMesh& m, const std::vector<Vector3d>& input, const std::vector<uint8_t>& on_surface,
+                    const SmoothInterfacesParams& p, SmoothInterfacesReport& r) {
+  const TetAdjacency a = tet_adjacency(m);
+  std::vector<double> floor0(m.tets.size());
+  for (std::size_t t = 0; t < m.tets.size(); ++t) floor0[t] = p.min_volume_fraction * std::max(input_tet_volume(m, input, t), 0.0);
+  if (p.interior == InteriorRelax::Harmonic) relax_harmonic(m, a, input, on_surface, floor0, p, r);
+  else relax_centroid(m, a, on_surface, floor0, p, r);
+  quality_sweeps(m, a, on_surface, floor0, p.quality_sweeps, p, r);
   repair_inverted(m, a, input, on_surface, r);
 }
 

@@ -6,6 +6,7 @@
 #include <hewmesh/mesh/dual_contour_hex.h>
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/quality/tet_quality.h>
 
 #include "flow_shapes.h"
 
@@ -215,4 +216,78 @@ TEST_CASE("the post-flow repair leaves no inverted tet after large random moves 
       if (on_surface[i]) ++moved, kept += m.vertices[i] != grid.vertices[i];
     CHECK(kept > moved / 2);
   }
+}
+
+TEST_CASE("harmonic interior relaxation carries an affine move of the boundary exactly into the interior", "[flow]") {
+  // On the Kuhn grid every interior vertex's edge star is centrally symmetric, so affine displacements
+  // are discrete-harmonic: CG must reproduce them (to its tolerance), and no umbrella sweep runs.
+  const TetMesh grid = kuhn_grid(6);
+  TetMesh m = grid;
+  Eigen::Matrix3d A;
+  A << 0.08, 0.03, -0.02, 0.01, -0.05, 0.04, 0.02, 0.02, 0.06;
+  const Eigen::Vector3d shift(0.3, -0.2, 0.1);
+  std::vector<uint8_t> on_surface(m.vertices.size(), 0);
+  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+    const Eigen::Vector3d& x = grid.vertices[i];
+    if (x.minCoeff() == 0 || x.maxCoeff() == 6) on_surface[i] = 1, m.vertices[i] = x + A * x + shift;
+  }
+  SmoothInterfacesParams p;
+  p.interior = InteriorRelax::Harmonic;
+  p.relax_sweeps = 0;
+  p.harmonic_tolerance = 1e-12;
+  SmoothInterfacesReport r;
+  relax_interior(m, grid.vertices, on_surface, p, r);
+  INFO("CG iterations " << r.harmonic_iterations << ", reverted " << r.harmonic_reverted);
+  CHECK(r.harmonic_iterations > 0);
+  CHECK(r.harmonic_reverted == 0);
+  double worst = 0;
+  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+    const Eigen::Vector3d& x = grid.vertices[i];
+    worst = std::max(worst, (m.vertices[i] - (x + A * x + shift)).norm());
+  }
+  CHECK(worst < 1e-8);
+  CHECK(r.inverted == 0);
+}
+
+TEST_CASE("after 100 GHO steps ideal-apex sweeps leave the interfaces where the flow put them and 10% fewer tets outside 20..150 deg", "[flow]") {
+  const TetMesh in = two_material_ball();
+  InterfaceSurface s = extract_interfaces(in);
+  SmoothInterfacesParams base;
+  smooth_surface(s.surface, base.flow);
+  // Tets with a dihedral angle below 20° or above 150°.
+  auto bad_tets = [](const TetMesh& m) {
+    std::size_t n = 0;
+    for (const auto& t : m.tets) {
+      const auto a = quality::dihedral_angles(m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
+                                              m.vertices[static_cast<std::size_t>(t[2])], m.vertices[static_cast<std::size_t>(t[3])]);
+      n += *std::min_element(a.begin(), a.end()) < 20 || *std::max_element(a.begin(), a.end()) > 150;
+    }
+    return n;
+  };
+  std::size_t q[2] = {0, 0};
+  for (int mode = 0; mode < 2; ++mode) {
+    SmoothInterfacesParams p = base;
+    p.interior = InteriorRelax::Centroid;
+    p.quality_sweeps = mode ? 5 : 0;
+    p.umbrella_target = UmbrellaTarget::IdealApex;
+    p.good_quality = 1;
+    TetMesh m = in;
+    const auto r = smooth_interfaces_with(m, p, [&](SurfaceMesh& surf, const GhoFlowParams&) {
+      surf = s.surface;
+      return GhoFlowReport{};
+    });
+    CHECK(r.inverted == 0);
+    CHECK(mesh::check_tet_mesh(m).ok());
+    CHECK(r.max_relative_volume_change() < 1e-4);
+    // The relaxation moves interior vertices only: a surface vertex is off the flow's position only where
+    // the repair pulled it back (a few) or the volume restoration nudged it (by far less than 0.01 voxel).
+    std::size_t off = 0;
+    for (std::size_t i = 0; i < s.tet_vertex.size(); ++i)
+      off += (m.vertices[static_cast<std::size_t>(s.tet_vertex[i])] - s.surface.vertices[i]).norm() > 0.01;
+    INFO("mode " << mode << ": " << off << " of " << s.tet_vertex.size() << " surface vertices off the flow's positions");
+    CHECK(off * 100 < s.tet_vertex.size());
+    q[mode] = bad_tets(m);
+  }
+  INFO("tets outside 20..150 deg: centroid sweeps alone " << q[0] << ", with ideal-apex sweeps " << q[1]);
+  CHECK(q[1] * 10 < q[0] * 9);
 }

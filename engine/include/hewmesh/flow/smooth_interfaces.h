@@ -3,9 +3,13 @@
 // 1. Extract the surface network: every tet face between two materials (kept once, oriented out of the
 //    larger label) and every boundary face of a non-background tet, on one shared vertex array.
 // 2. Run the surface flow (smooth_surface, gho_flow.h); junction curves stay fixed (surface_topology.h).
-// 3. Interior vertices relax towards their edge neighbours' centroid for `relax_sweeps` Jacobi-free
-//    (Gauss–Seidel) sweeps; a move is accepted only if no incident tet ends with a volume below
-//    min(its volume before, min_volume_fraction · its volume in the input), and halved up to 4 times.
+// 3. The interior follows (params.interior). Harmonic: the interior displacements are the
+//    harmonic extension of the interface displacement (graph Laplacian, CG), a tet that this would put
+//    below its floor min(its volume before, min_volume_fraction · its input volume) getting its interior
+//    vertices back; then `relax_sweeps` umbrella sweeps, parallel over a vertex colouring, each move
+//    (towards the neighbours' centroid, halved up to 2 times) kept only if no tet falls below its floor
+//    and the star's worst Joe–Liu ends at least min(its value before, good_quality). Centroid (default): the
+//    earlier Gauss–Seidel sweeps towards the centroid under the volume floor alone, halved up to 4 times.
 // 4. Vertices of tets still inverted go back towards their input positions (halvings of the
 //    displacement, interior vertices first), and where that cannot fix a tet, exactly to them, until no
 //    tet is inverted (always reached: the input is valid).
@@ -30,10 +34,28 @@ struct InterfaceSurface {
 };
 InterfaceSurface extract_interfaces(const TetMesh& mesh);
 
+// How the interior follows the moved interfaces (step 3).
+enum class InteriorRelax {
+  Centroid,  // Gauss–Seidel sweeps towards the neighbours' centroid under a volume floor
+  Harmonic,  // harmonic extension of the interface displacement, then quality-gated umbrella sweeps
+};
+
+// Where a quality-gated umbrella sweep moves an interior vertex towards.
+enum class UmbrellaTarget {
+  Centroid,   // its edge neighbours' centroid
+  IdealApex,  // the mean over its tets of the apex that makes each regular on its opposite face
+};
+
 struct SmoothInterfacesParams {
   GhoFlowParams flow{};
+  InteriorRelax interior = InteriorRelax::Centroid;
   int relax_sweeps = 10;
   double min_volume_fraction = 0.05;
+  int harmonic_max_iterations = 500;  // CG iterations of the harmonic extension
+  double harmonic_tolerance = 1e-6;   // relative residual at which CG stops
+  int quality_sweeps = 0;      // quality-gated umbrella sweeps after either relaxation
+  UmbrellaTarget umbrella_target = UmbrellaTarget::Centroid;
+  double good_quality = 0.25;  // umbrella sweeps: a move may lower a star's worst Joe–Liu down to this, no further
   // Hex meshes only: the flow leaves near-flat hexes on thin layers, so the scaled-Jacobian optimisation
   // (quality/optimize_hex.h: interior vertices free, single-surface vertices in their tangent plane, never
   // lowering the worst corner) runs after it. Its feature angle is 60° here, not 35°: the smoothed
@@ -47,6 +69,8 @@ struct SmoothInterfacesReport {
   GhoFlowReport surface;
   std::map<uint16_t, double> volume_before, volume_after;  // Σ tet volumes per material, mm³
   std::size_t interior_moves = 0, interior_rejected = 0, pulled_back = 0;
+  int harmonic_iterations = 0;         // CG iterations of the harmonic extension
+  std::size_t harmonic_reverted = 0;   // interior vertices the extension would have put on a tet below its floor
   std::size_t reverted = 0;  // tet meshes: vertices put exactly back at their input positions by the repair
   std::size_t volume_restored = 0;  // surface vertex moves that restored the volumes after the pull-back
   std::size_t inverted = 0;  // tets with volume ≤ 0 at the end (must be 0)
