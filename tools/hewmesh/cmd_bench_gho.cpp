@@ -111,6 +111,8 @@ nlohmann::json report_json(const SmoothInterfacesReport& r, const std::string& d
           {"max_displacement", s.max_displacement},
           {"interior_moves", r.interior_moves},
           {"pulled_back", r.pulled_back},
+          {"reverted", r.reverted},
+          {"volume_restored", r.volume_restored},
           {"volume", mats},
           {"max_relative_volume_change", r.max_relative_volume_change()},
           {"inverted", r.inverted}};

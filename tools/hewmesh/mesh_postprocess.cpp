@@ -84,6 +84,7 @@ json smooth_report_json(const SmoothInterfacesReport& r, double seconds) {
           {"interior_seconds", r.interior_seconds},
           {"interior_moves", r.interior_moves},
           {"pulled_back", r.pulled_back},
+          {"reverted", r.reverted},
           {"volume_restored", r.volume_restored},
           {"hex_scaled_jacobian_min_before_optimisation", r.hex_quality_before_optimize},
           {"hex_scaled_jacobian_min_after_optimisation", r.hex_quality_after_optimize},
