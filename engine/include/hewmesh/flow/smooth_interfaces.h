@@ -34,7 +34,11 @@ struct InterfaceSurface {
 };
 InterfaceSurface extract_interfaces(const TetMesh& mesh);
 
-// How the interior follows the moved interfaces (step 3).
+// How the interior follows the moved interfaces (step 3). On the ch2bet step-3 mesh (1.64 M tets, same
+// flowed surface) Harmonic + its centroid sweeps left 157 k tets below 20° and 49 k above 150° against
+// Centroid's 166 k and 57 k, and Harmonic + ideal-apex sweeps 140 k and 40 k (JL min 1.6e-4 vs 2.9e-5),
+// but the improver then ended worse (9.1–9.5..157.8–158.3°, JL 0.14 against 15.96..156.54°, JL 0.24) in
+// the same CPU time, so Centroid stays the default.
 enum class InteriorRelax {
   Centroid,  // Gauss–Seidel sweeps towards the neighbours' centroid under a volume floor
   Harmonic,  // harmonic extension of the interface displacement, then quality-gated umbrella sweeps
