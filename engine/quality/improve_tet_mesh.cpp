@@ -270,6 +270,38 @@ void measure_pass(const TetConnectivity& mesh, const ImproveTetMeshParams& param
   r.dihedral_max = cmax < -2 ? 0.0 : angle_of(cmax);
 }
 
+// --- volume restoration hook (restore_volumes.h) ---
+// Restore the materials' volumes, reset the budget's drift to what is left, and (if the budget had been
+// binding: some drift past half of it) re-stamp the bad tets with a surface vertex so that the smoothing
+// retries the moves it refused for want of budget.
+void restore_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshParams& params, double deviation,
+                  VolumeBudget& budget, ImprovePassReport& r) {
+  RestoreVolumesParams rp = params.restore;
+  rp.max_surface_deviation = deviation;
+  r.restore = restore_volumes(mesh, roles, budget.reference, rp);
+  const std::vector<double> now = live_material_volumes(mesh);
+  bool binding = false;
+  for (std::size_t m = 0; m < budget.reference.size(); ++m) {
+    if (!(budget.reference[m] > 0)) continue;
+    binding |= std::abs(budget.change[m]) > 0.5 * budget.fraction * budget.reference[m];
+    budget.change[m] = now[m] - budget.reference[m];
+  }
+  if (!binding) return;
+  std::vector<int32_t> bad;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    const auto ti = static_cast<int32_t>(t);
+    if (!mesh.alive(ti) || mesh.quality(ti) >= params.smooth.smooth_below) continue;
+    for (int32_t v : mesh.tets[t])
+      if (roles.role[static_cast<std::size_t>(v)] != VertexRole::Interior) {
+        bad.push_back(ti);
+        break;
+      }
+  }
+  mesh.stamp_tets(bad);
+  r.restamped_tets = static_cast<int64_t>(bad.size());
+}
+// --- end of the volume restoration hook ---
+
 void add(OpCounts& total, const OpCounts& c) {
   total.attempts += c.attempts;
   total.successes += c.successes;
@@ -344,6 +376,7 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     if (params.interface_flips)
       interface_flip_pass(mesh, roles, params, smooth.max_surface_deviation, budget, iflip_examined, pr);
     stage(pr.cap_seconds);
+    if (params.restore_volumes) restore_pass(mesh, roles, params, smooth.max_surface_deviation, budget, pr);  // restore_volumes.h
     measure_pass(mesh, params, pr);
     stage(pr.measure_seconds);
     pr.seconds = since(tp);

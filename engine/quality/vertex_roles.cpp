@@ -107,6 +107,7 @@ void add_interior_vertex(VertexRoles& r, const Eigen::Vector3d& x) {
   r.original.push_back(x);
   r.curve.push_back({-1, -1});
   r.star_offsets.push_back(r.star_offsets.back());
+  if (!r.shift.empty()) r.shift.push_back(Eigen::Vector3d::Zero());
   r.counts[0]++;
 }
 
@@ -115,6 +116,7 @@ void remove_last_interior(VertexRoles& r) {
   r.original.pop_back();
   r.curve.pop_back();
   r.star_offsets.pop_back();
+  if (!r.shift.empty()) r.shift.pop_back();
   r.counts[0]--;
 }
 
@@ -162,21 +164,24 @@ Eigen::Vector3d constrain_position(const VertexRoles& roles, int32_t v, const Ei
       return (p - x).squaredNorm() <= (q - x).squaredNorm() ? p : q;
     }
     case VertexRole::Surface: {
+      // Project x − shift onto the original star, then shift back (the star translated by the shift).
+      const Eigen::Vector3d shift = roles.shift.empty() ? Eigen::Vector3d::Zero() : roles.shift[vi];
+      const Eigen::Vector3d y = x - shift;
       Eigen::Vector3d best = roles.original[vi];
       double bd = std::numeric_limits<double>::infinity();
       auto [b, e] = roles.star_of(v);
       for (const int32_t* s = b; s != e; ++s) {
         const auto& tri = roles.triangles[static_cast<std::size_t>(*s)].v;
-        const Eigen::Vector3d p = closest_point_on_triangle(x, roles.original[static_cast<std::size_t>(tri[0])],
+        const Eigen::Vector3d p = closest_point_on_triangle(y, roles.original[static_cast<std::size_t>(tri[0])],
                                                             roles.original[static_cast<std::size_t>(tri[1])],
                                                             roles.original[static_cast<std::size_t>(tri[2])]);
-        const double d = (p - x).squaredNorm();
+        const double d = (p - y).squaredNorm();
         if (d < bd) {
           bd = d;
           best = p;
         }
       }
-      return best;
+      return best + shift;
     }
   }
   return x;

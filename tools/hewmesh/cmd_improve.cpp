@@ -30,6 +30,7 @@ struct ImproveArgs {
   double target_min_dihedral = 0;
   int max_passes = quality::ImproveTetMeshParams{}.max_passes;
   double volume_budget = quality::ImproveTetMeshParams{}.max_volume_change;
+  bool restore_volumes = quality::ImproveTetMeshParams{}.restore_volumes;
 };
 
 json report_json(const ImproveArgs& a, const quality::ImproveTetMeshReport& r, double seconds) {
@@ -50,6 +51,7 @@ void run_improve(const GlobalOptions& g, const ImproveArgs& a) {
   p.max_passes = a.max_passes;
   p.target_min_dihedral = a.target_min_dihedral;
   p.max_volume_change = a.volume_budget;
+  p.restore_volumes = a.restore_volumes;
   quality::ImproveTetMeshReport r;
   TetMesh out;
   try {
@@ -87,6 +89,10 @@ void register_improve(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--max-passes", a->max_passes, "passes of swaps + smoothing at most")->check(CLI::Range(1, 1000))->capture_default_str();
   cmd->add_option("--volume-budget", a->volume_budget, "per-material volume drift the surface moves and cap removals may accumulate (relative)")
       ->check(CLI::Range(0.0, 0.05))->capture_default_str();
+  cmd->add_flag("--restore-volumes,!--no-restore-volumes", a->restore_volumes,
+               "after every pass give each material its input volume back by tiny normal offsets of its surface "
+               "vertices (so the volume budget bounds one pass's drift, not the whole run's)")
+      ->capture_default_str();
   cmd->add_option("--report", a->report, "write a JSON report (before/after quality and histograms, operations per pass, interface Hausdorff, seconds)");
   cmd->callback([&g, a] { run_improve(g, *a); });
 }

@@ -142,7 +142,12 @@ json improve_report_json(const quality::ImproveTetMeshReport& r) {
                       {"cpu_seconds", p.cpu_seconds},
                       {"stage_seconds",
                        {{"topological", p.topological_seconds}, {"smoothing", p.smoothing_seconds},
-                        {"split", p.split_seconds}, {"caps", p.cap_seconds}, {"measure", p.measure_seconds}}}});
+                        {"split", p.split_seconds}, {"caps", p.cap_seconds}, {"measure", p.measure_seconds}}},
+                      {"restore_volumes",
+                       {{"rounds", p.restore.rounds}, {"moved", p.restore.moved}, {"rejected", p.restore.rejected},
+                        {"drift_before", p.restore.drift_before}, {"drift_after", p.restore.drift_after},
+                        {"max_offset", p.restore.max_offset}, {"seconds", p.restore.seconds},
+                        {"restamped_tets", p.restamped_tets}}}});
   json vol = json::object();
   for (const auto& mb : r.before.materials)
     for (const auto& ma : r.after.materials)

@@ -26,6 +26,7 @@
 #include <hewmesh/quality/flip_interface_edge.h>
 #include <hewmesh/quality/remove_cap.h>
 #include <hewmesh/quality/remove_edge.h>
+#include <hewmesh/quality/restore_volumes.h>
 #include <hewmesh/quality/smooth_vertices.h>
 #include <hewmesh/quality/split_edge.h>
 #include <hewmesh/quality/surface_deviation.h>
@@ -75,6 +76,13 @@ struct ImproveTetMeshParams {
   // the first passes move surface vertices of tets that only need to become fair, and would otherwise spend
   // the budget that the worst tets need later.
   double volume_ramp_passes = 0;
+  // Volume restoration (restore_volumes.h) at the end of every pass: each material's volume is given back
+  // by tiny normal offsets of its surface vertices and the budget's drift is reset to what is left, so
+  // the budget bounds the drift of one pass instead of the whole run, and the output's volumes end within
+  // restore.tolerance of the input's. The vertices of the tets below smooth.smooth_below that touch a
+  // surface are then re-stamped, so the next smoothing retries the moves the budget refused.
+  bool restore_volumes = true;
+  RestoreVolumesParams restore{};     // max_surface_deviation is set to the smoothing's gate
   FlipFacesParams flip{};
   RemoveEdgeParams edge{};
   SplitEdgeParams split{};
@@ -114,6 +122,8 @@ struct ImprovePassReport {
   // and the process CPU seconds of the whole pass (all threads).
   double topological_seconds = 0, smoothing_seconds = 0, split_seconds = 0, cap_seconds = 0, measure_seconds = 0;
   double cpu_seconds = 0;
+  RestoreVolumesReport restore{};     // the volume restoration after the pass (restore_volumes)
+  int64_t restamped_tets = 0;         // bad tets at a surface re-stamped after it
 };
 
 struct ImproveTetMeshReport {

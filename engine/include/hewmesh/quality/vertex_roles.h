@@ -43,6 +43,11 @@ struct VertexRoles {
   };
   std::vector<Cap> caps;
   std::vector<std::pair<int32_t, int32_t>> cap_vertices;  // (vertex, cap index), sorted by vertex
+  // Volume restoration (restore_volumes.h) offsets surface vertices off their original star along its
+  // normal: a Surface vertex then slides on its star translated by shift[v] (constrain_position), so later
+  // moves keep the restored volume instead of projecting it away. Empty (no offsets) or #V; the deviation
+  // gates and the report still measure against the original star.
+  std::vector<Eigen::Vector3d> shift;
 
   std::pair<const int32_t*, const int32_t*> star_of(int32_t v) const {
     return {star.data() + star_offsets[static_cast<std::size_t>(v)],
