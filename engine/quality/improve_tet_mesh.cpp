@@ -270,6 +270,32 @@ void measure_pass(const TetConnectivity& mesh, const ImproveTetMeshParams& param
   r.dihedral_max = cmax < -2 ? 0.0 : angle_of(cmax);
 }
 
+// --- surface offset hook (offset_surface_vertex.h) ---
+// The tets below offset_below (the mesh's current quality) that changed since they were last looked at,
+// worst first; each of their surface vertices tries an offset along the interface normal while the tet
+// is still bad.
+void offset_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshParams& params,
+                 const SmoothVerticesParams& smooth, VolumeBudget& budget, Examined& examined, ImprovePassReport& r) {
+  OffsetSurfaceVertexParams op = params.offset;
+  op.max_surface_deviation = smooth.max_surface_deviation;
+  op.quality = smooth;
+  MinQueue queue = bad_tets(mesh, params.offset_below, examined);
+  while (!queue.empty()) {
+    const auto [q, t] = queue.top();
+    queue.pop();
+    if (!mesh.alive(t) || mesh.quality(t) != q) continue;
+    examined.mark(mesh, t);
+    for (int32_t v : mesh.tets[static_cast<std::size_t>(t)]) {
+      if (mesh.quality(t) >= params.offset_below) break;
+      const OpOutcome o = offset_surface_vertex(mesh, roles, v, op, &budget);
+      if (o == OpOutcome::NotApplicable) continue;
+      r.surface_offset.attempts++;
+      if (o == OpOutcome::Applied) r.surface_offset.successes++;
+    }
+  }
+}
+// --- end of the surface offset hook ---
+
 // --- volume restoration hook (restore_volumes.h) ---
 // Restore the materials' volumes, reset the budget's drift to what is left, and (if the budget had been
 // binding: some drift past half of it) re-stamp the bad tets with a surface vertex so that the smoothing
@@ -345,7 +371,7 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
   rep.stop_reason = "max_passes";
   // What each schedule last looked at (mesh clock per tet slot / vertex): later passes revisit only what
   // changed since.
-  Examined topo_examined, split_examined, cap_examined, iflip_examined;
+  Examined topo_examined, split_examined, cap_examined, iflip_examined, offset_examined;
   std::vector<uint64_t> smooth_tried;
   for (int pass = 1; pass <= params.max_passes; ++pass) {
     const auto tp = Clock::now();
@@ -376,6 +402,11 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     if (params.interface_flips)
       interface_flip_pass(mesh, roles, params, smooth.max_surface_deviation, budget, iflip_examined, pr);
     stage(pr.cap_seconds);
+    if (params.surface_offsets) {
+      use_combined(true);
+      offset_pass(mesh, roles, params, smooth, budget, offset_examined, pr);  // offset_surface_vertex.h
+      use_combined(params.dihedral_schedule >= 2);
+    }
     if (params.restore_volumes) restore_pass(mesh, roles, params, smooth.max_surface_deviation, budget, pr);  // restore_volumes.h
     measure_pass(mesh, params, pr);
     stage(pr.measure_seconds);
@@ -389,7 +420,8 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     for (auto [total, c] : {std::pair{&rep.flip_23, pr.flip_23}, {&rep.flip_32, pr.flip_32}, {&rep.flip_44, pr.flip_44},
                             {&rep.edge_removal_5plus, pr.edge_removal_5plus}, {&rep.edge_split, pr.edge_split},
                             {&rep.smoothing, pr.smoothing}, {&rep.cap_removal, pr.cap_removal},
-                            {&rep.cap_relabel, pr.cap_relabel}, {&rep.interface_flip, pr.interface_flip}})
+                            {&rep.cap_relabel, pr.cap_relabel}, {&rep.interface_flip, pr.interface_flip},
+                            {&rep.surface_offset, pr.surface_offset}})
       add(*total, c);
     rep.passes.push_back(pr);
     if (params.target_min_dihedral > 0 && pr.dihedral_min >= params.target_min_dihedral) {
@@ -398,7 +430,7 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     }
     if (pr.flip_23.successes + pr.flip_32.successes + pr.flip_44.successes + pr.edge_removal_5plus.successes +
             pr.edge_split.successes + pr.smoothing.successes + pr.cap_removal.successes +
-            pr.cap_relabel.successes + pr.interface_flip.successes == 0) {
+            pr.cap_relabel.successes + pr.interface_flip.successes + pr.surface_offset.successes == 0) {
       rep.stop_reason = "converged";  // nothing changed, so a further pass would look at nothing
       break;
     }

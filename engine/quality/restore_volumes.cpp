@@ -36,17 +36,27 @@ bool next_to_cap(const VertexRoles& roles, int32_t v) {
   return it != roles.cap_vertices.end() && it->first == v;
 }
 
-// ∂V_a/∂x_v for the material on the lower side of v's star (its triangles are oriented outwards from it):
-// Σ over the star of (p1 − p0) × (p2 − p0) / 6, at the current positions.
-Eigen::Vector3d volume_gradient(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v) {
+// Even permutations of a tet that bring local vertex i first (orientation kept).
+constexpr int kEven[4][4] = {{0, 1, 2, 3}, {1, 0, 3, 2}, {2, 3, 0, 1}, {3, 2, 1, 0}};
+
+// ∂V_a/∂x_v, exactly (the volume is linear in one vertex): over the tets of material a around v, each
+// brought to (x, b, c, d) positively oriented, whose volume is N·(b − x)/6 with N = (c − b) × (d − b).
+// Taken from the tets rather than the surface triangles, so it needs no convention for their orientation
+// (and boundary patches get the right sign).
+Eigen::Vector3d volume_gradient(const TetConnectivity& mesh, int32_t v, int32_t material_a) {
   Eigen::Vector3d g = Eigen::Vector3d::Zero();
-  auto [b, e] = roles.star_of(v);
-  for (const int32_t* s = b; s != e; ++s) {
-    const auto& t = roles.triangles[static_cast<std::size_t>(*s)].v;
-    const Eigen::Vector3d& p0 = mesh.vertices[static_cast<std::size_t>(t[0])];
-    g += (mesh.vertices[static_cast<std::size_t>(t[1])] - p0).cross(mesh.vertices[static_cast<std::size_t>(t[2])] - p0);
+  for (int32_t t : mesh.tets_of(v)) {
+    if (mesh.materials[static_cast<std::size_t>(t)] != material_a) continue;
+    const auto& k = mesh.tets[static_cast<std::size_t>(t)];
+    int li = 0;
+    while (k[static_cast<std::size_t>(li)] != v) ++li;
+    const auto* perm = kEven[li];
+    const Eigen::Vector3d& b = mesh.vertices[static_cast<std::size_t>(k[static_cast<std::size_t>(perm[1])])];
+    const Eigen::Vector3d& c = mesh.vertices[static_cast<std::size_t>(k[static_cast<std::size_t>(perm[2])])];
+    const Eigen::Vector3d& d = mesh.vertices[static_cast<std::size_t>(k[static_cast<std::size_t>(perm[3])])];
+    g -= (c - b).cross(d - b) / 6.0;
   }
-  return g / 6.0;
+  return g;
 }
 
 // The worst gate quality of the tets around v with v at x (0 if one would be inverted or flat).
@@ -82,10 +92,10 @@ std::vector<Candidate> candidates(const TetConnectivity& mesh, const VertexRoles
     if (roles.role[vi] != VertexRole::Surface || blocked[vi] || next_to_cap(roles, v)) continue;
     auto [b, e] = roles.star_of(v);
     if (b == e) continue;
-    const Eigen::Vector3d g = volume_gradient(mesh, roles, v);
+    const auto& tri = roles.triangles[static_cast<std::size_t>(*b)];
+    const Eigen::Vector3d g = volume_gradient(mesh, v, tri.material_a);
     const double len = g.norm();
     if (!(len > 0)) continue;
-    const auto& tri = roles.triangles[static_cast<std::size_t>(*b)];
     const std::pair<int32_t, int32_t> key{tri.material_a, tri.material_b};
     auto [it, fresh] = patch_of.try_emplace(key, static_cast<int32_t>(pairs.size()));
     if (fresh) {
@@ -118,39 +128,97 @@ RestoreVolumesReport restore_volumes(TetConnectivity& mesh, VertexRoles& roles, 
     if (reference[m] > 0) target[static_cast<uint16_t>(m)] = reference[m];
   std::vector<double> now = live_material_volumes(mesh);
   rep.drift_before = rep.drift_after = worst_drift(reference, now);
-  std::vector<char> blocked(roles.role.size(), 0);
+  // blocked: a gate refused the vertex in this call; checked: its star passed the deviation pre-check;
+  // moved_by: its offsets in this call (at most `limit` in all).
+  std::vector<char> blocked(roles.role.size(), 0), checked(roles.role.size(), 0);
+  std::vector<Eigen::Vector3d> moved_by(roles.role.size(), Eigen::Vector3d::Zero());
+  const double limit = params.max_offset_fraction * params.max_surface_deviation;
   std::vector<std::array<uint16_t, 2>> pairs;
   std::vector<double> mass;
-  for (int round = 0; round < params.max_rounds && rep.drift_after > params.tolerance; ++round) {
-    const std::vector<Candidate> cand = candidates(mesh, roles, blocked, pairs, mass);
-    if (cand.empty()) break;
+  struct Undo {
+    std::size_t v;
+    Eigen::Vector3d delta;
+  };
+  std::vector<Undo> undo;
+  // Whether c's offset by delta passes every gate at the current positions (the deviation pre-check taken
+  // once per call, see restore_volumes.h).
+  const auto admissible = [&](const Candidate& c, const Eigen::Vector3d& delta) {
+    const auto vi = static_cast<std::size_t>(c.v);
+    if ((moved_by[vi] + delta).norm() > limit) return false;
+    const double before = worst_around(mesh, c.v, mesh.vertices[vi], params);
+    const double after = worst_around(mesh, c.v, mesh.vertices[vi] + delta, params);
+    if (!(after > 0) || after < std::min(before, params.keep_above)) return false;
+    if (!checked[vi]) {
+      checked[vi] = 1;
+      if (!fan_within(roles, mesh.vertices, c.v, mesh.vertices[vi], params.max_surface_deviation - limit)) return false;
+    }
+    return true;
+  };
+  // The minimum-norm offsets, scaled down (all residuals by the same factor, so no material drifts further
+  // to first order) where the largest would exceed what is left of `limit` this call.
+  double used = 0;  // bound on every vertex's |moved_by|
+  const auto offsets = [&]() {
     std::map<uint16_t, double> measured;
     for (const auto& [m, v] : target) measured[m] = now[m];
-    const std::vector<double> s = volume_offsets(target, measured, mass, pairs, nullptr);
+    std::vector<double> s = volume_offsets(target, measured, mass, pairs, nullptr);
+    double largest = 0;
+    for (double x : s) largest = std::max(largest, std::abs(x));
+    const double left = limit - used;
+    if (largest > left) {
+      const double f = left > 0 ? left / largest : 0.0;
+      for (double& x : s) x *= f;
+    }
+    return s;
+  };
+  for (int round = 0; round < params.max_rounds && rep.drift_after > params.tolerance; ++round) {
+    // A dry run blocks the vertices whose offset a gate would refuse, and the offsets are solved again
+    // without them: otherwise a patch that mostly cannot move leaves its material's share undone while the
+    // other patches of the solution still move, and the drift can grow.
+    std::vector<Candidate> cand = candidates(mesh, roles, blocked, pairs, mass);
+    if (cand.empty()) break;
+    std::vector<double> s = offsets();
+    for (const Candidate& c : cand)
+      if (!admissible(c, s[static_cast<std::size_t>(c.patch)] * c.normal)) {
+        blocked[static_cast<std::size_t>(c.v)] = 1;
+        ++rep.rejected;
+      }
+    cand = candidates(mesh, roles, blocked, pairs, mass);
+    if (cand.empty()) break;
+    s = offsets();
+    double largest = 0;
+    for (double x : s) largest = std::max(largest, std::abs(x));
+    if (!(largest > 0)) break;
     ++rep.rounds;
-    int64_t moved = 0;
+    undo.clear();
     for (const Candidate& c : cand) {
       const Eigen::Vector3d delta = s[static_cast<std::size_t>(c.patch)] * c.normal;
       if (!(delta.squaredNorm() > 0)) continue;
       const auto vi = static_cast<std::size_t>(c.v);
-      const Eigen::Vector3d x = mesh.vertices[vi] + delta;
-      const double before = worst_around(mesh, c.v, mesh.vertices[vi], params);
-      const double after = worst_around(mesh, c.v, x, params);
-      if (!(after > 0) || after < std::min(before, params.keep_above) ||
-          !fan_within(roles, mesh.vertices, c.v, x, params.max_surface_deviation)) {
+      if (!admissible(c, delta)) {  // neighbours moved since the dry run
         blocked[vi] = 1;
         ++rep.rejected;
         continue;
       }
-      mesh.vertices[vi] = x;
+      mesh.vertices[vi] += delta;
+      moved_by[vi] += delta;
       roles.shift[vi] += delta;
-      rep.max_offset = std::max(rep.max_offset, delta.norm());
-      ++moved;
+      undo.push_back({vi, delta});
     }
-    rep.moved += moved;
-    now = live_material_volumes(mesh);
-    rep.drift_after = worst_drift(reference, now);
-    if (moved == 0) break;
+    const std::vector<double> next = live_material_volumes(mesh);
+    const double drift = worst_drift(reference, next);
+    if (!(drift < rep.drift_after)) {  // no better: take the round back (every offset is a pure translation)
+      for (const Undo& u : undo) {
+        mesh.vertices[u.v] -= u.delta;
+        moved_by[u.v] -= u.delta;
+        roles.shift[u.v] -= u.delta;
+      }
+      break;
+    }
+    used += largest;
+    for (const Undo& u : undo) rep.max_offset = std::max(rep.max_offset, u.delta.norm());
+    rep.moved += static_cast<int64_t>(undo.size());
+    now = next;
+    rep.drift_after = drift;
   }
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;

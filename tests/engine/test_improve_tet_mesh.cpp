@@ -105,6 +105,7 @@ TEST_CASE("improvement with only topological operations leaves every vertex wher
   p.smoothing = false;
   p.edge_split = false;  // a split adds a vertex and places it
   p.cap_removal = false;  // exposes boundary faces off the input surface (test_remove_cap.cpp)
+  p.surface_offsets = false;  // moves surface vertices off their interface (offset_surface_vertex.h)
   p.check_each_pass = true;
   ImproveTetMeshReport r;
   const TetMesh out = improve_tet_mesh(in, p, &r);
@@ -127,6 +128,7 @@ TEST_CASE("edge splits add interior vertices only: old vertices stay, interfaces
   p.face_swaps = false;
   p.edge_removal = false;
   p.cap_removal = false;  // moves surface faces (test_remove_cap.cpp)
+  p.surface_offsets = false;  // moves surface vertices (offset_surface_vertex.h)
   p.split_below = 0.6;
   p.check_each_pass = true;
   ImproveTetMeshReport r;

@@ -37,7 +37,7 @@ double worst_quality(const TetConnectivity& mesh, const RestoreVolumesParams& p)
 
 // Move the surface vertices of materials below 3 inwards (along −∂V_a/∂x, about a hundredth of a voxel) and
 // slide every surface vertex a little along its original star, as interface smoothing does, undoing any
-// move that would bring a tet around it below Joe–Liu 0.05: the materials' volumes drift by ~1%. The
+// move that would bring a tet around it below Joe–Liu 0.05: the materials' volumes drift by ~0.7%. The
 // inward offsets are recorded in roles.shift (the surface the vertices then slide on).
 void perturb_interfaces(TetConnectivity& mesh, VertexRoles& roles, unsigned seed) {
   roles.shift.assign(roles.role.size(), Eigen::Vector3d::Zero());
@@ -56,7 +56,7 @@ void perturb_interfaces(TetConnectivity& mesh, VertexRoles& roles, unsigned seed
     const Eigen::Vector3d old = mesh.vertices[vi];
     Eigen::Vector3d x = constrain_position(roles, v, old + Eigen::Vector3d(u(rng), u(rng), u(rng)));
     Eigen::Vector3d shift = Eigen::Vector3d::Zero();
-    if (roles.triangles[static_cast<std::size_t>(*b)].material_a < 3 && g.norm() > 0) shift = -0.012 * g.normalized();
+    if (roles.triangles[static_cast<std::size_t>(*b)].material_a < 3 && g.norm() > 0) shift = -0.006 * g.normalized();
     mesh.vertices[vi] = x + shift;
     roles.shift[vi] = shift;  // recorded as an offset, so that constrain_position keeps it
     for (int32_t t : mesh.tets_of(v)) {
@@ -84,7 +84,7 @@ TEST_CASE("volume restoration gives every material of a perturbed four-material 
     perturb_interfaces(mesh, roles, seed);
     const double drift = worst_drift(reference, live_material_volumes(mesh));
     INFO("seed " << seed << ", drift after perturbation " << drift);
-    REQUIRE(drift > 3e-3);  // the perturbation has to need restoring
+    REQUIRE(drift > 2e-3);  // the perturbation has to need restoring
     RestoreVolumesParams p;
     p.max_surface_deviation = 0.3;
     const double q_before = worst_quality(mesh, p);

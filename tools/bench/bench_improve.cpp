@@ -8,7 +8,8 @@
 // engine's GHO interface smoothing (flow/smooth_interfaces.h) for STEPS steps first, as the pipeline does;
 // --save-input writes the mesh that goes into the improvement (so a smoothed crop can be reused with --mesh),
 // --save-output the improved one; --max-min 0 switches the max-min smoothing phase off, --split 0 the edge splits, --caps 0 the boundary cap removal and interface cap relabelling, --relabel 1 adds interface cap relabelling, --iflip 0 the interface edge flips
-// (--min-hinge D their flatness gate), --restore 0 the volume restoration after each pass (restore_volumes.h), --dihedral-schedule 0 schedules on Joe–Liu alone, --dihedral-weight 0
+// (--min-hinge D their flatness gate), --restore 0 the volume restoration after each pass (restore_volumes.h), --offsets 0
+// the surface vertex offsets (offset_surface_vertex.h), --dihedral-schedule 0 schedules on Joe–Liu alone, --dihedral-weight 0
 // makes it raise Joe–Liu alone; --rounds 0 smooths one vertex at a time (no independent-set rounds), --parallel 0
 // runs the rounds' proposals on one thread; --volume-budget F is the per-material volume drift allowed;
 // --min-gain, --energy-drop, --smooth-below and --descent-iterations set SmoothVerticesParams' min_gain,
@@ -103,7 +104,7 @@ int main(int argc, char** argv) {
   double min_gain = -1, energy_drop = -1, smooth_below = -1;
   double dihedral_weight = -1;
   bool split = true, caps = true, relabel = false;
-  int iflip = -1, dihedral_schedule = -1, restore = -1;
+  int iflip = -1, dihedral_schedule = -1, restore = -1, offsets = -1;
   double min_hinge = -1, volume_ramp = -1, schedule_angle = -1;
   std::string mesh_in, save_input, save_output;
   long crop[6] = {0, 0, 0, 181, 217, 181};
@@ -122,6 +123,7 @@ int main(int argc, char** argv) {
     else if (a == "--relabel") relabel = std::atoi(argv[i + 1]) != 0;
     else if (a == "--iflip") iflip = std::atoi(argv[i + 1]);
     else if (a == "--restore") restore = std::atoi(argv[i + 1]);
+    else if (a == "--offsets") offsets = std::atoi(argv[i + 1]);
     else if (a == "--volume-ramp") volume_ramp = std::atof(argv[i + 1]);
     else if (a == "--schedule-angle") schedule_angle = std::atof(argv[i + 1]);
     else if (a == "--min-hinge") min_hinge = std::atof(argv[i + 1]);
@@ -202,6 +204,7 @@ int main(int argc, char** argv) {
   ip.cap.interfaces = relabel;
   if (iflip >= 0) ip.interface_flips = iflip != 0;
   if (restore >= 0) ip.restore_volumes = restore != 0;
+  if (offsets >= 0) ip.surface_offsets = offsets != 0;
   if (volume_ramp >= 0) ip.volume_ramp_passes = volume_ramp;
   if (schedule_angle >= 0) ip.dihedral_schedule_angle = schedule_angle;
   if (min_hinge >= 0) ip.interface_flip.min_hinge = min_hinge;

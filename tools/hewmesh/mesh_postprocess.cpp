@@ -122,7 +122,8 @@ json operations_json(const R& r) {
           {"smoothing", ops_json(r.smoothing)},
           {"cap_removal", ops_json(r.cap_removal)},
           {"cap_relabel", ops_json(r.cap_relabel)},
-          {"interface_flip", ops_json(r.interface_flip)}};
+          {"interface_flip", ops_json(r.interface_flip)},
+          {"surface_offset", ops_json(r.surface_offset)}};
 }
 
 }  // namespace

@@ -24,6 +24,7 @@
 #pragma once
 #include <hewmesh/quality/flip_faces.h>
 #include <hewmesh/quality/flip_interface_edge.h>
+#include <hewmesh/quality/offset_surface_vertex.h>
 #include <hewmesh/quality/remove_cap.h>
 #include <hewmesh/quality/remove_edge.h>
 #include <hewmesh/quality/restore_volumes.h>
@@ -83,6 +84,13 @@ struct ImproveTetMeshParams {
   // surface are then re-stamped, so the next smoothing retries the moves the budget refused.
   bool restore_volumes = true;
   RestoreVolumesParams restore{};     // max_surface_deviation is set to the smoothing's gate
+  // Surface vertex offsets (offset_surface_vertex.h) for the tets whose combined quality (smoothing_quality)
+  // is still below offset_below after the other operations, worst first, before the restoration: their
+  // surface vertices move along the interface normal within the deviation gate, which lifts the flat tets
+  // on nearly flat interface edges that no slide along the interface can repair.
+  bool surface_offsets = true;
+  double offset_below = 0.35;
+  OffsetSurfaceVertexParams offset{};  // max_surface_deviation and quality are set to the smoothing's
   FlipFacesParams flip{};
   RemoveEdgeParams edge{};
   SplitEdgeParams split{};
@@ -114,6 +122,7 @@ struct ImprovePassReport {
   OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // edge removal split by ring size
   OpCounts cap_removal, cap_relabel;  // boundary caps removed, interface caps moved to the other material
   OpCounts interface_flip;            // interface edge flips (flip_interface_edge.h)
+  OpCounts surface_offset;            // surface vertices moved off their interface (offset_surface_vertex.h)
   int64_t not_applicable = 0;   // topological evaluations whose preconditions failed (interface, boundary)
   int64_t tets = 0, bad_tets = 0;  // after the pass; bad: Joe–Liu below flip_below
   double joe_liu_min = 0, dihedral_min = 0, dihedral_max = 0;
@@ -132,6 +141,7 @@ struct ImproveTetMeshReport {
   OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // totals
   OpCounts cap_removal, cap_relabel;  // boundary caps removed, interface caps moved to the other material
   OpCounts interface_flip;            // interface edge flips (flip_interface_edge.h)
+  OpCounts surface_offset;            // surface vertices moved off their interface (offset_surface_vertex.h)
   int64_t interior_vertices = 0, surface_vertices = 0, curve_vertices = 0, corner_vertices = 0;
   SurfaceDeviation interface_before{};  // always 0: the input against itself (kept for the report's symmetry)
   SurfaceDeviation interface_after{};   // output interfaces against the input's, mm

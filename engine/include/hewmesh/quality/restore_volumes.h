@@ -5,11 +5,15 @@
 // correction (engine/flow/volume_correction.h, whose volume_offsets solves the same equations): each
 // interface patch (the Surface vertices of one material pair, or of one material and the outside) moves by
 // s_P along its vertices' unit normals n_i, which changes V_a by +s_P·G_P and V_b by −s_P·G_P to first
-// order (G_P = Σ_{i∈P} |∂V_a/∂x_i|, the vertex's area vector over 3); the s_P are the minimum-norm solution
+// order (G_P = Σ_{i∈P} |∂V_a/∂x_i|, from the tets of a around i); the s_P are the minimum-norm solution
 // for the residuals V_ref − V. Each vertex offset is kept only if every tet around it stays positive, the
 // worst quality around it (min(Joe–Liu, weighted biased dihedral sine), smoothing_quality) does not fall
 // below min(its value before, keep_above), and its star stays within max_surface_deviation of the original
-// surface (fan_within, both directions); the exact volume change of every kept offset is measured, and
+// surface (fan_within, both directions). That last gate is taken once per call, not per offset: a vertex
+// may move only if its star is within max_surface_deviation − c at the start (c = max_offset_fraction ×
+// max_surface_deviation) and by at most c in all in one call; every point of a surface triangle then moves
+// by at most c (a convex combination of its vertices' moves), and a triangle that moves has a vertex that
+// checked it, so the gate holds for every star at the end. The exact volume change of every kept offset is measured, and
 // rounds repeat (the rejected vertices left out) until every material is within `tolerance` or nothing
 // moves. Kept offsets are added to roles.shift, so later surface moves slide on the offset star instead
 // of projecting the restored volume away. Curve and corner vertices and vertices next to a removed cap
@@ -35,6 +39,9 @@ struct RestoreVolumesParams {
   // An offset may lower the worst quality around its vertex only while that stays at or above keep_above
   // (tets that good are far from every target: Joe–Liu 0.3, 20°, 150°); below it, never.
   double keep_above = 0.5;
+  // Per call, no vertex moves by more than this fraction of max_surface_deviation (the offsets that restore
+  // 0.5% of a brain material are ~0.01 mm, 2% of the 3 mm mesh's 0.58 mm gate).
+  double max_offset_fraction = 0.1;
   double dihedral_weight = SmoothVerticesParams{}.dihedral_weight;  // the gate's quality, as smoothing_quality
   double obtuse_bias = SmoothVerticesParams{}.obtuse_bias;
 };

@@ -1,0 +1,106 @@
+#include <hewmesh/quality/offset_surface_vertex.h>
+#include <hewmesh/quality/surface_deviation.h>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
+
+namespace hewmesh::quality {
+namespace {
+
+// The worst smoothing_quality around v with v at x, 0 if a tet would be inverted or flat.
+double worst_around(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x, const SmoothVerticesParams& q) {
+  double worst = std::numeric_limits<double>::infinity();
+  for (int32_t t : mesh.tets_of(v)) {
+    const auto& k = mesh.tets[static_cast<std::size_t>(t)];
+    const auto P = [&](int i) -> const Eigen::Vector3d& {
+      const int32_t w = k[static_cast<std::size_t>(i)];
+      return w == v ? x : mesh.vertices[static_cast<std::size_t>(w)];
+    };
+    const double qt = smoothing_quality(P(0), P(1), P(2), P(3), q);
+    if (!(qt > 0)) return 0;
+    worst = std::min(worst, qt);
+  }
+  return worst;
+}
+
+// Per material, the volume change of moving v to x (materials around v, at most a few).
+std::vector<std::pair<uint16_t, double>> volume_changes(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x) {
+  std::vector<std::pair<uint16_t, double>> out;
+  const Eigen::Vector3d& o = mesh.vertices[static_cast<std::size_t>(v)];
+  for (int32_t t : mesh.tets_of(v)) {
+    const auto& k = mesh.tets[static_cast<std::size_t>(t)];
+    // The volume is linear in v's position: ΔV = (x − o)·∂V/∂v, ∂V/∂v = N/6 with N the opposite face's
+    // inward normal; computed directly as the difference of two determinants.
+    const auto P = [&](int i, const Eigen::Vector3d& at) -> const Eigen::Vector3d& {
+      const int32_t w = k[static_cast<std::size_t>(i)];
+      return w == v ? at : mesh.vertices[static_cast<std::size_t>(w)];
+    };
+    const auto vol = [&](const Eigen::Vector3d& at) {
+      return (P(1, at) - P(0, at)).dot((P(2, at) - P(0, at)).cross(P(3, at) - P(0, at))) / 6.0;
+    };
+    const double dv = vol(x) - vol(o);
+    const uint16_t m = mesh.materials[static_cast<std::size_t>(t)];
+    auto it = std::find_if(out.begin(), out.end(), [m](const auto& e) { return e.first == m; });
+    if (it == out.end()) out.push_back({m, dv});
+    else it->second += dv;
+  }
+  return out;
+}
+
+bool within(const VolumeBudget& b, const std::vector<std::pair<uint16_t, double>>& dv) {
+  for (const auto& [m, d] : dv) {
+    const double now = b.change[m], next = now + d;
+    if (std::abs(next) > b.fraction * b.reference[m] && std::abs(next) > std::abs(now)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+OpOutcome offset_surface_vertex(TetConnectivity& mesh, VertexRoles& roles, int32_t v,
+                                const OffsetSurfaceVertexParams& params, VolumeBudget* budget) {
+  const auto vi = static_cast<std::size_t>(v);
+  if (roles.role[vi] != VertexRole::Surface) return OpOutcome::NotApplicable;
+  const auto cap = std::lower_bound(roles.cap_vertices.begin(), roles.cap_vertices.end(), std::pair<int32_t, int32_t>{v, -1});
+  if (cap != roles.cap_vertices.end() && cap->first == v) return OpOutcome::NotApplicable;
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  auto [b, e] = roles.star_of(v);
+  for (const int32_t* s = b; s != e; ++s) {
+    const auto& t = roles.triangles[static_cast<std::size_t>(*s)].v;
+    const Eigen::Vector3d& p0 = mesh.vertices[static_cast<std::size_t>(t[0])];
+    n += (mesh.vertices[static_cast<std::size_t>(t[1])] - p0).cross(mesh.vertices[static_cast<std::size_t>(t[2])] - p0);
+  }
+  if (!(n.squaredNorm() > 0)) return OpOutcome::NotApplicable;
+  n.normalize();
+  const Eigen::Vector3d x0 = mesh.vertices[vi];
+  const double q0 = worst_around(mesh, v, x0, params.quality);
+  std::vector<std::pair<double, double>> trials;  // (−quality, t): best first after sorting
+  for (int k = 1; k <= params.steps; ++k)
+    for (double sign : {1.0, -1.0}) {
+      const double t = sign * k * params.max_surface_deviation / params.steps;
+      const double q = worst_around(mesh, v, x0 + t * n, params.quality);
+      if (q > q0 + params.min_gain) trials.push_back({-q, t});
+    }
+  std::sort(trials.begin(), trials.end());
+  for (const auto& [negq, t] : trials) {
+    const Eigen::Vector3d x = x0 + t * n;
+    if (!fan_within(roles, mesh.vertices, v, x, params.max_surface_deviation)) continue;
+    const auto dv = volume_changes(mesh, v, x);
+    if (budget && !within(*budget, dv)) continue;
+    if (budget)
+      for (const auto& [m, d] : dv) budget->change[m] += d;
+    if (roles.shift.size() != roles.role.size()) roles.shift.resize(roles.role.size(), Eigen::Vector3d::Zero());
+    roles.shift[vi] += x - x0;
+    mesh.vertices[vi] = x;
+    mesh.moved(v);
+    return OpOutcome::Applied;
+  }
+  return OpOutcome::Failed;
+}
+
+}  // namespace hewmesh::quality
