@@ -65,30 +65,47 @@ bool within(const VolumeBudget& b, const std::vector<std::pair<uint16_t, double>
 OpOutcome offset_surface_vertex(TetConnectivity& mesh, VertexRoles& roles, int32_t v,
                                 const OffsetSurfaceVertexParams& params, VolumeBudget* budget) {
   const auto vi = static_cast<std::size_t>(v);
-  if (roles.role[vi] != VertexRole::Surface) return OpOutcome::NotApplicable;
+  const VertexRole role = roles.role[vi];
+  if (role != VertexRole::Surface && (role != VertexRole::Curve || !params.curves)) return OpOutcome::NotApplicable;
   const auto cap = std::lower_bound(roles.cap_vertices.begin(), roles.cap_vertices.end(), std::pair<int32_t, int32_t>{v, -1});
   if (cap != roles.cap_vertices.end() && cap->first == v) return OpOutcome::NotApplicable;
-  Eigen::Vector3d n = Eigen::Vector3d::Zero();
-  auto [b, e] = roles.star_of(v);
-  for (const int32_t* s = b; s != e; ++s) {
-    const auto& t = roles.triangles[static_cast<std::size_t>(*s)].v;
-    const Eigen::Vector3d& p0 = mesh.vertices[static_cast<std::size_t>(t[0])];
-    n += (mesh.vertices[static_cast<std::size_t>(t[1])] - p0).cross(mesh.vertices[static_cast<std::size_t>(t[2])] - p0);
+  // The directions: the star's normal for a surface vertex; for a curve vertex, kCurveDirections evenly
+  // spread in the plane normal to the chord between its curve neighbours.
+  std::vector<Eigen::Vector3d> dirs;
+  if (role == VertexRole::Surface) {
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    auto [b, e] = roles.star_of(v);
+    for (const int32_t* s = b; s != e; ++s) {
+      const auto& t = roles.triangles[static_cast<std::size_t>(*s)].v;
+      const Eigen::Vector3d& p0 = mesh.vertices[static_cast<std::size_t>(t[0])];
+      n += (mesh.vertices[static_cast<std::size_t>(t[1])] - p0).cross(mesh.vertices[static_cast<std::size_t>(t[2])] - p0);
+    }
+    if (!(n.squaredNorm() > 0)) return OpOutcome::NotApplicable;
+    dirs = {n.normalized(), -n.normalized()};
+  } else {
+    const Eigen::Vector3d chord = mesh.vertices[static_cast<std::size_t>(roles.curve[vi][1])] -
+                                  mesh.vertices[static_cast<std::size_t>(roles.curve[vi][0])];
+    if (!(chord.squaredNorm() > 0)) return OpOutcome::NotApplicable;
+    const Eigen::Vector3d t = chord.normalized();
+    const Eigen::Vector3d u = t.unitOrthogonal(), w = t.cross(u);
+    constexpr int kCurveDirections = 8;
+    for (int k = 0; k < kCurveDirections; ++k) {
+      const double a = 2 * M_PI * k / kCurveDirections;
+      dirs.push_back(std::cos(a) * u + std::sin(a) * w);
+    }
   }
-  if (!(n.squaredNorm() > 0)) return OpOutcome::NotApplicable;
-  n.normalize();
   const Eigen::Vector3d x0 = mesh.vertices[vi];
   const double q0 = worst_around(mesh, v, x0, params.quality);
-  std::vector<std::pair<double, double>> trials;  // (−quality, t): best first after sorting
+  std::vector<std::pair<double, Eigen::Vector3d>> trials;  // (−quality, offset): best first after sorting
   for (int k = 1; k <= params.steps; ++k)
-    for (double sign : {1.0, -1.0}) {
-      const double t = sign * k * params.max_surface_deviation / params.steps;
-      const double q = worst_around(mesh, v, x0 + t * n, params.quality);
-      if (q > q0 + params.min_gain) trials.push_back({-q, t});
+    for (const Eigen::Vector3d& d : dirs) {
+      const Eigen::Vector3d off = (k * params.max_surface_deviation / params.steps) * d;
+      const double q = worst_around(mesh, v, x0 + off, params.quality);
+      if (q > q0 + params.min_gain) trials.push_back({-q, off});
     }
-  std::sort(trials.begin(), trials.end());
-  for (const auto& [negq, t] : trials) {
-    const Eigen::Vector3d x = x0 + t * n;
+  std::sort(trials.begin(), trials.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [negq, off] : trials) {
+    const Eigen::Vector3d x = x0 + off;
     if (!fan_within(roles, mesh.vertices, v, x, params.max_surface_deviation)) continue;
     const auto dv = volume_changes(mesh, v, x);
     if (budget && !within(*budget, dv)) continue;

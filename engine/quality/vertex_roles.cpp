@@ -158,10 +158,13 @@ Eigen::Vector3d constrain_position(const VertexRoles& roles, int32_t v, const Ei
     case VertexRole::Corner:
       return roles.original[vi];
     case VertexRole::Curve: {
+      // As for a surface vertex: the original segments translated by the shift.
+      const Eigen::Vector3d shift = roles.shift.empty() ? Eigen::Vector3d::Zero() : roles.shift[vi];
+      const Eigen::Vector3d y = x - shift;
       const Eigen::Vector3d& o = roles.original[vi];
-      const Eigen::Vector3d p = closest_on_segment(x, o, roles.original[static_cast<std::size_t>(roles.curve[vi][0])]);
-      const Eigen::Vector3d q = closest_on_segment(x, o, roles.original[static_cast<std::size_t>(roles.curve[vi][1])]);
-      return (p - x).squaredNorm() <= (q - x).squaredNorm() ? p : q;
+      const Eigen::Vector3d p = closest_on_segment(y, o, roles.original[static_cast<std::size_t>(roles.curve[vi][0])]);
+      const Eigen::Vector3d q = closest_on_segment(y, o, roles.original[static_cast<std::size_t>(roles.curve[vi][1])]);
+      return ((p - y).squaredNorm() <= (q - y).squaredNorm() ? p : q) + shift;
     }
     case VertexRole::Surface: {
       // Project x − shift onto the original star, then shift back (the star translated by the shift).

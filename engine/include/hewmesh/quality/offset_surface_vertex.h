@@ -9,8 +9,12 @@
 // gate: min(Joe–Liu, weighted biased dihedral sine)) is highest, if that is above the current worst by
 // min_gain, every tet stays positive, the star stays within max_surface_deviation of the original surface
 // in both directions (fan_within) and the VolumeBudget (if given) allows the material volume change; the
-// offset is added to roles.shift so later slides keep it. Connectivity is never changed.
-// NotApplicable: not a Surface vertex, next to a removed cap, or no normal; Failed: no admissible gain.
+// offset is added to roles.shift so later slides keep it. With `curves`, a Curve vertex (where three
+// materials or an interface and the boundary meet) tries the same offsets in 8 directions normal to its
+// curve (the chord between its curve neighbours), all of its star's pairs held to the same gate.
+// Connectivity is never changed.
+// NotApplicable: not a Surface (or Curve) vertex, next to a removed cap, or no normal; Failed: no
+// admissible gain.
 #pragma once
 #include <hewmesh/quality/smooth_vertices.h>
 #include <hewmesh/quality/tet_connectivity.h>
@@ -19,7 +23,8 @@
 namespace hewmesh::quality {
 
 struct OffsetSurfaceVertexParams {
-  int steps = 8;                        // trial offsets per side, evenly spaced up to the gate
+  int steps = 8;                        // trial offsets per direction, evenly spaced up to the gate
+  bool curves = true;                   // also curve vertices
   double min_gain = 1e-3;               // the worst quality around v must rise by more than this
   double max_surface_deviation = 0.2;   // mm (the improver passes the smoothing's gate)
   SmoothVerticesParams quality{};       // smoothing_quality's weights (dihedral_weight, obtuse_bias)

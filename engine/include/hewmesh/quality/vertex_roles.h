@@ -43,9 +43,10 @@ struct VertexRoles {
   };
   std::vector<Cap> caps;
   std::vector<std::pair<int32_t, int32_t>> cap_vertices;  // (vertex, cap index), sorted by vertex
-  // Volume restoration (restore_volumes.h) offsets surface vertices off their original star along its
-  // normal: a Surface vertex then slides on its star translated by shift[v] (constrain_position), so later
-  // moves keep the restored volume instead of projecting it away. Empty (no offsets) or #V; the deviation
+  // Volume restoration (restore_volumes.h) and surface offsets (offset_surface_vertex.h) move surface and
+  // curve vertices off their original star or segments: such a vertex then slides on its star (segments)
+  // translated by shift[v] (constrain_position), so later moves keep the offset instead of projecting it
+  // away. Empty (no offsets) or #V; the deviation
   // gates and the report still measure against the original star.
   std::vector<Eigen::Vector3d> shift;
 
