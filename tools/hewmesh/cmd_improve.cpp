@@ -31,6 +31,7 @@ struct ImproveArgs {
   int max_passes = quality::ImproveTetMeshParams{}.max_passes;
   double volume_budget = quality::ImproveTetMeshParams{}.max_volume_change;
   bool restore_volumes = quality::ImproveTetMeshParams{}.restore_volumes;
+  bool surface_offsets = quality::ImproveTetMeshParams{}.surface_offsets;
 };
 
 json report_json(const ImproveArgs& a, const quality::ImproveTetMeshReport& r, double seconds) {
@@ -52,6 +53,7 @@ void run_improve(const GlobalOptions& g, const ImproveArgs& a) {
   p.target_min_dihedral = a.target_min_dihedral;
   p.max_volume_change = a.volume_budget;
   p.restore_volumes = a.restore_volumes;
+  p.surface_offsets = a.surface_offsets;
   quality::ImproveTetMeshReport r;
   TetMesh out;
   try {
@@ -91,8 +93,10 @@ void register_improve(CLI::App& app, GlobalOptions& g) {
       ->check(CLI::Range(0.0, 0.05))->capture_default_str();
   cmd->add_flag("--restore-volumes,!--no-restore-volumes", a->restore_volumes,
                "after every pass give each material its input volume back by tiny normal offsets of its surface "
-               "vertices (so the volume budget bounds one pass's drift, not the whole run's)")
-      ->capture_default_str();
+               "vertices (so the volume budget bounds one pass's drift, not the whole run's); on by default");
+  cmd->add_flag("--surface-offsets,!--no-surface-offsets", a->surface_offsets,
+               "move the surface and curve vertices of the tets still bad after the other operations along the "
+               "interface normal, within the interface deviation gate; on by default");
   cmd->add_option("--report", a->report, "write a JSON report (before/after quality and histograms, operations per pass, interface Hausdorff, seconds)");
   cmd->callback([&g, a] { run_improve(g, *a); });
 }
