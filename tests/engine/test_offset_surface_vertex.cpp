@@ -36,6 +36,7 @@ TEST_CASE("a surface or curve vertex offset raises the worst quality around it, 
   VertexRoles roles = classify_vertices(mesh);
   OffsetSurfaceVertexParams p;
   p.max_surface_deviation = 0.3;
+  p.curves = true;
   VolumeBudget budget = make_volume_budget(mesh, 0.002);
   int64_t applied = 0, failed = 0, not_applicable = 0, curve = 0;
   for (std::size_t vi = 0; vi < roles.role.size(); ++vi) {

@@ -11,7 +11,8 @@
 // in both directions (fan_within) and the VolumeBudget (if given) allows the material volume change; the
 // offset is added to roles.shift so later slides keep it. With `curves`, a Curve vertex (where three
 // materials or an interface and the boundary meet) tries the same offsets in 8 directions normal to its
-// curve (the chord between its curve neighbours), all of its star's pairs held to the same gate.
+// curve (the chord between its curve neighbours), all of its star's pairs held to the same gate (off by
+// default).
 // Connectivity is never changed.
 // NotApplicable: not a Surface (or Curve) vertex, next to a removed cap, or no normal; Failed: no
 // admissible gain.
@@ -24,7 +25,10 @@ namespace hewmesh::quality {
 
 struct OffsetSurfaceVertexParams {
   int steps = 8;                        // trial offsets per direction, evenly spaced up to the gate
-  bool curves = true;                   // also curve vertices
+  // Also curve vertices. Off by default: on step-3 ch2bet (8 passes, one run each, load ~6) it ended at
+  // 18.37°..153.52°, Joe–Liu 0.258 (12 tets < 20°, 8 > 150°, 20 < 0.3) against 17.17°..145.31°, 0.300 (2, 0,
+  // 1) with surface vertices alone; the runs diverge from pass 2, so one mesh does not rank them well.
+  bool curves = false;
   double min_gain = 1e-3;               // the worst quality around v must rise by more than this
   double max_surface_deviation = 0.2;   // mm (the improver passes the smoothing's gate)
   SmoothVerticesParams quality{};       // smoothing_quality's weights (dihedral_weight, obtuse_bias)
