@@ -302,6 +302,11 @@ void offset_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMesh
 // retries the moves it refused for want of budget.
 void restore_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshParams& params, double deviation,
                   VolumeBudget& budget, ImprovePassReport& r) {
+  bool due = false;
+  for (std::size_t m = 0; m < budget.reference.size(); ++m)
+    due |= budget.reference[m] > 0 &&
+           std::abs(budget.change[m]) > params.restore_above * budget.fraction * budget.reference[m];
+  if (!due) return;
   RestoreVolumesParams rp = params.restore;
   rp.max_surface_deviation = deviation;
   r.restore = restore_volumes(mesh, roles, budget.reference, rp);
@@ -443,6 +448,11 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     last_min = std::max(last_min, pr.joe_liu_min);
     last_dmin = std::max(last_dmin, pr.dihedral_min);
     last_dmax = std::min(last_dmax, pr.dihedral_max);
+  }
+  if (params.restore_volumes) {  // restore_volumes.h: the output's volumes within restore.tolerance
+    RestoreVolumesParams rp = params.restore;
+    rp.max_surface_deviation = smooth.max_surface_deviation;
+    rep.final_restore = restore_volumes(mesh, roles, budget.reference, rp);
   }
   TetMesh out = mesh.to_mesh();
   rep.after = measure_tet_quality(out, params.histograms);

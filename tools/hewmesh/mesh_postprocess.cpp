@@ -155,7 +155,11 @@ json improve_report_json(const quality::ImproveTetMeshReport& r) {
       if (ma.material == mb.material)
         vol[std::to_string(mb.material)] = {{"before", mb.volume}, {"after", ma.volume},
                                             {"relative_change", mb.volume != 0 ? (ma.volume - mb.volume) / mb.volume : 0.0}};
+  const auto& fr = r.final_restore;
   return {{"before", tet_quality_report_json(r.before)},
+          {"final_restore_volumes",
+           {{"rounds", fr.rounds}, {"moved", fr.moved}, {"rejected", fr.rejected}, {"drift_before", fr.drift_before},
+            {"drift_after", fr.drift_after}, {"max_offset", fr.max_offset}, {"seconds", fr.seconds}}},
           {"after", tet_quality_report_json(r.after)},
           {"operations", operations_json(r)},
           {"passes", passes},

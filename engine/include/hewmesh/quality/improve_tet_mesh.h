@@ -83,6 +83,10 @@ struct ImproveTetMeshParams {
   // restore.tolerance of the input's. The vertices of the tets below smooth.smooth_below that touch a
   // surface are then re-stamped, so the next smoothing retries the moves the budget refused.
   bool restore_volumes = true;
+  // A pass restores only once some material's drift exceeds restore_above × max_volume_change (the later
+  // passes drift by ~0.01–0.03% and each restoration sweeps every surface vertex); the run always ends
+  // with one restoration, so the output's volumes are within restore.tolerance anyway.
+  double restore_above = 0.2;
   RestoreVolumesParams restore{};     // max_surface_deviation is set to the smoothing's gate
   // Surface vertex offsets (offset_surface_vertex.h) for the tets whose combined quality (smoothing_quality)
   // is still below offset_below after the other operations, worst first, before the restoration: their
@@ -142,6 +146,7 @@ struct ImproveTetMeshReport {
   OpCounts cap_removal, cap_relabel;  // boundary caps removed, interface caps moved to the other material
   OpCounts interface_flip;            // interface edge flips (flip_interface_edge.h)
   OpCounts surface_offset;            // surface vertices moved off their interface (offset_surface_vertex.h)
+  RestoreVolumesReport final_restore{};  // the restoration after the last pass
   int64_t interior_vertices = 0, surface_vertices = 0, curve_vertices = 0, corner_vertices = 0;
   SurfaceDeviation interface_before{};  // always 0: the input against itself (kept for the report's symmetry)
   SurfaceDeviation interface_after{};   // output interfaces against the input's, mm
