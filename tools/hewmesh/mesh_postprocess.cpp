@@ -123,7 +123,8 @@ json operations_json(const R& r) {
           {"smoothing", ops_json(r.smoothing)},
           {"cap_removal", ops_json(r.cap_removal)},
           {"cap_relabel", ops_json(r.cap_relabel)},
-          {"interface_flip", ops_json(r.interface_flip)}};
+          {"interface_flip", ops_json(r.interface_flip)},
+          {"surface_offset", ops_json(r.surface_offset)}};
 }
 
 }  // namespace
@@ -143,14 +144,23 @@ json improve_report_json(const quality::ImproveTetMeshReport& r) {
                       {"cpu_seconds", p.cpu_seconds},
                       {"stage_seconds",
                        {{"topological", p.topological_seconds}, {"smoothing", p.smoothing_seconds},
-                        {"split", p.split_seconds}, {"caps", p.cap_seconds}, {"measure", p.measure_seconds}}}});
+                        {"split", p.split_seconds}, {"caps", p.cap_seconds}, {"measure", p.measure_seconds}}},
+                      {"restore_volumes",
+                       {{"rounds", p.restore.rounds}, {"moved", p.restore.moved}, {"rejected", p.restore.rejected},
+                        {"drift_before", p.restore.drift_before}, {"drift_after", p.restore.drift_after},
+                        {"max_offset", p.restore.max_offset}, {"seconds", p.restore.seconds},
+                        {"restamped_tets", p.restamped_tets}}}});
   json vol = json::object();
   for (const auto& mb : r.before.materials)
     for (const auto& ma : r.after.materials)
       if (ma.material == mb.material)
         vol[std::to_string(mb.material)] = {{"before", mb.volume}, {"after", ma.volume},
                                             {"relative_change", mb.volume != 0 ? (ma.volume - mb.volume) / mb.volume : 0.0}};
+  const auto& fr = r.final_restore;
   return {{"before", tet_quality_report_json(r.before)},
+          {"final_restore_volumes",
+           {{"rounds", fr.rounds}, {"moved", fr.moved}, {"rejected", fr.rejected}, {"drift_before", fr.drift_before},
+            {"drift_after", fr.drift_after}, {"max_offset", fr.max_offset}, {"seconds", fr.seconds}}},
           {"after", tet_quality_report_json(r.after)},
           {"operations", operations_json(r)},
           {"passes", passes},

@@ -24,8 +24,10 @@
 #pragma once
 #include <hewmesh/quality/flip_faces.h>
 #include <hewmesh/quality/flip_interface_edge.h>
+#include <hewmesh/quality/offset_surface_vertex.h>
 #include <hewmesh/quality/remove_cap.h>
 #include <hewmesh/quality/remove_edge.h>
+#include <hewmesh/quality/restore_volumes.h>
 #include <hewmesh/quality/smooth_vertices.h>
 #include <hewmesh/quality/split_edge.h>
 #include <hewmesh/quality/surface_deviation.h>
@@ -75,6 +77,24 @@ struct ImproveTetMeshParams {
   // the first passes move surface vertices of tets that only need to become fair, and would otherwise spend
   // the budget that the worst tets need later.
   double volume_ramp_passes = 0;
+  // Volume restoration (restore_volumes.h) at the end of every pass: each material's volume is given back
+  // by tiny normal offsets of its surface vertices and the budget's drift is reset to what is left, so
+  // the budget bounds the drift of one pass instead of the whole run, and the output's volumes end within
+  // restore.tolerance of the input's. The vertices of the tets below smooth.smooth_below that touch a
+  // surface are then re-stamped, so the next smoothing retries the moves the budget refused.
+  bool restore_volumes = true;
+  // A pass restores only once some material's drift exceeds restore_above × max_volume_change (the later
+  // passes drift by ~0.01–0.03% and each restoration sweeps every surface vertex); the run always ends
+  // with one restoration, so the output's volumes are within restore.tolerance anyway.
+  double restore_above = 0.2;
+  RestoreVolumesParams restore{};     // max_surface_deviation is set to the smoothing's gate
+  // Surface vertex offsets (offset_surface_vertex.h) for the tets whose combined quality (smoothing_quality)
+  // is still below offset_below after the other operations, worst first, before the restoration: their
+  // surface vertices move along the interface normal within the deviation gate, which lifts the flat tets
+  // on nearly flat interface edges that no slide along the interface can repair.
+  bool surface_offsets = true;
+  double offset_below = 0.35;
+  OffsetSurfaceVertexParams offset{};  // max_surface_deviation and quality are set to the smoothing's
   FlipFacesParams flip{};
   RemoveEdgeParams edge{};
   SplitEdgeParams split{};
@@ -106,6 +126,7 @@ struct ImprovePassReport {
   OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // edge removal split by ring size
   OpCounts cap_removal, cap_relabel;  // boundary caps removed, interface caps moved to the other material
   OpCounts interface_flip;            // interface edge flips (flip_interface_edge.h)
+  OpCounts surface_offset;            // surface vertices moved off their interface (offset_surface_vertex.h)
   int64_t not_applicable = 0;   // topological evaluations whose preconditions failed (interface, boundary)
   int64_t tets = 0, bad_tets = 0;  // after the pass; bad: Joe–Liu below flip_below
   double joe_liu_min = 0, dihedral_min = 0, dihedral_max = 0;
@@ -114,6 +135,8 @@ struct ImprovePassReport {
   // and the process CPU seconds of the whole pass (all threads).
   double topological_seconds = 0, smoothing_seconds = 0, split_seconds = 0, cap_seconds = 0, measure_seconds = 0;
   double cpu_seconds = 0;
+  RestoreVolumesReport restore{};     // the volume restoration after the pass (restore_volumes)
+  int64_t restamped_tets = 0;         // bad tets at a surface re-stamped after it
 };
 
 struct ImproveTetMeshReport {
@@ -122,6 +145,8 @@ struct ImproveTetMeshReport {
   OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // totals
   OpCounts cap_removal, cap_relabel;  // boundary caps removed, interface caps moved to the other material
   OpCounts interface_flip;            // interface edge flips (flip_interface_edge.h)
+  OpCounts surface_offset;            // surface vertices moved off their interface (offset_surface_vertex.h)
+  RestoreVolumesReport final_restore{};  // the restoration after the last pass
   int64_t interior_vertices = 0, surface_vertices = 0, curve_vertices = 0, corner_vertices = 0;
   SurfaceDeviation interface_before{};  // always 0: the input against itself (kept for the report's symmetry)
   SurfaceDeviation interface_after{};   // output interfaces against the input's, mm

@@ -1,0 +1,227 @@
+#include <hewmesh/flow/volume_correction.h>
+#include <hewmesh/quality/restore_volumes.h>
+#include <hewmesh/quality/surface_deviation.h>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+
+namespace hewmesh::quality {
+namespace {
+
+// volume_offsets names materials by uint16_t; the outside of the mesh boundary gets a number no material
+// uses, with no equation of its own (it is not in the targets), so a boundary patch moves its one material.
+constexpr uint16_t kOutsideCode = 65535;
+
+double tet_volume(const TetConnectivity& mesh, const std::array<int32_t, 4>& k) {
+  const auto& a = mesh.vertices[static_cast<std::size_t>(k[0])];
+  return (mesh.vertices[static_cast<std::size_t>(k[1])] - a)
+             .dot((mesh.vertices[static_cast<std::size_t>(k[2])] - a).cross(mesh.vertices[static_cast<std::size_t>(k[3])] - a)) /
+         6.0;
+}
+
+double worst_drift(const std::vector<double>& reference, const std::vector<double>& now) {
+  double worst = 0;
+  for (std::size_t m = 0; m < reference.size(); ++m)
+    if (reference[m] > 0) worst = std::max(worst, std::abs(now[m] - reference[m]) / reference[m]);
+  return worst;
+}
+
+bool next_to_cap(const VertexRoles& roles, int32_t v) {
+  const auto it = std::lower_bound(roles.cap_vertices.begin(), roles.cap_vertices.end(), std::pair<int32_t, int32_t>{v, -1});
+  return it != roles.cap_vertices.end() && it->first == v;
+}
+
+// Even permutations of a tet that bring local vertex i first (orientation kept).
+constexpr int kEven[4][4] = {{0, 1, 2, 3}, {1, 0, 3, 2}, {2, 3, 0, 1}, {3, 2, 1, 0}};
+
+// ∂V_a/∂x_v, exactly (the volume is linear in one vertex): over the tets of material a around v, each
+// brought to (x, b, c, d) positively oriented, whose volume is N·(b − x)/6 with N = (c − b) × (d − b).
+// Taken from the tets rather than the surface triangles, so it needs no convention for their orientation
+// (and boundary patches get the right sign).
+Eigen::Vector3d volume_gradient(const TetConnectivity& mesh, int32_t v, int32_t material_a) {
+  Eigen::Vector3d g = Eigen::Vector3d::Zero();
+  for (int32_t t : mesh.tets_of(v)) {
+    if (mesh.materials[static_cast<std::size_t>(t)] != material_a) continue;
+    const auto& k = mesh.tets[static_cast<std::size_t>(t)];
+    int li = 0;
+    while (k[static_cast<std::size_t>(li)] != v) ++li;
+    const auto* perm = kEven[li];
+    const Eigen::Vector3d& b = mesh.vertices[static_cast<std::size_t>(k[static_cast<std::size_t>(perm[1])])];
+    const Eigen::Vector3d& c = mesh.vertices[static_cast<std::size_t>(k[static_cast<std::size_t>(perm[2])])];
+    const Eigen::Vector3d& d = mesh.vertices[static_cast<std::size_t>(k[static_cast<std::size_t>(perm[3])])];
+    g -= (c - b).cross(d - b) / 6.0;
+  }
+  return g;
+}
+
+// The worst gate quality of the tets around v with v at x (0 if one would be inverted or flat).
+double worst_around(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x, const RestoreVolumesParams& p) {
+  double q = std::numeric_limits<double>::infinity();
+  for (int32_t t : mesh.tets_of(v)) {
+    const auto& k = mesh.tets[static_cast<std::size_t>(t)];
+    const auto P = [&](int i) -> const Eigen::Vector3d& {
+      const int32_t w = k[static_cast<std::size_t>(i)];
+      return w == v ? x : mesh.vertices[static_cast<std::size_t>(w)];
+    };
+    const double qt = combined_quality(P(0), P(1), P(2), P(3), p.dihedral_weight, p.obtuse_bias);
+    if (!(qt > 0)) return 0;
+    q = std::min(q, qt);
+  }
+  return q;
+}
+
+struct Candidate {
+  int32_t v = 0, patch = 0;
+  Eigen::Vector3d normal;  // unit ∂V_a/∂x_v
+};
+
+// The movable surface vertices (not blocked) and their patches; patch_mass gets G_P.
+std::vector<Candidate> candidates(const TetConnectivity& mesh, const VertexRoles& roles, const std::vector<char>& blocked,
+                                  std::vector<std::array<uint16_t, 2>>& pairs, std::vector<double>& patch_mass) {
+  std::map<std::pair<int32_t, int32_t>, int32_t> patch_of;
+  std::vector<Candidate> out;
+  pairs.clear();
+  patch_mass.clear();
+  for (std::size_t vi = 0; vi < roles.role.size(); ++vi) {
+    const auto v = static_cast<int32_t>(vi);
+    if (roles.role[vi] != VertexRole::Surface || blocked[vi] || next_to_cap(roles, v)) continue;
+    auto [b, e] = roles.star_of(v);
+    if (b == e) continue;
+    const auto& tri = roles.triangles[static_cast<std::size_t>(*b)];
+    const Eigen::Vector3d g = volume_gradient(mesh, v, tri.material_a);
+    const double len = g.norm();
+    if (!(len > 0)) continue;
+    const std::pair<int32_t, int32_t> key{tri.material_a, tri.material_b};
+    auto [it, fresh] = patch_of.try_emplace(key, static_cast<int32_t>(pairs.size()));
+    if (fresh) {
+      pairs.push_back({static_cast<uint16_t>(tri.material_a),
+                       tri.material_b == kOutside ? kOutsideCode : static_cast<uint16_t>(tri.material_b)});
+      patch_mass.push_back(0);
+    }
+    patch_mass[static_cast<std::size_t>(it->second)] += len;
+    out.push_back({v, it->second, g / len});
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<double> live_material_volumes(const TetConnectivity& mesh) {
+  std::vector<double> v(65536, 0.0);
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (mesh.alive(static_cast<int32_t>(t))) v[mesh.materials[t]] += tet_volume(mesh, mesh.tets[t]);
+  return v;
+}
+
+RestoreVolumesReport restore_volumes(TetConnectivity& mesh, VertexRoles& roles, const std::vector<double>& reference,
+                                     const RestoreVolumesParams& params) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RestoreVolumesReport rep;
+  if (roles.shift.size() != roles.role.size()) roles.shift.resize(roles.role.size(), Eigen::Vector3d::Zero());
+  std::map<uint16_t, double> target;
+  for (std::size_t m = 0; m < reference.size(); ++m)
+    if (reference[m] > 0) target[static_cast<uint16_t>(m)] = reference[m];
+  std::vector<double> now = live_material_volumes(mesh);
+  rep.drift_before = rep.drift_after = worst_drift(reference, now);
+  // blocked: a gate refused the vertex in this call; checked: its star passed the deviation pre-check;
+  // moved_by: its offsets in this call (at most `limit` in all).
+  std::vector<char> blocked(roles.role.size(), 0), checked(roles.role.size(), 0);
+  std::vector<Eigen::Vector3d> moved_by(roles.role.size(), Eigen::Vector3d::Zero());
+  const double limit = params.max_offset_fraction * params.max_surface_deviation;
+  std::vector<std::array<uint16_t, 2>> pairs;
+  std::vector<double> mass;
+  struct Undo {
+    std::size_t v;
+    Eigen::Vector3d delta;
+  };
+  std::vector<Undo> undo;
+  // Whether c's offset by delta passes every gate at the current positions (the deviation pre-check taken
+  // once per call, see restore_volumes.h).
+  const auto admissible = [&](const Candidate& c, const Eigen::Vector3d& delta) {
+    const auto vi = static_cast<std::size_t>(c.v);
+    if ((moved_by[vi] + delta).norm() > limit) return false;
+    const double before = worst_around(mesh, c.v, mesh.vertices[vi], params);
+    const double after = worst_around(mesh, c.v, mesh.vertices[vi] + delta, params);
+    if (!(after > 0) || after < std::min(before, params.keep_above)) return false;
+    if (!checked[vi]) {
+      checked[vi] = 1;
+      if (!fan_within(roles, mesh.vertices, c.v, mesh.vertices[vi], params.max_surface_deviation - limit)) return false;
+    }
+    return true;
+  };
+  // The minimum-norm offsets, scaled down (all residuals by the same factor, so no material drifts further
+  // to first order) where the largest would exceed what is left of `limit` this call.
+  double used = 0;  // bound on every vertex's |moved_by|
+  const auto offsets = [&]() {
+    std::map<uint16_t, double> measured;
+    for (const auto& [m, v] : target) measured[m] = now[m];
+    std::vector<double> s = volume_offsets(target, measured, mass, pairs, nullptr);
+    double largest = 0;
+    for (double x : s) largest = std::max(largest, std::abs(x));
+    const double left = limit - used;
+    if (largest > left) {
+      const double f = left > 0 ? left / largest : 0.0;
+      for (double& x : s) x *= f;
+    }
+    return s;
+  };
+  for (int round = 0; round < params.max_rounds && rep.drift_after > params.tolerance; ++round) {
+    // A dry run blocks the vertices whose offset a gate would refuse, and the offsets are solved again
+    // without them: otherwise a patch that mostly cannot move leaves its material's share undone while the
+    // other patches of the solution still move, and the drift can grow.
+    std::vector<Candidate> cand = candidates(mesh, roles, blocked, pairs, mass);
+    if (cand.empty()) break;
+    std::vector<double> s = offsets();
+    for (const Candidate& c : cand)
+      if (!admissible(c, s[static_cast<std::size_t>(c.patch)] * c.normal)) {
+        blocked[static_cast<std::size_t>(c.v)] = 1;
+        ++rep.rejected;
+      }
+    cand = candidates(mesh, roles, blocked, pairs, mass);
+    if (cand.empty()) break;
+    s = offsets();
+    double largest = 0;
+    for (double x : s) largest = std::max(largest, std::abs(x));
+    if (!(largest > 0)) break;
+    ++rep.rounds;
+    undo.clear();
+    for (const Candidate& c : cand) {
+      const Eigen::Vector3d delta = s[static_cast<std::size_t>(c.patch)] * c.normal;
+      if (!(delta.squaredNorm() > 0)) continue;
+      const auto vi = static_cast<std::size_t>(c.v);
+      if (!admissible(c, delta)) {  // neighbours moved since the dry run
+        blocked[vi] = 1;
+        ++rep.rejected;
+        continue;
+      }
+      mesh.vertices[vi] += delta;
+      moved_by[vi] += delta;
+      roles.shift[vi] += delta;
+      undo.push_back({vi, delta});
+    }
+    const std::vector<double> next = live_material_volumes(mesh);
+    const double drift = worst_drift(reference, next);
+    if (!(drift < rep.drift_after)) {  // no better: take the round back (every offset is a pure translation)
+      for (const Undo& u : undo) {
+        mesh.vertices[u.v] -= u.delta;
+        moved_by[u.v] -= u.delta;
+        roles.shift[u.v] -= u.delta;
+      }
+      break;
+    }
+    used += largest;
+    for (const Undo& u : undo) rep.max_offset = std::max(rep.max_offset, u.delta.norm());
+    rep.moved += static_cast<int64_t>(undo.size());
+    now = next;
+    rep.drift_after = drift;
+  }
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return rep;
+}
+
+}  // namespace hewmesh::quality
