@@ -125,6 +125,13 @@ bool acceptable(TetMesh& m, const TetAdjacency& a, std::size_t i, const Vector3d
   return ok;
 }
 
+// Tet t's volume with its vertices at the positions x (the input's).
+double input_tet_volume(const TetMesh& m, const std::vector<Vector3d>& x, std::size_t t) {
+  const auto& q = m.tets[t];
+  const Vector3d& o = x[static_cast<std::size_t>(q[0])];
+  return (x[static_cast<std::size_t>(q[1])] - o).dot((x[static_cast<std::size_t>(q[2])] - o).cross(x[static_cast<std::size_t>(q[3])] - o)) / 6.0;
+}
+
 // May vertex i move to p? Every incident tet that is positive stays positive, no non-positive one loses
 // volume, and tet `target` gains some: a step that never undoes a repair elsewhere.
 bool improves(TetMesh& m, const TetAdjacency& a, std::size_t i, const Vector3d& p, std::size_t target) {
@@ -166,13 +173,7 @@ bool improves(TetMesh& m, const TetAdjacency& a, std::size_t i, const Vector3d& 
 void repair_inverted(TetMesh& m, const TetAdjacency& a, const std::vector<Vector3d>& input,
                      const std::vector<uint8_t>& on_surface, SmoothInterfacesReport& r) {
   const std::vector<double> zero(m.tets.size(), 0.0);
-  auto input_volume = [&](std::size_t t) {
-    const auto& q = m.tets[t];
-    const Vector3d& o = input[static_cast<std::size_t>(q[0])];
-    return (input[static_cast<std::size_t>(q[1])] - o)
-               .dot((input[static_cast<std::size_t>(q[2])] - o).cross(input[static_cast<std::size_t>(q[3])] - o)) /
-           6.0;
-  };
+  auto input_volume = [&](std::size_t t) { return input_tet_volume(m, input, t); };
   // Inverted tets that a repair can fix (a tet inverted in the input itself stays counted in r.inverted).
   std::vector<int32_t> bad;
   for (std::size_t t = 0; t < m.tets.size(); ++t)
@@ -216,18 +217,6 @@ void repair_inverted(TetMesh& m, const TetAdjacency& a, const std::vector<Vector
   }
   r.inverted = 0;
   for (std::size_t t = 0; t < m.tets.size(); ++t) r.inverted += tet_volume(m, t) <= 0;
-}
-
-}  // namespace
-
-namespace {
-
-double input_tet_volume(const TetMesh& m, const std::vector<Vector3d>& input, std::size_t t) {
-  const auto& q = m.tets[t];
-  const Vector3d& o = input[static_cast<std::size_t>(q[0])];
-  return (input[static_cast<std::size_t>(q[1])] - o)
-             .dot((input[static_cast<std::size_t>(q[2])] - o).cross(input[static_cast<std::size_t>(q[3])] - o)) /
-         6.0;
 }
 
 // The centroid relaxation (the earlier default): Gauss–Seidel sweeps towards the edge neighbours'
@@ -502,13 +491,7 @@ std::size_t restore_tet_volumes(TetMesh& m, const InterfaceSurface& s, const std
   // As in the relaxation: no tet may end below min(its volume now, min_volume_fraction × its input
   // volume), and never at or below 0.
   std::vector<double> floor(m.tets.size(), 0.0);
-  auto input_volume = [&](std::size_t t) {
-    const auto& q = m.tets[t];
-    const Vector3d& o = input[static_cast<std::size_t>(q[0])];
-    return (input[static_cast<std::size_t>(q[1])] - o)
-               .dot((input[static_cast<std::size_t>(q[2])] - o).cross(input[static_cast<std::size_t>(q[3])] - o)) /
-           6.0;
-  };
+  auto input_volume = [&](std::size_t t) { return input_tet_volume(m, input, t); };
   std::size_t moved = 0;
   std::vector<Vector3d> x(s.tet_vertex.size());
   for (int round = 0; round < 4; ++round) {

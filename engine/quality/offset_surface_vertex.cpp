@@ -28,38 +28,6 @@ double worst_around(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3
   return worst;
 }
 
-// Per material, the volume change of moving v to x (materials around v, at most a few).
-std::vector<std::pair<uint16_t, double>> volume_changes(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x) {
-  std::vector<std::pair<uint16_t, double>> out;
-  const Eigen::Vector3d& o = mesh.vertices[static_cast<std::size_t>(v)];
-  for (int32_t t : mesh.tets_of(v)) {
-    const auto& k = mesh.tets[static_cast<std::size_t>(t)];
-    // The volume is linear in v's position: ΔV = (x − o)·∂V/∂v, ∂V/∂v = N/6 with N the opposite face's
-    // inward normal; computed directly as the difference of two determinants.
-    const auto P = [&](int i, const Eigen::Vector3d& at) -> const Eigen::Vector3d& {
-      const int32_t w = k[static_cast<std::size_t>(i)];
-      return w == v ? at : mesh.vertices[static_cast<std::size_t>(w)];
-    };
-    const auto vol = [&](const Eigen::Vector3d& at) {
-      return (P(1, at) - P(0, at)).dot((P(2, at) - P(0, at)).cross(P(3, at) - P(0, at))) / 6.0;
-    };
-    const double dv = vol(x) - vol(o);
-    const uint16_t m = mesh.materials[static_cast<std::size_t>(t)];
-    auto it = std::find_if(out.begin(), out.end(), [m](const auto& e) { return e.first == m; });
-    if (it == out.end()) out.push_back({m, dv});
-    else it->second += dv;
-  }
-  return out;
-}
-
-bool within(const VolumeBudget& b, const std::vector<std::pair<uint16_t, double>>& dv) {
-  for (const auto& [m, d] : dv) {
-    const double now = b.change[m], next = now + d;
-    if (std::abs(next) > b.fraction * b.reference[m] && std::abs(next) > std::abs(now)) return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 OpOutcome offset_surface_vertex(TetConnectivity& mesh, VertexRoles& roles, int32_t v,
@@ -108,7 +76,7 @@ OpOutcome offset_surface_vertex(TetConnectivity& mesh, VertexRoles& roles, int32
     const Eigen::Vector3d x = x0 + off;
     if (!fan_within(roles, mesh.vertices, v, x, params.max_surface_deviation)) continue;
     const auto dv = volume_changes(mesh, v, x);
-    if (budget && !within(*budget, dv)) continue;
+    if (budget && !within_budget(*budget, dv)) continue;
     if (budget)
       for (const auto& [m, d] : dv) budget->change[m] += d;
     if (roles.shift.size() != roles.role.size()) roles.shift.resize(roles.role.size(), Eigen::Vector3d::Zero());

@@ -25,33 +25,6 @@ double power(double x, double p) {
   return std::pow(x, p);
 }
 
-// Volume change per material of moving v to x, as (material, ΔV) for the materials around v.
-std::vector<std::pair<uint16_t, double>> volume_changes(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x) {
-  std::vector<std::pair<uint16_t, double>> out;
-  for (int32_t t : mesh.tets_of(v)) {
-    const auto& k = mesh.tets[static_cast<std::size_t>(t)];
-    const auto P = [&](int i) -> const Eigen::Vector3d& {
-      const int32_t w = k[static_cast<std::size_t>(i)];
-      return w == v ? x : mesh.vertices[static_cast<std::size_t>(w)];
-    };
-    const auto O = [&](int i) -> const Eigen::Vector3d& { return mesh.vertices[static_cast<std::size_t>(k[static_cast<std::size_t>(i)])]; };
-    const double dv = (P(1) - P(0)).dot((P(2) - P(0)).cross(P(3) - P(0))) / 6.0 -
-                      (O(1) - O(0)).dot((O(2) - O(0)).cross(O(3) - O(0))) / 6.0;
-    const uint16_t m = mesh.materials[static_cast<std::size_t>(t)];
-    auto it = std::find_if(out.begin(), out.end(), [m](const auto& e) { return e.first == m; });
-    if (it == out.end()) out.push_back({m, dv});
-    else it->second += dv;
-  }
-  return out;
-}
-
-bool within_budget(const VolumeBudget& b, const std::vector<std::pair<uint16_t, double>>& dv) {
-  for (const auto& [m, d] : dv) {
-    const double now = b.change[m], next = now + d;
-    if (std::abs(next) > b.fraction * b.reference[m] && std::abs(next) > std::abs(now)) return false;
-  }
-  return true;
-}
 
 
 // The point of least norm in the convex hull of the vectors g (at most a few): the steepest ascent
@@ -463,6 +436,34 @@ double smoothing_quality_gradient(const Eigen::Vector3d& x, const Eigen::Vector3
   gradient = qg[0].second;
   if (q < qg[0].first && !star.sine_gradient(s, x, gradient)) gradient.setZero();
   return q;
+}
+
+// Volume change per material of moving v to x, as (material, ΔV) for the materials around v.
+std::vector<std::pair<uint16_t, double>> volume_changes(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x) {
+  std::vector<std::pair<uint16_t, double>> out;
+  for (int32_t t : mesh.tets_of(v)) {
+    const auto& k = mesh.tets[static_cast<std::size_t>(t)];
+    const auto P = [&](int i) -> const Eigen::Vector3d& {
+      const int32_t w = k[static_cast<std::size_t>(i)];
+      return w == v ? x : mesh.vertices[static_cast<std::size_t>(w)];
+    };
+    const auto O = [&](int i) -> const Eigen::Vector3d& { return mesh.vertices[static_cast<std::size_t>(k[static_cast<std::size_t>(i)])]; };
+    const double dv = (P(1) - P(0)).dot((P(2) - P(0)).cross(P(3) - P(0))) / 6.0 -
+                      (O(1) - O(0)).dot((O(2) - O(0)).cross(O(3) - O(0))) / 6.0;
+    const uint16_t m = mesh.materials[static_cast<std::size_t>(t)];
+    auto it = std::find_if(out.begin(), out.end(), [m](const auto& e) { return e.first == m; });
+    if (it == out.end()) out.push_back({m, dv});
+    else it->second += dv;
+  }
+  return out;
+}
+
+bool within_budget(const VolumeBudget& b, const std::vector<std::pair<uint16_t, double>>& dv) {
+  for (const auto& [m, d] : dv) {
+    const double now = b.change[m], next = now + d;
+    if (std::abs(next) > b.fraction * b.reference[m] && std::abs(next) > std::abs(now)) return false;
+  }
+  return true;
 }
 
 VolumeBudget make_volume_budget(const TetConnectivity& mesh, double fraction) {

@@ -19,6 +19,7 @@
 #include <hewmesh/quality/vertex_roles.h>
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace hewmesh::quality {
@@ -58,6 +59,10 @@ struct VolumeBudget {
   std::vector<double> reference, change;  // indexed by material
 };
 VolumeBudget make_volume_budget(const TetConnectivity& mesh, double fraction);
+// Per material around v, the volume change (material, ΔV) of moving v to x.
+std::vector<std::pair<uint16_t, double>> volume_changes(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x);
+// Would the changes dv keep every material within the budget (or bring its drift back towards 0)?
+bool within_budget(const VolumeBudget& budget, const std::vector<std::pair<uint16_t, double>>& dv);
 
 // ε at position x for vertex v (+∞ if a tet around v would be inverted or flat); optionally its gradient.
 double smoothing_energy(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x, double q, double p,
