@@ -41,13 +41,7 @@ OpOutcome offset_surface_vertex(TetConnectivity& mesh, VertexRoles& roles, int32
   // spread in the plane normal to the chord between its curve neighbours.
   std::vector<Eigen::Vector3d> dirs;
   if (role == VertexRole::Surface) {
-    Eigen::Vector3d n = Eigen::Vector3d::Zero();
-    auto [b, e] = roles.star_of(v);
-    for (const int32_t* s = b; s != e; ++s) {
-      const auto& t = roles.triangles[static_cast<std::size_t>(*s)].v;
-      const Eigen::Vector3d& p0 = mesh.vertices[static_cast<std::size_t>(t[0])];
-      n += (mesh.vertices[static_cast<std::size_t>(t[1])] - p0).cross(mesh.vertices[static_cast<std::size_t>(t[2])] - p0);
-    }
+    Eigen::Vector3d n = star_normal(roles, mesh.vertices, v);
     if (!(n.squaredNorm() > 0)) return OpOutcome::NotApplicable;
     dirs = {n.normalized(), -n.normalized()};
   } else {

@@ -75,13 +75,7 @@ Eigen::Vector3d min_norm_in_hull(const std::vector<Eigen::Vector3d>& g) {
 Eigen::Matrix3d tangent_projector(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v) {
   const auto vi = static_cast<std::size_t>(v);
   if (roles.role[vi] == VertexRole::Surface) {
-    Eigen::Vector3d n = Eigen::Vector3d::Zero();
-    auto [b, e] = roles.star_of(v);
-    for (const int32_t* s = b; s != e; ++s) {
-      const auto& t = roles.triangles[static_cast<std::size_t>(*s)].v;
-      const Eigen::Vector3d& p0 = mesh.vertices[static_cast<std::size_t>(t[0])];
-      n += (mesh.vertices[static_cast<std::size_t>(t[1])] - p0).cross(mesh.vertices[static_cast<std::size_t>(t[2])] - p0);
-    }
+    Eigen::Vector3d n = star_normal(roles, mesh.vertices, v);
     if (n.squaredNorm() > 0) n.normalize();
     return Eigen::Matrix3d::Identity() - n * n.transpose();
   }

@@ -1,5 +1,7 @@
 #include <hewmesh/quality/vertex_roles.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <limits>
 #include <tuple>
@@ -38,6 +40,17 @@ struct EdgeUse {
 };
 
 }  // namespace
+
+Eigen::Vector3d star_normal(const VertexRoles& roles, const std::vector<Eigen::Vector3d>& x, int32_t v) {
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  auto [b, e] = roles.star_of(v);
+  for (const int32_t* s = b; s != e; ++s) {
+    const auto& t = roles.triangles[static_cast<std::size_t>(*s)].v;
+    const Eigen::Vector3d& p0 = x[static_cast<std::size_t>(t[0])];
+    n += (x[static_cast<std::size_t>(t[1])] - p0).cross(x[static_cast<std::size_t>(t[2])] - p0);
+  }
+  return n;
+}
 
 VertexRoles classify_vertices(const TetConnectivity& mesh) {
   VertexRoles r;

@@ -58,6 +58,10 @@ struct VertexRoles {
 
 VertexRoles classify_vertices(const TetConnectivity& mesh);
 
+// Σ over v's surface star of the triangles' (unnormalised) normals at the positions x: the star's area
+// normal, zero for an interior vertex or a degenerate star.
+Eigen::Vector3d star_normal(const VertexRoles& roles, const std::vector<Eigen::Vector3d>& x, int32_t v);
+
 // Record a vertex added inside one material (edge splitting): Interior, on no surface face. Its index must
 // be the next one (roles.role.size()); remove_last_interior undoes it.
 void add_interior_vertex(VertexRoles& roles, const Eigen::Vector3d& x);
