@@ -1,16 +1,21 @@
 #include <hewmesh/error.h>
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/quality/improve_tet_mesh.h>
+#include <hewmesh/quality/tet_submesh.h>
 
 #include <Eigen/Geometry>
 
+#include <time.h>
+
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
-#include <ctime>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <queue>
+#include <thread>
 
 namespace hewmesh::quality {
 namespace {
@@ -226,9 +231,11 @@ void interface_flip_pass(TetConnectivity& mesh, VertexRoles& roles, const Improv
   }
 }
 
-// The pass's quality summary. The dihedral extremes are tracked as the extreme cosines of the face normals
+// The pass's quality summary, over the tets with no locked vertex (vertex_roles.h: on a part, the tets at
+// its cut are left to the bands, so they must not hold the part's progress check back). The dihedral extremes are tracked as the extreme cosines of the face normals
 // (the angle is monotone in them), so only two arccosines are taken instead of six per tet.
-void measure_pass(const TetConnectivity& mesh, const ImproveTetMeshParams& params, ImprovePassReport& r) {
+void measure_pass(const TetConnectivity& mesh, const VertexRoles& roles, const ImproveTetMeshParams& params,
+                  ImprovePassReport& r) {
   static constexpr std::array<std::array<int, 2>, 6> kFacesAtEdge{{{2, 3}, {1, 3}, {1, 2}, {0, 3}, {0, 2}, {0, 1}}};
   r.joe_liu_min = std::numeric_limits<double>::infinity();
   double cmin = 3, cmax = -3;  // cosines of the normals, clamped to [−1, 1]
@@ -236,6 +243,9 @@ void measure_pass(const TetConnectivity& mesh, const ImproveTetMeshParams& param
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     if (!mesh.alive(static_cast<int32_t>(t))) continue;
     const auto& k = mesh.tets[t];
+    if (!roles.locked.empty() &&
+        (roles.is_locked(k[0]) || roles.is_locked(k[1]) || roles.is_locked(k[2]) || roles.is_locked(k[3])))
+      continue;
     const std::array<const Eigen::Vector3d*, 4> p{&mesh.vertices[static_cast<std::size_t>(k[0])],
                                                   &mesh.vertices[static_cast<std::size_t>(k[1])],
                                                   &mesh.vertices[static_cast<std::size_t>(k[2])],
@@ -338,18 +348,31 @@ void add(OpCounts& total, const OpCounts& c) {
   total.successes += c.successes;
 }
 
-}  // namespace
+// The report's per-operation totals plus one pass's (or one part's) counts.
+template <class Totals, class Counts>
+void add_counts(Totals& total, const Counts& c) {
+  for (auto [t, x] : {std::pair{&total.flip_23, c.flip_23}, {&total.flip_32, c.flip_32}, {&total.flip_44, c.flip_44},
+                      {&total.edge_removal_5plus, c.edge_removal_5plus}, {&total.edge_split, c.edge_split},
+                      {&total.smoothing, c.smoothing}, {&total.cap_removal, c.cap_removal},
+                      {&total.cap_relabel, c.cap_relabel}, {&total.interface_flip, c.interface_flip},
+                      {&total.surface_offset, c.surface_offset}})
+    add(*t, x);
+}
 
-TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& params, ImproveTetMeshReport* report) {
-  const auto t0 = Clock::now();
-  ImproveTetMeshReport local;
-  ImproveTetMeshReport& rep = report ? *report : local;
-  rep = {};
-  rep.before = measure_tet_quality(input, params.histograms);
-  if (rep.before.inverted > 0)
-    fail(ErrorKind::InvalidInput, "improve_tet_mesh: the input has " + std::to_string(rep.before.inverted) +
-                                      " inverted or flat tets; quality improvement needs a positively oriented mesh");
-  TetConnectivity mesh(input);
+// CPU seconds of the calling thread (the parts run on several threads, so process CPU would add them up).
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+
+// The improvement itself on an opened mesh: the passes, then the last volume restoration. `before` is the
+// quality the first pass's progress is judged against. Fills rep's passes, totals, stop reason and final
+// restoration (not its before/after quality, interface deviation or seconds).
+void run_improvement(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshParams& params,
+                     const SmoothVerticesParams& smooth, const ImprovePassReport& before, bool check_passes,
+                     ImproveTetMeshReport& rep) {
   // The combined quality (dihedral_schedule 2: for every operation; 1: for choosing the vertices to smooth).
   const auto use_combined = [&](bool on) {
     mesh.dihedral_weight = !on ? 0
@@ -359,20 +382,10 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     mesh.obtuse_bias = on ? params.smooth.obtuse_bias : 1;
   };
   use_combined(params.dihedral_schedule >= 2);
-  VertexRoles roles = classify_vertices(mesh);
-  rep.interior_vertices = roles.counts[0];
-  rep.surface_vertices = roles.counts[1];
-  rep.curve_vertices = roles.counts[2];
-  rep.corner_vertices = roles.counts[3];
-  SmoothVerticesParams smooth = params.smooth;
-  smooth.max_surface_deviation = params.max_surface_deviation >= 0
-                                     ? params.max_surface_deviation
-                                     : params.surface_deviation_fraction * mean_edge_length(input);
-  rep.max_surface_deviation = smooth.max_surface_deviation;
   VolumeBudget budget = make_volume_budget(mesh, params.max_volume_change);
 
-  double last_min = rep.before.joe_liu_min;
-  double last_dmin = rep.before.dihedral_min, last_dmax = rep.before.dihedral_max;
+  double last_min = before.joe_liu_min;
+  double last_dmin = before.dihedral_min, last_dmax = before.dihedral_max;
   rep.stop_reason = "max_passes";
   // What each schedule last looked at (mesh clock per tet slot / vertex): later passes revisit only what
   // changed since.
@@ -380,7 +393,7 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
   std::vector<uint64_t> smooth_tried;
   for (int pass = 1; pass <= params.max_passes; ++pass) {
     const auto tp = Clock::now();
-    const std::clock_t cp = std::clock();
+    const double cp = thread_cpu_seconds();
     ImprovePassReport pr;
     pr.pass = pass;
     auto ts = Clock::now();
@@ -413,21 +426,16 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
       use_combined(params.dihedral_schedule >= 2);
     }
     if (params.restore_volumes) restore_pass(mesh, roles, params, smooth.max_surface_deviation, budget, pr);  // restore_volumes.h
-    measure_pass(mesh, params, pr);
+    measure_pass(mesh, roles, params, pr);
     stage(pr.measure_seconds);
     pr.seconds = since(tp);
-    pr.cpu_seconds = static_cast<double>(std::clock() - cp) / CLOCKS_PER_SEC;
-    if (params.check_each_pass) {
+    pr.cpu_seconds = thread_cpu_seconds() - cp;
+    if (check_passes) {
       const auto check = mesh::check_tet_mesh(mesh.to_mesh());
       if (!check.ok())
         fail(ErrorKind::Internal, "improve_tet_mesh pass " + std::to_string(pass) + " broke the mesh: " + check.summary());
     }
-    for (auto [total, c] : {std::pair{&rep.flip_23, pr.flip_23}, {&rep.flip_32, pr.flip_32}, {&rep.flip_44, pr.flip_44},
-                            {&rep.edge_removal_5plus, pr.edge_removal_5plus}, {&rep.edge_split, pr.edge_split},
-                            {&rep.smoothing, pr.smoothing}, {&rep.cap_removal, pr.cap_removal},
-                            {&rep.cap_relabel, pr.cap_relabel}, {&rep.interface_flip, pr.interface_flip},
-                            {&rep.surface_offset, pr.surface_offset}})
-      add(*total, c);
+    add_counts(rep, pr);
     rep.passes.push_back(pr);
     if (params.target_min_dihedral > 0 && pr.dihedral_min >= params.target_min_dihedral) {
       rep.stop_reason = "target_min_dihedral";
@@ -454,7 +462,19 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
     rp.max_surface_deviation = smooth.max_surface_deviation;
     rep.final_restore = restore_volumes(mesh, roles, budget.reference, rp);
   }
-  TetMesh out = mesh.to_mesh();
+}
+
+// The smoothing parameters with the interface gate resolved against the whole input.
+SmoothVerticesParams smoothing_params(const TetMesh& input, const ImproveTetMeshParams& params) {
+  SmoothVerticesParams smooth = params.smooth;
+  smooth.max_surface_deviation = params.max_surface_deviation >= 0
+                                     ? params.max_surface_deviation
+                                     : params.surface_deviation_fraction * mean_edge_length(input);
+  return smooth;
+}
+
+void finish_report(const TetMesh& out, const VertexRoles& roles, const ImproveTetMeshParams& params,
+                   Clock::time_point t0, ImproveTetMeshReport& rep) {
   rep.after = measure_tet_quality(out, params.histograms);
   rep.interface_after = measure_surface_deviation(roles, out.vertices);
   for (const auto& mb : rep.before.materials)
@@ -463,6 +483,316 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
         rep.max_relative_volume_change =
             std::max(rep.max_relative_volume_change, std::abs(ma.volume - mb.volume) / mb.volume);
   rep.seconds = since(t0);
+}
+
+// --- parts (tet_submesh.h) ---
+int improvement_parts(const TetMesh& input, const ImproveTetMeshParams& params) {
+  if (params.parts <= 1) return 1;
+  const auto n = static_cast<int64_t>(input.tets.size());
+  const int64_t per = std::max<int64_t>(1, params.min_part_tets);
+  if (n < 2 * per) return 1;
+  return static_cast<int>(std::min<int64_t>(params.parts, n / per));
+}
+
+// The part of every tet: slabs across the longest axis of the bounding box by tet centroid, cut where the
+// running weight (1, or 1 + bad_tet_weight below flip_below) passes k/parts of the total.
+std::vector<int> slab_of_tets(const TetMesh& m, const ImproveTetMeshParams& params, int parts) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const auto& x : m.vertices) {
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  int axis = 0;
+  (hi - lo).maxCoeff(&axis);
+  const std::size_t n = m.tets.size();
+  std::vector<double> c(n), w(n);
+  double total = 0;
+  for (std::size_t t = 0; t < n; ++t) {
+    const auto& k = m.tets[t];
+    const auto& a = m.vertices[static_cast<std::size_t>(k[0])];
+    const auto& b = m.vertices[static_cast<std::size_t>(k[1])];
+    const auto& d = m.vertices[static_cast<std::size_t>(k[2])];
+    const auto& e = m.vertices[static_cast<std::size_t>(k[3])];
+    c[t] = a[axis] + b[axis] + d[axis] + e[axis];
+    w[t] = 1 + (joe_liu_fast(a, b, d, e) < params.flip_below ? params.bad_tet_weight : 0);
+    total += w[t];
+  }
+  std::vector<int32_t> order(n);
+  for (std::size_t t = 0; t < n; ++t) order[t] = static_cast<int32_t>(t);
+  std::sort(order.begin(), order.end(), [&](int32_t x, int32_t y) {
+    return c[static_cast<std::size_t>(x)] != c[static_cast<std::size_t>(y)] ? c[static_cast<std::size_t>(x)] < c[static_cast<std::size_t>(y)] : x < y;
+  });
+  std::vector<int> slab(n);
+  double run = 0;
+  for (int32_t t : order) {
+    slab[static_cast<std::size_t>(t)] = std::min(parts - 1, static_cast<int>(run * parts / total));
+    run += w[static_cast<std::size_t>(t)];
+  }
+  return slab;
+}
+
+// The tets of each job (job[t] >= 0), ascending.
+std::vector<std::vector<int32_t>> tets_by_job(const std::vector<int>& job, int jobs) {
+  std::vector<std::vector<int32_t>> out(static_cast<std::size_t>(jobs));
+  for (std::size_t t = 0; t < job.size(); ++t)
+    if (job[t] >= 0) out[static_cast<std::size_t>(job[t])].push_back(static_cast<int32_t>(t));
+  return out;
+}
+
+// The bands: the tets with a vertex within band_rings − 1 vertex rings of a cut vertex (a vertex of tets of
+// two slabs), one band per cut (the slab pair's lower index), bands that share a tet merged. -1: no band.
+std::vector<int> band_of_tets(const TetMesh& m, const std::vector<int32_t>& cut_vertex, int rings, int& bands) {
+  const std::size_t nv = m.vertices.size(), nt = m.tets.size();
+  std::vector<int32_t> offsets(nv + 1, 0), incident;
+  for (const auto& k : m.tets)
+    for (int32_t v : k) offsets[static_cast<std::size_t>(v) + 1]++;
+  for (std::size_t v = 0; v < nv; ++v) offsets[v + 1] += offsets[v];
+  incident.resize(static_cast<std::size_t>(offsets[nv]));
+  {
+    std::vector<int32_t> fill(offsets.begin(), offsets.end() - 1);
+    for (std::size_t t = 0; t < nt; ++t)
+      for (int32_t v : m.tets[t]) incident[static_cast<std::size_t>(fill[static_cast<std::size_t>(v)]++)] = static_cast<int32_t>(t);
+  }
+  int n_bands = 0;
+  std::vector<int> label(nv, -1);
+  std::vector<int32_t> frontier;
+  for (std::size_t v = 0; v < std::min(nv, cut_vertex.size()); ++v)
+    if (cut_vertex[v] >= 0) {
+      label[v] = cut_vertex[v];
+      n_bands = std::max(n_bands, cut_vertex[v] + 1);
+      frontier.push_back(static_cast<int32_t>(v));
+    }
+  std::vector<int> parent(static_cast<std::size_t>(n_bands));
+  for (int i = 0; i < n_bands; ++i) parent[static_cast<std::size_t>(i)] = i;
+  const auto root = [&](int x) {
+    while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+    return x;
+  };
+  const auto unite = [&](int x, int y) {
+    x = root(x), y = root(y);
+    if (x != y) parent[static_cast<std::size_t>(std::max(x, y))] = std::min(x, y);
+  };
+  for (int ring = 1; ring < rings; ++ring) {
+    std::vector<int32_t> next;
+    for (int32_t v : frontier)
+      for (int32_t i = offsets[static_cast<std::size_t>(v)]; i < offsets[static_cast<std::size_t>(v) + 1]; ++i)
+        for (int32_t u : m.tets[static_cast<std::size_t>(incident[static_cast<std::size_t>(i)])]) {
+          int& lu = label[static_cast<std::size_t>(u)];
+          if (lu < 0) {
+            lu = label[static_cast<std::size_t>(v)];
+            next.push_back(u);
+          } else {
+            unite(lu, label[static_cast<std::size_t>(v)]);
+          }
+        }
+    frontier = std::move(next);
+  }
+  std::vector<int> band(nt, -1);
+  for (std::size_t t = 0; t < nt; ++t)
+    for (int32_t v : m.tets[t]) {
+      const int l = label[static_cast<std::size_t>(v)];
+      if (l < 0) continue;
+      if (band[t] < 0) band[t] = l;
+      else unite(band[t], l);
+    }
+  // Number the merged bands 0.. in order of their lowest cut.
+  std::vector<int> number(static_cast<std::size_t>(n_bands), -1);
+  bands = 0;
+  for (int i = 0; i < n_bands; ++i)
+    if (root(i) == i) number[static_cast<std::size_t>(i)] = bands++;
+  for (int& b : band)
+    if (b >= 0) b = number[static_cast<std::size_t>(root(b))];
+  return band;
+}
+
+struct PartRun {
+  TetSubmesh sub;
+  ImproveTetMeshReport rep;
+  std::exception_ptr error;
+};
+
+// Improve each part on its own (the serial algorithm on the part, with its locked vertices), `threads` at a
+// time; the parts' meshes and roles are replaced by the improved ones.
+void improve_parts(std::vector<PartRun>& runs, const ImproveTetMeshParams& params, const SmoothVerticesParams& smooth,
+                   int threads) {
+  std::atomic<std::size_t> next{0};
+  const auto worker = [&] {
+    for (std::size_t i; (i = next++) < runs.size();) {
+      PartRun& run = runs[i];
+      try {
+        TetConnectivity mesh(run.sub.mesh);
+        ImprovePassReport before;
+        measure_pass(mesh, run.sub.roles, params, before);
+        run_improvement(mesh, run.sub.roles, params, smooth, before, false, run.rep);
+        run.sub.mesh = mesh.to_mesh();
+      } catch (...) {
+        run.error = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 1; k < std::min<int>(threads, static_cast<int>(runs.size())); ++k) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  for (auto& run : runs)
+    if (run.error) std::rethrow_exception(run.error);
+}
+
+// One pass's report of several parts: counts summed, quality extremes over the parts, wall seconds the
+// slowest part's, CPU seconds summed.
+void merge_pass(ImprovePassReport& into, const ImprovePassReport& p, bool first) {
+  add_counts(into, p);
+  into.not_applicable += p.not_applicable;
+  into.tets += p.tets;
+  into.bad_tets += p.bad_tets;
+  into.joe_liu_min = first ? p.joe_liu_min : std::min(into.joe_liu_min, p.joe_liu_min);
+  into.dihedral_min = first ? p.dihedral_min : std::min(into.dihedral_min, p.dihedral_min);
+  into.dihedral_max = first ? p.dihedral_max : std::max(into.dihedral_max, p.dihedral_max);
+  for (auto [x, y] : {std::pair{&into.seconds, p.seconds}, {&into.topological_seconds, p.topological_seconds},
+                      {&into.smoothing_seconds, p.smoothing_seconds}, {&into.split_seconds, p.split_seconds},
+                      {&into.cap_seconds, p.cap_seconds}, {&into.measure_seconds, p.measure_seconds}})
+    *x = std::max(*x, y);
+  into.cpu_seconds += p.cpu_seconds;
+  into.restore.rounds = std::max(into.restore.rounds, p.restore.rounds);
+  into.restore.moved += p.restore.moved;
+  into.restore.rejected += p.restore.rejected;
+  into.restore.drift_before = std::max(into.restore.drift_before, p.restore.drift_before);
+  into.restore.drift_after = std::max(into.restore.drift_after, p.restore.drift_after);
+  into.restore.max_offset = std::max(into.restore.max_offset, p.restore.max_offset);
+  into.restore.seconds += p.restore.seconds;
+  into.restamped_tets += p.restamped_tets;
+}
+
+// The reports of one phase's parts into rep: passes merged by number (marked with the phase), totals,
+// final restorations and stop reasons.
+void merge_phase(ImproveTetMeshReport& rep, const std::vector<PartRun>& runs, int phase) {
+  std::vector<ImprovePassReport> passes;
+  std::string reasons;
+  for (const auto& run : runs) {
+    for (std::size_t i = 0; i < run.rep.passes.size(); ++i) {
+      if (passes.size() <= i) passes.emplace_back();
+      merge_pass(passes[i], run.rep.passes[i], passes[i].pass == 0);
+      passes[i].pass = static_cast<int>(i) + 1;
+      passes[i].phase = phase;
+    }
+    add_counts(rep, run.rep);
+    const auto& f = run.rep.final_restore;
+    auto& g = rep.final_restore;
+    g.rounds = std::max(g.rounds, f.rounds);
+    g.moved += f.moved;
+    g.rejected += f.rejected;
+    g.drift_before = std::max(g.drift_before, f.drift_before);
+    g.drift_after = std::max(g.drift_after, f.drift_after);
+    g.max_offset = std::max(g.max_offset, f.max_offset);
+    g.seconds += f.seconds;
+    if (reasons.find(run.rep.stop_reason) == std::string::npos) reasons += (reasons.empty() ? "" : ",") + run.rep.stop_reason;
+  }
+  rep.passes.insert(rep.passes.end(), passes.begin(), passes.end());
+  rep.stop_reason += (rep.stop_reason.empty() ? "" : "; ") + std::string(phase == 1 ? "parts: " : "bands: ") + reasons;
+}
+
+// Extract the jobs' parts (in parallel), improve them, put them back into whole and roles.
+void run_phase(TetMesh& whole, VertexRoles& roles, const std::vector<std::vector<int32_t>>& jobs,
+               const ImproveTetMeshParams& params, const SmoothVerticesParams& smooth, int threads, int phase,
+               ImproveTetMeshReport& rep) {
+  const std::vector<int32_t> counts = vertex_tet_counts(whole);
+  std::vector<PartRun> runs(jobs.size());
+  for (std::size_t i = 0; i < jobs.size(); ++i) runs[i].sub = extract_submesh(whole, roles, counts, jobs[i]);
+  if (phase == 1)
+    for (const auto& run : runs) rep.locked_vertices += run.sub.locked;
+  improve_parts(runs, params, smooth, threads);
+  std::vector<TetSubmesh> subs;
+  subs.reserve(runs.size());
+  for (auto& run : runs) subs.push_back(std::move(run.sub));
+  splice_submeshes(whole, roles, subs);
+  for (auto& run : runs) run.sub = {};
+  merge_phase(rep, runs, phase);
+  if (params.check_each_pass) {
+    const auto check = mesh::check_tet_mesh(whole);
+    if (!check.ok())
+      fail(ErrorKind::Internal, "improve_tet_mesh phase " + std::to_string(phase) + " broke the mesh: " + check.summary());
+  }
+}
+
+// The parts scheme (ImproveTetMeshParams::parts): phase 1 the slabs, phase 2 the bands round their cuts.
+TetMesh improve_in_parts(const TetMesh& input, const ImproveTetMeshParams& params, const SmoothVerticesParams& smooth,
+                         int parts, VertexRoles& roles, ImproveTetMeshReport& rep) {
+  int threads = params.threads > 0 ? params.threads : static_cast<int>(std::thread::hardware_concurrency());
+  threads = std::max(1, threads);
+  rep.parts = parts;
+  rep.stop_reason.clear();
+  {
+    const TetConnectivity whole(input);
+    roles = classify_vertices(whole);
+  }
+  rep.interior_vertices = roles.counts[0];
+  rep.surface_vertices = roles.counts[1];
+  rep.curve_vertices = roles.counts[2];
+  rep.corner_vertices = roles.counts[3];
+  TetMesh whole = input;
+  // Phase 1: the slabs; a cut vertex belongs to tets of two slabs and is labelled with the lower one.
+  const auto t1 = Clock::now();
+  const std::vector<int> slab = slab_of_tets(whole, params, parts);
+  std::vector<int32_t> cut(whole.vertices.size(), -1);
+  {
+    std::vector<int> first(whole.vertices.size(), -1);
+    for (std::size_t t = 0; t < whole.tets.size(); ++t)
+      for (int32_t v : whole.tets[t]) {
+        int& f = first[static_cast<std::size_t>(v)];
+        if (f < 0) f = slab[t];
+        else if (f != slab[t]) {
+          const int lo = std::min(f, slab[t]);
+          int32_t& c = cut[static_cast<std::size_t>(v)];
+          c = c < 0 ? lo : std::min<int32_t>(c, lo);
+        }
+      }
+  }
+  run_phase(whole, roles, tets_by_job(slab, parts), params, smooth, threads, 1, rep);
+  rep.parts_seconds = since(t1);
+  // Phase 2: the bands round the cuts (vertex indices are kept, so the cut vertices are still those).
+  const auto t2 = Clock::now();
+  int bands = 0;
+  const std::vector<int> band = band_of_tets(whole, cut, params.band_rings, bands);
+  for (int b : band) rep.band_tets += b >= 0;
+  if (bands > 0) run_phase(whole, roles, tets_by_job(band, bands), params, smooth, threads, 2, rep);
+  rep.band_seconds = since(t2);
+  return whole;
+}
+// --- end of parts ---
+
+}  // namespace
+
+TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& params, ImproveTetMeshReport* report) {
+  const auto t0 = Clock::now();
+  ImproveTetMeshReport local;
+  ImproveTetMeshReport& rep = report ? *report : local;
+  rep = {};
+  rep.before = measure_tet_quality(input, params.histograms);
+  if (rep.before.inverted > 0)
+    fail(ErrorKind::InvalidInput, "improve_tet_mesh: the input has " + std::to_string(rep.before.inverted) +
+                                      " inverted or flat tets; quality improvement needs a positively oriented mesh");
+  const SmoothVerticesParams smooth = smoothing_params(input, params);
+  rep.max_surface_deviation = smooth.max_surface_deviation;
+  const int parts = improvement_parts(input, params);
+  if (parts > 1) {
+    VertexRoles roles;
+    TetMesh out = improve_in_parts(input, params, smooth, parts, roles, rep);
+    finish_report(out, roles, params, t0, rep);
+    return out;
+  }
+  TetConnectivity mesh(input);
+  VertexRoles roles = classify_vertices(mesh);
+  rep.interior_vertices = roles.counts[0];
+  rep.surface_vertices = roles.counts[1];
+  rep.curve_vertices = roles.counts[2];
+  rep.corner_vertices = roles.counts[3];
+  ImprovePassReport before;
+  before.joe_liu_min = rep.before.joe_liu_min;
+  before.dihedral_min = rep.before.dihedral_min;
+  before.dihedral_max = rep.before.dihedral_max;
+  run_improvement(mesh, roles, params, smooth, before, params.check_each_pass, rep);
+  TetMesh out = mesh.to_mesh();
+  finish_report(out, roles, params, t0, rep);
   return out;
 }
 

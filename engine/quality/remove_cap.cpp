@@ -58,6 +58,11 @@ OpOutcome remove_cap(TetConnectivity& mesh, VertexRoles& roles, int32_t t, const
     ++n_outer;
   }
   if (n_outer != 2) return OpOutcome::NotApplicable;
+  for (int f = 0; f < 4; ++f) {  // a face on a part's cut (tet_submesh.h) is no boundary
+    if (!outer[static_cast<std::size_t>(f)]) continue;
+    const auto face = face_of(k, f);
+    if (roles.is_locked(face[0]) && roles.is_locked(face[1]) && roles.is_locked(face[2])) return OpOutcome::NotApplicable;
+  }
   const bool boundary = other == kOutside;
   if (!boundary && !params.interfaces) return OpOutcome::NotApplicable;
   if (kind) *kind = boundary ? CapKind::Boundary : CapKind::Interface;

@@ -146,6 +146,39 @@ TEST_CASE("edge splits add interior vertices only: old vertices stay, interfaces
   CHECK(mesh::check_tet_mesh(out).ok());
 }
 
+TEST_CASE("improving in parts (slabs at once, then the bands round their cuts) keeps every interface face and "
+          "volume, and its result does not depend on the number of threads",
+          "[quality][improve][parts]") {
+  TetMesh in = mesh::dual_contour_tet(test::random_blobs(18, 4, 31));
+  test::perturb(in, 0.35, 12);
+  ImproveTetMeshParams p;
+  p.parts = 3;
+  p.min_part_tets = 1;  // the default keeps meshes below 500 k tets whole
+  p.max_passes = 5;
+  p.check_each_pass = true;
+  p.threads = 3;
+  ImproveTetMeshReport r;
+  const TetMesh out = improve_tet_mesh(in, p, &r);
+  check_improved(in, out, r);
+  CHECK(r.parts == 3);
+  CHECK(r.locked_vertices > 0);
+  CHECK(r.band_tets > 0);
+  CHECK(r.band_tets < static_cast<int64_t>(out.tets.size()));
+  bool phase1 = false, phase2 = false;
+  for (const auto& pass : r.passes) {
+    phase1 |= pass.phase == 1;
+    phase2 |= pass.phase == 2;
+  }
+  CHECK(phase1);
+  CHECK(phase2);
+  p.threads = 1;
+  ImproveTetMeshReport r1;
+  const TetMesh out1 = improve_tet_mesh(in, p, &r1);
+  CHECK(out1.vertices == out.vertices);
+  CHECK(out1.tets == out.tets);
+  CHECK(out1.materials == out.materials);
+}
+
 TEST_CASE("an inverted input tet is refused with InvalidInput", "[quality][improve]") {
   TetMesh in = mesh::dual_contour_tet(test::nested_spheres(8, 2.0, 3.0));
   std::swap(in.tets[0][0], in.tets[0][1]);

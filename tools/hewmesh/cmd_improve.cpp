@@ -32,6 +32,8 @@ struct ImproveArgs {
   double volume_budget = quality::ImproveTetMeshParams{}.max_volume_change;
   bool restore_volumes = quality::ImproveTetMeshParams{}.restore_volumes;
   bool surface_offsets = quality::ImproveTetMeshParams{}.surface_offsets;
+  int parts = quality::ImproveTetMeshParams{}.parts;
+  int threads = quality::ImproveTetMeshParams{}.threads;
 };
 
 json report_json(const ImproveArgs& a, const quality::ImproveTetMeshReport& r, double seconds) {
@@ -54,6 +56,8 @@ void run_improve(const GlobalOptions& g, const ImproveArgs& a) {
   p.max_volume_change = a.volume_budget;
   p.restore_volumes = a.restore_volumes;
   p.surface_offsets = a.surface_offsets;
+  p.parts = a.parts;
+  p.threads = a.threads;
   quality::ImproveTetMeshReport r;
   TetMesh out;
   try {
@@ -97,6 +101,12 @@ void register_improve(CLI::App& app, GlobalOptions& g) {
   cmd->add_flag("--surface-offsets,!--no-surface-offsets", a->surface_offsets,
                "move the surface and curve vertices of the tets still bad after the other operations along the "
                "interface normal, within the interface deviation gate; on by default");
+  cmd->add_option("--parts", a->parts,
+                  "improve a mesh of at least 500 k tets as this many slabs at once, then the bands round their cuts "
+                  "(1: the whole mesh at once); the result depends on this, not on --threads")
+      ->check(CLI::Range(1, 64))->capture_default_str();
+  cmd->add_option("--threads", a->threads, "threads for the parts (0: one per hardware thread)")
+      ->check(CLI::Range(0, 256))->capture_default_str();
   cmd->add_option("--report", a->report, "write a JSON report (before/after quality and histograms, operations per pass, interface Hausdorff, seconds)");
   cmd->callback([&g, a] { run_improve(g, *a); });
 }

@@ -133,6 +133,7 @@ json improve_report_json(const quality::ImproveTetMeshReport& r) {
   json passes = json::array();
   for (const auto& p : r.passes)
     passes.push_back({{"pass", p.pass},
+                      {"phase", p.phase},
                       {"operations", operations_json(p)},
                       {"not_applicable", p.not_applicable},
                       {"tets", p.tets},
@@ -174,6 +175,9 @@ json improve_report_json(const quality::ImproveTetMeshReport& r) {
           {"material_volumes", vol},
           {"max_relative_volume_change", r.max_relative_volume_change},
           {"stop_reason", r.stop_reason},
+          {"parts",
+           {{"parts", r.parts}, {"locked_vertices", r.locked_vertices}, {"band_tets", r.band_tets},
+            {"parts_seconds", r.parts_seconds}, {"band_seconds", r.band_seconds}}},
           {"improve_seconds", r.seconds}};
 }
 

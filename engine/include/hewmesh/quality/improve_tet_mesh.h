@@ -107,6 +107,18 @@ struct ImproveTetMeshParams {
   // changes sides) that the surface moves of the worst tets need later.
   bool interface_flips = false;
   FlipInterfaceEdgeParams interface_flip{};
+  // Parts (tet_submesh.h), so that several cores share the work: a mesh of at least 2 × min_part_tets
+  // tets is cut into `parts` slabs across its longest axis (balanced by tets, a tet below flip_below
+  // weighing 1 + bad_tet_weight); the slabs are improved at once, each as above with the vertices on its
+  // cut locked; then the tets within band_rings vertex rings of each cut (the cut's vertices free, the
+  // band's own boundary locked) are improved the same way, the bands at once. Volumes are restored per
+  // part, so the whole mesh's are too. The result depends on `parts`, not on `threads` (0: the
+  // hardware's). parts 1: the whole mesh at once, on one thread.
+  int parts = 2;
+  int threads = 0;
+  int64_t min_part_tets = 250000;
+  int band_rings = 3;
+  double bad_tet_weight = 8;
   double min_pass_gain = 1e-3;      // stop when the worst Joe–Liu gains less than this and
   double min_pass_angle = 0.1;      // neither dihedral extreme improves by this (degrees) in a pass
 #ifdef NDEBUG
@@ -123,6 +135,7 @@ struct OpCounts {
 
 struct ImprovePassReport {
   int pass = 0;
+  int phase = 0;  // 0: the whole mesh; 1: the parts (summed over them; seconds: the slowest's); 2: the bands
   OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // edge removal split by ring size
   OpCounts cap_removal, cap_relabel;  // boundary caps removed, interface caps moved to the other material
   OpCounts interface_flip;            // interface edge flips (flip_interface_edge.h)
@@ -153,6 +166,10 @@ struct ImproveTetMeshReport {
   double max_surface_deviation = 0;     // the gate used, mm
   double max_relative_volume_change = 0;  // over materials, |V_after − V_before| / V_before
   std::string stop_reason;
+  int parts = 1;                        // 1: the whole mesh at once; else the parts and bands above
+  int64_t locked_vertices = 0;          // on the parts' cuts (phase 1)
+  int64_t band_tets = 0;                // tets improved again in the bands (phase 2)
+  double parts_seconds = 0, band_seconds = 0;  // wall seconds of the two phases
   double seconds = 0;
 };
 

@@ -49,6 +49,13 @@ struct VertexRoles {
   // away. Empty (no offsets) or #V; the deviation
   // gates and the report still measure against the original star.
   std::vector<Eigen::Vector3d> shift;
+  // Empty, or #V flags: vertices of a part of a mesh (tet_submesh.h) that also belong to tets outside it.
+  // They are Corner (fixed), and no cap removal takes a face whose three vertices are locked (a face on the
+  // part's cut looks like boundary from inside the part). Vertices added later are never locked.
+  std::vector<char> locked;
+  bool is_locked(int32_t v) const {
+    return static_cast<std::size_t>(v) < locked.size() && locked[static_cast<std::size_t>(v)];
+  }
 
   std::pair<const int32_t*, const int32_t*> star_of(int32_t v) const {
     return {star.data() + star_offsets[static_cast<std::size_t>(v)],
