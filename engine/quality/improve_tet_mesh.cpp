@@ -385,6 +385,7 @@ void run_improvement(TetConnectivity& mesh, VertexRoles& roles, const ImproveTet
   VolumeBudget budget = make_volume_budget(mesh, params.max_volume_change);
 
   double last_min = before.joe_liu_min;
+  int64_t last_bad = before.bad_tets > 0 ? before.bad_tets : std::numeric_limits<int64_t>::max();
   double last_dmin = before.dihedral_min, last_dmax = before.dihedral_max;
   rep.stop_reason = "max_passes";
   // What each schedule last looked at (mesh clock per tet slot / vertex): later passes revisit only what
@@ -448,8 +449,12 @@ void run_improvement(TetConnectivity& mesh, VertexRoles& roles, const ImproveTet
       break;
     }
     // Progress: the worst Joe–Liu or one of the dihedral extremes moved by a useful amount.
+    // Or the bad tets became fewer by min_pass_bad_drop: the worst tet of a pass can get worse while many
+    // bad tets are still being repaired.
+    const bool fewer_bad = static_cast<double>(pr.bad_tets) < (1 - params.min_pass_bad_drop) * static_cast<double>(last_bad);
+    last_bad = pr.bad_tets;
     if (pr.joe_liu_min < last_min + params.min_pass_gain && pr.dihedral_min < last_dmin + params.min_pass_angle &&
-        pr.dihedral_max > last_dmax - params.min_pass_angle) {
+        pr.dihedral_max > last_dmax - params.min_pass_angle && !fewer_bad) {
       rep.stop_reason = "no_improvement";
       break;
     }

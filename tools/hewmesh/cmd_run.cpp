@@ -288,6 +288,10 @@ void run_improve(RunState& s) {
                                    {"interface_hausdorff", r.interface_after.hausdorff},
                                    {"interface_gate", r.max_surface_deviation},
                                    {"stop_reason", r.stop_reason},
+                                   {"parts", r.parts},
+                                   {"band_tets", r.band_tets},
+                                   {"parts_seconds", r.parts_seconds},
+                                   {"band_seconds", r.band_seconds},
                                    {"seconds", r.seconds}};
   if (live_hooks().tet) live_hooks().tet(s.tet);
   bar.finish(fmt::format("dihedral {:.1f}..{:.1f} deg, Joe-Liu min {:.3f}", r.after.dihedral_min, r.after.dihedral_max,

@@ -121,6 +121,7 @@ struct ImproveTetMeshParams {
   double bad_tet_weight = 8;
   double min_pass_gain = 1e-3;      // stop when the worst Joe–Liu gains less than this and
   double min_pass_angle = 0.1;      // neither dihedral extreme improves by this (degrees) in a pass
+  double min_pass_bad_drop = 0.1;   // and the tets below flip_below did not fall by this fraction
 #ifdef NDEBUG
   bool check_each_pass = false;     // run check_tet_mesh after every pass (throws Error(Internal) on a violation)
 #else
