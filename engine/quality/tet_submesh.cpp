@@ -78,16 +78,7 @@ TetSubmesh extract_submesh(const TetMesh& whole, const VertexRoles& roles, const
     for (int32_t& v : tri.v) v = local(v);
     r.triangles.push_back(tri);
   }
-  r.star_offsets.assign(n + 1, 0);
-  for (const auto& tri : r.triangles)
-    for (int32_t v : tri.v) r.star_offsets[static_cast<std::size_t>(v) + 1]++;
-  for (std::size_t v = 0; v < n; ++v) r.star_offsets[v + 1] += r.star_offsets[v];
-  r.star.resize(static_cast<std::size_t>(r.star_offsets[n]));
-  {
-    std::vector<int32_t> fill(r.star_offsets.begin(), r.star_offsets.end() - 1);
-    for (std::size_t i = 0; i < r.triangles.size(); ++i)
-      for (int32_t v : r.triangles[i].v) r.star[static_cast<std::size_t>(fill[static_cast<std::size_t>(v)]++)] = static_cast<int32_t>(i);
-  }
+  build_stars(r, n);
   // The caps whose faces lie in the part, in the whole mesh's order.
   std::vector<std::pair<int32_t, int32_t>> entries;  // (global cap, local vertex)
   for (std::size_t l = 0; l < n; ++l) {

@@ -52,6 +52,17 @@ Eigen::Vector3d star_normal(const VertexRoles& roles, const std::vector<Eigen::V
   return n;
 }
 
+void build_stars(VertexRoles& r, std::size_t nv) {
+  r.star_offsets.assign(nv + 1, 0);
+  for (const auto& tri : r.triangles)
+    for (int32_t v : tri.v) r.star_offsets[static_cast<std::size_t>(v) + 1]++;
+  for (std::size_t v = 0; v < nv; ++v) r.star_offsets[v + 1] += r.star_offsets[v];
+  r.star.resize(static_cast<std::size_t>(r.star_offsets[nv]));
+  std::vector<int32_t> fill(r.star_offsets.begin(), r.star_offsets.end() - 1);
+  for (std::size_t i = 0; i < r.triangles.size(); ++i)
+    for (int32_t v : r.triangles[i].v) r.star[static_cast<std::size_t>(fill[static_cast<std::size_t>(v)]++)] = static_cast<int32_t>(i);
+}
+
 VertexRoles classify_vertices(const TetConnectivity& mesh) {
   VertexRoles r;
   const std::size_t nv = mesh.vertices.size();
@@ -59,17 +70,7 @@ VertexRoles classify_vertices(const TetConnectivity& mesh) {
   r.triangles = surface_faces(mesh);
   r.role.assign(nv, VertexRole::Interior);
   r.curve.assign(nv, {-1, -1});
-  // Stars.
-  r.star_offsets.assign(nv + 1, 0);
-  for (const auto& tri : r.triangles)
-    for (int32_t v : tri.v) r.star_offsets[static_cast<std::size_t>(v) + 1]++;
-  for (std::size_t v = 0; v < nv; ++v) r.star_offsets[v + 1] += r.star_offsets[v];
-  r.star.resize(static_cast<std::size_t>(r.star_offsets[nv]));
-  {
-    std::vector<int32_t> fill(r.star_offsets.begin(), r.star_offsets.end() - 1);
-    for (std::size_t i = 0; i < r.triangles.size(); ++i)
-      for (int32_t v : r.triangles[i].v) r.star[static_cast<std::size_t>(fill[static_cast<std::size_t>(v)]++)] = static_cast<int32_t>(i);
-  }
+  build_stars(r, nv);
   // Feature edges: surface edges seen with two or more pairs, or by other than two faces of one pair.
   std::vector<EdgeUse> uses;
   uses.reserve(r.triangles.size() * 3);

@@ -19,6 +19,13 @@
 // within max_surface_deviation and a per-material volume budget. Vertex indices are kept (edge splits append
 // vertices); tets are renumbered.
 //
+// A mesh of at least 2 × min_part_tets tets is improved in parts (tet_submesh.h) so that several cores share
+// the work: phase 1 cuts it into `parts` slabs and runs all of the above on each slab at once, the
+// vertices on the cuts locked; phase 2 runs it again on the tets within band_rings vertex rings of each
+// cut, whose vertices are then free, with the band's own boundary locked. Each part has its own volume
+// budget and restoration, so the whole mesh's volumes are kept as well; the deviation gates measure
+// against the whole input's surfaces. The result depends on `parts`, not on the number of threads.
+//
 // Input: a mesh passing check_tet_mesh (positive tets). Output: the improved mesh; report (optional)
 // holds before/after quality, per-pass counts per operation, the interface deviation and the time.
 #pragma once

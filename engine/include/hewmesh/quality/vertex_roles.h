@@ -65,6 +65,9 @@ struct VertexRoles {
 
 VertexRoles classify_vertices(const TetConnectivity& mesh);
 
+// (Re)build the star CSR (star_offsets, star) of nv vertices from the triangles.
+void build_stars(VertexRoles& roles, std::size_t nv);
+
 // Σ over v's surface star of the triangles' (unnormalised) normals at the positions x: the star's area
 // normal, zero for an interior vertex or a degenerate star.
 Eigen::Vector3d star_normal(const VertexRoles& roles, const std::vector<Eigen::Vector3d>& x, int32_t v);
