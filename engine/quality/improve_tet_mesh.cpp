@@ -544,9 +544,13 @@ std::vector<std::vector<int32_t>> tets_by_job(const std::vector<int>& job, int j
   return out;
 }
 
-// The bands: the tets with a vertex within band_rings − 1 vertex rings of a cut vertex (a vertex of tets of
-// two slabs), one band per cut (the slab pair's lower index), bands that share a tet merged. -1: no band.
-std::vector<int> band_of_tets(const TetMesh& m, const std::vector<int32_t>& cut_vertex, int rings, int& bands) {
+// Regions grown from labelled seed vertices (seed[v] >= 0: its region): the tets with a vertex within
+// rings − 1 vertex rings of a seed, regions that meet (share a tet or a vertex) merged and numbered 0..
+// in order of their lowest seed label. -1: in no region. The bands are grown from the cut vertices (a
+// vertex of tets of two slabs, labelled with the lower slab), the cleanup regions from the vertices of
+// the tets still short of the targets.
+std::vector<int> grow_regions(const TetMesh& m, const std::vector<int32_t>& seed, int rings, int& bands) {
+  const std::vector<int32_t>& cut_vertex = seed;
   const std::size_t nv = m.vertices.size(), nt = m.tets.size();
   std::vector<int32_t> offsets(nv + 1, 0), incident;
   for (const auto& k : m.tets)
@@ -693,7 +697,8 @@ void merge_phase(ImproveTetMeshReport& rep, const std::vector<PartRun>& runs, in
     if (reasons.find(run.rep.stop_reason) == std::string::npos) reasons += (reasons.empty() ? "" : ",") + run.rep.stop_reason;
   }
   rep.passes.insert(rep.passes.end(), passes.begin(), passes.end());
-  rep.stop_reason += (rep.stop_reason.empty() ? "" : "; ") + std::string(phase == 1 ? "parts: " : "bands: ") + reasons;
+  rep.stop_reason += (rep.stop_reason.empty() ? "" : "; ") +
+                     std::string(phase == 1 ? "parts: " : phase == 2 ? "bands: " : "cleanup: ") + reasons;
 }
 
 // Extract the jobs' parts (in parallel), improve them, put them back into whole and roles.
@@ -717,6 +722,65 @@ void run_phase(TetMesh& whole, VertexRoles& roles, const std::vector<std::vector
     if (!check.ok())
       fail(ErrorKind::Internal, "improve_tet_mesh phase " + std::to_string(phase) + " broke the mesh: " + check.summary());
   }
+}
+
+// Whether a tet is short of the cleanup targets (ImproveTetMeshParams::cleanup_*).
+bool short_of_targets(const TetMesh& m, std::size_t t, const ImproveTetMeshParams& params) {
+  const auto& k = m.tets[t];
+  const auto& a = m.vertices[static_cast<std::size_t>(k[0])];
+  const auto& b = m.vertices[static_cast<std::size_t>(k[1])];
+  const auto& c = m.vertices[static_cast<std::size_t>(k[2])];
+  const auto& d = m.vertices[static_cast<std::size_t>(k[3])];
+  if (joe_liu_fast(a, b, c, d) < params.cleanup_joe_liu) return true;
+  // The dihedral angle θ at the edge of faces i and j has cos θ = −n_i·n_j / (|n_i||n_j|) (outward normals).
+  const std::array<const Eigen::Vector3d*, 4> p{&a, &b, &c, &d};
+  Eigen::Vector3d n[4];
+  double len[4];
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& f = kTetFaces[i];
+    const Eigen::Vector3d& p0 = *p[static_cast<std::size_t>(f[0])];
+    n[i] = (*p[static_cast<std::size_t>(f[1])] - p0).cross(*p[static_cast<std::size_t>(f[2])] - p0);
+    len[i] = n[i].norm();
+    if (!(len[i] > 0)) return true;
+  }
+  const double c_min = std::cos(params.cleanup_min_dihedral * M_PI / 180);
+  const double c_max = std::cos(params.cleanup_max_dihedral * M_PI / 180);
+  for (std::size_t i = 0; i < 4; ++i)
+    for (std::size_t j = i + 1; j < 4; ++j) {
+      const double cos_theta = -n[i].dot(n[j]) / (len[i] * len[j]);
+      if (cos_theta > c_min || cos_theta < c_max) return true;
+    }
+  return false;
+}
+
+// Phase 3: up to cleanup_rounds times, the regions of band_rings vertex rings round the tets still short of
+// the targets, improved again from a fresh schedule (several at once).
+void cleanup(TetMesh& whole, VertexRoles& roles, const ImproveTetMeshParams& params, const SmoothVerticesParams& smooth,
+             int threads, ImproveTetMeshReport& rep) {
+  const auto t3 = Clock::now();
+  for (int round = 0; round < params.cleanup_rounds; ++round) {
+    std::vector<int32_t> seed(whole.vertices.size(), -1);
+    int32_t n_short = 0;
+    for (std::size_t t = 0; t < whole.tets.size(); ++t) {
+      if (!short_of_targets(whole, t, params)) continue;
+      for (int32_t v : whole.tets[t])
+        if (seed[static_cast<std::size_t>(v)] < 0) seed[static_cast<std::size_t>(v)] = n_short;
+      ++n_short;
+    }
+    if (n_short == 0) break;
+    int regions = 0;
+    const std::vector<int> region = grow_regions(whole, seed, params.band_rings, regions);
+    rep.cleanup_short_tets.push_back(n_short);
+    for (int r : region) rep.cleanup_tets += r >= 0;
+    // Disjoint regions share a job (a part of several pieces): as many jobs as twice the parts, whatever
+    // the threads, so that the result does not depend on them.
+    const int jobs = std::min(regions, 2 * std::max(1, params.parts));
+    std::vector<int> job = region;
+    for (int& j : job)
+      if (j >= 0) j %= jobs;
+    run_phase(whole, roles, tets_by_job(job, jobs), params, smooth, threads, 3, rep);
+  }
+  rep.cleanup_seconds = since(t3);
 }
 
 // The parts scheme (ImproveTetMeshParams::parts): phase 1 the slabs, phase 2 the bands round their cuts.
@@ -757,10 +821,11 @@ TetMesh improve_in_parts(const TetMesh& input, const ImproveTetMeshParams& param
   // Phase 2: the bands round the cuts (vertex indices are kept, so the cut vertices are still those).
   const auto t2 = Clock::now();
   int bands = 0;
-  const std::vector<int> band = band_of_tets(whole, cut, params.band_rings, bands);
+  const std::vector<int> band = grow_regions(whole, cut, params.band_rings, bands);
   for (int b : band) rep.band_tets += b >= 0;
   if (bands > 0) run_phase(whole, roles, tets_by_job(band, bands), params, smooth, threads, 2, rep);
   rep.band_seconds = since(t2);
+  cleanup(whole, roles, params, smooth, threads, rep);
   return whole;
 }
 // --- end of parts ---
@@ -797,6 +862,11 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
   before.dihedral_max = rep.before.dihedral_max;
   run_improvement(mesh, roles, params, smooth, before, params.check_each_pass, rep);
   TetMesh out = mesh.to_mesh();
+  if (params.cleanup_rounds > 0) {
+    int threads = params.threads > 0 ? params.threads : static_cast<int>(std::thread::hardware_concurrency());
+    if (params.parts <= 1) threads = 1;
+    cleanup(out, roles, params, smooth, std::max(1, threads), rep);
+  }
   finish_report(out, roles, params, t0, rep);
   return out;
 }

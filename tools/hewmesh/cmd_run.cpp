@@ -292,6 +292,8 @@ void run_improve(RunState& s) {
                                    {"band_tets", r.band_tets},
                                    {"parts_seconds", r.parts_seconds},
                                    {"band_seconds", r.band_seconds},
+                                   {"cleanup_short_tets", r.cleanup_short_tets},
+                                   {"cleanup_seconds", r.cleanup_seconds},
                                    {"seconds", r.seconds}};
   if (live_hooks().tet) live_hooks().tet(s.tet);
   bar.finish(fmt::format("dihedral {:.1f}..{:.1f} deg, Joe-Liu min {:.3f}", r.after.dihedral_min, r.after.dihedral_max,

@@ -126,6 +126,12 @@ struct ImproveTetMeshParams {
   int64_t min_part_tets = 250000;
   int band_rings = 3;
   double bad_tet_weight = 8;
+  // Cleanup (phase 3, also after a whole-mesh run): the tets within band_rings vertex rings of the tets
+  // still short of these targets are improved again from a fresh schedule, with their region's boundary
+  // locked, up to cleanup_rounds times (0: none). The late passes only revisit what changed, so a
+  // fresh look at the worst few places still finds repairs.
+  int cleanup_rounds = 2;
+  double cleanup_joe_liu = 0.3, cleanup_min_dihedral = 20, cleanup_max_dihedral = 150;
   double min_pass_gain = 1e-3;      // stop when the worst Joe–Liu gains less than this and
   double min_pass_angle = 0.1;      // neither dihedral extreme improves by this (degrees) in a pass
   double min_pass_bad_drop = 0.1;   // and the tets below flip_below did not fall by this fraction
@@ -143,7 +149,8 @@ struct OpCounts {
 
 struct ImprovePassReport {
   int pass = 0;
-  int phase = 0;  // 0: the whole mesh; 1: the parts (summed over them; seconds: the slowest's); 2: the bands
+  int phase = 0;  // 0: the whole mesh; 1: the parts (summed over them; seconds: the slowest's); 2: the bands;
+                  // 3: the cleanup regions
   OpCounts flip_23, flip_32, flip_44, edge_removal_5plus, edge_split, smoothing;  // edge removal split by ring size
   OpCounts cap_removal, cap_relabel;  // boundary caps removed, interface caps moved to the other material
   OpCounts interface_flip;            // interface edge flips (flip_interface_edge.h)
@@ -178,6 +185,9 @@ struct ImproveTetMeshReport {
   int64_t locked_vertices = 0;          // on the parts' cuts (phase 1)
   int64_t band_tets = 0;                // tets improved again in the bands (phase 2)
   double parts_seconds = 0, band_seconds = 0;  // wall seconds of the two phases
+  std::vector<int64_t> cleanup_short_tets;     // per cleanup round: the tets short of the targets before it
+  int64_t cleanup_tets = 0;                    // tets in the cleanup regions (summed over rounds)
+  double cleanup_seconds = 0;
   double seconds = 0;
 };
 
