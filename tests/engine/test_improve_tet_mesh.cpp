@@ -179,6 +179,43 @@ TEST_CASE("improving in parts (slabs at once, then the bands round their cuts) k
   CHECK(out1.materials == out.materials);
 }
 
+TEST_CASE("the cleanup re-improves the regions round the tets short of the targets: it counts them on the "
+          "mesh the passes left and never lowers the worst quality",
+          "[quality][improve][cleanup]") {
+  TetMesh in = mesh::dual_contour_tet(test::random_blobs(16, 3, 5));
+  test::perturb(in, 0.4, 3);
+  ImproveTetMeshParams p;
+  p.max_passes = 1;  // leave tets short of the targets for the cleanup
+  p.split_below = 0;  // (no splits: the passes leave more behind)
+  p.check_each_pass = true;
+  p.cleanup_rounds = 0;
+  ImproveTetMeshReport r0;
+  const TetMesh out0 = improve_tet_mesh(in, p, &r0);
+  int64_t short0 = 0;
+  for (const auto& t : out0.tets) {
+    const auto& a = out0.vertices[static_cast<std::size_t>(t[0])];
+    const auto& b = out0.vertices[static_cast<std::size_t>(t[1])];
+    const auto& c = out0.vertices[static_cast<std::size_t>(t[2])];
+    const auto& d = out0.vertices[static_cast<std::size_t>(t[3])];
+    bool bad = joe_liu(a, b, c, d) < 0.3;
+    for (double angle : dihedral_angles(a, b, c, d)) bad = bad || angle < 20 || angle > 150;
+    short0 += bad;
+  }
+  REQUIRE(short0 > 0);
+  CHECK(r0.cleanup_short_tets.empty());
+  p.cleanup_rounds = 2;
+  ImproveTetMeshReport r;
+  const TetMesh out = improve_tet_mesh(in, p, &r);
+  check_improved(in, out, r);
+  REQUIRE(!r.cleanup_short_tets.empty());
+  CHECK(r.cleanup_short_tets[0] == short0);
+  CHECK(r.cleanup_tets > 0);
+  CHECK(r.after.joe_liu_min >= r0.after.joe_liu_min);
+  bool phase3 = false;
+  for (const auto& pass : r.passes) phase3 |= pass.phase == 3;
+  CHECK(phase3);
+}
+
 TEST_CASE("an inverted input tet is refused with InvalidInput", "[quality][improve]") {
   TetMesh in = mesh::dual_contour_tet(test::nested_spheres(8, 2.0, 3.0));
   std::swap(in.tets[0][0], in.tets[0][1]);
