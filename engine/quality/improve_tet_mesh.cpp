@@ -232,28 +232,28 @@ void interface_flip_pass(TetConnectivity& mesh, VertexRoles& roles, const Improv
 }
 
 // The pass's quality summary, over the tets with no locked vertex (vertex_roles.h: on a part, the tets at
-// its cut are left to the bands, so they must not hold the part's progress check back). The dihedral extremes are tracked as the extreme cosines of the face normals
-// (the angle is monotone in them), so only two arccosines are taken instead of six per tet.
+// its cut are left to the bands, so they must not hold the part's progress check back). The dihedral
+// extremes are tracked as the extreme cosines of the face normals (the angle is monotone in them), so only
+// two arccosines are taken instead of six per tet. Only the tets that can hold an extreme are looked at:
+// every dihedral angle θ of a tet satisfies Joe–Liu ≤ √2 sin θ (with V = |e| h_c h_d sin θ / 6 for the
+// angle at edge e and apex heights h_c, h_d, the squared edges sum to at least 2(|e|² + h_c² + h_d²), and
+// AM–GM bounds the ratio), so a tet of Joe–Liu q has all its angles in [asin(q/√2), 180° − asin(q/√2)]. The
+// tets below kFirst are measured in the sweep; those between it and the Joe–Liu that the extremes found so
+// far require only when that is higher. The extremes are those of the full sweep, bit for bit (the same
+// per-tet arithmetic, a minimum over a set that holds the extreme).
 void measure_pass(const TetConnectivity& mesh, const VertexRoles& roles, const ImproveTetMeshParams& params,
                   ImprovePassReport& r) {
   static constexpr std::array<std::array<int, 2>, 6> kFacesAtEdge{{{2, 3}, {1, 3}, {1, 2}, {0, 3}, {0, 2}, {0, 1}}};
+  constexpr double kFirst = 0.8;
   r.joe_liu_min = std::numeric_limits<double>::infinity();
   double cmin = 3, cmax = -3;  // cosines of the normals, clamped to [−1, 1]
   bool flat = false;
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    if (!mesh.alive(static_cast<int32_t>(t))) continue;
+  const auto angles_of = [&](std::size_t t) {
     const auto& k = mesh.tets[t];
-    if (!roles.locked.empty() &&
-        (roles.is_locked(k[0]) || roles.is_locked(k[1]) || roles.is_locked(k[2]) || roles.is_locked(k[3])))
-      continue;
     const std::array<const Eigen::Vector3d*, 4> p{&mesh.vertices[static_cast<std::size_t>(k[0])],
                                                   &mesh.vertices[static_cast<std::size_t>(k[1])],
                                                   &mesh.vertices[static_cast<std::size_t>(k[2])],
                                                   &mesh.vertices[static_cast<std::size_t>(k[3])]};
-    const double q = joe_liu_fast(*p[0], *p[1], *p[2], *p[3]);
-    r.joe_liu_min = std::min(r.joe_liu_min, q);
-    if (q < params.flip_below) ++r.bad_tets;
-    ++r.tets;
     std::array<Eigen::Vector3d, 4> n;
     std::array<double, 4> n2;
     for (std::size_t i = 0; i < 4; ++i) {
@@ -273,9 +273,34 @@ void measure_pass(const TetConnectivity& mesh, const VertexRoles& roles, const I
       cmin = std::min(cmin, c);
       cmax = std::max(cmax, c);
     }
+  };
+  std::vector<double> quality(mesh.tets.size(), -1);  // Joe–Liu of the live tets not yet measured
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    if (!mesh.alive(static_cast<int32_t>(t))) continue;
+    const auto& k = mesh.tets[t];
+    if (!roles.locked.empty() &&
+        (roles.is_locked(k[0]) || roles.is_locked(k[1]) || roles.is_locked(k[2]) || roles.is_locked(k[3])))
+      continue;
+    const double q = joe_liu_fast(mesh.vertices[static_cast<std::size_t>(k[0])], mesh.vertices[static_cast<std::size_t>(k[1])],
+                                  mesh.vertices[static_cast<std::size_t>(k[2])], mesh.vertices[static_cast<std::size_t>(k[3])]);
+    r.joe_liu_min = std::min(r.joe_liu_min, q);
+    if (q < params.flip_below) ++r.bad_tets;
+    ++r.tets;
+    if (q < kFirst) angles_of(t);
+    else quality[t] = q;
   }
   // As tet_quality.cpp: the dihedral angle is 180° − the angle between the two faces' normals.
   const auto angle_of = [](double c) { return 180.0 - std::acos(c) * 180.0 / 3.14159265358979323846; };
+  // The Joe–Liu below which a tet could still hold an angle beyond the extremes found (with a margin for
+  // rounding); every tet when nothing was found yet.
+  double needed = std::numeric_limits<double>::infinity();
+  if (cmax >= -1) {  // some angle was measured (then cmin <= 1 too)
+    const double widest = std::max(flat ? 0.0 : angle_of(cmin), 180.0 - angle_of(cmax));
+    if (widest < 89) needed = std::sqrt(2.0) * std::sin(widest * 3.14159265358979323846 / 180.0) * (1 + 1e-6) + 1e-9;
+  }
+  if (needed > kFirst)
+    for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+      if (quality[t] >= kFirst && quality[t] < needed) angles_of(t);
   r.dihedral_min = flat ? 0.0 : cmin > 2 ? 180 : angle_of(cmin);
   r.dihedral_max = cmax < -2 ? 0.0 : angle_of(cmax);
 }

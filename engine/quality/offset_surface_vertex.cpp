@@ -12,18 +12,39 @@
 namespace hewmesh::quality {
 namespace {
 
-// The worst smoothing_quality around v with v at x, 0 if a tet would be inverted or flat.
-double worst_around(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x, const SmoothVerticesParams& q) {
+// The worst smoothing_quality around v with v at x, 0 if a tet would be inverted or flat. With `floor`, stops
+// as soon as a tet is at or below it (returning that tet's quality): a trial no better than the floor is
+// discarded whatever its exact worst, so the outcome is the same as with the full minimum. `first` (if in
+// range) is looked at first: the tet that was worst at the start usually stops a hopeless trial at once.
+double worst_around(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x, const SmoothVerticesParams& q,
+                    double floor = -std::numeric_limits<double>::infinity(), std::size_t first = 0,
+                    std::size_t* worst_index = nullptr) {
+  const auto& ts = mesh.tets_of(v);
   double worst = std::numeric_limits<double>::infinity();
-  for (int32_t t : mesh.tets_of(v)) {
-    const auto& k = mesh.tets[static_cast<std::size_t>(t)];
-    const auto P = [&](int i) -> const Eigen::Vector3d& {
-      const int32_t w = k[static_cast<std::size_t>(i)];
+  const auto quality = [&](std::size_t i) {
+    const auto& k = mesh.tets[static_cast<std::size_t>(ts[i])];
+    const auto P = [&](int j) -> const Eigen::Vector3d& {
+      const int32_t w = k[static_cast<std::size_t>(j)];
       return w == v ? x : mesh.vertices[static_cast<std::size_t>(w)];
     };
-    const double qt = smoothing_quality(P(0), P(1), P(2), P(3), q);
+    return smoothing_quality(P(0), P(1), P(2), P(3), q);
+  };
+  if (first < ts.size()) {
+    const double qt = quality(first);
     if (!(qt > 0)) return 0;
-    worst = std::min(worst, qt);
+    if (!(qt > floor)) return qt;
+    worst = qt;
+    if (worst_index) *worst_index = first;
+  }
+  for (std::size_t i = 0; i < ts.size(); ++i) {
+    if (i == first) continue;
+    const double qt = quality(i);
+    if (!(qt > 0)) return 0;
+    if (!(qt > floor)) return qt;
+    if (qt < worst) {
+      worst = qt;
+      if (worst_index) *worst_index = i;
+    }
   }
   return worst;
 }
@@ -57,13 +78,18 @@ OpOutcome offset_surface_vertex(TetConnectivity& mesh, VertexRoles& roles, int32
     }
   }
   const Eigen::Vector3d x0 = mesh.vertices[vi];
-  const double q0 = worst_around(mesh, v, x0, params.quality);
+  std::size_t worst_tet = 0;
+  const double q0 =
+      worst_around(mesh, v, x0, params.quality, -std::numeric_limits<double>::infinity(), 0, &worst_tet);
+  // Only trials above q0 + min_gain are kept, so each stops at the first tet at or below that (most trials
+  // fail at the tet that was worst at x0, looked at first).
+  const double gate = q0 + params.min_gain;
   std::vector<std::pair<double, Eigen::Vector3d>> trials;  // (−quality, offset): best first after sorting
   for (int k = 1; k <= params.steps; ++k)
     for (const Eigen::Vector3d& d : dirs) {
       const Eigen::Vector3d off = (k * params.max_surface_deviation / params.steps) * d;
-      const double q = worst_around(mesh, v, x0 + off, params.quality);
-      if (q > q0 + params.min_gain) trials.push_back({-q, off});
+      const double q = worst_around(mesh, v, x0 + off, params.quality, gate, worst_tet);
+      if (q > gate) trials.push_back({-q, off});
     }
   std::sort(trials.begin(), trials.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   for (const auto& [negq, off] : trials) {

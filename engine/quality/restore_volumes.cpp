@@ -59,8 +59,11 @@ Eigen::Vector3d volume_gradient(const TetConnectivity& mesh, int32_t v, int32_t 
   return g;
 }
 
-// The worst gate quality of the tets around v with v at x (0 if one would be inverted or flat).
-double worst_around(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x, const RestoreVolumesParams& p) {
+// The worst gate quality of the tets around v with v at x (0 if one would be inverted or flat). With `floor`,
+// stops at the first tet at or below it and returns that tet's quality (the caller only asks whether the
+// worst is above the floor).
+double worst_around(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x, const RestoreVolumesParams& p,
+                    double floor = -std::numeric_limits<double>::infinity()) {
   double q = std::numeric_limits<double>::infinity();
   for (int32_t t : mesh.tets_of(v)) {
     const auto& k = mesh.tets[static_cast<std::size_t>(t)];
@@ -70,6 +73,7 @@ double worst_around(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3
     };
     const double qt = combined_quality(P(0), P(1), P(2), P(3), p.dihedral_weight, p.obtuse_bias);
     if (!(qt > 0)) return 0;
+    if (qt < floor) return qt;
     q = std::min(q, qt);
   }
   return q;
@@ -78,15 +82,36 @@ double worst_around(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3
 struct Candidate {
   int32_t v = 0, patch = 0;
   Eigen::Vector3d normal;  // unit ∂V_a/∂x_v
+  double mass = 0;         // |∂V_a/∂x_v|
+  double before = -1;      // the worst gate quality around v at its position (-1: not known)
 };
 
-// The movable surface vertices (not blocked) and their patches; patch_mass gets G_P.
-std::vector<Candidate> candidates(const TetConnectivity& mesh, const VertexRoles& roles, const std::vector<char>& blocked,
-                                  std::vector<std::array<uint16_t, 2>>& pairs, std::vector<double>& patch_mass) {
+// The patch numbering (in order of first appearance), pairs and patch_mass (G_P, summed in candidate order)
+// of a candidate list.
+void number_patches(std::vector<Candidate>& cand, const std::vector<std::array<int32_t, 2>>& keys,
+                    std::vector<std::array<uint16_t, 2>>& pairs, std::vector<double>& patch_mass) {
   std::map<std::pair<int32_t, int32_t>, int32_t> patch_of;
-  std::vector<Candidate> out;
   pairs.clear();
   patch_mass.clear();
+  for (std::size_t i = 0; i < cand.size(); ++i) {
+    const std::pair<int32_t, int32_t> key{keys[i][0], keys[i][1]};
+    auto [it, fresh] = patch_of.try_emplace(key, static_cast<int32_t>(pairs.size()));
+    if (fresh) {
+      pairs.push_back({static_cast<uint16_t>(key.first),
+                       key.second == kOutside ? kOutsideCode : static_cast<uint16_t>(key.second)});
+      patch_mass.push_back(0);
+    }
+    patch_mass[static_cast<std::size_t>(it->second)] += cand[i].mass;
+    cand[i].patch = it->second;
+  }
+}
+
+// The movable surface vertices (not blocked) and their patches' material pairs (keys); number_patches gives
+// the patches.
+std::vector<Candidate> candidates(const TetConnectivity& mesh, const VertexRoles& roles, const std::vector<char>& blocked,
+                                  std::vector<std::array<int32_t, 2>>& keys) {
+  std::vector<Candidate> out;
+  keys.clear();
   for (std::size_t vi = 0; vi < roles.role.size(); ++vi) {
     const auto v = static_cast<int32_t>(vi);
     if (roles.role[vi] != VertexRole::Surface || blocked[vi] || next_to_cap(roles, v)) continue;
@@ -96,15 +121,8 @@ std::vector<Candidate> candidates(const TetConnectivity& mesh, const VertexRoles
     const Eigen::Vector3d g = volume_gradient(mesh, v, tri.material_a);
     const double len = g.norm();
     if (!(len > 0)) continue;
-    const std::pair<int32_t, int32_t> key{tri.material_a, tri.material_b};
-    auto [it, fresh] = patch_of.try_emplace(key, static_cast<int32_t>(pairs.size()));
-    if (fresh) {
-      pairs.push_back({static_cast<uint16_t>(tri.material_a),
-                       tri.material_b == kOutside ? kOutsideCode : static_cast<uint16_t>(tri.material_b)});
-      patch_mass.push_back(0);
-    }
-    patch_mass[static_cast<std::size_t>(it->second)] += len;
-    out.push_back({v, it->second, g / len});
+    keys.push_back({tri.material_a, tri.material_b});
+    out.push_back({v, 0, g / len, len});
   }
   return out;
 }
@@ -134,20 +152,32 @@ RestoreVolumesReport restore_volumes(TetConnectivity& mesh, VertexRoles& roles, 
   std::vector<Eigen::Vector3d> moved_by(roles.role.size(), Eigen::Vector3d::Zero());
   const double limit = params.max_offset_fraction * params.max_surface_deviation;
   std::vector<std::array<uint16_t, 2>> pairs;
+  std::vector<std::array<int32_t, 2>> keys;
   std::vector<double> mass;
   struct Undo {
     std::size_t v;
     Eigen::Vector3d delta;
   };
   std::vector<Undo> undo;
+  // moved_in: the round (1-based) in which a vertex last moved, so that a gate quality taken in the dry run
+  // is reused only while nothing of its star has moved since.
+  std::vector<int32_t> moved_in(roles.role.size(), 0);
+  const auto star_moved = [&](int32_t v, int32_t round) {
+    for (int32_t t : mesh.tets_of(v))
+      for (int32_t w : mesh.tets[static_cast<std::size_t>(t)])
+        if (moved_in[static_cast<std::size_t>(w)] == round) return true;
+    return false;
+  };
   // Whether c's offset by delta passes every gate at the current positions (the deviation pre-check taken
-  // once per call, see restore_volumes.h).
-  const auto admissible = [&](const Candidate& c, const Eigen::Vector3d& delta) {
+  // once per call, see restore_volumes.h). c.before, if known (>= 0), is the worst quality around c.v at the
+  // current positions; otherwise it is computed and kept there.
+  const auto admissible = [&](Candidate& c, const Eigen::Vector3d& delta) {
     const auto vi = static_cast<std::size_t>(c.v);
     if ((moved_by[vi] + delta).norm() > limit) return false;
-    const double before = worst_around(mesh, c.v, mesh.vertices[vi], params);
-    const double after = worst_around(mesh, c.v, mesh.vertices[vi] + delta, params);
-    if (!(after > 0) || after < std::min(before, params.keep_above)) return false;
+    if (c.before < 0) c.before = worst_around(mesh, c.v, mesh.vertices[vi], params);
+    const double floor = std::min(c.before, params.keep_above);
+    const double after = worst_around(mesh, c.v, mesh.vertices[vi] + delta, params, floor);
+    if (!(after > 0) || after < floor) return false;
     if (!checked[vi]) {
       checked[vi] = 1;
       if (!fan_within(roles, mesh.vertices, c.v, mesh.vertices[vi], params.max_surface_deviation - limit)) return false;
@@ -173,27 +203,41 @@ RestoreVolumesReport restore_volumes(TetConnectivity& mesh, VertexRoles& roles, 
   for (int round = 0; round < params.max_rounds && rep.drift_after > params.tolerance; ++round) {
     // A dry run blocks the vertices whose offset a gate would refuse, and the offsets are solved again
     // without them: otherwise a patch that mostly cannot move leaves its material's share undone while the
-    // other patches of the solution still move, and the drift can grow.
-    std::vector<Candidate> cand = candidates(mesh, roles, blocked, pairs, mass);
+    // other patches of the solution still move, and the drift can grow. Nothing moves in the dry run, so the
+    // remaining candidates (normals, masses, gate qualities) are those of the first list, renumbered.
+    std::vector<Candidate> cand = candidates(mesh, roles, blocked, keys);
     if (cand.empty()) break;
+    number_patches(cand, keys, pairs, mass);
     std::vector<double> s = offsets();
-    for (const Candidate& c : cand)
-      if (!admissible(c, s[static_cast<std::size_t>(c.patch)] * c.normal)) {
-        blocked[static_cast<std::size_t>(c.v)] = 1;
-        ++rep.rejected;
+    {
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < cand.size(); ++i) {
+        Candidate& c = cand[i];
+        if (!admissible(c, s[static_cast<std::size_t>(c.patch)] * c.normal)) {
+          blocked[static_cast<std::size_t>(c.v)] = 1;
+          ++rep.rejected;
+          continue;
+        }
+        keys[kept] = keys[i];
+        cand[kept++] = c;
       }
-    cand = candidates(mesh, roles, blocked, pairs, mass);
+      cand.resize(kept);
+      keys.resize(kept);
+    }
     if (cand.empty()) break;
+    number_patches(cand, keys, pairs, mass);
     s = offsets();
     double largest = 0;
     for (double x : s) largest = std::max(largest, std::abs(x));
     if (!(largest > 0)) break;
     ++rep.rounds;
     undo.clear();
-    for (const Candidate& c : cand) {
+    const int32_t stamp = round + 1;
+    for (Candidate& c : cand) {
       const Eigen::Vector3d delta = s[static_cast<std::size_t>(c.patch)] * c.normal;
       if (!(delta.squaredNorm() > 0)) continue;
       const auto vi = static_cast<std::size_t>(c.v);
+      if (c.before >= 0 && star_moved(c.v, stamp)) c.before = -1;
       if (!admissible(c, delta)) {  // neighbours moved since the dry run
         blocked[vi] = 1;
         ++rep.rejected;
@@ -202,6 +246,7 @@ RestoreVolumesReport restore_volumes(TetConnectivity& mesh, VertexRoles& roles, 
       mesh.vertices[vi] += delta;
       moved_by[vi] += delta;
       roles.shift[vi] += delta;
+      moved_in[vi] = stamp;
       undo.push_back({vi, delta});
     }
     const std::vector<double> next = live_material_volumes(mesh);

@@ -12,16 +12,23 @@ double smoothing_quality_of(const TetConnectivity& mesh, const std::array<int32_
 }
 
 // Whether ab is interior to one material: all its tets share a material and each of their faces through
-// ab has a neighbour (the ring is closed).
+// ab has a neighbour (the ring is closed). The other tet on face (a, b, u) contains a and b, so it is in
+// the ring: the face has a neighbour exactly when u is in at least two ring tets (a valid mesh has at most
+// two tets per face), which is checked on the ring's opposite vertices instead of searching the faces.
 bool interior_edge(const TetConnectivity& mesh, int32_t a, int32_t b, const std::vector<int32_t>& ring) {
   if (ring.size() < 3) return false;
   const uint16_t m = mesh.materials[static_cast<std::size_t>(ring[0])];
+  thread_local std::vector<int32_t> others;
+  others.clear();
   for (int32_t t : ring) {
     if (mesh.materials[static_cast<std::size_t>(t)] != m) return false;
-    for (int32_t u : mesh.tets[static_cast<std::size_t>(t)]) {
-      if (u == a || u == b) continue;
-      if (mesh.face_neighbour(t, {a, b, u}) < 0) return false;
-    }
+    for (int32_t u : mesh.tets[static_cast<std::size_t>(t)])
+      if (u != a && u != b) others.push_back(u);
+  }
+  for (std::size_t i = 0; i < others.size(); ++i) {
+    bool twice = false;
+    for (std::size_t j = 0; j < others.size() && !twice; ++j) twice = j != i && others[j] == others[i];
+    if (!twice) return false;
   }
   return true;
 }

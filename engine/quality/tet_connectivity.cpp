@@ -8,17 +8,6 @@
 
 namespace hewmesh::quality {
 
-double joe_liu_fast(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
-                    const Eigen::Vector3d& d) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ad = d - a;
-  const double s = ab.squaredNorm() + ac.squaredNorm() + ad.squaredNorm() + (c - b).squaredNorm() +
-                   (d - b).squaredNorm() + (d - c).squaredNorm();
-  if (s <= 0) return 0;
-  static const double k = 8.0 * std::pow(3.0, 2.5);
-  const double v = ab.dot(ac.cross(ad)) / 6.0;
-  return k * v / (s * std::sqrt(s));
-}
-
 TetConnectivity::TetConnectivity(const TetMesh& mesh)
     : vertices(mesh.vertices), tets(mesh.tets), materials(mesh.materials), vert_tets_(mesh.vertices.size()),
       stamp_(mesh.vertices.size(), 1) {
@@ -36,12 +25,6 @@ TetConnectivity::TetConnectivity(const TetMesh& mesh)
     }
   for (std::size_t v = 0; v < count.size(); ++v) vert_tets_[v].reserve(static_cast<std::size_t>(count[v]) + 4);
   for (std::size_t t = 0; t < tets.size(); ++t) link(static_cast<int32_t>(t));
-}
-
-double TetConnectivity::quality(int32_t t) const {
-  const auto& k = tets[static_cast<std::size_t>(t)];
-  return quality_of(vertices[static_cast<std::size_t>(k[0])], vertices[static_cast<std::size_t>(k[1])],
-                    vertices[static_cast<std::size_t>(k[2])], vertices[static_cast<std::size_t>(k[3])]);
 }
 
 double TetConnectivity::quality_of(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,

@@ -82,6 +82,32 @@ TEST_CASE("improving a perturbed two-material sphere mesh raises the worst quali
   CHECK(r.interior_vertices > 0);
 }
 
+// measure_pass looks only at the tets whose Joe–Liu allows an extreme dihedral angle (Joe–Liu <= √2 sin θ);
+// with no volume restoration after the last pass, its summary must be that of the full measurement of the
+// output, whichever band of tets held the extremes.
+TEST_CASE("the per-pass quality summary equals the full measurement of the mesh after the pass",
+          "[quality][improve]") {
+  for (const auto& [amount, passes] : {std::pair{0.0, 1}, {0.1, 1}, {0.3, 1}, {0.3, 2}, {0.3, 3}, {0.3, 5}}) {
+    const TetMesh base = mesh::dual_contour_tet(test::nested_spheres(14, 3.5, 6));
+    TetMesh in = base;
+    if (amount > 0) test::perturb(in, amount, 40 + passes);
+    ImproveTetMeshParams p;
+    p.max_passes = passes;
+    p.restore_volumes = false;
+    p.min_pass_gain = -1;  // run every pass
+    p.min_pass_angle = -1;
+    ImproveTetMeshReport r;
+    const TetMesh out = improve_tet_mesh(in, p, &r);
+    INFO("perturbation " << amount << ", passes " << passes << " run " << r.passes.size() << " (" << r.stop_reason << ")");
+    REQUIRE(!r.passes.empty());
+    const auto& last = r.passes.back();
+    CHECK(last.tets == static_cast<int64_t>(out.tets.size()));
+    CHECK(last.joe_liu_min == Approx(r.after.joe_liu_min).margin(1e-12));
+    CHECK(last.dihedral_min == Approx(r.after.dihedral_min).margin(1e-9));
+    CHECK(last.dihedral_max == Approx(r.after.dihedral_max).margin(1e-9));
+  }
+}
+
 TEST_CASE("improving random three- and four-material blob meshes keeps every interface face and volume",
           "[quality][improve]") {
   for (int materials : {3, 4}) {

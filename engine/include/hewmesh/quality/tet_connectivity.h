@@ -13,6 +13,8 @@
 
 #include <algorithm>
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cmath>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -87,9 +89,18 @@ class TetConnectivity {
   uint64_t clock_ = 1;
 };
 
-// Joe–Liu Q3 from four points (same as tet_quality.h's joe_liu, inlined for the inner loops).
-double joe_liu_fast(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
-                    const Eigen::Vector3d& d);
+// Joe–Liu Q3 from four points (same as tet_quality.h's joe_liu, inlined for the inner loops: it is the most
+// called function of the improver).
+inline const double kJoeLiuScale = 8.0 * std::pow(3.0, 2.5);
+inline double joe_liu_fast(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                           const Eigen::Vector3d& d) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ad = d - a;
+  const double s = ab.squaredNorm() + ac.squaredNorm() + ad.squaredNorm() + (c - b).squaredNorm() +
+                   (d - b).squaredNorm() + (d - c).squaredNorm();
+  if (s <= 0) return 0;
+  const double v = ab.dot(ac.cross(ad)) / 6.0;
+  return kJoeLiuScale * v / (s * std::sqrt(s));
+}
 
 // With w > 0: min(Joe–Liu, w · the least over the six dihedral angles θ of sin θ, times bias where θ > 90°);
 // Joe–Liu alone when w <= 0. Points as in tet_quality.h (positive orientation). With bias = sin 20° / sin 30°
@@ -112,5 +123,14 @@ inline double least_biased_sine2(const Eigen::Vector3d (&n)[4], const double (&n
 
 double combined_quality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                         const Eigen::Vector3d& d, double w, double bias);
+
+inline double TetConnectivity::quality(int32_t t) const {
+  const auto& k = tets[static_cast<std::size_t>(t)];
+  const Eigen::Vector3d& a = vertices[static_cast<std::size_t>(k[0])];
+  const Eigen::Vector3d& b = vertices[static_cast<std::size_t>(k[1])];
+  const Eigen::Vector3d& c = vertices[static_cast<std::size_t>(k[2])];
+  const Eigen::Vector3d& d = vertices[static_cast<std::size_t>(k[3])];
+  return dihedral_weight > 0 ? combined_quality(a, b, c, d, dihedral_weight, obtuse_bias) : joe_liu_fast(a, b, c, d);
+}
 
 }  // namespace hewmesh::quality
