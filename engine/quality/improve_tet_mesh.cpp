@@ -40,8 +40,10 @@ OpCounts& ring_counts(ImprovePassReport& r, int ring) {
 // One topological pass: the bad tets, worst first; for each the best improving 2-3 swap or edge removal.
 // Split the longest edge of tet t that split_edge accepts (edges interior to one material), if any, trying
 // at most split_edges_per_tet of them, longest first.
+// dropped gets the tets around the edges whose smoothed trial was dropped (split_edge.h).
 bool split_an_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t t, const ImproveTetMeshParams& params,
-                   const SmoothVerticesParams& smooth, ImprovePassReport& r, std::vector<int32_t>& added) {
+                   const SmoothVerticesParams& smooth, ImprovePassReport& r, std::vector<int32_t>& added,
+                   std::vector<int32_t>& dropped) {
   const auto tet = mesh.tets[static_cast<std::size_t>(t)];
   std::array<std::pair<double, int>, 6> order;
   for (int e = 0; e < 6; ++e) {
@@ -55,7 +57,7 @@ bool split_an_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t t, const I
     if (tried >= params.split_edges_per_tet) break;
     const int32_t a = tet[static_cast<std::size_t>(kTetEdges[static_cast<std::size_t>(e)][0])];
     const int32_t b = tet[static_cast<std::size_t>(kTetEdges[static_cast<std::size_t>(e)][1])];
-    const OpOutcome o = split_edge(mesh, roles, a, b, params.split, smooth, &added);
+    const OpOutcome o = split_edge(mesh, roles, a, b, params.split, smooth, &added, &dropped);
     if (o == OpOutcome::NotApplicable) {
       ++r.not_applicable;
       continue;
@@ -165,13 +167,30 @@ void topological_pass(TetConnectivity& mesh, const ImproveTetMeshParams& params,
 void split_pass(TetConnectivity& mesh, VertexRoles& roles, const ImproveTetMeshParams& params,
                 const SmoothVerticesParams& smooth, Examined& examined, ImprovePassReport& r) {
   MinQueue queue = bad_tets(mesh, params.split_below, examined);
+  // Unless params.split.revisit_rings, the tets around a dropped trial's edge leave this pass's queue and are
+  // tried again in the next (split_edge.h).
+  std::vector<char> later;
+  std::vector<int32_t> added, dropped;
   while (!queue.empty()) {
     const auto [q, t] = queue.top();
     queue.pop();
     if (!mesh.alive(t) || mesh.quality(t) != q) continue;
+    if (static_cast<std::size_t>(t) < later.size() && later[static_cast<std::size_t>(t)]) continue;
     examined.mark(mesh, t);
-    std::vector<int32_t> added;
-    if (!split_an_edge(mesh, roles, t, params, smooth, r, added)) continue;
+    added.clear();
+    dropped.clear();
+    const bool split = split_an_edge(mesh, roles, t, params, smooth, r, added, dropped);
+    if (!params.split.revisit_rings && !dropped.empty()) {
+      if (later.size() < mesh.tets.size()) later.resize(mesh.tets.size(), 0);
+      if (examined.at.size() < mesh.tets.size()) examined.at.resize(mesh.tets.size(), 0);
+      for (int32_t d : dropped) {
+        later[static_cast<std::size_t>(d)] = 1;
+        examined.at[static_cast<std::size_t>(d)] = 0;
+      }
+    }
+    for (int32_t n : added)  // a slot the split reused
+      if (static_cast<std::size_t>(n) < later.size()) later[static_cast<std::size_t>(n)] = 0;
+    if (!split) continue;
     for (int32_t n : added) {  // halves still bad are split again
       const double qn = mesh.quality(n);
       if (qn < params.split_below) queue.push({qn, n});

@@ -83,7 +83,6 @@ struct Candidate {
   int32_t v = 0, patch = 0;
   Eigen::Vector3d normal;  // unit ∂V_a/∂x_v
   double mass = 0;         // |∂V_a/∂x_v|
-  double before = -1;      // the worst gate quality around v at its position (-1: not known)
 };
 
 // The patch numbering (in order of first appearance), pairs and patch_mass (G_P, summed in candidate order)
@@ -159,23 +158,34 @@ RestoreVolumesReport restore_volumes(TetConnectivity& mesh, VertexRoles& roles, 
     Eigen::Vector3d delta;
   };
   std::vector<Undo> undo;
-  // moved_in: the round (1-based) in which a vertex last moved, so that a gate quality taken in the dry run
-  // is reused only while nothing of its star has moved since.
-  std::vector<int32_t> moved_in(roles.role.size(), 0);
-  const auto star_moved = [&](int32_t v, int32_t round) {
-    for (int32_t t : mesh.tets_of(v))
-      for (int32_t w : mesh.tets[static_cast<std::size_t>(t)])
-        if (moved_in[static_cast<std::size_t>(w)] == round) return true;
-    return false;
+  // The gate quality of each tet at the current positions, computed when first asked for and dropped when
+  // one of its vertices moves (a tet is shared by up to four candidates, asked about before each offset).
+  std::vector<double> tet_quality(mesh.tets.size(), std::numeric_limits<double>::quiet_NaN());
+  const auto forget = [&](int32_t v) {
+    for (int32_t t : mesh.tets_of(v)) tet_quality[static_cast<std::size_t>(t)] = std::numeric_limits<double>::quiet_NaN();
+  };
+  // worst_around at v's current position, from the cache.
+  const auto worst_now = [&](int32_t v) {
+    double q = std::numeric_limits<double>::infinity();
+    bool flat = false;
+    for (int32_t t : mesh.tets_of(v)) {
+      double& qt = tet_quality[static_cast<std::size_t>(t)];
+      if (std::isnan(qt)) {
+        const auto& k = mesh.tets[static_cast<std::size_t>(t)];
+        const auto P = [&](int i) -> const Eigen::Vector3d& { return mesh.vertices[static_cast<std::size_t>(k[static_cast<std::size_t>(i)])]; };
+        qt = combined_quality(P(0), P(1), P(2), P(3), params.dihedral_weight, params.obtuse_bias);
+      }
+      flat |= !(qt > 0);
+      q = std::min(q, qt);
+    }
+    return flat ? 0.0 : q;
   };
   // Whether c's offset by delta passes every gate at the current positions (the deviation pre-check taken
-  // once per call, see restore_volumes.h). c.before, if known (>= 0), is the worst quality around c.v at the
-  // current positions; otherwise it is computed and kept there.
-  const auto admissible = [&](Candidate& c, const Eigen::Vector3d& delta) {
+  // once per call, see restore_volumes.h).
+  const auto admissible = [&](const Candidate& c, const Eigen::Vector3d& delta) {
     const auto vi = static_cast<std::size_t>(c.v);
     if ((moved_by[vi] + delta).norm() > limit) return false;
-    if (c.before < 0) c.before = worst_around(mesh, c.v, mesh.vertices[vi], params);
-    const double floor = std::min(c.before, params.keep_above);
+    const double floor = std::min(worst_now(c.v), params.keep_above);
     const double after = worst_around(mesh, c.v, mesh.vertices[vi] + delta, params, floor);
     if (!(after > 0) || after < floor) return false;
     if (!checked[vi]) {
@@ -204,7 +214,7 @@ RestoreVolumesReport restore_volumes(TetConnectivity& mesh, VertexRoles& roles, 
     // A dry run blocks the vertices whose offset a gate would refuse, and the offsets are solved again
     // without them: otherwise a patch that mostly cannot move leaves its material's share undone while the
     // other patches of the solution still move, and the drift can grow. Nothing moves in the dry run, so the
-    // remaining candidates (normals, masses, gate qualities) are those of the first list, renumbered.
+    // remaining candidates (normals, masses) are those of the first list, renumbered.
     std::vector<Candidate> cand = candidates(mesh, roles, blocked, keys);
     if (cand.empty()) break;
     number_patches(cand, keys, pairs, mass);
@@ -212,7 +222,7 @@ RestoreVolumesReport restore_volumes(TetConnectivity& mesh, VertexRoles& roles, 
     {
       std::size_t kept = 0;
       for (std::size_t i = 0; i < cand.size(); ++i) {
-        Candidate& c = cand[i];
+        const Candidate& c = cand[i];
         if (!admissible(c, s[static_cast<std::size_t>(c.patch)] * c.normal)) {
           blocked[static_cast<std::size_t>(c.v)] = 1;
           ++rep.rejected;
@@ -232,12 +242,10 @@ RestoreVolumesReport restore_volumes(TetConnectivity& mesh, VertexRoles& roles, 
     if (!(largest > 0)) break;
     ++rep.rounds;
     undo.clear();
-    const int32_t stamp = round + 1;
-    for (Candidate& c : cand) {
+    for (const Candidate& c : cand) {
       const Eigen::Vector3d delta = s[static_cast<std::size_t>(c.patch)] * c.normal;
       if (!(delta.squaredNorm() > 0)) continue;
       const auto vi = static_cast<std::size_t>(c.v);
-      if (c.before >= 0 && star_moved(c.v, stamp)) c.before = -1;
       if (!admissible(c, delta)) {  // neighbours moved since the dry run
         blocked[vi] = 1;
         ++rep.rejected;
@@ -246,13 +254,14 @@ RestoreVolumesReport restore_volumes(TetConnectivity& mesh, VertexRoles& roles, 
       mesh.vertices[vi] += delta;
       moved_by[vi] += delta;
       roles.shift[vi] += delta;
-      moved_in[vi] = stamp;
+      forget(c.v);
       undo.push_back({vi, delta});
     }
     const std::vector<double> next = live_material_volumes(mesh);
     const double drift = worst_drift(reference, next);
     if (!(drift < rep.drift_after)) {  // no better: take the round back (every offset is a pure translation)
       for (const Undo& u : undo) {
+        forget(static_cast<int32_t>(u.v));
         mesh.vertices[u.v] -= u.delta;
         moved_by[u.v] -= u.delta;
         roles.shift[u.v] -= u.delta;

@@ -1,4 +1,5 @@
 #include <hewmesh/quality/smooth_vertices.h>
+#include <hewmesh/error.h>
 #include <hewmesh/quality/surface_deviation.h>
 
 #include <Eigen/Geometry>
@@ -107,13 +108,19 @@ class Star {
   const SmoothVerticesParams* params = nullptr;
 
   void gather(const TetConnectivity& mesh, int32_t v, const SmoothVerticesParams& p) {
-    params = &p;
     const auto& ts = mesh.tets_of(v);
-    tets.resize(ts.size());
-    const Eigen::Vector3d& x = mesh.vertices[static_cast<std::size_t>(v)];
+    gather(mesh, v, mesh.vertices[static_cast<std::size_t>(v)], ts.size(),
+           [&](std::size_t i) -> const std::array<int32_t, 4>& { return mesh.tets[static_cast<std::size_t>(ts[i])]; }, p);
+  }
+  // The same from a list of tets holding v, v at x (the other vertices from the mesh).
+  template <class TetAt>
+  void gather(const TetConnectivity& mesh, int32_t v, const Eigen::Vector3d& x, std::size_t count, TetAt&& tet_at,
+              const SmoothVerticesParams& p) {
+    params = &p;
+    tets.resize(count);
     double sum = 0;
-    for (std::size_t i = 0; i < ts.size(); ++i) {
-      const auto& tet = mesh.tets[static_cast<std::size_t>(ts[i])];
+    for (std::size_t i = 0; i < count; ++i) {
+      const auto& tet = tet_at(i);
       int li = 0;
       while (tet[static_cast<std::size_t>(li)] != v) ++li;
       const auto* perm = kEven[li];
@@ -126,7 +133,7 @@ class Star {
       s.F = (s.c - s.b).squaredNorm() + (s.d - s.b).squaredNorm() + (s.d - s.c).squaredNorm();
       sum += (s.b - x).norm() + (s.c - x).norm() + (s.d - x).norm();
     }
-    h = ts.empty() ? 0 : sum / (3.0 * static_cast<double>(ts.size()));
+    h = count == 0 ? 0 : sum / (3.0 * static_cast<double>(count));
   }
   std::size_t size() const { return tets.size(); }
 
@@ -528,6 +535,9 @@ struct Proposal {
   std::array<int8_t, 4> fan{};
 };
 
+void propose_gathered(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v, const Eigen::Vector3d& start,
+                      const Star& star, const SmoothVerticesParams& params, Proposal& out);
+
 // Everything of smooth_vertex that reads the mesh only (so vertices no tet shares can be proposed in
 // parallel): the optimisation and, for surface and curve vertices, the deviation gate at each candidate.
 void propose(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v, const SmoothVerticesParams& params,
@@ -539,10 +549,16 @@ void propose(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v, c
     out.outcome = OpOutcome::NotApplicable;
     return;
   }
-  const Eigen::Vector3d start = mesh.vertices[vi];
-  Eigen::Vector3d x = start;
   thread_local Star star;
   star.gather(mesh, v, params);
+  propose_gathered(mesh, roles, v, mesh.vertices[vi], star, params, out);
+}
+
+// propose's optimisation on a gathered star, v starting at `start`.
+void propose_gathered(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v, const Eigen::Vector3d& start,
+                      const Star& star, const SmoothVerticesParams& params, Proposal& out) {
+  const VertexRole role = roles.role[static_cast<std::size_t>(v)];
+  Eigen::Vector3d x = start;
   double q0 = 0;
   const double e0 = descend_energy(roles, v, star, x, q0);
   if (!std::isfinite(e0)) {
@@ -643,6 +659,18 @@ OpOutcome smooth_vertex(TetConnectivity& mesh, const VertexRoles& roles, int32_t
   Proposal prop;
   propose(mesh, roles, v, params, prop);
   return commit(mesh, roles, v, params, budget, prop, false);
+}
+
+OpOutcome smooth_new_vertex(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v,
+                            const std::vector<std::array<int32_t, 4>>& tets, Eigen::Vector3d& x,
+                            const SmoothVerticesParams& params) {
+  HEWMESH_ASSERT(roles.role[static_cast<std::size_t>(v)] == VertexRole::Interior, "smooth_new_vertex needs an interior vertex");
+  thread_local Star star;
+  star.gather(mesh, v, x, tets.size(), [&](std::size_t i) -> const std::array<int32_t, 4>& { return tets[i]; }, params);
+  Proposal prop;
+  propose_gathered(mesh, roles, v, x, star, params, prop);
+  if (prop.outcome == OpOutcome::Applied) x = prop.x[0];  // as commit() for an interior vertex
+  return prop.outcome;
 }
 
 SmoothPassCounts smooth_vertices(TetConnectivity& mesh, const VertexRoles& roles, const SmoothVerticesParams& params,

@@ -63,7 +63,7 @@ double midpoint_quality(const TetConnectivity& mesh, int32_t a, int32_t b, const
 }  // namespace
 
 OpOutcome split_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t a, int32_t b, const SplitEdgeParams& params,
-                     const SmoothVerticesParams& smooth, std::vector<int32_t>* new_tets) {
+                     const SmoothVerticesParams& smooth, std::vector<int32_t>* new_tets, std::vector<int32_t>* dropped) {
   const std::vector<int32_t> ring = mesh.edge_tets(a, b);
   if (!interior_edge(mesh, a, b, ring)) return OpOutcome::NotApplicable;
   const uint16_t material = mesh.materials[static_cast<std::size_t>(ring[0])];
@@ -76,10 +76,9 @@ OpOutcome split_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t a, int32
   // and (below) those that the first smoothing round leaves well short of the gate.
   if (midpoint_quality(mesh, a, b, mid, old_tets, smooth) < params.min_midpoint_ratio * before.smooth)
     return OpOutcome::Failed;
-  // A trial that may be undone: nothing is stamped until it is kept.
-  const bool stamping = mesh.stamping;
-  mesh.stamping = false;
-  const int32_t m = mesh.add_vertex(mid);
+  // The trial is made off the mesh (the new vertex m and its tets exist only here until the split is
+  // kept), with the same arithmetic as smoothing m in the mesh: a dropped trial leaves the mesh untouched.
+  const auto m = static_cast<int32_t>(mesh.vertices.size());
   add_interior_vertex(roles, mid);
   // Each tet with a replaced by m and with b replaced by m keeps its orientation (m lies on ab).
   for (const auto& k : old_tets)
@@ -89,25 +88,38 @@ OpOutcome split_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t a, int32
         if (w == replaced) w = m;
       added.push_back(half);
     }
-  std::vector<int32_t> ids = mesh.replace(ring, added, material);
+  Eigen::Vector3d x = mid;
+  // worst_of for the new tets with m at x.
+  const auto worst_at = [&](const Eigen::Vector3d& y) {
+    Worst w;
+    for (const auto& k : added) {
+      std::array<const Eigen::Vector3d*, 4> pts{};
+      for (std::size_t i = 0; i < 4; ++i) pts[i] = k[i] == m ? &y : &mesh.vertices[static_cast<std::size_t>(k[i])];
+      w.smooth = std::min(w.smooth, smoothing_quality(*pts[0], *pts[1], *pts[2], *pts[3], smooth));
+      w.joe_liu = std::min(w.joe_liu, mesh.quality_of(*pts[0], *pts[1], *pts[2], *pts[3]));
+    }
+    return w;
+  };
   for (int round = 0; round < params.smoothing_rounds; ++round) {
-    if (smooth_vertex(mesh, roles, m, smooth) != OpOutcome::Applied) break;
+    if (smooth_new_vertex(mesh, roles, m, added, x, smooth) != OpOutcome::Applied) break;
     if (round + 1 < params.smoothing_rounds &&
-        worst_of(mesh, ids, smooth).smooth < before.smooth + params.min_gain - params.give_up_margin)
+        worst_at(x).smooth < before.smooth + params.min_gain - params.give_up_margin)
       break;
   }
-  const Worst after = worst_of(mesh, ids, smooth);
-  mesh.stamping = stamping;
+  const Worst after = worst_at(x);
   if (after.smooth > before.smooth + params.min_gain && after.joe_liu >= before.joe_liu && after.joe_liu > 0) {
+    // Kept: m and its tets go into the mesh, stamped once (as a trial in the mesh would have been).
+    const bool stamping = mesh.stamping;
+    mesh.stamping = false;
+    mesh.add_vertex(x);
+    std::vector<int32_t> ids = mesh.replace(ring, added, material);
+    mesh.stamping = stamping;
     mesh.stamp_tets(ids);
     if (new_tets) *new_tets = std::move(ids);
     return OpOutcome::Applied;
   }
-  mesh.stamping = false;
-  mesh.replace(ids, old_tets, material);
-  mesh.stamping = stamping;
-  mesh.remove_last_vertex();
   remove_last_interior(roles);
+  if (dropped) dropped->insert(dropped->end(), ring.begin(), ring.end());
   return OpOutcome::Failed;
 }
 

@@ -283,3 +283,53 @@ TEST_CASE("smoothing in rounds of independent vertices gives the same mesh on on
   for (std::size_t i = 0; i < result[0].size(); ++i) differ += result[0][i] != result[1][i];
   CHECK(differ == 0);
 }
+
+// An edge split's trial vertex is smoothed off the mesh (smooth_new_vertex); it must land exactly where
+// smooth_vertex puts it once the split is made in the mesh, round after round.
+TEST_CASE("smoothing a new vertex off the mesh moves it exactly as smoothing it in the mesh", "[quality][smooth]") {
+  TetMesh m = mesh::dual_contour_tet(test::nested_spheres(12, 3.0, 5.0));
+  test::perturb(m, 0.35, 17);
+  const TetConnectivity start(m);
+  const VertexRoles roles0 = classify_vertices(start);
+  SmoothVerticesParams p;
+  int compared = 0, moved = 0;
+  for (std::size_t t = 0; t < start.tets.size() && compared < 60; t += 7) {
+    const auto& k = start.tets[t];
+    const int32_t a = k[0], b = k[1];
+    // Both ends interior: the ring around ab is closed and of one material.
+    if (roles0.role[static_cast<std::size_t>(a)] != VertexRole::Interior ||
+        roles0.role[static_cast<std::size_t>(b)] != VertexRole::Interior)
+      continue;
+    const std::vector<int32_t> ring = start.edge_tets(a, b);
+    const auto m_index = static_cast<int32_t>(start.vertices.size());
+    std::vector<std::array<int32_t, 4>> halves;
+    for (int32_t r : ring)
+      for (int32_t replaced : {a, b}) {
+        auto half = start.tets[static_cast<std::size_t>(r)];
+        for (auto& w : half)
+          if (w == replaced) w = m_index;
+        halves.push_back(half);
+      }
+    const Eigen::Vector3d mid =
+        0.5 * (start.vertices[static_cast<std::size_t>(a)] + start.vertices[static_cast<std::size_t>(b)]);
+    TetConnectivity in = start;
+    VertexRoles roles_in = roles0, roles_off = roles0;
+    REQUIRE(in.add_vertex(mid) == m_index);
+    add_interior_vertex(roles_in, mid);
+    add_interior_vertex(roles_off, mid);
+    in.replace(ring, halves, start.materials[static_cast<std::size_t>(ring[0])]);
+    Eigen::Vector3d x = mid;
+    for (int round = 0; round < 3; ++round) {
+      const OpOutcome o_in = smooth_vertex(in, roles_in, m_index, p);
+      const OpOutcome o_off = smooth_new_vertex(start, roles_off, m_index, halves, x, p);
+      INFO("tet " << t << " round " << round);
+      REQUIRE(o_in == o_off);
+      CHECK(in.vertices[static_cast<std::size_t>(m_index)] == x);  // bit for bit
+      if (o_in != OpOutcome::Applied) break;
+      ++moved;
+    }
+    ++compared;
+  }
+  CHECK(compared >= 20);
+  CHECK(moved > 0);
+}

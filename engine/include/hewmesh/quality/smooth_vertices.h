@@ -86,6 +86,15 @@ double smoothing_quality_gradient(const Eigen::Vector3d& x, const Eigen::Vector3
 OpOutcome smooth_vertex(TetConnectivity& mesh, const VertexRoles& roles, int32_t v, const SmoothVerticesParams& params,
                         VolumeBudget* budget = nullptr);
 
+// smooth_vertex for an interior vertex that is not in the mesh yet (an edge split's trial, which is then
+// kept or dropped without touching the mesh): v has the next vertex index and the Interior role in roles,
+// sits at x, and its tets would be `tets` (each holding v, the others' positions from mesh.vertices), in
+// the order tets_of(v) would list them. The same arithmetic as smooth_vertex on the mesh with those tets,
+// so the same move; Applied: x is the new position.
+OpOutcome smooth_new_vertex(const TetConnectivity& mesh, const VertexRoles& roles, int32_t v,
+                            const std::vector<std::array<int32_t, 4>>& tets, Eigen::Vector3d& x,
+                            const SmoothVerticesParams& params);
+
 struct SmoothPassCounts {
   int64_t attempts = 0, successes = 0;
 };

@@ -10,7 +10,9 @@
 // tets (ab is on no interface or boundary face, so the interfaces and every material volume are kept
 // exactly); the new worst smoothing quality (smoothing_quality) must exceed the ring's old worst by
 // min_gain and the new worst Joe–Liu must not be lower than the old. Otherwise the mesh and the roles are
-// left as they were (NotApplicable / Failed). Trials that are very unlikely to pass are cut short (see
+// left as they were (NotApplicable / Failed): the trial is smoothed off the mesh (smooth_new_vertex, the
+// same arithmetic as smoothing m in it), so a dropped one costs no tet replacements and leaves every tet
+// slot and incidence list as it was. Trials that are very unlikely to pass are cut short (see
 // min_midpoint_ratio and give_up_margin). The new vertex gets the next index (roles extended with it).
 #pragma once
 #include <hewmesh/quality/smooth_vertices.h>
@@ -31,9 +33,18 @@ struct SplitEdgeParams {
   // give_up_margin short of the gate (0 of 93 passing trials were, 96 of 247 failing ones).
   double min_midpoint_ratio = 0.5;
   double give_up_margin = 0.01;
+  // For the improver's split pass (improve_tet_mesh.cpp): whether the other tets around an edge whose
+  // smoothed trial was dropped are still tried in the same pass. Off: they wait for the next pass, as when
+  // a dropped trial moved them to new tet slots and so out of the pass's queue (how the trials were made
+  // before smooth_new_vertex). On, step-3 ch2bet ended at 21.25..146.60 deg, Joe-Liu 0.318 with 3.05 M tets
+  // against 19.12..147.34, 0.274, 2.59 M and ~35% more improver time (one run each, load ~4).
+  bool revisit_rings = false;
 };
 
+// new_tets: the tets made (Applied); dropped: appended with the tets around ab when a smoothed trial was
+// dropped (Failed after smoothing; not for the trials refused before it).
 OpOutcome split_edge(TetConnectivity& mesh, VertexRoles& roles, int32_t a, int32_t b, const SplitEdgeParams& params,
-                     const SmoothVerticesParams& smooth, std::vector<int32_t>* new_tets = nullptr);
+                     const SmoothVerticesParams& smooth, std::vector<int32_t>* new_tets = nullptr,
+                     std::vector<int32_t>* dropped = nullptr);
 
 }  // namespace hewmesh::quality
