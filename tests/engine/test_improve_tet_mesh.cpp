@@ -94,6 +94,8 @@ TEST_CASE("the per-pass quality summary equals the full measurement of the mesh 
     ImproveTetMeshParams p;
     p.max_passes = passes;
     p.restore_volumes = false;
+    p.parts = 1;           // the whole mesh, and nothing after the last pass
+    p.cleanup_rounds = 0;
     p.min_pass_gain = -1;  // run every pass
     p.min_pass_angle = -1;
     ImproveTetMeshReport r;
