@@ -4,10 +4,12 @@
 #include "face_matching.h"
 
 #include <hewmesh/flow/volume_correction.h>
+#include <hewmesh/mesh/surface_intersections.h>
 #include <hewmesh/quality/tet_quality.h>
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
@@ -86,7 +88,8 @@ struct TetAdjacency {
   std::vector<int32_t> vt_offset, vt, vv_offset, vv;
 };
 
-TetAdjacency tet_adjacency(const TetMesh& m) {
+// The vertex → tets half alone (cheap: two passes over the tets).
+TetAdjacency vertex_tets(const TetMesh& m) {
   TetAdjacency a;
   const std::size_t nv = m.vertices.size();
   a.vt_offset.assign(nv + 1, 0);
@@ -97,6 +100,12 @@ TetAdjacency tet_adjacency(const TetMesh& m) {
   std::vector<int32_t> fill(a.vt_offset.begin(), a.vt_offset.end() - 1);
   for (std::size_t t = 0; t < m.tets.size(); ++t)
     for (int32_t v : m.tets[t]) a.vt[static_cast<std::size_t>(fill[static_cast<std::size_t>(v)]++)] = static_cast<int32_t>(t);
+  return a;
+}
+
+TetAdjacency tet_adjacency(const TetMesh& m) {
+  TetAdjacency a = vertex_tets(m);
+  const std::size_t nv = m.vertices.size();
   a.vv_offset.assign(nv + 1, 0);
   std::vector<int32_t> ring;
   for (std::size_t i = 0; i < nv; ++i) {
@@ -158,6 +167,34 @@ bool improves(TetMesh& m, const TetAdjacency& a, std::size_t i, const Vector3d& 
   return ok;
 }
 
+// The guaranteed part of the repair: every vertex of a tet in `bad` (inverted, positive in the input)
+// goes exactly to its input position, and the tets that this inverts are handled in the next round. The
+// input is valid, so an inverted tet always has a vertex off its input position, each round puts at least
+// one more vertex back, and the loop ends (at worst at the input mesh). Returns the vertices put back;
+// `moved` (optional) collects them.
+std::size_t revert_inverted(TetMesh& m, const TetAdjacency& a, const std::vector<Vector3d>& input, std::vector<int32_t> bad,
+                            std::vector<std::size_t>* moved_out) {
+  std::vector<uint8_t> seen(m.tets.size(), 0);
+  std::size_t count = 0;
+  while (!bad.empty()) {
+    std::vector<std::size_t> moved;
+    for (int32_t tt : bad)
+      for (int32_t v : m.tets[static_cast<std::size_t>(tt)]) {
+        const auto i = static_cast<std::size_t>(v);
+        if (m.vertices[i] != input[i]) m.vertices[i] = input[i], moved.push_back(i), ++count;
+      }
+    bad.clear();
+    for (std::size_t i : moved)
+      for (int32_t k = a.vt_offset[i]; k < a.vt_offset[i + 1]; ++k) {
+        const auto t = static_cast<std::size_t>(a.vt[static_cast<std::size_t>(k)]);
+        if (!seen[t] && tet_volume(m, t) <= 0 && input_tet_volume(m, input, t) > 0) seen[t] = 1, bad.push_back(static_cast<int32_t>(t));
+      }
+    for (int32_t t : bad) seen[static_cast<std::size_t>(t)] = 0;
+    if (moved_out) moved_out->insert(moved_out->end(), moved.begin(), moved.end());
+  }
+  return count;
+}
+
 // Puts the vertices of inverted tets back towards their input positions until no tet is inverted.
 // Why a full revert is needed: a cluster of adjacent inverted tets (BrainWeb step 3: three tets around
 // one interior vertex and one interface vertex moved 0.62 mm, two more interface vertices moved 0.42
@@ -199,22 +236,7 @@ void repair_inverted(TetMesh& m, const TetAdjacency& a, const std::vector<Vector
     }
     bad.swap(still);
   }
-  std::vector<uint8_t> seen(m.tets.size(), 0);
-  while (!bad.empty()) {
-    std::vector<std::size_t> moved;
-    for (int32_t tt : bad)
-      for (int32_t v : m.tets[static_cast<std::size_t>(tt)]) {
-        const auto i = static_cast<std::size_t>(v);
-        if (m.vertices[i] != input[i]) m.vertices[i] = input[i], moved.push_back(i), ++r.reverted;
-      }
-    bad.clear();
-    for (std::size_t i : moved)
-      for (int32_t k = a.vt_offset[i]; k < a.vt_offset[i + 1]; ++k) {
-        const auto t = static_cast<std::size_t>(a.vt[static_cast<std::size_t>(k)]);
-        if (!seen[t] && tet_volume(m, t) <= 0 && input_volume(t) > 0) seen[t] = 1, bad.push_back(static_cast<int32_t>(t));
-      }
-    for (int32_t t : bad) seen[static_cast<std::size_t>(t)] = 0;
-  }
+  r.reverted += revert_inverted(m, a, input, bad, nullptr);
   r.inverted = 0;
   for (std::size_t t = 0; t < m.tets.size(); ++t) r.inverted += tet_volume(m, t) <= 0;
 }
@@ -481,8 +503,12 @@ void relax_interior(TetMesh& m, const std::vector<Vector3d>& input, const std::v
 }
 
 std::size_t restore_tet_volumes(TetMesh& m, const InterfaceSurface& s, const std::vector<Vector3d>& input,
-                                const SmoothInterfacesParams& p, const std::map<uint16_t, double>& target) {
-  const SurfaceTopology topo = build_surface_topology(s.surface);
+                                const SmoothInterfacesParams& p, const std::map<uint16_t, double>& target,
+                                const std::vector<uint8_t>* frozen) {
+  SurfaceTopology topo = build_surface_topology(s.surface);
+  if (frozen)  // held vertices neither move nor count in a patch's mass
+    for (std::size_t i = 0; i < s.tet_vertex.size(); ++i)
+      if ((*frozen)[static_cast<std::size_t>(s.tet_vertex[i])]) topo.free[i] = 0;
   if (topo.patch_pairs.empty()) return 0;
   const TetAdjacency a = tet_adjacency(m);
   std::map<uint16_t, double> goal;
@@ -515,6 +541,95 @@ std::size_t restore_tet_volumes(TetMesh& m, const InterfaceSurface& s, const std
     }
   }
   return moved;
+}
+
+namespace {
+
+// Surface vertex → incident surface faces (CSR).
+std::pair<std::vector<int32_t>, std::vector<int32_t>> vertex_faces(const SurfaceMesh& s) {
+  std::vector<int32_t> off(s.vertices.size() + 1, 0), f;
+  for (const auto& t : s.triangles)
+    for (int32_t v : t) ++off[static_cast<std::size_t>(v) + 1];
+  for (std::size_t i = 0; i < s.vertices.size(); ++i) off[i + 1] += off[i];
+  f.resize(static_cast<std::size_t>(off.back()));
+  std::vector<int32_t> fill(off.begin(), off.end() - 1);
+  for (std::size_t k = 0; k < s.triangles.size(); ++k)
+    for (int32_t v : s.triangles[k]) f[static_cast<std::size_t>(fill[static_cast<std::size_t>(v)]++)] = static_cast<int32_t>(k);
+  return {off, f};
+}
+
+}  // namespace
+
+std::size_t repair_surface_intersections(TetMesh& m, const InterfaceSurface& s, const std::vector<Vector3d>& input,
+                                         const std::vector<uint8_t>* moved, SmoothInterfacesReport& r, std::vector<uint8_t>* touched) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::size_t ns = s.tet_vertex.size(), nf = s.surface.triangles.size();
+  auto tv = [&](std::size_t i) { return static_cast<std::size_t>(s.tet_vertex[i]); };
+  std::vector<int32_t> surface_index(m.vertices.size(), -1);
+  for (std::size_t i = 0; i < ns; ++i) surface_index[tv(i)] = static_cast<int32_t>(i);
+  const auto [vf_offset, vf] = vertex_faces(s.surface);
+  // Faces to test: all, or those with a vertex in `moved`.
+  std::vector<uint8_t> active;
+  auto activate = [&](std::size_t i) {  // i: a surface vertex
+    for (int32_t k = vf_offset[i]; k < vf_offset[i + 1]; ++k) active[static_cast<std::size_t>(vf[static_cast<std::size_t>(k)])] = 1;
+  };
+  if (moved) {
+    active.assign(nf, 0);
+    for (std::size_t i = 0; i < ns; ++i)
+      if ((*moved)[tv(i)]) activate(i);
+  }
+  if (touched) touched->assign(m.vertices.size(), 0);
+  TetAdjacency a;  // built on the first repair round only
+  std::vector<uint8_t> halvings(ns, 0);
+  std::vector<Vector3d> x(ns);
+  std::size_t changed_total = 0;
+  for (bool first = true;; first = false) {
+    for (std::size_t i = 0; i < ns; ++i) x[i] = m.vertices[tv(i)];
+    const auto found = mesh::find_surface_intersections(x, s.surface.triangles, active.empty() ? nullptr : &active);
+    if (first && !moved) r.intersections_found += found.count();
+    r.surface_intersections = found.count();
+    if (found.pairs.empty()) break;
+    ++r.intersection_rounds;
+    // Every vertex of an intersecting face: its displacement halved (up to kHalvings times), then undone.
+    constexpr int kHalvings = 3;
+    std::vector<std::size_t> changed;
+    std::vector<uint8_t> done(ns, 0);
+    for (const auto& pr : found.pairs)
+      for (int32_t f : {pr.a, pr.b})
+        for (int32_t v : s.surface.triangles[static_cast<std::size_t>(f)]) {
+          const auto i = static_cast<std::size_t>(v), t = tv(i);
+          if (done[i] || m.vertices[t] == input[t]) continue;
+          done[i] = 1;
+          if (halvings[i] < kHalvings) m.vertices[t] = input[t] + 0.5 * (m.vertices[t] - input[t]), ++halvings[i], ++r.intersection_halvings;
+          else m.vertices[t] = input[t], ++r.intersection_reverted;
+          changed.push_back(t);
+        }
+    if (changed.empty()) break;  // every intersecting face is at its input position: the input was not embedded
+    // Tets the moves inverted: their vertices go exactly back (revert_inverted), which may move more
+    // surface vertices, tested in the next round.
+    if (a.vt_offset.empty()) a = vertex_tets(m);
+    std::vector<int32_t> bad;
+    for (std::size_t t : changed)
+      for (int32_t k = a.vt_offset[t]; k < a.vt_offset[t + 1]; ++k) {
+        const auto tt = static_cast<std::size_t>(a.vt[static_cast<std::size_t>(k)]);
+        if (tet_volume(m, tt) <= 0 && input_tet_volume(m, input, tt) > 0) bad.push_back(static_cast<int32_t>(tt));
+      }
+    std::sort(bad.begin(), bad.end());
+    bad.erase(std::unique(bad.begin(), bad.end()), bad.end());
+    r.intersection_reverted += revert_inverted(m, a, input, bad, &changed);
+    active.assign(nf, 0);
+    for (std::size_t t : changed) {
+      if (touched) (*touched)[t] = 1;
+      if (surface_index[t] >= 0) activate(static_cast<std::size_t>(surface_index[t]));
+    }
+    changed_total += changed.size();
+  }
+  if (changed_total) {
+    r.inverted = 0;
+    for (std::size_t t = 0; t < m.tets.size(); ++t) r.inverted += tet_volume(m, t) <= 0;
+  }
+  r.intersection_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return changed_total;
 }
 
 SmoothInterfacesReport smooth_interfaces(TetMesh& mesh, const SmoothInterfacesParams& params) {

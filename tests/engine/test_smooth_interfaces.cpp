@@ -6,6 +6,7 @@
 #include <hewmesh/mesh/dual_contour_hex.h>
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/mesh/surface_intersections.h>
 #include <hewmesh/quality/tet_quality.h>
 
 #include "flow_shapes.h"
@@ -290,4 +291,81 @@ TEST_CASE("after 100 GHO steps ideal-apex sweeps leave the interfaces where the 
   }
   INFO("tets outside 20..150 deg: centroid sweeps alone " << q[0] << ", with ideal-apex sweeps " << q[1]);
   CHECK(q[1] * 10 < q[0] * 9);
+}
+
+namespace {
+
+// Two slabs of label 1 (x ∈ [2, 6] and [8, 12] in voxel centres) across a one-voxel gap of background
+// (x = 7): the walls facing each other across the gap are boundary faces 1 voxel apart, no tet between.
+TetMesh two_slabs_across_a_gap() {
+  LabelVolume v = test::voxelise(15, [](const Eigen::Vector3d& p) {
+    const bool slab = (p.x() >= 2 && p.x() <= 6) || (p.x() >= 8 && p.x() <= 12);
+    return slab && p.y() >= 2 && p.y() <= 12 && p.z() >= 2 && p.z() <= 12;
+  });
+  return mesh::dual_contour_tet(v);
+}
+
+// A stand-in for a flow that bulges a gap wall: the left slab's right wall (x = 6.5) moves 1.2 voxels into
+// the gap, through the right slab's wall at x = 7.5, tapering to 0 at its rim.
+std::size_t push_wall(SurfaceMesh& surf) {
+  std::size_t n = 0;
+  for (auto& x : surf.vertices)
+    if (std::abs(x.x() - 6.5) < 0.3 && x.y() > 2 && x.y() < 12 && x.z() > 2 && x.z() < 12) {
+      const double rim = std::min({x.y() - 2, 12 - x.y(), x.z() - 2, 12 - x.z()});
+      x.x() += 1.2 * std::min(1.0, rim / 2.0), ++n;
+    }
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("a gap wall pushed through its neighbour: the repair leaves no intersecting surface faces, no inverted tet and the volumes",
+          "[flow][intersections]") {
+  const TetMesh in = two_slabs_across_a_gap();
+  REQUIRE(mesh::check_tet_mesh(in).ok());
+  REQUIRE(mesh::find_tet_surface_intersections(in).search.count() == 0);
+  SmoothInterfacesReport r[2];
+  TetMesh out[2];
+  for (int repair = 0; repair < 2; ++repair) {
+    SmoothInterfacesParams p;
+    p.flow.flow = FlowKind::Gho;
+    p.repair_intersections = repair;
+    out[repair] = in;
+    r[repair] = smooth_interfaces_with(out[repair], p, [&](SurfaceMesh& surf, const GhoFlowParams&) {
+      CHECK(push_wall(surf) > 50);
+      return GhoFlowReport{};
+    });
+  }
+  const auto without = mesh::find_tet_surface_intersections(out[0]);
+  const auto with = mesh::find_tet_surface_intersections(out[1]);
+  INFO("without the repair " << without.search.count() << " pairs (" << without.boundary_boundary
+                             << " boundary/boundary); with it: found " << r[1].intersections_found << " in "
+                             << r[1].intersection_rounds << " rounds, " << r[1].intersection_halvings << " halvings, "
+                             << r[1].intersection_reverted << " reverts, volume change " << r[1].max_relative_volume_change());
+  // Without the repair the walls cross (and no tet inverts: there is none between them).
+  CHECK(without.search.count() > 0);
+  CHECK(without.boundary_boundary == int64_t(without.search.count()));
+  CHECK(r[0].inverted == 0);
+  // With it: none left, found where the plain run has them, no tet inverted, volumes restored.
+  CHECK(r[1].intersections_found == without.search.count());
+  CHECK(r[1].surface_intersections == 0);
+  CHECK(with.search.count() == 0);
+  CHECK(r[1].inverted == 0);
+  CHECK(mesh::check_tet_mesh(out[1]).ok());
+  CHECK(out[1].tets == in.tets);
+  CHECK(r[1].max_relative_volume_change() < 0.01);
+  // It undoes no more than it must: most of the push is kept away from the crossing.
+  double moved = 0;
+  for (std::size_t i = 0; i < in.vertices.size(); ++i) moved = std::max(moved, out[1].vertices[i].x() - in.vertices[i].x());
+  CHECK(moved > 0.5);
+}
+
+TEST_CASE("surfaces of a GHO-smoothed tet mesh of two materials stay embedded", "[flow][intersections]") {
+  TetMesh m = two_material_ball();
+  SmoothInterfacesParams p;
+  p.flow.flow = FlowKind::Gho;
+  const SmoothInterfacesReport r = smooth_interfaces(m, p);
+  CHECK(r.surface_intersections == 0);
+  CHECK(mesh::find_tet_surface_intersections(m).search.count() == 0);
+  CHECK(r.inverted == 0);
 }

@@ -16,6 +16,7 @@
 #include <hewmesh/mesh/dual_contour_tet_adaptive.h>
 #include <hewmesh/mesh/material_surfaces.h>
 #include <hewmesh/mesh/read_tet_mesh.h>
+#include <hewmesh/mesh/surface_intersections.h>
 #include <hewmesh/mesh/write_tet_mesh.h>
 #include <hewmesh/quality/tet_quality.h>
 
@@ -209,17 +210,54 @@ void run_quality(const std::string& in, bool as_json) {
   std::fputs((out + "\n").c_str(), stdout);
 }
 
-void run_check(const std::string& in, bool as_json) {
+void run_check(const std::string& in, bool as_json, bool intersections) {
   mesh::VolumeMeshFile file = mesh::read_volume_mesh(in);
   if (file.hexahedral) return check_hex_command(in, file.hexes, as_json);
   const TetMesh& m = file.tets;
   const auto c = mesh::check_tet_mesh(m);
-  if (as_json) std::fputs((check_json(c).dump(2) + "\n").c_str(), stdout);
+  // Surfaces that cross each other: the mesh overlaps itself even with every tet positive.
+  mesh::TetSurfaceIntersectionReport x;
+  if (intersections) x = mesh::find_tet_surface_intersections(m);
+  const auto crossing = static_cast<long long>(x.search.count());
+  if (as_json) {
+    json j = check_json(c);
+    if (intersections) {
+      json e = json::array();
+      for (std::size_t k = 0; k < x.search.pairs.size() && k < 20; ++k) {
+        const auto& pr = x.search.pairs[k];
+        e.push_back({{"faces", {x.faces[static_cast<std::size_t>(pr.a)], x.faces[static_cast<std::size_t>(pr.b)]}},
+                     {"location", {pr.location.x(), pr.location.y(), pr.location.z()}}});
+      }
+      j["surface_intersections"] = {{"pairs", crossing},
+                                    {"boundary_boundary", x.boundary_boundary},
+                                    {"interface_boundary", x.interface_boundary},
+                                    {"interface_interface", x.interface_interface},
+                                    {"surface_faces", x.search.faces},
+                                    {"seconds", x.search.seconds},
+                                    {"faces_seconds", x.faces_seconds},
+                                    {"examples", e}};
+      j["ok"] = c.ok() && crossing == 0;
+    }
+    std::fputs((j.dump(2) + "\n").c_str(), stdout);
+  }
   if (!c.ok()) fail(ErrorKind::InvalidInput, check_failure(in, c));
-  if (!as_json)
+  if (crossing > 0) {
+    const auto& pr = x.search.pairs.front();
+    fail(ErrorKind::InvalidInput,
+         fmt::format("{}: {} pairs of surface faces intersect ({} boundary/boundary, {} interface/boundary, {} "
+                     "interface/interface), the first near ({:.3f}, {:.3f}, {:.3f}) mm: the mesh overlaps itself",
+                     in, crossing, x.boundary_boundary, x.interface_boundary, x.interface_interface, pr.location.x(),
+                     pr.location.y(), pr.location.z()));
+  }
+  if (!as_json) {
     std::printf("%s: ok: %lld tets, %lld vertices, %lld materials, %lld interface faces, %lld boundary faces\n", in.c_str(),
                 static_cast<long long>(c.tets), static_cast<long long>(c.vertices), static_cast<long long>(c.materials),
                 static_cast<long long>(c.interface_faces), static_cast<long long>(c.boundary_faces));
+    if (intersections)
+      std::printf("%s: no intersecting surface faces (%lld faces in %.2f s, %lld candidate pairs tested in %.2f s)\n", in.c_str(),
+                  static_cast<long long>(x.search.faces), x.faces_seconds, static_cast<long long>(x.search.candidate_pairs),
+                  x.search.seconds);
+  }
 }
 
 }  // namespace
@@ -297,10 +335,12 @@ void register_quality(CLI::App& app, GlobalOptions&) {
 void register_check(CLI::App& app, GlobalOptions&) {
   auto in = std::make_shared<std::string>();
   auto js = std::make_shared<bool>(false);
-  auto* cmd = app.add_subcommand("check", "Check a tet or hex mesh's invariants: positive cells, conforming faces, closed manifold material surfaces (exit 2 when broken)");
+  auto no_x = std::make_shared<bool>(false);
+  auto* cmd = app.add_subcommand("check", "Check a tet or hex mesh's invariants: positive cells, conforming faces, closed manifold material surfaces, no two surface faces intersecting (exit 2 when broken)");
   cmd->add_option("MESH", *in, "tetrahedral or hexahedral mesh (.vtu, .mesh)")->required();
   cmd->add_flag("--json", *js, "print the report as JSON");
-  cmd->callback([in, js] { run_check(*in, *js); });
+  cmd->add_flag("--no-intersections", *no_x, "tets: skip the search for intersecting boundary/interface faces");
+  cmd->callback([in, js, no_x] { run_check(*in, *js, !*no_x); });
 }
 
 }  // namespace hewmesh::tool

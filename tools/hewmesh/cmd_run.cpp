@@ -257,6 +257,10 @@ void run_smooth(RunState& s) {
                                   {"rms_displacement", r.surface.rms_displacement},
                                   {"max_displacement", r.surface.max_displacement},
                                   {"inverted", r.inverted},
+                                  {"intersections_found", r.intersections_found},
+                                  {"intersection_reverted", r.intersection_reverted},
+                                  {"intersection_seconds", r.intersection_seconds},
+                                  {"surface_intersections", r.surface_intersections},
                                   {"device", r.surface.device},
                                   {"kernel_seconds", r.surface.kernel_seconds},
                                   {"seconds", seconds_since(t0)}};

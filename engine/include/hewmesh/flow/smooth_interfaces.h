@@ -13,9 +13,17 @@
 // 4. Vertices of tets still inverted go back towards their input positions (halvings of the
 //    displacement, interior vertices first), and where that cannot fix a tet, exactly to them, until no
 //    tet is inverted (always reached: the input is valid).
+// 4b. (repair_intersections) Surfaces must stay embedded: where two surface faces now intersect (two
+//    sheets of the outer boundary pushed through each other across a thin gap of unmeshed background, which
+//    inverts no tet since no tet lies between them), the vertices of both faces have their displacement
+//    halved (up to 3 times), then put exactly back at their input positions, the tets this inverts
+//    getting their vertices back as in step 4, until no pair intersects; later rounds re-test only the
+//    faces around moved vertices (mesh/surface_intersections.h). It ends: the input (a dual-contouring
+//    mesh) is embedded, and each round moves at least one vertex closer to or onto its input position.
 // 5. The volume-preserving flows only: each material's tet volume is restored after the pull-back by a
 //    minimum-norm normal offset per interface patch (volume_correction.h) on moves that keep every tet
-//    above its floor.
+//    above its floor, the vertices the intersection repair moved held fixed; faces around the vertices
+//    it moves are then re-tested for intersections and repaired as in 4b.
 // Topology never changes. The report gives per-material tet volumes before/after and the inverted count.
 #pragma once
 #include <hewmesh/flow/gho_flow.h>
@@ -65,6 +73,7 @@ struct SmoothInterfacesParams {
   // lowering the worst corner) runs after it. Its feature angle is 60° here, not 35°: the smoothed
   // surface's quads turn more than the voxel surface's, and at 35° most thin-layer vertices were held as
   // creases (ch2bet at 3 mm: worst corner 0.107 at 35°, 0.242 at 60°, 0.253 at 90° with more passes).
+  bool repair_intersections = true;  // tet meshes: step 4b
   bool hex_optimize = true;
   quality::OptimizeHexParams hex_optimize_params{.feature_angle = 60};
 };
@@ -78,6 +87,12 @@ struct SmoothInterfacesReport {
   std::size_t reverted = 0;  // tet meshes: vertices put exactly back at their input positions by the repair
   std::size_t volume_restored = 0;  // surface vertex moves that restored the volumes after the pull-back
   std::size_t inverted = 0;  // tets with volume ≤ 0 at the end (must be 0)
+  // Step 4b: intersecting surface face pairs after the flow and relaxation (before any repair), the
+  // repair's rounds, displacement halvings and exact reverts (vertices of intersecting faces and of tets
+  // their moves inverted), the pairs left at the end (must be 0) and the seconds it took.
+  std::size_t intersections_found = 0, intersection_rounds = 0, intersection_halvings = 0, intersection_reverted = 0;
+  std::size_t surface_intersections = 0;
+  double intersection_seconds = 0;
   double hex_quality_before_optimize = 0, hex_quality_after_optimize = 0;  // hex meshes: worst scaled Jacobian
   int64_t hex_optimize_moves = 0;
   double seconds = 0, extract_seconds = 0, interior_seconds = 0;  // whole smoothing; its extraction and interior parts
@@ -100,8 +115,17 @@ void relax_interior(TetMesh& mesh, const std::vector<Eigen::Vector3d>& input, co
 // Step 5 alone: moves free surface vertices of s (s.tet_vertex maps them into the mesh) along their
 // normals until the per-material tet volumes are `target` again (a few Newton rounds); no tet ends at or
 // below min(its volume now, min_volume_fraction × its `input` volume) or 0. Returns the moves made.
+// `frozen` (optional, one per tet-mesh vertex): vertices held where they are.
 std::size_t restore_tet_volumes(TetMesh& mesh, const InterfaceSurface& s, const std::vector<Eigen::Vector3d>& input,
-                                const SmoothInterfacesParams& params, const std::map<uint16_t, double>& target);
+                                const SmoothInterfacesParams& params, const std::map<uint16_t, double>& target,
+                                const std::vector<uint8_t>* frozen = nullptr);
+
+// Step 4b alone: repairs intersecting faces of s (s.tet_vertex maps them into the mesh), testing all faces
+// or, with `moved` (one per tet-mesh vertex), the faces with a moved vertex first. Adds to the report's
+// intersection counters; `touched` (optional) gets 1 for every vertex it moved. Returns the moves made.
+std::size_t repair_surface_intersections(TetMesh& mesh, const InterfaceSurface& s, const std::vector<Eigen::Vector3d>& input,
+                                         const std::vector<uint8_t>* moved, SmoothInterfacesReport& report,
+                                         std::vector<uint8_t>* touched = nullptr);
 
 template <class SurfaceFlow>
 SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfacesParams& p, SurfaceFlow&& flow) {
@@ -121,9 +145,19 @@ SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfa
     on_surface[static_cast<std::size_t>(s.tet_vertex[i])] = 1;
   }
   relax_interior(mesh, input, on_surface, p, r);
+  std::vector<uint8_t> held;
+  std::size_t untangled = 0;
+  if (p.repair_intersections) untangled = repair_surface_intersections(mesh, s, input, nullptr, r, &held);
   const bool keeps_volume = p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso;
-  if (keeps_volume && p.flow.preserve_volume && r.pulled_back + r.reverted > 0)
-    r.volume_restored = restore_tet_volumes(mesh, s, input, p, r.volume_before);
+  if (keeps_volume && p.flow.preserve_volume && r.pulled_back + r.reverted + untangled > 0) {
+    const std::vector<Eigen::Vector3d> before = mesh.vertices;
+    r.volume_restored = restore_tet_volumes(mesh, s, input, p, r.volume_before, untangled ? &held : nullptr);
+    if (p.repair_intersections && r.volume_restored > 0) {
+      std::vector<uint8_t> moved(mesh.vertices.size(), 0);
+      for (std::size_t i = 0; i < moved.size(); ++i) moved[i] = mesh.vertices[i] != before[i];
+      repair_surface_intersections(mesh, s, input, &moved, r);
+    }
+  }
   r.volume_after = tet_material_volumes(mesh);
   r.interior_seconds = since(t1);
   r.seconds = since(t0);
