@@ -276,7 +276,8 @@ SurfaceIntersectionReport find_surface_intersections(const std::vector<Vector3d>
         if (keep(c)) g.face[static_cast<std::size_t>(fill[static_cast<std::size_t>(c)]++)] = static_cast<int32_t>(f);
       });
   }
-  // Each candidate pair is tested in the one cell that holds the low corner of the boxes' overlap.
+  // Each candidate pair is tested in the one cell that holds the low corner of the boxes' overlap. A
+  // cell's faces are swept in order of their boxes' low x, so only boxes overlapping in x are visited.
   tbb::combinable<std::vector<SurfaceFacePair>> found;
   tbb::combinable<int64_t> candidates([] { return int64_t(0); });
   tbb::parallel_for(tbb::blocked_range<int64_t>(0, ncell, 64), [&](const tbb::blocked_range<int64_t>& range) {
@@ -284,12 +285,17 @@ SurfaceIntersectionReport find_surface_intersections(const std::vector<Vector3d>
     int64_t& cand = candidates.local();
     for (int64_t c = range.begin(); c < range.end(); ++c) {
       const int64_t b = g.offset[static_cast<std::size_t>(c)], e = g.offset[static_cast<std::size_t>(c) + 1];
-      for (int64_t i = b; i < e; ++i)
+      if (e - b < 2) continue;
+      std::sort(g.face.begin() + b, g.face.begin() + e,
+                [&](int32_t u, int32_t w) { return lo[static_cast<std::size_t>(u)].x() < lo[static_cast<std::size_t>(w)].x(); });
+      for (int64_t i = b; i < e; ++i) {
+        const auto f = static_cast<std::size_t>(g.face[static_cast<std::size_t>(i)]);
+        const bool f_active = is_active(f);
         for (int64_t j = i + 1; j < e; ++j) {
-          const auto f = static_cast<std::size_t>(g.face[static_cast<std::size_t>(i)]);
           const auto h = static_cast<std::size_t>(g.face[static_cast<std::size_t>(j)]);
-          if (!is_active(f) && !is_active(h)) continue;
-          if ((lo[f].array() > hi[h].array()).any() || (lo[h].array() > hi[f].array()).any()) continue;
+          if (lo[h].x() > hi[f].x()) break;
+          if (!f_active && !is_active(h)) continue;
+          if (lo[f].y() > hi[h].y() || lo[h].y() > hi[f].y() || lo[f].z() > hi[h].z() || lo[h].z() > hi[f].z()) continue;
           if (g.linear(g.index(lo[f].cwiseMax(lo[h]))) != c) continue;
           ++cand;
           const auto& tf = tris[f];
@@ -302,6 +308,7 @@ SurfaceIntersectionReport find_surface_intersections(const std::vector<Vector3d>
           pr.location = (pf[0] + pf[1] + pf[2] + ph[0] + ph[1] + ph[2]) / 6.0;
           out.push_back(pr);
         }
+      }
     }
   });
   found.combine_each([&](const std::vector<SurfaceFacePair>& v) { r.pairs.insert(r.pairs.end(), v.begin(), v.end()); });

@@ -77,6 +77,32 @@ PYEOF
 rc=$?
 [ $rc -eq 2 ] || fail "check on a broken mesh exited $rc"
 grep -q "non-positive" broken.txt || fail "check did not name the inverted tet: $(cat broken.txt)"
+# An overlapping mesh: two positive tets, the second shifted into the first, so their boundary faces cross.
+cat > overlap.mesh <<'MESHEOF'
+MeshVersionFormatted 2
+Dimension 3
+Vertices
+8
+0 0 0 1
+1 0 0 1
+0 1 0 1
+0 0 1 1
+0.2 0.2 0.2 1
+1.2 0.2 0.2 1
+0.2 1.2 0.2 1
+0.2 0.2 1.2 1
+Tetrahedra
+2
+1 2 3 4 1
+5 6 7 8 1
+End
+MESHEOF
+"$HEWMESH" check overlap.mesh > overlap.txt 2>&1
+rc=$?
+[ $rc -eq 2 ] || fail "check on an overlapping mesh exited $rc: $(cat overlap.txt)"
+grep -q "surface faces intersect" overlap.txt || fail "check did not report the crossing faces: $(cat overlap.txt)"
+"$HEWMESH" check --no-intersections overlap.mesh > /dev/null || fail "check --no-intersections on the overlapping mesh"
+"$HEWMESH" check m.vtu | grep -q "no intersecting surface faces" || fail "check does not say the valid mesh's surfaces are embedded"
 
 expect_error() {  # expect_error WHAT PATTERN ARGS...
   local what=$1 pattern=$2
