@@ -123,7 +123,7 @@ TEST_CASE("two slabs across a one-voxel gap: pushing one wall through the other 
       const auto& fb = faces[near[b]];
       const Tri pa{m.vertices[static_cast<std::size_t>(fa[0])], m.vertices[static_cast<std::size_t>(fa[1])], m.vertices[static_cast<std::size_t>(fa[2])]};
       const Tri pb{m.vertices[static_cast<std::size_t>(fb[0])], m.vertices[static_cast<std::size_t>(fb[1])], m.vertices[static_cast<std::size_t>(fb[2])]};
-      if (mesh::triangles_intersect(pa, fa, pb, fb)) brute.push_back({static_cast<int32_t>(near[a]), static_cast<int32_t>(near[b]), {}});
+      if (mesh::triangles_intersect(pa, fa, pb, fb)) brute.push_back({static_cast<int32_t>(near[a]), static_cast<int32_t>(near[b]), Vector3d::Zero()});
     }
   REQUIRE(brute.size() == grid.count());
   for (std::size_t k = 0; k < brute.size(); ++k) {
