@@ -1,6 +1,9 @@
 #include <hewmesh/mesh/check_tet_mesh.h>
 #include <hewmesh/quality/tet_quality.h>
 
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -20,6 +23,32 @@ struct Checker {
   }
   const Eigen::Vector3d& x(int32_t v) const { return m.vertices[static_cast<std::size_t>(v)]; }
 };
+
+// body(checker, begin, end, extra) over [0, n) in fixed chunks, in parallel, each chunk with its own
+// counts and examples, merged into c in chunk order: the report (examples included) is the serial one.
+template <class Extra, class Body>
+std::vector<Extra> chunked(Checker& c, std::size_t n, Body body) {
+  constexpr std::size_t grain = 16384;
+  const std::size_t chunks = (n + grain - 1) / grain;
+  std::vector<TetMeshCheckReport> reps(chunks);
+  std::vector<Extra> extra(chunks);
+  tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t k) {
+    Checker local{c.m, c.p, reps[k]};
+    body(local, k * grain, std::min(n, (k + 1) * grain), extra[k]);
+  });
+  for (auto& r : reps) {
+    for (auto [into, x] : {std::pair{&c.r.boundary_faces, r.boundary_faces}, {&c.r.interface_faces, r.interface_faces},
+                           {&c.r.bad_tets, r.bad_tets}, {&c.r.non_positive_tets, r.non_positive_tets},
+                           {&c.r.overshared_faces, r.overshared_faces}, {&c.r.misoriented_faces, r.misoriented_faces},
+                           {&c.r.open_edges, r.open_edges}, {&c.r.non_manifold_edges, r.non_manifold_edges},
+                           {&c.r.non_manifold_vertices, r.non_manifold_vertices}})
+      *into += x;
+    for (auto& e : r.examples)
+      if (static_cast<int>(c.r.examples.size()) < c.p.max_examples) c.r.examples.push_back(std::move(e));
+  }
+  return extra;
+}
+struct None {};
 
 // Compressed buckets: entries grouped by an integer key in [0, n), in input order within a bucket.
 template <class Entry>
@@ -58,15 +87,16 @@ struct SurfaceFace {
   uint16_t material;
 };
 
-bool check_tets(Checker& c) {
-  const auto nv = static_cast<int64_t>(c.m.vertices.size());
-  if (c.m.materials.size() != c.m.tets.size()) {
-    c.r.bad_tets++;
-    c.issue("bad_tet", -1, Eigen::Vector3d::Zero(), "material array size differs from tet count");
+bool check_tets(Checker& whole) {
+  const auto nv = static_cast<int64_t>(whole.m.vertices.size());
+  if (whole.m.materials.size() != whole.m.tets.size()) {
+    whole.r.bad_tets++;
+    whole.issue("bad_tet", -1, Eigen::Vector3d::Zero(), "material array size differs from tet count");
     return false;
   }
-  bool indices_ok = true;
-  for (std::size_t t = 0; t < c.m.tets.size(); ++t) {
+  const int64_t bad_before = whole.r.bad_tets;
+  chunked<None>(whole, whole.m.tets.size(), [nv](Checker& c, std::size_t t0, std::size_t t1, None&) {
+  for (std::size_t t = t0; t < t1; ++t) {
     const auto& tt = c.m.tets[t];
     bool bad = false;
     for (int i = 0; i < 4; ++i) {
@@ -75,7 +105,6 @@ bool check_tets(Checker& c) {
     }
     if (bad) {
       c.r.bad_tets++;
-      indices_ok = false;
       c.issue("bad_tet", c.m.materials[t], Eigen::Vector3d::Zero(), "tet " + std::to_string(t));
       continue;
     }
@@ -86,16 +115,17 @@ bool check_tets(Checker& c) {
               "tet " + std::to_string(t) + " volume " + std::to_string(vol));
     }
   }
-  return indices_ok;
+  });
+  return whole.r.bad_tets == bad_before;
 }
 
-std::vector<SurfaceFace> check_faces(Checker& c) {
+std::vector<SurfaceFace> check_faces(Checker& whole) {
   struct FaceEntry {
     int32_t b, cc;
     uint32_t tf;  // tet * 4 + local face
   };
-  const auto& tets = c.m.tets;
-  auto faces = bucket<FaceEntry>(c.m.vertices.size(), [&](auto&& put) {
+  const auto& tets = whole.m.tets;
+  auto faces = bucket<FaceEntry>(whole.m.vertices.size(), [&](auto&& put) {
     for (std::size_t t = 0; t < tets.size(); ++t)
       for (int f = 0; f < 4; ++f) {
         const auto& lf = kTetFaces[static_cast<std::size_t>(f)];
@@ -104,13 +134,14 @@ std::vector<SurfaceFace> check_faces(Checker& c) {
         put(static_cast<std::size_t>(s[0]), FaceEntry{s[1], s[2], static_cast<uint32_t>(t * 4 + f)});
       }
   });
-  std::vector<SurfaceFace> surface;
   auto oriented = [&](uint32_t tf) {
     const auto& tt = tets[tf / 4];
     const auto& lf = kTetFaces[tf % 4];
     return std::array<int32_t, 3>{tt[lf[0]], tt[lf[1]], tt[lf[2]]};
   };
-  for (std::size_t a = 0; a < faces.size(); ++a) {
+  auto parts = chunked<std::vector<SurfaceFace>>(whole, faces.size(), [&](Checker& c, std::size_t a0, std::size_t a1,
+                                                                       std::vector<SurfaceFace>& surface) {
+  for (std::size_t a = a0; a < a1; ++a) {
     FaceEntry* b = faces.begin(a);
     FaceEntry* e = faces.end(a);
     std::sort(b, e, [](const FaceEntry& l, const FaceEntry& rr) { return std::tie(l.b, l.cc) < std::tie(rr.b, rr.cc); });
@@ -143,16 +174,22 @@ std::vector<SurfaceFace> check_faces(Checker& c) {
       i = j;
     }
   }
+  });
+  std::size_t total = 0;
+  for (const auto& p : parts) total += p.size();
+  std::vector<SurfaceFace> surface;
+  surface.reserve(total);
+  for (const auto& p : parts) surface.insert(surface.end(), p.begin(), p.end());
   return surface;
 }
 
-void check_surface_edges(Checker& c, const std::vector<SurfaceFace>& surface) {
+void check_surface_edges(Checker& whole, const std::vector<SurfaceFace>& surface) {
   struct HalfEdge {
     int32_t other;
     uint16_t material;
     int8_t dir;  // +1: min -> other, -1: other -> min
   };
-  auto edges = bucket<HalfEdge>(c.m.vertices.size(), [&](auto&& put) {
+  auto edges = bucket<HalfEdge>(whole.m.vertices.size(), [&](auto&& put) {
     for (const auto& f : surface)
       for (int k = 0; k < 3; ++k) {
         const int32_t u = f.v[static_cast<std::size_t>(k)], w = f.v[static_cast<std::size_t>((k + 1) % 3)];
@@ -160,7 +197,8 @@ void check_surface_edges(Checker& c, const std::vector<SurfaceFace>& surface) {
         else put(static_cast<std::size_t>(w), HalfEdge{u, f.material, -1});
       }
   });
-  for (std::size_t a = 0; a < edges.size(); ++a) {
+  chunked<None>(whole, edges.size(), [&](Checker& c, std::size_t a0, std::size_t a1, None&) {
+  for (std::size_t a = a0; a < a1; ++a) {
     HalfEdge* b = edges.begin(a);
     HalfEdge* e = edges.end(a);
     std::sort(b, e, [](const HalfEdge& l, const HalfEdge& rr) {
@@ -185,26 +223,28 @@ void check_surface_edges(Checker& c, const std::vector<SurfaceFace>& surface) {
       i = j;
     }
   }
+  });
 }
 
 // The faces of one material around a vertex must form one fan: the link edges (x -> y for each face
 // (v, x, y)) form one connected cycle.
-void check_surface_vertices(Checker& c, const std::vector<SurfaceFace>& surface) {
+void check_surface_vertices(Checker& whole, const std::vector<SurfaceFace>& surface) {
   struct LinkEdge {
     uint16_t material;
     int32_t x, y;
   };
-  auto links = bucket<LinkEdge>(c.m.vertices.size(), [&](auto&& put) {
+  auto links = bucket<LinkEdge>(whole.m.vertices.size(), [&](auto&& put) {
     for (const auto& f : surface)
       for (std::size_t k = 0; k < 3; ++k)
         put(static_cast<std::size_t>(f.v[k]), LinkEdge{f.material, f.v[(k + 1) % 3], f.v[(k + 2) % 3]});
   });
+  chunked<None>(whole, links.size(), [&](Checker& c, std::size_t v0, std::size_t v1, None&) {
   std::vector<int32_t> ids, parent;
   auto find = [&](int32_t i) {
     while (parent[static_cast<std::size_t>(i)] != i) i = parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
     return i;
   };
-  for (std::size_t v = 0; v < links.size(); ++v) {
+  for (std::size_t v = v0; v < v1; ++v) {
     LinkEdge* b = links.begin(v);
     LinkEdge* e = links.end(v);
     std::sort(b, e, [](const LinkEdge& l, const LinkEdge& rr) { return l.material < rr.material; });
@@ -232,6 +272,7 @@ void check_surface_vertices(Checker& c, const std::vector<SurfaceFace>& surface)
       i = j;
     }
   }
+  });
 }
 
 void check_vertices(Checker& c) {
@@ -249,7 +290,7 @@ void check_vertices(Checker& c) {
     const auto& x = c.m.vertices[v];
     keys[v] = {{std::llround(x[0] / tol), std::llround(x[1] / tol), std::llround(x[2] / tol)}, static_cast<int32_t>(v)};
   }
-  std::sort(keys.begin(), keys.end());
+  tbb::parallel_sort(keys.begin(), keys.end());  // a total order (ties broken by index): as std::sort
   for (std::size_t k = 1; k < keys.size(); ++k)
     if (keys[k].first == keys[k - 1].first) {
       c.r.duplicate_vertices++;

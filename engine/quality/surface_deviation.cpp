@@ -1,5 +1,8 @@
 #include <hewmesh/quality/surface_deviation.h>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -116,11 +119,24 @@ SurfaceDeviation measure_surface_deviation(const VertexRoles& roles, const Posit
   SurfaceDeviation d;
   const Geometry now{after};
   const Geometry original{roles.original};
-  double worst = 0, sum = 0;
-  for (const auto& tri : roles.triangles) {
-    worst = std::max(worst, triangle_to_stars(roles, now, original, tri.v, 0.0, &sum));
-    worst = std::max(worst, triangle_to_stars(roles, original, now, tri.v, worst));
-  }
+  // Over the triangles in fixed chunks, summed in a fixed order: the maximum is exact whatever the
+  // chunks (a sample cut short at a chunk's running worst cannot raise it), and the mean does not depend on
+  // the threads.
+  using Acc = std::pair<double, double>;  // (worst squared distance, sum of distances)
+  const Acc acc = tbb::parallel_deterministic_reduce(
+      tbb::blocked_range<std::size_t>(0, roles.triangles.size(), 2048), Acc{0.0, 0.0},
+      [&](const tbb::blocked_range<std::size_t>& range, Acc a) {
+        double worst = a.first, sum = 0;
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+          const auto& tri = roles.triangles[i];
+          worst = std::max(worst, triangle_to_stars(roles, now, original, tri.v, 0.0, &sum));
+          worst = std::max(worst, triangle_to_stars(roles, original, now, tri.v, worst));
+        }
+        return Acc{worst, a.second + sum};
+      },
+      [](const Acc& x, const Acc& y) { return Acc{std::max(x.first, y.first), x.second + y.second}; });
+  double worst = acc.first;
+  const double sum = acc.second;
   for (const auto& cap : roles.caps) worst = std::max(worst, cap_deviation2(roles, now, cap));
   d.triangles = static_cast<int64_t>(roles.triangles.size());
   d.hausdorff = std::sqrt(worst);
