@@ -580,6 +580,43 @@ std::vector<int> slab_of_tets(const TetMesh& m, const ImproveTetMeshParams& para
   return slab;
 }
 
+// Each job's tets (job[t] >= 0) cut into `pieces` slabs across the longest axis of their centroids' box,
+// by tet count: job j's piece k becomes job j * pieces + k. A band round a cut is one thin slab across
+// the whole mesh, so without this the bands phase runs on one thread while the others wait.
+std::vector<int> split_jobs(const TetMesh& m, const std::vector<int>& job, int jobs, int pieces) {
+  if (pieces <= 1) return job;
+  const std::size_t n = m.tets.size();
+  std::vector<Eigen::Vector3d> c(n);
+  std::vector<Eigen::Vector3d> lo(static_cast<std::size_t>(jobs), Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()));
+  std::vector<Eigen::Vector3d> hi(static_cast<std::size_t>(jobs), -lo[0]);
+  for (std::size_t t = 0; t < n; ++t) {
+    if (job[t] < 0) continue;
+    const auto& k = m.tets[t];
+    c[t] = m.vertices[static_cast<std::size_t>(k[0])] + m.vertices[static_cast<std::size_t>(k[1])] +
+           m.vertices[static_cast<std::size_t>(k[2])] + m.vertices[static_cast<std::size_t>(k[3])];
+    auto j = static_cast<std::size_t>(job[t]);
+    lo[j] = lo[j].cwiseMin(c[t]);
+    hi[j] = hi[j].cwiseMax(c[t]);
+  }
+  std::vector<std::vector<int32_t>> members(static_cast<std::size_t>(jobs));
+  for (std::size_t t = 0; t < n; ++t)
+    if (job[t] >= 0) members[static_cast<std::size_t>(job[t])].push_back(static_cast<int32_t>(t));
+  std::vector<int> out(n, -1);
+  for (std::size_t j = 0; j < members.size(); ++j) {
+    auto& mem = members[j];
+    int axis = 0;
+    (hi[j] - lo[j]).maxCoeff(&axis);
+    std::sort(mem.begin(), mem.end(), [&](int32_t x, int32_t y) {
+      const double cx = c[static_cast<std::size_t>(x)][axis], cy = c[static_cast<std::size_t>(y)][axis];
+      return cx != cy ? cx < cy : x < y;
+    });
+    for (std::size_t i = 0; i < mem.size(); ++i)
+      out[static_cast<std::size_t>(mem[i])] =
+          static_cast<int>(j) * pieces + static_cast<int>(i * static_cast<std::size_t>(pieces) / mem.size());
+  }
+  return out;
+}
+
 // The tets of each job (job[t] >= 0), ascending.
 std::vector<std::vector<int32_t>> tets_by_job(const std::vector<int>& job, int jobs) {
   std::vector<std::vector<int32_t>> out(static_cast<std::size_t>(jobs));
@@ -860,14 +897,22 @@ TetMesh improve_in_parts(const TetMesh& input, const ImproveTetMeshParams& param
         }
       }
   }
-  run_phase(whole, roles, tets_by_job(slab, parts), params, smooth, threads, 1, rep);
+  {
+    ImproveTetMeshParams p1 = params;
+    if (params.part_passes > 0) p1.max_passes = params.part_passes;
+    run_phase(whole, roles, tets_by_job(slab, parts), p1, smooth, threads, 1, rep);
+  }
   rep.parts_seconds = since(t1);
   // Phase 2: the bands round the cuts (vertex indices are kept, so the cut vertices are still those).
   const auto t2 = Clock::now();
   int bands = 0;
   const std::vector<int> band = grow_regions(whole, cut, params.band_rings, bands);
   for (int b : band) rep.band_tets += b >= 0;
-  if (bands > 0) run_phase(whole, roles, tets_by_job(band, bands), params, smooth, threads, 2, rep);
+  if (bands > 0) {
+    const int pieces = std::max(1, params.band_pieces);
+    run_phase(whole, roles, tets_by_job(split_jobs(whole, band, bands, pieces), bands * pieces), params, smooth,
+              threads, 2, rep);
+  }
   rep.band_seconds = since(t2);
   cleanup(whole, roles, params, smooth, threads, rep);
   return whole;

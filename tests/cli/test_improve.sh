@@ -94,4 +94,5 @@ expect_error() {  # expect_error WHAT PATTERN ARGS...
 expect_error "missing mesh" "no such file" improve missing.vtu -o bad.vtu --report bad.json
 expect_error "inverted input" "broken.mesh" improve broken.mesh -o bad.vtu --report bad.json
 expect_error "unknown extension" "expected .vtu" improve raw.vtu -o bad.xyz
+expect_error "bad cleanup targets" "cleanup-targets" improve raw.vtu -o bad.vtu --cleanup-targets 0.3,30,20 --report bad.json
 echo "PASS"

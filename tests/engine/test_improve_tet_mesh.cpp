@@ -199,6 +199,22 @@ TEST_CASE("improving in parts (slabs at once, then the bands round their cuts) k
   }
   CHECK(phase1);
   CHECK(phase2);
+  // part_passes bounds the slabs' passes only.
+  const auto phase_passes = [](const ImproveTetMeshReport& rr, int phase) {
+    int n = 0;
+    for (const auto& pass : rr.passes) n += pass.phase == phase;
+    return n;
+  };
+  REQUIRE(phase_passes(r, 1) > 2);
+  {
+    ImproveTetMeshParams q = p;
+    q.part_passes = 2;
+    ImproveTetMeshReport r2;
+    const TetMesh out2 = improve_tet_mesh(in, q, &r2);
+    check_improved(in, out2, r2);
+    CHECK(phase_passes(r2, 1) == 2);
+    CHECK(phase_passes(r2, 2) >= 1);  // the bands still run
+  }
   p.threads = 1;
   ImproveTetMeshReport r1;
   const TetMesh out1 = improve_tet_mesh(in, p, &r1);
@@ -225,8 +241,9 @@ TEST_CASE("the cleanup re-improves the regions round the tets short of the targe
     const auto& b = out0.vertices[static_cast<std::size_t>(t[1])];
     const auto& c = out0.vertices[static_cast<std::size_t>(t[2])];
     const auto& d = out0.vertices[static_cast<std::size_t>(t[3])];
-    bool bad = joe_liu(a, b, c, d) < 0.3;
-    for (double angle : dihedral_angles(a, b, c, d)) bad = bad || angle < 20 || angle > 150;
+    bool bad = joe_liu(a, b, c, d) < p.cleanup_joe_liu;
+    for (double angle : dihedral_angles(a, b, c, d))
+      bad = bad || angle < p.cleanup_min_dihedral || angle > p.cleanup_max_dihedral;
     short0 += bad;
   }
   REQUIRE(short0 > 0);

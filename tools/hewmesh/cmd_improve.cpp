@@ -34,6 +34,11 @@ struct ImproveArgs {
   bool surface_offsets = quality::ImproveTetMeshParams{}.surface_offsets;
   int parts = quality::ImproveTetMeshParams{}.parts;
   int threads = quality::ImproveTetMeshParams{}.threads;
+  int part_passes = quality::ImproveTetMeshParams{}.part_passes;
+  std::vector<double> cleanup_targets{quality::ImproveTetMeshParams{}.cleanup_joe_liu,
+                                      quality::ImproveTetMeshParams{}.cleanup_min_dihedral,
+                                      quality::ImproveTetMeshParams{}.cleanup_max_dihedral};
+  int cleanup_rounds = quality::ImproveTetMeshParams{}.cleanup_rounds;
 };
 
 json report_json(const ImproveArgs& a, const quality::ImproveTetMeshReport& r, double seconds) {
@@ -47,6 +52,9 @@ json report_json(const ImproveArgs& a, const quality::ImproveTetMeshReport& r, d
 void run_improve(const GlobalOptions& g, const ImproveArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto format = mesh::tet_mesh_format(a.out);  // refuse a bad extension before the work
+  const auto& ct = a.cleanup_targets;
+  if (!(ct[0] > 0 && ct[0] <= 1) || !(ct[1] >= 0 && ct[1] < ct[2] && ct[2] <= 180))
+    fail(ErrorKind::InvalidInput, fmt::format("--cleanup-targets {},{},{}: expected JL in (0, 1] and 0 <= MIN < MAX <= 180", ct[0], ct[1], ct[2]));
   const TetMesh m = mesh::read_tet_mesh(a.in);
   const auto chk = mesh::check_tet_mesh(m);
   if (!chk.ok()) fail(ErrorKind::InvalidInput, a.in + ": not a valid tet mesh: " + chk.summary());
@@ -58,6 +66,11 @@ void run_improve(const GlobalOptions& g, const ImproveArgs& a) {
   p.surface_offsets = a.surface_offsets;
   p.parts = a.parts;
   p.threads = a.threads;
+  p.part_passes = a.part_passes;
+  p.cleanup_joe_liu = a.cleanup_targets[0];
+  p.cleanup_min_dihedral = a.cleanup_targets[1];
+  p.cleanup_max_dihedral = a.cleanup_targets[2];
+  p.cleanup_rounds = a.cleanup_rounds;
   quality::ImproveTetMeshReport r;
   TetMesh out;
   try {
@@ -107,6 +120,12 @@ void register_improve(CLI::App& app, GlobalOptions& g) {
       ->check(CLI::Range(1, 64))->capture_default_str();
   cmd->add_option("--threads", a->threads, "threads for the parts (0: one per hardware thread)")
       ->check(CLI::Range(0, 256))->capture_default_str();
+  cmd->add_option("--part-passes", a->part_passes, "passes at most in the slabs of --parts (0: --max-passes); the bands and the cleanup use --max-passes")
+      ->check(CLI::Range(0, 1000))->capture_default_str();
+  cmd->add_option("--cleanup-targets", a->cleanup_targets,
+                  "JL,MIN,MAX: the cleanup improves again the regions round the tets with Joe-Liu below JL or a dihedral angle outside [MIN, MAX] degrees")
+      ->expected(3)->delimiter(',')->capture_default_str();
+  cmd->add_option("--cleanup-rounds", a->cleanup_rounds, "cleanup rounds at most (0: none)")->check(CLI::Range(0, 100))->capture_default_str();
   cmd->add_option("--report", a->report, "write a JSON report (before/after quality and histograms, operations per pass, interface Hausdorff, seconds)");
   cmd->callback([&g, a] { run_improve(g, *a); });
 }

@@ -123,15 +123,25 @@ struct ImproveTetMeshParams {
   // hardware's). parts 1: the whole mesh at once, on one thread.
   int parts = 2;
   int threads = 0;
+  // Phase 1's passes at most (0: max_passes); the bands and the cleanup use max_passes. The slabs' late
+  // passes are the long tail of the work (step-3 ch2bet: passes 5-8 are 21% of phase 1's CPU, a worst
+  // dihedral of 11.5° -> 15.5°), which the cleanup's fresh schedule on the few places left does for less:
+  // 4 with the cleanup targets below, 89 -> 67 CPU s and 20.96°/145.16°/0.315 -> 21.04°/147.88°/0.312
+  // on ch2bet, 227 -> 192 CPU s and 20.83°/146.68°/0.313 -> 21.00°/147.92°/0.311 on the phantom.
+  int part_passes = 4;
   int64_t min_part_tets = 250000;
   int band_rings = 3;
+  int band_pieces = 2;              // each band is improved as this many pieces at once (its own cuts locked;
+                                    // what they leave short of the targets is the cleanup's)
   double bad_tet_weight = 8;
   // Cleanup (phase 3, also after a whole-mesh run): the tets within band_rings vertex rings of the tets
   // still short of these targets are improved again from a fresh schedule, with their region's boundary
   // locked, up to cleanup_rounds times (0: none). The late passes only revisit what changed, so a
   // fresh look at the worst few places still finds repairs.
-  int cleanup_rounds = 2;
-  double cleanup_joe_liu = 0.3, cleanup_min_dihedral = 20, cleanup_max_dihedral = 150;
+  // The targets sit a margin above the bounds (Joe–Liu 0.3, 20°, 150°), so that what the cleanup
+  // leaves clears them by about that margin.
+  int cleanup_rounds = 3;
+  double cleanup_joe_liu = 0.31, cleanup_min_dihedral = 21, cleanup_max_dihedral = 148;
   double min_pass_gain = 1e-3;      // stop when the worst Joe–Liu gains less than this and
   double min_pass_angle = 0.1;      // neither dihedral extreme improves by this (degrees) in a pass
   double min_pass_bad_drop = 0.1;   // and the tets below flip_below did not fall by this fraction
