@@ -6,6 +6,8 @@
 
 #include "face_matching.h"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <chrono>
 #include <map>
@@ -133,6 +135,89 @@ std::size_t restore_hex_volumes(HexMesh& m, const HexAdjacency& a, const Interfa
   return moved;
 }
 }  // namespace
+
+double surface_mean_angle(const SurfaceMesh& s) {
+  const auto& x = s.vertices;
+  std::vector<Vector3d> n(s.triangles.size());
+  std::vector<std::pair<uint64_t, uint32_t>> edges;  // (edge key, triangle)
+  edges.reserve(3 * s.triangles.size());
+  for (std::size_t t = 0; t < n.size(); ++t) {
+    const auto& f = s.triangles[t];
+    const Vector3d& a = x[static_cast<std::size_t>(f[0])];
+    n[t] = (x[static_cast<std::size_t>(f[1])] - a).cross(x[static_cast<std::size_t>(f[2])] - a).normalized();
+    for (int k = 0; k < 3; ++k) {
+      const auto u = static_cast<uint64_t>(f[static_cast<std::size_t>(k)]), w = static_cast<uint64_t>(f[static_cast<std::size_t>((k + 1) % 3)]);
+      edges.emplace_back(std::min(u, w) << 32 | std::max(u, w), static_cast<uint32_t>(t));
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  double sum = 0;
+  int64_t count = 0;
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i;
+    while (j < edges.size() && edges[j].first == edges[i].first) ++j;
+    if (j - i == 2) {
+      const uint32_t t0 = edges[i].second, t1 = edges[i + 1].second;
+      if (s.materials[t0] == s.materials[t1]) {
+        sum += std::acos(std::clamp(n[t0].dot(n[t1]), -1.0, 1.0));
+        ++count;
+      }
+    }
+    i = j;
+  }
+  return count ? sum / double(count) * 180.0 / 3.14159265358979323846 : 0.0;
+}
+
+void hex_flow_targets(const HexMesh& m, const GhoFlowParams& p, const SurfaceFlowFn& flow, std::vector<Vector3d>& targets,
+                      HexFlowTargetsReport* report) {
+  InterfaceSurface s = extract_hex_interfaces(m);
+  HexFlowTargetsReport r;
+  if (report) r.angle_before = surface_mean_angle(s.surface);
+  r.surface = flow(s.surface, p);
+  if (report) r.angle_after = surface_mean_angle(s.surface);
+  for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
+    const auto v = static_cast<std::size_t>(s.tet_vertex[i]);
+    if (v < targets.size()) targets[v] = s.surface.vertices[i];
+  }
+  if (report) *report = std::move(r);
+}
+
+HexMesh mesh_hex_smoothed(const LabelVolume& labels, mesh::MeshHexParams params, const SmoothInterfacesParams& smooth,
+                          const SurfaceFlowFn& flow, mesh::MeshHexReport* mesh_report, SmoothInterfacesReport* smooth_report) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SmoothInterfacesReport r;
+  HexFlowTargetsReport fr;
+  if (smooth.flow.flow != FlowKind::None) {
+    params.interface_targets = [&](const HexMesh& pillowed, std::vector<Vector3d>& targets) {
+      r.volume_before = hex_material_volumes(pillowed);
+      hex_flow_targets(pillowed, smooth.flow, flow, targets, &fr);
+    };
+    if (params.move_rounds <= 1) params.move_rounds = 4;
+  }
+  mesh::MeshHexReport mr;
+  HexMesh m = mesh::mesh_hex(labels, params, &mr);
+  r.surface = fr.surface;
+  r.volume_after = hex_material_volumes(m);
+  if (r.volume_before.empty()) r.volume_before = r.volume_after;
+  r.hex_quality_before_optimize = mr.optimization.scaled_jacobian_min_before;
+  r.hex_quality_after_optimize = mr.optimization.scaled_jacobian_min_after;
+  r.hex_optimize_moves = mr.optimization.moves;
+  r.hex_targets = mr.move.targets;
+  r.hex_targets_reached = mr.move.reached;
+  r.hex_targets_partly = mr.move.partly;
+  r.hex_moved_rms = mr.displacement_rms, r.hex_moved_max = mr.displacement_max;
+  r.hex_target_gap_rms = mr.target_gap_rms, r.hex_target_gap_max = mr.target_gap_max;
+  r.interface_angle_before = fr.angle_before;
+  r.interface_angle_flow = fr.angle_after;
+  r.interface_angle_after = surface_mean_angle(extract_hex_interfaces(m).surface);
+  r.inverted = static_cast<std::size_t>(mr.quality.inverted);
+  r.extract_seconds = 0;
+  r.interior_seconds = mr.move.seconds + mr.optimization.seconds;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (mesh_report) *mesh_report = std::move(mr);
+  if (smooth_report) *smooth_report = std::move(r);
+  return m;
+}
 
 SmoothInterfacesReport smooth_hex_interfaces(HexMesh& m, const SmoothInterfacesParams& p) {
   return smooth_hex_interfaces_with(m, p, [](SurfaceMesh& s, const GhoFlowParams& fp) { return smooth_surface(s, fp); });

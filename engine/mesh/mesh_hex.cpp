@@ -1,7 +1,9 @@
 #include <hewmesh/error.h>
 #include <hewmesh/mesh/mesh_hex.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 
 namespace hewmesh::mesh {
 
@@ -19,6 +21,15 @@ HexMesh mesh_hex(const LabelVolume& labels, const MeshHexParams& params, MeshHex
   if (params.pillow) pillow_hex(m, params.pillowing, &r.pillowing);
   for (std::size_t v = 0; v < targets.size(); ++v)
     targets[v] = m.vertices[v] + params.mass_centre_weight * (targets[v] - m.vertices[v]);
+  if (params.interface_targets) {
+    const auto tt = std::chrono::steady_clock::now();
+    const std::size_t n = targets.size();
+    params.interface_targets(m, targets);
+    if (targets.size() != n) fail(ErrorKind::Internal, "hex meshing: interface_targets changed the number of targets");
+    r.targets_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tt).count();
+  }
+  std::vector<Eigen::Vector3d> start(m.vertices.begin(), m.vertices.begin() + static_cast<std::ptrdiff_t>(targets.size()));
+  const std::vector<Eigen::Vector3d> goal = targets;
   // Each inner copy follows its boundary vertex (pillow hex corner k is the copy of corner k + 4), so
   // that the thin pillow layer moves with the boundary instead of being squashed by it.
   if (params.pillow && params.move_copies) {
@@ -32,8 +43,21 @@ HexMesh mesh_hex(const LabelVolume& labels, const MeshHexParams& params, MeshHex
         if (c >= originals && v < originals) targets[c] = m.vertices[c] + (targets[v] - m.vertices[v]);
       }
   }
-  if (params.mass_centre_weight > 0) quality::move_towards(m, targets, params.move, &r.move);
+  if (params.mass_centre_weight > 0 || params.interface_targets) quality::move_towards_in_rounds(m, targets, params.move_rounds, params.move, &r.move);
   if (params.optimize) quality::optimize_hex(m, params.optimization, &r.optimization);
+  double d2 = 0, g2 = 0;
+  for (std::size_t v = 0; v < goal.size(); ++v) {
+    if ((goal[v] - start[v]).squaredNorm() <= 1e-24) continue;
+    const double d = (m.vertices[v] - start[v]).norm(), g = (m.vertices[v] - goal[v]).norm();
+    ++r.targeted_vertices;
+    d2 += d * d, g2 += g * g;
+    r.displacement_max = std::max(r.displacement_max, d);
+    r.target_gap_max = std::max(r.target_gap_max, g);
+  }
+  if (r.targeted_vertices > 0) {
+    r.displacement_rms = std::sqrt(d2 / double(r.targeted_vertices));
+    r.target_gap_rms = std::sqrt(g2 / double(r.targeted_vertices));
+  }
   r.quality = quality::measure_hex_quality(m);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (report) *report = std::move(r);

@@ -474,4 +474,22 @@ void move_towards(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, co
   if (report) *report = r;
 }
 
+void move_towards_in_rounds(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, int rounds,
+                            const MoveTowardsParams& params, MoveTowardsReport* report) {
+  if (rounds <= 1) return move_towards(mesh, targets, params, report);
+  const std::vector<Eigen::Vector3d> start(mesh.vertices.begin(), mesh.vertices.begin() + static_cast<std::ptrdiff_t>(targets.size()));
+  std::vector<Eigen::Vector3d> t(targets.size());
+  MoveTowardsReport sum;
+  for (int k = 1; k <= rounds; ++k) {
+    const double f = double(k) / double(rounds);
+    for (std::size_t v = 0; v < t.size(); ++v) t[v] = start[v] + f * (targets[v] - start[v]);
+    MoveTowardsReport r;
+    move_towards(mesh, t, params, &r);
+    sum.returned += r.returned;
+    sum.seconds += r.seconds;
+    sum.targets = r.targets, sum.reached = r.reached, sum.partly = r.partly;
+  }
+  if (report) *report = sum;
+}
+
 }  // namespace hewmesh::quality

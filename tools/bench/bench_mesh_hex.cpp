@@ -9,6 +9,10 @@
 // Usage: bench_mesh_hex [LABELS (default the phantom)] [--step N] [--crop N] [--pillow off] [--optimise off]
 //        [--adaptive B (mesh_hex_adaptive, coarsest cubes 3^B voxels)] [--mass-centre W] [--thickness T] [--target Q] [--bad 0.3] [--keep-volumes off (majority
 //        downsampling, repair not volume-neutral)] [--max-volume-change F (0: no volume guard on the move)]
+//        [--flow gho|gho-iso (mesh_hex_smoothed: vertices to their flow positions, CPU flow)] [--steps N] [--move-rounds K]
+//        (with --flow also the interfaces' mean angle between adjacent triangles before, on the flow's surface, after)
+#include <hewmesh/flow/gho_flow.h>
+#include <hewmesh/flow/smooth_hex_interfaces.h>
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/mesh/check_hex_mesh.h>
 #include <hewmesh/mesh/downsample_labels.h>
@@ -20,6 +24,7 @@
 #include <sys/resource.h>
 #include <zlib.h>
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 
 #include <algorithm>
@@ -62,6 +67,8 @@ LabelVolume phantom(const std::string& file) {
   for (std::size_t i = 0; i < raw.size(); ++i) l.data[i] = raw[i] < 10 ? merge[raw[i]] : 0;
   return l;
 }
+
+double interface_angle(const HexMesh& m) { return surface_mean_angle(extract_hex_interfaces(m).surface); }
 
 // Where the bad hexes are (see the header comment).
 void where_bad(const HexMesh& m, int64_t original_vertices, int64_t original_hexes, double bad) {
@@ -110,6 +117,9 @@ void where_bad(const HexMesh& m, int64_t original_vertices, int64_t original_hex
 
 int main(int argc, char** argv) {
   std::string file = "../shared/data/brainweb/phantom_1.0mm_normal_crisp.rawb.gz";
+  std::string flow = "none";
+  bool move_rounds_given = false;
+  GhoFlowParams flow_params;
   int step = 1, crop = 0;
   bool keep_volumes = true;
   double bad = 0.3;
@@ -121,6 +131,9 @@ int main(int argc, char** argv) {
     else if (std::strcmp(argv[i], "--pillow") == 0 && i + 1 < argc) p.pillow = std::strcmp(argv[++i], "off") != 0;
     else if (std::strcmp(argv[i], "--optimise") == 0 && i + 1 < argc) p.optimize = std::strcmp(argv[++i], "off") != 0;
     else if (std::strcmp(argv[i], "--mass-centre") == 0 && i + 1 < argc) p.mass_centre_weight = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--flow") == 0 && i + 1 < argc) flow = argv[++i];
+    else if (std::strcmp(argv[i], "--steps") == 0 && i + 1 < argc) flow_params.steps = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--move-rounds") == 0 && i + 1 < argc) p.move_rounds = std::atoi(argv[++i]), move_rounds_given = true;
     else if (std::strcmp(argv[i], "--thickness") == 0 && i + 1 < argc) p.pillowing.thickness = std::atof(argv[++i]);
     else if (std::strcmp(argv[i], "--target") == 0 && i + 1 < argc) p.optimization.target = std::atof(argv[++i]);
     else if (std::strcmp(argv[i], "--fixed-copies") == 0) p.move_copies = false;
@@ -220,6 +233,24 @@ int main(int argc, char** argv) {
   if (p.pillow) mesh::pillow_hex(m, p.pillowing, &r.pillowing);
   lap("pillow");
   for (std::size_t v = 0; v < targets.size(); ++v) targets[v] = m.vertices[v] + p.mass_centre_weight * (targets[v] - m.vertices[v]);
+  std::printf("interface smoothness before: mean angle between adjacent interface triangles %.3f deg\n", interface_angle(m));
+  const std::vector<Eigen::Vector3d> start(m.vertices.begin(), m.vertices.begin() + static_cast<std::ptrdiff_t>(targets.size()));
+  if (flow != "none") {  // as mesh_hex with interface_targets = hex_flow_targets (CPU flow)
+    flow_params.flow = parse_flow_kind(flow);
+    if (p.move_rounds <= 1 && !move_rounds_given) p.move_rounds = 4;  // as mesh_hex_smoothed
+    HexFlowTargetsReport ftr;
+    hex_flow_targets(m, flow_params, [](SurfaceMesh& s, const GhoFlowParams& fp) { return smooth_surface(s, fp); }, targets, &ftr);
+    const GhoFlowReport& fr = ftr.surface;
+    std::printf("flow %s: %d steps, %ld substeps, interface rms displacement %.4f max %.4f mm, %.2f s\n", flow.c_str(), fr.steps,
+                fr.substeps, fr.rms_displacement, fr.max_displacement, fr.seconds);
+  }
+  if (flow != "none") {
+    HexMesh t = m;
+    for (std::size_t v = 0; v < targets.size(); ++v) t.vertices[v] = targets[v];
+    std::printf("interface smoothness of the flow's surface: mean angle %.3f deg\n", interface_angle(t));
+  }
+  lap("flow");
+  const std::vector<Eigen::Vector3d> goal = targets;
   if (p.pillow && p.move_copies) {  // as mesh_hex: copies follow their boundary vertex
     const std::size_t originals = targets.size();
     targets.resize(m.vertices.size());
@@ -231,7 +262,15 @@ int main(int argc, char** argv) {
         if (cc >= originals && v < originals) targets[cc] = m.vertices[cc] + (targets[v] - m.vertices[v]);
       }
   }
-  if (p.mass_centre_weight > 0) quality::move_towards(m, targets, p.move, &r.move);
+  if (std::getenv("BENCH_OPT_ROUNDS")) {  // experiment: optimise after every round
+    const std::vector<Eigen::Vector3d> s0(m.vertices.begin(), m.vertices.begin() + static_cast<std::ptrdiff_t>(targets.size()));
+    std::vector<Eigen::Vector3d> t(targets.size());
+    for (int k = 1; k <= p.move_rounds; ++k) {
+      for (std::size_t v = 0; v < t.size(); ++v) t[v] = s0[v] + double(k) / p.move_rounds * (targets[v] - s0[v]);
+      quality::move_towards(m, t, p.move, &r.move);
+      if (k < p.move_rounds) { quality::OptimizeHexParams op = p.optimization; op.max_passes = 3; quality::optimize_hex(m, op); }
+    }
+  } else if (p.mass_centre_weight > 0 || flow != "none") quality::move_towards_in_rounds(m, targets, p.move_rounds, p.move, &r.move);
   lap("move");
   const auto mid = quality::measure_hex_quality(m);
   std::printf("after pillowing (%lld non-positive, %lld adjusted) and moving: inverted %lld, scaled Jacobian min %.4f mean %.4f\n",
@@ -243,6 +282,18 @@ int main(int argc, char** argv) {
   lap("optimise");
   r.quality = quality::measure_hex_quality(m);
   lap("quality");
+  {
+    double d2 = 0, g2 = 0, dmax = 0, gmax = 0;
+    int64_t n = 0;
+    for (std::size_t v = 0; v < goal.size(); ++v) {
+      if ((goal[v] - start[v]).squaredNorm() <= 1e-24) continue;
+      const double d = (m.vertices[v] - start[v]).norm(), g = (m.vertices[v] - goal[v]).norm();
+      ++n, d2 += d * d, g2 += g * g, dmax = std::max(dmax, d), gmax = std::max(gmax, g);
+    }
+    std::printf("interface smoothness after: mean angle between adjacent interface triangles %.3f deg\n", interface_angle(m));
+    std::printf("targeted vertices %lld: displacement from the cubes rms %.4f max %.4f mm; gap to targets rms %.4f max %.4f mm\n",
+                static_cast<long long>(n), n ? std::sqrt(d2 / double(n)) : 0.0, dmax, n ? std::sqrt(g2 / double(n)) : 0.0, gmax);
+  }
   const double wall = wall_seconds() - w0, cpu = cpu_seconds() - c0;
   std::printf("stages (cpu s):");
   for (const auto& [w, t] : cpu_of) std::printf(" %s %.2f", w, t);

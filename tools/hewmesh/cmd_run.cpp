@@ -2,6 +2,7 @@
 // report.json / report.html and pictures in one output folder. Each stage writes its outputs atomically
 // when it ends, so an error or an interrupt keeps every finished stage's files; --from resumes.
 #include <hewmesh/error.h>
+#include <hewmesh/flow/smooth_hex_interfaces.h>
 #include <hewmesh/flow/smooth_interfaces.h>
 #include <hewmesh/gpu/flow_gpu.h>
 #include <hewmesh/gpu/segment_gpu.h>
@@ -30,6 +31,7 @@
 #include "commands.h"
 #include "device.h"
 #include "live.h"
+#include "mesh_postprocess.h"
 #include "run_pictures.h"
 #include "run_report.h"
 #include "terminal.h"
@@ -309,7 +311,16 @@ void run_mesh_hex(RunState& s) {
   mesh::MeshHexParams p;
   p.pillow = s.o.pillow == "on";
   mesh::MeshHexReport r;
-  s.hex = mesh::mesh_hex(s.mesh_labels, p, &r);
+  // The run's --flow smooths the hex interfaces while meshing (mesh_hex_smoothed: vertices to their
+  // flow positions as far as the quality gate allows), on the run's device.
+  SmoothInterfacesParams sp;
+  sp.flow.flow = parse_flow_kind(s.o.flow);
+  sp.flow.steps = s.o.flow_steps;
+  SmoothInterfacesReport sr;
+  const auto ts = std::chrono::steady_clock::now();
+  if (sp.flow.flow != FlowKind::None) s.hex = mesh_hex_smoothed_on(s.ctx.get(), s.mesh_labels, p, sp, &r, &sr);
+  else s.hex = mesh::mesh_hex(s.mesh_labels, p, &r);
+  const double hex_seconds = seconds_since(ts);
   const HexMesh& hex = s.hex;
   bar.progress().check_cancelled();
   const auto& q = r.quality;
@@ -340,9 +351,13 @@ void run_mesh_hex(RunState& s) {
                                     {"scaled_jacobian_histogram", q.scaled_jacobian_histogram},
                                     {"seconds", r.seconds},
                                     {"outputs", outs}};
+  if (sp.flow.flow != FlowKind::None) s.report["stages"]["mesh_hex"]["smooth"] = smooth_report_json(sr, hex_seconds);
   if (live_hooks().hex) live_hooks().hex(s.hex);
-  bar.finish(fmt::format("{} hexes, scaled Jacobian min {:.3f}, condition max {:.2f}, volumes within {:.2f}%", q.elements,
-                         q.scaled_jacobian_min, q.condition_max, deviation));
+  const std::string smoothed = sp.flow.flow == FlowKind::None ? std::string()
+      : fmt::format(", {} smoothed (mean interface angle {:.1f} -> {:.1f} deg)", to_string(sr.surface.flow), sr.interface_angle_before,
+                    sr.interface_angle_after);
+  bar.finish(fmt::format("{} hexes, scaled Jacobian min {:.3f}, condition max {:.2f}, volumes within {:.2f}%{}", q.elements,
+                         q.scaled_jacobian_min, q.condition_max, deviation, smoothed));
 }
 
 void write_pictures(RunState& s) {

@@ -1,6 +1,8 @@
 #include "mesh_hex_commands.h"
 
 #include <hewmesh/error.h>
+#include <hewmesh/flow/smooth_hex_interfaces.h>
+#include <hewmesh/gpu/context.h>
 #include <hewmesh/io/atomic_write.h>
 #include <hewmesh/io/hex_mesh_io.h>
 #include <hewmesh/mesh/check_hex_mesh.h>
@@ -14,6 +16,8 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "device.h"
+#include "mesh_postprocess.h"
 #include "terminal.h"
 
 namespace hewmesh::tool {
@@ -80,6 +84,8 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
   p.mass_centre_weight = o.mass_centre_weight;
   mesh::MeshHexReport r;
   mesh::MeshHexAdaptiveReport ar;
+  json smooth;
+  const SmoothInterfacesParams sp = smooth_params(o.flow);
   HexMesh m;
   try {
     if (o.adaptive) {
@@ -93,6 +99,14 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
       r.optimization = ar.optimization;
       r.quality = ar.quality;
       r.seconds = ar.seconds;
+    } else if (sp.flow.flow != FlowKind::None) {
+      // Smoothed while meshing: the pillowed voxel interfaces' vertices go to their flow positions as
+      // far as quality allows (mesh_hex_smoothed), instead of smoothing the finished mesh.
+      const auto ts = std::chrono::steady_clock::now();
+      std::unique_ptr<gpu::Context> ctx = open_device(g);
+      SmoothInterfacesReport sr;
+      m = mesh_hex_smoothed_on(ctx.get(), labels, p, sp, &r, &sr);
+      smooth = smooth_report_json(sr, std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count());
     } else {
       m = mesh::mesh_hex(labels, p, &r);
     }
@@ -101,9 +115,7 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
     fail(ErrorKind::InvalidInput, o.in + ": " + e.what());
   }
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
-  json smooth;
-  const SmoothInterfacesParams sp = smooth_params(o.flow);
-  if (sp.flow.flow != FlowKind::None) {
+  if (sp.flow.flow != FlowKind::None && o.adaptive) {  // adaptive: the finished mesh is smoothed
     const auto ts = std::chrono::steady_clock::now();
     const SmoothInterfacesReport sr = smooth_hex_mesh(g, m, sp);
     smooth = smooth_report_json(sr, std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count());

@@ -57,6 +57,16 @@ SmoothInterfacesReport smooth_hex_mesh(const GlobalOptions& g, HexMesh& m, const
   return smooth_on_device(g, m, p, [](HexMesh& h, const SmoothInterfacesParams& q, const SurfaceFlowFn& f) { return smooth_hex_interfaces_with(h, q, f); }, "hexes");
 }
 
+HexMesh mesh_hex_smoothed_on(gpu::Context* c, const LabelVolume& labels, const mesh::MeshHexParams& p,
+                             const SmoothInterfacesParams& sp, mesh::MeshHexReport* r, SmoothInterfacesReport* sr) {
+  auto flow = [c](SurfaceMesh& s, const GhoFlowParams& fp) { return c ? gpu::smooth_surface_gpu(*c, s, fp) : smooth_surface(s, fp); };
+  HexMesh m = mesh_hex_smoothed(labels, p, sp, flow, r, sr);
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  if (sr && sr->inverted != 0)
+    fail(ErrorKind::Internal, fmt::format("internal error: smoothing left {} inverted hexes; nothing written", sr->inverted));
+  return m;
+}
+
 json smooth_report_json(const SmoothInterfacesReport& r, double seconds) {
   json mats = json::object();
   for (const auto& [m, v0] : r.volume_before) {
@@ -95,6 +105,16 @@ json smooth_report_json(const SmoothInterfacesReport& r, double seconds) {
           {"hex_scaled_jacobian_min_before_optimisation", r.hex_quality_before_optimize},
           {"hex_scaled_jacobian_min_after_optimisation", r.hex_quality_after_optimize},
           {"hex_optimisation_moves", r.hex_optimize_moves},
+          {"hex_targets", r.hex_targets},
+          {"hex_targets_reached", r.hex_targets_reached},
+          {"hex_targets_partly", r.hex_targets_partly},
+          {"hex_moved_rms", r.hex_moved_rms},
+          {"hex_moved_max", r.hex_moved_max},
+          {"hex_target_gap_rms", r.hex_target_gap_rms},
+          {"hex_target_gap_max", r.hex_target_gap_max},
+          {"interface_angle_before", r.interface_angle_before},
+          {"interface_angle_flow", r.interface_angle_flow},
+          {"interface_angle_after", r.interface_angle_after},
           {"inverted", r.inverted}};
 }
 

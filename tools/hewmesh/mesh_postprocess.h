@@ -4,6 +4,7 @@
 #pragma once
 #include <hewmesh/flow/smooth_interfaces.h>
 #include <hewmesh/hex_mesh.h>
+#include <hewmesh/mesh/mesh_hex.h>
 #include <hewmesh/quality/improve_tet_mesh.h>
 #include <hewmesh/quality/tet_quality.h>
 #include <hewmesh/tet_mesh.h>
@@ -12,6 +13,10 @@
 #include <string>
 
 #include "commands.h"
+
+namespace hewmesh::gpu {
+class Context;
+}
 
 namespace hewmesh::tool {
 
@@ -30,6 +35,10 @@ SmoothInterfacesParams smooth_params(const FlowOptions& o);
 // (thrown before the caller writes anything).
 SmoothInterfacesReport smooth_tet_mesh(const GlobalOptions& g, TetMesh& m, const SmoothInterfacesParams& p);
 SmoothInterfacesReport smooth_hex_mesh(const GlobalOptions& g, HexMesh& m, const SmoothInterfacesParams& p);
+// Hex meshing with the interfaces smoothed while meshing (mesh_hex_smoothed; hewmesh mesh --type hex
+// --flow, hewmesh run), the flow on `ctx` when given, else the CPU reference.
+HexMesh mesh_hex_smoothed_on(gpu::Context* ctx, const LabelVolume& labels, const mesh::MeshHexParams& p,
+                             const SmoothInterfacesParams& sp, mesh::MeshHexReport* r, SmoothInterfacesReport* sr);
 
 // Report sections: per-material volumes before/after, displacements, steps, times, inverted ...
 nlohmann::json smooth_report_json(const SmoothInterfacesReport& r, double seconds);

@@ -13,6 +13,8 @@
 #pragma once
 #include <hewmesh/flow/smooth_interfaces.h>
 #include <hewmesh/hex_mesh.h>
+#include <hewmesh/mesh/mesh_hex.h>
+#include <hewmesh/volume.h>
 
 #include <functional>
 
@@ -25,4 +27,34 @@ SmoothInterfacesReport smooth_hex_interfaces(HexMesh& mesh, const SmoothInterfac
 using SurfaceFlowFn = std::function<GhoFlowReport(SurfaceMesh&, const GhoFlowParams&)>;
 SmoothInterfacesReport smooth_hex_interfaces_with(HexMesh& mesh, const SmoothInterfacesParams& params, const SurfaceFlowFn& flow);
 
+// Targets for mesh::MeshHexParams::interface_targets: runs `flow` on the interface surface of `mesh`
+// (extract_hex_interfaces; a pillowed dual-contouring mesh, i.e. the voxel surface) and sets targets[v]
+// to the smoothed position of every interface or boundary vertex v < targets.size() (the original
+// vertices; pillow copies are appended after them and follow in mesh_hex). The hex mesh itself is not
+// changed. With `report`, also the surface's mean angle before and after the flow (surface_mean_angle).
+struct HexFlowTargetsReport {
+  GhoFlowReport surface;
+  double angle_before = 0, angle_after = 0;
+};
+void hex_flow_targets(const HexMesh& mesh, const GhoFlowParams& params, const SurfaceFlowFn& flow,
+                      std::vector<Eigen::Vector3d>& targets, HexFlowTargetsReport* report = nullptr);
+
+// Smoothness of a triangulated interface surface: the mean angle between the normals of two triangles
+// sharing an edge, over the edges inside one patch (both triangles of the same material pair), degrees.
+// A voxel surface is about 34° (90° at each step, 0° on flat parts and across quad diagonals).
+double surface_mean_angle(const SurfaceMesh& surface);
+
+// GHO-smoothed hex meshing (the paper's section 4 for hexes): mesh::mesh_hex with its interface and
+// boundary vertices sent to their positions after `flow` on the pillowed voxel-cube interfaces
+// (hex_flow_targets) instead of towards their mass centres, in move_rounds = 4 rounds (unless
+// params.move_rounds > 1 already) so that the two sides of a thin pillowed layer advance together, each
+// move gated at corner quality min(SJ, 3/κ) ≥ 0.3 and by the per-material volume guard, then the
+// scaled-Jacobian optimisation. Unlike smooth_hex_interfaces on a finished mesh (move everything, then
+// repair what inverted), no hex is ever flattened below the gate, so the thin layers keep their
+// quality (ch2bet, 2 mm: SJ min 0.309, κ max 9.0, volumes within 1.1%; smooth_hex_interfaces after
+// mesh_hex: 0.169, 17.7). The vertices a gate stops stay short of the smooth surface (the report says how far).
+// The report's hex_* and interface_angle_* fields are filled, volume_before is the pillowed voxel
+// mesh's (the voxels'), inverted counts hexes with a corner Jacobian ≤ 0 at the end.
+HexMesh mesh_hex_smoothed(const LabelVolume& labels, mesh::MeshHexParams params, const SmoothInterfacesParams& smooth,
+                          const SurfaceFlowFn& flow, mesh::MeshHexReport* mesh_report, SmoothInterfacesReport* smooth_report);
 }  // namespace hewmesh

@@ -95,6 +95,15 @@ struct SmoothInterfacesReport {
   double intersection_seconds = 0;
   double hex_quality_before_optimize = 0, hex_quality_after_optimize = 0;  // hex meshes: worst scaled Jacobian
   int64_t hex_optimize_moves = 0;
+  // Hex meshes smoothed while meshing (mesh_hex_smoothed): the quality-gated move of the interface and
+  // boundary vertices to their flow positions — how many had a target (pillow copies included), reached
+  // it, got part of the way; how far the interface vertices moved from the voxel cubes and how far from
+  // the flow's surface they ended (mm, rms and max over the interface vertices); the
+  // interfaces' mean angle between adjacent triangles (surface_mean_angle, degrees) on the voxel cubes,
+  // on the flow's surface and at the end.
+  int64_t hex_targets = 0, hex_targets_reached = 0, hex_targets_partly = 0;
+  double hex_moved_rms = 0, hex_moved_max = 0, hex_target_gap_rms = 0, hex_target_gap_max = 0;
+  double interface_angle_before = 0, interface_angle_flow = 0, interface_angle_after = 0;
   double seconds = 0, extract_seconds = 0, interior_seconds = 0;  // whole smoothing; its extraction and interior parts
   double max_relative_volume_change() const;
 };

@@ -19,6 +19,10 @@
 #include <hewmesh/quality/optimize_hex.h>
 #include <hewmesh/volume.h>
 
+#include <Eigen/Core>
+#include <functional>
+#include <vector>
+
 namespace hewmesh::mesh {
 
 struct MeshHexParams {
@@ -28,6 +32,13 @@ struct MeshHexParams {
   double mass_centre_weight = 0.25;    // how far towards the mass centres boundary vertices go, [0, 1]
   bool move_copies = true;            // pillow copies move by the same displacement as their vertex
   quality::MoveTowardsParams move;
+  // Optional: where the interface and boundary vertices should go instead of (mass_centre_weight of the
+  // way to) their mass centres, e.g. their GHO-smoothed positions (flow/smooth_hex_interfaces.h:
+  // hex_flow_targets). Called once on the pillowed mesh, before the move, with the mass-centre targets
+  // of the original (dual-contouring) vertices, which it may overwrite (it must keep their number); the
+  // move then goes all the way to these targets as far as quality allows, copies following their vertex.
+  std::function<void(const HexMesh& pillowed, std::vector<Eigen::Vector3d>& targets)> interface_targets;
+  int move_rounds = 1;                 // quality::move_towards_in_rounds
   bool optimize = true;
   quality::OptimizeHexParams optimization;
 };
@@ -38,6 +49,12 @@ struct MeshHexReport {
   quality::MoveTowardsReport move;
   quality::OptimizeHexReport optimization;
   quality::HexQualityReport quality;
+  // Of the original vertices with a target (interface and boundary vertices): how far they moved from
+  // their dual-contouring (voxel-cube) positions and how far from their targets they ended (after the
+  // move and the optimisation), mm.
+  int64_t targeted_vertices = 0;
+  double displacement_rms = 0, displacement_max = 0, target_gap_rms = 0, target_gap_max = 0;
+  double targets_seconds = 0;  // in interface_targets
   double seconds = 0;
 };
 
