@@ -46,6 +46,13 @@ for f, kind in (("out/tet.vtu", "tetra"), ("out/tet.msh", "tetra"), ("out/hex.vt
 st = report["stages"]
 assert st["mesh_tet"]["inverted"] == 0 and st["final_tet"]["inverted"] == 0 and st["mesh_hex"]["inverted"] == 0
 assert st["smooth"]["max_relative_volume_change"] < 0.01
+# The run's --flow (gho) smooths the hex interfaces too, while meshing: they moved, got smoother, and the
+# hex mesh kept its bounds and volumes.
+hs = st["mesh_hex"]["smooth"]
+assert hs["flow"] == "gho" and hs["steps"] == 5 and hs["inverted"] == 0, hs
+assert hs["hex_moved_rms"] > 0 and hs["interface_angle_after"] < hs["interface_angle_before"], hs
+assert hs["max_relative_volume_change"] < 0.02, hs
+assert st["mesh_hex"]["scaled_jacobian_min"] >= 0.3 and st["mesh_hex"]["condition_max"] <= 10, st["mesh_hex"]
 print("report valid;", st["final_tet"]["elements"], "tets,", st["mesh_hex"]["elements"], "hexes")
 PY
 

@@ -1,0 +1,94 @@
+// GHO-smoothed hex meshing (flow/smooth_hex_interfaces.h: mesh_hex_smoothed): the pillowed voxel
+// interfaces' vertices go to their flow positions through the quality-gated move, so a thin (2-voxel)
+// shell keeps the hex issue's bounds while its interfaces get smoother.
+#include <catch2/catch.hpp>
+#include <hewmesh/flow/gho_flow.h>
+#include <hewmesh/flow/smooth_hex_interfaces.h>
+#include <hewmesh/mesh/check_hex_mesh.h>
+#include <hewmesh/mesh/mesh_hex.h>
+#include <hewmesh/quality/hex_quality.h>
+
+#include <cmath>
+#include <map>
+
+#include "hex_shapes.h"
+
+using namespace hewmesh;
+
+namespace {
+
+// Three nested materials: a core (3, r < 5.5), a middle shell (2, to 9.5) and a 2-voxel outer shell
+// (1, to 11.5), off-centre so that the voxel surfaces are irregular.
+LabelVolume shells(int64_t n) {
+  LabelVolume v = test::label_grid(n, n, n);
+  const double c = 0.5 * static_cast<double>(n - 1) + 0.3;
+  for (int64_t z = 0; z < n; ++z)
+    for (int64_t y = 0; y < n; ++y)
+      for (int64_t x = 0; x < n; ++x) {
+        const double r = std::sqrt((x - c) * (x - c) + (y - c + 0.2) * (y - c + 0.2) + (z - c) * (z - c));
+        v.at(x, y, z) = r < 5.5 ? 3 : r < 9.5 ? 2 : r < 11.5 ? 1 : 0;
+      }
+  return v;
+}
+
+SurfaceFlowFn cpu_flow() {
+  return [](SurfaceMesh& s, const GhoFlowParams& p) { return smooth_surface(s, p); };
+}
+
+}  // namespace
+
+TEST_CASE("GHO-smoothed hex mesh of nested shells with a 2-voxel layer: no inverted hex, SJ min >= 0.3, "
+          "condition <= 10, volumes within 2%, interfaces smoother", "[mesh_hex_smoothed]") {
+  const LabelVolume labels = shells(28);
+  std::map<uint16_t, double> voxels;
+  for (uint16_t l : labels.data) voxels[l] += 1.0;
+  SmoothInterfacesParams sp;  // gho, 100 steps, dt 0.02
+  mesh::MeshHexReport mr;
+  SmoothInterfacesReport sr;
+  const HexMesh m = mesh_hex_smoothed(labels, {}, sp, cpu_flow(), &mr, &sr);
+  const auto& q = mr.quality;
+  INFO("SJ min " << q.scaled_jacobian_min << " cond max " << q.condition_max << " angle " << sr.interface_angle_before << " -> "
+                 << sr.interface_angle_flow << " (flow) -> " << sr.interface_angle_after << ", moved rms " << sr.hex_moved_rms
+                 << " gap rms " << sr.hex_target_gap_rms << " flow rms " << sr.surface.rms_displacement);
+  CHECK(sr.surface.steps == 100);
+  CHECK(q.inverted == 0);
+  CHECK(sr.inverted == 0);
+  CHECK(q.scaled_jacobian_min >= 0.3);
+  CHECK(q.condition_max <= 10);
+  CHECK(mesh::check_hex_mesh(m).ok());
+  for (const auto& mv : q.materials) {
+    INFO("material " << mv.material << " volume " << mv.volume << " voxels " << voxels[mv.material]);
+    CHECK(std::abs(mv.volume - voxels[mv.material]) <= 0.02 * voxels[mv.material]);
+  }
+  // Smoothed: the interfaces moved most of the way to the flow's surface and their mean angle between
+  // adjacent triangles fell most of the way from the voxels' to the flow's.
+  CHECK(sr.surface.rms_displacement > 0.2);
+  CHECK(sr.hex_moved_rms > 0.6 * sr.surface.rms_displacement);
+  CHECK(sr.hex_target_gap_rms < 0.4 * sr.surface.rms_displacement);
+  CHECK(sr.interface_angle_flow < 0.7 * sr.interface_angle_before);
+  CHECK(sr.interface_angle_after - sr.interface_angle_flow < 0.3 * (sr.interface_angle_before - sr.interface_angle_flow));
+}
+
+TEST_CASE("moving in rounds gets the thin layer's vertices closer to the flow's surface than one move", "[mesh_hex_smoothed]") {
+  const LabelVolume labels = shells(28);
+  SmoothInterfacesParams sp;
+  sp.flow.steps = 50;
+  mesh::MeshHexParams one;
+  one.move_rounds = 1;
+  one.optimize = false;
+  SmoothInterfacesReport r1, r4;
+  mesh::MeshHexReport m1, m4;
+  // move_rounds 1 is taken as "the default" (4) by mesh_hex_smoothed, so call mesh_hex with the targets.
+  HexFlowTargetsReport fr;
+  one.interface_targets = [&](const HexMesh& h, std::vector<Eigen::Vector3d>& t) { hex_flow_targets(h, sp.flow, cpu_flow(), t, &fr); };
+  const HexMesh a = mesh::mesh_hex(labels, one, &m1);
+  mesh::MeshHexParams four = one;
+  four.move_rounds = 4;
+  const HexMesh b = mesh::mesh_hex(labels, four, &m4);
+  INFO("gap rms 1 round " << m1.target_gap_rms << ", 4 rounds " << m4.target_gap_rms);
+  CHECK(m1.targeted_vertices == m4.targeted_vertices);
+  CHECK(m1.targeted_vertices > 0);
+  CHECK(m4.target_gap_rms < 0.8 * m1.target_gap_rms);
+  CHECK(m1.quality.inverted == 0);
+  CHECK(m4.quality.inverted == 0);
+}
