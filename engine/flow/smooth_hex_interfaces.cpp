@@ -193,6 +193,10 @@ HexMesh mesh_hex_smoothed(const LabelVolume& labels, mesh::MeshHexParams params,
       hex_flow_targets(pillowed, smooth.flow, flow, targets, &fr);
     };
     if (params.move_rounds <= 1) params.move_rounds = 4;
+    // The smoothed interfaces leave many more hexes below 0.4 than the mass-centre move (phantom, 2 mm:
+    // 142 k): optimising only those below 0.35 halves the optimisation (11.9 -> 5.6 s CPU) and gives the
+    // same worst SJ (0.307) and condition number (9.78).
+    params.optimization.target = std::min(params.optimization.target, 0.35);
   }
   mesh::MeshHexReport mr;
   HexMesh m = mesh::mesh_hex(labels, params, &mr);

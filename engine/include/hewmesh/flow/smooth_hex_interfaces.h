@@ -49,7 +49,7 @@ double surface_mean_angle(const SurfaceMesh& surface);
 // (hex_flow_targets) instead of towards their mass centres, in move_rounds = 4 rounds (unless
 // params.move_rounds > 1 already) so that the two sides of a thin pillowed layer advance together, each
 // move gated at corner quality min(SJ, 3/κ) ≥ 0.3 and by the per-material volume guard, then the
-// scaled-Jacobian optimisation. Unlike smooth_hex_interfaces on a finished mesh (move everything, then
+// scaled-Jacobian optimisation (of the hexes below min(its target, 0.35)). Unlike smooth_hex_interfaces on a finished mesh (move everything, then
 // repair what inverted), no hex is ever flattened below the gate, so the thin layers keep their
 // quality (ch2bet, 2 mm: SJ min 0.309, κ max 9.0, volumes within 1.1%; smooth_hex_interfaces after
 // mesh_hex: 0.169, 17.7). The vertices a gate stops stay short of the smooth surface (the report says how far).
