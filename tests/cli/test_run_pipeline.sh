@@ -48,7 +48,7 @@ assert st["mesh_tet"]["inverted"] == 0 and st["final_tet"]["inverted"] == 0 and 
 assert st["smooth"]["max_relative_volume_change"] < 0.01
 # The run's --flow (gho) smooths the hex interfaces too, while meshing: they moved, got smoother, and the
 # hex mesh kept its bounds and volumes.
-hs = st["mesh_hex"]["smooth"]
+hs = st["smooth_hex"]
 assert hs["flow"] == "gho" and hs["steps"] == 5 and hs["inverted"] == 0, hs
 assert hs["hex_moved_rms"] > 0 and hs["interface_angle_after"] < hs["interface_angle_before"], hs
 assert hs["max_relative_volume_change"] < 0.02, hs

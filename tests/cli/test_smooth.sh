@@ -106,6 +106,10 @@ assert h['smooth']['max_relative_volume_change'] < 0.01
 # the scaled-Jacobian optimisation after the flow never lowers the worst corner
 assert h['smooth']['hex_scaled_jacobian_min_after_optimisation'] >= h['smooth']['hex_scaled_jacobian_min_before_optimisation'] > 0
 assert abs(h['scaled_jacobian_min'] - h['smooth']['hex_scaled_jacobian_min_after_optimisation']) < 1e-6
+# smoothed while meshing (mesh_hex_smoothed): the issue's hex bounds hold, the interfaces moved and got smoother
+assert h['scaled_jacobian_min'] >= 0.3 and h['condition_max'] <= 10, (h['scaled_jacobian_min'], h['condition_max'])
+assert h['smooth']['hex_moved_rms'] > 0 and h['smooth']['interface_angle_after'] < h['smooth']['interface_angle_before'], h['smooth']
+for m, v in h['materials'].items(): assert abs(v['volume'] - v['voxel_volume']) < 0.02 * v['voxel_volume'], (m, v)
 " || fail "mesh --flow/--improve reports"
 
 echo "not a mesh" > junk.vtu

@@ -351,7 +351,8 @@ void run_mesh_hex(RunState& s) {
                                     {"scaled_jacobian_histogram", q.scaled_jacobian_histogram},
                                     {"seconds", r.seconds},
                                     {"outputs", outs}};
-  if (sp.flow.flow != FlowKind::None) s.report["stages"]["mesh_hex"]["smooth"] = smooth_report_json(sr, hex_seconds);
+  // Its own section (a table in report.html): the smoothing done inside the mesh_hex stage.
+  if (sp.flow.flow != FlowKind::None) s.report["stages"]["smooth_hex"] = smooth_report_json(sr, hex_seconds);
   if (live_hooks().hex) live_hooks().hex(s.hex);
   const std::string smoothed = sp.flow.flow == FlowKind::None ? std::string()
       : fmt::format(", {} smoothed (mean interface angle {:.1f} -> {:.1f} deg)", to_string(sr.surface.flow), sr.interface_angle_before,
