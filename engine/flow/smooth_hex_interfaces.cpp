@@ -238,61 +238,103 @@ SmoothInterfacesReport smooth_hex_interfaces_with(HexMesh& m, const SmoothInterf
   for (std::size_t h = 0; h < m.hexes.size(); ++h) floor0[h] = p.min_volume_fraction * std::max(min_jacobian(m, h), 0.0);
   InterfaceSurface s = extract_hex_interfaces(m);
   r.extract_seconds = since(t0);
+  r.interface_angle_before = surface_mean_angle(s.surface);
   r.surface = flow(s.surface, p.flow);
+  r.interface_angle_flow = surface_mean_angle(s.surface);
   const auto t1 = clock::now();
   std::vector<uint8_t> on_surface(m.vertices.size(), 0);
   for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
     m.vertices[static_cast<std::size_t>(s.tet_vertex[i])] = s.surface.vertices[i];
     on_surface[static_cast<std::size_t>(s.tet_vertex[i])] = 1;
   }
-  const HexAdjacency a = hex_adjacency(m);
-  std::vector<double> floor(m.hexes.size());
-  for (int sweep = 0; sweep < p.relax_sweeps; ++sweep)
-    for (std::size_t i = 0; i < m.vertices.size(); ++i) {
-      if (on_surface[i] || a.neighbours[i].empty()) continue;
-      Vector3d c = Vector3d::Zero();
-      for (int32_t v : a.neighbours[i]) c += m.vertices[static_cast<std::size_t>(v)];
-      c /= double(a.neighbours[i].size());
-      for (int32_t h : a.hexes[i])
-        floor[static_cast<std::size_t>(h)] = std::min(min_jacobian(m, static_cast<std::size_t>(h)), floor0[static_cast<std::size_t>(h)]);
-      Vector3d d = c - m.vertices[i];
-      bool moved = false;
-      for (int k = 0; k < 5 && !moved; ++k, d *= 0.5)
-        if (acceptable(m, a, i, m.vertices[i] + d, floor)) m.vertices[i] += d, moved = true;
-      ++(moved ? r.interior_moves : r.interior_rejected);
+  if (p.hex_gated_move) {
+    // Targets: the flow's positions for the interface vertices (back at their input positions for now),
+    // the input displacement of its one interface neighbour for an interior vertex next to exactly one
+    // (a pillow copy follows its boundary vertex); then the quality-gated move in rounds.
+    std::vector<Vector3d> targets = input;
+    for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
+      const auto v = static_cast<std::size_t>(s.tet_vertex[i]);
+      targets[v] = m.vertices[v];
+      m.vertices[v] = input[v];
     }
-  // Vertices of hexes still inverted go back towards their input positions: the largest halving of the
-  // displacement that leaves their hexes positive, else all the way (the input is valid), until none is.
-  // Surface vertices go first; interior vertices of a hex whose surface vertices are all back (their
-  // relaxation was accepted against an already inverted neighbour) follow.
-  const std::vector<double> zero(m.hexes.size(), 0.0);
-  for (int pass = 0; pass < 60; ++pass) {
-    bool any = false;
-    for (std::size_t h = 0; h < m.hexes.size(); ++h) {
-      if (min_jacobian(m, h) > 0) continue;
-      any = true;
-      bool surface_back = true;
-      for (int32_t v : m.hexes[h])
-        if (on_surface[static_cast<std::size_t>(v)] && m.vertices[static_cast<std::size_t>(v)] != input[static_cast<std::size_t>(v)])
-          surface_back = false;
-      for (int32_t v : m.hexes[h]) {
-        const auto i = static_cast<std::size_t>(v);
-        if ((!on_surface[i] && !surface_back) || m.vertices[i] == input[i]) continue;
-        Vector3d d = m.vertices[i] - input[i];
-        bool done = false;
-        for (int k = 0; k < 8 && !done; ++k) {
-          d *= 0.5;
-          if (acceptable(m, a, i, input[i] + d, zero)) m.vertices[i] = input[i] + d, done = true;
-        }
-        if (!done) m.vertices[i] = input[i];
-        ++r.pulled_back;
+    const HexAdjacency a = hex_adjacency(m);
+    for (std::size_t v = 0; v < m.vertices.size(); ++v) {
+      if (on_surface[v]) continue;
+      int32_t only = -1;
+      int count = 0;
+      for (int32_t n : a.neighbours[v])
+        if (on_surface[static_cast<std::size_t>(n)]) only = n, ++count;
+      if (count == 1) targets[v] = input[v] + (targets[static_cast<std::size_t>(only)] - input[static_cast<std::size_t>(only)]);
+    }
+    // The volume guard for the volume-preserving flows only (laplace is the shrinking baseline).
+    quality::MoveTowardsParams mp = p.hex_move;
+    if (!((p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso) && p.flow.preserve_volume)) mp.max_volume_change = 0;
+    quality::MoveTowardsReport mr;
+    quality::move_towards_in_rounds(m, targets, p.hex_move_rounds, mp, &mr);
+    r.hex_targets = mr.targets, r.hex_targets_reached = mr.reached, r.hex_targets_partly = mr.partly;
+    r.interior_moves = static_cast<std::size_t>(mr.reached + mr.partly);
+    r.pulled_back = static_cast<std::size_t>(mr.returned);
+    double d2 = 0, g2 = 0;
+    for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
+      const auto v = static_cast<std::size_t>(s.tet_vertex[i]);
+      const double d = (m.vertices[v] - input[v]).norm(), g = (m.vertices[v] - targets[v]).norm();
+      d2 += d * d, g2 += g * g;
+      r.hex_moved_max = std::max(r.hex_moved_max, d), r.hex_target_gap_max = std::max(r.hex_target_gap_max, g);
+    }
+    if (!s.tet_vertex.empty()) {
+      r.hex_moved_rms = std::sqrt(d2 / double(s.tet_vertex.size()));
+      r.hex_target_gap_rms = std::sqrt(g2 / double(s.tet_vertex.size()));
+    }
+  } else {
+    const HexAdjacency a = hex_adjacency(m);
+    std::vector<double> floor(m.hexes.size());
+    for (int sweep = 0; sweep < p.relax_sweeps; ++sweep)
+      for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+        if (on_surface[i] || a.neighbours[i].empty()) continue;
+        Vector3d c = Vector3d::Zero();
+        for (int32_t v : a.neighbours[i]) c += m.vertices[static_cast<std::size_t>(v)];
+        c /= double(a.neighbours[i].size());
+        for (int32_t h : a.hexes[i])
+          floor[static_cast<std::size_t>(h)] = std::min(min_jacobian(m, static_cast<std::size_t>(h)), floor0[static_cast<std::size_t>(h)]);
+        Vector3d d = c - m.vertices[i];
+        bool moved = false;
+        for (int k = 0; k < 5 && !moved; ++k, d *= 0.5)
+          if (acceptable(m, a, i, m.vertices[i] + d, floor)) m.vertices[i] += d, moved = true;
+        ++(moved ? r.interior_moves : r.interior_rejected);
       }
+    // Vertices of hexes still inverted go back towards their input positions: the largest halving of the
+    // displacement that leaves their hexes positive, else all the way (the input is valid), until none is.
+    // Surface vertices go first; interior vertices of a hex whose surface vertices are all back (their
+    // relaxation was accepted against an already inverted neighbour) follow.
+    const std::vector<double> zero(m.hexes.size(), 0.0);
+    for (int pass = 0; pass < 60; ++pass) {
+      bool any = false;
+      for (std::size_t h = 0; h < m.hexes.size(); ++h) {
+        if (min_jacobian(m, h) > 0) continue;
+        any = true;
+        bool surface_back = true;
+        for (int32_t v : m.hexes[h])
+          if (on_surface[static_cast<std::size_t>(v)] && m.vertices[static_cast<std::size_t>(v)] != input[static_cast<std::size_t>(v)])
+            surface_back = false;
+        for (int32_t v : m.hexes[h]) {
+          const auto i = static_cast<std::size_t>(v);
+          if ((!on_surface[i] && !surface_back) || m.vertices[i] == input[i]) continue;
+          Vector3d d = m.vertices[i] - input[i];
+          bool done = false;
+          for (int k = 0; k < 8 && !done; ++k) {
+            d *= 0.5;
+            if (acceptable(m, a, i, input[i] + d, zero)) m.vertices[i] = input[i] + d, done = true;
+          }
+          if (!done) m.vertices[i] = input[i];
+          ++r.pulled_back;
+        }
+      }
+      if (!any) break;
     }
-    if (!any) break;
+    // The volume-preserving flows only (laplace is the shrinking baseline; none moves no surface vertex).
+    const bool keeps_volume = p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso;
+    if (keeps_volume && p.flow.preserve_volume) r.volume_restored = restore_hex_volumes(m, a, s, r.volume_before, floor0);
   }
-  // The volume-preserving flows only (laplace is the shrinking baseline; none moves no surface vertex).
-  const bool keeps_volume = p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso;
-  if (keeps_volume && p.flow.preserve_volume) r.volume_restored = restore_hex_volumes(m, a, s, r.volume_before, floor0);
   if (p.hex_optimize && p.flow.flow != FlowKind::None) {
     quality::OptimizeHexReport o;
     quality::optimize_hex(m, p.hex_optimize_params, &o);
@@ -303,6 +345,7 @@ SmoothInterfacesReport smooth_hex_interfaces_with(HexMesh& m, const SmoothInterf
   r.inverted = 0;
   for (std::size_t h = 0; h < m.hexes.size(); ++h) r.inverted += min_jacobian(m, h) <= 0;
   r.volume_after = hex_material_volumes(m);
+  r.interface_angle_after = surface_mean_angle(extract_hex_interfaces(m).surface);
   r.interior_seconds = since(t1);
   r.seconds = since(t0);
   return r;

@@ -419,8 +419,11 @@ int64_t give_volume_back(HexMesh& mesh, const Incidence& inc, const std::vector<
 
 }  // namespace
 
-void move_towards(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, const MoveTowardsParams& params,
-                  MoveTowardsReport* report) {
+namespace {
+
+// move_towards with the volume guard against `reference` (the volumes before the moves when null).
+void move_towards_from(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, const MoveTowardsParams& params,
+                       MoveTowardsReport* report, const std::vector<double>* reference) {
   const auto t0 = std::chrono::steady_clock::now();
   HEWMESH_ASSERT(targets.size() <= mesh.vertices.size(), "more targets than vertices");
   MoveTowardsReport r;
@@ -444,7 +447,8 @@ void move_towards(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, co
   for (std::size_t v = 0; v < targets.size(); ++v)
     if ((targets[v] - start[v]).squaredNorm() > 1e-24) todo.push_back(v);
   r.targets = static_cast<int64_t>(todo.size());
-  const std::vector<double> volumes_before = params.max_volume_change > 0 ? material_volumes(mesh) : std::vector<double>();
+  const std::vector<double> volumes_before =
+      params.max_volume_change > 0 ? (reference ? *reference : material_volumes(mesh)) : std::vector<double>();
   for (int pass = 0; pass < params.max_passes; ++pass) {
     bool any = false;
     for (std::size_t v : todo) {
@@ -474,17 +478,25 @@ void move_towards(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, co
   if (report) *report = r;
 }
 
+}  // namespace
+
+void move_towards(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, const MoveTowardsParams& params,
+                  MoveTowardsReport* report) {
+  move_towards_from(mesh, targets, params, report, nullptr);
+}
+
 void move_towards_in_rounds(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, int rounds,
                             const MoveTowardsParams& params, MoveTowardsReport* report) {
   if (rounds <= 1) return move_towards(mesh, targets, params, report);
   const std::vector<Eigen::Vector3d> start(mesh.vertices.begin(), mesh.vertices.begin() + static_cast<std::ptrdiff_t>(targets.size()));
   std::vector<Eigen::Vector3d> t(targets.size());
   MoveTowardsReport sum;
+  const std::vector<double> reference = params.max_volume_change > 0 ? material_volumes(mesh) : std::vector<double>();
   for (int k = 1; k <= rounds; ++k) {
     const double f = double(k) / double(rounds);
     for (std::size_t v = 0; v < t.size(); ++v) t[v] = start[v] + f * (targets[v] - start[v]);
     MoveTowardsReport r;
-    move_towards(mesh, t, params, &r);
+    move_towards_from(mesh, t, params, &r, &reference);
     sum.returned += r.returned;
     sum.seconds += r.seconds;
     sum.targets = r.targets, sum.reached = r.reached, sum.partly = r.partly;

@@ -4,7 +4,9 @@
 #include <catch2/catch.hpp>
 #include <hewmesh/flow/gho_flow.h>
 #include <hewmesh/flow/smooth_hex_interfaces.h>
+#include <hewmesh/io/volume_io.h>
 #include <hewmesh/mesh/check_hex_mesh.h>
+#include <hewmesh/mesh/downsample_labels.h>
 #include <hewmesh/mesh/mesh_hex.h>
 #include <hewmesh/quality/hex_quality.h>
 
@@ -12,6 +14,7 @@
 #include <map>
 
 #include "hex_shapes.h"
+#include <test_support.h>
 
 using namespace hewmesh;
 
@@ -37,8 +40,8 @@ SurfaceFlowFn cpu_flow() {
 
 }  // namespace
 
-TEST_CASE("GHO-smoothed hex mesh of nested shells with a 2-voxel layer: no inverted hex, SJ min >= 0.3, "
-          "condition <= 10, volumes within 2%, interfaces smoother", "[mesh_hex_smoothed]") {
+// No inverted hex, SJ min >= 0.3, condition number <= 10, volumes within 2%, interfaces smoother.
+TEST_CASE("GHO-smoothed hex meshing of shells with a 2-voxel layer keeps the hex bounds", "[mesh_hex_smoothed]") {
   const LabelVolume labels = shells(28);
   std::map<uint16_t, double> voxels;
   for (uint16_t l : labels.data) voxels[l] += 1.0;
@@ -69,7 +72,7 @@ TEST_CASE("GHO-smoothed hex mesh of nested shells with a 2-voxel layer: no inver
   CHECK(sr.interface_angle_after - sr.interface_angle_flow < 0.3 * (sr.interface_angle_before - sr.interface_angle_flow));
 }
 
-TEST_CASE("moving in rounds gets the thin layer's vertices closer to the flow's surface than one move", "[mesh_hex_smoothed]") {
+TEST_CASE("moving in rounds ends closer to the flow's surface than one move", "[mesh_hex_smoothed]") {
   const LabelVolume labels = shells(28);
   SmoothInterfacesParams sp;
   sp.flow.steps = 50;
@@ -91,4 +94,63 @@ TEST_CASE("moving in rounds gets the thin layer's vertices closer to the flow's 
   CHECK(m4.target_gap_rms < 0.8 * m1.target_gap_rms);
   CHECK(m1.quality.inverted == 0);
   CHECK(m4.quality.inverted == 0);
+}
+
+// The gated move in smooth_hex_interfaces: the same bounds on a finished (pillowed, moved, optimised) mesh.
+TEST_CASE("GHO smoothing of a finished hex mesh of thin shells keeps the hex bounds", "[mesh_hex_smoothed]") {
+  const LabelVolume labels = shells(28);
+  std::map<uint16_t, double> voxels;
+  for (uint16_t l : labels.data) voxels[l] += 1.0;
+  HexMesh m = mesh::mesh_hex(labels);
+  const auto hexes = m.hexes;
+  SmoothInterfacesParams sp;
+  const SmoothInterfacesReport r = smooth_hex_interfaces(m, sp);
+  const auto q = quality::measure_hex_quality(m);
+  INFO("SJ min " << q.scaled_jacobian_min << " cond max " << q.condition_max << " angle " << r.interface_angle_before << " -> "
+                 << r.interface_angle_flow << " (flow) -> " << r.interface_angle_after << ", moved rms " << r.hex_moved_rms
+                 << " gap rms " << r.hex_target_gap_rms << " volume change " << r.max_relative_volume_change());
+  CHECK(m.hexes == hexes);
+  CHECK(r.inverted == 0);
+  CHECK(q.inverted == 0);
+  CHECK(q.scaled_jacobian_min >= 0.3);
+  CHECK(q.condition_max <= 10);
+  CHECK(mesh::check_hex_mesh(m).ok());
+  CHECK(r.max_relative_volume_change() <= 0.01);
+  for (const auto& mv : q.materials) {
+    INFO("material " << mv.material << " volume " << mv.volume << " voxels " << voxels[mv.material]);
+    CHECK(std::abs(mv.volume - voxels[mv.material]) <= 0.02 * voxels[mv.material]);
+  }
+  CHECK(r.hex_moved_rms > 0.5 * r.surface.rms_displacement);
+  CHECK(r.interface_angle_after < 0.5 * r.interface_angle_before);
+}
+
+// On real data the old way (move every interface vertex to the flow's position, then repair) ends at SJ
+// min 0.24 / condition 13.9 on ch2bet at 3 mm: the thin pillowed layers. BrainWeb crisp phantom
+// (CSF 1, GM 2+8, WM 3) at mesh step 3, about 7 s.
+TEST_CASE("GHO-smoothed hex mesh of the BrainWeb phantom at 3 mm keeps the hex bounds", "[mesh_hex_smoothed][brainweb]") {
+  const auto file = test::shared_data_file("brainweb/phantom_1.0mm_normal_crisp.rawb.gz");
+  if (file.empty()) HEWMESH_SKIP("../shared/data/brainweb/phantom_1.0mm_normal_crisp.rawb.gz not found");
+  io::ReadOptions ro;
+  ro.raw.dims = std::array<int64_t, 3>{181, 217, 181};
+  LabelVolume fine = io::read_labels(file, ro);
+  for (auto& x : fine.data) x = x == 1 ? 1 : (x == 2 || x == 8) ? 2 : x == 3 ? 3 : 0;
+  std::map<uint16_t, double> voxels;
+  for (uint16_t l : fine.data) voxels[l] += 1.0;
+  const LabelVolume labels = mesh::downsample_labels(fine, 3);
+  mesh::MeshHexReport mr;
+  SmoothInterfacesReport sr;
+  const HexMesh m = mesh_hex_smoothed(labels, {}, SmoothInterfacesParams{}, cpu_flow(), &mr, &sr);
+  const auto& q = mr.quality;
+  INFO("SJ min " << q.scaled_jacobian_min << " cond max " << q.condition_max << " angle " << sr.interface_angle_before << " -> "
+                 << sr.interface_angle_flow << " -> " << sr.interface_angle_after << ", gap rms " << sr.hex_target_gap_rms);
+  CHECK(q.inverted == 0);
+  CHECK(q.scaled_jacobian_min >= 0.3);
+  CHECK(q.condition_max <= 10);
+  CHECK(mesh::check_hex_mesh(m).ok());
+  for (const auto& mv : q.materials) {
+    INFO("material " << mv.material << " volume " << mv.volume << " voxels " << voxels[mv.material]);
+    CHECK(std::abs(mv.volume - voxels[mv.material]) <= 0.02 * voxels[mv.material]);
+  }
+  CHECK(sr.interface_angle_after < 0.65 * sr.interface_angle_before);
+  CHECK(sr.hex_target_gap_rms < 0.3 * sr.surface.rms_displacement);
 }

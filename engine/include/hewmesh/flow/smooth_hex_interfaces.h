@@ -1,14 +1,27 @@
 // GHO smoothing of a hex mesh's material interfaces and outer boundary (the quad version of
 // smooth_interfaces.h). Each interface quad (kept once, oriented out of the larger label; boundary quads of
 // non-background hexes as {m, 0}) is split into two triangles (a, b, c), (a, c, d) for the flow, which is
-// evaluated on those triangles; the quads' vertices are the triangles' vertices, so the hex mesh follows
-// exactly. Interior vertices then relax towards their edge neighbours' centroid, a move accepted only if
-// no incident hex's smallest corner Jacobian drops below min(its value before, min_volume_fraction × its
-// input value) (halved up to 4 times); surface vertices of a hex still inverted are pulled back towards
-// their input positions. For gho and gho-iso (preserve_volume) the per-material hex volumes are then
-// restored by minimum-norm normal offsets of the interface patches (as correct_volumes, a few rounds, each
-// move accepted only if no hex drops below min(its value, min_volume_fraction × its input value)): the pull-back is not volume preserving, and on thin
-// pillowed layers it moves many vertices (ch2bet at 3 mm: 34 346 pulled back, CSF −1.14% without this).
+// evaluated on those triangles; the quads' vertices are the triangles' vertices.
+//
+// Default (hex_gated_move): the flow's positions are targets, not positions. The interface vertices and
+// the interior vertices next to exactly one interface vertex (pillow copies, which follow their vertex's
+// displacement) move towards them by quality::move_towards_in_rounds (hex_move_rounds = 4 rounds, each
+// move kept only if no corner it touches falls below min(SJ, 3/κ) = 0.3 unless it was already lower;
+// for gho and gho-iso the move's volume guard keeps every material within 1% of its volume before),
+// then the scaled-Jacobian optimisation. No hex is flattened on the way, so thin pillowed layers keep
+// the hex issue's bounds: ch2bet at 3 mm, a finished `hewmesh run --flow none` mesh smoothed by
+// `hewmesh smooth`: SJ min 0.316, condition max 9.04, volume change 0.5% (the old way below: 0.242,
+// 13.9). Vertices a gate stops stay short of the flow's surface (hex_target_gap_*).
+//
+// hex_gated_move = false (the old way): every interface vertex goes to its flow position; interior
+// vertices relax towards their edge neighbours' centroid, a move accepted only if no incident hex's
+// smallest corner Jacobian drops below min(its value before, min_volume_fraction × its input value)
+// (halved up to 4 times); surface vertices of a hex still inverted are pulled back towards their input
+// positions; for gho and gho-iso (preserve_volume) the per-material hex volumes are then restored by
+// minimum-norm normal offsets of the interface patches (as correct_volumes, a few rounds, each move
+// accepted only if no hex drops below min(its value, min_volume_fraction × its input value)): the
+// pull-back is not volume preserving, and on thin pillowed layers it moves many vertices (ch2bet at
+// 3 mm: 34 346 pulled back, CSF −1.14% without this). This leaves near-flat hexes on thin layers.
 // Topology never changes. inverted counts hexes with a corner Jacobian ≤ 0.
 #pragma once
 #include <hewmesh/flow/smooth_interfaces.h>

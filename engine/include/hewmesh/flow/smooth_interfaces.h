@@ -76,6 +76,13 @@ struct SmoothInterfacesParams {
   bool repair_intersections = true;  // tet meshes: step 4b
   bool hex_optimize = true;
   quality::OptimizeHexParams hex_optimize_params{.feature_angle = 60};
+  // Hex meshes: move the vertices to the flow's positions by the quality-gated move (as
+  // mesh_hex_smoothed: quality::move_towards_in_rounds, pillow copies following their vertex, no corner
+  // pushed below min(SJ, 3/κ) = 0.3, the move's own 1% volume guard instead of the normal-offset
+  // restore) instead of moving them all, relaxing the interior and pulling back what inverted.
+  bool hex_gated_move = true;
+  int hex_move_rounds = 4;
+  quality::MoveTowardsParams hex_move{};
 };
 
 struct SmoothInterfacesReport {

@@ -75,7 +75,8 @@ void move_towards(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, co
                   MoveTowardsReport* report = nullptr);
 // move_towards in `rounds` rounds, round k to start + k/rounds × (target − start), so that neighbours
 // (a boundary vertex and its pillow copies, the two sides of a thin layer) advance together instead of
-// the first one taking all the room; each round's volume guard is against the volumes at its start.
+// the first one taking all the room; every round's volume guard is against the volumes before the first
+// (so the rounds together stay within max_volume_change; a round gives back only its own moves).
 // The report sums the rounds' returned counts and seconds; targets/reached/partly are the last round's
 // (whose targets are the full ones). rounds ≤ 1 is move_towards.
 void move_towards_in_rounds(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, int rounds,
