@@ -64,7 +64,7 @@ double surface_mean_angle(const SurfaceMesh& surface);
 // move gated at corner quality min(SJ, 3/κ) ≥ 0.3 and by the per-material volume guard, then the
 // scaled-Jacobian optimisation (of the hexes below min(its target, 0.35)). Unlike smooth_hex_interfaces on a finished mesh (move everything, then
 // repair what inverted), no hex is ever flattened below the gate, so the thin layers keep their
-// quality (ch2bet, 2 mm: SJ min 0.309, κ max 9.0, volumes within 1.1%; smooth_hex_interfaces after
+// quality (ch2bet, 2 mm: SJ min 0.309, κ max 9.12, volumes within 0.5%; the old smooth_hex_interfaces after
 // mesh_hex: 0.169, 17.7). The vertices a gate stops stay short of the smooth surface (the report says how far).
 // The report's hex_* and interface_angle_* fields are filled, volume_before is the pillowed voxel
 // mesh's (the voxels'), inverted counts hexes with a corner Jacobian ≤ 0 at the end.
