@@ -7,6 +7,8 @@
 #include <limits>
 #include <map>
 
+#include <tbb/parallel_for.h>
+
 namespace hewmesh::quality {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
@@ -76,53 +78,93 @@ TetQualityReport measure_tet_quality(const TetMesh& mesh, const TetQualityParams
   r.dihedral_min_histogram.assign(static_cast<std::size_t>(bins), 0);
   r.dihedral_max_histogram.assign(static_cast<std::size_t>(bins), 0);
   if (mesh.tets.empty()) return r;
-  double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin, qmin = dmin, qsum = 0;
-  std::vector<MaterialVolume> per(65536);
   const auto nv = static_cast<int64_t>(mesh.vertices.size());
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    const auto& tt = mesh.tets[t];
-    for (int32_t v : tt)
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    for (int32_t v : mesh.tets[t])
       if (v < 0 || v >= nv) fail(ErrorKind::InvalidInput, "tet " + std::to_string(t) + " has vertex index " +
                                                               std::to_string(v) + " out of range");
-    const auto& a = mesh.vertices[static_cast<std::size_t>(tt[0])];
-    const auto& b = mesh.vertices[static_cast<std::size_t>(tt[1])];
-    const auto& c = mesh.vertices[static_cast<std::size_t>(tt[2])];
-    const auto& d = mesh.vertices[static_cast<std::size_t>(tt[3])];
-    const double vol = signed_volume(a, b, c, d);
-    if (vol <= 0) ++r.inverted;
-    // Dihedral angles grow with the normals' cosine: only the extremes need an acos. A flat face
-    // (cosine 2) gives a 0° angle, the minimum.
-    const auto cs = normal_cosines(a, b, c, d);
-    double cmin = 3, cmax = -3;
-    bool flat = false;
-    for (double x : cs) {
-      if (x > 1.5) flat = true;
-      else cmin = std::min(cmin, x), cmax = std::max(cmax, x);
+  // Fixed chunks measured in parallel, merged in order: the sums (volumes, mean) do not depend on the threads.
+  struct Chunk {
+    double dmin = std::numeric_limits<double>::infinity(), dmax = -std::numeric_limits<double>::infinity();
+    double qmin = std::numeric_limits<double>::infinity(), qsum = 0, volume = 0;
+    int64_t inverted = 0;
+    std::map<uint16_t, MaterialVolume> per;
+    std::vector<int64_t> hq, hmin, hmax;
+  };
+  constexpr std::size_t grain = 1 << 16;
+  const std::size_t n = mesh.tets.size(), chunks = (n + grain - 1) / grain;
+  std::vector<Chunk> parts(chunks);
+  tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t k) {
+    Chunk& c = parts[k];
+    c.hq.assign(static_cast<std::size_t>(bins), 0);
+    c.hmin.assign(static_cast<std::size_t>(bins), 0);
+    c.hmax.assign(static_cast<std::size_t>(bins), 0);
+    uint16_t last_material = 0;
+    MaterialVolume* mv = nullptr;
+    for (std::size_t t = k * grain; t < std::min(n, (k + 1) * grain); ++t) {
+      const auto& tt = mesh.tets[t];
+      const auto& a = mesh.vertices[static_cast<std::size_t>(tt[0])];
+      const auto& b = mesh.vertices[static_cast<std::size_t>(tt[1])];
+      const auto& cc = mesh.vertices[static_cast<std::size_t>(tt[2])];
+      const auto& d = mesh.vertices[static_cast<std::size_t>(tt[3])];
+      const double vol = signed_volume(a, b, cc, d);
+      if (vol <= 0) ++c.inverted;
+      // Dihedral angles grow with the normals' cosine: only the extremes need an acos. A flat face
+      // (cosine 2) gives a 0° angle, the minimum.
+      const auto cs = normal_cosines(a, b, cc, d);
+      double cmin = 3, cmax = -3;
+      bool flat = false;
+      for (double x : cs) {
+        if (x > 1.5) flat = true;
+        else cmin = std::min(cmin, x), cmax = std::max(cmax, x);
+      }
+      const double lo = flat ? 0.0 : angle_of(cmin);
+      const double hi = cmax < -2 ? 0.0 : angle_of(cmax);
+      c.dmin = std::min(c.dmin, lo);
+      c.dmax = std::max(c.dmax, hi);
+      const double q = joe_liu(a, b, cc, d);
+      c.qmin = std::min(c.qmin, q);
+      c.qsum += q;
+      c.volume += vol;
+      if (!mv || mesh.materials[t] != last_material) {
+        last_material = mesh.materials[t];
+        mv = &c.per[last_material];
+      }
+      mv->elements++;
+      mv->volume += vol;
+      c.hq[static_cast<std::size_t>(bin_of(q, 0, 1, bins))]++;
+      c.hmin[static_cast<std::size_t>(bin_of(lo, 0, 90, bins))]++;
+      c.hmax[static_cast<std::size_t>(bin_of(hi, 90, 180, bins))]++;
     }
-    const double lo = flat ? 0.0 : angle_of(cmin);
-    const double hi = cmax < -2 ? 0.0 : angle_of(cmax);
-    dmin = std::min(dmin, lo);
-    dmax = std::max(dmax, hi);
-    const double q = joe_liu(a, b, c, d);
-    qmin = std::min(qmin, q);
-    qsum += q;
-    r.volume += vol;
-    auto& mv = per[mesh.materials[t]];
-    mv.elements++;
-    mv.volume += vol;
-    r.joe_liu_histogram[static_cast<std::size_t>(bin_of(q, 0, 1, bins))]++;
-    r.dihedral_min_histogram[static_cast<std::size_t>(bin_of(lo, 0, 90, bins))]++;
-    r.dihedral_max_histogram[static_cast<std::size_t>(bin_of(hi, 90, 180, bins))]++;
+  });
+  double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin, qmin = dmin, qsum = 0;
+  std::map<uint16_t, MaterialVolume> per;
+  for (const Chunk& c : parts) {
+    dmin = std::min(dmin, c.dmin);
+    dmax = std::max(dmax, c.dmax);
+    qmin = std::min(qmin, c.qmin);
+    qsum += c.qsum;
+    r.volume += c.volume;
+    r.inverted += c.inverted;
+    for (const auto& [m, v] : c.per) {
+      auto& into = per[m];
+      into.elements += v.elements;
+      into.volume += v.volume;
+    }
+    for (std::size_t i = 0; i < static_cast<std::size_t>(bins); ++i) {
+      r.joe_liu_histogram[i] += c.hq[i];
+      r.dihedral_min_histogram[i] += c.hmin[i];
+      r.dihedral_max_histogram[i] += c.hmax[i];
+    }
   }
   r.dihedral_min = dmin;
   r.dihedral_max = dmax;
   r.joe_liu_min = qmin;
   r.joe_liu_mean = qsum / static_cast<double>(mesh.tets.size());
-  for (std::size_t m = 0; m < per.size(); ++m)
-    if (per[m].elements > 0) {
-      per[m].material = static_cast<uint16_t>(m);
-      r.materials.push_back(per[m]);
-    }
+  for (auto& [m, v] : per) {
+    v.material = m;
+    r.materials.push_back(v);
+  }
   return r;
 }
 
