@@ -27,6 +27,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "commands.h"
 #include "device.h"
@@ -62,7 +63,7 @@ struct RunOptions {
   int flow_steps = 100;
   std::string improve = "on";
   std::string pillow = "on";
-  int mesh_step = 2;
+  int mesh_step = 3;
   bool view = false;            // --view: a live window
   bool view_close = false;      // --view-close: close it when the job ends
   io::ReadOptions read;
@@ -306,33 +307,40 @@ void run_improve(RunState& s) {
                          r.after.joe_liu_min));
 }
 
-void run_mesh_hex(RunState& s) {
-  StageProgress bar(s.g, "mesh-hex");
+// The hex mesh of the run (--flow smooths its interfaces while meshing: mesh_hex_smoothed, vertices to
+// their flow positions as far as the quality gate allows) with its files and report sections. Reads only
+// its arguments, so it can run beside the tet stages (on its own device context).
+struct HexResult {
+  HexMesh hex;
+  nlohmann::json mesh_hex, smooth_hex;  // smooth_hex: null without a flow
+  std::string summary;
+};
+
+HexResult make_hex(const RunOptions& o, const LabelVolume& labels, const LabelVolume& mesh_labels, gpu::Context* ctx,
+                   const fs::path& dir) {
+  HexResult out;
   mesh::MeshHexParams p;
-  p.pillow = s.o.pillow == "on";
+  p.pillow = o.pillow == "on";
   mesh::MeshHexReport r;
-  // The run's --flow smooths the hex interfaces while meshing (mesh_hex_smoothed: vertices to their
-  // flow positions as far as the quality gate allows), on the run's device.
   SmoothInterfacesParams sp;
-  sp.flow.flow = parse_flow_kind(s.o.flow);
-  sp.flow.steps = s.o.flow_steps;
+  sp.flow.flow = parse_flow_kind(o.flow);
+  sp.flow.steps = o.flow_steps;
   SmoothInterfacesReport sr;
   const auto ts = std::chrono::steady_clock::now();
-  if (sp.flow.flow != FlowKind::None) s.hex = mesh_hex_smoothed_on(s.ctx.get(), s.mesh_labels, p, sp, &r, &sr);
-  else s.hex = mesh::mesh_hex(s.mesh_labels, p, &r);
+  if (sp.flow.flow != FlowKind::None) out.hex = mesh_hex_smoothed_on(ctx, mesh_labels, p, sp, &r, &sr);
+  else out.hex = mesh::mesh_hex(mesh_labels, p, &r);
   const double hex_seconds = seconds_since(ts);
-  const HexMesh& hex = s.hex;
-  bar.progress().check_cancelled();
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
   const auto& q = r.quality;
   if (q.inverted != 0) fail(ErrorKind::Internal, fmt::format("hex meshing left {} inverted hexes", q.inverted));
   nlohmann::json outs = nlohmann::json::array();
-  for (const auto& f : mesh_files(s.o, "hex")) {
-    io::write_hex_mesh(hex, s.dir / f);
+  for (const auto& f : mesh_files(o, "hex")) {
+    io::write_hex_mesh(out.hex, dir / f);
     outs.push_back(f);
   }
   // Volumes against the segmentation's own voxels (not the --mesh-step grid's).
   std::vector<double> voxels(65536, 0);
-  for (uint16_t l : s.labels.data) voxels[l] += std::abs(s.labels.grid.voxel_to_world.topLeftCorner<3, 3>().determinant());
+  for (uint16_t l : labels.data) voxels[l] += std::abs(labels.grid.voxel_to_world.topLeftCorner<3, 3>().determinant());
   nlohmann::json mats = nlohmann::json::object();
   double deviation = 0;
   for (const auto& m : q.materials) {
@@ -340,26 +348,77 @@ void run_mesh_hex(RunState& s) {
     deviation = std::max(deviation, std::abs(d));
     mats[std::to_string(m.material)] = {{"elements", m.elements}, {"volume", m.volume}, {"voxel_volume", v}, {"volume_deviation_percent", d}};
   }
-  s.report["stages"]["mesh_hex"] = {{"vertices", q.vertices},
-                                    {"volume_deviation_max_percent", deviation},
-                                    {"elements", q.elements},
-                                    {"materials", mats},
-                                    {"scaled_jacobian_min", q.scaled_jacobian_min},
-                                    {"scaled_jacobian_mean", q.scaled_jacobian_mean},
-                                    {"condition_max", q.condition_max},
-                                    {"inverted", q.inverted},
-                                    {"scaled_jacobian_histogram", q.scaled_jacobian_histogram},
-                                    {"seconds", r.seconds},
-                                    {"outputs", outs}};
+  out.mesh_hex = {{"vertices", q.vertices},
+                  {"volume_deviation_max_percent", deviation},
+                  {"elements", q.elements},
+                  {"materials", mats},
+                  {"scaled_jacobian_min", q.scaled_jacobian_min},
+                  {"scaled_jacobian_mean", q.scaled_jacobian_mean},
+                  {"condition_max", q.condition_max},
+                  {"inverted", q.inverted},
+                  {"scaled_jacobian_histogram", q.scaled_jacobian_histogram},
+                  {"seconds", r.seconds},
+                  {"outputs", outs}};
   // Its own section (a table in report.html): the smoothing done inside the mesh_hex stage.
-  if (sp.flow.flow != FlowKind::None) s.report["stages"]["smooth_hex"] = smooth_report_json(sr, hex_seconds);
-  if (live_hooks().hex) live_hooks().hex(s.hex);
+  if (sp.flow.flow != FlowKind::None) out.smooth_hex = smooth_report_json(sr, hex_seconds);
   const std::string smoothed = sp.flow.flow == FlowKind::None ? std::string()
       : fmt::format(", {} smoothed (mean interface angle {:.1f} -> {:.1f} deg)", to_string(sr.surface.flow), sr.interface_angle_before,
                     sr.interface_angle_after);
-  bar.finish(fmt::format("{} hexes, scaled Jacobian min {:.3f}, condition max {:.2f}, volumes within {:.2f}%{}", q.elements,
-                         q.scaled_jacobian_min, q.condition_max, deviation, smoothed));
+  out.summary = fmt::format("{} hexes, scaled Jacobian min {:.3f}, condition max {:.2f}, volumes within {:.2f}%{}", q.elements,
+                            q.scaled_jacobian_min, q.condition_max, deviation, smoothed);
+  return out;
 }
+
+void adopt_hex(RunState& s, HexResult&& h, StageProgress& bar, double beside_seconds = -1) {
+  s.hex = std::move(h.hex);
+  s.report["stages"]["mesh_hex"] = std::move(h.mesh_hex);
+  if (!h.smooth_hex.is_null()) s.report["stages"]["smooth_hex"] = std::move(h.smooth_hex);
+  if (live_hooks().hex) live_hooks().hex(s.hex);
+  bar.finish(h.summary + (beside_seconds >= 0 ? " (beside the tet stages)" : ""), beside_seconds);
+}
+
+void run_mesh_hex(RunState& s) {
+  StageProgress bar(s.g, "mesh-hex");
+  HexResult h = make_hex(s.o, s.labels, s.mesh_labels, s.ctx.get(), s.dir);
+  bar.progress().check_cancelled();
+  adopt_hex(s, std::move(h), bar);
+}
+
+// The hex stage beside the tet stages, on a thread and device context of its own (a context's command pool
+// is not shared across threads): the tet stages leave part of the cores idle (the flow's host steps, the
+// serial parts of meshing and writing), and the hex mesh needs only the labels. join() returns its result
+// or rethrows its error; the destructor waits, so an error in the tet stages never leaves it running.
+class HexBeside {
+ public:
+  HexBeside(const GlobalOptions& g, const RunState& s) {
+    if (s.ctx) {
+      std::string ignored;  // the main context already said which device and why
+      ctx_ = gpu::open_compute(gpu::parse_device_choice(g.device), &ignored);
+    }
+    thread_ = std::jthread([this, &s] {
+      const auto t0 = std::chrono::steady_clock::now();
+      try {
+        result_ = make_hex(s.o, s.labels, s.mesh_labels, ctx_.get(), s.dir);
+      } catch (...) {
+        error_ = std::current_exception();
+      }
+      seconds_ = seconds_since(t0);
+    });
+  }
+  HexResult join(double& seconds) {
+    thread_.join();
+    seconds = seconds_;
+    if (error_) std::rethrow_exception(error_);
+    return std::move(result_);
+  }
+
+ private:
+  std::unique_ptr<gpu::Context> ctx_;
+  HexResult result_;
+  std::exception_ptr error_;
+  double seconds_ = 0;
+  std::jthread thread_;  // last: joined before the members it writes are destroyed
+};
 
 void write_pictures(RunState& s) {
   StageProgress bar(s.g, "pictures");
@@ -410,6 +469,17 @@ void run_pipeline(const GlobalOptions& g, RunOptions o) {
     s.report["stages"]["mesh_grid"] = {{"step", o.mesh_step}, {"dims", s.mesh_labels.grid.dims},
                                        {"spacing", s.mesh_labels.grid.spacing}};
   });
+  // Both meshes: the hex stage runs beside the tet stages (not with --view, whose windows follow the
+  // stages in order).
+  std::unique_ptr<HexBeside> hex_beside;
+  if (o.want_tet() && o.want_hex() && !live_hooks().tet && !live_hooks().hex) {
+    try {
+      hex_beside = std::make_unique<HexBeside>(g, s);
+      notice(g, "[mesh-hex] started beside the tet stages");
+    } catch (const Error&) {
+      hex_beside.reset();  // no second device context: the hex stage runs after the tet stages
+    }
+  }
   if (o.want_tet()) {
     if (*from == "smooth") {
       stage(s, "mesh_tet", [&] {
@@ -430,7 +500,19 @@ void run_pipeline(const GlobalOptions& g, RunOptions o) {
       s.report["stages"]["final_tet"]["outputs"] = j["outputs"];
     });
   }
-  if (o.want_hex()) stage(s, "mesh_hex", [&] { run_mesh_hex(s); });
+  if (hex_beside) {
+    double seconds = 0;
+    stage(s, "mesh_hex", [&] {
+      HexResult h = hex_beside->join(seconds);
+      StageProgress bar(s.g, "mesh-hex");
+      adopt_hex(s, std::move(h), bar, seconds);
+    });
+    // Its own time, overlapped with the tet stages (so the stage times add up to more than the total).
+    s.report["totals"]["stage_seconds"]["mesh_hex"] = seconds;
+    s.report["totals"]["overlapped_stages"] = {"mesh_hex"};
+  } else if (o.want_hex()) {
+    stage(s, "mesh_hex", [&] { run_mesh_hex(s); });
+  }
   stage(s, "pictures", [&] { write_pictures(s); });
   s.report["totals"]["seconds"] = seconds_since(t0);
   s.report["outputs"] = nlohmann::json::array();

@@ -96,12 +96,11 @@ void StageProgress::update(double fraction, const std::string& detail) {
   last_fraction_ = fraction;
 }
 
-void StageProgress::finish(const std::string& summary) {
+void StageProgress::finish(const std::string& summary, double elapsed) {
   finished_ = true;
-  if (const auto& live = live_hooks().status)
-    live(fmt::format("{}: done in {:.1f} s  {}", stage_, seconds_since(start_), summary));
+  if (elapsed < 0) elapsed = seconds_since(start_);
+  if (const auto& live = live_hooks().status) live(fmt::format("{}: done in {:.1f} s  {}", stage_, elapsed, summary));
   if (g_.quiet) return;
-  double elapsed = seconds_since(start_);
   std::string s = summary.empty() ? "done" : summary;
   if (tty_) std::fprintf(stderr, "\r\033[K%-9s done in %.1f s  %s\n", stage_.c_str(), elapsed, s.c_str());
   else std::fprintf(stderr, "[%s] done in %.1f s: %s\n", stage_.c_str(), elapsed, s.c_str());

@@ -19,7 +19,8 @@ class StageProgress {
   Progress progress();
   void update(double fraction, const std::string& detail);
   // Ends the stage line ("done in 3.2 s" or the given summary).
-  void finish(const std::string& summary = {});
+  // elapsed >= 0: the seconds to show instead of the time since construction (a stage run elsewhere).
+  void finish(const std::string& summary = {}, double elapsed = -1);
 
  private:
   const GlobalOptions& g_;
