@@ -33,6 +33,16 @@ for k in method classes lambda omega seed iterations energy_history centroids me
          seconds_per_iteration kernel_seconds device; do
   grep -q "\"$k\"" r.json || fail "report lacks key $k"
 done
+# Device policy: --device auto on a CPU-type Vulkan device (lavapipe) segments on the CPU reference (faster
+# there); --device gpu keeps it on the Vulkan device. Skipped when no Vulkan device is found.
+if "$BIN" info --json 2>/dev/null | $PY -c "import json,sys; j=json.load(sys.stdin); c=j.get('chosen'); sys.exit(0 if any(d.get('name')==c and d.get('type')=='cpu' for d in j.get('devices',[])) else 1)"; then
+  "$BIN" segment img.raw $RAW -o auto.nii.gz --report auto.json -q || fail "segment (auto) failed"
+  "$BIN" --device gpu segment img.raw $RAW -o gpu.nii.gz --report gpu.json -q || fail "segment (gpu) failed"
+  $PY -c "import json,sys; a=json.load(open('auto.json'))['device']; g=json.load(open('gpu.json'))['device']; sys.exit(0 if a=='cpu-reference' and g!='cpu-reference' else 1)" \
+    || fail "device policy: auto should segment on the CPU reference and gpu on the Vulkan device on lavapipe"
+else
+  echo "SKIP device policy: no CPU-type Vulkan device selected"
+fi
 "$BIN" evaluate seg.nii.gz --truth truth.raw $RAW --json > ev.json 2> ev.err || { cat ev.err; fail "evaluate failed"; }
 $PY -c "import json,sys; j=json.load(open('ev.json')); sys.exit(0 if j['sa'] > 99 and len(j['dice']) == 4 else 1)" \
   || { cat ev.json; fail "evaluate: SA should exceed 99% on an easy phantom"; }

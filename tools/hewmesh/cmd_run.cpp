@@ -132,7 +132,8 @@ void run_segment(RunState& s) {
                fmt::format("iteration {}: energy {:.6g}, change {:.2e}, {} voxels moved", it.iteration, it.energy,
                            it.relative_change, it.changed));
   };
-  SegmentResult r = s.ctx ? gpu::segment_volume_gpu(*s.ctx, s.image, nullptr, p) : segment_volume(s.image, nullptr, p);
+  gpu::Context* dev = segmentation_device(s.g, s.ctx.get());
+  SegmentResult r = dev ? gpu::segment_volume_gpu(*dev, s.image, nullptr, p) : segment_volume(s.image, nullptr, p);
   s.labels = std::move(r.labels);
   io::write_labels(s.labels, s.dir / "labels.nii.gz");
   if (live_hooks().labels) live_hooks().labels(s.labels);

@@ -169,7 +169,7 @@ void segment_command(const GlobalOptions& g, SegmentOptions& o) {
     if ((live.stop_requested && live.stop_requested()) || interrupt_requested())
       fail(ErrorKind::Cancelled, fmt::format("interrupted after iteration {} of at most {}", it.iteration, p.max_iterations));
   };
-  SegmentResult r = run_segment(ctx.get(), l, p);
+  SegmentResult r = run_segment(segmentation_device(g, ctx.get()), l, p);
   if (live_hooks().labels) live_hooks().labels(r.labels);
   io::write_labels(r.labels, o.output);
   if (!o.report.empty()) write_text(o.report, report_json(r.report).dump(2));
@@ -269,7 +269,7 @@ void stability_command(const GlobalOptions& g, StabilityOptions& o) {
   std::vector<double> energies, seconds;
   for (int r = 0; r < o.runs; ++r) {
     p.seed = o.first_seed + uint64_t(r);
-    SegmentResult res = run_segment(ctx.get(), l, p);
+    SegmentResult res = run_segment(segmentation_device(g, ctx.get()), l, p);
     energies.push_back(res.report.final_energy);
     seconds.push_back(res.report.seconds);
     if (!g.quiet)
@@ -284,7 +284,7 @@ void stability_command(const GlobalOptions& g, StabilityOptions& o) {
   j["scv_percent"] = scv;
   j["energies"] = energies;
   j["seconds"] = seconds;
-  j["device"] = device_label(ctx.get());
+  j["device"] = device_label(segmentation_device(g, ctx.get()));
   if (o.json) std::printf("%s\n", j.dump().c_str());
   else std::printf("SCV %.4f%% over %d runs (%s)\n", scv, o.runs, to_string(p.method));
 }

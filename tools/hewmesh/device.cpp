@@ -11,6 +11,11 @@ std::unique_ptr<gpu::Context> open_device(const GlobalOptions& g) {
   return ctx;
 }
 
+gpu::Context* segmentation_device(const GlobalOptions& g, gpu::Context* ctx) {
+  if (ctx && g.device == "auto" && ctx->info().type == "cpu") return nullptr;
+  return ctx;
+}
+
 std::string device_label(const gpu::Context* ctx) { return ctx ? ctx->info().name : "cpu-reference"; }
 
 }  // namespace hewmesh::tool
