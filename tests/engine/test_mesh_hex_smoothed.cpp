@@ -38,13 +38,33 @@ SurfaceFlowFn cpu_flow() {
   return [](SurfaceMesh& s, const GhoFlowParams& p) { return smooth_surface(s, p); };
 }
 
+// Voxel count per label (the voxels are unit cubes in these tests).
+std::map<uint16_t, double> voxel_volumes(const LabelVolume& labels) {
+  std::map<uint16_t, double> v;
+  for (uint16_t l : labels.data) v[l] += 1.0;
+  return v;
+}
+
+// The hex issue's bounds: no inverted hex, SJ min >= 0.3, condition number <= 10, a valid mesh, every
+// material within 2% of its voxel volume.
+void check_hex_bounds(const HexMesh& m, const quality::HexQualityReport& q, const std::map<uint16_t, double>& voxels) {
+  CHECK(q.inverted == 0);
+  CHECK(q.scaled_jacobian_min >= 0.3);
+  CHECK(q.condition_max <= 10);
+  CHECK(mesh::check_hex_mesh(m).ok());
+  for (const auto& mv : q.materials) {
+    const double v = voxels.count(mv.material) ? voxels.at(mv.material) : 0.0;
+    INFO("material " << mv.material << " volume " << mv.volume << " voxels " << v);
+    CHECK(std::abs(mv.volume - v) <= 0.02 * v);
+  }
+}
+
 }  // namespace
 
 // No inverted hex, SJ min >= 0.3, condition number <= 10, volumes within 2%, interfaces smoother.
 TEST_CASE("GHO-smoothed hex meshing of shells with a 2-voxel layer keeps the hex bounds", "[mesh_hex_smoothed]") {
   const LabelVolume labels = shells(28);
-  std::map<uint16_t, double> voxels;
-  for (uint16_t l : labels.data) voxels[l] += 1.0;
+  const auto voxels = voxel_volumes(labels);
   SmoothInterfacesParams sp;  // gho, 100 steps, dt 0.02
   mesh::MeshHexReport mr;
   SmoothInterfacesReport sr;
@@ -54,15 +74,8 @@ TEST_CASE("GHO-smoothed hex meshing of shells with a 2-voxel layer keeps the hex
                  << sr.interface_angle_flow << " (flow) -> " << sr.interface_angle_after << ", moved rms " << sr.hex_moved_rms
                  << " gap rms " << sr.hex_target_gap_rms << " flow rms " << sr.surface.rms_displacement);
   CHECK(sr.surface.steps == 100);
-  CHECK(q.inverted == 0);
   CHECK(sr.inverted == 0);
-  CHECK(q.scaled_jacobian_min >= 0.3);
-  CHECK(q.condition_max <= 10);
-  CHECK(mesh::check_hex_mesh(m).ok());
-  for (const auto& mv : q.materials) {
-    INFO("material " << mv.material << " volume " << mv.volume << " voxels " << voxels[mv.material]);
-    CHECK(std::abs(mv.volume - voxels[mv.material]) <= 0.02 * voxels[mv.material]);
-  }
+  check_hex_bounds(m, q, voxels);
   // Smoothed: the interfaces moved most of the way to the flow's surface and their mean angle between
   // adjacent triangles fell most of the way from the voxels' to the flow's.
   CHECK(sr.surface.rms_displacement > 0.2);
@@ -99,8 +112,7 @@ TEST_CASE("moving in rounds ends closer to the flow's surface than one move", "[
 // The gated move in smooth_hex_interfaces: the same bounds on a finished (pillowed, moved, optimised) mesh.
 TEST_CASE("GHO smoothing of a finished hex mesh of thin shells keeps the hex bounds", "[mesh_hex_smoothed]") {
   const LabelVolume labels = shells(28);
-  std::map<uint16_t, double> voxels;
-  for (uint16_t l : labels.data) voxels[l] += 1.0;
+  const auto voxels = voxel_volumes(labels);
   HexMesh m = mesh::mesh_hex(labels);
   const auto hexes = m.hexes;
   SmoothInterfacesParams sp;
@@ -111,15 +123,8 @@ TEST_CASE("GHO smoothing of a finished hex mesh of thin shells keeps the hex bou
                  << " gap rms " << r.hex_target_gap_rms << " volume change " << r.max_relative_volume_change());
   CHECK(m.hexes == hexes);
   CHECK(r.inverted == 0);
-  CHECK(q.inverted == 0);
-  CHECK(q.scaled_jacobian_min >= 0.3);
-  CHECK(q.condition_max <= 10);
-  CHECK(mesh::check_hex_mesh(m).ok());
+  check_hex_bounds(m, q, voxels);
   CHECK(r.max_relative_volume_change() <= 0.01);
-  for (const auto& mv : q.materials) {
-    INFO("material " << mv.material << " volume " << mv.volume << " voxels " << voxels[mv.material]);
-    CHECK(std::abs(mv.volume - voxels[mv.material]) <= 0.02 * voxels[mv.material]);
-  }
   CHECK(r.hex_moved_rms > 0.5 * r.surface.rms_displacement);
   CHECK(r.interface_angle_after < 0.5 * r.interface_angle_before);
 }
@@ -134,8 +139,7 @@ TEST_CASE("GHO-smoothed hex mesh of the BrainWeb phantom at 3 mm keeps the hex b
   ro.raw.dims = std::array<int64_t, 3>{181, 217, 181};
   LabelVolume fine = io::read_labels(file, ro);
   for (auto& x : fine.data) x = x == 1 ? 1 : (x == 2 || x == 8) ? 2 : x == 3 ? 3 : 0;
-  std::map<uint16_t, double> voxels;
-  for (uint16_t l : fine.data) voxels[l] += 1.0;
+  const auto voxels = voxel_volumes(fine);
   const LabelVolume labels = mesh::downsample_labels(fine, 3);
   mesh::MeshHexReport mr;
   SmoothInterfacesReport sr;
@@ -143,14 +147,7 @@ TEST_CASE("GHO-smoothed hex mesh of the BrainWeb phantom at 3 mm keeps the hex b
   const auto& q = mr.quality;
   INFO("SJ min " << q.scaled_jacobian_min << " cond max " << q.condition_max << " angle " << sr.interface_angle_before << " -> "
                  << sr.interface_angle_flow << " -> " << sr.interface_angle_after << ", gap rms " << sr.hex_target_gap_rms);
-  CHECK(q.inverted == 0);
-  CHECK(q.scaled_jacobian_min >= 0.3);
-  CHECK(q.condition_max <= 10);
-  CHECK(mesh::check_hex_mesh(m).ok());
-  for (const auto& mv : q.materials) {
-    INFO("material " << mv.material << " volume " << mv.volume << " voxels " << voxels[mv.material]);
-    CHECK(std::abs(mv.volume - voxels[mv.material]) <= 0.02 * voxels[mv.material]);
-  }
+  check_hex_bounds(m, q, voxels);
   CHECK(sr.interface_angle_after < 0.65 * sr.interface_angle_before);
   CHECK(sr.hex_target_gap_rms < 0.3 * sr.surface.rms_displacement);
 }
