@@ -2,7 +2,7 @@
 # policy are hewmesh::pipeline's. No algorithms live here.
 file(GLOB HEWMESH_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hewmesh/*.cpp)
 add_executable(hewmesh ${HEWMESH_TOOL_SOURCES})
-target_link_libraries(hewmesh PRIVATE hewmesh::pipeline hewmesh::host hewmesh::engine CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+target_link_libraries(hewmesh PRIVATE hewmesh::pipeline hewmesh::host hewmesh::engine CLI11::CLI11 TBB::tbb fmt::fmt nlohmann_json::nlohmann_json)
 hewmesh_warnings(hewmesh)
 # With the viewer built, `hewmesh run` draws its pictures with it and `--view` opens a live window.
 if(TARGET hewmesh::view)

@@ -9,13 +9,13 @@
 // are kept per part (the result then depends on the part count, not on scheduling).
 #pragma once
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
-#include <thread>
 #include <vector>
 
 namespace hewmesh::core::detail {
@@ -51,11 +51,12 @@ std::vector<std::size_t> indices_where(std::size_t n, Keep&& keep, std::size_t g
   return out;
 }
 
-// threads > 0 as given; 0 or less: the hardware's thread count (at most 64).
+// threads > 0 as given; 0 or less: the threads TBB may use (the hardware's count unless a
+// tbb::global_control limits it, as `hewmesh --threads N` does), at most 64.
 inline int resolve_threads(int threads) {
   if (threads > 0) return threads;
-  const unsigned h = std::thread::hardware_concurrency();
-  return h == 0 ? 1 : static_cast<int>(std::min(h, 64u));
+  const std::size_t h = tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
+  return static_cast<int>(std::clamp<std::size_t>(h, 1, 64));
 }
 
 // f(begin, end, part) for part = 0 .. parts−1, parts = clamp(threads, 1, n), the ranges

@@ -1,8 +1,7 @@
 #include <hewmesh/flow/flow_arrays.h>
 #include <hewmesh/flow/volume_correction.h>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_reduce.h>
+#include "../core/parallel.h"
 
 #include <algorithm>
 
@@ -115,22 +114,26 @@ std::vector<double> slot_sums(const FlowArrays& a, const std::vector<std::array<
            6.0;
   };
   const uint32_t n_slots = a.n_slots;
-  return tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, std::max(a.face_slot.size(), a.vertex_slot.size()), 16384), Sums(n_slots, 0.0),
-      [&](const tbb::blocked_range<std::size_t>& r, Sums acc) {
-        for (std::size_t f = r.begin(); f < std::min(r.end(), a.face_slot.size()); ++f) {
+  // Partial sums per fixed chunk, added in chunk order: the same bits for any thread count and schedule
+  // (a tbb::parallel_reduce joins its partials in an order that depends on the scheduling).
+  Sums total(n_slots, 0.0);
+  const std::size_t nf = a.face_slot.size(), nv = a.vertex_slot.size();
+  core::detail::for_fixed_chunks<Sums>(
+      std::max(nf, nv), 16384,
+      [&](std::size_t b, std::size_t e, Sums& acc) {
+        acc.assign(n_slots, 0.0);
+        for (std::size_t f = b; f < std::min(e, nf); ++f) {
           const double vol = volume(f);
           if (a.face_slot[f][0] < n_slots) acc[a.face_slot[f][0]] += vol;
           if (a.face_slot[f][1] < n_slots) acc[a.face_slot[f][1]] -= vol;
         }
-        for (std::size_t i = r.begin(); i < std::min(r.end(), a.vertex_slot.size()); ++i)
+        for (std::size_t i = b; i < std::min(e, nv); ++i)
           if (a.vertex_slot[i] < n_slots) acc[a.vertex_slot[i]] += double(geo[i][3]);
-        return acc;
       },
-      [](Sums x, const Sums& y) {
-        for (std::size_t k = 0; k < x.size(); ++k) x[k] += y[k];
-        return x;
+      [&](const Sums& acc) {
+        for (std::size_t k = 0; k < n_slots; ++k) total[k] += acc[k];
       });
+  return total;
 }
 
 std::vector<float> flow_volume_offsets(const FlowArrays& a, const std::vector<double>& sums, double& worst,

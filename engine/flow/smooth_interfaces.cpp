@@ -19,6 +19,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#include "../core/parallel.h"
+
 namespace hewmesh::flow {
 
 using Eigen::Vector3d;
@@ -287,16 +289,19 @@ int harmonic_displacement(const TetAdjacency& a, const std::vector<uint8_t>& on_
     });
   };
   auto dot = [&](const std::vector<Vector3d>& x, const std::vector<Vector3d>& y) {
-    return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, n, 4096), Vector3d(Vector3d::Zero()),
-        [&](const tbb::blocked_range<std::size_t>& range, Vector3d acc) {
-          for (std::size_t k = range.begin(); k < range.end(); ++k) {
+    // Fixed chunks added in order, so the result does not depend on the schedule.
+    Vector3d sum = Vector3d::Zero();
+    core::detail::for_fixed_chunks<Vector3d>(
+        n, 4096,
+        [&](std::size_t b, std::size_t e, Vector3d& acc) {
+          acc.setZero();
+          for (std::size_t k = b; k < e; ++k) {
             const auto i = static_cast<std::size_t>(interior[k]);
             acc += x[i].cwiseProduct(y[i]);
           }
-          return acc;
         },
-        [](const Vector3d& l, const Vector3d& r) { return Vector3d(l + r); });
+        [&](const Vector3d& acc) { sum += acc; });
+    return sum;
   };
   // b_i = Σ_{j surface} u_j; x starts at 0.
   std::vector<Vector3d> x(nv, Vector3d::Zero()), res(nv, Vector3d::Zero()), d(nv, Vector3d::Zero()), q(nv, Vector3d::Zero());

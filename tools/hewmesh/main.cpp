@@ -2,8 +2,11 @@
 #include <hewmesh/error.h>
 
 #include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
+
 #include <cstdio>
 #include <exception>
+#include <memory>
 
 #include "commands.h"
 
@@ -17,6 +20,19 @@ int main(int argc, char** argv) {
   app.add_option("--device", g.device, "compute device: auto (GPU, else lavapipe, else CPU), gpu (a Vulkan device is required), cpu (CPU reference, no Vulkan)")
       ->check(CLI::IsMember({"auto", "gpu", "cpu"}))
       ->envname("HEWMESH_DEVICE");
+  // --threads: every parallel loop of the engine and the tools (TBB's limit, and the default thread count
+  // of the stages that take one); results that are meant to be thread-independent are the same for any N.
+  std::unique_ptr<tbb::global_control> thread_limit;
+  app.add_option_function<int>(
+         "--threads",
+         [&thread_limit](const int& n) {
+           thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                                static_cast<std::size_t>(n));
+         },
+         "threads to use (default: all hardware threads)")
+      ->check(CLI::Range(1, 1024))
+      ->envname("HEWMESH_THREADS")
+      ->trigger_on_parse();
   app.add_flag("-q,--quiet", g.quiet, "print only errors");
   app.add_flag("-v,--verbose", g.verbose, "print more detail");
 
