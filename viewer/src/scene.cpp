@@ -1,6 +1,7 @@
 #include "scene.h"
 
 #include <hewmesh/error.h>
+#include <hewmesh/core/face_matching.h>
 #include <hewmesh/core/hex_quality.h>
 #include <hewmesh/core/tet_quality.h>
 
@@ -10,6 +11,7 @@
 #include <fmt/format.h>
 #include <numbers>
 #include <limits>
+#include <tuple>
 
 namespace hewmesh::view {
 
@@ -161,47 +163,26 @@ double tet_value(const TetMesh& m, std::size_t t, ColourBy c) {
 }
 
 // The faces of the kept elements that no other kept element shares, as codes element * F + local face,
-// ascending. Faces are bucketed by their smallest vertex (a counting sort, linear in the face count, no
-// hashing), and a face is visible when no other face in its bucket has the same vertex set.
-// face(e, f) returns the local face's vertices; N is 3 (tets) or 4 (hexes).
-template <int N, class FaceFn>
-std::vector<uint32_t> visible_faces(std::size_t vertex_count, std::size_t elements, int faces_per_element,
-                                    const std::vector<char>& kept, FaceFn face) {
-  if (elements * static_cast<std::size_t>(faces_per_element) >= std::numeric_limits<uint32_t>::max())
-    fail(ErrorKind::InvalidInput, fmt::format("mesh too large to draw ({} elements)", elements));
-  auto sorted = [&](uint32_t code) {
-    auto v = face(code / static_cast<uint32_t>(faces_per_element), static_cast<int>(code % static_cast<uint32_t>(faces_per_element)));
-    std::sort(v.begin(), v.end());
-    return v;
-  };
-  std::vector<uint32_t> start(vertex_count + 1, 0);
-  for (std::size_t e = 0; e < elements; ++e)
-    if (kept[e])
-      for (int f = 0; f < faces_per_element; ++f) {
-        auto v = face(e, f);
-        ++start[static_cast<std::size_t>(*std::min_element(v.begin(), v.end())) + 1];
-      }
-  for (std::size_t i = 0; i < vertex_count; ++i) start[i + 1] += start[i];
-  std::vector<uint32_t> bucket(start.back()), fill(start.begin(), start.end() - 1);
-  for (std::size_t e = 0; e < elements; ++e)
-    if (kept[e])
-      for (int f = 0; f < faces_per_element; ++f) {
-        auto v = face(e, f);
-        bucket[fill[static_cast<std::size_t>(*std::min_element(v.begin(), v.end()))]++] =
-            static_cast<uint32_t>(e * static_cast<std::size_t>(faces_per_element) + static_cast<std::size_t>(f));
-      }
+// ascending (core::match_faces over the kept elements; F = local_faces.size()).
+template <std::size_t K, class Elements, class LocalFaces>
+std::vector<uint32_t> visible_faces(std::size_t vertex_count, const Elements& elements, const LocalFaces& local_faces,
+                                    const std::vector<char>& kept) {
+  constexpr std::size_t F = std::tuple_size_v<LocalFaces>;
+  if (elements.size() * F >= std::numeric_limits<uint32_t>::max())
+    fail(ErrorKind::InvalidInput, fmt::format("mesh too large to draw ({} elements)", elements.size()));
+  struct KeptElements {
+    const Elements& all;
+    std::vector<uint32_t> index;  // kept element → element
+    std::size_t size() const { return index.size(); }
+    const auto& operator[](std::size_t c) const { return all[index[c]]; }
+  } view{elements, {}};
+  for (std::size_t e = 0; e < elements.size(); ++e)
+    if (kept[e]) view.index.push_back(static_cast<uint32_t>(e));
   std::vector<uint32_t> out;
-  std::vector<std::array<int32_t, N>> keys;
-  for (std::size_t a = 0; a < vertex_count; ++a) {
-    uint32_t b0 = start[a], b1 = start[a + 1];
-    keys.clear();
-    for (uint32_t i = b0; i < b1; ++i) keys.push_back(sorted(bucket[i]));
-    for (uint32_t i = b0; i < b1; ++i) {
-      bool twin = false;
-      for (uint32_t j = b0; j < b1 && !twin; ++j) twin = j != i && keys[i - b0] == keys[j - b0];
-      if (!twin) out.push_back(bucket[i]);
-    }
-  }
+  core::match_faces<K>(vertex_count, view, local_faces, [&](int64_t first, int64_t second) {
+    if (second < 0) out.push_back(view.index[static_cast<std::size_t>(first) / F] * static_cast<uint32_t>(F) +
+                                  static_cast<uint32_t>(static_cast<std::size_t>(first) % F));
+  });
   std::sort(out.begin(), out.end());  // deterministic order
   return out;
 }
@@ -276,7 +257,7 @@ MeshDraw build_mesh_draw(const TetMesh& mesh, const CutPlane& cut, ColourBy colo
     return std::array<int32_t, 3>{tv[static_cast<std::size_t>(kTetFaces[f][0])], tv[static_cast<std::size_t>(kTetFaces[f][1])],
                                   tv[static_cast<std::size_t>(kTetFaces[f][2])]};
   };
-  auto visible = visible_faces<3>(mesh.vertices.size(), mesh.tets.size(), 4, kept, face);
+  auto visible = visible_faces<3>(mesh.vertices.size(), mesh.tets, kTetFaces, kept);
   out.faces = visible.size();
   out.vertices.reserve(visible.size() * 3);
   for (uint32_t code : visible) {
@@ -308,7 +289,7 @@ MeshDraw build_mesh_draw(const HexMesh& mesh, const CutPlane& cut, ColourBy colo
     for (int i = 0; i < 4; ++i) q[static_cast<std::size_t>(i)] = hv[static_cast<std::size_t>(kHexFaces[static_cast<std::size_t>(f)][static_cast<std::size_t>(i)])];
     return q;
   };
-  auto visible = visible_faces<4>(mesh.vertices.size(), mesh.hexes.size(), 6, kept, face);
+  auto visible = visible_faces<4>(mesh.vertices.size(), mesh.hexes, kHexFaces, kept);
   out.faces = visible.size();
   out.vertices.reserve(visible.size() * 6);
   for (uint32_t code : visible) {
