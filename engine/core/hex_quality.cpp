@@ -1,5 +1,6 @@
 #include <hewmesh/error.h>
 #include <hewmesh/core/hex_quality.h>
+#include <hewmesh/core/material_volumes.h>
 
 #include "parallel.h"
 
@@ -85,22 +86,22 @@ HexQualityReport measure_hex_quality(const HexMesh& mesh, const HexQualityParams
   r.vertices = static_cast<int64_t>(mesh.vertices.size());
   r.elements = static_cast<int64_t>(mesh.hexes.size());
   r.scaled_jacobian_histogram.assign(static_cast<std::size_t>(params.histogram_bins), 0);
-  std::vector<HexMaterialVolume> per(65536);
+  std::vector<double> volume(kMaterialSlots, 0.0);
+  std::vector<int64_t> elements(kMaterialSlots, 0);
   double sj_sum = 0, cond_sum = 0;
   r.scaled_jacobian_min = mesh.hexes.empty() ? 0.0 : 1.0;
   r.condition_max = mesh.hexes.empty() ? 0.0 : 1.0;
-  // Fixed chunks merged in order (fixed_chunks.h): the sums do not depend on the thread count.
+  // Fixed chunks merged in order (parallel.h, material_volumes.h): the sums do not depend on the thread count.
   struct Part {
     int64_t inverted = 0;
     double sj_min = 1.0, cond_max = 1.0, sj_sum = 0, cond_sum = 0, volume = 0;
     std::vector<int64_t> histogram;
-    std::vector<HexMaterialVolume> materials;  // the few materials of the chunk, first seen first
+    MaterialSums materials;
   };
   core::detail::for_fixed_chunks<Part>(
       mesh.hexes.size(), 32768,
       [&](std::size_t b, std::size_t e, Part& p) {
         p.histogram.assign(static_cast<std::size_t>(params.histogram_bins), 0);
-        std::size_t last = 0;
         for (std::size_t h = b; h < e; ++h) {
           for (int32_t v : mesh.hexes[h])
             HEWMESH_ASSERT(v >= 0 && static_cast<std::size_t>(v) < mesh.vertices.size(), "hex vertex index out of range");
@@ -113,15 +114,8 @@ HexQualityReport measure_hex_quality(const HexMesh& mesh, const HexQualityParams
           p.cond_sum += cond;
           const int bin = std::clamp(static_cast<int>(std::floor(sj * params.histogram_bins)), 0, params.histogram_bins - 1);
           p.histogram[static_cast<std::size_t>(bin)]++;
-          const uint16_t mat = mesh.materials[h];
-          if (last >= p.materials.size() || p.materials[last].material != mat) {
-            last = 0;
-            while (last < p.materials.size() && p.materials[last].material != mat) ++last;
-            if (last == p.materials.size()) p.materials.push_back({mat, 0, 0.0});
-          }
           const double vol = hex_volume(x);
-          p.materials[last].elements++;
-          p.materials[last].volume += vol;
+          p.materials.add(mesh.materials[h], vol);
           p.volume += vol;
         }
       },
@@ -132,21 +126,15 @@ HexQualityReport measure_hex_quality(const HexMesh& mesh, const HexQualityParams
         sj_sum += p.sj_sum;
         cond_sum += p.cond_sum;
         for (std::size_t k = 0; k < p.histogram.size(); ++k) r.scaled_jacobian_histogram[k] += p.histogram[k];
-        for (const auto& m : p.materials) {
-          per[m.material].elements += m.elements;
-          per[m.material].volume += m.volume;
-        }
+        p.materials.add_to(volume, &elements);
         r.volume += p.volume;
       });
   if (!mesh.hexes.empty()) {
     r.scaled_jacobian_mean = sj_sum / static_cast<double>(mesh.hexes.size());
     r.condition_mean = cond_sum / static_cast<double>(mesh.hexes.size());
   }
-  for (std::size_t m = 0; m < per.size(); ++m)
-    if (per[m].elements > 0) {
-      per[m].material = static_cast<uint16_t>(m);
-      r.materials.push_back(per[m]);
-    }
+  for (std::size_t m = 0; m < kMaterialSlots; ++m)
+    if (elements[m] > 0) r.materials.push_back({static_cast<uint16_t>(m), elements[m], volume[m]});
   return r;
 }
 

@@ -1,10 +1,10 @@
 #include <hewmesh/core/surface_intersections.h>
 
 #include <hewmesh/core/face_matching.h>
+#include <hewmesh/core/stopwatch.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 #include <tbb/blocked_range.h>
@@ -227,7 +227,7 @@ void for_cells(const FaceGrid& g, const Vector3d& lo, const Vector3d& hi, Visit&
 
 SurfaceIntersectionReport find_surface_intersections(const std::vector<Vector3d>& x, const std::vector<std::array<int32_t, 3>>& tris,
                                                      const std::vector<uint8_t>* active, const SurfaceIntersectionParams& p) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const core::Stopwatch t0;
   SurfaceIntersectionReport r;
   const std::size_t nf = tris.size();
   r.faces = static_cast<int64_t>(nf);
@@ -314,7 +314,7 @@ SurfaceIntersectionReport find_surface_intersections(const std::vector<Vector3d>
   found.combine_each([&](const std::vector<SurfaceFacePair>& v) { r.pairs.insert(r.pairs.end(), v.begin(), v.end()); });
   r.candidate_pairs = candidates.combine([](int64_t a, int64_t b) { return a + b; });
   std::sort(r.pairs.begin(), r.pairs.end(), [](const auto& a, const auto& b) { return a.a != b.a ? a.a < b.a : a.b < b.b; });
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.seconds = t0.seconds();
   return r;
 }
 
@@ -337,11 +337,11 @@ std::vector<std::array<int32_t, 3>> tet_surface_faces(const TetMesh& m, std::vec
 }
 
 TetSurfaceIntersectionReport find_tet_surface_intersections(const TetMesh& m, const SurfaceIntersectionParams& p) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const core::Stopwatch t0;
   TetSurfaceIntersectionReport r;
   std::vector<uint8_t> kind;
   r.faces = tet_surface_faces(m, &kind);
-  r.faces_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.faces_seconds = t0.seconds();
   r.search = find_surface_intersections(m.vertices, r.faces, nullptr, p);
   for (const auto& pr : r.search.pairs) {
     const int k = kind[static_cast<std::size_t>(pr.a)] + kind[static_cast<std::size_t>(pr.b)];

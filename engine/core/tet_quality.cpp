@@ -1,11 +1,11 @@
 #include <hewmesh/error.h>
+#include <hewmesh/core/material_volumes.h>
 #include <hewmesh/core/tet_quality.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
 
 #include <tbb/parallel_for.h>
 
@@ -88,7 +88,7 @@ TetQualityReport measure_tet_quality(const TetMesh& mesh, const TetQualityParams
     double dmin = std::numeric_limits<double>::infinity(), dmax = -std::numeric_limits<double>::infinity();
     double qmin = std::numeric_limits<double>::infinity(), qsum = 0, volume = 0;
     int64_t inverted = 0;
-    std::map<uint16_t, MaterialVolume> per;
+    MaterialSums per;
     std::vector<int64_t> hq, hmin, hmax;
   };
   constexpr std::size_t grain = 1 << 16;
@@ -99,8 +99,6 @@ TetQualityReport measure_tet_quality(const TetMesh& mesh, const TetQualityParams
     c.hq.assign(static_cast<std::size_t>(bins), 0);
     c.hmin.assign(static_cast<std::size_t>(bins), 0);
     c.hmax.assign(static_cast<std::size_t>(bins), 0);
-    uint16_t last_material = 0;
-    MaterialVolume* mv = nullptr;
     for (std::size_t t = k * grain; t < std::min(n, (k + 1) * grain); ++t) {
       const auto& tt = mesh.tets[t];
       const auto& a = mesh.vertices[static_cast<std::size_t>(tt[0])];
@@ -126,19 +124,15 @@ TetQualityReport measure_tet_quality(const TetMesh& mesh, const TetQualityParams
       c.qmin = std::min(c.qmin, q);
       c.qsum += q;
       c.volume += vol;
-      if (!mv || mesh.materials[t] != last_material) {
-        last_material = mesh.materials[t];
-        mv = &c.per[last_material];
-      }
-      mv->elements++;
-      mv->volume += vol;
+      c.per.add(mesh.materials[t], vol);
       c.hq[static_cast<std::size_t>(bin_of(q, 0, 1, bins))]++;
       c.hmin[static_cast<std::size_t>(bin_of(lo, 0, 90, bins))]++;
       c.hmax[static_cast<std::size_t>(bin_of(hi, 90, 180, bins))]++;
     }
   });
   double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin, qmin = dmin, qsum = 0;
-  std::map<uint16_t, MaterialVolume> per;
+  std::vector<double> volume(kMaterialSlots, 0.0);
+  std::vector<int64_t> elements(kMaterialSlots, 0);
   for (const Chunk& c : parts) {
     dmin = std::min(dmin, c.dmin);
     dmax = std::max(dmax, c.dmax);
@@ -146,11 +140,7 @@ TetQualityReport measure_tet_quality(const TetMesh& mesh, const TetQualityParams
     qsum += c.qsum;
     r.volume += c.volume;
     r.inverted += c.inverted;
-    for (const auto& [m, v] : c.per) {
-      auto& into = per[m];
-      into.elements += v.elements;
-      into.volume += v.volume;
-    }
+    c.per.add_to(volume, &elements);
     for (std::size_t i = 0; i < static_cast<std::size_t>(bins); ++i) {
       r.joe_liu_histogram[i] += c.hq[i];
       r.dihedral_min_histogram[i] += c.hmin[i];
@@ -161,10 +151,8 @@ TetQualityReport measure_tet_quality(const TetMesh& mesh, const TetQualityParams
   r.dihedral_max = dmax;
   r.joe_liu_min = qmin;
   r.joe_liu_mean = qsum / static_cast<double>(mesh.tets.size());
-  for (auto& [m, v] : per) {
-    v.material = m;
-    r.materials.push_back(v);
-  }
+  for (std::size_t m = 0; m < kMaterialSlots; ++m)
+    if (elements[m] > 0) r.materials.push_back({static_cast<uint16_t>(m), elements[m], volume[m]});
   return r;
 }
 
