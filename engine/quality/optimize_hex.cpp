@@ -1,7 +1,10 @@
 #include <hewmesh/error.h>
 #include <hewmesh/core/hex_topology.h>
 #include <hewmesh/core/hex_quality.h>
+#include <hewmesh/core/material_volumes.h>
 #include <hewmesh/quality/optimize_hex.h>
+#include <hewmesh/core/progress_meter.h>
+#include <hewmesh/core/stopwatch.h>
 
 #include "../core/parallel.h"
 
@@ -10,7 +13,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <unordered_map>
 
@@ -114,19 +116,26 @@ std::vector<std::vector<std::size_t>> conflict_free_batches(const HexMesh& m, co
 }
 
 // f(i) for i in [0, order.size()): with `parallel`, batch by batch (conflict_free_batches), in parallel
-// within a batch (small ones serially); otherwise in order.
+// within a batch (small ones serially); otherwise in order. Cancellation is checked between the calls
+// (every 16), so a cancel never interrupts a vertex's try.
 template <class F>
-void run_batches(const HexMesh& m, const Incidence& inc, const std::vector<std::size_t>& order, bool parallel, F&& f) {
+void run_batches(const HexMesh& m, const Incidence& inc, const std::vector<std::size_t>& order, bool parallel,
+                 core::ProgressMeter& meter, F&& f) {
   if (!parallel) {
-    for (std::size_t i = 0; i < order.size(); ++i) f(i);
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      if (i % 16 == 0) meter.check_cancelled();
+      f(i);
+    }
     return;
   }
   for (const auto& b : conflict_free_batches(m, inc, order)) {
+    meter.check_cancelled();
     if (b.size() < 64) {
       for (std::size_t i : b) f(i);
       continue;
     }
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, b.size(), 16), [&](const tbb::blocked_range<std::size_t>& r) {
+      meter.check_cancelled();
       for (std::size_t k = r.begin(); k != r.end(); ++k) f(b[k]);
     });
   }
@@ -150,7 +159,7 @@ class Optimizer {
     core::detail::for_each_index(m.hexes.size(), [this](std::size_t h) { measure(h); });
   }
 
-  void run(OptimizeHexReport& r) {
+  void run(OptimizeHexReport& r, core::ProgressMeter& meter) {
     r.scaled_jacobian_min_before = mesh_min_sj();
     r.below_target_before = below_target();
     // The vertices of hexes below target, worst first; a pass re-lists the vertices of hexes that are
@@ -161,13 +170,15 @@ class Optimizer {
     std::vector<uint8_t> listed(m_.vertices.size(), 0), stale(m_.vertices.size(), 0);
     for (int pass = 0; pass < p_.max_passes && !hexes.empty(); ++pass) {
       std::vector<std::pair<double, int32_t>> work;
-      for (int32_t h : hexes)
-        for (int32_t v : m_.hexes[static_cast<std::size_t>(h)]) {
+      for (std::size_t i = 0; i < hexes.size(); ++i) {
+        if (i % 4096 == 0) meter.check_cancelled();
+        for (int32_t v : m_.hexes[static_cast<std::size_t>(hexes[i])]) {
           const auto s = static_cast<std::size_t>(v);
           if (listed[s] || !movable(v)) continue;
           listed[s] = 1;
           work.emplace_back(local(v, x(v)), v);
         }
+      }
       for (const auto& w : work) listed[static_cast<std::size_t>(w.second)] = 0;
       if (work.empty()) break;
       std::sort(work.begin(), work.end());
@@ -175,7 +186,7 @@ class Optimizer {
       std::vector<std::size_t> order(work.size());
       for (std::size_t i = 0; i < work.size(); ++i) order[i] = static_cast<std::size_t>(work[i].second);
       std::atomic<int64_t> moved{0}, attempts{0}, skipped{0};
-      run_batches(m_, inc_, order, p_.parallel, [&](std::size_t i) {
+      run_batches(m_, inc_, order, p_.parallel, meter, [&](std::size_t i) {
         const int32_t v = work[i].second;
         // improve(v) depends only on the corners of v's hexes: after a try that did not move v and
         // with none of them moved since, it would fail again, so it is skipped (the result is the same).
@@ -194,6 +205,7 @@ class Optimizer {
       r.attempts += attempts.load();
       r.skipped += skipped.load();
       r.moves += moved.load();
+      meter.report(double(pass + 1) / p_.max_passes);
       if (moved.load() == 0) break;
       // Hexes still below target, among those touched by the vertices just worked on.
       std::vector<int32_t> next;
@@ -414,41 +426,24 @@ class Optimizer {
 
 }  // namespace
 
-void optimize_hex(HexMesh& mesh, const OptimizeHexParams& params, OptimizeHexReport* report) {
-  const auto t0 = std::chrono::steady_clock::now();
+void optimize_hex(HexMesh& mesh, const OptimizeHexParams& params, OptimizeHexReport* report, const Progress& progress) {
+  const core::Stopwatch t0;
+  core::ProgressMeter meter(progress);
   if (!(params.step > 0) || params.max_passes < 0 || params.max_rounds < 0 || !(params.max_surface_move >= 0))
     fail(ErrorKind::InvalidInput, "hex optimisation: step must be > 0, max_passes, max_rounds and max_surface_move >= 0");
   OptimizeHexReport r;
   Optimizer opt(mesh, params);
-  opt.run(r);
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  meter.check_cancelled();
+  opt.run(r, meter);
+  meter.report(1);
+  r.seconds = t0.seconds();
   if (report) *report = r;
 }
 
 namespace {
 
-std::vector<double> material_volumes(const HexMesh& m) {
-  std::vector<double> vol(65536, 0.0);
-  using Part = std::vector<std::pair<uint16_t, double>>;  // the chunk's materials, first seen first
-  core::detail::for_fixed_chunks<Part>(
-      m.hexes.size(), 32768,
-      [&](std::size_t b, std::size_t e, Part& p) {
-        std::size_t last = 0;
-        for (std::size_t h = b; h < e; ++h) {
-          const uint16_t mat = m.materials[h];
-          if (last >= p.size() || p[last].first != mat) {
-            last = 0;
-            while (last < p.size() && p[last].first != mat) ++last;
-            if (last == p.size()) p.emplace_back(mat, 0.0);
-          }
-          p[last].second += core::hex_volume(core::hex_points(m, h));
-        }
-      },
-      [&](Part& p) {
-        for (const auto& [mat, v] : p) vol[mat] += v;
-      });
-  return vol;
-}
+// The chunk of the volume guard's per-material sums (material_volumes.h: the summation order).
+constexpr std::size_t kVolumeChunk = 32768;
 
 // How the volume of `material` changes when vertex v goes to x (its hexes of that material).
 double volume_change(const HexMesh& m, const Incidence& inc, std::size_t v, const Eigen::Vector3d& x, uint16_t material) {
@@ -474,7 +469,7 @@ int64_t give_volume_back(HexMesh& mesh, const Incidence& inc, const std::vector<
                          const std::vector<Eigen::Vector3d>& targets, const std::vector<std::size_t>& todo,
                          std::vector<double>& reached, const std::vector<double>& want, const MoveTowardsParams& params,
                          const Local& local) {
-  std::vector<double> now = material_volumes(mesh);
+  std::vector<double> now = core::hex_material_volumes(mesh, kVolumeChunk);
   int64_t returned = 0;
   for (int round = 0; round < 4; ++round) {
     bool off = false;
@@ -524,8 +519,8 @@ namespace {
 
 // move_towards with the volume guard against `reference` (the volumes before the moves when null).
 void move_towards_from(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, const MoveTowardsParams& params,
-                       MoveTowardsReport* report, const std::vector<double>* reference) {
-  const auto t0 = std::chrono::steady_clock::now();
+                       MoveTowardsReport* report, const std::vector<double>* reference, core::ProgressMeter& meter) {
+  const core::Stopwatch t0;
   HEWMESH_ASSERT(targets.size() <= mesh.vertices.size(), "more targets than vertices");
   MoveTowardsReport r;
   const Incidence inc = vertex_hexes(mesh);
@@ -540,7 +535,7 @@ void move_towards_from(HexMesh& mesh, const std::vector<Eigen::Vector3d>& target
     if ((targets[v] - start[v]).squaredNorm() > 1e-24) todo.push_back(v);
   r.targets = static_cast<int64_t>(todo.size());
   const std::vector<double> volumes_before =
-      params.max_volume_change > 0 ? (reference ? *reference : material_volumes(mesh)) : std::vector<double>();
+      params.max_volume_change > 0 ? (reference ? *reference : core::hex_material_volumes(mesh, kVolumeChunk)) : std::vector<double>();
   // Run in conflict-free batches (conflict_free_batches: the serial loop's result exactly).
   std::vector<uint8_t> stale(targets.size(), 0);
   for (int pass = 0; pass < params.max_passes; ++pass) {
@@ -548,7 +543,7 @@ void move_towards_from(HexMesh& mesh, const std::vector<Eigen::Vector3d>& target
     for (std::size_t v : todo)
       if (reached[v] < 1.0) order.push_back(v);  // stale is read when v's turn comes (an earlier try may clear it)
     std::atomic<bool> any{false};
-    run_batches(mesh, inc, order, params.parallel, [&](std::size_t i) {
+    run_batches(mesh, inc, order, params.parallel, meter, [&](std::size_t i) {
       const std::size_t v = order[i];
       // Skipped when a try failed and no corner of its hexes moved since (it would fail again).
       if (std::atomic_ref<uint8_t>(stale[v]).load(std::memory_order_relaxed)) return;
@@ -574,35 +569,40 @@ void move_towards_from(HexMesh& mesh, const std::vector<Eigen::Vector3d>& target
     });
     if (!any.load()) break;
   }
+  meter.check_cancelled();
   if (params.max_volume_change > 0)
     r.returned = give_volume_back(mesh, inc, start, targets, todo, reached, volumes_before, params, local);
   for (std::size_t v : todo) {
     if (reached[v] >= 1.0) r.reached++;
     else if (reached[v] > 0) r.partly++;
   }
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.seconds = t0.seconds();
   if (report) *report = r;
 }
 
 }  // namespace
 
 void move_towards(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, const MoveTowardsParams& params,
-                  MoveTowardsReport* report) {
-  move_towards_from(mesh, targets, params, report, nullptr);
+                  MoveTowardsReport* report, const Progress& progress) {
+  core::ProgressMeter meter(progress);
+  move_towards_from(mesh, targets, params, report, nullptr, meter);
+  meter.report(1);
 }
 
 void move_towards_in_rounds(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, int rounds,
-                            const MoveTowardsParams& params, MoveTowardsReport* report) {
-  if (rounds <= 1) return move_towards(mesh, targets, params, report);
+                            const MoveTowardsParams& params, MoveTowardsReport* report, const Progress& progress) {
+  if (rounds <= 1) return move_towards(mesh, targets, params, report, progress);
+  core::ProgressMeter meter(progress);
   const std::vector<Eigen::Vector3d> start(mesh.vertices.begin(), mesh.vertices.begin() + static_cast<std::ptrdiff_t>(targets.size()));
   std::vector<Eigen::Vector3d> t(targets.size());
   MoveTowardsReport sum;
-  const std::vector<double> reference = params.max_volume_change > 0 ? material_volumes(mesh) : std::vector<double>();
+  const std::vector<double> reference = params.max_volume_change > 0 ? core::hex_material_volumes(mesh, kVolumeChunk) : std::vector<double>();
   for (int k = 1; k <= rounds; ++k) {
     const double f = double(k) / double(rounds);
     for (std::size_t v = 0; v < t.size(); ++v) t[v] = start[v] + f * (targets[v] - start[v]);
     MoveTowardsReport r;
-    move_towards_from(mesh, t, params, &r, &reference);
+    move_towards_from(mesh, t, params, &r, &reference, meter);
+    meter.report(f);
     sum.returned += r.returned;
     sum.seconds += r.seconds;
     sum.targets = r.targets, sum.reached = r.reached, sum.partly = r.partly;

@@ -1,11 +1,13 @@
+#include <hewmesh/core/material_volumes.h>
 #include <hewmesh/core/volume_offsets.h>
 #include <hewmesh/quality/restore_volumes.h>
 #include <hewmesh/quality/surface_deviation.h>
+#include <hewmesh/core/progress_meter.h>
+#include <hewmesh/core/stopwatch.h>
 
 #include <Eigen/Geometry>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -16,13 +18,6 @@ namespace {
 // volume_offsets names materials by uint16_t; the outside of the mesh boundary gets a number no material
 // uses, with no equation of its own (it is not in the targets), so a boundary patch moves its one material.
 constexpr uint16_t kOutsideCode = 65535;
-
-double tet_volume(const core::TetConnectivity& mesh, const std::array<int32_t, 4>& k) {
-  const auto& a = mesh.vertices[static_cast<std::size_t>(k[0])];
-  return (mesh.vertices[static_cast<std::size_t>(k[1])] - a)
-             .dot((mesh.vertices[static_cast<std::size_t>(k[2])] - a).cross(mesh.vertices[static_cast<std::size_t>(k[3])] - a)) /
-         6.0;
-}
 
 double worst_drift(const std::vector<double>& reference, const std::vector<double>& now) {
   double worst = 0;
@@ -128,22 +123,16 @@ std::vector<Candidate> candidates(const core::TetConnectivity& mesh, const Verte
 
 }  // namespace
 
-std::vector<double> live_material_volumes(const core::TetConnectivity& mesh) {
-  std::vector<double> v(65536, 0.0);
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-    if (mesh.alive(static_cast<int32_t>(t))) v[mesh.materials[t]] += tet_volume(mesh, mesh.tets[t]);
-  return v;
-}
-
 RestoreVolumesReport restore_volumes(core::TetConnectivity& mesh, VertexRoles& roles, const std::vector<double>& reference,
-                                     const RestoreVolumesParams& params) {
-  const auto t0 = std::chrono::steady_clock::now();
+                                     const RestoreVolumesParams& params, const Progress& progress) {
+  const core::Stopwatch t0;
+  core::ProgressMeter meter(progress);
   RestoreVolumesReport rep;
   if (roles.shift.size() != roles.role.size()) roles.shift.resize(roles.role.size(), Eigen::Vector3d::Zero());
   std::map<uint16_t, double> target;
   for (std::size_t m = 0; m < reference.size(); ++m)
     if (reference[m] > 0) target[static_cast<uint16_t>(m)] = reference[m];
-  std::vector<double> now = live_material_volumes(mesh);
+  std::vector<double> now = core::live_material_volumes(mesh);
   rep.drift_before = rep.drift_after = worst_drift(reference, now);
   // blocked: a gate refused the vertex in this call; checked: its star passed the deviation pre-check;
   // moved_by: its offsets in this call (at most `limit` in all).
@@ -211,6 +200,7 @@ RestoreVolumesReport restore_volumes(core::TetConnectivity& mesh, VertexRoles& r
     return s;
   };
   for (int round = 0; round < params.max_rounds && rep.drift_after > params.tolerance; ++round) {
+    meter.check_cancelled();
     // A dry run blocks the vertices whose offset a gate would refuse, and the offsets are solved again
     // without them: otherwise a patch that mostly cannot move leaves its material's share undone while the
     // other patches of the solution still move, and the drift can grow. Nothing moves in the dry run, so the
@@ -222,6 +212,7 @@ RestoreVolumesReport restore_volumes(core::TetConnectivity& mesh, VertexRoles& r
     {
       std::size_t kept = 0;
       for (std::size_t i = 0; i < cand.size(); ++i) {
+        if (i % 1024 == 0) meter.check_cancelled();  // nothing has moved yet
         const Candidate& c = cand[i];
         if (!admissible(c, s[static_cast<std::size_t>(c.patch)] * c.normal)) {
           blocked[static_cast<std::size_t>(c.v)] = 1;
@@ -235,6 +226,7 @@ RestoreVolumesReport restore_volumes(core::TetConnectivity& mesh, VertexRoles& r
       keys.resize(kept);
     }
     if (cand.empty()) break;
+    meter.check_cancelled();
     number_patches(cand, keys, pairs, mass);
     s = offsets();
     double largest = 0;
@@ -257,7 +249,7 @@ RestoreVolumesReport restore_volumes(core::TetConnectivity& mesh, VertexRoles& r
       forget(c.v);
       undo.push_back({vi, delta});
     }
-    const std::vector<double> next = live_material_volumes(mesh);
+    const std::vector<double> next = core::live_material_volumes(mesh);
     const double drift = worst_drift(reference, next);
     if (!(drift < rep.drift_after)) {  // no better: take the round back (every offset is a pure translation)
       for (const Undo& u : undo) {
@@ -274,7 +266,7 @@ RestoreVolumesReport restore_volumes(core::TetConnectivity& mesh, VertexRoles& r
     now = next;
     rep.drift_after = drift;
   }
-  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rep.seconds = t0.seconds();
   return rep;
 }
 

@@ -1,4 +1,6 @@
 #include <hewmesh/quality/smooth_vertices.h>
+#include <hewmesh/core/material_volumes.h>
+#include <hewmesh/core/progress_meter.h>
 #include <hewmesh/error.h>
 #include <hewmesh/quality/surface_deviation.h>
 
@@ -470,16 +472,8 @@ bool within_budget(const VolumeBudget& b, const std::vector<std::pair<uint16_t, 
 VolumeBudget make_volume_budget(const core::TetConnectivity& mesh, double fraction) {
   VolumeBudget b;
   b.fraction = fraction;
-  b.reference.assign(65536, 0.0);
-  b.change.assign(65536, 0.0);
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    if (!mesh.alive(static_cast<int32_t>(t))) continue;
-    const auto& k = mesh.tets[t];
-    const auto& a = mesh.vertices[static_cast<std::size_t>(k[0])];
-    b.reference[mesh.materials[t]] += (mesh.vertices[static_cast<std::size_t>(k[1])] - a)
-                                          .dot((mesh.vertices[static_cast<std::size_t>(k[2])] - a)
-                                                   .cross(mesh.vertices[static_cast<std::size_t>(k[3])] - a)) / 6.0;
-  }
+  b.reference = core::live_material_volumes(mesh);
+  b.change.assign(b.reference.size(), 0.0);
   return b;
 }
 
@@ -673,10 +667,13 @@ core::OpOutcome smooth_new_vertex(const core::TetConnectivity& mesh, const Verte
   return prop.outcome;
 }
 
-SmoothPassCounts smooth_vertices(core::TetConnectivity& mesh, const VertexRoles& roles, const SmoothVerticesParams& params,
-                                 VolumeBudget* budget, std::vector<uint64_t>* tried) {
-  if (tried) tried->resize(mesh.vertices.size(), 0);
-  // Worst incident quality per vertex, for the vertices of the bad tets.
+namespace {
+
+// The vertices of the tets below smooth_below, each with its worst incident quality, worst first: not
+// corners, and with `tried` only those whose neighbourhood changed since their last attempt.
+std::vector<std::pair<double, int32_t>> smoothing_order(const core::TetConnectivity& mesh, const VertexRoles& roles,
+                                                        const SmoothVerticesParams& params,
+                                                        const std::vector<uint64_t>* tried) {
   std::vector<double> worst(mesh.vertices.size(), std::numeric_limits<double>::infinity());
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     if (!mesh.alive(static_cast<int32_t>(t))) continue;
@@ -690,70 +687,81 @@ SmoothPassCounts smooth_vertices(core::TetConnectivity& mesh, const VertexRoles&
         (!tried || mesh.stamp(static_cast<int32_t>(v)) > (*tried)[v]))
       order.push_back({worst[v], static_cast<int32_t>(v)});
   std::sort(order.begin(), order.end());
-  SmoothPassCounts c;
-  if (!params.rounds) {
-    for (const auto& [q, v] : order) {
-      ++c.attempts;
-      if (smooth_vertex(mesh, roles, v, params, budget) == core::OpOutcome::Applied) ++c.successes;
-      if (tried) (*tried)[static_cast<std::size_t>(v)] = mesh.clock();
-    }
-    return c;
-  }
-  // Rounds of independent vertices (no two share a tet): greedy colouring in worst-first order, each vertex
-  // taking the first round none of its earlier-coloured neighbours has. Within a round every vertex's move
-  // is proposed on the same snapshot (in parallel with params.parallel; the tets around the vertices are
-  // disjoint, so the proposals do not interact), then committed in worst-first order, which is where the
-  // volume budget is charged and a deviation gate whose surface neighbourhood moved in this round is re-run.
-  // The result does not depend on the number of threads.
+  return order;
+}
+
+// Rounds of independent vertices (no two share a tet): greedy colouring in worst-first order, each vertex
+// taking the first round none of its earlier-coloured neighbours has. The members of round r are
+// members[offsets[r], offsets[r + 1]), in worst-first order.
+struct SmoothingRounds {
+  std::vector<int32_t> offsets, members;
+};
+
+SmoothingRounds colour_rounds(const core::TetConnectivity& mesh, const std::vector<std::pair<double, int32_t>>& order) {
   const std::size_t n = order.size();
   std::vector<int32_t> colour_of(mesh.vertices.size(), -1);
   std::vector<int32_t> rounds_of(n);
   int32_t rounds = 0;
-  {
-    std::vector<uint64_t> used;  // bit set of neighbour colours (colours beyond 63 scanned linearly)
-    std::vector<int32_t> neighbour_colours;
-    for (std::size_t i = 0; i < n; ++i) {
-      const int32_t v = order[i].second;
-      neighbour_colours.clear();
-      uint64_t bits = 0;
-      for (int32_t t : mesh.tets_of(v))
-        for (int32_t w : mesh.tets[static_cast<std::size_t>(t)]) {
-          const int32_t cw = colour_of[static_cast<std::size_t>(w)];
-          if (w == v || cw < 0) continue;
-          if (cw < 64) bits |= uint64_t{1} << cw;
-          else neighbour_colours.push_back(cw);
-        }
-      int32_t col = 0;
-      while (col < 64 && (bits >> col & 1)) ++col;
-      if (col == 64)
-        while (std::find(neighbour_colours.begin(), neighbour_colours.end(), col) != neighbour_colours.end()) ++col;
-      colour_of[static_cast<std::size_t>(v)] = col;
-      rounds_of[i] = col;
-      rounds = std::max(rounds, col + 1);
-    }
+  std::vector<int32_t> neighbour_colours;  // beyond 63 (the first 64 are a bit set)
+  for (std::size_t i = 0; i < n; ++i) {
+    const int32_t v = order[i].second;
+    neighbour_colours.clear();
+    uint64_t bits = 0;
+    for (int32_t t : mesh.tets_of(v))
+      for (int32_t w : mesh.tets[static_cast<std::size_t>(t)]) {
+        const int32_t cw = colour_of[static_cast<std::size_t>(w)];
+        if (w == v || cw < 0) continue;
+        if (cw < 64) bits |= uint64_t{1} << cw;
+        else neighbour_colours.push_back(cw);
+      }
+    int32_t col = 0;
+    while (col < 64 && (bits >> col & 1)) ++col;
+    if (col == 64)
+      while (std::find(neighbour_colours.begin(), neighbour_colours.end(), col) != neighbour_colours.end()) ++col;
+    colour_of[static_cast<std::size_t>(v)] = col;
+    rounds_of[i] = col;
+    rounds = std::max(rounds, col + 1);
   }
-  // Members of each round, in worst-first order.
-  std::vector<int32_t> offsets(static_cast<std::size_t>(rounds) + 1, 0), members(n);
-  for (std::size_t i = 0; i < n; ++i) ++offsets[static_cast<std::size_t>(rounds_of[i]) + 1];
-  for (int32_t r = 0; r < rounds; ++r) offsets[static_cast<std::size_t>(r) + 1] += offsets[static_cast<std::size_t>(r)];
-  {
-    std::vector<int32_t> fill(offsets.begin(), offsets.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) members[static_cast<std::size_t>(fill[static_cast<std::size_t>(rounds_of[i])]++)] = order[i].second;
-  }
+  SmoothingRounds out;
+  out.offsets.assign(static_cast<std::size_t>(rounds) + 1, 0);
+  out.members.resize(n);
+  for (std::size_t i = 0; i < n; ++i) ++out.offsets[static_cast<std::size_t>(rounds_of[i]) + 1];
+  for (int32_t r = 0; r < rounds; ++r) out.offsets[static_cast<std::size_t>(r) + 1] += out.offsets[static_cast<std::size_t>(r)];
+  std::vector<int32_t> fill(out.offsets.begin(), out.offsets.end() - 1);
+  for (std::size_t i = 0; i < n; ++i)
+    out.members[static_cast<std::size_t>(fill[static_cast<std::size_t>(rounds_of[i])]++)] = order[i].second;
+  return out;
+}
+
+// Within a round every vertex's move is proposed on the same snapshot (in parallel with params.parallel;
+// the tets around the vertices are disjoint, so the proposals do not interact), then committed in
+// worst-first order, which is where the volume budget is charged and a deviation gate whose surface
+// neighbourhood moved in this round is re-run. The result does not depend on the number of threads.
+// Proposals do not touch the mesh, so a cancel during them leaves it as the last committed round left it.
+SmoothPassCounts smooth_in_rounds(core::TetConnectivity& mesh, const VertexRoles& roles, const SmoothVerticesParams& params,
+                                  VolumeBudget* budget, std::vector<uint64_t>* tried,
+                                  const std::vector<std::pair<double, int32_t>>& order, core::ProgressMeter& meter) {
+  const SmoothingRounds rounds = colour_rounds(mesh, order);
+  const auto& members = rounds.members;
+  SmoothPassCounts c;
   std::vector<Proposal> props;
   std::vector<int32_t> moved_in_round(mesh.vertices.size(), -1);
-  for (int32_t r = 0; r < rounds; ++r) {
-    const int32_t b = offsets[static_cast<std::size_t>(r)], e = offsets[static_cast<std::size_t>(r) + 1];
+  for (int32_t r = 0; r + 1 < static_cast<int32_t>(rounds.offsets.size()); ++r) {
+    const int32_t b = rounds.offsets[static_cast<std::size_t>(r)], e = rounds.offsets[static_cast<std::size_t>(r) + 1];
     props.resize(static_cast<std::size_t>(e - b));
     const auto work = [&](int32_t i) {
       propose(mesh, roles, members[static_cast<std::size_t>(i)], params, props[static_cast<std::size_t>(i - b)]);
     };
     if (params.parallel)
       tbb::parallel_for(tbb::blocked_range<int32_t>(b, e, 16), [&](const tbb::blocked_range<int32_t>& range) {
+        meter.check_cancelled();
         for (int32_t i = range.begin(); i != range.end(); ++i) work(i);
       });
     else
-      for (int32_t i = b; i < e; ++i) work(i);
+      for (int32_t i = b; i < e; ++i) {
+        if ((i - b) % 16 == 0) meter.check_cancelled();
+        work(i);
+      }
     for (int32_t i = b; i < e; ++i) {
       const int32_t v = members[static_cast<std::size_t>(i)];
       Proposal& prop = props[static_cast<std::size_t>(i - b)];
@@ -769,6 +777,24 @@ SmoothPassCounts smooth_vertices(core::TetConnectivity& mesh, const VertexRoles&
       }
       if (tried) (*tried)[static_cast<std::size_t>(v)] = mesh.clock();
     }
+  }
+  return c;
+}
+
+}  // namespace
+
+SmoothPassCounts smooth_vertices(core::TetConnectivity& mesh, const VertexRoles& roles, const SmoothVerticesParams& params,
+                                 VolumeBudget* budget, std::vector<uint64_t>* tried, const Progress& progress) {
+  core::ProgressMeter meter(progress);
+  if (tried) tried->resize(mesh.vertices.size(), 0);
+  const std::vector<std::pair<double, int32_t>> order = smoothing_order(mesh, roles, params, tried);
+  if (params.rounds) return smooth_in_rounds(mesh, roles, params, budget, tried, order, meter);
+  SmoothPassCounts c;
+  for (const auto& [q, v] : order) {
+    if (c.attempts % 16 == 0) meter.check_cancelled();
+    ++c.attempts;
+    if (smooth_vertex(mesh, roles, v, params, budget) == core::OpOutcome::Applied) ++c.successes;
+    if (tried) (*tried)[static_cast<std::size_t>(v)] = mesh.clock();
   }
   return c;
 }

@@ -1,4 +1,5 @@
 #include <hewmesh/quality/surface_deviation.h>
+#include <hewmesh/core/progress_meter.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
@@ -115,7 +116,8 @@ bool fan_within(const VertexRoles& roles, const Positions& current, int32_t v, c
   return true;
 }
 
-SurfaceDeviation measure_surface_deviation(const VertexRoles& roles, const Positions& after) {
+SurfaceDeviation measure_surface_deviation(const VertexRoles& roles, const Positions& after, const Progress& progress) {
+  core::ProgressMeter meter(progress);
   SurfaceDeviation d;
   const Geometry now{after};
   const Geometry original{roles.original};
@@ -126,6 +128,7 @@ SurfaceDeviation measure_surface_deviation(const VertexRoles& roles, const Posit
   const Acc acc = tbb::parallel_deterministic_reduce(
       tbb::blocked_range<std::size_t>(0, roles.triangles.size(), 2048), Acc{0.0, 0.0},
       [&](const tbb::blocked_range<std::size_t>& range, Acc a) {
+        meter.check_cancelled();
         double worst = a.first, sum = 0;
         for (std::size_t i = range.begin(); i != range.end(); ++i) {
           const auto& tri = roles.triangles[i];

@@ -1,4 +1,5 @@
 #include <hewmesh/quality/vertex_roles.h>
+#include <hewmesh/core/progress_meter.h>
 
 #include <Eigen/Geometry>
 
@@ -63,14 +64,17 @@ void build_stars(VertexRoles& r, std::size_t nv) {
     for (int32_t v : r.triangles[i].v) r.star[static_cast<std::size_t>(fill[static_cast<std::size_t>(v)]++)] = static_cast<int32_t>(i);
 }
 
-VertexRoles classify_vertices(const core::TetConnectivity& mesh) {
+VertexRoles classify_vertices(const core::TetConnectivity& mesh, const Progress& progress) {
+  core::ProgressMeter meter(progress);
   VertexRoles r;
   const std::size_t nv = mesh.vertices.size();
   r.original = mesh.vertices;
   r.triangles = surface_faces(mesh);
+  meter.check_cancelled();
   r.role.assign(nv, VertexRole::Interior);
   r.curve.assign(nv, {-1, -1});
   build_stars(r, nv);
+  meter.check_cancelled();
   // Feature edges: surface edges seen with two or more pairs, or by other than two faces of one pair.
   std::vector<EdgeUse> uses;
   uses.reserve(r.triangles.size() * 3);
@@ -80,6 +84,7 @@ VertexRoles classify_vertices(const core::TetConnectivity& mesh) {
       uses.push_back({std::min(x, y), std::max(x, y), tri.material_a, tri.material_b});
     }
   std::sort(uses.begin(), uses.end());
+  meter.check_cancelled();
   std::vector<std::vector<int32_t>> feature_nbrs(nv);
   for (std::size_t i = 0; i < uses.size();) {
     std::size_t j = i;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "improve_meshes.h"
+#include "progress_recorder.h"
 #include "test_support.h"
 
 using namespace hewmesh;
@@ -338,4 +339,67 @@ TEST_CASE("the rescue round widens the interface gate only where tets are still 
   CHECK(r.rescue_left_tets <= r.rescue_short_tets);
   CHECK(r.after.joe_liu_min >= r0.after.joe_liu_min);
   CHECK(r.interface_after.hausdorff <= 1.5 * 1.3 * r.max_surface_deviation);
+}
+
+namespace {
+
+// The improver on a perturbed blob mesh (whole, or in three parts on three threads) with a Progress.
+TetMesh improve_with_progress(const TetMesh& in, bool parts, test::ProgressRecorder& rec) {
+  ImproveTetMeshParams p;
+  p.max_passes = 4;
+  if (parts) {
+    p.parts = 3;
+    p.min_part_tets = 1;
+    p.threads = 3;
+  }
+  return improve_tet_mesh(in, p, nullptr, rec.progress());
+}
+
+}  // namespace
+
+TEST_CASE("the improver reports monotone fractions up to 1, polls for cancellation throughout, and gives the "
+          "same mesh as without a Progress",
+          "[quality][improve][progress]") {
+  TetMesh in = mesh::dual_contour_tet(test::random_blobs(16, 3, 5));
+  test::perturb(in, 0.4, 3);
+  for (const bool parts : {false, true}) {
+    INFO((parts ? "in parts" : "whole"));
+    test::ProgressRecorder rec;
+    const TetMesh out = improve_with_progress(in, parts, rec);
+    CHECK(rec.monotone_to_one());
+    CHECK(rec.fractions.size() >= 2);
+    CHECK(rec.polls > 20);
+    ImproveTetMeshParams p;
+    p.max_passes = 4;
+    if (parts) p.parts = 3, p.min_part_tets = 1, p.threads = 3;
+    const TetMesh plain = improve_tet_mesh(in, p);
+    CHECK(out.vertices == plain.vertices);
+    CHECK(out.tets == plain.tets);
+  }
+}
+
+TEST_CASE("a cancel request stops the improver at the poll that sees it, on every thread of the parts, with "
+          "Error(Cancelled)",
+          "[quality][improve][progress]") {
+  TetMesh in = mesh::dual_contour_tet(test::random_blobs(16, 3, 5));
+  test::perturb(in, 0.4, 3);
+  for (const bool parts : {false, true}) {
+    test::ProgressRecorder full;
+    improve_with_progress(in, parts, full);
+    // Early (the first passes), in the middle and near the end (the cleanup).
+    for (const int64_t at : {int64_t{1}, full.polls / 2, full.polls - 2}) {
+      INFO((parts ? "in parts" : "whole") << ", cancel at poll " << at << " of " << full.polls);
+      test::ProgressRecorder rec;
+      rec.cancel_at = at;
+      try {
+        improve_with_progress(in, parts, rec);
+        FAIL("no exception");
+      } catch (const Error& e) {
+        CHECK(e.kind() == ErrorKind::Cancelled);
+      }
+      // The answer "cancel" is asked for once: every later check, on any thread, knows it already.
+      CHECK(rec.polls == at);
+      CHECK((rec.fractions.empty() || rec.fractions.back() < 1.0));
+    }
+  }
 }

@@ -2,6 +2,7 @@
 // minimum-norm per interface patch, gated on validity, quality and the deviation gate.
 #include <catch2/catch.hpp>
 #include <hewmesh/core/check_tet_mesh.h>
+#include <hewmesh/core/material_volumes.h>
 #include <hewmesh/quality/improve_tet_mesh.h>
 #include <hewmesh/quality/restore_volumes.h>
 #include <hewmesh/quality/surface_deviation.h>
@@ -80,9 +81,9 @@ TEST_CASE("volume restoration gives every material of a perturbed four-material 
     const TetMesh base = mesh::dual_contour_tet(test::random_blobs(16, 4, 40 + seed));
     core::TetConnectivity mesh(base);
     VertexRoles roles = classify_vertices(mesh);
-    const std::vector<double> reference = live_material_volumes(mesh);
+    const std::vector<double> reference = core::live_material_volumes(mesh);
     perturb_interfaces(mesh, roles, seed);
-    const double drift = worst_drift(reference, live_material_volumes(mesh));
+    const double drift = worst_drift(reference, core::live_material_volumes(mesh));
     INFO("seed " << seed << ", drift after perturbation " << drift);
     REQUIRE(drift > 2e-3);  // the perturbation has to need restoring
     RestoreVolumesParams p;
@@ -94,7 +95,7 @@ TEST_CASE("volume restoration gives every material of a perturbed four-material 
                    << " -> " << r.drift_after << ", max offset " << r.max_offset);
     CHECK(r.drift_before == Approx(drift));
     CHECK(r.drift_after < p.tolerance);
-    CHECK(worst_drift(reference, live_material_volumes(mesh)) == Approx(r.drift_after));
+    CHECK(worst_drift(reference, core::live_material_volumes(mesh)) == Approx(r.drift_after));
     CHECK(r.moved > 0);
     CHECK(core::check_tet_mesh(mesh.to_mesh()).ok());
     CHECK(worst_quality(mesh, p) >= std::min(q_before, p.keep_above));

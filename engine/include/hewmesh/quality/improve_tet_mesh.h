@@ -26,8 +26,15 @@
 // budget and restoration, so the whole mesh's volumes are kept as well; the deviation gates measure
 // against the whole input's surfaces. The result depends on `parts`, not on the number of threads.
 //
-// Input: a mesh passing check_tet_mesh (positive tets). Output: the improved mesh; report (optional)
-// holds before/after quality, per-pass counts per operation, the interface deviation and the time.
+// After the passes (whole mesh or parts), cleanup rounds improve the regions round the tets still short of
+// the cleanup targets again from a fresh schedule, and a rescue round with a wider interface gate follows
+// while tets are short of the rescue bounds (see the parameters).
+//
+// Input: a mesh passing check_tet_mesh (positive tets; Error(InvalidInput) otherwise). Output: the
+// improved mesh; report (optional) holds before/after quality, per-pass counts per operation, the
+// interface deviation and the time. progress (optional): the fraction done (passes, phases, cleanup
+// rounds) with the last pass's worst quality; a cancel request is honoured between local operations, on
+// every thread of the parts, and the call then throws Error(Cancelled) (no output; report partly filled).
 #pragma once
 #include <hewmesh/quality/flip_faces.h>
 #include <hewmesh/quality/flip_interface_edge.h>
@@ -39,6 +46,7 @@
 #include <hewmesh/quality/split_edge.h>
 #include <hewmesh/quality/surface_deviation.h>
 #include <hewmesh/core/tet_quality.h>
+#include <hewmesh/progress.h>
 #include <hewmesh/tet_mesh.h>
 
 #include <array>
@@ -54,15 +62,9 @@ struct ImproveTetMeshParams {
   double flip_below = 0.4;          // tets with quality below this are queued for topological operations
   // The quality that schedules the operations (TetConnectivity::quality): Joe–Liu, or the combined quality
   // min(Joe–Liu, smooth.dihedral_weight · biased dihedral sine) (at the defaults Joe–Liu 0.3, 20° and 150°
-  // all give 0.3). With Joe–Liu alone the tets with a bad
-  // dihedral angle but a fair Joe–Liu are never looked at: after improving step-3 ch2bet 869 of the 1000
-  // tets with the smallest minimum dihedral (15.6°..20.7°) had Joe–Liu 0.4..0.5, above every threshold.
+  // all give 0.3), which also sees the tets with a bad dihedral angle but a fair Joe–Liu.
   // 0: Joe–Liu everywhere; 1: the combined quality selects the vertices to smooth (the smoothing's own
   // gate is the combined quality anyway); 2: it also schedules and gates the topological operations.
-  // Default 1. With the star-based smoothing the two are close on one step-3 ch2bet mesh (schedule 1
-  // 14.68°..153.56°, Joe–Liu 0.212, 17 tets below 20°; schedule 0 15.34°..155.19°, 0.221, 9) and far
-  // apart on the same input meshed after the cored cells' lift change (schedule 1 17.31°..156.15°, 0.243,
-  // 6 tets below 20° and 3 above 150°; schedule 0 11.96°..161.44°, 0.182, 63 and 27), for 5–10% more CPU.
   int dihedral_schedule = 1;
   // The combined quality used for scheduling puts smooth_below at this dihedral angle (degrees; its weight
   // is smooth.smooth_below / sin(angle)); <= 0: smooth.dihedral_weight (27° at the defaults).
@@ -74,11 +76,8 @@ struct ImproveTetMeshParams {
   SmoothVerticesParams smooth{};
   double max_surface_deviation = -1;  // mm; < 0: surface_deviation_fraction × the input's mean edge length
   double surface_deviation_fraction = 0.3;
-  // Per material, relative: the drift surface moves and cap removals may accumulate (the issue allows < 1%,
-  // and the GHO flow before it adds up to ~0.02%). 0.5% is used up in every brain run; 0.9% against 0.5%,
-  // Joe–Liu min after 8 passes: step-6 ch2bet 0.271 -> 0.287, phantom step 6 0.234 -> 0.242, a 16³ phantom
-  // crop 0.232 -> 0.305, but step-3 ch2bet (the pipeline's mesh) 0.253 -> 0.214 and 17.1° -> 14.7° (both
-  // still improving when max_passes stopped them). The default stays 0.5%; --volume-budget raises it.
+  // Per material, relative: the volume drift surface moves and cap removals may accumulate between two
+  // restorations.
   double max_volume_change = 0.005;
   // Pass p may spend only min(1, p / volume_ramp_passes) of max_volume_change (0: all from the first pass):
   // the first passes move surface vertices of tets that only need to become fair, and would otherwise spend
@@ -90,9 +89,9 @@ struct ImproveTetMeshParams {
   // restore.tolerance of the input's. The vertices of the tets below smooth.smooth_below that touch a
   // surface are then re-stamped, so the next smoothing retries the moves the budget refused.
   bool restore_volumes = true;
-  // A pass restores only once some material's drift exceeds restore_above × max_volume_change (the later
-  // passes drift by ~0.01–0.03% and each restoration sweeps every surface vertex); the run always ends
-  // with one restoration, so the output's volumes are within restore.tolerance anyway.
+  // A pass restores only once some material's drift exceeds restore_above × max_volume_change (each
+  // restoration sweeps every surface vertex); the run always ends with one restoration, so the output's
+  // volumes are within restore.tolerance anyway.
   double restore_above = 0.2;
   RestoreVolumesParams restore{};     // max_surface_deviation is set to the smoothing's gate
   // Surface vertex offsets (offset_surface_vertex.h) for the tets whose combined quality (smoothing_quality)
@@ -106,12 +105,9 @@ struct ImproveTetMeshParams {
   RemoveEdgeParams edge{};
   SplitEdgeParams split{};
   RemoveCapParams cap{};            // which boundary caps count as bad (the targets: Joe–Liu 0.3, 20°, 150°)
-  // Interface edge flips (flip_interface_edge.h) for the tets below flip_below, after the cap pass: the
-  // worst tets left by the other operations often have their bad angle at a nearly flat interface edge,
-  // which no operation inside one material reaches. Off by default: on three 16³ phantom crops at 3 mm
-  // (dihedral_schedule 1) they ended worse on two (20.9°/149.0°/0.322 -> 17.1°/154.6°/0.267, 18.6°/150.8°/
-  // 0.281 -> 16.6°/153.7°/0.251) and level on the third: each flip spends volume budget (the tet abuw
-  // changes sides) that the surface moves of the worst tets need later.
+  // Interface edge flips (flip_interface_edge.h) for the tets below flip_below, after the cap pass: for
+  // bad angles at a nearly flat interface edge, which no operation inside one material reaches. Each flip
+  // spends volume budget (a tet changes sides) that the surface moves of the worst tets may need later.
   bool interface_flips = false;
   FlipInterfaceEdgeParams interface_flip{};
   // Parts (tet_submesh.h), so that several cores share the work: a mesh of at least 2 × min_part_tets
@@ -124,10 +120,8 @@ struct ImproveTetMeshParams {
   int parts = 2;
   int threads = 0;
   // Phase 1's passes at most (0: max_passes); the bands and the cleanup use max_passes. The slabs' late
-  // passes are the long tail of the work (step-3 ch2bet: passes 5-8 are 21% of phase 1's CPU, a worst
-  // dihedral of 11.5° -> 15.5°), which the cleanup's fresh schedule on the few places left does for less:
-  // 4 with the cleanup targets below, 89 -> 67 CPU s and 20.96°/145.16°/0.315 -> 21.04°/147.88°/0.312
-  // on ch2bet, 227 -> 192 CPU s and 20.83°/146.68°/0.313 -> 21.00°/147.92°/0.311 on the phantom.
+  // passes are the long tail of the work, which the cleanup's fresh schedule on the few places left does
+  // for less.
   int part_passes = 4;
   int64_t min_part_tets = 250000;
   int band_rings = 3;
@@ -138,17 +132,15 @@ struct ImproveTetMeshParams {
   // still short of these targets are improved again from a fresh schedule, with their region's boundary
   // locked, up to cleanup_rounds times (0: none). The late passes only revisit what changed, so a
   // fresh look at the worst few places still finds repairs.
-  // The targets sit a margin above the issue's bounds (Joe–Liu 0.3, 20°, 150°), so that what the cleanup
+  // The targets sit a margin above the rescue bounds (Joe–Liu 0.3, 20°, 150°), so that what the cleanup
   // leaves clears them by about that margin.
   int cleanup_rounds = 3;
   double cleanup_joe_liu = 0.31, cleanup_min_dihedral = 21, cleanup_max_dihedral = 148;
-  // Rescue (after the cleanup rounds, only when tets are still short of these bounds, the issue's): one
-  // more cleanup round round the tets short of the cleanup targets with the smoothing's interface deviation
-  // gate widened by rescue_deviation_scale (<= 1: off). The tets the cleanup leaves past the bounds are,
-  // where looked at, held by that gate (surface vertices already as far off the input's interface as it
-  // allows): the pipeline's step-3 ch2bet mesh with split.min_midpoint_ratio 0.7 ended at
-  // 19.51°/150.80°/0.295 with 6 tets short after 3 rounds, and with this round (1.3 or 1.5 times the gate)
-  // at 21.07°/147.55°/0.314; its interface Hausdorff 0.61 -> 0.75 mm (1.3 times, 0.25 of a 3 mm voxel).
+  // Rescue (after the cleanup rounds, only when tets are still short of these bounds): one more cleanup
+  // round round the tets short of the cleanup targets with the smoothing's interface deviation gate
+  // widened by rescue_deviation_scale (<= 1: off), for the tets held by that gate (surface vertices
+  // already as far off the input's interface as it allows). The interface deviation may then reach
+  // rescue_deviation_scale × the gate.
   double rescue_deviation_scale = 1.3;
   double rescue_joe_liu = 0.3, rescue_min_dihedral = 20, rescue_max_dihedral = 150;
   double min_pass_gain = 1e-3;      // stop when the worst Joe–Liu gains less than this and
@@ -213,6 +205,6 @@ struct ImproveTetMeshReport {
 };
 
 TetMesh improve_tet_mesh(const TetMesh& mesh, const ImproveTetMeshParams& params = {},
-                         ImproveTetMeshReport* report = nullptr);
+                         ImproveTetMeshReport* report = nullptr, const Progress& progress = {});
 
 }  // namespace hewmesh::quality

@@ -25,6 +25,7 @@
 // a test compares them). A vertex whose try failed is skipped until a corner of its hexes moves.
 #pragma once
 #include <hewmesh/hex_mesh.h>
+#include <hewmesh/progress.h>
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -52,15 +53,17 @@ struct OptimizeHexReport {
   double seconds = 0;
 };
 
-void optimize_hex(HexMesh& mesh, const OptimizeHexParams& params = {}, OptimizeHexReport* report = nullptr);
+// progress: the passes done of max_passes; cancellation is checked between vertex tries (Error(Cancelled),
+// the mesh then partly optimised, every hex as valid as before).
+void optimize_hex(HexMesh& mesh, const OptimizeHexParams& params = {}, OptimizeHexReport* report = nullptr,
+                  const Progress& progress = {});
 
 // move_towards: moves vertex v (v < targets.size()) towards targets[v] as far as its hexes allow: the
 // largest of the fractions 1, 3/4, 1/2, 1/4 of the way at which the worst corner quality min(SJ, 3/κ)
 // it takes part in stays at or above min(min_quality, its value before the move); otherwise it stays. Passes
 // repeat while some vertex still short of its target moves. Used after pillowing to put interface
 // vertices on the dual-contouring mass centres (the paper's smooth boundary) without flattening hexes.
-// Moving towards mass centres cuts convex corners, so thin materials lose volume (a ch2bet segmentation's
-// CSF 2.7% at 2 mm): with max_volume_change > 0, while some material's volume differs from its volume
+// Moving towards mass centres cuts convex corners, so thin materials lose volume: with max_volume_change > 0, while some material's volume differs from its volume
 // before the moves by more than that fraction, the moved vertices whose going back would give most of
 // it back go back (all the way, else half way, as far as the same quality floor allows), until it is
 // within half of that fraction or no such vertex is left.
@@ -79,15 +82,18 @@ struct MoveTowardsReport {
   double seconds = 0;
 };
 
+// progress: cancellation checked between vertex tries (Error(Cancelled)), the fraction at the end.
 void move_towards(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, const MoveTowardsParams& params = {},
-                  MoveTowardsReport* report = nullptr);
+                  MoveTowardsReport* report = nullptr, const Progress& progress = {});
 // move_towards in `rounds` rounds, round k to start + k/rounds × (target − start), so that neighbours
 // (a boundary vertex and its pillow copies, the two sides of a thin layer) advance together instead of
 // the first one taking all the room; every round's volume guard is against the volumes before the first
 // (so the rounds together stay within max_volume_change; a round gives back only its own moves).
 // The report sums the rounds' returned counts and seconds; targets/reached/partly are the last round's
-// (whose targets are the full ones). rounds ≤ 1 is move_towards.
+// (whose targets are the full ones). rounds ≤ 1 is move_towards. progress: the rounds done, and
+// cancellation as move_towards.
 void move_towards_in_rounds(HexMesh& mesh, const std::vector<Eigen::Vector3d>& targets, int rounds,
-                            const MoveTowardsParams& params = {}, MoveTowardsReport* report = nullptr);
+                            const MoveTowardsParams& params = {}, MoveTowardsReport* report = nullptr,
+                            const Progress& progress = {});
 
 }  // namespace hewmesh::quality

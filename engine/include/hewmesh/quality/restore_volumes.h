@@ -25,6 +25,7 @@
 #pragma once
 #include <hewmesh/quality/smooth_vertices.h>
 #include <hewmesh/core/tet_connectivity.h>
+#include <hewmesh/progress.h>
 #include <hewmesh/quality/vertex_roles.h>
 
 #include <cstdint>
@@ -39,8 +40,8 @@ struct RestoreVolumesParams {
   // An offset may lower the worst quality around its vertex only while that stays at or above keep_above
   // (tets that good are far from every target: Joe–Liu 0.3, 20°, 150°); below it, never.
   double keep_above = 0.5;
-  // Per call, no vertex moves by more than this fraction of max_surface_deviation (the offsets that restore
-  // 0.5% of a brain material are ~0.01 mm, 2% of the 3 mm mesh's 0.58 mm gate).
+  // Per call, no vertex moves by more than this fraction of max_surface_deviation (restoring a fraction of
+  // a percent of a material's volume takes offsets far smaller than that).
   double max_offset_fraction = 0.1;
   double dihedral_weight = SmoothVerticesParams{}.dihedral_weight;  // the gate's quality, as smoothing_quality
   double obtuse_bias = SmoothVerticesParams{}.obtuse_bias;
@@ -54,10 +55,9 @@ struct RestoreVolumesReport {
   double seconds = 0;
 };
 
-// Volumes of the live tets per material (65536 entries, as VolumeBudget::reference).
-std::vector<double> live_material_volumes(const core::TetConnectivity& mesh);
-
+// progress: only its cancellation is used, checked between the rounds and during each round's dry run
+// (Error(Cancelled); offsets already kept stay).
 RestoreVolumesReport restore_volumes(core::TetConnectivity& mesh, VertexRoles& roles, const std::vector<double>& reference,
-                                     const RestoreVolumesParams& params = {});
+                                     const RestoreVolumesParams& params = {}, const Progress& progress = {});
 
 }  // namespace hewmesh::quality

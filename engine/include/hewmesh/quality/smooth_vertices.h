@@ -16,6 +16,7 @@
 // its tets are of one material). Connectivity is never changed.
 #pragma once
 #include <hewmesh/core/tet_connectivity.h>
+#include <hewmesh/progress.h>
 #include <hewmesh/quality/vertex_roles.h>
 
 #include <cstdint>
@@ -44,10 +45,9 @@ struct SmoothVerticesParams {
   double obtuse_bias = 0.3420201433256687 / 0.5;      // sin 20° / sin 30°
   // rounds: a pass smooths in rounds of independent vertices (no two share a tet; greedy colouring, worst
   // first), each round's moves proposed on one snapshot and committed worst first, the proposals on TBB
-  // threads with `parallel` (the result is the same with any number of threads). Off by default: on the
-  // step-6 ch2bet mesh it ended at 11.6° / Joe–Liu 0.176 against 18.5° / 0.287 one vertex at a time (the
-  // four vertices of a bad tet land in four different rounds instead of being moved one after another),
-  // and under this machine's load the second core bought no wall time.
+  // threads with `parallel` (the result is the same with any number of threads). Off by default: the
+  // four vertices of a bad tet land in four different rounds instead of being moved one after another,
+  // which repairs less per pass than one vertex at a time.
   bool rounds = false;
   bool parallel = true;
 };
@@ -101,8 +101,10 @@ struct SmoothPassCounts {
 
 // One pass over the vertices of tets with Joe–Liu below params.smooth_below, worst first. With `tried`
 // (per vertex, the mesh clock when it was last attempted; grown as needed), only the vertices whose
-// neighbourhood changed since their last attempt (TetConnectivity stamps) are attempted.
+// neighbourhood changed since their last attempt (TetConnectivity stamps) are attempted. progress: only
+// its cancellation is used, checked between vertex moves (Error(Cancelled); every move made is whole).
 SmoothPassCounts smooth_vertices(core::TetConnectivity& mesh, const VertexRoles& roles, const SmoothVerticesParams& params,
-                                 VolumeBudget* budget = nullptr, std::vector<uint64_t>* tried = nullptr);
+                                 VolumeBudget* budget = nullptr, std::vector<uint64_t>* tried = nullptr,
+                                 const Progress& progress = {});
 
 }  // namespace hewmesh::quality

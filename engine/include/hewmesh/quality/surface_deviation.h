@@ -35,6 +35,8 @@ struct SurfaceDeviation {
   int64_t triangles = 0;
 };
 
-SurfaceDeviation measure_surface_deviation(const VertexRoles& roles, const std::vector<Eigen::Vector3d>& after);
+// progress: only its cancellation is used (Error(Cancelled)).
+SurfaceDeviation measure_surface_deviation(const VertexRoles& roles, const std::vector<Eigen::Vector3d>& after,
+                                           const Progress& progress = {});
 
 }  // namespace hewmesh::quality

@@ -12,6 +12,7 @@
 // Surface triangles are recorded once, oriented outwards from the lower-material side. Topological
 // operations that only touch faces and edges interior to one material keep all of this valid.
 #pragma once
+#include <hewmesh/progress.h>
 #include <hewmesh/core/tet_connectivity.h>
 
 #include <Eigen/Core>
@@ -63,7 +64,8 @@ struct VertexRoles {
   }
 };
 
-VertexRoles classify_vertices(const core::TetConnectivity& mesh);
+// progress: only its cancellation is used, checked between the steps (Error(Cancelled)).
+VertexRoles classify_vertices(const core::TetConnectivity& mesh, const Progress& progress = {});
 
 // (Re)build the star CSR (star_offsets, star) of nv vertices from the triangles.
 void build_stars(VertexRoles& roles, std::size_t nv);
