@@ -3,12 +3,13 @@
 #include <hewmesh/error.h>
 #include <hewmesh/mesh/dual_contour_hex.h>
 #include <hewmesh/core/hex_quality.h>
+#include <hewmesh/core/material_volumes.h>
+#include <hewmesh/core/stopwatch.h>
 
 #include <Eigen/LU>
 #include <algorithm>
 #include <array>
 #include <bit>
-#include <chrono>
 #include <cmath>
 #include <string>
 
@@ -408,7 +409,7 @@ std::vector<int64_t> check_input(const LabelVolume& labels, const DualContourHex
 }  // namespace
 
 LabelVolume repair_hex_labels(const LabelVolume& labels, const DualContourHexParams& params, DualContourHexReport* report) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const core::Stopwatch t0;
   const std::vector<int64_t> count = check_input(labels, params);
   DualContourHexReport rep;
   Mesher mesher(labels, params);
@@ -423,14 +424,14 @@ LabelVolume repair_hex_labels(const LabelVolume& labels, const DualContourHexPar
     st.voxel_volume = static_cast<double>(count[m]) * voxel_volume;
     rep.materials.push_back(st);
   }
-  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rep.seconds = t0.seconds();
   if (report) *report = std::move(rep);
   return mesher.labels(labels.grid);
 }
 
 HexMesh dual_contour_hex(const LabelVolume& labels, const DualContourHexParams& params, DualContourHexReport* report,
                          std::vector<Eigen::Vector3d>* mass_centres) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const core::Stopwatch t0;
   const Grid& g = labels.grid;
   const std::vector<int64_t> count = check_input(labels, params);
   DualContourHexReport rep;
@@ -438,12 +439,10 @@ HexMesh dual_contour_hex(const LabelVolume& labels, const DualContourHexParams& 
   mesher.repair(rep);
   if (params.keep_volumes && rep.repaired_voxels > 0) rep.rebalanced_voxels = mesher.rebalance(count);
   HexMesh mesh = mesher.build(g, rep, mass_centres);
-  std::vector<MaterialStats> per(65536);
-  for (std::size_t h = 0; h < mesh.hexes.size(); ++h) {
-    auto& s = per[mesh.materials[h]];
-    s.elements++;
-    s.volume += core::hex_volume(core::hex_points(mesh, h));
-  }
+  std::vector<MaterialStats> per(core::kMaterialSlots);
+  const std::vector<double> volumes = core::hex_material_volumes(mesh);
+  for (std::size_t h = 0; h < mesh.hexes.size(); ++h) per[mesh.materials[h]].elements++;
+  for (std::size_t m = 0; m < per.size(); ++m) per[m].volume = volumes[m];
   const double voxel_volume = std::abs(g.voxel_to_world.topLeftCorner<3, 3>().determinant());
   for (std::size_t m = 0; m < per.size(); ++m) {
     if (count[m] == 0 || (m == 0 && !params.mesh_background)) continue;
@@ -454,7 +453,7 @@ HexMesh dual_contour_hex(const LabelVolume& labels, const DualContourHexParams& 
   }
   rep.vertices = static_cast<int64_t>(mesh.vertices.size());
   rep.hexes = static_cast<int64_t>(mesh.hexes.size());
-  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rep.seconds = t0.seconds();
   if (report) *report = std::move(rep);
   return mesh;
 }

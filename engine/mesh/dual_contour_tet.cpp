@@ -3,11 +3,13 @@
 
 #include "dual_contour_ambiguity.h"
 #include <hewmesh/core/tet_quality.h>
+#include <hewmesh/core/material_volumes.h>
+#include <hewmesh/core/progress_meter.h>
+#include <hewmesh/core/stopwatch.h>
 
 #include <Eigen/LU>
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <unordered_map>
 
 namespace hewmesh::mesh {
@@ -57,15 +59,23 @@ class Builder {
     cored_.assign(static_cast<std::size_t>(n), 0);
   }
 
-  void run(DualContourTetReport& rep) {
+  // The stages in turn, cancellation checked between them.
+  void run(DualContourTetReport& rep, core::ProgressMeter& meter) {
     int64_t meshed_points = 0;
     for (uint32_t l : lab_) meshed_points += meshed(l);
     tets_.reserve(static_cast<std::size_t>(16 * meshed_points));
     mats_.reserve(static_cast<std::size_t>(16 * meshed_points));
     base_.reserve(static_cast<std::size_t>(3 * meshed_points));
     classify_cells(rep);
-    for (int n = 0; n < 3; ++n) emit_faces(n, rep);
+    for (int n = 0; n < 3; ++n) {
+      meter.check_cancelled();
+      meter.report(0.1 + 0.2 * n, "faces");
+      emit_faces(n, rep);
+    }
+    meter.check_cancelled();
     emit_cored_cells(rep);
+    meter.check_cancelled();
+    meter.report(0.8, "relaxing");
     relax(rep);
   }
 
@@ -419,13 +429,9 @@ void fill_material_stats(const TetMesh& mesh, const Grid& g, const std::vector<i
                          const DualContourTetParams& params, DualContourTetReport& rep) {
   const double voxel_volume = std::abs(g.voxel_to_world.topLeftCorner<3, 3>().determinant());
   std::vector<MaterialStats> per(count.size());
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    const auto& tt = mesh.tets[t];
-    auto& s = per[mesh.materials[t]];
-    s.elements++;
-    s.volume += core::signed_volume(mesh.vertices[static_cast<std::size_t>(tt[0])], mesh.vertices[static_cast<std::size_t>(tt[1])],
-                                       mesh.vertices[static_cast<std::size_t>(tt[2])], mesh.vertices[static_cast<std::size_t>(tt[3])]);
-  }
+  const std::vector<double> volumes = core::tet_material_volumes(mesh);
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) per[mesh.materials[t]].elements++;
+  for (std::size_t m = 0; m < per.size(); ++m) per[m].volume = volumes[m];
   for (std::size_t m = 0; m < per.size(); ++m) {
     if (count[m] == 0 || (m == 0 && !params.mesh_background)) continue;
     per[m].material = static_cast<uint16_t>(m);
@@ -439,15 +445,19 @@ void fill_material_stats(const TetMesh& mesh, const Grid& g, const std::vector<i
 
 }  // namespace detail
 
-TetMesh dual_contour_tet(const LabelVolume& labels, const DualContourTetParams& params, DualContourTetReport* report) {
-  const auto t0 = std::chrono::steady_clock::now();
+TetMesh dual_contour_tet(const LabelVolume& labels, const DualContourTetParams& params, DualContourTetReport* report,
+                         const Progress& progress) {
+  const core::Stopwatch t0;
+  core::ProgressMeter meter(progress);
   const auto count = detail::check_dual_contour_input(labels, params);
   DualContourTetReport rep;
   Builder b(labels, params);
-  b.run(rep);
+  b.run(rep, meter);
+  meter.check_cancelled();
   TetMesh mesh = b.finish(labels.grid);
   detail::fill_material_stats(mesh, labels.grid, count, params, rep);
-  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rep.seconds = t0.seconds();
+  meter.report(1, "done");
   if (report) *report = std::move(rep);
   return mesh;
 }

@@ -1,15 +1,18 @@
 #include <hewmesh/error.h>
 #include <hewmesh/mesh/dual_contour_tet_adaptive.h>
 #include <hewmesh/core/tet_quality.h>
+#include <hewmesh/core/progress_meter.h>
+#include <hewmesh/core/stopwatch.h>
 
 #include <Eigen/LU>
 #include <algorithm>
 #include <array>
-#include <chrono>
+#include <optional>
 #include <unordered_map>
 
 #include "dual_contour_ambiguity.h"
 #include "padded_labels.h"
+#include "voxel_octree.h"
 
 namespace hewmesh::mesh {
 namespace {
@@ -17,35 +20,8 @@ namespace {
 using detail::kOutside;
 using Vec3i = std::array<int64_t, 3>;
 
-constexpr uint32_t kUnmeshed = 65537;    // octree class of background (unless meshed) and outside voxels
-constexpr uint32_t kMixed = 0xFFFFFFFFu;  // octree class of a block with several classes (or a DC voxel)
-
-// The voxel octree over the padded grid (voxel v spans voxel corners v..v+1). Level k has blocks of 2^k
-// voxels a side; state: 0 absent (inside a coarser leaf), 1 leaf, 2 refined.
-struct Octree {
-  int K = 0;
-  std::vector<Vec3i> dims;
-  std::vector<std::vector<uint8_t>> state;
-
-  bool in(int k, const Vec3i& b) const {
-    const auto& d = dims[static_cast<std::size_t>(k)];
-    return b[0] >= 0 && b[1] >= 0 && b[2] >= 0 && b[0] < d[0] && b[1] < d[1] && b[2] < d[2];
-  }
-  std::size_t at(int k, const Vec3i& b) const {
-    const auto& d = dims[static_cast<std::size_t>(k)];
-    return static_cast<std::size_t>(b[0] + d[0] * (b[1] + d[1] * b[2]));
-  }
-  uint8_t& st(int k, const Vec3i& b) { return state[static_cast<std::size_t>(k)][at(k, b)]; }
-  uint8_t st(int k, const Vec3i& b) const { return state[static_cast<std::size_t>(k)][at(k, b)]; }
-  static Vec3i up(const Vec3i& b, int by) { return {b[0] >> by, b[1] >> by, b[2] >> by}; }
-  void split(int k, const Vec3i& b) {
-    st(k, b) = 2;
-    for (int c = 0; c < 8; ++c) {
-      const Vec3i ch{2 * b[0] + (c & 1), 2 * b[1] + ((c >> 1) & 1), 2 * b[2] + ((c >> 2) & 1)};
-      if (in(k - 1, ch)) st(k - 1, ch) = 1;
-    }
-  }
-};
+constexpr uint32_t kUnmeshed = detail::kUnmeshedClass;  // octree class of background (unless meshed) and outside voxels
+constexpr uint32_t kMixed = detail::kMixedClass;        // octree class of a block with several classes (or a DC voxel)
 
 // A vertex before it has an index: >= 0 a point of the doubled lattice (voxel corners even in all three
 // coordinates, voxel centres odd in all, voxel face centres odd in two, voxel edge midpoints odd in one),
@@ -62,14 +38,15 @@ class Adaptive {
     vid_.assign(static_cast<std::size_t>(X_[0] * X_[1] * X_[2]), -1);
   }
 
-  void run(DualContourTetReport& rep) {
-    std::vector<uint8_t>& dc_voxel = dc_;
-    find_ambiguities(dc_voxel, rep);
-    build_octree(dc_voxel);
-    balance();
-    split_surrounded_leaves();
+  // Steps 1-5; cancellation checked between them and between the leaves of each z-slab of a level.
+  void run(DualContourTetReport& rep, core::ProgressMeter& meter) {
+    find_ambiguities(dc_, rep);
+    meter.check_cancelled();
+    oct_.emplace(P_, voxel_classes(), prm_.max_level);
+    meter.check_cancelled();
+    meter.report(0.2, "octree");
     for (int64_t v = 0; v < L_.size(); ++v)
-      if (dc_voxel[static_cast<std::size_t>(v)]) {
+      if (dc_[static_cast<std::size_t>(v)]) {
         emit_dc_voxel(L_.coords(v));
         rep.dc_voxels++;
       }
@@ -77,23 +54,31 @@ class Adaptive {
     rep.dc_tets = static_cast<int64_t>(tets_.size());
     rep.cored_tets = cored_tets_;
     rep.lifted_corners = lifted_corners_;
-    mark_corners();
-    rep.cells_per_level.assign(static_cast<std::size_t>(oct_.K + 1), 0);
-    rep.tets_per_level.assign(static_cast<std::size_t>(oct_.K + 1), 0);
-    for (int k = 0; k <= oct_.K; ++k) {
-      const auto& d = oct_.dims[static_cast<std::size_t>(k)];
-      for (int64_t z = 0; z < d[2]; ++z)
+    meter.report(0.4, "leaves");
+    emit_leaves(rep, meter);
+  }
+
+  // Step 5 over the octree's leaves, level by level.
+  void emit_leaves(DualContourTetReport& rep, core::ProgressMeter& meter) {
+    const int K = oct_->top();
+    rep.cells_per_level.assign(static_cast<std::size_t>(K + 1), 0);
+    rep.tets_per_level.assign(static_cast<std::size_t>(K + 1), 0);
+    for (int k = 0; k <= K; ++k) {
+      const auto& d = oct_->dims(k);
+      for (int64_t z = 0; z < d[2]; ++z) {
+        meter.check_cancelled();
         for (int64_t y = 0; y < d[1]; ++y)
           for (int64_t x = 0; x < d[0]; ++x) {
             const Vec3i b{x, y, z};
-            if (oct_.st(k, b) != 1) continue;
-            const uint32_t c = leaf_class(k, b);
+            if (!oct_->leaf(k, b)) continue;
+            const uint32_t c = oct_->leaf_class(k, b);
             if (c == kMixed || c == kUnmeshed) continue;  // DC voxel (done) or nothing to mesh
             const std::size_t before = tets_.size();
             emit_leaf(k, b, c, rep);
             rep.cells_per_level[static_cast<std::size_t>(k)]++;
             rep.tets_per_level[static_cast<std::size_t>(k)] += static_cast<int64_t>(tets_.size() - before);
           }
+      }
     }
   }
 
@@ -114,12 +99,9 @@ class Adaptive {
   const AdaptiveTetParams& prm_;
   detail::PaddedLabels L_;
   Vec3i P_{}, X_{};
-  Octree oct_;
-  std::vector<uint32_t> leaf_cls_;  // class of each level's blocks, concatenated (kept for the leaves)
-  std::vector<std::size_t> cls_off_;
+  std::optional<detail::VoxelOctree> oct_;  // over the padded grid's voxels (step 2)
   std::vector<uint8_t> dc_;         // per voxel: meshed as the uniform mesher
   std::vector<uint8_t> cored_;      // per cell (lowest padded grid point): cored by the uniform mesher
-  std::vector<uint8_t> corner_;     // per voxel corner (0..P a side): a corner of some octree leaf
   std::vector<int32_t> vid_;        // per doubled lattice point: vertex index
   std::unordered_map<int64_t, int32_t> gid_;  // bridge points
   struct PairHash {
@@ -150,11 +132,7 @@ class Adaptive {
   Ref lattice(const Vec3i& D) const { return D[0] + X_[0] * (D[1] + X_[1] * D[2]); }
   Ref grid_point(const Vec3i& p) const { return lattice({2 * p[0] + 1, 2 * p[1] + 1, 2 * p[2] + 1}); }
   Ref corner_point(const Vec3i& k) const { return lattice({2 * k[0], 2 * k[1], 2 * k[2]}); }
-  bool corner_used(const Vec3i& k) const {
-    for (int a = 0; a < 3; ++a)
-      if (k[static_cast<std::size_t>(a)] < 0 || k[static_cast<std::size_t>(a)] > P_[static_cast<std::size_t>(a)]) return false;
-    return corner_[static_cast<std::size_t>(k[0] + (P_[0] + 1) * (k[1] + (P_[1] + 1) * k[2]))] != 0;
-  }
+  bool corner_used(const Vec3i& k) const { return oct_->corner_used(k); }
 
   Eigen::Vector3d position(Ref r) const {
     if (r >= 0) {
@@ -244,142 +222,14 @@ class Adaptive {
         }
   }
 
-  uint32_t leaf_class(int k, const Vec3i& b) const {
-    return leaf_cls_[cls_off_[static_cast<std::size_t>(k)] + oct_.at(k, b)];
-  }
-
-  // Step 2: the octree. A block is one class if its eight children are (blocks beyond the padded grid are
-  // unmeshed); a one-class block no larger than 2^max_level is a leaf; DC voxels are always leaves.
-  void build_octree(const std::vector<uint8_t>& dc) {
-    Vec3i d = P_;
-    oct_.dims.push_back(d);
-    while (d[0] > 1 || d[1] > 1 || d[2] > 1) {
-      d = {(d[0] + 1) / 2, (d[1] + 1) / 2, (d[2] + 1) / 2};
-      oct_.dims.push_back(d);
-    }
-    oct_.K = static_cast<int>(oct_.dims.size()) - 1;
-    cls_off_.assign(oct_.dims.size() + 1, 0);
-    for (std::size_t k = 0; k < oct_.dims.size(); ++k)
-      cls_off_[k + 1] = cls_off_[k] + static_cast<std::size_t>(oct_.dims[k][0] * oct_.dims[k][1] * oct_.dims[k][2]);
-    leaf_cls_.assign(cls_off_.back(), kMixed);
+  // Step 2's input: the octree class of every voxel (DC voxels stay leaves of their own).
+  std::vector<uint32_t> voxel_classes() const {
+    std::vector<uint32_t> c(static_cast<std::size_t>(L_.size()));
     for (int64_t v = 0; v < L_.size(); ++v) {
       const uint32_t l = L_[v];
-      leaf_cls_[static_cast<std::size_t>(v)] = dc[static_cast<std::size_t>(v)] ? kMixed : meshed(l) ? l : kUnmeshed;
+      c[static_cast<std::size_t>(v)] = dc_[static_cast<std::size_t>(v)] ? kMixed : meshed(l) ? l : kUnmeshed;
     }
-    for (int k = 1; k <= oct_.K; ++k) {
-      const auto& dk = oct_.dims[static_cast<std::size_t>(k)];
-      for (int64_t z = 0; z < dk[2]; ++z)
-        for (int64_t y = 0; y < dk[1]; ++y)
-          for (int64_t x = 0; x < dk[0]; ++x) {
-            uint32_t c = 0;
-            bool first = true;
-            for (int ch = 0; ch < 8 && c != kMixed; ++ch) {
-              const Vec3i cb{2 * x + (ch & 1), 2 * y + ((ch >> 1) & 1), 2 * z + ((ch >> 2) & 1)};
-              const uint32_t cc = oct_.in(k - 1, cb) ? leaf_class(k - 1, cb) : kUnmeshed;
-              c = first ? cc : (cc == c ? c : kMixed);
-              first = false;
-            }
-            leaf_cls_[cls_off_[static_cast<std::size_t>(k)] + oct_.at(k, {x, y, z})] = c;
-          }
-    }
-    oct_.state.resize(oct_.dims.size());
-    for (std::size_t k = 0; k < oct_.dims.size(); ++k) oct_.state[k].assign(cls_off_[k + 1] - cls_off_[k], 0);
-    auto leafable = [&](int k, const Vec3i& b) { return k == 0 || (k <= prm_.max_level && leaf_class(k, b) != kMixed); };
-    oct_.st(oct_.K, {0, 0, 0}) = leafable(oct_.K, {0, 0, 0}) ? 1 : 2;
-    for (int k = oct_.K; k >= 1; --k) {
-      const auto& dk = oct_.dims[static_cast<std::size_t>(k)];
-      for (int64_t z = 0; z < dk[2]; ++z)
-        for (int64_t y = 0; y < dk[1]; ++y)
-          for (int64_t x = 0; x < dk[0]; ++x) {
-            if (oct_.st(k, {x, y, z}) != 2) continue;
-            for (int ch = 0; ch < 8; ++ch) {
-              const Vec3i cb{2 * x + (ch & 1), 2 * y + ((ch >> 1) & 1), 2 * z + ((ch >> 2) & 1)};
-              if (oct_.in(k - 1, cb)) oct_.st(k - 1, cb) = leafable(k - 1, cb) ? 1 : 2;
-            }
-          }
-    }
-  }
-
-  // Step 3: 2:1 balance across faces, edges and corners. Levels are visited finest first: every leaf of
-  // level j splits the coarser leaves among its 26 neighbours down to level j + 1. Splitting only makes
-  // leaves finer, so a level once balanced stays balanced.
-  void balance() {
-    for (int j = 0; j + 2 <= oct_.K; ++j) {
-      const auto& d = oct_.dims[static_cast<std::size_t>(j)];
-      for (int64_t z = 0; z < d[2]; ++z)
-        for (int64_t y = 0; y < d[1]; ++y)
-          for (int64_t x = 0; x < d[0]; ++x) {
-            if (oct_.st(j, {x, y, z}) != 1) continue;
-            for (int dz = -1; dz <= 1; ++dz)
-              for (int dy = -1; dy <= 1; ++dy)
-                for (int dx = -1; dx <= 1; ++dx) {
-                  const Vec3i n{x + dx, y + dy, z + dz};
-                  if (!oct_.in(j, n)) continue;
-                  while (oct_.st(j + 1, Octree::up(n, 1)) == 0) {
-                    int k = j + 2;
-                    while (oct_.st(k, Octree::up(n, k - j)) == 0) ++k;
-                    oct_.split(k, Octree::up(n, k - j));
-                  }
-                }
-          }
-    }
-  }
-
-  // Step 3b: a coarse leaf with finer leaves beyond all six faces would be coned from a face centre over
-  // 40 or more triangles, while its eight children are about 8 x 5 tets (their faces there match the
-  // atoms already on them); such leaves are split and the tree rebalanced, in up to 4 passes. (With fewer
-  // refined faces a corner or face-centre cone is cheaper than the children.)
-  void split_surrounded_leaves() {
-    // Measured on the BrainWeb phantom with vertex-fanned atoms, general corner cones and face-centre
-    // cones: 7 (never), 6, 4 give 12.0337, 12.0337, 12.45 M tets (with centre-fanned atoms and centre cones
-    // only, 4 was best at 13.59 M). A leaf refined all round is split: its face-centre cone (40) is no
-    // cheaper than its children.
-    constexpr int need = 6;
-    // Each pass can make more leaves qualify; on the BrainWeb phantom the cascade runs 24 passes (0.37 s
-    // each) for 13.581 M tets where 4 passes give 13.589 M, so it stops after 4.
-    bool changed = true;
-    for (int pass = 0; changed && pass < 4; ++pass) {
-      changed = false;
-      for (int k = 1; k <= oct_.K; ++k) {
-        const auto& d = oct_.dims[static_cast<std::size_t>(k)];
-        for (int64_t z = 0; z < d[2]; ++z)
-          for (int64_t y = 0; y < d[1]; ++y)
-            for (int64_t x = 0; x < d[0]; ++x) {
-              const Vec3i b{x, y, z};
-              if (oct_.st(k, b) != 1) continue;
-              const uint32_t c = leaf_class(k, b);
-              if (c == kMixed || c == kUnmeshed) continue;
-              int refined = 0;
-              for (int a = 0; a < 3; ++a)
-                for (int side = -1; side <= 1; side += 2) {
-                  const Vec3i nb = plus(b, a, side);
-                  refined += oct_.in(k, nb) && oct_.st(k, nb) == 2;
-                }
-              if (refined < need) continue;
-              oct_.split(k, b);
-              changed = true;
-            }
-      }
-      if (changed) balance();
-    }
-  }
-
-  void mark_corners() {
-    corner_.assign(static_cast<std::size_t>((P_[0] + 1) * (P_[1] + 1) * (P_[2] + 1)), 0);
-    for (int k = 0; k <= oct_.K; ++k) {
-      const auto& d = oct_.dims[static_cast<std::size_t>(k)];
-      const int64_t s = int64_t{1} << k;
-      for (int64_t z = 0; z < d[2]; ++z)
-        for (int64_t y = 0; y < d[1]; ++y)
-          for (int64_t x = 0; x < d[0]; ++x) {
-            if (oct_.st(k, {x, y, z}) != 1) continue;
-            for (int c = 0; c < 8; ++c) {
-              const Vec3i q{(x + (c & 1)) * s, (y + ((c >> 1) & 1)) * s, (z + ((c >> 2) & 1)) * s};
-              if (q[0] <= P_[0] && q[1] <= P_[1] && q[2] <= P_[2])
-                corner_[static_cast<std::size_t>(q[0] + (P_[0] + 1) * (q[1] + (P_[1] + 1) * q[2]))] = 1;
-            }
-          }
-    }
+    return c;
   }
 
   // --- Step 4: DC voxels, the uniform mesher's tets inside voxel q -----------------------------------
@@ -525,90 +375,107 @@ class Adaptive {
     return it->second;
   }
 
+  // A DC voxel's tets: the two cones on each plain face, then for each of the 12 grid faces through its
+  // grid point (p, n; q is corner j of it) the tets on the voxel's side.
   void emit_dc_voxel(const Vec3i& qv) {
-    std::vector<Tri> tris;
-    const Ref Q = grid_point(qv);
     const auto plain = plain_faces(qv);
     if (meshed(lab(qv)))
-      for (int f = 0; f < 6; ++f) {
-        if (!plain[static_cast<std::size_t>(f)]) continue;
-        const int a = f / 2, u = (a + 1) % 3, v = (a + 2) % 3;
-        const Vec3i c0 = plus(qv, a, f & 1);
-        const std::array<Ref, 4> c{corner_point(c0), corner_point(plus(c0, u, 1)), corner_point(plus(plus(c0, u, 1), v, 1)),
-                                   corner_point(plus(c0, v, 1))};
-        const std::size_t d = even_atom(c0, 1) ? 0 : 1;  // the diagonal c[d]-c[d + 2], as atom() has it
-        emit(resolve(Q), resolve(c[d]), resolve(c[d + 1]), resolve(c[d + 2]), lab(qv));
-        emit(resolve(Q), resolve(c[d]), resolve(c[d + 2]), resolve(c[(d + 3) % 4]), lab(qv));
-      }
+      for (int f = 0; f < 6; ++f)
+        if (plain[static_cast<std::size_t>(f)]) emit_plain_face(qv, f);
     for (int n = 0; n < 3; ++n)
       for (int h = 0; h < 4; ++h) {
         const int u = (n + 1) % 3, v = (n + 2) % 3, du = h & 1, dv = h >> 1;
         const Vec3i p = plus(plus(qv, u, -du), v, -dv);
         const int j = dv == 0 ? du : 3 - du;  // q's corner index: (0,0)->0, (1,0)->1, (1,1)->2, (0,1)->3
-        const std::array<uint32_t, 4> l{lab(p), lab(plus(p, u, 1)), lab(plus(plus(p, u, 1), v, 1)), lab(plus(p, v, 1))};
-        const bool any = meshed(l[0]) || meshed(l[1]) || meshed(l[2]) || meshed(l[3]);
-        const std::array<Vec3i, 2> cell{plus(p, n, -1), p};
-        std::array<bool, 2> exists{}, cored{};
-        for (int s = 0; s < 2; ++s) {
-          exists[static_cast<std::size_t>(s)] = is_cell(cell[static_cast<std::size_t>(s)]);
-          cored[static_cast<std::size_t>(s)] = exists[static_cast<std::size_t>(s)] &&
-                                                cored_[static_cast<std::size_t>(L_.index(cell[static_cast<std::size_t>(s)][0], cell[static_cast<std::size_t>(s)][1], cell[static_cast<std::size_t>(s)][2]))];
-        }
-        const bool split = !dc_face_unsplit(p, n);
-        const std::array<Ref, 2> centre{lattice({2 * cell[0][0] + 2, 2 * cell[0][1] + 2, 2 * cell[0][2] + 2}),
-                                        lattice({2 * cell[1][0] + 2, 2 * cell[1][1] + 2, 2 * cell[1][2] + 2})};
-        if (!split) {
-          const uint32_t lj = l[static_cast<std::size_t>(j)];
-          if (!exists[0] || !exists[1] || !meshed(lj)) continue;
-          const std::array<Vec3i, 4> q{p, plus(p, u, 1), plus(plus(p, u, 1), v, 1), plus(p, v, 1)};
-          for (int k : {j, (j + 3) % 4}) {
-            const int other = k == j ? (k + 1) % 4 : k;
-            const Vec3i& qo = q[static_cast<std::size_t>(other)];
-            {
-              int f = 0;
-              for (int a = 0; a < 3; ++a)
-                if (qo[static_cast<std::size_t>(a)] != qv[static_cast<std::size_t>(a)]) f = 2 * a + (qo[static_cast<std::size_t>(a)] > qv[static_cast<std::size_t>(a)]);
-              if (plain[static_cast<std::size_t>(f)]) continue;  // merged above
-            }
-            if (l[static_cast<std::size_t>(other)] == lj && whole_edge(qv, qo)) {
-              // The uniform mesher's whole diamond tet, from the lower-index voxel.
-              if (L_.index(qv[0], qv[1], qv[2]) < L_.index(qo[0], qo[1], qo[2]))
-                emit(resolve(Q), resolve(grid_point(qo)), resolve(centre[0]), resolve(centre[1]), lj);
-              continue;
-            }
-            emit(resolve(Q), resolve(edge_midpoint(p, n, k)), resolve(centre[0]), resolve(centre[1]), lj);
-          }
+        if (dc_face_unsplit(p, n)) emit_unsplit_face(qv, p, n, j, plain);
+        else emit_split_face(p, n, j);
+      }
+  }
+
+  // The two cones (q, triangle) on plain face f's min-max diagonal (see plain_faces).
+  void emit_plain_face(const Vec3i& qv, int f) {
+    const Ref Q = grid_point(qv);
+    const int a = f / 2, u = (a + 1) % 3, v = (a + 2) % 3;
+    const Vec3i c0 = plus(qv, a, f & 1);
+    const std::array<Ref, 4> c{corner_point(c0), corner_point(plus(c0, u, 1)), corner_point(plus(plus(c0, u, 1), v, 1)),
+                               corner_point(plus(c0, v, 1))};
+    const std::size_t d = even_atom(c0, 1) ? 0 : 1;  // the diagonal c[d]-c[d + 2], as atom() has it
+    emit(resolve(Q), resolve(c[d]), resolve(c[d + 1]), resolve(c[d + 2]), lab(qv));
+    emit(resolve(Q), resolve(c[d]), resolve(c[d + 2]), resolve(c[(d + 3) % 4]), lab(qv));
+  }
+
+  // The centres of the two cells beside grid face (p, n) (below, then above), on the doubled lattice.
+  std::array<Ref, 2> cell_centres(const Vec3i& p, int n) const {
+    const std::array<Vec3i, 2> cell{plus(p, n, -1), p};
+    return {lattice({2 * cell[0][0] + 2, 2 * cell[0][1] + 2, 2 * cell[0][2] + 2}),
+            lattice({2 * cell[1][0] + 2, 2 * cell[1][1] + 2, 2 * cell[1][2] + 2})};
+  }
+
+  // An unsplit grid face (p, n): the halves (q, m, c, c') of its pyramids on the voxel's side of the edge
+  // midpoints m, or the whole diamond between two DC voxels of one label; faces merged into plain cones
+  // are skipped.
+  void emit_unsplit_face(const Vec3i& qv, const Vec3i& p, int n, int j, const std::array<bool, 6>& plain) {
+    const int u = (n + 1) % 3, v = (n + 2) % 3;
+    const std::array<Vec3i, 4> q{p, plus(p, u, 1), plus(plus(p, u, 1), v, 1), plus(p, v, 1)};
+    const std::array<uint32_t, 4> l{lab(q[0]), lab(q[1]), lab(q[2]), lab(q[3])};
+    const uint32_t lj = l[static_cast<std::size_t>(j)];
+    if (!is_cell(plus(p, n, -1)) || !is_cell(p) || !meshed(lj)) return;
+    const Ref Q = grid_point(qv);
+    const std::array<Ref, 2> centre = cell_centres(p, n);
+    for (int k : {j, (j + 3) % 4}) {
+      const int other = k == j ? (k + 1) % 4 : k;
+      const Vec3i& qo = q[static_cast<std::size_t>(other)];
+      int f = 0;
+      for (int a = 0; a < 3; ++a)
+        if (qo[static_cast<std::size_t>(a)] != qv[static_cast<std::size_t>(a)]) f = 2 * a + (qo[static_cast<std::size_t>(a)] > qv[static_cast<std::size_t>(a)]);
+      if (plain[static_cast<std::size_t>(f)]) continue;  // merged into the plain face's cones
+      if (l[static_cast<std::size_t>(other)] == lj && whole_edge(qv, qo)) {
+        // The uniform mesher's whole diamond tet, from the lower-index voxel.
+        if (L_.index(qv[0], qv[1], qv[2]) < L_.index(qo[0], qo[1], qo[2]))
+          emit(resolve(Q), resolve(grid_point(qo)), resolve(centre[0]), resolve(centre[1]), lj);
+        continue;
+      }
+      emit(resolve(Q), resolve(edge_midpoint(p, n, k)), resolve(centre[0]), resolve(centre[1]), lj);
+    }
+  }
+
+  // A split grid face (p, n): on each side, the cones from the cell centre over the triangles of corner
+  // j's quadrant, or for a cored cell the prisms and core cones (its core is coned to all six faces,
+  // meshed corners or not).
+  void emit_split_face(const Vec3i& p, int n, int j) {
+    const int u = (n + 1) % 3, v = (n + 2) % 3;
+    const std::array<uint32_t, 4> l{lab(p), lab(plus(p, u, 1)), lab(plus(plus(p, u, 1), v, 1)), lab(plus(p, v, 1))};
+    const bool any = meshed(l[0]) || meshed(l[1]) || meshed(l[2]) || meshed(l[3]);
+    const std::array<Vec3i, 2> cell{plus(p, n, -1), p};
+    const std::array<Ref, 2> centre = cell_centres(p, n);
+    std::vector<Tri> tris;
+    quadrant(p, n, j, tris);
+    for (int s = 0; s < 2; ++s) {
+      const Vec3i& cs = cell[static_cast<std::size_t>(s)];
+      if (!is_cell(cs)) continue;
+      const Ref c = centre[static_cast<std::size_t>(s)];
+      const int64_t ci = L_.index(cs[0], cs[1], cs[2]);
+      if (!cored_[static_cast<std::size_t>(ci)]) {
+        if (!any) continue;
+        for (const auto& t : tris)
+          if (meshed(t.label)) emit(resolve(c), resolve(t.v[0]), resolve(t.v[1]), resolve(t.v[2]), t.label);
+        continue;
+      }
+      const detail::CoreLift& lift = core_lift(ci);
+      const uint32_t core = lift.core;
+      const std::vector<Ref>& split_v = split_vertices(ci, cs, lift);
+      const std::size_t before = tets_.size();
+      for (const auto& t : tris) {
+        // The face is the upper one of cell[0], the lower one of cell[1].
+        if (!lift.lifted(detail::face_corner_in_cell(n, 1 - s, t.corner))) {
+          if (meshed(t.label)) emit_core_cone(ci, c, t, split_v);
           continue;
         }
-        quadrant(p, n, j, tris);
-        for (int s = 0; s < 2; ++s) {
-          if (!exists[static_cast<std::size_t>(s)]) continue;
-          const Ref c = centre[static_cast<std::size_t>(s)];
-          if (!cored[static_cast<std::size_t>(s)]) {
-            if (!any) continue;
-            for (const auto& t : tris)
-              if (meshed(t.label)) emit(resolve(c), resolve(t.v[0]), resolve(t.v[1]), resolve(t.v[2]), t.label);
-            continue;
-          }
-          // A cored cell's core is coned to all six faces, meshed corners or not.
-          const int64_t ci = L_.index(cell[static_cast<std::size_t>(s)][0], cell[static_cast<std::size_t>(s)][1],
-                                      cell[static_cast<std::size_t>(s)][2]);
-          const detail::CoreLift& lift = core_lift(ci);
-          const uint32_t core = lift.core;
-          const std::vector<Ref>& split_v = split_vertices(ci, cell[static_cast<std::size_t>(s)], lift);
-          const std::size_t before = tets_.size();
-          for (const auto& t : tris) {
-            // The face is the upper one of cell[0], the lower one of cell[1].
-            if (!lift.lifted(detail::face_corner_in_cell(n, 1 - s, t.corner))) {
-              if (meshed(t.label)) emit_core_cone(ci, c, t, split_v);
-              continue;
-            }
-            if (meshed(t.label)) emit_prism(ci, c, t);
-            if (meshed(core)) emit(resolve(c), inner(ci, c, t.v[0]), inner(ci, c, t.v[1]), inner(ci, c, t.v[2]), core);
-          }
-          cored_tets_ += static_cast<int64_t>(tets_.size() - before);
-        }
+        if (meshed(t.label)) emit_prism(ci, c, t);
+        if (meshed(core)) emit(resolve(c), inner(ci, c, t.v[0]), inner(ci, c, t.v[1]), inner(ci, c, t.v[2]), core);
       }
+      cored_tets_ += static_cast<int64_t>(tets_.size() - before);
+    }
   }
 
   // The uniform mesher gives every boundary triangle of a cored cell a prism of its label and a cone to its
@@ -785,40 +652,104 @@ class Adaptive {
     return false;
   }
 
-  // A leaf is split into the 5 tets of the alternating cube split (a central tet and four corner tets)
-  // when its six faces are single plain atoms. Otherwise, when the three faces at one of the central tet's
-  // corners A are single plain atoms -- whose diagonals all pass through A -- it is the union of the cones
-  // from A over the three other faces, each with whatever triangles its atoms have. Otherwise it is coned
-  // from its centre.
-  void emit_leaf(int k, const Vec3i& b, uint32_t label, DualContourTetReport& rep) {
-    const int64_t s = int64_t{1} << k;
-    const Vec3i o{b[0] * s, b[1] * s, b[2] * s};
-    std::array<std::vector<std::array<Ref, 3>>, 6> tris;  // per face 2 * axis + side
+  // The triangles of a leaf's six faces (per face 2 * axis + side): the atoms of the face, or of the four
+  // quarter faces where the neighbour beyond it is refined. plain: the face is one plain atom; fans: the
+  // cube corners (bits) from which the face's triangles are a fan.
+  struct LeafFaces {
+    std::array<std::vector<std::array<Ref, 3>>, 6> tris;
     std::array<bool, 6> plain{};
-    std::array<uint8_t, 6> fans{};  // per face: the cube corners (bits) from which its triangles are a fan
+    std::array<uint8_t, 6> fans{};
+  };
+
+  LeafFaces leaf_faces(int k, const Vec3i& b, const Vec3i& o, int64_t s) const {
+    LeafFaces lf;
     for (int a = 0; a < 3; ++a)
       for (int side = 0; side < 2; ++side) {
-        auto& ft = tris[static_cast<std::size_t>(2 * a + side)];
+        const auto f = static_cast<std::size_t>(2 * a + side);
         const Vec3i fo = plus(o, a, side * s);
         const Vec3i nb = plus(b, a, side ? 1 : -1);
         const int u = (a + 1) % 3, v = (a + 2) % 3;
-        if (k > 0 && oct_.in(k, nb) && oct_.st(k, nb) == 2) {
-          for (int h = 0; h < 4; ++h) atom(plus(plus(fo, u, (h & 1) * s / 2), v, (h >> 1) * s / 2), s / 2, a, ft);
-        } else {
-          int f = 0;
-          plain[static_cast<std::size_t>(2 * a + side)] = atom(fo, s, a, ft, &f);
-          static constexpr std::array<std::array<int, 2>, 4> uv{{{0, 0}, {1, 0}, {1, 1}, {0, 1}}};
-          for (int kk = 0; kk < 4; ++kk)
-            if (f & (1 << kk))
-              fans[static_cast<std::size_t>(2 * a + side)] |= static_cast<uint8_t>(
-                  1u << ((side << a) | (uv[static_cast<std::size_t>(kk)][0] << u) | (uv[static_cast<std::size_t>(kk)][1] << v)));
+        if (k > 0 && oct_->in(k, nb) && oct_->refined(k, nb)) {
+          for (int h = 0; h < 4; ++h) atom(plus(plus(fo, u, (h & 1) * s / 2), v, (h >> 1) * s / 2), s / 2, a, lf.tris[f]);
+          continue;
         }
+        int fan = 0;
+        lf.plain[f] = atom(fo, s, a, lf.tris[f], &fan);
+        static constexpr std::array<std::array<int, 2>, 4> uv{{{0, 0}, {1, 0}, {1, 1}, {0, 1}}};
+        for (int kk = 0; kk < 4; ++kk)
+          if (fan & (1 << kk))
+            lf.fans[f] |= static_cast<uint8_t>(
+                1u << ((side << a) | (uv[static_cast<std::size_t>(kk)][0] << u) | (uv[static_cast<std::size_t>(kk)][1] << v)));
       }
+    return lf;
+  }
+
+  // The cone from a corner A whose three faces are single atoms fanned from A (plain ones have A on their
+  // diagonal): it is the union of the cones from A over the other three faces, whose triangles on A's
+  // faces are exactly those fans. The corner with the fewest triangles on its far faces, or -1; count
+  // gets that number.
+  static int best_corner_cone(const LeafFaces& lf, std::size_t& count) {
+    int best = -1;
+    for (int c = 0; c < 8; ++c) {
+      bool ok = true;
+      std::size_t n = 0;
+      for (int a = 0; a < 3; ++a) {
+        ok = ok && (lf.fans[static_cast<std::size_t>(2 * a + ((c >> a) & 1))] >> c & 1);
+        n += lf.tris[static_cast<std::size_t>(2 * a + (1 - ((c >> a) & 1)))].size();
+      }
+      if (ok && (best < 0 || n < count)) best = c, count = n;
+    }
+    return best;
+  }
+
+  // The centre of face f of the leaf at o, side s, on the doubled lattice (a voxel face centre for s = 1).
+  Ref face_centre(const Vec3i& o, int64_t s, int f) const {
+    const int a = f / 2;
+    Vec3i D{2 * o[0] + s, 2 * o[1] + s, 2 * o[2] + s};
+    D[static_cast<std::size_t>(a)] = 2 * (o[static_cast<std::size_t>(a)] + (f & 1) * s);
+    return lattice(D);
+  }
+
+  // The cone from the centre X of a face all of whose triangles have X as a vertex (a face of four plain
+  // atoms is such a pinwheel around its centre; so is a face fanned from its centre): the union of the
+  // cones from X over the other five faces. The face with the fewest such tets, or -1; count gets that.
+  int best_face_cone(const LeafFaces& lf, const Vec3i& o, int64_t s, std::size_t& count) const {
+    int best = -1;
+    std::size_t total = 0;
+    for (const auto& ft : lf.tris) total += ft.size();
+    for (int f = 0; f < 6; ++f) {
+      const int a = f / 2, u = (a + 1) % 3, v = (a + 2) % 3;
+      const Ref X = s > 1 ? corner_point(plus(plus(plus(o, a, (f & 1) * s), u, s / 2), v, s / 2)) : face_centre(o, s, f);
+      const auto& ft = lf.tris[static_cast<std::size_t>(f)];
+      if (ft.empty()) continue;
+      bool all = true;
+      for (const auto& t : ft) all = all && (t[0] == X || t[1] == X || t[2] == X);
+      if (!all) continue;
+      const std::size_t n = total - ft.size();
+      if (best < 0 || n < count) best = f, count = n;
+    }
+    return best;
+  }
+
+  // The cone from apex over the triangles of the faces in `faces` (bits).
+  void emit_cone(int32_t apex, const LeafFaces& lf, unsigned faces, uint32_t label) {
+    for (int g = 0; g < 6; ++g)
+      if (faces >> g & 1)
+        for (const auto& t : lf.tris[static_cast<std::size_t>(g)]) emit(apex, resolve(t[0]), resolve(t[1]), resolve(t[2]), label);
+  }
+
+  // A leaf is split into the 5 tets of the alternating cube split (a central tet and four corner tets)
+  // when its six faces are single plain atoms. Otherwise it is the cheaper of the best corner cone and
+  // the best face-centre cone, or else coned from its centre.
+  void emit_leaf(int k, const Vec3i& b, uint32_t label, DualContourTetReport& rep) {
+    const int64_t s = int64_t{1} << k;
+    const Vec3i o{b[0] * s, b[1] * s, b[2] * s};
+    const LeafFaces lf = leaf_faces(k, b, o, s);
     // The central tet's corners: even offset sum in an even cube, odd in an odd one.
     const int par = static_cast<int>((b[0] + b[1] + b[2]) & 1);
     auto corner = [&](int c) { return corner_point({o[0] + (c & 1) * s, o[1] + ((c >> 1) & 1) * s, o[2] + ((c >> 2) & 1) * s}); };
     auto central = [&](int c) { return (((c & 1) + ((c >> 1) & 1) + ((c >> 2) & 1)) & 1) == par; };
-    if (std::all_of(plain.begin(), plain.end(), [](bool p) { return p; })) {
+    if (std::all_of(lf.plain.begin(), lf.plain.end(), [](bool p) { return p; })) {
       rep.kuhn_cells++;
       std::array<int32_t, 4> ct{};
       int nc = 0;
@@ -829,79 +760,38 @@ class Adaptive {
         if (!central(c)) emit(resolve(corner(c)), resolve(corner(c ^ 1)), resolve(corner(c ^ 2)), resolve(corner(c ^ 4)), label);
       return;
     }
-    // Cone from a corner A whose three faces are single atoms fanned from A (plain ones have A on their
-    // diagonal): it is the union of the cones from A over the other three faces, whose triangles on A's
-    // faces are exactly those fans. The corner with the fewest triangles on its far faces is taken.
-    int best = -1;
-    std::size_t best_count = 0;
-    for (int c = 0; c < 8; ++c) {
-      bool ok = true;
-      std::size_t count = 0;
-      for (int a = 0; a < 3; ++a) {
-        ok = ok && (fans[static_cast<std::size_t>(2 * a + ((c >> a) & 1))] >> c & 1);
-        count += tris[static_cast<std::size_t>(2 * a + (1 - ((c >> a) & 1)))].size();
-      }
-      if (ok && (best < 0 || count < best_count)) best = c, best_count = count;
-    }
-    // Cone from the centre X of a face all of whose triangles have X as a vertex (a face of four plain atoms
-    // is such a pinwheel around its centre; so is a face fanned from its centre): the union of the cones
-    // from X over the other five faces. Taken when it has fewer tets than the best corner cone.
-    int best_face = -1;
-    std::size_t total = 0, best_face_count = 0;
-    for (const auto& ft : tris) total += ft.size();
-    for (int f = 0; f < 6; ++f) {
-      const int a = f / 2, u = (a + 1) % 3, v = (a + 2) % 3;
-      const Ref X = corner_point(plus(plus(plus(o, a, (f & 1) * s), u, s / 2), v, s / 2));
-      Vec3i D{2 * o[0] + s, 2 * o[1] + s, 2 * o[2] + s};
-      D[static_cast<std::size_t>(a)] = 2 * (o[static_cast<std::size_t>(a)] + (f & 1) * s);
-      const Ref Xc = lattice(D);  // the face centre on the doubled lattice (X for s > 1, a voxel face centre for s = 1)
-      const Ref centre_ref = s > 1 ? X : Xc;
-      const auto& ft = tris[static_cast<std::size_t>(f)];
-      if (ft.empty()) continue;
-      bool all = true;
-      for (const auto& t : ft) all = all && (t[0] == centre_ref || t[1] == centre_ref || t[2] == centre_ref);
-      if (!all) continue;
-      const std::size_t count = total - ft.size();
-      if (best_face < 0 || count < best_face_count) best_face = f, best_face_count = count;
-    }
-    if (best_face >= 0 && (best < 0 || best_face_count < best_count)) {
-      const int f = best_face, a = f / 2;
-      Vec3i D{2 * o[0] + s, 2 * o[1] + s, 2 * o[2] + s};
-      D[static_cast<std::size_t>(a)] = 2 * (o[static_cast<std::size_t>(a)] + (f & 1) * s);
+    std::size_t corner_count = 0, face_count = 0;
+    const int best = best_corner_cone(lf, corner_count);
+    const int best_face = best_face_cone(lf, o, s, face_count);
+    if (best_face >= 0 && (best < 0 || face_count < corner_count)) {
       rep.corner_coned_cells++;
       const std::size_t before = tets_.size();
-      const int32_t apex = resolve(lattice(D));
-      for (int g = 0; g < 6; ++g)
-        if (g != f)
-          for (const auto& t : tris[static_cast<std::size_t>(g)]) emit(apex, resolve(t[0]), resolve(t[1]), resolve(t[2]), label);
+      emit_cone(resolve(face_centre(o, s, best_face)), lf, 0x3Fu & ~(1u << best_face), label);
       rep.corner_coned_tets += static_cast<int64_t>(tets_.size() - before);
       return;
     }
     if (best >= 0) {
-      const int c = best;
       rep.corner_coned_cells++;
       const std::size_t before = tets_.size();
-      const int32_t apex = resolve(corner(c));
-      for (int a = 0; a < 3; ++a)
-        for (const auto& t : tris[static_cast<std::size_t>(2 * a + (1 - ((c >> a) & 1)))])
-          emit(apex, resolve(t[0]), resolve(t[1]), resolve(t[2]), label);
+      unsigned far = 0;
+      for (int a = 0; a < 3; ++a) far |= 1u << (2 * a + (1 - ((best >> a) & 1)));
+      emit_cone(resolve(corner(best)), lf, far, label);
       rep.corner_coned_tets += static_cast<int64_t>(tets_.size() - before);
       return;
     }
     rep.coned_cells++;
-    const int32_t centre = resolve(lattice({2 * o[0] + s, 2 * o[1] + s, 2 * o[2] + s}));
-    for (const auto& ft : tris)
-      for (const auto& t : ft) {
-        emit(centre, resolve(t[0]), resolve(t[1]), resolve(t[2]), label);
-        rep.coned_tets++;
-      }
+    const std::size_t before = tets_.size();
+    emit_cone(resolve(lattice({2 * o[0] + s, 2 * o[1] + s, 2 * o[2] + s})), lf, 0x3Fu, label);
+    rep.coned_tets += static_cast<int64_t>(tets_.size() - before);
   }
 };
 
 }  // namespace
 
-TetMesh dual_contour_tet_adaptive(const LabelVolume& labels, const AdaptiveTetParams& params, DualContourTetReport* report) {
-  const auto t0 = std::chrono::steady_clock::now();
+TetMesh dual_contour_tet_adaptive(const LabelVolume& labels, const AdaptiveTetParams& params, DualContourTetReport* report,
+                                  const Progress& progress) {
+  const core::Stopwatch t0;
+  core::ProgressMeter meter(progress);
   const auto count = detail::check_dual_contour_input(labels, params.dc);
   if (params.dc.mass_centre_weight != 0)
     fail(ErrorKind::InvalidInput, "adaptive dual contouring: mass_centre_weight must be 0 (dual vertices at the "
@@ -912,11 +802,13 @@ TetMesh dual_contour_tet_adaptive(const LabelVolume& labels, const AdaptiveTetPa
   TetMesh mesh;
   {
     Adaptive b(labels, params);
-    b.run(rep);
+    b.run(rep, meter);
+    meter.check_cancelled();
     mesh = b.finish(labels.grid);
   }
   detail::fill_material_stats(mesh, labels.grid, count, params.dc, rep);
-  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rep.seconds = t0.seconds();
+  meter.report(1, "done");
   if (report) *report = std::move(rep);
   return mesh;
 }

@@ -5,12 +5,13 @@
 #include "padded_labels.h"
 
 #include <hewmesh/error.h>
+#include <hewmesh/core/progress_meter.h>
+#include <hewmesh/core/stopwatch.h>
 
 #include <tbb/parallel_sort.h>
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
-#include <chrono>
 #include <string>
 #include <tuple>
 
@@ -499,8 +500,10 @@ std::vector<Vec> mass_centres(const HexMesh& m, const std::vector<Vec>& lattice,
 
 HexMesh sheet_refined_hex_mesh(const LabelVolume& repaired, int levels, const SheetScheme& scheme,
                                const std::array<double, 3>& transition, int relax_iterations, bool untangle,
-                               const quality::OptimizeHexParams& untangling, const MeshHexParams& hp, SheetMeshStats& r) {
-  const auto t0 = std::chrono::steady_clock::now();
+                               const quality::OptimizeHexParams& untangling, const MeshHexParams& hp, SheetMeshStats& r,
+                               const Progress& progress) {
+  const core::Stopwatch t0;
+  core::ProgressMeter meter(progress);
   const SheetRefiner ref(repaired, levels, scheme);
   Work w = ref.lattice();
   if (levels > 0) {
@@ -508,6 +511,7 @@ HexMesh sheet_refined_hex_mesh(const LabelVolume& repaired, int levels, const Sh
     for (int k = 0; k < levels; ++k) {
       r.refined_cubes.push_back(R[static_cast<std::size_t>(k)].count());
       r.cube_size.push_back(ref.size(k));
+      meter.check_cancelled();
       ref.refine(w, R[static_cast<std::size_t>(k)], transition, relax_iterations);
     }
   }
@@ -517,13 +521,17 @@ HexMesh sheet_refined_hex_mesh(const LabelVolume& repaired, int levels, const Sh
   r.voxel_hexes = r.level_hexes[0];
   w = Work{};
   r.hexes_before_pillow = static_cast<int64_t>(m.hexes.size());
-  r.refine_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.refine_seconds = t0.seconds();
+  meter.check_cancelled();
+  meter.report(0.15, "refined");
 
   // Untangle and improve the transition hexes while every interface is still among voxel cubes (only
   // the vertices of hexes below the target move, so the voxel cubes stay).
-  if (untangle) quality::optimize_hex(m, untangling, &r.untangling);
+  if (untangle) quality::optimize_hex(m, untangling, &r.untangling, meter.part(0.15, 0.35));
   std::vector<Vec> targets = mass_centres(m, lattice, repaired);
+  meter.check_cancelled();
   if (hp.pillow) pillow_hex(m, hp.pillowing, &r.pillowing);
+  meter.check_cancelled();
   for (std::size_t v = 0; v < targets.size(); ++v)
     targets[v] = m.vertices[v] + hp.mass_centre_weight * (targets[v] - m.vertices[v]);
   // Pillow copies follow their boundary vertex (pillow hex corner k is the copy of corner k + 4), as in mesh_hex.
@@ -541,9 +549,10 @@ HexMesh sheet_refined_hex_mesh(const LabelVolume& repaired, int levels, const Sh
     targets.resize(m.vertices.size());
     for (std::size_t v = lattice.size(); v < targets.size(); ++v) targets[v] = m.vertices[v];
   }
-  if (hp.mass_centre_weight > 0) quality::move_towards(m, targets, hp.move, &r.move);
-  if (hp.optimize) quality::optimize_hex(m, hp.optimization, &r.optimization);
+  if (hp.mass_centre_weight > 0) quality::move_towards(m, targets, hp.move, &r.move, meter.part(0.4, 0.6));
+  if (hp.optimize) quality::optimize_hex(m, hp.optimization, &r.optimization, meter.part(0.6, 0.97));
   r.quality = core::measure_hex_quality(m);
+  meter.report(1, "done");
   return m;
 }
 

@@ -122,6 +122,7 @@ struct SheetMeshStats {
 // the mass centres and optimises as mesh_hex does. `repaired` are the labels after repair_hex_labels.
 HexMesh sheet_refined_hex_mesh(const LabelVolume& repaired, int levels, const SheetScheme& scheme,
                                const std::array<double, 3>& transition, int relax_iterations, bool untangle,
-                               const quality::OptimizeHexParams& untangling, const MeshHexParams& hp, SheetMeshStats& st);
+                               const quality::OptimizeHexParams& untangling, const MeshHexParams& hp, SheetMeshStats& st,
+                               const Progress& progress);
 
 }  // namespace hewmesh::mesh::detail

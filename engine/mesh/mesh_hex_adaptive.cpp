@@ -7,13 +7,14 @@
 
 #include <hewmesh/error.h>
 #include <hewmesh/mesh/mesh_hex_adaptive.h>
+#include <hewmesh/core/stopwatch.h>
 
-#include <chrono>
 
 namespace hewmesh::mesh {
 
-HexMesh mesh_hex_adaptive(const LabelVolume& labels, const MeshHexAdaptiveParams& params, MeshHexAdaptiveReport* report) {
-  const auto t0 = std::chrono::steady_clock::now();
+HexMesh mesh_hex_adaptive(const LabelVolume& labels, const MeshHexAdaptiveParams& params, MeshHexAdaptiveReport* report,
+                          const Progress& progress) {
+  const core::Stopwatch t0;
   if (params.levels < 0 || params.levels > 4)
     fail(ErrorKind::InvalidInput, "adaptive hex meshing: levels must be in [0, 4] (coarsest cube 3^levels voxels)");
   if (params.hex.contour.mesh_background)
@@ -37,7 +38,7 @@ HexMesh mesh_hex_adaptive(const LabelVolume& labels, const MeshHexAdaptiveParams
   };
   detail::SheetMeshStats st;
   HexMesh m = detail::sheet_refined_hex_mesh(repaired, params.levels, scheme, params.transition, params.relax_iterations,
-                                             params.untangle, params.untangling, params.hex, st);
+                                             params.untangle, params.untangling, params.hex, st, progress);
   r.refined_cubes = std::move(st.refined_cubes);
   r.cube_size = std::move(st.cube_size);
   r.lattice_hexes = st.lattice_hexes;
@@ -49,7 +50,7 @@ HexMesh mesh_hex_adaptive(const LabelVolume& labels, const MeshHexAdaptiveParams
   r.optimization = st.optimization;
   r.quality = std::move(st.quality);
   r.refine_seconds = st.refine_seconds + r.contour.seconds;
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.seconds = t0.seconds();
   if (report) *report = std::move(r);
   return m;
 }

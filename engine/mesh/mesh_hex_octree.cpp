@@ -5,8 +5,8 @@
 
 #include <hewmesh/error.h>
 #include <hewmesh/mesh/mesh_hex_octree.h>
+#include <hewmesh/core/stopwatch.h>
 
-#include <chrono>
 
 namespace hewmesh::mesh {
 namespace {
@@ -105,8 +105,9 @@ bool odd_blocks(detail::CubeSet& s) {
 
 }  // namespace
 
-HexMesh mesh_hex_octree(const LabelVolume& labels, const MeshHexOctreeParams& params, MeshHexOctreeReport* report) {
-  const auto t0 = std::chrono::steady_clock::now();
+HexMesh mesh_hex_octree(const LabelVolume& labels, const MeshHexOctreeParams& params, MeshHexOctreeReport* report,
+                        const Progress& progress) {
+  const core::Stopwatch t0;
   if (params.levels < 0 || params.levels > 5)
     fail(ErrorKind::InvalidInput, "octree hex meshing: levels must be in [0, 5] (coarsest cube 2^levels voxels)");
   // margin 0 would let transition cubes touch interfaces: their pillowed, moved neighbours then drop to
@@ -141,7 +142,7 @@ HexMesh mesh_hex_octree(const LabelVolume& labels, const MeshHexOctreeParams& pa
   };
   detail::SheetMeshStats st;
   HexMesh m = detail::sheet_refined_hex_mesh(repaired, params.levels, scheme, params.transition, params.relax_iterations,
-                                             params.untangle, params.untangling, params.hex, st);
+                                             params.untangle, params.untangling, params.hex, st, progress);
   r.refined_cubes = std::move(st.refined_cubes);
   r.cube_size = std::move(st.cube_size);
   r.lattice_hexes = st.lattice_hexes;
@@ -157,7 +158,7 @@ HexMesh mesh_hex_octree(const LabelVolume& labels, const MeshHexOctreeParams& pa
   r.optimization = st.optimization;
   r.quality = std::move(st.quality);
   r.refine_seconds = st.refine_seconds + r.contour.seconds;
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.seconds = t0.seconds();
   if (report) *report = std::move(r);
   return m;
 }

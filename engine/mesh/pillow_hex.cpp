@@ -2,6 +2,7 @@
 #include <hewmesh/core/hex_topology.h>
 #include <hewmesh/mesh/pillow_hex.h>
 #include <hewmesh/core/hex_quality.h>
+#include <hewmesh/core/stopwatch.h>
 
 #include "../core/parallel.h"
 
@@ -9,7 +10,6 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <chrono>
 
 namespace hewmesh::mesh {
 namespace {
@@ -49,7 +49,7 @@ double local_quality(const HexMesh& m, const std::vector<int64_t>& start, const 
 }  // namespace
 
 void pillow_hex(HexMesh& m, const PillowHexParams& params, PillowHexReport* report) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const core::Stopwatch t0;
   if (!(params.thickness > 0 && params.thickness < 1))
     fail(ErrorKind::InvalidInput, "pillowing: thickness must be in (0, 1)");
   PillowHexReport rep;
@@ -215,7 +215,7 @@ void pillow_hex(HexMesh& m, const PillowHexParams& params, PillowHexReport* repo
       counted[h] = 1;
     }
   rep.doublets_after = core::count_doublets(m);
-  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rep.seconds = t0.seconds();
   if (report) *report = rep;
 }
 

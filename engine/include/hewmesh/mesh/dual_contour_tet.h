@@ -27,6 +27,7 @@
 // (grid.to_world); the volume outside the grid counts as an unmeshed outside, so materials touching the
 // grid border are closed by the border. Throws Error(InvalidInput) for an empty grid or a constant volume.
 #pragma once
+#include <hewmesh/progress.h>
 #include <hewmesh/tet_mesh.h>
 #include <hewmesh/volume.h>
 
@@ -74,7 +75,8 @@ struct DualContourTetReport {
   std::vector<int64_t> tets_per_level;   // the tets in them
 };
 
+// progress: the stages in turn; cancellation checked between them (Error(Cancelled), no output).
 TetMesh dual_contour_tet(const LabelVolume& labels, const DualContourTetParams& params = {},
-                         DualContourTetReport* report = nullptr);
+                         DualContourTetReport* report = nullptr, const Progress& progress = {});
 
 }  // namespace hewmesh::mesh

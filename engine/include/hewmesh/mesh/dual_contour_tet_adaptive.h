@@ -6,8 +6,8 @@
 // dual-contouring mesh of dual_contour_tet.h is, away from topology ambiguities, exactly the union of each
 // material's voxels: its tets can be cut at the voxel faces and interfaces are voxel faces. An octree of
 // *cells* (the Zhang et al. route, one dual vertex per leaf) must keep every cell that an interface crosses
-// at the finest level; on the BrainWeb phantom those are 43% of the meshed cells and hold more than half of
-// the uniform tets, so it cannot reach even 2x. This mesher instead builds the octree on the *voxels*, the
+// at the finest level, which on brain segmentations is a large share of the cells and of the tets. This
+// mesher instead builds the octree on the *voxels* (voxel_octree.h), the
 // dual cells of the grid points: leaves are aligned blocks of 2^k voxels of one label, and it
 // tetrahedralises the leaves (the primal form of the same staircase interface):
 //  * "DC voxels" -- the pulled corners of an ambiguous (bridged) face, whose voxels hold the bridge wedge of
@@ -55,7 +55,9 @@ struct AdaptiveTetParams {
   int max_level = 5;        // coarsest leaf: 2^max_level voxels a side (0: every voxel is a leaf)
 };
 
+// progress: the steps in turn; cancellation checked between them and while the leaves are meshed
+// (Error(Cancelled), no output).
 TetMesh dual_contour_tet_adaptive(const LabelVolume& labels, const AdaptiveTetParams& params = {},
-                                  DualContourTetReport* report = nullptr);
+                                  DualContourTetReport* report = nullptr, const Progress& progress = {});
 
 }  // namespace hewmesh::mesh

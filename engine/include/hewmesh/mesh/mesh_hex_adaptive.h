@@ -1,6 +1,6 @@
 // mesh_hex_adaptive: a conforming multi-material all-hex mesh of a label volume that is voxel-fine at
-// every material interface and coarser (3^levels voxels a side) inside the materials (issue 6,
-// `hewmesh mesh --type hex --adaptive`).
+// every material interface and coarser (3^levels voxels a side) inside the materials (`hewmesh mesh
+// --type hex --adaptive --adaptive-scheme sheets`).
 //
 // Scheme chosen (and why not the hybrid octree of Hu & Zhang 2016b): 3-refinement of a coarse voxel-aligned lattice,
 // done by sheet insertion instead of a table of transition templates. Refining a set R of cubes of size s
@@ -44,6 +44,7 @@
 #pragma once
 #include <hewmesh/hex_mesh.h>
 #include <hewmesh/mesh/mesh_hex.h>
+#include <hewmesh/progress.h>
 #include <hewmesh/volume.h>
 
 #include <array>
@@ -76,7 +77,8 @@ struct MeshHexAdaptiveReport {
   double refine_seconds = 0, seconds = 0;
 };
 
+// progress as mesh_hex_octree's.
 HexMesh mesh_hex_adaptive(const LabelVolume& labels, const MeshHexAdaptiveParams& params = {},
-                          MeshHexAdaptiveReport* report = nullptr);
+                          MeshHexAdaptiveReport* report = nullptr, const Progress& progress = {});
 
 }  // namespace hewmesh::mesh

@@ -1,7 +1,7 @@
 // mesh_hex_octree: a conforming multi-material all-hex mesh of a label volume on a 2:1 graded octree of
 // the voxel lattice: voxel cubes at every material interface, cubes of 2, 4, … 2^levels voxels inside the
-// materials, each level's cubes refined by 2 into the next (issue 6, `hewmesh mesh --type hex --adaptive
-// --adaptive-scheme octree`; the default scheme stays mesh_hex_adaptive.h's 3-refinement, see below).
+// materials, each level's cubes refined by 2 into the next (`hewmesh mesh --type hex --adaptive
+// --adaptive-scheme octree`).
 //
 // What it is, exactly: not the hybrid-octree dual of Hu & Zhang (2016b) / Zhang, Liang & Xu (2013)
 // (polyhedral transition cells split so that every grid point has eight cells, then one hex per grid
@@ -28,30 +28,28 @@
 //  * (odd_blocks) the complement must be a union of 2×2×2 blocks of cubes at odd offsets, so that every
 //    face of the set's boundary lies in the middle of a pair: a concave edge of the set on a plane
 //    between two pairs folds there (the first copies of one round land beyond the next round's exact
-//    sheets); without it the 1 mm phantom gets ~1300 inverted hexes.
+//    sheets); without it brain-sized inputs get inverted hexes.
 // So every material interface is among whole voxel cubes exactly as in dual_contour_hex, and the
 // transitions lie in single-material cubes.
 //
 // Geometry: a copy on a face between two pairs goes s/2 from that pair plane (not from the vertex, which
 // an earlier round's concave-corner copy may have moved off it), one on R's boundary `transition[a]` × s
 // along each inward normal (x, y, z rounds, decreasing, below 1/6 so that a concave corner's copy stays
-// inside the exact sheets of the later rounds: with these the first positions have no inverted hex on
-// the tests and the phantom). Then optimize_hex (`untangling`, target 0.3) improves the transition
+// inside the exact sheets of the later rounds, so that the first positions invert no hex). Then optimize_hex (`untangling`, target 0.3) improves the transition
 // hexes; Jacobi relaxation of the transition vertices (relax_iterations, as in mesh_hex_adaptive) is
 // off by default because it folds these transitions. repair_hex_labels' labels are then pillowed
 // (pillow_hex), moved towards their mass centres and optimised as in mesh_hex. Volumes: voxel cubes and
 // whole coarse cubes of one label, so the repaired voxel volumes exactly before the move (whose guard
 // keeps each material within 1%).
 //
-// What it gives (docs/method/adaptive_hex.md): fewer hexes than uniform on spheres and nested balls but not fewer
-// than the 3-refinement sheets (a 2:1 transition cube holds about as many hexes as its 8 children), and
-// no gain on brains: on the 1 mm BrainWeb phantom 3 514 999 hexes against 3 512 863 uniform (68% of the
-// voxels touch another label; bench_hex_adaptive_bound bounds any scheme with voxel-cube interfaces at
-// 1.12x). mesh_background is refused; levels outside [0, 5], margin outside [1, 2] and bad transitions
-// are Error(InvalidInput).
+// What it gives (docs/method/adaptive_hex.md): fewer hexes than uniform where materials are large
+// compared with the voxels; on brains, where most voxels touch another label, about as many as uniform
+// (bench_hex_adaptive_bound bounds any scheme with voxel-cube interfaces). mesh_background is refused;
+// levels outside [0, 5], margin outside [1, 2] and bad transitions are Error(InvalidInput).
 #pragma once
 #include <hewmesh/hex_mesh.h>
 #include <hewmesh/mesh/mesh_hex.h>
+#include <hewmesh/progress.h>
 #include <hewmesh/volume.h>
 
 #include <array>
@@ -91,7 +89,9 @@ struct MeshHexOctreeReport {
   double refine_seconds = 0, seconds = 0;
 };
 
+// progress: the refinement levels, the untangling, the move and the optimisation in turn; cancellation is
+// checked between and inside them (Error(Cancelled), no output).
 HexMesh mesh_hex_octree(const LabelVolume& labels, const MeshHexOctreeParams& params = {},
-                        MeshHexOctreeReport* report = nullptr);
+                        MeshHexOctreeReport* report = nullptr, const Progress& progress = {});
 
 }  // namespace hewmesh::mesh
