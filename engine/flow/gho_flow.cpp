@@ -2,12 +2,13 @@
 #include <hewmesh/flow/gho_flow.h>
 #include <hewmesh/flow/gho_kernels.h>
 #include <hewmesh/flow/volume_correction.h>
+#include <hewmesh/core/progress_meter.h>
+#include <hewmesh/core/stopwatch.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 namespace hewmesh::flow {
@@ -136,12 +137,14 @@ void gho_substep(std::vector<Vector3d>& y, std::vector<Vector3d>& next, const Su
 
 }  // namespace
 
-GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p) {
-  const auto t0 = std::chrono::steady_clock::now();
+GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p, const Progress& progress) {
+  const core::Stopwatch t0;
+  core::ProgressMeter meter(progress);
   if (p.steps < 0 || !(p.dt > 0) || !(p.cfl_safety > 0)) fail(ErrorKind::InvalidInput, "smooth: steps must be ≥ 0 and dt, cfl_safety > 0");
   GhoFlowReport r;
   r.flow = p.flow;
   const SurfaceTopology topo = build_surface_topology(mesh);
+  meter.check_cancelled();
   r.free_vertices = topo.free_count();
   r.fixed_vertices = mesh.vertices.size() - r.free_vertices;
   r.volume_before = material_volumes(mesh);
@@ -152,7 +155,8 @@ GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p) {
   std::map<uint16_t, double> target;
   for (const auto& [mat, v] : r.volume_before) target[mat] = v / (frame.scale * frame.scale * frame.scale);
   const std::vector<double> chi = flow_weights(mesh, topo, p, &r);
-  r.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  meter.check_cancelled();
+  r.setup_seconds = t0.seconds();
   if (p.flow != FlowKind::None) {
     // Each step is planned from the largest rate bound of the previous step's first sub-step (the input's
     // for the first step), so that the device can evaluate the bounds inside its first update instead of
@@ -167,6 +171,7 @@ GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p) {
     std::vector<GhoVertexGeometry> geo;
     std::vector<GhoFaceFlux> faces;
     for (int s = 0; s < p.steps; ++s) {
+      meter.check_cancelled();
       if (p.flow == FlowKind::Laplace) {
         laplace_step(y, next, topo, p.laplace_lambda);
       } else {
@@ -197,13 +202,14 @@ GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p) {
           r.max_step_volume_drift = std::max(r.max_step_volume_drift, correct_volumes(y, mesh, topo, target, geo));
       }
       ++r.steps;
+      if (meter.reporting()) meter.report(double(r.steps) / p.steps, "step " + std::to_string(r.steps) + " of " + std::to_string(p.steps));
     }
   }
   // Only free vertices are written back: the frame's round trip is not exact in floating point.
   for (std::size_t i = 0; i < y.size(); ++i)
     if (topo.free[i] && p.flow != FlowKind::None) mesh.vertices[i] = frame.origin + frame.scale * y[i];
   finish_flow_report(mesh, original, r);
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.seconds = t0.seconds();
   r.kernel_seconds = r.seconds;
   return r;
 }

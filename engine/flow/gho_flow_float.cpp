@@ -1,6 +1,8 @@
 #include <hewmesh/error.h>
 #include <hewmesh/flow/flow_arrays.h>
 #include <hewmesh/flow/gho_flow_float.h>
+#include <hewmesh/core/progress_meter.h>
+#include <hewmesh/core/stopwatch.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -8,7 +10,6 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 namespace hewmesh::flow {
@@ -16,7 +17,6 @@ namespace hewmesh::flow {
 namespace {
 
 using Vec = Eigen::Vector3f;
-using Clock = std::chrono::steady_clock;
 
 constexpr float kCotClamp = float(kGhoCotClamp);
 constexpr std::size_t kGrain = 2048;
@@ -249,22 +249,23 @@ struct State {
   }
 };
 
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
 }  // namespace
 
-GhoFlowReport smooth_surface_float(SurfaceMesh& mesh, const GhoFlowParams& p, uint32_t sort_chunk) {
+GhoFlowReport smooth_surface_float(SurfaceMesh& mesh, const GhoFlowParams& p, uint32_t sort_chunk,
+                                   const Progress& progress) {
   if (p.flow == FlowKind::Laplace || p.flow == FlowKind::None) {
-    GhoFlowReport r = smooth_surface(mesh, p);
+    GhoFlowReport r = smooth_surface(mesh, p, progress);
     r.device = "cpu (" + std::string(to_string(p.flow)) + ")";
     return r;
   }
-  const auto t0 = Clock::now();
+  const core::Stopwatch t0;
+  core::ProgressMeter meter(progress);
   if (p.steps < 0 || !(p.dt > 0) || !(p.cfl_safety > 0)) fail(ErrorKind::InvalidInput, "smooth: steps must be ≥ 0 and dt, cfl_safety > 0");
   GhoFlowReport r;
   r.flow = p.flow;
   r.device = "cpu-float";
   const SurfaceTopology topo = build_surface_topology(mesh);
+  meter.check_cancelled();
   r.free_vertices = topo.free_count();
   r.fixed_vertices = mesh.vertices.size() - r.free_vertices;
   r.volume_before = material_volumes(mesh);
@@ -272,10 +273,11 @@ GhoFlowReport smooth_surface_float(SurfaceMesh& mesh, const GhoFlowParams& p, ui
   const FlowFrame frame = flow_frame(mesh);
   const std::size_t nv = mesh.vertices.size(), nf = mesh.triangles.size();
   const std::vector<double> chi = flow_weights(mesh, topo, p, &r);
-  r.setup_seconds = since(t0);
+  meter.check_cancelled();
+  r.setup_seconds = t0.seconds();
   if (nv == 0 || nf == 0 || p.steps == 0) {
     finish_flow_report(mesh, original, r);
-    r.seconds = since(t0);
+    r.seconds = t0.seconds();
     return r;
   }
   const FlowArrays arr = build_flow_arrays(mesh, topo, chi, frame, r.volume_before, sort_chunk);
@@ -286,11 +288,11 @@ GhoFlowReport smooth_surface_float(SurfaceMesh& mesh, const GhoFlowParams& p, ui
   s.faceq.assign(6 * nf, 0.0f);
   s.rate.assign(nv, 0.0f);
   s.offset.assign(std::max<std::size_t>(arr.n_slots, 1), 0.0f);
-  const auto tk = Clock::now();
+  const core::Stopwatch tk;
   auto timed = [&](const char* label, auto&& f) {
-    const auto t = Clock::now();
+    const core::Stopwatch t;
     f();
-    r.kernel_breakdown[label] += since(t);
+    r.kernel_breakdown[label] += t.seconds();
   };
   int cur = 0;
   bool pending_correction = false;
@@ -301,6 +303,7 @@ GhoFlowReport smooth_surface_float(SurfaceMesh& mesh, const GhoFlowParams& p, ui
   double planning_rate = 0;
   timed("flow_rate", [&] { planning_rate = s.rates(); });
   for (int step = 0; step < p.steps; ++step) {
+    meter.check_cancelled();
     const SubstepPlan plan = substep_plan_for_rate(planning_rate, p);
     r.cfl_limited_steps += plan.limited ? 1 : 0;
     r.substeps += plan.count;
@@ -322,12 +325,13 @@ GhoFlowReport smooth_surface_float(SurfaceMesh& mesh, const GhoFlowParams& p, ui
       pending_correction = true;
     }
     ++r.steps;
+    if (meter.reporting()) meter.report(double(r.steps) / p.steps, "step " + std::to_string(r.steps) + " of " + std::to_string(p.steps));
   }
   if (pending_correction) timed("flow_correct", [&] { s.correct(s.pos[cur]); });
-  r.kernel_seconds = since(tk);
+  r.kernel_seconds = tk.seconds();
   write_back_positions(arr, topo, frame, s.pos[cur], mesh);
   finish_flow_report(mesh, original, r);
-  r.seconds = since(t0);
+  r.seconds = t0.seconds();
   return r;
 }
 

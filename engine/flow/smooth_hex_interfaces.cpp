@@ -3,25 +3,21 @@
 #include <hewmesh/quality/optimize_hex.h>
 #include <hewmesh/flow/volume_correction.h>
 #include <hewmesh/core/hex_quality.h>
+#include <hewmesh/core/material_volumes.h>
+#include <hewmesh/core/progress_meter.h>
+#include <hewmesh/core/stopwatch.h>
 
 #include <hewmesh/core/face_matching.h>
 
 #include <Eigen/Geometry>
 
 #include <algorithm>
-#include <chrono>
 #include <map>
 #include <unordered_map>
 
 namespace hewmesh::flow {
 
 using Eigen::Vector3d;
-
-std::map<uint16_t, double> hex_material_volumes(const HexMesh& m) {
-  std::map<uint16_t, double> v;
-  for (std::size_t h = 0; h < m.hexes.size(); ++h) v[m.materials[h]] += core::hex_volume(core::hex_points(m, h));
-  return v;
-}
 
 InterfaceSurface extract_hex_interfaces(const HexMesh& m) {
   InterfaceSurface out;
@@ -120,7 +116,7 @@ std::size_t restore_hex_volumes(HexMesh& m, const HexAdjacency& a, const Interfa
     for (std::size_t i = 0; i < x.size(); ++i)
       if (topo.free[i]) G[static_cast<std::size_t>(topo.patch[i])] += geo[i].mass;
     double worst = 0;
-    const std::vector<double> off = core::volume_offsets(goal, hex_material_volumes(m), G, topo.patch_pairs, &worst);
+    const std::vector<double> off = core::volume_offsets(goal, core::hex_material_volume_map(m), G, topo.patch_pairs, &worst);
     if (worst < 1e-6) break;
     for (std::size_t i = 0; i < x.size(); ++i) {
       if (!topo.free[i]) continue;
@@ -169,11 +165,11 @@ double surface_mean_angle(const SurfaceMesh& s) {
 }
 
 void hex_flow_targets(const HexMesh& m, const GhoFlowParams& p, const SurfaceFlowFn& flow, std::vector<Vector3d>& targets,
-                      HexFlowTargetsReport* report) {
+                      HexFlowTargetsReport* report, const Progress& progress) {
   InterfaceSurface s = extract_hex_interfaces(m);
   HexFlowTargetsReport r;
   if (report) r.angle_before = surface_mean_angle(s.surface);
-  r.surface = flow(s.surface, p);
+  r.surface = flow(s.surface, p, progress);
   if (report) r.angle_after = surface_mean_angle(s.surface);
   for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
     const auto v = static_cast<std::size_t>(s.tet_vertex[i]);
@@ -182,172 +178,202 @@ void hex_flow_targets(const HexMesh& m, const GhoFlowParams& p, const SurfaceFlo
   if (report) *report = std::move(r);
 }
 
-HexMesh mesh_hex_smoothed(const LabelVolume& labels, mesh::MeshHexParams params, const SmoothInterfacesParams& smooth,
-                          const SurfaceFlowFn& flow, mesh::MeshHexReport* mesh_report, SmoothInterfacesReport* smooth_report) {
-  const auto t0 = std::chrono::steady_clock::now();
-  SmoothInterfacesReport r;
+HexMesh mesh_hex_smoothed(const LabelVolume& labels, mesh::MeshHexParams params, const SmoothHexInterfacesParams& smooth,
+                          const SurfaceFlowFn& flow, mesh::MeshHexReport* mesh_report, SmoothHexInterfacesReport* smooth_report,
+                          const Progress& progress) {
+  const core::Stopwatch t0;
+  core::ProgressMeter meter(progress);
+  SmoothHexInterfacesReport r;
   HexFlowTargetsReport fr;
   if (smooth.flow.flow != FlowKind::None) {
-    params.interface_targets = [&](const HexMesh& pillowed, std::vector<Vector3d>& targets) {
-      r.volume_before = hex_material_volumes(pillowed);
-      hex_flow_targets(pillowed, smooth.flow, flow, targets, &fr);
+    params.interface_targets = [&](const HexMesh& pillowed, std::vector<Vector3d>& targets, const Progress& pr) {
+      r.volume_before = core::hex_material_volume_map(pillowed);
+      hex_flow_targets(pillowed, smooth.flow, flow, targets, &fr, pr);
     };
     if (params.move_rounds <= 1) params.move_rounds = 4;
-    // The smoothed interfaces leave many more hexes below 0.4 than the mass-centre move (phantom, 2 mm:
-    // 142 k): optimising only those below 0.35 halves the optimisation (11.9 -> 5.6 s CPU) and gives the
-    // same worst SJ (0.307) and condition number (9.78).
+    // The smoothed interfaces leave many more hexes below 0.4 than the mass-centre move; optimising only
+    // those below 0.35 costs half as much for the same worst quality.
     params.optimization.target = std::min(params.optimization.target, 0.35);
   }
   mesh::MeshHexReport mr;
-  HexMesh m = mesh::mesh_hex(labels, params, &mr);
+  HexMesh m = mesh::mesh_hex(labels, params, &mr, meter.part(0, 0.97));
   r.surface = fr.surface;
-  r.volume_after = hex_material_volumes(m);
+  r.volume_after = core::hex_material_volume_map(m);
   if (r.volume_before.empty()) r.volume_before = r.volume_after;
-  r.hex_quality_before_optimize = mr.optimization.scaled_jacobian_min_before;
-  r.hex_quality_after_optimize = mr.optimization.scaled_jacobian_min_after;
-  r.hex_optimize_moves = mr.optimization.moves;
-  r.hex_targets = mr.move.targets;
-  r.hex_targets_reached = mr.move.reached;
-  r.hex_targets_partly = mr.move.partly;
-  r.hex_moved_rms = mr.displacement_rms, r.hex_moved_max = mr.displacement_max;
-  r.hex_target_gap_rms = mr.target_gap_rms, r.hex_target_gap_max = mr.target_gap_max;
+  r.quality_before_optimize = mr.optimization.scaled_jacobian_min_before;
+  r.quality_after_optimize = mr.optimization.scaled_jacobian_min_after;
+  r.optimize_moves = mr.optimization.moves;
+  r.targets = mr.move.targets;
+  r.targets_reached = mr.move.reached;
+  r.targets_partly = mr.move.partly;
+  r.moved_rms = mr.displacement_rms, r.moved_max = mr.displacement_max;
+  r.target_gap_rms = mr.target_gap_rms, r.target_gap_max = mr.target_gap_max;
   r.interface_angle_before = fr.angle_before;
   r.interface_angle_flow = fr.angle_after;
   r.interface_angle_after = surface_mean_angle(extract_hex_interfaces(m).surface);
   r.inverted = static_cast<std::size_t>(mr.quality.inverted);
   r.extract_seconds = 0;
   r.interior_seconds = mr.move.seconds + mr.optimization.seconds;
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.seconds = t0.seconds();
+  meter.report(1, "done");
   if (mesh_report) *mesh_report = std::move(mr);
   if (smooth_report) *smooth_report = std::move(r);
   return m;
 }
 
-SmoothInterfacesReport smooth_hex_interfaces(HexMesh& m, const SmoothInterfacesParams& p) {
-  return smooth_hex_interfaces_with(m, p, [](SurfaceMesh& s, const GhoFlowParams& fp) { return smooth_surface(s, fp); });
+SmoothHexInterfacesReport smooth_hex_interfaces(HexMesh& m, const SmoothHexInterfacesParams& p, const Progress& progress) {
+  return smooth_hex_interfaces_with(
+      m, p, [](SurfaceMesh& s, const GhoFlowParams& fp, const Progress& pr) { return smooth_surface(s, fp, pr); }, progress);
 }
 
-SmoothInterfacesReport smooth_hex_interfaces_with(HexMesh& m, const SmoothInterfacesParams& p, const SurfaceFlowFn& flow) {
-  using clock = std::chrono::steady_clock;
-  const auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
-  const auto t0 = clock::now();
-  SmoothInterfacesReport r;
-  r.volume_before = hex_material_volumes(m);
+namespace {
+
+// The gated move (SmoothHexInterfacesParams::gated_move): the interface vertices sit at their flow
+// positions on entry. Targets: those positions for the interface vertices (put back at their input
+// positions for now), the input displacement of its one interface neighbour for an interior vertex next
+// to exactly one (a pillow copy follows its boundary vertex); then the quality-gated move in rounds.
+void gated_move(HexMesh& m, const InterfaceSurface& s, const std::vector<Vector3d>& input, const std::vector<uint8_t>& on_surface,
+                const SmoothHexInterfacesParams& p, SmoothHexInterfacesReport& r, const Progress& progress) {
+  std::vector<Vector3d> targets = input;
+  for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
+    const auto v = static_cast<std::size_t>(s.tet_vertex[i]);
+    targets[v] = m.vertices[v];
+    m.vertices[v] = input[v];
+  }
+  const HexAdjacency a = hex_adjacency(m);
+  for (std::size_t v = 0; v < m.vertices.size(); ++v) {
+    if (on_surface[v]) continue;
+    int32_t only = -1;
+    int count = 0;
+    for (int32_t n : a.neighbours[v])
+      if (on_surface[static_cast<std::size_t>(n)]) only = n, ++count;
+    if (count == 1) targets[v] = input[v] + (targets[static_cast<std::size_t>(only)] - input[static_cast<std::size_t>(only)]);
+  }
+  // The volume guard for the volume-preserving flows only (laplace is the shrinking baseline).
+  quality::MoveTowardsParams mp = p.move;
+  if (!((p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso) && p.flow.preserve_volume)) mp.max_volume_change = 0;
+  quality::MoveTowardsReport mr;
+  quality::move_towards_in_rounds(m, targets, p.move_rounds, mp, &mr, progress);
+  r.targets = mr.targets, r.targets_reached = mr.reached, r.targets_partly = mr.partly;
+  r.interior_moves = static_cast<std::size_t>(mr.reached + mr.partly);
+  r.pulled_back = static_cast<std::size_t>(mr.returned);
+  double d2 = 0, g2 = 0;
+  for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
+    const auto v = static_cast<std::size_t>(s.tet_vertex[i]);
+    const double d = (m.vertices[v] - input[v]).norm(), g = (m.vertices[v] - targets[v]).norm();
+    d2 += d * d, g2 += g * g;
+    r.moved_max = std::max(r.moved_max, d), r.target_gap_max = std::max(r.target_gap_max, g);
+  }
+  if (!s.tet_vertex.empty()) {
+    r.moved_rms = std::sqrt(d2 / double(s.tet_vertex.size()));
+    r.target_gap_rms = std::sqrt(g2 / double(s.tet_vertex.size()));
+  }
+}
+
+// gated_move = false: interior vertices relax towards their edge neighbours' centroid (each move the
+// largest of 5 halvings that keeps every incident hex above its floor).
+void relax_hex_interior(HexMesh& m, const HexAdjacency& a, const std::vector<uint8_t>& on_surface, const std::vector<double>& floor0,
+                        const SmoothHexInterfacesParams& p, SmoothHexInterfacesReport& r, core::ProgressMeter& meter) {
+  std::vector<double> floor(m.hexes.size());
+  for (int sweep = 0; sweep < p.relax_sweeps; ++sweep) {
+    meter.check_cancelled();
+    for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+      if (on_surface[i] || a.neighbours[i].empty()) continue;
+      Vector3d c = Vector3d::Zero();
+      for (int32_t v : a.neighbours[i]) c += m.vertices[static_cast<std::size_t>(v)];
+      c /= double(a.neighbours[i].size());
+      for (int32_t h : a.hexes[i])
+        floor[static_cast<std::size_t>(h)] = std::min(min_jacobian(m, static_cast<std::size_t>(h)), floor0[static_cast<std::size_t>(h)]);
+      Vector3d d = c - m.vertices[i];
+      bool moved = false;
+      for (int k = 0; k < 5 && !moved; ++k, d *= 0.5)
+        if (acceptable(m, a, i, m.vertices[i] + d, floor)) m.vertices[i] += d, moved = true;
+      ++(moved ? r.interior_moves : r.interior_rejected);
+    }
+  }
+}
+
+// Vertices of hexes still inverted go back towards their input positions: the largest halving of the
+// displacement that leaves their hexes positive, else all the way (the input is valid), until none is.
+// Surface vertices go first; interior vertices of a hex whose surface vertices are all back (their
+// relaxation was accepted against an already inverted neighbour) follow.
+void pull_back_inverted(HexMesh& m, const HexAdjacency& a, const std::vector<Vector3d>& input,
+                        const std::vector<uint8_t>& on_surface, SmoothHexInterfacesReport& r, core::ProgressMeter& meter) {
+  const std::vector<double> zero(m.hexes.size(), 0.0);
+  for (int pass = 0; pass < 60; ++pass) {
+    meter.check_cancelled();
+    bool any = false;
+    for (std::size_t h = 0; h < m.hexes.size(); ++h) {
+      if (min_jacobian(m, h) > 0) continue;
+      any = true;
+      bool surface_back = true;
+      for (int32_t v : m.hexes[h])
+        if (on_surface[static_cast<std::size_t>(v)] && m.vertices[static_cast<std::size_t>(v)] != input[static_cast<std::size_t>(v)])
+          surface_back = false;
+      for (int32_t v : m.hexes[h]) {
+        const auto i = static_cast<std::size_t>(v);
+        if ((!on_surface[i] && !surface_back) || m.vertices[i] == input[i]) continue;
+        Vector3d d = m.vertices[i] - input[i];
+        bool done = false;
+        for (int k = 0; k < 8 && !done; ++k) {
+          d *= 0.5;
+          if (acceptable(m, a, i, input[i] + d, zero)) m.vertices[i] = input[i] + d, done = true;
+        }
+        if (!done) m.vertices[i] = input[i];
+        ++r.pulled_back;
+      }
+    }
+    if (!any) break;
+  }
+}
+
+}  // namespace
+
+SmoothHexInterfacesReport smooth_hex_interfaces_with(HexMesh& m, const SmoothHexInterfacesParams& p, const SurfaceFlowFn& flow,
+                                                     const Progress& progress) {
+  const core::Stopwatch t0;
+  core::ProgressMeter meter(progress);
+  SmoothHexInterfacesReport r;
+  r.volume_before = core::hex_material_volume_map(m);
   const std::vector<Vector3d> input = m.vertices;
   std::vector<double> floor0(m.hexes.size());
   for (std::size_t h = 0; h < m.hexes.size(); ++h) floor0[h] = p.min_volume_fraction * std::max(min_jacobian(m, h), 0.0);
   InterfaceSurface s = extract_hex_interfaces(m);
-  r.extract_seconds = since(t0);
+  r.extract_seconds = t0.seconds();
   r.interface_angle_before = surface_mean_angle(s.surface);
-  r.surface = flow(s.surface, p.flow);
+  r.surface = flow(s.surface, p.flow, meter.part(0, 0.6));
   r.interface_angle_flow = surface_mean_angle(s.surface);
-  const auto t1 = clock::now();
+  meter.check_cancelled();
+  const core::Stopwatch t1;
   std::vector<uint8_t> on_surface(m.vertices.size(), 0);
   for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
     m.vertices[static_cast<std::size_t>(s.tet_vertex[i])] = s.surface.vertices[i];
     on_surface[static_cast<std::size_t>(s.tet_vertex[i])] = 1;
   }
-  if (p.hex_gated_move) {
-    // Targets: the flow's positions for the interface vertices (back at their input positions for now),
-    // the input displacement of its one interface neighbour for an interior vertex next to exactly one
-    // (a pillow copy follows its boundary vertex); then the quality-gated move in rounds.
-    std::vector<Vector3d> targets = input;
-    for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
-      const auto v = static_cast<std::size_t>(s.tet_vertex[i]);
-      targets[v] = m.vertices[v];
-      m.vertices[v] = input[v];
-    }
-    const HexAdjacency a = hex_adjacency(m);
-    for (std::size_t v = 0; v < m.vertices.size(); ++v) {
-      if (on_surface[v]) continue;
-      int32_t only = -1;
-      int count = 0;
-      for (int32_t n : a.neighbours[v])
-        if (on_surface[static_cast<std::size_t>(n)]) only = n, ++count;
-      if (count == 1) targets[v] = input[v] + (targets[static_cast<std::size_t>(only)] - input[static_cast<std::size_t>(only)]);
-    }
-    // The volume guard for the volume-preserving flows only (laplace is the shrinking baseline).
-    quality::MoveTowardsParams mp = p.hex_move;
-    if (!((p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso) && p.flow.preserve_volume)) mp.max_volume_change = 0;
-    quality::MoveTowardsReport mr;
-    quality::move_towards_in_rounds(m, targets, p.hex_move_rounds, mp, &mr);
-    r.hex_targets = mr.targets, r.hex_targets_reached = mr.reached, r.hex_targets_partly = mr.partly;
-    r.interior_moves = static_cast<std::size_t>(mr.reached + mr.partly);
-    r.pulled_back = static_cast<std::size_t>(mr.returned);
-    double d2 = 0, g2 = 0;
-    for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
-      const auto v = static_cast<std::size_t>(s.tet_vertex[i]);
-      const double d = (m.vertices[v] - input[v]).norm(), g = (m.vertices[v] - targets[v]).norm();
-      d2 += d * d, g2 += g * g;
-      r.hex_moved_max = std::max(r.hex_moved_max, d), r.hex_target_gap_max = std::max(r.hex_target_gap_max, g);
-    }
-    if (!s.tet_vertex.empty()) {
-      r.hex_moved_rms = std::sqrt(d2 / double(s.tet_vertex.size()));
-      r.hex_target_gap_rms = std::sqrt(g2 / double(s.tet_vertex.size()));
-    }
+  if (p.gated_move) {
+    gated_move(m, s, input, on_surface, p, r, meter.part(0.6, 0.85));
   } else {
     const HexAdjacency a = hex_adjacency(m);
-    std::vector<double> floor(m.hexes.size());
-    for (int sweep = 0; sweep < p.relax_sweeps; ++sweep)
-      for (std::size_t i = 0; i < m.vertices.size(); ++i) {
-        if (on_surface[i] || a.neighbours[i].empty()) continue;
-        Vector3d c = Vector3d::Zero();
-        for (int32_t v : a.neighbours[i]) c += m.vertices[static_cast<std::size_t>(v)];
-        c /= double(a.neighbours[i].size());
-        for (int32_t h : a.hexes[i])
-          floor[static_cast<std::size_t>(h)] = std::min(min_jacobian(m, static_cast<std::size_t>(h)), floor0[static_cast<std::size_t>(h)]);
-        Vector3d d = c - m.vertices[i];
-        bool moved = false;
-        for (int k = 0; k < 5 && !moved; ++k, d *= 0.5)
-          if (acceptable(m, a, i, m.vertices[i] + d, floor)) m.vertices[i] += d, moved = true;
-        ++(moved ? r.interior_moves : r.interior_rejected);
-      }
-    // Vertices of hexes still inverted go back towards their input positions: the largest halving of the
-    // displacement that leaves their hexes positive, else all the way (the input is valid), until none is.
-    // Surface vertices go first; interior vertices of a hex whose surface vertices are all back (their
-    // relaxation was accepted against an already inverted neighbour) follow.
-    const std::vector<double> zero(m.hexes.size(), 0.0);
-    for (int pass = 0; pass < 60; ++pass) {
-      bool any = false;
-      for (std::size_t h = 0; h < m.hexes.size(); ++h) {
-        if (min_jacobian(m, h) > 0) continue;
-        any = true;
-        bool surface_back = true;
-        for (int32_t v : m.hexes[h])
-          if (on_surface[static_cast<std::size_t>(v)] && m.vertices[static_cast<std::size_t>(v)] != input[static_cast<std::size_t>(v)])
-            surface_back = false;
-        for (int32_t v : m.hexes[h]) {
-          const auto i = static_cast<std::size_t>(v);
-          if ((!on_surface[i] && !surface_back) || m.vertices[i] == input[i]) continue;
-          Vector3d d = m.vertices[i] - input[i];
-          bool done = false;
-          for (int k = 0; k < 8 && !done; ++k) {
-            d *= 0.5;
-            if (acceptable(m, a, i, input[i] + d, zero)) m.vertices[i] = input[i] + d, done = true;
-          }
-          if (!done) m.vertices[i] = input[i];
-          ++r.pulled_back;
-        }
-      }
-      if (!any) break;
-    }
+    relax_hex_interior(m, a, on_surface, floor0, p, r, meter);
+    pull_back_inverted(m, a, input, on_surface, r, meter);
     // The volume-preserving flows only (laplace is the shrinking baseline; none moves no surface vertex).
     const bool keeps_volume = p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso;
     if (keeps_volume && p.flow.preserve_volume) r.volume_restored = restore_hex_volumes(m, a, s, r.volume_before, floor0);
   }
-  if (p.hex_optimize && p.flow.flow != FlowKind::None) {
+  if (p.optimize && p.flow.flow != FlowKind::None) {
     quality::OptimizeHexReport o;
-    quality::optimize_hex(m, p.hex_optimize_params, &o);
-    r.hex_quality_before_optimize = o.scaled_jacobian_min_before;
-    r.hex_quality_after_optimize = o.scaled_jacobian_min_after;
-    r.hex_optimize_moves = o.moves;
+    quality::optimize_hex(m, p.optimize_params, &o, meter.part(0.85, 0.97));
+    r.quality_before_optimize = o.scaled_jacobian_min_before;
+    r.quality_after_optimize = o.scaled_jacobian_min_after;
+    r.optimize_moves = o.moves;
   }
   r.inverted = 0;
   for (std::size_t h = 0; h < m.hexes.size(); ++h) r.inverted += min_jacobian(m, h) <= 0;
-  r.volume_after = hex_material_volumes(m);
+  r.volume_after = core::hex_material_volume_map(m);
   r.interface_angle_after = surface_mean_angle(extract_hex_interfaces(m).surface);
-  r.interior_seconds = since(t1);
-  r.seconds = since(t0);
+  r.interior_seconds = t1.seconds();
+  r.seconds = t0.seconds();
+  meter.report(1, "done");
   return r;
 }
 

@@ -6,10 +6,11 @@
 #include <hewmesh/flow/volume_correction.h>
 #include <hewmesh/core/surface_intersections.h>
 #include <hewmesh/core/tet_quality.h>
+#include <hewmesh/core/progress_meter.h>
+#include <hewmesh/core/stopwatch.h>
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
@@ -31,20 +32,15 @@ double tet_volume(const TetMesh& m, std::size_t t) {
          6.0;
 }
 
-std::map<uint16_t, double> tet_material_volumes(const TetMesh& m) {
-  std::map<uint16_t, double> v;
-  for (std::size_t t = 0; t < m.tets.size(); ++t) v[m.materials[t]] += tet_volume(m, t);
-  return v;
-}
-
-double SmoothInterfacesReport::max_relative_volume_change() const {
+double InterfaceSmoothingReport::max_relative_volume_change() const {
   double w = 0;
   for (const auto& [mat, v0] : volume_before)
     if (v0 != 0 && volume_after.count(mat)) w = std::max(w, std::abs(volume_after.at(mat) - v0) / std::abs(v0));
   return w;
 }
 
-InterfaceSurface extract_interfaces(const TetMesh& m) {
+InterfaceSurface extract_interfaces(const TetMesh& m, const Progress& progress) {
+  core::ProgressMeter meter(progress);
   InterfaceSurface out;
   std::vector<int32_t> index(m.vertices.size(), -1);
   auto vertex = [&](int32_t v) {
@@ -61,7 +57,14 @@ InterfaceSurface extract_interfaces(const TetMesh& m) {
     const auto& lf = kTetFaces[static_cast<std::size_t>(id % 4)];
     return std::array<int32_t, 3>{m.tets[t][lf[0]], m.tets[t][lf[1]], m.tets[t][lf[2]]};
   };
-  // Deterministic order: the interface faces in ascending order of their sorted vertices.
+  // Deterministic order: the interface faces in ascending order of their sorted vertices (the buckets in
+  // order, cancellation checked between them).
+  const auto buckets = [&](std::size_t n, const auto& f) {
+    for (std::size_t b = 0; b < n; ++b) {
+      if (b % 16384 == 0) meter.check_cancelled();
+      f(b);
+    }
+  };
   core::match_faces<3>(m.vertices.size(), m.tets, kTetFaces, [&](int64_t first, int64_t second) {
     const uint16_t mat = m.materials[static_cast<std::size_t>(first / 4)];
     std::array<int32_t, 3> f;
@@ -77,7 +80,7 @@ InterfaceSurface extract_interfaces(const TetMesh& m) {
     }
     out.surface.triangles.push_back({vertex(f[0]), vertex(f[1]), vertex(f[2])});
     out.surface.materials.push_back(pair);
-  });
+  }, buckets);
   return out;
 }
 
@@ -196,10 +199,9 @@ std::size_t revert_inverted(TetMesh& m, const TetAdjacency& a, const std::vector
 }
 
 // Puts the vertices of inverted tets back towards their input positions until no tet is inverted.
-// Why a full revert is needed: a cluster of adjacent inverted tets (BrainWeb step 3: three tets around
-// one interior vertex and one interface vertex moved 0.62 mm, two more interface vertices moved 0.42
-// and 0.10 mm) is unfixable one vertex at a time if every move must leave all of that vertex's tets
-// positive: each vertex's pull-back is vetoed by a neighbour tet that another vertex inverts.
+// Why a full revert is needed: a cluster of adjacent inverted tets can be unfixable one vertex at a time
+// if every move must leave all of that vertex's tets positive: each vertex's pull-back is vetoed by a
+// neighbour tet that another vertex inverts.
 // 1. Gentle (a few passes): per vertex of an inverted tet, interior vertices first, the largest
 //    remaining displacement d·2^-k (k = 1..8) that makes all its tets positive, else the exact input if
 //    that is monotone (improves(): no positive tet inverts, no inverted tet loses volume).
@@ -244,9 +246,11 @@ void repair_inverted(TetMesh& m, const TetAdjacency& a, const std::vector<Vector
 // The centroid relaxation (the earlier default): Gauss–Seidel sweeps towards the edge neighbours'
 // centroid, each move the largest of 5 halvings that keeps every incident tet above its floor.
 void relax_centroid(TetMesh& m, const TetAdjacency& a, const std::vector<uint8_t>& on_surface, const std::vector<double>& floor0,
-                    const SmoothInterfacesParams& p, SmoothInterfacesReport& r) {
+                    const SmoothInterfacesParams& p, SmoothInterfacesReport& r, core::ProgressMeter& meter) {
   std::vector<double> floor(m.tets.size());
-  for (int sweep = 0; sweep < p.relax_sweeps; ++sweep)
+  for (int sweep = 0; sweep < p.relax_sweeps; ++sweep) {
+    meter.check_cancelled();
+    meter.report(double(sweep) / p.relax_sweeps);
     for (std::size_t i = 0; i < m.vertices.size(); ++i) {
       if (on_surface[i] || a.vv_offset[i + 1] == a.vv_offset[i]) continue;
       Vector3d c = Vector3d::Zero();
@@ -262,6 +266,7 @@ void relax_centroid(TetMesh& m, const TetAdjacency& a, const std::vector<uint8_t
         if (acceptable(m, a, i, m.vertices[i] + d, floor)) m.vertices[i] += d, moved = true;
       ++(moved ? r.interior_moves : r.interior_rejected);
     }
+  }
 }
 
 // Harmonic extension of the interface displacement: the interior displacements u solve the graph
@@ -269,7 +274,7 @@ void relax_centroid(TetMesh& m, const TetAdjacency& a, const std::vector<uint8_t
 // Dirichlet data; matrix-free conjugate gradients (the system is SPD: every interior component touches
 // a surface vertex or is left at 0). Returns the CG iterations.
 int harmonic_displacement(const TetAdjacency& a, const std::vector<uint8_t>& on_surface, std::vector<Vector3d>& u,
-                          int max_iterations, double tolerance) {
+                          int max_iterations, double tolerance, core::ProgressMeter& meter) {
   std::vector<int32_t> interior;
   for (std::size_t i = 0; i < on_surface.size(); ++i)
     if (!on_surface[i] && a.vv_offset[i + 1] > a.vv_offset[i]) interior.push_back(static_cast<int32_t>(i));
@@ -312,6 +317,7 @@ int harmonic_displacement(const TetAdjacency& a, const std::vector<uint8_t>& on_
   const double stop = tolerance * tolerance * std::max(rr.maxCoeff(), 1e-300);
   int it = 0;
   for (; it < max_iterations && rr.maxCoeff() > stop; ++it) {
+    if (it % 16 == 0) meter.check_cancelled();
     apply(d, q);
     const Vector3d dq = dot(d, q);
     const Vector3d alpha = rr.cwiseQuotient(dq.cwiseMax(1e-300));
@@ -417,7 +423,7 @@ Vector3d ideal_apex_mean(const TetMesh& m, const TetAdjacency& a, std::size_t i)
 }
 
 void quality_sweeps(TetMesh& m, const TetAdjacency& a, const std::vector<uint8_t>& on_surface, const std::vector<double>& floor0,
-                    int sweeps, const SmoothInterfacesParams& p, SmoothInterfacesReport& r);
+                    int sweeps, const SmoothInterfacesParams& p, SmoothInterfacesReport& r, core::ProgressMeter& meter);
 
 // The harmonic relaxation: interior vertices go to input + harmonic extension of the interface
 // displacement (a tet that this puts at or below its floor gets its interior vertices back, repeated until
@@ -425,7 +431,8 @@ void quality_sweeps(TetMesh& m, const TetAdjacency& a, const std::vector<uint8_t
 // neighbours' centroid (the largest of 3 halvings) if its tets stay above their floors and its worst
 // tet's Joe–Liu ends at least min(its value before, good_quality).
 void relax_harmonic(TetMesh& m, const TetAdjacency& a, const std::vector<Vector3d>& input, const std::vector<uint8_t>& on_surface,
-                    const std::vector<double>& floor0, const SmoothInterfacesParams& p, SmoothInterfacesReport& r) {
+                    const std::vector<double>& floor0, const SmoothInterfacesParams& p, SmoothInterfacesReport& r,
+                    core::ProgressMeter& meter) {
   const std::size_t nv = m.vertices.size();
   std::vector<double> floor(m.tets.size());
   for (std::size_t t = 0; t < m.tets.size(); ++t) floor[t] = std::min(tet_volume(m, t), floor0[t]);
@@ -433,7 +440,7 @@ void relax_harmonic(TetMesh& m, const TetAdjacency& a, const std::vector<Vector3
   std::vector<Vector3d> u(nv, Vector3d::Zero());
   for (std::size_t i = 0; i < nv; ++i)
     if (on_surface[i]) u[i] = m.vertices[i] - input[i];
-  r.harmonic_iterations = harmonic_displacement(a, on_surface, u, p.harmonic_max_iterations, p.harmonic_tolerance);
+  r.harmonic_iterations = harmonic_displacement(a, on_surface, u, p.harmonic_max_iterations, p.harmonic_tolerance, meter);
   for (std::size_t i = 0; i < nv; ++i)
     if (!on_surface[i]) m.vertices[i] = input[i] + u[i];
   std::vector<int32_t> bad;
@@ -455,20 +462,21 @@ void relax_harmonic(TetMesh& m, const TetAdjacency& a, const std::vector<Vector3
       }
     for (int32_t t : bad) seen[static_cast<std::size_t>(t)] = 0;
   }
-  quality_sweeps(m, a, on_surface, floor0, p.relax_sweeps, p, r);
+  quality_sweeps(m, a, on_surface, floor0, p.relax_sweeps, p, r, meter);
 }
 
 // Quality-gated umbrella sweeps, parallel over a vertex colouring: an interior vertex moves towards its
 // edge neighbours' centroid (the largest of 3 halvings) if its tets stay above min(their volume now,
 // floor0) and its star's worst Joe–Liu ends at least min(its value before, p.good_quality).
 void quality_sweeps(TetMesh& m, const TetAdjacency& a, const std::vector<uint8_t>& on_surface, const std::vector<double>& floor0,
-                    int sweeps, const SmoothInterfacesParams& p, SmoothInterfacesReport& r) {
+                    int sweeps, const SmoothInterfacesParams& p, SmoothInterfacesReport& r, core::ProgressMeter& meter) {
   if (sweeps <= 0) return;
   std::vector<double> floor(m.tets.size());
   for (std::size_t t = 0; t < m.tets.size(); ++t) floor[t] = std::min(tet_volume(m, t), floor0[t]);
   const auto classes = colour_interior(a, on_surface);
   for (int sweep = 0; sweep < sweeps; ++sweep)
     for (const auto& cls : classes) {
+      meter.check_cancelled();
       const auto [moves, rejected] = tbb::parallel_reduce(
           tbb::blocked_range<std::size_t>(0, cls.size(), 256), std::pair<std::size_t, std::size_t>{0, 0},
           [&](const tbb::blocked_range<std::size_t>& range, std::pair<std::size_t, std::size_t> acc) {
@@ -492,19 +500,24 @@ void quality_sweeps(TetMesh& m, const TetAdjacency& a, const std::vector<uint8_t
 }  // namespace
 
 void relax_interior(TetMesh& m, const std::vector<Vector3d>& input, const std::vector<uint8_t>& on_surface,
-                    const SmoothInterfacesParams& p, SmoothInterfacesReport& r) {
+                    const SmoothInterfacesParams& p, SmoothInterfacesReport& r, const Progress& progress) {
+  core::ProgressMeter meter(progress);
   const TetAdjacency a = tet_adjacency(m);
+  meter.check_cancelled();
   std::vector<double> floor0(m.tets.size());
   for (std::size_t t = 0; t < m.tets.size(); ++t) floor0[t] = p.min_volume_fraction * std::max(input_tet_volume(m, input, t), 0.0);
-  if (p.interior == InteriorRelax::Harmonic) relax_harmonic(m, a, input, on_surface, floor0, p, r);
-  else relax_centroid(m, a, on_surface, floor0, p, r);
-  quality_sweeps(m, a, on_surface, floor0, p.quality_sweeps, p, r);
+  if (p.interior == InteriorRelax::Harmonic) relax_harmonic(m, a, input, on_surface, floor0, p, r, meter);
+  else relax_centroid(m, a, on_surface, floor0, p, r, meter);
+  quality_sweeps(m, a, on_surface, floor0, p.quality_sweeps, p, r, meter);
+  meter.check_cancelled();
   repair_inverted(m, a, input, on_surface, r);
+  meter.report(1);
 }
 
 std::size_t restore_tet_volumes(TetMesh& m, const InterfaceSurface& s, const std::vector<Vector3d>& input,
                                 const SmoothInterfacesParams& p, const std::map<uint16_t, double>& target,
-                                const std::vector<uint8_t>* frozen) {
+                                const std::vector<uint8_t>* frozen, const Progress& progress) {
+  core::ProgressMeter meter(progress);
   SurfaceTopology topo = build_surface_topology(s.surface);
   if (frozen)  // held vertices neither move nor count in a patch's mass
     for (std::size_t i = 0; i < s.tet_vertex.size(); ++i)
@@ -521,13 +534,14 @@ std::size_t restore_tet_volumes(TetMesh& m, const InterfaceSurface& s, const std
   std::size_t moved = 0;
   std::vector<Vector3d> x(s.tet_vertex.size());
   for (int round = 0; round < 4; ++round) {
+    meter.check_cancelled();
     for (std::size_t i = 0; i < x.size(); ++i) x[i] = m.vertices[static_cast<std::size_t>(s.tet_vertex[i])];
     const std::vector<GhoVertexGeometry> geo = gho_vertex_pass(x, s.surface, topo);
     std::vector<double> G(topo.patch_pairs.size(), 0.0);
     for (std::size_t i = 0; i < x.size(); ++i)
       if (topo.free[i]) G[static_cast<std::size_t>(topo.patch[i])] += geo[i].mass;
     double worst = 0;
-    const std::vector<double> off = core::volume_offsets(goal, tet_material_volumes(m), G, topo.patch_pairs, &worst);
+    const std::vector<double> off = core::volume_offsets(goal, core::tet_material_volume_map(m), G, topo.patch_pairs, &worst);
     if (worst < 1e-7) break;
     for (std::size_t i = 0; i < x.size(); ++i) {
       if (!topo.free[i]) continue;
@@ -561,8 +575,10 @@ std::pair<std::vector<int32_t>, std::vector<int32_t>> vertex_faces(const Surface
 }  // namespace
 
 std::size_t repair_surface_intersections(TetMesh& m, const InterfaceSurface& s, const std::vector<Vector3d>& input,
-                                         const std::vector<uint8_t>* moved, SmoothInterfacesReport& r, std::vector<uint8_t>* touched) {
-  const auto t0 = std::chrono::steady_clock::now();
+                                         const std::vector<uint8_t>* moved, SmoothInterfacesReport& r, std::vector<uint8_t>* touched,
+                                         const Progress& progress) {
+  const core::Stopwatch t0;
+  core::ProgressMeter meter(progress);
   const std::size_t ns = s.tet_vertex.size(), nf = s.surface.triangles.size();
   auto tv = [&](std::size_t i) { return static_cast<std::size_t>(s.tet_vertex[i]); };
   std::vector<int32_t> surface_index(m.vertices.size(), -1);
@@ -584,6 +600,7 @@ std::size_t repair_surface_intersections(TetMesh& m, const InterfaceSurface& s, 
   std::vector<Vector3d> x(ns);
   std::size_t changed_total = 0;
   for (bool first = true;; first = false) {
+    meter.check_cancelled();
     for (std::size_t i = 0; i < ns; ++i) x[i] = m.vertices[tv(i)];
     const auto found = core::find_surface_intersections(x, s.surface.triangles, active.empty() ? nullptr : &active);
     if (first && !moved) r.intersections_found += found.count();
@@ -628,12 +645,14 @@ std::size_t repair_surface_intersections(TetMesh& m, const InterfaceSurface& s, 
     r.inverted = 0;
     for (std::size_t t = 0; t < m.tets.size(); ++t) r.inverted += tet_volume(m, t) <= 0;
   }
-  r.intersection_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.intersection_seconds += t0.seconds();
   return changed_total;
 }
 
-SmoothInterfacesReport smooth_interfaces(TetMesh& mesh, const SmoothInterfacesParams& params) {
-  return smooth_interfaces_with(mesh, params, [](SurfaceMesh& s, const GhoFlowParams& fp) { return smooth_surface(s, fp); });
+SmoothInterfacesReport smooth_interfaces(TetMesh& mesh, const SmoothInterfacesParams& params, const Progress& progress) {
+  return smooth_interfaces_with(
+      mesh, params, [](SurfaceMesh& s, const GhoFlowParams& fp, const Progress& pr) { return smooth_surface(s, fp, pr); },
+      progress);
 }
 
 }  // namespace hewmesh::flow

@@ -4,10 +4,11 @@
 #include <hewmesh/gpu/kernel.h>
 #include <hewmesh/gpu/submit.h>
 #include <hewmesh/shaders/registry.h>
+#include <hewmesh/core/progress_meter.h>
+#include <hewmesh/core/stopwatch.h>
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cstring>
 #include <vector>
 
@@ -47,13 +48,15 @@ TypedBuffer<T> upload(Context& ctx, const std::vector<T>& v) {
 
 }  // namespace
 
-flow::GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const flow::GhoFlowParams& p, uint32_t wg, uint32_t sort_chunk) {
+flow::GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const flow::GhoFlowParams& p, uint32_t wg, uint32_t sort_chunk,
+                                       const Progress& progress) {
   if (p.flow == flow::FlowKind::Laplace || p.flow == flow::FlowKind::None) {
-    flow::GhoFlowReport r = flow::smooth_surface(mesh, p);
+    flow::GhoFlowReport r = flow::smooth_surface(mesh, p, progress);
     r.device = "cpu (" + std::string(to_string(p.flow)) + " has no GPU kernel)";
     return r;
   }
-  const auto t0 = std::chrono::steady_clock::now();
+  const core::Stopwatch t0;
+  core::ProgressMeter meter(progress);
   if (p.steps < 0 || !(p.dt > 0) || !(p.cfl_safety > 0)) fail(ErrorKind::InvalidInput, "smooth: steps must be ≥ 0 and dt, cfl_safety > 0");
   if (wg < 16 || (wg & (wg - 1)) != 0)
     fail(ErrorKind::InvalidInput, "smooth_surface_gpu: the workgroup size must be a power of two, at least 16");
@@ -61,6 +64,7 @@ flow::GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const fl
   r.flow = p.flow;
   r.device = ctx.info().name;
   const flow::SurfaceTopology topo = flow::build_surface_topology(mesh);
+  meter.check_cancelled();
   r.free_vertices = topo.free_count();
   r.fixed_vertices = mesh.vertices.size() - r.free_vertices;
   r.volume_before = material_volumes(mesh);
@@ -68,10 +72,11 @@ flow::GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const fl
   const flow::FlowFrame frame = flow::flow_frame(mesh);
   const std::size_t nv = mesh.vertices.size(), nf = mesh.triangles.size();
   const std::vector<double> chi = flow::flow_weights(mesh, topo, p, &r);
-  r.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  meter.check_cancelled();
+  r.setup_seconds = t0.seconds();
   if (nv == 0 || nf == 0 || p.steps == 0) {
     flow::finish_flow_report(mesh, original, r);
-    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    r.seconds = t0.seconds();
     return r;
   }
 
@@ -150,6 +155,7 @@ flow::GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const fl
   // reads the rate bound, the positions and the vertex pass, sums the volumes and patch masses in double
   // (slot_sums), solves the tiny correction system (volume_offsets) and uploads one offset per patch.
   for (int s = 0; s < p.steps; ++s) {
+    meter.check_cancelled();  // between submissions: nothing is recorded
     const flow::SubstepPlan plan = flow::substep_plan_for_rate(planning_rate, p);
     r.cfl_limited_steps += plan.limited ? 1 : 0;
     r.substeps += plan.count;
@@ -181,6 +187,7 @@ flow::GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const fl
       pending_correction = true;
     }
     ++r.steps;
+    if (meter.reporting()) meter.report(double(r.steps) / p.steps, "step " + std::to_string(r.steps) + " of " + std::to_string(p.steps));
   }
   if (pending_correction) {
     correction();
@@ -189,7 +196,7 @@ flow::GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const fl
   b_pos[cur].download(std::span<std::array<float, 4>>(host));
   flow::write_back_positions(arr, topo, frame, host, mesh);
   flow::finish_flow_report(mesh, original, r);
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.seconds = t0.seconds();
   return r;
 }
 

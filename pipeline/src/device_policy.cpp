@@ -22,9 +22,12 @@ bool flow_on_device(gpu::DeviceChoice choice, const gpu::Context* ctx) {
 }
 
 flow::SurfaceFlowFn surface_flow(gpu::DeviceChoice choice, gpu::Context* ctx) {
-  if (flow_on_device(choice, ctx)) return [ctx](SurfaceMesh& s, const flow::GhoFlowParams& fp) { return gpu::smooth_surface_gpu(*ctx, s, fp); };
-  if (ctx) return [](SurfaceMesh& s, const flow::GhoFlowParams& fp) { return flow::smooth_surface_float(s, fp); };
-  return [](SurfaceMesh& s, const flow::GhoFlowParams& fp) { return flow::smooth_surface(s, fp); };
+  if (flow_on_device(choice, ctx))
+    return [ctx](SurfaceMesh& s, const flow::GhoFlowParams& fp, const Progress& pr) {
+      return gpu::smooth_surface_gpu(*ctx, s, fp, 64, 1024, pr);  // the default workgroup and vertex order
+    };
+  if (ctx) return [](SurfaceMesh& s, const flow::GhoFlowParams& fp, const Progress& pr) { return flow::smooth_surface_float(s, fp, 1024, pr); };
+  return [](SurfaceMesh& s, const flow::GhoFlowParams& fp, const Progress& pr) { return flow::smooth_surface(s, fp, pr); };
 }
 
 std::string device_label(const gpu::Context* ctx) { return ctx ? ctx->info().name : "cpu-reference"; }

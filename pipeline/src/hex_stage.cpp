@@ -25,10 +25,10 @@ namespace {
 // uniform with a flow, smoothed while meshing (mesh_hex_smoothed: vertices to their flow positions as far
 // as the quality gate allows); else plain mesh_hex. r, sr and adaptive get the reports.
 HexMesh mesh_hex_on_grid(const PipelineParams& p, const LabelVolume& mesh_labels, const flow::SurfaceFlowFn& flow,
-                         const Progress& progress, mesh::MeshHexReport& r, flow::SmoothInterfacesReport& sr, json& adaptive) {
+                         const Progress& progress, mesh::MeshHexReport& r, flow::SmoothHexInterfacesReport& sr, json& adaptive) {
   mesh::MeshHexParams hp;
   hp.pillow = p.pillow;
-  flow::SmoothInterfacesParams sp;
+  flow::SmoothHexInterfacesParams sp;
   sp.flow.flow = p.flow;
   sp.flow.steps = p.flow_steps;
   if (p.adaptive) {
@@ -79,7 +79,7 @@ HexResult make_hex(const PipelineParams& p, const LabelVolume& labels, const Lab
                    const std::filesystem::path& dir, const Progress& progress) {
   HexResult out;
   mesh::MeshHexReport r;
-  flow::SmoothInterfacesReport sr;
+  flow::SmoothHexInterfacesReport sr;
   json adaptive;
   core::Stopwatch clock;
   out.hex = mesh_hex_on_grid(p, mesh_labels, flow, progress, r, sr, adaptive);

@@ -12,7 +12,7 @@ using json = nlohmann::json;
 namespace {
 
 // Cancellation, then the one invariant a smoothing result must keep before anything is written.
-void check_smoothed(const flow::SmoothInterfacesReport& r, const Progress& progress, const char* kind) {
+void check_smoothed(const flow::InterfaceSmoothingReport& r, const Progress& progress, const char* kind) {
   progress.check_cancelled();
   if (r.inverted != 0)
     fail(ErrorKind::Internal, fmt::format("internal error: smoothing left {} inverted {}; nothing written", r.inverted, kind));
@@ -27,24 +27,27 @@ flow::SmoothInterfacesReport smooth_tet_mesh(TetMesh& m, const flow::SmoothInter
   return r;
 }
 
-flow::SmoothInterfacesReport smooth_hex_mesh(HexMesh& m, const flow::SmoothInterfacesParams& p, const flow::SurfaceFlowFn& flow,
-                                             const Progress& progress) {
-  flow::SmoothInterfacesReport r = flow::smooth_hex_interfaces_with(m, p, flow);
+flow::SmoothHexInterfacesReport smooth_hex_mesh(HexMesh& m, const flow::SmoothHexInterfacesParams& p, const flow::SurfaceFlowFn& flow,
+                                                const Progress& progress) {
+  flow::SmoothHexInterfacesReport r = flow::smooth_hex_interfaces_with(m, p, flow);
   check_smoothed(r, progress, "hexes");
   return r;
 }
 
 HexMesh mesh_hex_smoothed_on(const flow::SurfaceFlowFn& flow, const LabelVolume& labels, const mesh::MeshHexParams& p,
-                             const flow::SmoothInterfacesParams& sp, mesh::MeshHexReport* r, flow::SmoothInterfacesReport* sr,
-                             const Progress& progress) {
-  flow::SmoothInterfacesReport own;
+                             const flow::SmoothHexInterfacesParams& sp, mesh::MeshHexReport* r,
+                             flow::SmoothHexInterfacesReport* sr, const Progress& progress) {
+  flow::SmoothHexInterfacesReport own;
   if (!sr) sr = &own;
   HexMesh m = flow::mesh_hex_smoothed(labels, p, sp, flow, r, sr);
   check_smoothed(*sr, progress, "hexes");
   return m;
 }
 
-json smooth_report_json(const flow::SmoothInterfacesReport& r, double seconds) {
+namespace {
+
+// The keys both kinds of smoothing report.
+json shared_smooth_json(const flow::InterfaceSmoothingReport& r, double seconds) {
   json mats = json::object();
   for (const auto& [m, v0] : r.volume_before) {
     const double v1 = r.volume_after.count(m) ? r.volume_after.at(m) : 0.0;
@@ -71,28 +74,50 @@ json smooth_report_json(const flow::SmoothInterfacesReport& r, double seconds) {
           {"interior_seconds", r.interior_seconds},
           {"interior_moves", r.interior_moves},
           {"pulled_back", r.pulled_back},
-          {"reverted", r.reverted},
           {"volume_restored", r.volume_restored},
-          {"intersections_found", r.intersections_found},
-          {"intersection_rounds", r.intersection_rounds},
-          {"intersection_halvings", r.intersection_halvings},
-          {"intersection_reverted", r.intersection_reverted},
-          {"intersection_seconds", r.intersection_seconds},
-          {"surface_intersections", r.surface_intersections},
-          {"hex_scaled_jacobian_min_before_optimisation", r.hex_quality_before_optimize},
-          {"hex_scaled_jacobian_min_after_optimisation", r.hex_quality_after_optimize},
-          {"hex_optimisation_moves", r.hex_optimize_moves},
-          {"hex_targets", r.hex_targets},
-          {"hex_targets_reached", r.hex_targets_reached},
-          {"hex_targets_partly", r.hex_targets_partly},
-          {"hex_moved_rms", r.hex_moved_rms},
-          {"hex_moved_max", r.hex_moved_max},
-          {"hex_target_gap_rms", r.hex_target_gap_rms},
-          {"hex_target_gap_max", r.hex_target_gap_max},
-          {"interface_angle_before", r.interface_angle_before},
-          {"interface_angle_flow", r.interface_angle_flow},
-          {"interface_angle_after", r.interface_angle_after},
           {"inverted", r.inverted}};
+}
+
+void add_tet_smooth_keys(json& j, const flow::SmoothInterfacesReport& r) {
+  j.update({{"reverted", r.reverted},
+            {"intersections_found", r.intersections_found},
+            {"intersection_rounds", r.intersection_rounds},
+            {"intersection_halvings", r.intersection_halvings},
+            {"intersection_reverted", r.intersection_reverted},
+            {"intersection_seconds", r.intersection_seconds},
+            {"surface_intersections", r.surface_intersections}});
+}
+
+void add_hex_smooth_keys(json& j, const flow::SmoothHexInterfacesReport& r) {
+  j.update({{"hex_scaled_jacobian_min_before_optimisation", r.quality_before_optimize},
+            {"hex_scaled_jacobian_min_after_optimisation", r.quality_after_optimize},
+            {"hex_optimisation_moves", r.optimize_moves},
+            {"hex_targets", r.targets},
+            {"hex_targets_reached", r.targets_reached},
+            {"hex_targets_partly", r.targets_partly},
+            {"hex_moved_rms", r.moved_rms},
+            {"hex_moved_max", r.moved_max},
+            {"hex_target_gap_rms", r.target_gap_rms},
+            {"hex_target_gap_max", r.target_gap_max},
+            {"interface_angle_before", r.interface_angle_before},
+            {"interface_angle_flow", r.interface_angle_flow},
+            {"interface_angle_after", r.interface_angle_after}});
+}
+
+}  // namespace
+
+json smooth_report_json(const flow::SmoothInterfacesReport& r, double seconds) {
+  json j = shared_smooth_json(r, seconds);
+  add_tet_smooth_keys(j, r);
+  add_hex_smooth_keys(j, {});
+  return j;
+}
+
+json smooth_report_json(const flow::SmoothHexInterfacesReport& r, double seconds) {
+  json j = shared_smooth_json(r, seconds);
+  add_tet_smooth_keys(j, {});
+  add_hex_smooth_keys(j, r);
+  return j;
 }
 
 json tet_quality_report_json(const core::TetQualityReport& q) {

@@ -35,7 +35,7 @@ LabelVolume shells(int64_t n) {
 }
 
 flow::SurfaceFlowFn cpu_flow() {
-  return [](SurfaceMesh& s, const flow::GhoFlowParams& p) { return flow::smooth_surface(s, p); };
+  return [](SurfaceMesh& s, const flow::GhoFlowParams& p, const Progress& pr) { return flow::smooth_surface(s, p, pr); };
 }
 
 // Voxel count per label (the voxels are unit cubes in these tests).
@@ -65,38 +65,40 @@ void check_hex_bounds(const HexMesh& m, const core::HexQualityReport& q, const s
 TEST_CASE("GHO-smoothed hex meshing of shells with a 2-voxel layer keeps the hex bounds", "[mesh_hex_smoothed]") {
   const LabelVolume labels = shells(28);
   const auto voxels = voxel_volumes(labels);
-  flow::SmoothInterfacesParams sp;  // gho, 100 steps, dt 0.02
+  flow::SmoothHexInterfacesParams sp;  // gho, 100 steps, dt 0.02
   mesh::MeshHexReport mr;
-  flow::SmoothInterfacesReport sr;
+  flow::SmoothHexInterfacesReport sr;
   const HexMesh m = flow::mesh_hex_smoothed(labels, {}, sp, cpu_flow(), &mr, &sr);
   const auto& q = mr.quality;
   INFO("SJ min " << q.scaled_jacobian_min << " cond max " << q.condition_max << " angle " << sr.interface_angle_before << " -> "
-                 << sr.interface_angle_flow << " (flow) -> " << sr.interface_angle_after << ", moved rms " << sr.hex_moved_rms
-                 << " gap rms " << sr.hex_target_gap_rms << " flow rms " << sr.surface.rms_displacement);
+                 << sr.interface_angle_flow << " (flow) -> " << sr.interface_angle_after << ", moved rms " << sr.moved_rms
+                 << " gap rms " << sr.target_gap_rms << " flow rms " << sr.surface.rms_displacement);
   CHECK(sr.surface.steps == 100);
   CHECK(sr.inverted == 0);
   check_hex_bounds(m, q, voxels);
   // Smoothed: the interfaces moved most of the way to the flow's surface and their mean angle between
   // adjacent triangles fell most of the way from the voxels' to the flow's.
   CHECK(sr.surface.rms_displacement > 0.2);
-  CHECK(sr.hex_moved_rms > 0.6 * sr.surface.rms_displacement);
-  CHECK(sr.hex_target_gap_rms < 0.4 * sr.surface.rms_displacement);
+  CHECK(sr.moved_rms > 0.6 * sr.surface.rms_displacement);
+  CHECK(sr.target_gap_rms < 0.4 * sr.surface.rms_displacement);
   CHECK(sr.interface_angle_flow < 0.7 * sr.interface_angle_before);
   CHECK(sr.interface_angle_after - sr.interface_angle_flow < 0.3 * (sr.interface_angle_before - sr.interface_angle_flow));
 }
 
 TEST_CASE("moving in rounds ends closer to the flow's surface than one move", "[mesh_hex_smoothed]") {
   const LabelVolume labels = shells(28);
-  flow::SmoothInterfacesParams sp;
+  flow::SmoothHexInterfacesParams sp;
   sp.flow.steps = 50;
   mesh::MeshHexParams one;
   one.move_rounds = 1;
   one.optimize = false;
-  flow::SmoothInterfacesReport r1, r4;
+  flow::SmoothHexInterfacesReport r1, r4;
   mesh::MeshHexReport m1, m4;
   // move_rounds 1 is taken as "the default" (4) by mesh_hex_smoothed, so call mesh_hex with the targets.
   flow::HexFlowTargetsReport fr;
-  one.interface_targets = [&](const HexMesh& h, std::vector<Eigen::Vector3d>& t) { flow::hex_flow_targets(h, sp.flow, cpu_flow(), t, &fr); };
+  one.interface_targets = [&](const HexMesh& h, std::vector<Eigen::Vector3d>& t, const Progress& pr) {
+    flow::hex_flow_targets(h, sp.flow, cpu_flow(), t, &fr, pr);
+  };
   const HexMesh a = mesh::mesh_hex(labels, one, &m1);
   mesh::MeshHexParams four = one;
   four.move_rounds = 4;
@@ -115,17 +117,17 @@ TEST_CASE("GHO smoothing of a finished hex mesh of thin shells keeps the hex bou
   const auto voxels = voxel_volumes(labels);
   HexMesh m = mesh::mesh_hex(labels);
   const auto hexes = m.hexes;
-  flow::SmoothInterfacesParams sp;
-  const flow::SmoothInterfacesReport r = flow::smooth_hex_interfaces(m, sp);
+  flow::SmoothHexInterfacesParams sp;
+  const flow::SmoothHexInterfacesReport r = flow::smooth_hex_interfaces(m, sp);
   const auto q = core::measure_hex_quality(m);
   INFO("SJ min " << q.scaled_jacobian_min << " cond max " << q.condition_max << " angle " << r.interface_angle_before << " -> "
-                 << r.interface_angle_flow << " (flow) -> " << r.interface_angle_after << ", moved rms " << r.hex_moved_rms
-                 << " gap rms " << r.hex_target_gap_rms << " volume change " << r.max_relative_volume_change());
+                 << r.interface_angle_flow << " (flow) -> " << r.interface_angle_after << ", moved rms " << r.moved_rms
+                 << " gap rms " << r.target_gap_rms << " volume change " << r.max_relative_volume_change());
   CHECK(m.hexes == hexes);
   CHECK(r.inverted == 0);
   check_hex_bounds(m, q, voxels);
   CHECK(r.max_relative_volume_change() <= 0.01);
-  CHECK(r.hex_moved_rms > 0.5 * r.surface.rms_displacement);
+  CHECK(r.moved_rms > 0.5 * r.surface.rms_displacement);
   CHECK(r.interface_angle_after < 0.5 * r.interface_angle_before);
 }
 
@@ -142,12 +144,12 @@ TEST_CASE("GHO-smoothed hex mesh of the BrainWeb phantom at 3 mm keeps the hex b
   const auto voxels = voxel_volumes(fine);
   const LabelVolume labels = mesh::downsample_labels(fine, 3);
   mesh::MeshHexReport mr;
-  flow::SmoothInterfacesReport sr;
-  const HexMesh m = flow::mesh_hex_smoothed(labels, {}, flow::SmoothInterfacesParams{}, cpu_flow(), &mr, &sr);
+  flow::SmoothHexInterfacesReport sr;
+  const HexMesh m = flow::mesh_hex_smoothed(labels, {}, flow::SmoothHexInterfacesParams{}, cpu_flow(), &mr, &sr);
   const auto& q = mr.quality;
   INFO("SJ min " << q.scaled_jacobian_min << " cond max " << q.condition_max << " angle " << sr.interface_angle_before << " -> "
-                 << sr.interface_angle_flow << " -> " << sr.interface_angle_after << ", gap rms " << sr.hex_target_gap_rms);
+                 << sr.interface_angle_flow << " -> " << sr.interface_angle_after << ", gap rms " << sr.target_gap_rms);
   check_hex_bounds(m, q, voxels);
   CHECK(sr.interface_angle_after < 0.65 * sr.interface_angle_before);
-  CHECK(sr.hex_target_gap_rms < 0.3 * sr.surface.rms_displacement);
+  CHECK(sr.target_gap_rms < 0.3 * sr.surface.rms_displacement);
 }

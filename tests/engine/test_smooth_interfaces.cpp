@@ -10,6 +10,7 @@
 #include <hewmesh/core/tet_quality.h>
 
 #include "flow_shapes.h"
+#include "progress_recorder.h"
 
 #include <algorithm>
 #include <random>
@@ -57,7 +58,7 @@ TEST_CASE("extracted interface network of a tet mesh encloses each material's te
   const TetMesh m = two_material_ball();
   const flow::InterfaceSurface s = flow::extract_interfaces(m);
   const auto surf = material_volumes(s.surface);
-  const auto tet = flow::tet_material_volumes(m);
+  const auto tet = core::tet_material_volume_map(m);
   REQUIRE(surf.size() == 2);
   for (const auto& [mat, v] : tet) CHECK(surf.at(mat) == Approx(v).epsilon(1e-9));
 }
@@ -71,16 +72,16 @@ TEST_CASE("hex interfaces after 100 GHO steps (quads split in two): no inverted 
         if (v.at(x, y, z) && (Eigen::Vector3d(x, y, z) - s.centre).norm() <= 5.0) v.at(x, y, z) = 2;
   HexMesh m = mesh::dual_contour_hex(v);
   const auto hexes = m.hexes;
-  flow::SmoothInterfacesReport before;
+  flow::SmoothHexInterfacesReport before;
   {
-    flow::SmoothInterfacesParams none;
+    flow::SmoothHexInterfacesParams none;
     none.flow.flow = flow::FlowKind::None;
     HexMesh copy = m;
     before = flow::smooth_hex_interfaces(copy, none);
   }
   REQUIRE(before.inverted == 0);
-  flow::SmoothInterfacesParams p;
-  const flow::SmoothInterfacesReport r = flow::smooth_hex_interfaces(m, p);
+  flow::SmoothHexInterfacesParams p;
+  const flow::SmoothHexInterfacesReport r = flow::smooth_hex_interfaces(m, p);
   INFO("volume change " << r.max_relative_volume_change() << ", surface rms displacement "
                         << r.surface.rms_displacement << ", interior moves " << r.interior_moves << " rejected "
                         << r.interior_rejected << ", pulled back " << r.pulled_back << ", inverted " << r.inverted);
@@ -273,7 +274,7 @@ TEST_CASE("after 100 GHO steps ideal-apex sweeps leave the interfaces where the 
     p.umbrella_target = flow::UmbrellaTarget::IdealApex;
     p.good_quality = 1;
     TetMesh m = in;
-    const auto r = flow::smooth_interfaces_with(m, p, [&](SurfaceMesh& surf, const flow::GhoFlowParams&) {
+    const auto r = flow::smooth_interfaces_with(m, p, [&](SurfaceMesh& surf, const flow::GhoFlowParams&, const Progress&) {
       surf = s.surface;
       return flow::GhoFlowReport{};
     });
@@ -331,7 +332,7 @@ TEST_CASE("a gap wall pushed through its neighbour: the repair leaves no interse
     p.flow.flow = flow::FlowKind::Gho;
     p.repair_intersections = repair;
     out[repair] = in;
-    r[repair] = flow::smooth_interfaces_with(out[repair], p, [&](SurfaceMesh& surf, const flow::GhoFlowParams&) {
+    r[repair] = flow::smooth_interfaces_with(out[repair], p, [&](SurfaceMesh& surf, const flow::GhoFlowParams&, const Progress&) {
       CHECK(push_wall(surf) > 50);
       return flow::GhoFlowReport{};
     });
@@ -368,4 +369,61 @@ TEST_CASE("surfaces of a GHO-smoothed tet mesh of two materials stay embedded", 
   CHECK(r.surface_intersections == 0);
   CHECK(core::find_tet_surface_intersections(m).search.count() == 0);
   CHECK(r.inverted == 0);
+}
+
+TEST_CASE("the tet smoothing reports monotone fractions up to 1 and gives the same mesh as without a Progress",
+          "[flow][progress]") {
+  const TetMesh in = two_material_ball();
+  TetMesh m = in, plain = in;
+  test::ProgressRecorder rec;
+  flow::smooth_interfaces(m, {}, rec.progress());
+  flow::smooth_interfaces(plain, {});
+  CHECK(rec.monotone_to_one());
+  CHECK(rec.fractions.size() >= 2);
+  CHECK(rec.polls >= flow::SmoothInterfacesParams{}.flow.steps);  // at least one per flow step
+  CHECK(m.vertices == plain.vertices);
+}
+
+TEST_CASE("a cancel request stops the tet smoothing at the poll that sees it with Error(Cancelled)", "[flow][progress]") {
+  const TetMesh in = two_material_ball();
+  test::ProgressRecorder full;
+  {
+    TetMesh m = in;
+    flow::smooth_interfaces(m, {}, full.progress());
+  }
+  // In the flow's first steps, in the middle of the flow and in the interior's relaxation at the end.
+  for (const int64_t at : {int64_t{1}, full.polls / 2, full.polls - 1}) {
+    INFO("cancel at poll " << at << " of " << full.polls);
+    TetMesh m = in;
+    test::ProgressRecorder rec;
+    rec.cancel_at = at;
+    try {
+      flow::smooth_interfaces(m, {}, rec.progress());
+      FAIL("no exception");
+    } catch (const Error& e) {
+      CHECK(e.kind() == ErrorKind::Cancelled);
+    }
+    CHECK(rec.polls == at);
+    CHECK((rec.fractions.empty() || rec.fractions.back() < 1.0));
+  }
+}
+
+TEST_CASE("a cancel request stops the hex smoothing with Error(Cancelled)", "[flow][progress]") {
+  const test::Sphere s{Eigen::Vector3d(11.6, 11.3, 11.45), 9.0};
+  HexMesh m = mesh::dual_contour_hex(test::voxelise(24, [&](const Eigen::Vector3d& p) { return s.inside(p); }));
+  test::ProgressRecorder full;
+  {
+    HexMesh copy = m;
+    flow::smooth_hex_interfaces(copy, {}, full.progress());
+  }
+  CHECK(full.monotone_to_one());
+  for (const int64_t at : {int64_t{1}, full.polls / 2, full.polls - 1}) {
+    INFO("cancel at poll " << at << " of " << full.polls);
+    HexMesh copy = m;
+    test::ProgressRecorder rec;
+    rec.cancel_at = at;
+    CHECK_THROWS_MATCHES(flow::smooth_hex_interfaces(copy, {}, rec.progress()), Error,
+                         Catch::Predicate<Error>([](const Error& e) { return e.kind() == ErrorKind::Cancelled; }));
+    CHECK(rec.polls == at);
+  }
 }

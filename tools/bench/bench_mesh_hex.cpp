@@ -263,7 +263,9 @@ int main(int argc, char** argv) {
     flow_params.flow = flow::parse_flow_kind(flow);
     if (p.move_rounds <= 1 && !move_rounds_given) p.move_rounds = 4;  // as mesh_hex_smoothed
     flow::HexFlowTargetsReport ftr;
-    flow::hex_flow_targets(m, flow_params, [](SurfaceMesh& s, const flow::GhoFlowParams& fp) { return flow::smooth_surface(s, fp); }, targets, &ftr);
+    flow::hex_flow_targets(
+        m, flow_params, [](SurfaceMesh& s, const flow::GhoFlowParams& fp, const Progress& pr) { return flow::smooth_surface(s, fp, pr); },
+        targets, &ftr);
     const flow::GhoFlowReport& fr = ftr.surface;
     std::printf("flow %s: %d steps, %ld substeps, interface rms displacement %.4f max %.4f mm, %.2f s\n", flow.c_str(), fr.steps,
                 fr.substeps, fr.rms_displacement, fr.max_displacement, fr.seconds);

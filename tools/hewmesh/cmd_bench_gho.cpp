@@ -87,7 +87,7 @@ double process_cpu_seconds() {
 // BrainWeb crisp labels -> CSF 1, GM 2 (grey + glial), WM 3, everything else background.
 uint16_t merge_brainweb(uint16_t l) { return l == 1 ? 1 : (l == 2 || l == 8) ? 2 : l == 3 ? 3 : 0; }
 
-nlohmann::json report_json(const flow::SmoothInterfacesReport& r, const std::string& device) {
+nlohmann::json report_json(const flow::InterfaceSmoothingReport& r, std::size_t reverted, const std::string& device) {
   nlohmann::json mats = nlohmann::json::object();
   for (const auto& [m, v0] : r.volume_before) {
     const double v1 = r.volume_after.count(m) ? r.volume_after.at(m) : 0.0;
@@ -113,7 +113,7 @@ nlohmann::json report_json(const flow::SmoothInterfacesReport& r, const std::str
           {"max_displacement", s.max_displacement},
           {"interior_moves", r.interior_moves},
           {"pulled_back", r.pulled_back},
-          {"reverted", r.reverted},
+          {"reverted", reverted},
           {"volume_restored", r.volume_restored},
           {"volume", mats},
           {"max_relative_volume_change", r.max_relative_volume_change()},
@@ -165,9 +165,9 @@ void bench_gho(const GlobalOptions& g, const GhoBenchOptions& o) {
   // The run's policy (pipeline/device_policy.h: surface_flow), with this bench's workgroup and vertex order on the device.
   const flow::SurfaceFlowFn policy = pipeline::surface_flow(device_choice(g), c);
   const bool on_device = pipeline::flow_on_device(device_choice(g), c);
-  auto flow = [c, &o, &policy, on_device](SurfaceMesh& s, const flow::GhoFlowParams& fp) {
-    if (on_device) return gpu::smooth_surface_gpu(*c, s, fp, o.workgroup, o.sort_chunk);
-    return c ? flow::smooth_surface_float(s, fp, o.sort_chunk) : policy(s, fp);
+  auto flow = [c, &o, &policy, on_device](SurfaceMesh& s, const flow::GhoFlowParams& fp, const Progress& pr) {
+    if (on_device) return gpu::smooth_surface_gpu(*c, s, fp, o.workgroup, o.sort_chunk, pr);
+    return c ? flow::smooth_surface_float(s, fp, o.sort_chunk, pr) : policy(s, fp, pr);
   };
   const nlohmann::json common = {{"bench", "gho"},       {"labels", o.labels}, {"max_substeps", o.max_substeps},
                                  {"cfl_safety", o.cfl_safety}, {"scale_stiff", o.scale_stiff},
@@ -185,7 +185,7 @@ void bench_gho(const GlobalOptions& g, const GhoBenchOptions& o) {
     j["rate_profile"] = rates;
     j["elements"] = m.tets.size();
     j["vertices"] = m.vertices.size();
-    j.update(report_json(r, device));
+    j.update(report_json(r, r.reverted, device));
     std::printf("%s\n", j.dump().c_str());
     std::fflush(stdout);
   }
@@ -193,14 +193,16 @@ void bench_gho(const GlobalOptions& g, const GhoBenchOptions& o) {
     HexMesh h = mesh::mesh_hex(grid);
     const nlohmann::json rates = rate_profile(flow::extract_hex_interfaces(h).surface, p.flow);
     const double cpu0 = process_cpu_seconds();
-    const flow::SmoothInterfacesReport r = flow::smooth_hex_interfaces_with(h, p, flow);
+    flow::SmoothHexInterfacesParams hp;
+    hp.flow = p.flow;
+    const flow::SmoothHexInterfacesReport r = flow::smooth_hex_interfaces_with(h, hp, flow);
     nlohmann::json j = common;
     j["cpu_seconds"] = process_cpu_seconds() - cpu0;
     j["mesh"] = "hex";
     j["rate_profile"] = rates;
     j["elements"] = h.hexes.size();
     j["vertices"] = h.vertices.size();
-    j.update(report_json(r, device));
+    j.update(report_json(r, 0, device));
     std::printf("%s\n", j.dump().c_str());
   }
 }

@@ -27,14 +27,16 @@ struct SmoothArgs {
 };
 
 void run_smooth(const GlobalOptions& g, const SmoothArgs& a) {
-  const flow::SmoothInterfacesParams p = smooth_params(a.flow);
   io::VolumeMeshFile m = io::read_volume_mesh(a.in);
   const std::size_t elements = m.hexahedral ? m.hexes.hexes.size() : m.tets.tets.size();
   if (elements == 0) fail(ErrorKind::InvalidInput, a.in + ": no tetrahedra or hexahedra to smooth");
   const core::Stopwatch clock;
   const DeviceFlow device = open_surface_flow(g);
-  const flow::SmoothInterfacesReport r = m.hexahedral ? pipeline::smooth_hex_mesh(m.hexes, p, device.flow, interrupt_progress())
-                                                      : pipeline::smooth_tet_mesh(m.tets, p, device.flow, interrupt_progress());
+  flow::SmoothHexInterfacesReport hex_report;
+  flow::SmoothInterfacesReport tet_report;
+  if (m.hexahedral) hex_report = pipeline::smooth_hex_mesh(m.hexes, smooth_hex_params(a.flow), device.flow, interrupt_progress());
+  else tet_report = pipeline::smooth_tet_mesh(m.tets, smooth_params(a.flow), device.flow, interrupt_progress());
+  const flow::InterfaceSmoothingReport& r = m.hexahedral ? static_cast<const flow::InterfaceSmoothingReport&>(hex_report) : tet_report;
   const double seconds = clock.seconds();
   const char* kind = m.hexahedral ? "hexes" : "tets";
   if (m.hexahedral)
@@ -43,7 +45,7 @@ void run_smooth(const GlobalOptions& g, const SmoothArgs& a) {
     io::write_tet_mesh(m.tets, a.out);
   if (!a.report.empty()) {
     nlohmann::json j = {{"input", a.in}, {"output", a.out}, {"type", m.hexahedral ? "hex" : "tet"}, {"elements", elements}};
-    j.update(pipeline::smooth_report_json(r, seconds));
+    j.update(m.hexahedral ? pipeline::smooth_report_json(hex_report, seconds) : pipeline::smooth_report_json(tet_report, seconds));
     const std::string text = j.dump(2) + "\n";
     io::write_atomic(a.report, [&](std::ostream& os) { os << text; });
   }

@@ -19,4 +19,10 @@ flow::SmoothInterfacesParams smooth_params(const FlowOptions& o) {
   return p;
 }
 
+flow::SmoothHexInterfacesParams smooth_hex_params(const FlowOptions& o) {
+  flow::SmoothHexInterfacesParams p;
+  p.flow = smooth_params(o).flow;
+  return p;
+}
+
 }  // namespace hewmesh::tool

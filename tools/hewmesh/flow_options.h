@@ -1,6 +1,7 @@
 // --flow / --steps / --dt of `hewmesh smooth` and `hewmesh mesh`, and the engine parameters they give.
 // The smoothing itself and its report are the pipeline's (hewmesh/pipeline/mesh_postprocess.h).
 #pragma once
+#include <hewmesh/flow/smooth_hex_interfaces.h>
 #include <hewmesh/flow/smooth_interfaces.h>
 
 #include <CLI/CLI.hpp>
@@ -18,5 +19,6 @@ struct FlowOptions {
 // Adds --flow, --steps and --dt to a subcommand (default_flow shown in the help).
 void add_flow_options(CLI::App* cmd, FlowOptions& o, const std::string& default_flow);
 flow::SmoothInterfacesParams smooth_params(const FlowOptions& o);
+flow::SmoothHexInterfacesParams smooth_hex_params(const FlowOptions& o);  // the same flow, for hex meshes
 
 }  // namespace hewmesh::tool

@@ -89,7 +89,7 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
   mesh::MeshHexOctreeReport orp;
   const bool octree = o.adaptive && o.adaptive_scheme == "octree";
   json smooth;
-  const flow::SmoothInterfacesParams sp = smooth_params(o.flow);
+  const flow::SmoothHexInterfacesParams sp = smooth_hex_params(o.flow);
   HexMesh m;
   try {
     if (octree) {
@@ -119,7 +119,7 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
       // far as quality allows (mesh_hex_smoothed), instead of smoothing the finished mesh.
       const core::Stopwatch smoothing;
       const DeviceFlow device = open_surface_flow(g);
-      flow::SmoothInterfacesReport sr;
+      flow::SmoothHexInterfacesReport sr;
       m = pipeline::mesh_hex_smoothed_on(device.flow, labels, p, sp, &r, &sr, interrupt_progress());
       smooth = pipeline::smooth_report_json(sr, smoothing.seconds());
     } else {
@@ -133,7 +133,7 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
   if (sp.flow.flow != flow::FlowKind::None && o.adaptive) {  // adaptive: the finished mesh is smoothed
     const core::Stopwatch smoothing;
     const DeviceFlow device = open_surface_flow(g);
-    const flow::SmoothInterfacesReport sr = pipeline::smooth_hex_mesh(m, sp, device.flow, interrupt_progress());
+    const flow::SmoothHexInterfacesReport sr = pipeline::smooth_hex_mesh(m, sp, device.flow, interrupt_progress());
     smooth = pipeline::smooth_report_json(sr, smoothing.seconds());
     r.quality = core::measure_hex_quality(m);
   }

@@ -17,14 +17,12 @@
 // ρ_cap = cfl_safety · 2 / dt_sub move with their velocity scaled by ρ_cap / ρ_i (a diagonal "mass
 // scaling" of the explicit scheme: the scaled operator's Gershgorin bound is ρ_cap, so forward Euler
 // stays stable; the per-step volume correction removes the first-order volume error the scaling
-// makes). Why: the rate bound spreads over two decades on a dual-contoured brain mesh (BrainWeb at
-// 3 mm: median 1.3e3, 90th percentile 2.1e4, max 1.4e5 in h̄-units, i.e. 4, 54 and 351 sub-steps of the
-// paper's dt), so unscaled every step needed hundreds of sub-steps or was cut short at the old cap of
-// 64 (scale_stiff = false keeps that behaviour). Modes above ρ_cap still decay at ρ_cap, i.e. by
-// e^(−ρ_cap · steps · dt) ≈ e^(−400) over 100 steps with the defaults, so the slowed vertices lose
-// nothing visible; the slow, long-wavelength modes that carry the smoothing are below the cap and
-// evolve exactly. With the older global product max(rl)·max(ra), safety 4 was measured stable; with
-// the tighter local bound safety 4 blew up on the brain mesh, safety 1 did not. Each step is planned from
+// makes). Why: the rate bound spreads over decades on a dual-contoured brain mesh, so unscaled every step
+// would need hundreds of sub-steps or be cut short (scale_stiff = false keeps that behaviour). Modes
+// above ρ_cap still decay at ρ_cap, i.e. by e^(−ρ_cap · steps · dt) ≈ e^(−400) over 100 steps with the
+// defaults, so the slowed vertices lose nothing visible; the slow, long-wavelength modes that carry the
+// smoothing are below the cap and evolve exactly. cfl_safety above 1 is not stable with the local bound
+// (docs/method/gho_flow.md, History and measurements). Each step is planned from
 // the largest rate bound of the previous step's first sub-step (the input's for the first step), so that
 // the GPU evaluates the bounds inside its first update instead of in a separate pass read back before the
 // plan; the stiff scaling always uses the current bounds (and applies whenever scale_stiff is on), so a
@@ -36,6 +34,7 @@
 #include <hewmesh/flow/anisotropy_weight.h>
 #include <hewmesh/flow/gho_kernels.h>
 #include <hewmesh/flow/surface_topology.h>
+#include <hewmesh/progress.h>
 #include <hewmesh/surface_mesh.h>
 
 #include <Eigen/Core>
@@ -117,6 +116,8 @@ std::vector<double> flow_weights(const SurfaceMesh& mesh, const SurfaceTopology&
 // Fills volumes after and displacements, given the original positions.
 void finish_flow_report(const SurfaceMesh& mesh, const std::vector<Eigen::Vector3d>& original, GhoFlowReport& report);
 
-GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& params = {});
+// progress: the fraction of steps done, reported after each step, and cancellation checked before
+// each (Error(Cancelled), the mesh left as it was).
+GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& params = {}, const Progress& progress = {});
 
 }  // namespace hewmesh::flow

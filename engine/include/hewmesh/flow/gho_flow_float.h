@@ -21,7 +21,8 @@
 namespace hewmesh::flow {
 
 // sort_chunk: the vertex numbering of flow_arrays.h (the result does not depend on it beyond the double
-// volume sums' order).
-GhoFlowReport smooth_surface_float(SurfaceMesh& mesh, const GhoFlowParams& params = {}, uint32_t sort_chunk = 1024);
+// volume sums' order). progress as smooth_surface's.
+GhoFlowReport smooth_surface_float(SurfaceMesh& mesh, const GhoFlowParams& params = {}, uint32_t sort_chunk = 1024,
+                                   const Progress& progress = {});
 
 }  // namespace hewmesh::flow

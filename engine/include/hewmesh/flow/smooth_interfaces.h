@@ -26,11 +26,14 @@
 //    it moves are then re-tested for intersections and repaired as in 4b.
 // Topology never changes. The report gives per-material tet volumes before/after and the inverted count.
 #pragma once
+#include <hewmesh/core/material_volumes.h>
+#include <hewmesh/core/progress_meter.h>
+#include <hewmesh/core/stopwatch.h>
 #include <hewmesh/flow/gho_flow.h>
 #include <hewmesh/quality/optimize_hex.h>
+#include <hewmesh/progress.h>
 #include <hewmesh/tet_mesh.h>
 
-#include <chrono>
 #include <map>
 #include <vector>
 
@@ -40,13 +43,12 @@ struct InterfaceSurface {
   SurfaceMesh surface;
   std::vector<int32_t> tet_vertex;  // surface vertex → tet-mesh vertex
 };
-InterfaceSurface extract_interfaces(const TetMesh& mesh);
+// progress: only its cancellation is used (Error(Cancelled)).
+InterfaceSurface extract_interfaces(const TetMesh& mesh, const Progress& progress = {});
 
-// How the interior follows the moved interfaces (step 3). On the ch2bet step-3 mesh (1.64 M tets, same
-// flowed surface) Harmonic + its centroid sweeps left 157 k tets below 20° and 49 k above 150° against
-// Centroid's 166 k and 57 k, and Harmonic + ideal-apex sweeps 140 k and 40 k (JL min 1.6e-4 vs 2.9e-5),
-// but the improver then ended worse (9.1–9.5..157.8–158.3°, JL 0.14 against 15.96..156.54°, JL 0.24) in
-// the same CPU time, so Centroid stays the default.
+// How the interior follows the moved interfaces (step 3). Harmonic leaves fewer bad tets after the
+// smoothing, but the improver ends worse after it than after Centroid (docs/method/gho_flow.md, History
+// and measurements), so Centroid is the default.
 enum class InteriorRelax {
   Centroid,  // Gauss–Seidel sweeps towards the neighbours' centroid under a volume floor
   Harmonic,  // harmonic extension of the interface displacement, then quality-gated umbrella sweeps
@@ -58,125 +60,120 @@ enum class UmbrellaTarget {
   IdealApex,  // the mean over its tets of the apex that makes each regular on its opposite face
 };
 
-struct SmoothInterfacesParams {
+// The part of the interface smoothing shared by tet meshes (SmoothInterfacesParams) and hex meshes
+// (smooth_hex_interfaces.h: SmoothHexInterfacesParams).
+struct InterfaceSmoothingParams {
   GhoFlowParams flow{};
+  int relax_sweeps = 10;              // interior relaxation sweeps (step 3)
+  double min_volume_fraction = 0.05;  // an element's floor: this fraction of its input volume (or Jacobian)
+};
+
+struct SmoothInterfacesParams : InterfaceSmoothingParams {
   InteriorRelax interior = InteriorRelax::Centroid;
-  int relax_sweeps = 10;
-  double min_volume_fraction = 0.05;
   int harmonic_max_iterations = 500;  // CG iterations of the harmonic extension
   double harmonic_tolerance = 1e-6;   // relative residual at which CG stops
   int quality_sweeps = 0;      // quality-gated umbrella sweeps after either relaxation
   UmbrellaTarget umbrella_target = UmbrellaTarget::Centroid;
   double good_quality = 0.25;  // umbrella sweeps: a move may lower a star's worst Joe–Liu down to this, no further
-  // Hex meshes only: the flow leaves near-flat hexes on thin layers, so the scaled-Jacobian optimisation
-  // (quality/optimize_hex.h: interior vertices free, single-surface vertices in their tangent plane, never
-  // lowering the worst corner) runs after it. Its feature angle is 60° here, not 35°: the smoothed
-  // surface's quads turn more than the voxel surface's, and at 35° most thin-layer vertices were held as
-  // creases (ch2bet at 3 mm: worst corner 0.107 at 35°, 0.242 at 60°, 0.253 at 90° with more passes).
-  bool repair_intersections = true;  // tet meshes: step 4b
-  bool hex_optimize = true;
-  quality::OptimizeHexParams hex_optimize_params{.feature_angle = 60};
-  // Hex meshes: move the vertices to the flow's positions by the quality-gated move (as
-  // mesh_hex_smoothed: quality::move_towards_in_rounds, pillow copies following their vertex, no corner
-  // pushed below min(SJ, 3/κ) = 0.3, the move's own 1% volume guard instead of the normal-offset
-  // restore) instead of moving them all, relaxing the interior and pulling back what inverted.
-  bool hex_gated_move = true;
-  int hex_move_rounds = 4;
-  quality::MoveTowardsParams hex_move{};
+  bool repair_intersections = true;  // step 4b
 };
 
-struct SmoothInterfacesReport {
+// What the tet and hex smoothing both report.
+struct InterfaceSmoothingReport {
   GhoFlowReport surface;
-  std::map<uint16_t, double> volume_before, volume_after;  // Σ tet volumes per material, mm³
+  std::map<uint16_t, double> volume_before, volume_after;  // Σ element volumes per material, mm³
   std::size_t interior_moves = 0, interior_rejected = 0, pulled_back = 0;
+  std::size_t volume_restored = 0;  // surface vertex moves that restored the volumes after the pull-back
+  std::size_t inverted = 0;  // elements with volume ≤ 0 (tets) or a corner Jacobian ≤ 0 (hexes) at the end (must be 0)
+  double seconds = 0, extract_seconds = 0, interior_seconds = 0;  // whole smoothing; its extraction and interior parts
+  double max_relative_volume_change() const;
+};
+
+struct SmoothInterfacesReport : InterfaceSmoothingReport {
   int harmonic_iterations = 0;         // CG iterations of the harmonic extension
   std::size_t harmonic_reverted = 0;   // interior vertices the extension would have put on a tet below its floor
-  std::size_t reverted = 0;  // tet meshes: vertices put exactly back at their input positions by the repair
-  std::size_t volume_restored = 0;  // surface vertex moves that restored the volumes after the pull-back
-  std::size_t inverted = 0;  // tets with volume ≤ 0 at the end (must be 0)
+  std::size_t reverted = 0;  // vertices put exactly back at their input positions by the repair
   // Step 4b: intersecting surface face pairs after the flow and relaxation (before any repair), the
   // repair's rounds, displacement halvings and exact reverts (vertices of intersecting faces and of tets
   // their moves inverted), the pairs left at the end (must be 0) and the seconds it took.
   std::size_t intersections_found = 0, intersection_rounds = 0, intersection_halvings = 0, intersection_reverted = 0;
   std::size_t surface_intersections = 0;
   double intersection_seconds = 0;
-  double hex_quality_before_optimize = 0, hex_quality_after_optimize = 0;  // hex meshes: worst scaled Jacobian
-  int64_t hex_optimize_moves = 0;
-  // Hex meshes smoothed while meshing (mesh_hex_smoothed): the quality-gated move of the interface and
-  // boundary vertices to their flow positions — how many had a target (pillow copies included), reached
-  // it, got part of the way; how far the interface vertices moved from the voxel cubes and how far from
-  // the flow's surface they ended (mm, rms and max over the interface vertices); the
-  // interfaces' mean angle between adjacent triangles (surface_mean_angle, degrees) on the voxel cubes,
-  // on the flow's surface and at the end.
-  int64_t hex_targets = 0, hex_targets_reached = 0, hex_targets_partly = 0;
-  double hex_moved_rms = 0, hex_moved_max = 0, hex_target_gap_rms = 0, hex_target_gap_max = 0;
-  double interface_angle_before = 0, interface_angle_flow = 0, interface_angle_after = 0;
-  double seconds = 0, extract_seconds = 0, interior_seconds = 0;  // whole smoothing; its extraction and interior parts
-  double max_relative_volume_change() const;
 };
 
 // Signed volume of every tet.
 double tet_volume(const TetMesh& mesh, std::size_t t);
-std::map<uint16_t, double> tet_material_volumes(const TetMesh& mesh);
 
-SmoothInterfacesReport smooth_interfaces(TetMesh& mesh, const SmoothInterfacesParams& params = {});
-// The same with a ready-made surface flow (the GPU driver plugs in here).
+// progress: the flow's steps (most of the work), then the interior's sweeps; cancellation is checked at
+// each step and sweep (Error(Cancelled), the mesh then partly moved).
+SmoothInterfacesReport smooth_interfaces(TetMesh& mesh, const SmoothInterfacesParams& params = {},
+                                         const Progress& progress = {});
+// The same with a ready-made surface flow, called as flow(SurfaceMesh&, const GhoFlowParams&, const
+// Progress&) (smooth_hex_interfaces.h: SurfaceFlowFn; the GPU driver plugs in here).
 template <class SurfaceFlow>
-SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfacesParams& params, SurfaceFlow&& flow);
+SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfacesParams& params, SurfaceFlow&& flow,
+                                              const Progress& progress = {});
 
 // Steps 3–4 alone, after the surface vertices have been moved; `input` is the tet mesh's positions before.
+// progress: the sweeps done; cancellation checked at each sweep.
 void relax_interior(TetMesh& mesh, const std::vector<Eigen::Vector3d>& input, const std::vector<uint8_t>& on_surface,
-                    const SmoothInterfacesParams& params, SmoothInterfacesReport& report);
+                    const SmoothInterfacesParams& params, SmoothInterfacesReport& report, const Progress& progress = {});
 
 // Step 5 alone: moves free surface vertices of s (s.tet_vertex maps them into the mesh) along their
 // normals until the per-material tet volumes are `target` again (a few Newton rounds); no tet ends at or
 // below min(its volume now, min_volume_fraction × its `input` volume) or 0. Returns the moves made.
-// `frozen` (optional, one per tet-mesh vertex): vertices held where they are.
+// `frozen` (optional, one per tet-mesh vertex): vertices held where they are. progress: cancellation
+// checked at each round.
 std::size_t restore_tet_volumes(TetMesh& mesh, const InterfaceSurface& s, const std::vector<Eigen::Vector3d>& input,
                                 const SmoothInterfacesParams& params, const std::map<uint16_t, double>& target,
-                                const std::vector<uint8_t>* frozen = nullptr);
+                                const std::vector<uint8_t>* frozen = nullptr, const Progress& progress = {});
 
 // Step 4b alone: repairs intersecting faces of s (s.tet_vertex maps them into the mesh), testing all faces
 // or, with `moved` (one per tet-mesh vertex), the faces with a moved vertex first. Adds to the report's
 // intersection counters; `touched` (optional) gets 1 for every vertex it moved. Returns the moves made.
+// progress: cancellation checked at each round.
 std::size_t repair_surface_intersections(TetMesh& mesh, const InterfaceSurface& s, const std::vector<Eigen::Vector3d>& input,
                                          const std::vector<uint8_t>* moved, SmoothInterfacesReport& report,
-                                         std::vector<uint8_t>* touched = nullptr);
+                                         std::vector<uint8_t>* touched = nullptr, const Progress& progress = {});
 
 template <class SurfaceFlow>
-SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfacesParams& p, SurfaceFlow&& flow) {
-  using clock = std::chrono::steady_clock;
-  const auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
-  const auto t0 = clock::now();
+SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfacesParams& p, SurfaceFlow&& flow,
+                                              const Progress& progress) {
+  const core::Stopwatch t0;
+  core::ProgressMeter meter(progress);
   SmoothInterfacesReport r;
-  r.volume_before = tet_material_volumes(mesh);
+  r.volume_before = core::tet_material_volume_map(mesh);
   const std::vector<Eigen::Vector3d> input = mesh.vertices;
-  InterfaceSurface s = extract_interfaces(mesh);
-  r.extract_seconds = since(t0);
-  r.surface = flow(s.surface, p.flow);
-  const auto t1 = clock::now();
+  InterfaceSurface s = extract_interfaces(mesh, meter.cancellation());
+  r.extract_seconds = t0.seconds();
+  meter.check_cancelled();
+  r.surface = flow(s.surface, p.flow, meter.part(0, 0.85));
+  meter.check_cancelled();
+  const core::Stopwatch t1;
   std::vector<uint8_t> on_surface(mesh.vertices.size(), 0);
   for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
     mesh.vertices[static_cast<std::size_t>(s.tet_vertex[i])] = s.surface.vertices[i];
     on_surface[static_cast<std::size_t>(s.tet_vertex[i])] = 1;
   }
-  relax_interior(mesh, input, on_surface, p, r);
+  relax_interior(mesh, input, on_surface, p, r, meter.part(0.85, 0.97));
+  meter.check_cancelled();
   std::vector<uint8_t> held;
   std::size_t untangled = 0;
-  if (p.repair_intersections) untangled = repair_surface_intersections(mesh, s, input, nullptr, r, &held);
+  if (p.repair_intersections) untangled = repair_surface_intersections(mesh, s, input, nullptr, r, &held, meter.cancellation());
   const bool keeps_volume = p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso;
   if (keeps_volume && p.flow.preserve_volume && r.pulled_back + r.reverted + untangled > 0) {
     const std::vector<Eigen::Vector3d> before = mesh.vertices;
-    r.volume_restored = restore_tet_volumes(mesh, s, input, p, r.volume_before, untangled ? &held : nullptr);
+    r.volume_restored = restore_tet_volumes(mesh, s, input, p, r.volume_before, untangled ? &held : nullptr, meter.cancellation());
     if (p.repair_intersections && r.volume_restored > 0) {
       std::vector<uint8_t> moved(mesh.vertices.size(), 0);
       for (std::size_t i = 0; i < moved.size(); ++i) moved[i] = mesh.vertices[i] != before[i];
-      repair_surface_intersections(mesh, s, input, &moved, r);
+      repair_surface_intersections(mesh, s, input, &moved, r, nullptr, meter.cancellation());
     }
   }
-  r.volume_after = tet_material_volumes(mesh);
-  r.interior_seconds = since(t1);
-  r.seconds = since(t0);
+  r.volume_after = core::tet_material_volume_map(mesh);
+  r.interior_seconds = t1.seconds();
+  r.seconds = t0.seconds();
+  meter.report(1, "done");
   return r;
 }
 

@@ -5,14 +5,14 @@
 // min(SJ, 3/κ) = 0.3 there unless it started below), and optimisation of the minimum scaled Jacobian
 // (quality::optimize_hex); then the quality summary. Each stage's report is kept. Volumes: repair is
 // made volume-neutral (DualContourHexParams::keep_volumes) and the move towards the mass centres gives
-// back what it takes beyond 1% per material (MoveTowardsParams::max_volume_change). On the BrainWeb
-// phantom (CSF/GM/WM, 1 mm; tools/bench/bench_mesh_hex) this gives no inverted hex, scaled Jacobian
-// min 0.38, condition number max 7.8 and volumes within 0.6% of the voxels'; with downsample_labels'
-// re-vote, within 0.5% of the 1 mm voxels at mesh steps 2 and 3 too. Going further towards
-// the mass centres smooths the boundary more but shrinks thin CSF: at weight 0.5 a ch2bet
-// segmentation's CSF loses 3%.
+// back what it takes beyond 1% per material (MoveTowardsParams::max_volume_change). Going further towards
+// the mass centres smooths the boundary more but shrinks thin materials.
+//
+// progress: the stages in turn (contouring, pillowing, the targets, the move's rounds, the optimisation's
+// passes); cancellation is checked between them and inside the long ones (Error(Cancelled), no output).
 #pragma once
 #include <hewmesh/hex_mesh.h>
+#include <hewmesh/progress.h>
 #include <hewmesh/mesh/dual_contour_hex.h>
 #include <hewmesh/mesh/pillow_hex.h>
 #include <hewmesh/core/hex_quality.h>
@@ -37,7 +37,9 @@ struct MeshHexParams {
   // hex_flow_targets). Called once on the pillowed mesh, before the move, with the mass-centre targets
   // of the original (dual-contouring) vertices, which it may overwrite (it must keep their number); the
   // move then goes all the way to these targets as far as quality allows, copies following their vertex.
-  std::function<void(const HexMesh& pillowed, std::vector<Eigen::Vector3d>& targets)> interface_targets;
+  // `progress` is the targets' share of mesh_hex's progress.
+  std::function<void(const HexMesh& pillowed, std::vector<Eigen::Vector3d>& targets, const Progress& progress)>
+      interface_targets;
   int move_rounds = 1;                 // quality::move_towards_in_rounds
   bool optimize = true;
   quality::OptimizeHexParams optimization;
@@ -58,6 +60,7 @@ struct MeshHexReport {
   double seconds = 0;
 };
 
-HexMesh mesh_hex(const LabelVolume& labels, const MeshHexParams& params = {}, MeshHexReport* report = nullptr);
+HexMesh mesh_hex(const LabelVolume& labels, const MeshHexParams& params = {}, MeshHexReport* report = nullptr,
+                 const Progress& progress = {});
 
 }  // namespace hewmesh::mesh

@@ -20,7 +20,9 @@ namespace hewmesh::gpu {
 // sort_chunk: the device numbers the vertices so that within each run of that many the fixed ones come
 // first and the rest by valence (equal work per SIMD batch; 0 keeps the mesh's order). Results do not
 // depend on it beyond the host's double sums.
+// progress as flow::smooth_surface's (reported and checked between the per-step submissions).
 flow::GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const flow::GhoFlowParams& params = {},
-                                 uint32_t workgroup_size = 64, uint32_t sort_chunk = 1024);
+                                       uint32_t workgroup_size = 64, uint32_t sort_chunk = 1024,
+                                       const Progress& progress = {});
 
 }  // namespace hewmesh::gpu

@@ -25,18 +25,19 @@ namespace hewmesh::pipeline {
 // Error(Internal), thrown before the caller writes anything.
 flow::SmoothInterfacesReport smooth_tet_mesh(TetMesh& m, const flow::SmoothInterfacesParams& p, const flow::SurfaceFlowFn& flow,
                                              const Progress& progress = {});
-flow::SmoothInterfacesReport smooth_hex_mesh(HexMesh& m, const flow::SmoothInterfacesParams& p, const flow::SurfaceFlowFn& flow,
-                                             const Progress& progress = {});
+flow::SmoothHexInterfacesReport smooth_hex_mesh(HexMesh& m, const flow::SmoothHexInterfacesParams& p, const flow::SurfaceFlowFn& flow,
+                                                const Progress& progress = {});
 
 // Hex meshing with the interfaces smoothed while meshing (flow::mesh_hex_smoothed) by `flow`; r and sr
 // (may be null) get the meshing and smoothing reports. The same checks as smooth_hex_mesh.
 HexMesh mesh_hex_smoothed_on(const flow::SurfaceFlowFn& flow, const LabelVolume& labels, const mesh::MeshHexParams& p,
-                             const flow::SmoothInterfacesParams& sp, mesh::MeshHexReport* r, flow::SmoothInterfacesReport* sr,
-                             const Progress& progress = {});
+                             const flow::SmoothHexInterfacesParams& sp, mesh::MeshHexReport* r,
+                             flow::SmoothHexInterfacesReport* sr, const Progress& progress = {});
 
 // Report sections: per-material volumes before/after, displacements, steps, times, inverted (seconds:
-// the caller's wall time of the smoothing) ...
+// the caller's wall time of the smoothing; the same keys for tet and hex meshes, the other kind's at 0) ...
 nlohmann::json smooth_report_json(const flow::SmoothInterfacesReport& r, double seconds);
+nlohmann::json smooth_report_json(const flow::SmoothHexInterfacesReport& r, double seconds);
 // ... tet quality with its three histograms ...
 nlohmann::json tet_quality_report_json(const core::TetQualityReport& q);
 // ... and before/after quality, operations per pass, interface Hausdorff, volumes, seconds.
