@@ -5,6 +5,8 @@
 //          (physical tag m; background 0 gets tag 65536), all nodes in the first entity's block;
 //   .mesh  Medit (INRIA) ASCII, MeshVersionFormatted 2: cell references = materials;
 //   .inp   Abaqus: *Node, and one *Element, type=<C3D4|C3D8>, elset=MAT_<m> block per material.
+// In .msh and .inp the cells are grouped by material but each keeps its number (element tag = cell index
+// + 1), so the readers, which order cells by tag, give back the cells in their original order.
 // Indices are 1-based where the format is 1-based; cells keep hewmesh's vertex order and positive
 // orientation (VTK's, which is also Gmsh's, Medit's and Abaqus'). Internal to the engine.
 #pragma once
@@ -182,12 +184,11 @@ void write_msh(const CellMeshView<N>& m, std::ostream& os) {
   for (std::size_t i = 1; i <= nv; ++i) out.put("{}\n", i);
   for (const auto& v : m.vertices) out.put("{} {} {}\n", v[0], v[1], v[2]);
   out.put("$EndNodes\n$Elements\n{} {} 1 {}\n", groups.size(), m.cells.size(), m.cells.size());
-  std::size_t tag = 0;
   entity = 0;
   for (const auto& [mat, tets] : groups) {
     out.put("3 {} {} {}\n", ++entity, m.shape.gmsh_type, tets.size());
     for (std::size_t t : tets) {
-      out.put("{} ", ++tag);
+      out.put("{} ", t + 1);  // element tag = cell number, so that a reader ordering by tag gets the cells back in order
       put_cell(out, m.cells[t], " ");
       out.put("\n");
     }
@@ -217,11 +218,10 @@ void write_abaqus(const CellMeshView<N>& m, std::ostream& os) {
     const auto& v = m.vertices[i];
     out.put("{}, {}, {}, {}\n", i + 1, v[0], v[1], v[2]);
   }
-  std::size_t id = 0;
   for (const auto& [mat, tets] : by_material(m)) {
     out.put("*Element, type={}, elset=MAT_{}\n", m.shape.abaqus_type, mat);
     for (std::size_t t : tets) {
-      out.put("{}, ", ++id);
+      out.put("{}, ", t + 1);  // element number = cell number (see write_msh)
       put_cell(out, m.cells[t], ", ");
       out.put("\n");
     }

@@ -162,14 +162,19 @@ void TagIndex::finish(const MeshSource& src, const char* noun, bool binary) {
   const std::size_t n = tags_.size();
   identity_ = true;
   for (std::size_t i = 0; i < n && identity_; ++i) identity_ = tags_[i] == static_cast<int64_t>(i) + 1;
-  if (identity_ || n == 0) return;
+  rank_.resize(n);
+  if (identity_ || n == 0) {
+    for (std::size_t i = 0; i < n; ++i) rank_[i] = i;
+    return;
+  }
   const auto [lo, hi] = std::minmax_element(tags_.begin(), tags_.end());
   min_ = *lo;
   auto repeated = [&](std::size_t i) {
     const std::string what = std::string(noun) + " tag " + std::to_string(tags_[i]) + " appears twice";
-    binary ? src.fail_at_byte(offsets_[i], what) : src.fail_at_line(offsets_[i], what);
+    if (binary) src.fail_at_byte(offsets_[i], what);
+    src.fail_at_line(offsets_[i], what);
   };
-  // Dense lookup when the tags span at most a few times their number, else a sorted table.
+  // A dense table when the tags span at most a few times their number, else a sorted one.
   const uint64_t span = static_cast<uint64_t>(*hi) - static_cast<uint64_t>(*lo);
   if (span < 4 * static_cast<uint64_t>(n) + 1024) {
     dense_.assign(static_cast<std::size_t>(span) + 1, -1);
@@ -178,14 +183,20 @@ void TagIndex::finish(const MeshSource& src, const char* noun, bool binary) {
       if (slot >= 0) repeated(i);
       slot = static_cast<int32_t>(i);
     }
+    int32_t r = 0;
+    for (int32_t& slot : dense_)
+      if (slot >= 0) rank_[static_cast<std::size_t>(slot)] = static_cast<std::size_t>(r), slot = r++;
     return;
   }
+  std::vector<std::pair<int64_t, std::size_t>> by_tag(n);
+  for (std::size_t i = 0; i < n; ++i) by_tag[i] = {tags_[i], i};
+  std::sort(by_tag.begin(), by_tag.end());
   sorted_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) sorted_[i] = {tags_[i], static_cast<int32_t>(i)};
-  std::sort(sorted_.begin(), sorted_.end());
-  for (std::size_t i = 1; i < n; ++i)
-    if (sorted_[i].first == sorted_[i - 1].first)
-      repeated(static_cast<std::size_t>(std::max(sorted_[i].second, sorted_[i - 1].second)));
+  for (std::size_t r = 0; r < n; ++r) {
+    if (r > 0 && by_tag[r].first == by_tag[r - 1].first) repeated(std::max(by_tag[r].second, by_tag[r - 1].second));
+    sorted_[r] = by_tag[r].first;
+    rank_[by_tag[r].second] = r;
+  }
 }
 
 int64_t TagIndex::find(int64_t tag) const {
@@ -194,17 +205,8 @@ int64_t TagIndex::find(int64_t tag) const {
     if (tag < min_ || static_cast<uint64_t>(tag) - static_cast<uint64_t>(min_) >= dense_.size()) return -1;
     return dense_[static_cast<std::size_t>(tag - min_)];
   }
-  auto it = std::lower_bound(sorted_.begin(), sorted_.end(), std::pair<int64_t, int32_t>{tag, INT32_MIN});
-  return it != sorted_.end() && it->first == tag ? it->second : -1;
-}
-
-std::vector<std::size_t> TagIndex::order() const {
-  std::vector<std::size_t> by_tag(tags_.size());
-  for (std::size_t i = 0; i < by_tag.size(); ++i) by_tag[i] = i;
-  std::sort(by_tag.begin(), by_tag.end(), [&](std::size_t a, std::size_t b) { return tags_[a] < tags_[b]; });
-  std::vector<std::size_t> rank(tags_.size());
-  for (std::size_t r = 0; r < by_tag.size(); ++r) rank[by_tag[r]] = r;
-  return rank;
+  auto it = std::lower_bound(sorted_.begin(), sorted_.end(), tag);
+  return it != sorted_.end() && *it == tag ? it - sorted_.begin() : -1;
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -221,6 +223,12 @@ uint16_t material_value(int64_t v, const std::string& what, const MeshSource& sr
   const std::string msg = what + " " + std::to_string(v) + " is not a material label, expected 0..65535";
   if (binary) src.fail_at_byte(offset, msg);
   src.fail_at_line(offset, msg);
+}
+
+void reorder_vertices(std::vector<Eigen::Vector3d>& v, const std::vector<std::size_t>& order) {
+  std::vector<Eigen::Vector3d> out(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) out[order[i]] = v[i];
+  v = std::move(out);
 }
 
 void reorder_cells(CellTable& t, const std::vector<std::size_t>& order) {

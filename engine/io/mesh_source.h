@@ -115,7 +115,8 @@ class BinaryCursor {
 // `min_bytes_each` bytes each when `bytes_left` bytes remain (a lying count reserves nothing extra).
 std::size_t bounded_reserve(uint64_t count, std::size_t bytes_left, std::size_t min_bytes_each);
 
-// Tags (positive integers, unique) to dense indices in the order they were added.
+// Tags (positive integers, unique) to dense indices: the rank of each tag in ascending order, so that
+// vertices and cells put in tag order keep the numbering of the file.
 class TagIndex {
  public:
   // Adds the next tag; `offset` (where it was read) is kept for the message about a repeated tag.
@@ -126,20 +127,21 @@ class TagIndex {
   std::size_t size() const { return tags_.size(); }
   // Builds the lookup; fails at the line (or byte, when binary) of a repeated tag.
   void finish(const MeshSource& src, const char* noun, bool binary);
-  // Dense index of a tag, or -1.
+  // Rank of a tag, or -1 when it was not added.
   int64_t find(int64_t tag) const;
-  // True when the tags are 1..n in order (index = tag - 1).
+  // True when the tags were added as 1..n in order (rank = tag - 1 = insertion index).
   bool identity() const { return identity_; }
-  // Dense index of the i-th added tag's rank when sorted (a permutation of 0..n-1): cells are put in tag order.
-  std::vector<std::size_t> order() const;
+  // rank()[i]: the rank of the i-th added tag (a permutation of 0..n-1).
+  const std::vector<std::size_t>& rank() const { return rank_; }
 
  private:
   std::vector<int64_t> tags_;
   std::vector<std::size_t> offsets_;
   bool identity_ = true;
   int64_t min_ = 0;
-  std::vector<int32_t> dense_;                      // tag - min_ -> index, when the tags are dense enough
-  std::vector<std::pair<int64_t, int32_t>> sorted_;  // otherwise (tag, index) sorted by tag
+  std::vector<int32_t> dense_;        // tag - min_ -> rank (-1: absent), when the tags are dense enough
+  std::vector<int64_t> sorted_;       // otherwise the tags sorted (rank = position)
+  std::vector<std::size_t> rank_;
 };
 
 // The cell kind a file's element type stands for: 4 (tetrahedron), 8 (hexahedron); sets table.nodes on
@@ -151,6 +153,8 @@ uint16_t material_value(int64_t v, const std::string& what, const MeshSource& sr
 
 // Puts the cells of `table` in the order given by `order` (order[i] = new position of cell i).
 void reorder_cells(CellTable& table, const std::vector<std::size_t>& order);
+// The same for vertices.
+void reorder_vertices(std::vector<Eigen::Vector3d>& vertices, const std::vector<std::size_t>& order);
 
 CellTable read_vtu(const MeshSource& src);
 CellTable read_msh(const MeshSource& src);

@@ -4,7 +4,7 @@
 // C3D4* / DC3D4* are tetrahedra, C3D8* / DC3D8* hexahedra; other solids (C3D10, C3D6, ...) are refused;
 // non-solid elements (shells, beams, rigid surfaces) are skipped. A cell's material comes from an element
 // set named MAT_<m> or MATERIAL_<m> (the ELSET of its *ELEMENT line, or an *ELSET list), else 0. Nodes may
-// be defined before or after the elements that use them; cells are returned in element-number order.
+// be defined before or after the elements that use them; vertices and cells are returned in number order.
 #include <algorithm>
 #include <cctype>
 #include <map>
@@ -173,7 +173,7 @@ struct AbaqusReader {
     while (data(l)) {
       auto f = fields(l.text);
       const std::size_t start = l.offset;
-      while (f.size() < static_cast<std::size_t>(nodes) + 1 && f.back().empty()) {  // continued on the next line
+      while (f.back().empty() && f.size() <= static_cast<std::size_t>(nodes) + 1) {  // continued on the next line
         f.pop_back();
         Line more;
         if (!data(more)) src.fail_at_line(start, "truncated element line: expected " + std::to_string(nodes + 1) + " numbers");
@@ -237,6 +237,7 @@ struct AbaqusReader {
     element_tags.finish(src, "element", false);
     const auto n = static_cast<std::size_t>(t.nodes);
     t.vertices = std::move(vertices);
+    if (!node_tags.identity()) reorder_vertices(t.vertices, node_tags.rank());
     t.index.resize(element_nodes.size());
     for (std::size_t i = 0; i < element_nodes.size(); ++i) {
       const int64_t v = node_tags.find(element_nodes[i]);
@@ -276,7 +277,7 @@ struct AbaqusReader {
     }
     t.materials.resize(cells);
     for (std::size_t c = 0; c < cells; ++c) t.materials[c] = static_cast<uint16_t>(std::max<int64_t>(m[c], 0));
-    if (!element_tags.identity()) reorder_cells(t, element_tags.order());
+    if (!element_tags.identity()) reorder_cells(t, element_tags.rank());
   }
 };
 

@@ -4,7 +4,7 @@
 // lines, triangles, quadrangles) are skipped; 4-node tetrahedra (type 4) and 8-node hexahedra (type 5)
 // are the cells, other 3D types are refused. A cell's material is its physical tag (2.2: the element's
 // first tag; 4.1: the first physical tag of its volume entity), with 65536 standing for material 0 as
-// hewmesh writes it; 0 when there is none. Cells are returned in element-tag order.
+// hewmesh writes it; 0 when there is none. Vertices and cells are returned in tag order.
 #include <map>
 #include <optional>
 
@@ -424,6 +424,7 @@ struct MshReader {
     node_tags.finish(src, "node", binary);
     element_tags.finish(src, "element", binary);
     t.vertices = std::move(vertices);
+    if (!node_tags.identity()) reorder_vertices(t.vertices, node_tags.rank());
     t.index.resize(element_nodes.size());
     const auto n = static_cast<std::size_t>(std::max(t.nodes, 1));
     for (std::size_t i = 0; i < element_nodes.size(); ++i) {
@@ -431,7 +432,7 @@ struct MshReader {
       if (v < 0) fail_at(element_offsets[i / n], "element uses node " + std::to_string(element_nodes[i]) + ", which $Nodes does not define");
       t.index[i] = static_cast<int32_t>(v);
     }
-    if (!element_tags.identity()) reorder_cells(t, element_tags.order());
+    if (!element_tags.identity()) reorder_cells(t, element_tags.rank());
   }
 };
 

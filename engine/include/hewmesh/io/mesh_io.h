@@ -12,17 +12,28 @@
 // Abaqus'); indices are 1-based where the format counts from 1; coordinates in mm, shortest round-trip
 // decimal in the text formats.
 //
-// Reading (.vtu and .mesh):
-//   .vtu   VTK XML UnstructuredGrid with inline binary (base64) or ascii DataArrays, header_type UInt32
-//          or UInt64, no compression (what the writers above and meshio's default write); cells must all
-//          be VTK_TETRA or all VTK_HEXAHEDRON; materials from the cell array `material` (else
-//          `medit:ref`, `gmsh:physical`, else 0).
-//   .mesh  Medit ASCII (Vertices, then Tetrahedra or Hexahedra with references = materials; other
-//          sections skipped).
+// In .msh and .inp every cell keeps its number as its element tag, so what these writers write reads back
+// identically (vertices, cells in order, materials) in every format.
+//
+// Reading (every format is validated before use: counts against the data actually present, every index in
+// range, one kind of cell, no repeated section or tag, numbers whole and finite; nothing is allocated from
+// a count before the count is bounded by the bytes left in the file):
+//   .vtu   VTK XML UnstructuredGrid, one Piece; DataArrays ascii, inline binary (base64) or appended (raw or
+//          base64), uncompressed or vtkZLibDataCompressor, header_type UInt32 or UInt64, little-endian;
+//          cells all VTK_TETRA or all VTK_HEXAHEDRON; materials from the cell array `material` (else
+//          `medit:ref`, else `gmsh:physical` with 65536 meaning 0, else 0).
+//   .msh   Gmsh 2.2 or 4.1, ASCII or binary; tetrahedra (type 4) or hexahedra (type 5), lower-dimensional
+//          elements skipped; material = physical tag (65536 meaning 0), else 0; node and element tags any
+//          unique positive integers, vertices and cells in tag order.
+//   .mesh  Medit ASCII: Vertices, then Tetrahedra or Hexahedra with references = materials; a fixed list of
+//          other sections skipped; each section once.
+//   .inp   Abaqus: *NODE, *ELEMENT with TYPE=C3D4* or C3D8* (other solids refused, non-solid elements
+//          skipped), materials from element sets MAT_<m> (an *ELEMENT's ELSET or *ELSET lists, GENERATE
+//          too), else 0; vertices and cells in number order.
 //
 // Throws Error(Unsupported) for an unknown extension (naming the accepted ones) or an unsupported
-// encoding, Error(InvalidInput) naming the file and what was wrong with its contents, Error(Io) when the
-// file cannot be read or written.
+// encoding, element type or version; Error(InvalidInput) "<file>: line N: ..." (or "byte N" in binary
+// data) naming what was wrong and what was expected; Error(Io) when the file cannot be read or written.
 #pragma once
 #include <hewmesh/hex_mesh.h>
 #include <hewmesh/tet_mesh.h>
