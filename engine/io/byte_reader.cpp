@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cerrno>
 #include <cstring>
 #include <limits>
@@ -308,26 +309,77 @@ void convert_any(DataType t, const unsigned char* src, std::size_t n, bool swap,
 
 }  // namespace
 
-void decode_voxels(ByteReader& in, const VoxelEncoding& enc, int64_t count, float* out, const std::string& what) {
+namespace {
+
+void swap_bytes(unsigned char* p, std::size_t n, std::size_t size) {
+  for (std::size_t i = 0; i < n; ++i, p += size) std::reverse(p, p + size);
+}
+
+}  // namespace
+
+void decode_voxels(ByteReader& in, const VoxelEncoding& enc, int64_t count, VoxelSink& out, const std::string& what) {
   const std::size_t vsize = size_of(enc.type);
   const bool swap = enc.big_endian != (std::endian::native == std::endian::big);
   const std::size_t per_chunk = kChunk / vsize;
-  std::vector<unsigned char> buf(per_chunk * vsize);
+  std::vector<unsigned char> buf(out.typed ? 0 : per_chunk * vsize);
   const bool scale = enc.slope != 1.0 || enc.inter != 0.0;
   const uint64_t needed = static_cast<uint64_t>(count) * vsize;
   int64_t done = 0;
   while (done < count) {
-    std::size_t n = static_cast<std::size_t>(std::min<int64_t>(static_cast<int64_t>(per_chunk), count - done));
-    std::size_t got = in.read(buf.data(), n * vsize);
-    if (got != n * vsize)
+    const std::size_t n = static_cast<std::size_t>(std::min<int64_t>(static_cast<int64_t>(per_chunk), count - done));
+    unsigned char* dst = nullptr;
+    if (out.typed) {
+      out.raw.resize(out.raw.size() + n * vsize);
+      dst = out.raw.data() + out.raw.size() - n * vsize;
+    } else {
+      dst = buf.data();
+    }
+    const std::size_t got = in.read(dst, n * vsize);
+    if (got != n * vsize) {
+      if (out.typed) out.raw.resize(out.raw.size() - n * vsize + got);
       fail(ErrorKind::InvalidInput, in.name() + ": truncated: " + what + " needs " + std::to_string(needed) +
                                         " bytes of voxel data, got " +
                                         std::to_string(static_cast<uint64_t>(done) * vsize + got));
-    float* o = out + done;
-    convert_any(enc.type, buf.data(), n, swap, o);
-    if (scale)
-      for (std::size_t i = 0; i < n; ++i) o[i] = to_float(o[i] * enc.slope + enc.inter);
+    }
+    if (out.typed) {
+      if (swap && vsize > 1) swap_bytes(dst, n, vsize);
+    } else {
+      out.f.resize(out.f.size() + n);
+      float* o = out.f.data() + out.f.size() - n;
+      convert_any(enc.type, buf.data(), n, swap, o);
+      if (scale)
+        for (std::size_t i = 0; i < n; ++i) o[i] = to_float(o[i] * enc.slope + enc.inter);
+    }
     done += static_cast<int64_t>(n);
+  }
+}
+
+void append_value(VoxelSink& out, double v, DataType type, const std::string& file) {
+  if (!out.typed) {
+    out.f.push_back(to_float(v));
+    return;
+  }
+  auto put = [&](auto x) {
+    using T = decltype(x);
+    if constexpr (std::is_integral_v<T>) {
+      if (!(v == std::floor(v) && v >= static_cast<double>(std::numeric_limits<T>::min()) &&
+            v <= static_cast<double>(std::numeric_limits<T>::max())))
+        fail(ErrorKind::InvalidInput, file + ": value " + fmt::format("{}", v) + " does not fit the voxel type " + to_string(type));
+    }
+    if constexpr (std::is_same_v<T, float>) x = to_float(v);
+    else x = static_cast<T>(v);
+    const auto* p = reinterpret_cast<const unsigned char*>(&x);
+    out.raw.insert(out.raw.end(), p, p + sizeof x);
+  };
+  switch (type) {
+    case DataType::UInt8: return put(uint8_t{});
+    case DataType::Int8: return put(int8_t{});
+    case DataType::UInt16: return put(uint16_t{});
+    case DataType::Int16: return put(int16_t{});
+    case DataType::UInt32: return put(uint32_t{});
+    case DataType::Int32: return put(int32_t{});
+    case DataType::Float32: return put(float{});
+    case DataType::Float64: return put(double{});
   }
 }
 

@@ -4,8 +4,8 @@
 // and reads it through a buffer (text lines for headers, then binary). GzipReader inflates a gzip or zlib
 // stream (several concatenated gzip members too) from another reader. Both report every failure as a
 // hewmesh::Error naming the file: Io for the file system, InvalidInput for truncated or corrupt data.
-// decode_voxels converts a stream of stored voxels to float, chunk by chunk, so that reading a volume
-// needs the float array plus one chunk, never a second full copy.
+// decode_voxels converts a stream of stored voxels to float (or keeps them as stored), chunk by chunk, so
+// that reading a volume needs its array plus one chunk, never a second full copy.
 #pragma once
 #include <hewmesh/error.h>
 #include <hewmesh/volume.h>
@@ -102,9 +102,24 @@ struct VoxelEncoding {
   double slope = 1.0, inter = 0.0;  // value = stored * slope + inter (applied only if slope != 1 or inter != 0)
 };
 
-// Reads `count` voxels from `in` into out[0..count) converting to float. Throws InvalidInput
+// Where a reader puts the voxels it decodes: float intensities (scaled by the encoding's slope and
+// intercept; read_volume) or, when `typed`, the stored values unchanged in native byte order
+// (read_volume_typed). The reader reserves the whole volume (after the memory check, which reserves
+// address space only) and the voxels are appended chunk by chunk, so the memory in use grows with the data
+// actually read, never with what a header claims.
+struct VoxelSink {
+  bool typed = false;
+  std::vector<float> f;
+  std::vector<unsigned char> raw;
+};
+
+// Reads `count` voxels from `in` and appends them to `out`. Throws InvalidInput
 // "<file>: truncated: <what> needs N bytes, got M" if the stream ends early.
-void decode_voxels(ByteReader& in, const VoxelEncoding& enc, int64_t count, float* out, const std::string& what);
+void decode_voxels(ByteReader& in, const VoxelEncoding& enc, int64_t count, VoxelSink& out, const std::string& what);
+
+// Appends one voxel given as a number (NRRD ascii data): a float, or for a typed sink the value in `type`,
+// which it must fit exactly (else InvalidInput naming `file`).
+void append_value(VoxelSink& out, double v, DataType type, const std::string& file);
 
 // Throws InvalidInput "<file>: <what>: more data than the header describes (N bytes expected)" unless `in`
 // is at its end; counts the extra bytes for the message.

@@ -71,6 +71,14 @@ VoxelSource source_of(const Volume& v) {
   return s;
 }
 
+VoxelSource source_of(const TypedVolume& v) {
+  VoxelSource s;
+  s.grid = &v.grid;
+  s.typed = &v;
+  s.type = v.type;
+  return s;
+}
+
 VoxelSource source_of(const LabelVolume& v) {
   VoxelSource s;
   s.grid = &v.grid;
@@ -82,8 +90,14 @@ VoxelSource source_of(const LabelVolume& v) {
 }
 
 void encode_voxels(const VoxelSource& s, const ByteSink& sink) {
-  HEWMESH_ASSERT(s.grid && (s.f || s.u || s.count() == 0), "voxel source without data");
+  HEWMESH_ASSERT(s.grid && (s.f || s.u || s.typed || s.count() == 0), "voxel source without data");
   const std::size_t vs = size_of(s.type);
+  if (s.typed && s.type == s.typed->type && std::endian::native == std::endian::little) {  // the bytes as they are
+    constexpr std::size_t kBytes = std::size_t{1} << 20;
+    for (std::size_t b = 0; b < s.typed->bytes.size(); b += kBytes)
+      sink(s.typed->bytes.data() + b, std::min(kBytes, s.typed->bytes.size() - b));
+    return;
+  }
   constexpr int64_t kChunk = 1 << 18;
   std::vector<unsigned char> buf(static_cast<std::size_t>(kChunk) * vs);
   const int64_t n = s.count();

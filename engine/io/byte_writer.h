@@ -2,6 +2,7 @@
 // their grid; encode_voxels stores them as a chosen type, little-endian, in chunks, either straight to a
 // stream or through Deflater (gzip or zlib framing) so that no second full copy is ever made.
 #pragma once
+#include <hewmesh/io/volume_io.h>
 #include <hewmesh/volume.h>
 
 #include <functional>
@@ -12,16 +13,20 @@ namespace hewmesh::io::detail {
 
 struct VoxelSource {
   const Grid* grid = nullptr;
-  const float* f = nullptr;     // one of f / u is set
+  const float* f = nullptr;     // one of f / u / typed is set
   const uint16_t* u = nullptr;
+  const TypedVolume* typed = nullptr;
   DataType type = DataType::Float32;  // type to store
 
   int64_t count() const { return grid->voxel_count(); }
-  double value(int64_t i) const { return f ? static_cast<double>(f[i]) : static_cast<double>(u[i]); }
+  double value(int64_t i) const {
+    return f ? static_cast<double>(f[i]) : u ? static_cast<double>(u[i]) : typed->value(i);
+  }
 };
 
 VoxelSource source_of(const Volume& v);       // stored as source_type if exact, else float32
 VoxelSource source_of(const LabelVolume& v);  // uint8 if max <= 255, else uint16
+VoxelSource source_of(const TypedVolume& v);  // stored as v.type (its bytes copied as they are)
 
 // True if every voxel value is exactly representable in `t`.
 bool fits_exactly(const VoxelSource& src, DataType t);

@@ -105,7 +105,7 @@ bool boolean(const std::string& file, const Header& h, std::initializer_list<con
 
 }  // namespace
 
-Volume read_metaimage(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& info) {
+Grid read_metaimage(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& info, VoxelSink& out) {
   FileReader hf(file);
   const std::string name = hf.name();
   Header h = read_fields(hf);
@@ -214,15 +214,14 @@ Volume read_metaimage(const fs::path& file, const ReadOptions& opts, VolumeFileI
     in = z.get();
   }
   in->skip(per_volume * static_cast<uint64_t>(k), "volume " + std::to_string(k));
-  Volume v(g);
+  start_voxels(out, name, g, *type, opts);
   VoxelEncoding e;
   e.type = *type;
   e.big_endian = info.big_endian;
-  decode_voxels(*in, e, g.voxel_count(), v.data.data(), what);
+  decode_voxels(*in, e, g.voxel_count(), out, what);
   in->skip(per_volume * static_cast<uint64_t>(volumes - 1 - k), "remaining volumes");
   if (header_size != -1) expect_end(*in, total, what);
-  v.source_type = *type;
-  return v;
+  return g;
 }
 
 void write_metaimage(const VoxelSource& src, const fs::path& file) {

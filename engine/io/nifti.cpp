@@ -153,7 +153,7 @@ std::string volume_dims_string(const int64_t* dim) {
 
 namespace detail {
 
-Volume read_nifti(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& info) {
+Grid read_nifti(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& info, VoxelSink& out) {
   const std::string name = file.string();
   fs::path header_path = file;
   if (fs::path h = sibling(file, ".img", ".hdr"); !h.empty()) header_path = h;
@@ -266,11 +266,10 @@ Volume read_nifti(const fs::path& file, const ReadOptions& opts, VolumeFileInfo&
   info.scl_inter = enc.inter;
 
   din->skip(per_volume * static_cast<uint64_t>(k), "volume " + std::to_string(k));
-  Volume v(g);
-  v.source_type = (enc.slope != 1.0 || enc.inter != 0.0) ? DataType::Float32 : *type;
-  decode_voxels(*din, enc, g.voxel_count(), v.data.data(), what);
+  start_voxels(out, hf.name(), g, *type, opts);
+  decode_voxels(*din, enc, g.voxel_count(), out, what);
   if (dgz) drain(*din);  // verifies the gzip trailer; extra bytes after the voxels are allowed, as nibabel does
-  return v;
+  return g;
 }
 
 }  // namespace detail
@@ -359,6 +358,10 @@ void write_nifti(const Volume& v, const fs::path& file, const NiftiWriteOptions&
 }
 
 void write_nifti(const LabelVolume& v, const fs::path& file, const NiftiWriteOptions& opts) {
+  write_nifti_source(source_of(v), file, opts);
+}
+
+void write_nifti(const TypedVolume& v, const fs::path& file, const NiftiWriteOptions& opts) {
   write_nifti_source(source_of(v), file, opts);
 }
 

@@ -139,7 +139,7 @@ int64_t need_int(const std::string& file, const Header& h, const char* field) {
 
 }  // namespace
 
-Volume read_nrrd(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& info) {
+Grid read_nrrd(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& info, VoxelSink& out) {
   FileReader hf(file);
   const std::string name = hf.name();
   Header h = read_fields(hf);
@@ -264,7 +264,6 @@ Volume read_nrrd(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& 
     src->seek(src->size() - total);
   }
   const std::string what = "NRRD sizes " + *sizes_s + " of " + to_string(*type);
-  Volume v;
   if (!gz && !ascii && byte_skip >= 0) {
     if (static_cast<uint64_t>(byte_skip) > remaining || total > remaining - static_cast<uint64_t>(byte_skip))
       fail(ErrorKind::InvalidInput, src->name() + ": truncated: " + what + " need " + std::to_string(total) +
@@ -280,7 +279,7 @@ Volume read_nrrd(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& 
     if (g.voxel_count() * volumes > static_cast<int64_t>(remaining / 2 + 1))
       fail(ErrorKind::InvalidInput, src->name() + ": truncated: " + what + " need " +
                                         std::to_string(g.voxel_count() * volumes) + " numbers, the file is too short");
-    v = Volume(g);
+    start_voxels(out, name, g, *type, opts);
     std::string line;
     int64_t index = 0, want_begin = g.voxel_count() * k, want_end = want_begin + g.voxel_count();
     while (index < want_end && src->getline(line, 1 << 30)) {
@@ -289,7 +288,7 @@ Volume read_nrrd(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& 
       for (const auto& t : split_ws(line)) {
         auto d = parse_double(t);
         if (!d) fail(ErrorKind::InvalidInput, src->name() + ": NRRD ascii data: \"" + t.substr(0, 40) + "\" is not a number");
-        if (index >= want_begin && index < want_end) v.data[static_cast<std::size_t>(index - want_begin)] = static_cast<float>(*d);
+        if (index >= want_begin && index < want_end) append_value(out, *d, *type, src->name());
         ++index;
       }
     }
@@ -305,16 +304,15 @@ Volume read_nrrd(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& 
     }
     if (byte_skip > 0) in->skip(static_cast<uint64_t>(byte_skip), "NRRD 'byte skip'");
     in->skip(per_volume * static_cast<uint64_t>(k), "volume " + std::to_string(k));
-    v = Volume(g);
+    start_voxels(out, name, g, *type, opts);
     VoxelEncoding e;
     e.type = *type;
     e.big_endian = info.big_endian;
-    decode_voxels(*in, e, g.voxel_count(), v.data.data(), what);
+    decode_voxels(*in, e, g.voxel_count(), out, what);
     in->skip(per_volume * static_cast<uint64_t>(volumes - 1 - k), "remaining volumes");
     if (byte_skip != -1) expect_end(*in, total, what);
   }
-  v.source_type = *type;
-  return v;
+  return g;
 }
 
 void write_nrrd(const VoxelSource& src, const fs::path& file) {

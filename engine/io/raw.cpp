@@ -11,7 +11,7 @@ namespace hewmesh::io::detail {
 
 namespace fs = std::filesystem;
 
-Volume read_raw(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& info) {
+Grid read_raw(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& info, VoxelSink& out) {
   FileReader f(file);
   const std::string name = f.name();
   const std::string lname = to_lower(file.filename().string());
@@ -42,19 +42,18 @@ Volume read_raw(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& i
                                       std::to_string(f.size()) + " gzip bytes can hold; check --dims and --type");
 
   Grid g = Grid::axis_aligned(dims, ro.spacing);
-  Volume v(g);
-  v.source_type = *type;
+  start_voxels(out, name, g, *type, opts);
   VoxelEncoding e;
   e.type = *type;
   e.big_endian = info.big_endian;
   if (gz) {
     GzipReader z(f);
-    decode_voxels(z, e, g.voxel_count(), v.data.data(), what);
+    decode_voxels(z, e, g.voxel_count(), out, what);
     expect_end(z, total, what);
   } else {
-    decode_voxels(f, e, g.voxel_count(), v.data.data(), what);
+    decode_voxels(f, e, g.voxel_count(), out, what);
   }
-  return v;
+  return g;
 }
 
 }  // namespace hewmesh::io::detail

@@ -5,8 +5,13 @@
 #include <Eigen/LU>
 #include <Eigen/SVD>
 
+#include <fmt/format.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <limits>
 
 #include "byte_reader.h"
 #include "formats.h"
@@ -90,33 +95,155 @@ Format by_content(const fs::path& file) {
 
 }  // namespace
 
-Volume read_volume(const fs::path& file, const ReadOptions& opts, VolumeFileInfo* info) {
-  VolumeFileInfo local;
-  VolumeFileInfo& inf = info ? *info : local;
+namespace {
+
+std::string bytes_string(uint64_t b) {
+  const char* units[] = {"KiB", "MiB", "GiB", "TiB"};
+  double x = static_cast<double>(b);
+  if (x < 1024) return std::to_string(b) + " bytes";
+  int u = -1;
+  while (x >= 1024 && u < 3) x /= 1024, ++u;
+  return fmt::format("{:.1f} {}", x, units[u]);
+}
+
+// Reads the grid and the chosen volume's voxels into `out`.
+Grid read_any(const fs::path& file, const ReadOptions& opts, VolumeFileInfo& inf, VoxelSink& out) {
   inf = VolumeFileInfo{};
   Format f = by_extension(file);
   if (f == Format::Unknown) f = opts.raw.dims ? Format::Raw : by_content(file);
-  Volume v;
+  Grid g;
   switch (f) {
-    case Format::Nifti: v = read_nifti(file, opts, inf); break;
-    case Format::Nrrd: v = read_nrrd(file, opts, inf); break;
-    case Format::MetaImage: v = read_metaimage(file, opts, inf); break;
-    case Format::Raw: v = read_raw(file, opts, inf); break;
+    case Format::Nifti: g = read_nifti(file, opts, inf, out); break;
+    case Format::Nrrd: g = read_nrrd(file, opts, inf, out); break;
+    case Format::MetaImage: g = read_metaimage(file, opts, inf, out); break;
+    case Format::Raw: g = read_raw(file, opts, inf, out); break;
     case Format::Unknown:
       fail(ErrorKind::Unsupported, file.string() + ": unknown volume format; expected .nii, .nii.gz, .hdr/.img, .nrrd, "
                                                    ".nhdr, .mha, .mhd, or headerless raw with --dims and --type");
   }
-  inf.orientation = orientation_codes(v.grid.voxel_to_world);
-  int64_t nan = 0, inf_count = 0;
-  for (float x : v.data) {
-    nan += std::isnan(x);
-    inf_count += std::isinf(x);
-  }
+  inf.orientation = orientation_codes(g.voxel_to_world);
+  return g;
+}
+
+void refuse_nonfinite(const fs::path& file, int64_t nan, int64_t inf_count, VolumeFileInfo& inf, const ReadOptions& opts) {
   inf.nonfinite = nan + inf_count;
   if (inf.nonfinite > 0 && !opts.allow_nonfinite)
     fail(ErrorKind::InvalidInput, file.string() + ": " + std::to_string(inf.nonfinite) + " voxels are not finite (" +
                                       std::to_string(nan) + " NaN, " + std::to_string(inf_count) +
                                       " Inf); expected finite intensities for segmentation and meshing");
+}
+
+template <class T>
+T typed_at(const unsigned char* p) {
+  T v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+double typed_value(const unsigned char* p, DataType t) {
+  switch (t) {
+    case DataType::UInt8: return typed_at<uint8_t>(p);
+    case DataType::Int8: return typed_at<int8_t>(p);
+    case DataType::UInt16: return typed_at<uint16_t>(p);
+    case DataType::Int16: return typed_at<int16_t>(p);
+    case DataType::UInt32: return typed_at<uint32_t>(p);
+    case DataType::Int32: return typed_at<int32_t>(p);
+    case DataType::Float32: return typed_at<float>(p);
+    case DataType::Float64: return typed_at<double>(p);
+  }
+  return 0;
+}
+
+}  // namespace
+
+namespace detail {
+
+void check_memory(const std::string& file, const std::array<int64_t, 3>& dims, uint64_t bytes, uint64_t held,
+                  const std::string& what, const ReadOptions& opts) {
+  const uint64_t limit = opts.max_bytes ? *opts.max_bytes : available_memory();
+  if (bytes <= limit && held <= limit - bytes) return;
+  fail(ErrorKind::InvalidInput,
+       fmt::format("{}: needs {} for {} {}{}, {} {}", file, bytes_string(bytes + held), dims_string(dims), what,
+                   held ? fmt::format(" ({} already in use)", bytes_string(held)) : "",
+                   opts.max_bytes ? "the memory limit is" : "the machine has", bytes_string(limit) + (opts.max_bytes ? "" : " available")));
+}
+
+void start_voxels(VoxelSink& out, const std::string& file, const Grid& g, DataType stored, const ReadOptions& opts) {
+  const auto n = static_cast<uint64_t>(g.voxel_count());
+  const std::size_t size = out.typed ? size_of(stored) : sizeof(float);
+  check_memory(file, g.dims, n * size, 0, std::string(out.typed ? to_string(stored) : "float32") + " voxels", opts);
+  // Address space only: pages are touched as the voxels arrive.
+  if (out.typed) out.raw.reserve(static_cast<std::size_t>(n) * size);
+  else out.f.reserve(static_cast<std::size_t>(n));
+}
+
+}  // namespace detail
+
+uint64_t available_memory() {
+  if (std::FILE* f = std::fopen("/proc/meminfo", "r")) {
+    char line[256];
+    unsigned long long kb = 0;
+    bool found = false;
+    while (!found && std::fgets(line, sizeof line, f)) found = std::sscanf(line, "MemAvailable: %llu kB", &kb) == 1;
+    std::fclose(f);
+    if (found) return static_cast<uint64_t>(kb) * 1024;
+  }
+  const long pages = sysconf(_SC_AVPHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  if (pages > 0 && page > 0) return static_cast<uint64_t>(pages) * static_cast<uint64_t>(page);
+  return std::numeric_limits<uint64_t>::max();
+}
+
+Volume read_volume(const fs::path& file, const ReadOptions& opts, VolumeFileInfo* info) {
+  VolumeFileInfo local;
+  VolumeFileInfo& inf = info ? *info : local;
+  VoxelSink sink;
+  Volume v;
+  v.grid = read_any(file, opts, inf, sink);
+  v.data = std::move(sink.f);
+  HEWMESH_ASSERT(static_cast<int64_t>(v.data.size()) == v.grid.voxel_count(), "reader returned a short volume");
+  v.source_type = (inf.scl_slope != 1.0 || inf.scl_inter != 0.0) ? DataType::Float32 : inf.type;
+  int64_t nan = 0, inf_count = 0;
+  for (float x : v.data) {
+    nan += std::isnan(x);
+    inf_count += std::isinf(x);
+  }
+  refuse_nonfinite(file, nan, inf_count, inf, opts);
+  return v;
+}
+
+double TypedVolume::value(int64_t i) const {
+  return typed_value(bytes.data() + static_cast<std::size_t>(i) * size_of(type), type);
+}
+
+TypedVolume read_volume_typed(const fs::path& file, const ReadOptions& opts, VolumeFileInfo* info) {
+  VolumeFileInfo local;
+  VolumeFileInfo& inf = info ? *info : local;
+  VoxelSink sink;
+  sink.typed = true;
+  TypedVolume v;
+  v.grid = read_any(file, opts, inf, sink);
+  v.type = inf.type;
+  v.bytes = std::move(sink.raw);
+  const int64_t n = v.grid.voxel_count();
+  HEWMESH_ASSERT(v.bytes.size() == static_cast<std::size_t>(n) * size_of(v.type), "reader returned a short volume");
+  if (inf.scl_slope != 1.0 || inf.scl_inter != 0.0) {  // the scaled values, in float64
+    check_memory(file.string(), v.grid.dims, static_cast<uint64_t>(n) * 8, v.bytes.size(), "float64 voxels (scaled)", opts);
+    std::vector<unsigned char> scaled(static_cast<std::size_t>(n) * 8);
+    for (int64_t i = 0; i < n; ++i) {
+      const double x = v.value(i) * inf.scl_slope + inf.scl_inter;
+      std::memcpy(scaled.data() + 8 * i, &x, 8);
+    }
+    v.bytes = std::move(scaled);
+    v.type = DataType::Float64;
+  }
+  int64_t nan = 0, inf_count = 0;
+  if (v.type == DataType::Float32 || v.type == DataType::Float64)
+    for (int64_t i = 0; i < n; ++i) {
+      const double x = v.value(i);
+      nan += std::isnan(x);
+      inf_count += std::isinf(x);
+    }
+  refuse_nonfinite(file, nan, inf_count, inf, opts);
   return v;
 }
 
@@ -124,6 +251,8 @@ LabelVolume read_labels(const fs::path& file, const ReadOptions& opts) {
   ReadOptions o = opts;
   o.allow_nonfinite = true;  // reported below as non-integer
   Volume v = read_volume(file, o);
+  check_memory(file.string(), v.grid.dims, static_cast<uint64_t>(v.grid.voxel_count()) * 2, v.data.size() * sizeof(float),
+               "uint16 labels", opts);
   LabelVolume l(v.grid);
   int64_t bad_int = 0, negative = 0, too_big = 0, first = -1;
   float first_value = 0;
@@ -181,6 +310,23 @@ void write_volume(const Volume& v, const fs::path& file) {
   const VoxelSource s = source_of(v);
   switch (out_format(file)) {
     case OutFormat::Nifti: write_nifti(v, file); break;
+    case OutFormat::Nrrd: write_nrrd(s, file); break;
+    case OutFormat::MetaImage: write_metaimage(s, file); break;
+  }
+}
+
+void write_volume(const TypedVolume& v, const fs::path& file, std::optional<DataType> type) {
+  HEWMESH_ASSERT(v.bytes.size() == static_cast<std::size_t>(v.grid.voxel_count()) * size_of(v.type),
+                 "typed volume size != voxel count");
+  VoxelSource s = source_of(v);
+  if (type) {
+    if (!fits_exactly(s, *type))
+      fail(ErrorKind::InvalidInput, file.string() + ": voxel values do not fit the requested type " + std::string(to_string(*type)) +
+                                        " exactly; expected a type that holds every " + to_string(v.type) + " value");
+    s.type = *type;
+  }
+  switch (out_format(file)) {
+    case OutFormat::Nifti: write_nifti(v, file, {1, s.type}); break;
     case OutFormat::Nrrd: write_nrrd(s, file); break;
     case OutFormat::MetaImage: write_metaimage(s, file); break;
   }

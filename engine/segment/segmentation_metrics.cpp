@@ -32,18 +32,30 @@ SegmentationScores evaluate_segmentation(const LabelVolume& seg, const LabelVolu
     fail(ErrorKind::InvalidInput, "segmentation and truth have different dimensions");
   if (region && region->grid.dims != seg.grid.dims)
     fail(ErrorKind::InvalidInput, "the evaluation mask's dimensions differ from the segmentation's");
-  if (classes < 1 || classes > 65536) fail(ErrorKind::InvalidInput, "class count out of range");
+  if (classes < 0 || classes > 65536) fail(ErrorKind::InvalidInput, "class count out of range");
   SegmentationScores s;
+  // Dense index of each label: 0..classes-1 as they are, or (classes = 0) the labels present, ascending.
+  std::vector<int32_t> dense(65536, -1);
+  if (classes > 0) {
+    for (int k = 0; k < classes; ++k) dense[static_cast<std::size_t>(k)] = k;
+  } else {
+    for (std::size_t i = 0; i < seg.data.size(); ++i)
+      if (!region || region->data[i]) dense[truth.data[i]] = dense[seg.data[i]] = 0;
+    for (std::size_t l = 0; l < dense.size(); ++l)
+      if (dense[l] == 0) dense[l] = classes++;
+  }
+  for (std::size_t l = 0; l < dense.size(); ++l)
+    if (dense[l] >= 0) s.labels.push_back(static_cast<uint16_t>(l));
   s.classes = classes;
   const auto C = static_cast<std::size_t>(classes);
   s.confusion.assign(C * C, 0);
   for (std::size_t i = 0; i < seg.data.size(); ++i) {
     if (region && !region->data[i]) continue;
-    const std::size_t t = truth.data[i], g = seg.data[i];
-    if (t >= C || g >= C)
-      fail(ErrorKind::InvalidInput, "label " + std::to_string(std::max(t, g)) + " at voxel " + std::to_string(i) +
-                                        " is outside [0, " + std::to_string(classes) + ")");
-    ++s.confusion[t * C + g];
+    const int32_t t = dense[truth.data[i]], g = dense[seg.data[i]];
+    if (t < 0 || g < 0)
+      fail(ErrorKind::InvalidInput, "label " + std::to_string(t < 0 ? truth.data[i] : seg.data[i]) + " at voxel " +
+                                        std::to_string(i) + " is outside [0, " + std::to_string(classes) + ")");
+    ++s.confusion[static_cast<std::size_t>(t) * C + static_cast<std::size_t>(g)];
     ++s.evaluated;
   }
   int64_t correct = 0;

@@ -20,7 +20,7 @@ expect_error() {
   "$HEWMESH" "$@" > out.txt 2> err.txt
   local rc=$?
   local lines
-  lines=$(grep -c "" err.txt)
+  lines=$(grep -vc "^Run with --help" err.txt)
   if [ $rc -ne 2 ]; then fail "$* -> exit $rc, expected 2 ($(head -c 300 err.txt))"; return; fi
   if [ "$lines" -ne 1 ]; then fail "$* -> $lines lines on stderr, expected 1: $(head -c 300 err.txt)"; return; fi
   grep -qF -- "$file" err.txt || fail "$* -> message does not name $file: $(cat err.txt)"
@@ -164,6 +164,100 @@ expect_error "empty file" empty.vtu check empty.vtu
 expect_error "no such file" missing.msh check missing.msh
 mkdir -p dir.mesh
 expect_error "is a directory" dir.mesh check dir.mesh
+
+# --- volume headers that claim more than the file or the machine holds -------------------------------
+# A gzip NIfTI whose header claims 2048x2048x1024 float32 (16 GiB) over 20 MB of data: refused as
+# truncated with memory that grew with the data, never the 16 GiB the header asks for.
+"$PY" - <<'PY' || fail "cannot make big.nii.gz"
+import gzip, os, struct
+h = bytearray(348)
+struct.pack_into("<i", h, 0, 348)
+struct.pack_into("<8h", h, 40, 3, 2048, 2048, 1024, 1, 1, 1, 1)
+struct.pack_into("<hh", h, 70, 16, 32)          # float32
+struct.pack_into("<8f", h, 76, 1, 1, 1, 1, 1, 1, 1, 1)
+struct.pack_into("<f", h, 108, 352.0)
+h[344:348] = b"n+1\0"
+with gzip.open("big.nii.gz", "wb", compresslevel=1) as f:
+    f.write(bytes(h) + bytes(4) + os.urandom(20 << 20))
+PY
+"$PY" - "$HEWMESH" <<'PY' || fail "big.nii.gz: $(cat err.txt)"
+import resource, subprocess, sys
+r = subprocess.run([sys.argv[1], "info", "big.nii.gz"], capture_output=True, text=True)
+open("err.txt", "w").write(r.stderr)
+peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+assert r.returncode == 2 and "truncated" in r.stderr and r.stderr.count("\n") == 1, (r.returncode, r.stderr)
+assert peak_mb < 400, "peak memory %.0f MB for 20 MB of data" % peak_mb
+PY
+# An uncompressed header claiming 1 TiB of uint8 on a sparse file of that size: refused by memory (4 TiB of
+# floats), before anything is allocated.
+"$PY" - <<'PY' && expect_error "needs 4.0 TiB for 32767x32767x1024 float32 voxels, the machine has" huge.nii info huge.nii
+import struct
+h = bytearray(352)
+struct.pack_into("<i", h, 0, 348)
+struct.pack_into("<8h", h, 40, 3, 32767, 32767, 1024, 1, 1, 1, 1)
+struct.pack_into("<hh", h, 70, 2, 8)            # uint8
+struct.pack_into("<8f", h, 76, 1, 1, 1, 1, 1, 1, 1, 1)
+struct.pack_into("<f", h, 108, 352.0)
+h[344:348] = b"n+1\0"
+with open("huge.nii", "wb") as f:
+    f.write(h)
+    f.truncate(352 + 32767 * 32767 * 1024)
+PY
+rm -f huge.nii
+
+# --- convert keeps every voxel type and value exactly ---------------------------------------------------
+if "$PY" -c "import nibabel, numpy" 2> /dev/null; then
+  "$PY" - <<'PY' || fail "cannot make the exact-value volumes"
+import nibabel as nib, numpy as np
+vals = {"uint32": [16777217, 4294967295, 0, 1], "int32": [-2147483648, 2147483647, -1, 16777217],
+        "float64": [0.1 + 0.2, 1e-300, -1.7976931348623157e308, 1 / 3], "uint16": [65535, 0, 1, 65534],
+        "int8": [-128, 127, 0, -1]}
+for t, v in vals.items():
+    img = nib.Nifti1Image(np.array(v, dtype=t).reshape(2, 2, 1), np.diag([0.5, 0.7, 1.1, 1]))
+    img.header.set_data_dtype(t)
+    nib.save(img, "exact_%s.nii" % t)
+PY
+  for t in uint32 int32 float64 uint16 int8; do
+    prev=exact_$t.nii
+    for out in a.nrrd b.mha c.nhdr d.mhd e.nii.gz f.nii; do
+      "$HEWMESH" -q convert $prev ${t}_$out 2> err.txt || { fail "convert $prev -> ${t}_$out: $(cat err.txt)"; break; }
+      prev=${t}_$out
+    done
+    "$PY" - exact_$t.nii ${t}_f.nii <<'PY' || fail "$t values or type changed through NRRD, MetaImage and NIfTI"
+import sys, nibabel as nib, numpy as np
+a, b = nib.load(sys.argv[1]), nib.load(sys.argv[2])
+assert a.get_data_dtype() == b.get_data_dtype(), (a.get_data_dtype(), b.get_data_dtype())
+x, y = np.asanyarray(a.dataobj), np.asanyarray(b.dataobj)
+assert x.dtype == y.dtype and x.tobytes() == y.tobytes(), (x.ravel(), y.ravel())
+assert np.allclose(a.affine, b.affine)
+PY
+  done
+  expect_error "do not fit the requested type uint8" out8.nii convert exact_uint16.nii out8.nii --output-type uint8
+  [ -e out8.nii ] && fail "a refused convert left out8.nii"
+  "$HEWMESH" -q convert exact_uint16.nii out32.nii --output-type int32 2> err.txt || fail "--output-type int32: $(cat err.txt)"
+  "$PY" -c "import nibabel as nib; i = nib.load('out32.nii'); assert str(i.get_data_dtype()) == 'int32', i.get_data_dtype(); assert int(i.dataobj[0,0,0]) == 65535" \
+    || fail "--output-type int32 did not store int32"
+  expect_error "--output-type 'int12'" int12 convert exact_uint16.nii o.nii --output-type int12
+
+  # --- evaluate with labels up to 65535 needs memory for the labels present only -----------------------
+  "$PY" - <<'PY' || fail "cannot make the label volumes"
+import nibabel as nib, numpy as np
+seg = np.zeros((8, 8, 8), np.uint16); seg[2:6, 2:6, 2:6] = 65535; seg[0, 0, 0] = 300
+truth = seg.copy(); truth[0, 0, 0] = 0
+for name, v in (("seg65535.nii", seg), ("truth65535.nii", truth)):
+    nib.save(nib.Nifti1Image(v, np.eye(4)), name)
+PY
+  "$PY" - "$HEWMESH" <<'PY' || fail "evaluate with label 65535: $(cat err.txt)"
+import json, resource, subprocess, sys
+r = subprocess.run([sys.argv[1], "evaluate", "seg65535.nii", "--truth", "truth65535.nii", "--json"], capture_output=True, text=True)
+open("err.txt", "w").write(r.stderr)
+assert r.returncode == 0, r.stderr
+j = json.loads(r.stdout)
+assert j["labels"] == [0, 300, 65535], j["labels"]
+assert len(j["confusion"]) == 3 and j["confusion"][0][1] == 1, j["confusion"]
+assert resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss < 200 * 1024
+PY
+fi
 
 ls -a | grep -q "hewmesh-tmp" && fail "temporaries left behind: $(ls -a | grep hewmesh-tmp)"
 [ $failures -eq 0 ] && echo "all bad-file checks passed"

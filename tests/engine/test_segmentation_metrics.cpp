@@ -53,3 +53,16 @@ TEST_CASE("SCV is the population standard deviation over the mean, in percent", 
   std::array<double, 3> same{5, 5, 5};
   CHECK(segment::segmentation_coefficient_of_variation(same) == 0.0);
 }
+
+TEST_CASE("without a class count the confusion matrix covers only the labels present, up to 65535", "[segment][metrics]") {
+  LabelVolume seg(Grid::axis_aligned({4, 1, 1}, {1, 1, 1})), truth = seg;
+  seg.data = {0, 65535, 65535, 7};
+  truth.data = {0, 65535, 7, 7};
+  const segment::SegmentationScores s = segment::evaluate_segmentation(seg, truth, nullptr, 0);
+  CHECK(s.classes == 3);
+  CHECK(s.labels == std::vector<uint16_t>{0, 7, 65535});
+  CHECK(s.confusion.size() == 9);
+  CHECK(s.confusion_at(1, 2) == 1);  // truth 7 segmented as 65535
+  CHECK(s.sa == Approx(75.0));
+  CHECK(s.dice[2] == Approx(2.0 / 3.0));
+}

@@ -215,3 +215,58 @@ TEST_CASE("a failed write leaves no partial file and keeps the existing target",
   for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
   CHECK(files == 1);
 }
+
+TEST_CASE("a volume that needs more memory than the limit is refused before allocating, naming both sizes",
+          "[io][errors][memory]") {
+  const auto dir = scratch_dir("volume_memory_limit");
+  for (const char* name : {"m.nii", "m.nii.gz", "m.nrrd", "m.mha"}) {
+    INFO(name);
+    const fs::path f = dir / name;
+    const Volume v = random_volume_of(DataType::UInt8, {10, 10, 10});
+    name[2] == 'n' && name[3] == 'i' ? io::write_nifti(v, f) : io::write_volume(v, f);
+    io::ReadOptions o;
+    o.max_bytes = 3999;  // 1000 floats need 4000 bytes
+    expect_refused(f, ErrorKind::InvalidInput, {"needs 3.9 KiB", "10x10x10 float32 voxels", "the memory limit is"}, o);
+    o.max_bytes = 4000;
+    CHECK(io::read_volume(f, o).data.size() == 1000);
+    o.max_bytes = 5999;  // labels need 2 bytes a voxel more
+    CHECK_THROWS_WITH(io::read_labels(f, o), Catch::Contains("uint16 labels"));
+    o.max_bytes = 1000;  // the stored uint8 values fit where floats do not
+    CHECK(io::read_volume_typed(f, o).bytes.size() == 1000);
+  }
+  CHECK(io::available_memory() > (uint64_t{1} << 20));
+}
+
+TEST_CASE("read_volume_typed keeps every stored type and value, which write_volume stores again exactly",
+          "[io][typed]") {
+  const auto dir = scratch_dir("volume_typed");
+  io::TypedVolume v;
+  v.grid = Grid::axis_aligned({3, 1, 1}, {0.5, 1, 2});
+  auto put = [&](DataType t, auto... x) {
+    v.type = t;
+    v.bytes.clear();
+    for (auto y : {x...}) {
+      const auto* p = reinterpret_cast<const unsigned char*>(&y);
+      v.bytes.insert(v.bytes.end(), p, p + sizeof y);
+    }
+  };
+  for (int k = 0; k < 3; ++k) {
+    if (k == 0) put(DataType::UInt32, uint32_t{16777217}, uint32_t{4294967295u}, uint32_t{0});
+    if (k == 1) put(DataType::Int32, int32_t{-2147483647 - 1}, int32_t{16777217}, int32_t{-1});
+    if (k == 2) put(DataType::Float64, 0.1 + 0.2, 1e-300, -1.0 / 3);
+    for (const char* name : {"t.nii", "t.nii.gz", "t.nrrd", "t.nhdr", "t.mha", "t.mhd"}) {
+      INFO(to_string(v.type) << " " << name);
+      io::write_volume(v, dir / name);
+      const io::TypedVolume r = io::read_volume_typed(dir / name);
+      CHECK(r.type == v.type);
+      CHECK(r.bytes == v.bytes);
+    }
+  }
+  put(DataType::UInt16, uint16_t{65535}, uint16_t{0}, uint16_t{1});
+  CHECK_THROWS_WITH(io::write_volume(v, dir / "u8.nii", DataType::UInt8), Catch::Contains("do not fit the requested type uint8"));
+  CHECK_FALSE(fs::exists(dir / "u8.nii"));
+  io::write_volume(v, dir / "i32.nrrd", DataType::Int32);
+  const io::TypedVolume r = io::read_volume_typed(dir / "i32.nrrd");
+  CHECK(r.type == DataType::Int32);
+  CHECK(r.value(0) == 65535);
+}

@@ -1,4 +1,4 @@
-# libFuzzer targets for each volume reader (clang only: -DHEWMESH_FUZZ=ON with CC=clang CXX=clang++).
+# libFuzzer targets for each volume reader and each mesh reader (clang only: -DHEWMESH_FUZZ=ON with CC=clang CXX=clang++).
 # The readers are compiled again here, from the same sources, with coverage and ASan/UBSan, into a small
 # library of their own, so the fuzz build needs nothing of host/ or tools/ to be built:
 #   cmake --build build-fuzz --target hewmesh_fuzz_all
@@ -8,8 +8,8 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 endif()
 set(_fuzz_flags -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
 file(GLOB _io_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/engine/io/*.cpp)
-add_library(hewmesh_io_fuzz STATIC ${_io_sources} ${PROJECT_SOURCE_DIR}/engine/src/volume.cpp
-                                   ${PROJECT_SOURCE_DIR}/engine/src/error.cpp)
+add_library(hewmesh_io_fuzz STATIC ${_io_sources} ${PROJECT_SOURCE_DIR}/engine/core/volume.cpp
+                                   ${PROJECT_SOURCE_DIR}/engine/core/error.cpp)
 target_include_directories(hewmesh_io_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/engine/include)
 target_link_libraries(hewmesh_io_fuzz PUBLIC Eigen3::Eigen PRIVATE hewmesh::nifti ZLIB::ZLIB fmt::fmt)
 target_compile_definitions(hewmesh_io_fuzz PUBLIC HEWMESH_VERSION="${PROJECT_VERSION}")
@@ -19,6 +19,14 @@ target_link_options(hewmesh_io_fuzz PUBLIC -fsanitize=address,undefined)
 add_custom_target(hewmesh_fuzz_all)
 foreach(fmt nifti nrrd metaimage raw)
   add_executable(fuzz_${fmt} fuzz_reader.cpp)
+  target_compile_definitions(fuzz_${fmt} PRIVATE HEWMESH_FUZZ_FORMAT="${fmt}")
+  target_compile_options(fuzz_${fmt} PRIVATE -fsanitize=fuzzer)
+  target_link_options(fuzz_${fmt} PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(fuzz_${fmt} PRIVATE hewmesh_io_fuzz)
+  add_dependencies(hewmesh_fuzz_all fuzz_${fmt})
+endforeach()
+foreach(fmt vtu msh medit abaqus)
+  add_executable(fuzz_${fmt} fuzz_mesh_reader.cpp)
   target_compile_definitions(fuzz_${fmt} PRIVATE HEWMESH_FUZZ_FORMAT="${fmt}")
   target_compile_options(fuzz_${fmt} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${fmt} PRIVATE -fsanitize=fuzzer)

@@ -1,10 +1,12 @@
 // hewmesh convert IN OUT: reads any supported volume and writes it as NIfTI (.nii, .nii.gz), NRRD (.nrrd,
-// .nhdr) or MetaImage (.mha, .mhd), keeping its geometry and, where the values allow, its voxel type.
+// .nhdr) or MetaImage (.mha, .mhd), keeping its geometry, its voxel type and every value exactly (integers
+// of every width, float64 as float64), or stored as --output-type when every value fits that type.
 #include <hewmesh/io/volume_io.h>
 
 #include <fmt/format.h>
 
 #include <memory>
+#include <optional>
 
 #include "commands.h"
 #include "terminal.h"
@@ -17,16 +19,17 @@ namespace {
 struct ConvertArgs {
   std::string in, out;
   io::ReadOptions read;
+  std::optional<DataType> out_type;
 };
 
 void run_convert(const GlobalOptions& g, ConvertArgs& a) {
   a.read.allow_nonfinite = true;  // a conversion copies NaN/Inf as they are
   io::VolumeFileInfo info;
-  Volume v = io::read_volume(a.in, a.read, &info);
+  const io::TypedVolume v = io::read_volume_typed(a.in, a.read, &info);
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
-  io::write_volume(v, a.out);
-  notice(g, fmt::format("{} ({}, {} {}, {}) -> {}", a.in, info.format, v.grid.dims[0], v.grid.dims[1],
-                        v.grid.dims[2], to_string(info.type), a.out));
+  io::write_volume(v, a.out, a.out_type);
+  notice(g, fmt::format("{} ({}, {} {}, {}) -> {} ({})", a.in, info.format, v.grid.dims[0], v.grid.dims[1],
+                        v.grid.dims[2], to_string(info.type), a.out, to_string(a.out_type.value_or(v.type))));
 }
 
 }  // namespace
@@ -37,6 +40,21 @@ void register_convert(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("IN", a->in, "input volume")->required();
   cmd->add_option("OUT", a->out, "output volume; format from the extension")->required();
   add_read_options(cmd, a->read);
+  cmd->add_option_function<std::string>(
+         "--output-type",
+         [a](const std::string& s) {
+           io::RawOptions t;
+           try {
+             io::parse_raw_type(s, t);
+           } catch (const Error& e) {
+             throw CLI::ValidationError(std::string(e.what()).replace(0, 6, "--output-type"));
+           }
+           if (t.big_endian) throw CLI::ValidationError("--output-type '" + s + "': outputs are little-endian; drop 'be'");
+           a->out_type = t.type;
+         },
+         "stored voxel type of OUT (uint8, int8, uint16, int16, uint32, int32, float32, float64); default: the "
+         "input's, so that every value is kept exactly; refused when a value does not fit")
+      ->type_name("TYPE");
   cmd->callback([&g, a] { run_convert(g, *a); });
 }
 

@@ -224,17 +224,13 @@ void evaluate_command(const GlobalOptions&, const EvaluateOptions& o) {
     region = std::make_unique<LabelVolume>(truth.grid, 0);
     for (std::size_t i = 0; i < truth.data.size(); ++i) region->data[i] = truth.data[i] != 0;
   }
-  int classes = o.classes;
-  if (classes <= 0) {
-    uint16_t mx = 0;
-    for (auto v : seg.data) mx = std::max(mx, v);
-    for (auto v : truth.data) mx = std::max(mx, v);
-    classes = mx + 1;
-  }
-  segment::SegmentationScores s = segment::evaluate_segmentation(seg, truth, region.get(), classes);
+  // Without --classes, the confusion matrix covers the labels present (any values up to 65535).
+  segment::SegmentationScores s = segment::evaluate_segmentation(seg, truth, region.get(), std::max(o.classes, 0));
+  const int classes = s.classes;
   nlohmann::json j;
   j["sa"] = s.sa;
   j["br"] = s.br;
+  j["labels"] = s.labels;
   j["dice"] = s.dice;
   j["evaluated_voxels"] = s.evaluated;
   j["truth_boundary_voxels"] = s.truth_boundary;
@@ -249,7 +245,8 @@ void evaluate_command(const GlobalOptions&, const EvaluateOptions& o) {
     std::printf("%s\n", j.dump().c_str());
   } else {
     std::printf("SA %.2f%%  BR %.2f%%  over %lld voxels\n", s.sa, s.br, static_cast<long long>(s.evaluated));
-    for (int k = 0; k < classes; ++k) std::printf("  class %d  Dice %.4f\n", k, s.dice[static_cast<std::size_t>(k)]);
+    for (int k = 0; k < classes; ++k)
+      std::printf("  class %d  Dice %.4f\n", s.labels[static_cast<std::size_t>(k)], s.dice[static_cast<std::size_t>(k)]);
   }
 }
 
@@ -316,7 +313,7 @@ void register_segment(CLI::App& app, GlobalOptions& g) {
     cmd->add_option("--region", o->region, "all | truth (voxels whose mapped truth is non-zero), when no --mask")
         ->check(CLI::IsMember({"all", "truth"}))
         ->capture_default_str();
-    cmd->add_option("--classes", o->classes, "number of classes (default: largest label + 1)");
+    cmd->add_option("--classes", o->classes, "number of classes: labels 0..N-1 (default: the labels present, any values up to 65535)");
     cmd->add_flag("--json", o->json, "print JSON");
     add_read_options(cmd, o->read);
     cmd->callback([&g, o] { evaluate_command(g, *o); });

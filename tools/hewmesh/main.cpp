@@ -4,6 +4,8 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <new>
+#include <stdexcept>
 
 #include "commands.h"
 
@@ -45,6 +47,9 @@ int main(int argc, char** argv) {
     return exit_code(e.kind());
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "hewmesh: error: out of memory\n");
+    return 2;
+  } catch (const std::length_error&) {  // an allocation larger than any vector can hold
+    std::fprintf(stderr, "hewmesh: error: out of memory (an allocation beyond the address space)\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hewmesh: internal error: %s\n", e.what());

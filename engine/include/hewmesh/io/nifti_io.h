@@ -3,6 +3,7 @@
 // The grid's voxel_to_world is written as the sform and, as nearly as a rigid+scale quaternion allows, the
 // qform; codes come from the grid (sform_code/qform_code), else 1 (scanner-anatomical).
 #pragma once
+#include <hewmesh/io/volume_io.h>
 #include <hewmesh/volume.h>
 
 #include <filesystem>
@@ -18,5 +19,6 @@ struct NiftiWriteOptions {
 // file: .nii or .nii.gz (one file), or .hdr / .hdr.gz (header + .img / .img.gz data file). Atomic.
 void write_nifti(const Volume& v, const std::filesystem::path& file, const NiftiWriteOptions& opts = {});
 void write_nifti(const LabelVolume& v, const std::filesystem::path& file, const NiftiWriteOptions& opts = {});
+void write_nifti(const TypedVolume& v, const std::filesystem::path& file, const NiftiWriteOptions& opts = {});
 
 }  // namespace hewmesh::io

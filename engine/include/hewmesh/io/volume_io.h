@@ -9,8 +9,10 @@
 // A headerless raw file and a NRRD without a `space` field have no frame: they get the axis-aligned
 // transform diag(spacing) with origin 0, read as RAS (nibabel's convention for a bare array), so a
 // BrainWeb raw phantom lines up index for index with NIfTI volumes that carry an identity affine.
-// Intensities are float in memory with NIfTI's scl_slope/scl_inter applied. Every reader checks the file
-// before allocating (dims >= 1, no 64-bit overflow, enough bytes for the header's dims) and reports a
+// Intensities are float in memory with NIfTI's scl_slope/scl_inter applied (read_volume_typed keeps the
+// stored type instead). Every reader checks the file before allocating (dims >= 1, no 64-bit overflow,
+// enough bytes for the header's dims, the memory the voxels need against ReadOptions::max_bytes; gzip data
+// is inflated chunk by chunk into memory that grows with what actually arrives) and reports a
 // bad file as one hewmesh::Error line naming the file and what was expected (InvalidInput, Io or
 // Unsupported). Every writer writes a temporary beside the target and renames it on success (atomic_write.h).
 #pragma once
@@ -41,7 +43,14 @@ struct ReadOptions {
   // NaN/Inf voxels are refused (with their count) unless this is set: segmentation and meshing need
   // finite intensities; `info` and `convert` set it to report or copy them.
   bool allow_nonfinite = false;
+  // The most bytes a read may allocate for the voxels (4 per voxel for read_volume, the stored size for
+  // read_volume_typed, 2 more for read_labels); unset: the machine's available memory (available_memory()).
+  // A volume that needs more is refused before anything is allocated, with both sizes in the message.
+  std::optional<uint64_t> max_bytes;
 };
+
+// Memory the system can give without swapping (MemAvailable of /proc/meminfo, else free physical pages).
+uint64_t available_memory();
 
 struct VolumeFileInfo {
   std::string format;        // "nifti1", "nifti2", "analyze", "nrrd", "metaimage", "raw"
@@ -59,6 +68,24 @@ struct VolumeFileInfo {
 
 // Reads any supported volume (format from the extension, else from the content). Throws Error.
 Volume read_volume(const std::filesystem::path& file, const ReadOptions& opts = {}, VolumeFileInfo* info = nullptr);
+
+// A volume with its voxels exactly as the file stores them: the stored type and values, in native byte
+// order (NIfTI data with scl_slope/scl_inter comes as the scaled values in float64), for lossless
+// conversion between formats.
+struct TypedVolume {
+  Grid grid;
+  DataType type = DataType::UInt8;
+  std::vector<unsigned char> bytes;  // grid.voxel_count() × size_of(type)
+  double value(int64_t i) const;     // voxel i as a double (exact for every type)
+};
+
+// Reads any supported volume as read_volume does, keeping the stored voxel type. Throws Error.
+TypedVolume read_volume_typed(const std::filesystem::path& file, const ReadOptions& opts = {},
+                              VolumeFileInfo* info = nullptr);
+
+// Writes by extension as write_volume, stored as `type` (default: v.type). Throws Error(InvalidInput)
+// naming the file when a value does not fit `type` exactly (a float type takes every value, rounded).
+void write_volume(const TypedVolume& v, const std::filesystem::path& file, std::optional<DataType> type = {});
 
 // Reads an integer-valued image as labels. Throws Error(InvalidInput) naming the file on non-integer,
 // negative or > 65535 values (with the count and the first offending voxel).
