@@ -1,6 +1,7 @@
 #include <hewmesh/core/check_hex_mesh.h>
 #include <hewmesh/core/hex_topology.h>
 #include <hewmesh/core/hex_quality.h>
+#include <hewmesh/core/surface_intersections.h>
 
 #include "parallel.h"
 
@@ -178,11 +179,17 @@ void check_vertices(Checker& c) {
       c.r.unused_vertices++;
       c.issue("unused_vertex", -1, c.m.vertices[v], "vertex " + std::to_string(v));
     }
-  std::vector<std::pair<std::array<int64_t, 3>, int32_t>> keyed(c.m.vertices.size());
+  std::vector<std::pair<std::array<int64_t, 3>, int32_t>> keyed;
+  keyed.reserve(c.m.vertices.size());
   const double tol = std::max(c.p.duplicate_tolerance, 1e-300);
   for (std::size_t v = 0; v < c.m.vertices.size(); ++v) {
     const auto& x = c.m.vertices[v];
-    keyed[v] = {{std::llround(x[0] / tol), std::llround(x[1] / tol), std::llround(x[2] / tol)}, static_cast<int32_t>(v)};
+    if (!x.allFinite()) {
+      c.r.non_finite_vertices++;
+      c.issue("non_finite_vertex", -1, Eigen::Vector3d::Zero(), "vertex " + std::to_string(v));
+      continue;
+    }
+    keyed.push_back({{std::llround(x[0] / tol), std::llround(x[1] / tol), std::llround(x[2] / tol)}, static_cast<int32_t>(v)});
   }
   tbb::parallel_sort(keyed.begin(), keyed.end());
   for (std::size_t i = 1; i < keyed.size(); ++i)
@@ -191,6 +198,27 @@ void check_vertices(Checker& c) {
       c.issue("duplicate_vertex", -1, c.m.vertices[static_cast<std::size_t>(keyed[i].second)],
               "vertices " + std::to_string(keyed[i - 1].second) + ", " + std::to_string(keyed[i].second));
     }
+}
+
+// Crossing surface quads: each boundary quad and each interface quad once, as two triangles.
+void check_intersections(Checker& c, const std::vector<int64_t>& nb) {
+  std::vector<std::array<int32_t, 3>> triangles;
+  for (std::size_t h = 0; h < c.m.hexes.size(); ++h)
+    for (int f = 0; f < 6; ++f) {
+      const int64_t face = static_cast<int64_t>(6 * h) + f, other = nb[static_cast<std::size_t>(face)];
+      const bool boundary = other == kBoundaryFace;
+      const bool interface = other >= 0 && other > face && is_material_boundary(c.m, nb, face);
+      if (!boundary && !interface) continue;
+      const auto q = hex_face(c.m, h, f);
+      triangles.push_back({q[0], q[1], q[2]});
+      triangles.push_back({q[0], q[2], q[3]});
+    }
+  const auto x = find_surface_intersections(c.m.vertices, triangles);
+  for (const auto& pr : x.pairs) {
+    if (pr.a / 2 == pr.b / 2) continue;  // the two halves of one quad
+    c.r.intersecting_faces++;
+    c.issue("surface_intersection", -1, pr.location, "surface triangles " + std::to_string(pr.a) + " and " + std::to_string(pr.b) + " cross");
+  }
 }
 
 }  // namespace
@@ -209,6 +237,8 @@ std::string HexMeshCheckReport::summary() const {
   line(non_manifold_vertices, "non-manifold material-surface vertices");
   line(unused_vertices, "unused vertices");
   line(duplicate_vertices, "duplicate vertices");
+  line(non_finite_vertices, "vertices with a non-finite coordinate");
+  line(intersecting_faces, "pairs of surface triangles that cross");
   return s;
 }
 
@@ -232,6 +262,8 @@ HexMeshCheckReport check_hex_mesh(const HexMesh& mesh, const HexMeshCheckParams&
         for (int64_t n : nb) rs.overshared_faces += n == kOvershared;
         check_surfaces(cs, nb);
         rs.doublets = count_doublets(mesh, nb);
+        const bool finite = std::all_of(mesh.vertices.begin(), mesh.vertices.end(), [](const Eigen::Vector3d& v) { return v.allFinite(); });
+        if (params.surface_intersections && finite) check_intersections(cs, nb);
       },
       [&] {
         Checker cv{mesh, params, rv};
@@ -243,7 +275,8 @@ HexMeshCheckReport check_hex_mesh(const HexMesh& mesh, const HexMeshCheckParams&
                            {&r.overshared_faces, p->overshared_faces}, {&r.misoriented_faces, p->misoriented_faces},
                            {&r.open_edges, p->open_edges}, {&r.non_manifold_edges, p->non_manifold_edges},
                            {&r.non_manifold_vertices, p->non_manifold_vertices}, {&r.unused_vertices, p->unused_vertices},
-                           {&r.duplicate_vertices, p->duplicate_vertices}})
+                           {&r.duplicate_vertices, p->duplicate_vertices}, {&r.non_finite_vertices, p->non_finite_vertices},
+                           {&r.intersecting_faces, p->intersecting_faces}})
       *into += x;
     for (const auto& e : p->examples)
       if (static_cast<int>(r.examples.size()) < params.max_examples) r.examples.push_back(e);

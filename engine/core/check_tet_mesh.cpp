@@ -1,4 +1,5 @@
 #include <hewmesh/core/check_tet_mesh.h>
+#include <hewmesh/core/surface_intersections.h>
 #include <hewmesh/core/tet_quality.h>
 
 #include <tbb/parallel_for.h>
@@ -285,10 +286,16 @@ void check_vertices(Checker& c) {
       c.issue("unused_vertex", -1, c.m.vertices[v], "vertex " + std::to_string(v));
     }
   const double tol = c.p.duplicate_tolerance > 0 ? c.p.duplicate_tolerance : 1e-12;
-  std::vector<std::pair<std::array<int64_t, 3>, int32_t>> keys(c.m.vertices.size());
-  for (std::size_t v = 0; v < keys.size(); ++v) {
+  std::vector<std::pair<std::array<int64_t, 3>, int32_t>> keys;
+  keys.reserve(c.m.vertices.size());
+  for (std::size_t v = 0; v < c.m.vertices.size(); ++v) {
     const auto& x = c.m.vertices[v];
-    keys[v] = {{std::llround(x[0] / tol), std::llround(x[1] / tol), std::llround(x[2] / tol)}, static_cast<int32_t>(v)};
+    if (!x.allFinite()) {
+      c.r.non_finite_vertices++;
+      c.issue("non_finite_vertex", -1, Eigen::Vector3d::Zero(), "vertex " + std::to_string(v));
+      continue;
+    }
+    keys.push_back({{std::llround(x[0] / tol), std::llround(x[1] / tol), std::llround(x[2] / tol)}, static_cast<int32_t>(v)});
   }
   tbb::parallel_sort(keys.begin(), keys.end());  // a total order (ties broken by index): as std::sort
   for (std::size_t k = 1; k < keys.size(); ++k)
@@ -315,6 +322,8 @@ std::string TetMeshCheckReport::summary() const {
   add(non_manifold_vertices, "non-manifold vertices on a material's boundary surface");
   add(unused_vertices, "unused vertices");
   add(duplicate_vertices, "duplicate vertices");
+  add(non_finite_vertices, "vertices with a non-finite coordinate");
+  add(intersecting_faces, "pairs of surface faces that cross");
   return s;
 }
 
@@ -329,6 +338,13 @@ TetMeshCheckReport check_tet_mesh(const TetMesh& mesh, const TetMeshCheckParams&
   check_surface_edges(c, surface);
   check_surface_vertices(c, surface);
   check_vertices(c);
+  if (params.surface_intersections && r.non_finite_vertices == 0) {
+    const auto x = find_tet_surface_intersections(mesh);
+    r.intersecting_faces = static_cast<int64_t>(x.search.count());
+    for (const auto& pr : x.search.pairs)
+      c.issue("surface_intersection", -1, pr.location,
+              "surface faces " + std::to_string(pr.a) + " and " + std::to_string(pr.b) + " cross");
+  }
   return r;
 }
 

@@ -3,6 +3,7 @@
 #include <hewmesh/core/check_hex_mesh.h>
 
 #include <catch2/catch.hpp>
+#include <limits>
 
 using namespace hewmesh;
 
@@ -82,4 +83,62 @@ TEST_CASE("two cubes of one material meeting only along an edge give a non-manif
   const auto r = core::check_hex_mesh(m);
   CHECK(r.non_manifold_edges == 1);
   CHECK_FALSE(r.ok());
+}
+
+TEST_CASE("two cubes of one material meeting only at a corner give a non-manifold vertex", "[check_hex_mesh]") {
+  HexMesh m;
+  for (const auto& p : test::unit_cube()) m.vertices.push_back(p);
+  m.hexes.push_back({0, 1, 2, 3, 4, 5, 6, 7});
+  // A second unit cube from (1,1,1): its corner 0 is the first cube's corner 6.
+  std::array<int32_t, 8> h{};
+  h[0] = 6;
+  const auto c = test::unit_cube();
+  for (std::size_t k = 1; k < 8; ++k) {
+    m.vertices.push_back(c[k] + Eigen::Vector3d(1, 1, 1));
+    h[k] = static_cast<int32_t>(m.vertices.size()) - 1;
+  }
+  m.hexes.push_back(h);
+  m.materials = {2, 2};
+  auto r = core::check_hex_mesh(m);
+  INFO(r.summary());
+  CHECK(r.non_positive_hexes == 0);
+  CHECK(r.non_manifold_vertices == 1);
+  CHECK(r.non_manifold_edges == 0);
+  CHECK_FALSE(r.ok());
+  m.materials = {2, 3};
+  CHECK(core::check_hex_mesh(m).ok());
+}
+
+TEST_CASE("out-of-range indices, a short material array and a NaN coordinate are reported", "[check_hex_mesh]") {
+  HexMesh m = row({1, 1});
+  m.hexes[1][5] = 99;
+  CHECK(core::check_hex_mesh(m).bad_hexes == 1);
+  m = row({1, 1});
+  m.materials.pop_back();
+  CHECK(core::check_hex_mesh(m).bad_hexes == 1);
+  m = row({1, 2});
+  m.vertices[5].x() = std::numeric_limits<double>::quiet_NaN();
+  core::HexMeshCheckParams p;
+  p.surface_intersections = true;
+  const auto r = core::check_hex_mesh(m, p);
+  CHECK(r.non_finite_vertices == 1);
+  CHECK(r.duplicate_vertices == 0);
+  CHECK_FALSE(r.ok());
+}
+
+TEST_CASE("overlapping cubes of two materials are caught by the surface-intersection check", "[check_hex_mesh]") {
+  HexMesh m = row({1});
+  const int32_t b = static_cast<int32_t>(m.vertices.size());
+  for (int k = 0; k < 8; ++k) m.vertices.push_back(m.vertices[static_cast<std::size_t>(k)] + Eigen::Vector3d(0.5, 0.3, 0.2));
+  std::array<int32_t, 8> h = m.hexes[0];
+  for (auto& v : h) v += b;
+  m.hexes.push_back(h);
+  m.materials.push_back(2);
+  CHECK(core::check_hex_mesh(m).ok());  // off by default: every topological check passes
+  core::HexMeshCheckParams p;
+  p.surface_intersections = true;
+  const auto r = core::check_hex_mesh(m, p);
+  CHECK(r.intersecting_faces > 0);
+  CHECK_FALSE(r.ok());
+  CHECK(core::check_hex_mesh(row({1, 2, 2}), p).ok());  // interface quads are tested once, not against themselves
 }

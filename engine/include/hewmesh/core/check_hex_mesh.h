@@ -6,8 +6,10 @@
 //   * for each material, the quads that bound it (faces of its hexes on the mesh boundary or on an
 //     interface with another material) form a closed, consistently oriented 2-manifold: every edge has
 //     exactly one quad on each side and the quads around each vertex form a single fan;
-//   * no vertex is unused and no two vertices coincide (positions equal after rounding to
-//     duplicate_tolerance, in mm).
+//   * every vertex has finite coordinates, no vertex is unused and no two vertices coincide (positions
+//     equal after rounding to duplicate_tolerance, in mm);
+//   * with surface_intersections, no two surface quads (boundary or interface; each split into two
+//     triangles along its 0-2 diagonal for the test of surface_intersections.h) cross.
 // Violations are counted and the first max_examples listed with a location (mm); nothing is printed.
 // O(#H log #H) time.
 #pragma once
@@ -23,6 +25,7 @@ namespace hewmesh::core {
 struct HexMeshCheckParams {
   double duplicate_tolerance = 1e-9;  // mm
   int max_examples = 20;
+  bool surface_intersections = false;  // also look for crossing surface quads
 };
 
 struct HexMeshIssue {
@@ -46,12 +49,14 @@ struct HexMeshCheckReport {
   int64_t non_manifold_vertices = 0;  // material-surface vertices whose quads form several fans
   int64_t unused_vertices = 0;
   int64_t duplicate_vertices = 0;
+  int64_t non_finite_vertices = 0;    // a NaN or infinite coordinate
+  int64_t intersecting_faces = 0;     // pairs of surface triangles that cross (only with surface_intersections)
   std::vector<HexMeshIssue> examples;
 
   bool ok() const {
     return bad_hexes == 0 && non_positive_hexes == 0 && overshared_faces == 0 && misoriented_faces == 0 &&
            open_edges == 0 && non_manifold_edges == 0 && non_manifold_vertices == 0 && unused_vertices == 0 &&
-           duplicate_vertices == 0;
+           duplicate_vertices == 0 && non_finite_vertices == 0 && intersecting_faces == 0;
   }
   // One line per violated invariant with its count ("" when ok()).
   std::string summary() const;

@@ -7,10 +7,14 @@
 //   * for each material, the faces that bound it (faces of its tets that are on the mesh boundary or on
 //     an interface with another material) form a closed, consistently oriented 2-manifold: every edge
 //     has exactly one face on each side, and the faces around each vertex form a single fan;
-//   * no vertex is unused and no two vertices coincide (positions equal after rounding to
-//     duplicate_tolerance, in mm).
+//   * every vertex has finite coordinates, no vertex is unused and no two vertices coincide (positions
+//     equal after rounding to duplicate_tolerance, in mm);
+//   * with surface_intersections, no two surface faces (boundary or interface, surface_intersections.h)
+//     cross: a mesh can pass every test above and still overlap itself (two sheets pushed through each
+//     other, or a crack where a face meets two faces split along a hanging vertex).
 // Violations are counted and the first max_examples are listed with a location (mm) for the report;
-// nothing is printed. O(#T log) time, about 40 bytes per tet of scratch memory.
+// nothing is printed. O(#T log) time, about 40 bytes per tet of scratch memory (the intersection search,
+// off by default, is also O(#F) but costs several times the rest).
 #pragma once
 #include <hewmesh/tet_mesh.h>
 
@@ -24,6 +28,7 @@ namespace hewmesh::core {
 struct TetMeshCheckParams {
   double duplicate_tolerance = 1e-9;  // mm; vertices whose rounded positions agree are duplicates
   int max_examples = 20;              // listed issues (all are counted)
+  bool surface_intersections = false;  // also look for crossing surface faces
 };
 
 struct TetMeshIssue {
@@ -46,12 +51,14 @@ struct TetMeshCheckReport {
   int64_t non_manifold_vertices = 0;  // material-surface vertices whose faces form several fans
   int64_t unused_vertices = 0;
   int64_t duplicate_vertices = 0;
+  int64_t non_finite_vertices = 0;    // a NaN or infinite coordinate
+  int64_t intersecting_faces = 0;     // pairs of surface faces that cross (only with surface_intersections)
   std::vector<TetMeshIssue> examples;
 
   bool ok() const {
     return bad_tets == 0 && non_positive_tets == 0 && overshared_faces == 0 && misoriented_faces == 0 &&
            open_edges == 0 && non_manifold_edges == 0 && non_manifold_vertices == 0 && unused_vertices == 0 &&
-           duplicate_vertices == 0;
+           duplicate_vertices == 0 && non_finite_vertices == 0 && intersecting_faces == 0;
   }
   // One line per violated invariant with its count ("" when ok()).
   std::string summary() const;
