@@ -33,7 +33,7 @@ void unflatten(const detail::CellTable& c, std::vector<std::array<int32_t, N>>& 
 VolumeMeshFile read_volume_mesh(const std::filesystem::path& file) {
   detail::CellTable c = read_cells(file);
   VolumeMeshFile out;
-  out.hexahedral = c.nodes == 8;
+  out.hexahedral = c.nodes == 8 && c.cells() > 0;  // without cells: an empty tet mesh, whatever the sections said
   if (out.hexahedral) {
     out.hexes.vertices = std::move(c.vertices);
     unflatten(c, out.hexes.hexes);
