@@ -3,7 +3,13 @@
 #include <catch2/catch.hpp>
 #include <hewmesh/error.h>
 #include <hewmesh/segment/bias_field.h>
-#include <hewmesh/segment/cvt_steps.h>
+#include <hewmesh/segment/cvt_assign.h>
+#include <hewmesh/segment/cvt_convergence.h>
+#include <hewmesh/segment/cvt_input.h>
+#include <hewmesh/segment/cvt_update.h>
+#include <hewmesh/segment/edge_lambda.h>
+#include <hewmesh/segment/initial_centroids.h>
+#include <hewmesh/segment/kmeans_1d.h>
 #include <hewmesh/segment/merge_segments.h>
 #include <hewmesh/segment/segment.h>
 #include <hewmesh/segment/segmentation_metrics.h>
@@ -86,9 +92,9 @@ TEST_CASE("a zero distance to a generator is guarded: exact-valued voxels keep t
 TEST_CASE("random initialisation is reproducible per seed and most seeds reach the deterministic minimum", "[segment]") {
   auto ph = test::make_phantom(28, 8.0);
   segment::SegmentParams p = params(segment::SegmentMethod::HEWCVT);
-  // The paper's raw random start (bias off) at the former default λ = 0.01: 4 of 5 seeds within 1% here;
-  // at the current default 0.015, 3 of 5 (the bias-on start is robust, see the tests below). Every voxel in
-  // the update: interior centroids would use the converged start too.
+  // The paper's raw random start (bias off) at λ = 0.01, where most seeds reach the deterministic minimum
+  // (the bias-on start is robust, see the tests below). Every voxel in the update: interior centroids would
+  // use the converged start too.
   p.lambda = 0.01;
   p.interior_centroids = false;
   const double reference = segment::segment_volume(ph.image, nullptr, p).report.final_energy;
