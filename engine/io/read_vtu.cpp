@@ -435,94 +435,124 @@ int cell_kind(const MeshSource& src, const Tag& at, const Values& types) {
   return nodes;
 }
 
-}  // namespace
+// The elements that matter, found among the tags.
+struct Layout {
+  const Tag *vtk = nullptr, *piece = nullptr, *points = nullptr;
+  std::map<std::string, const Tag*> cells, cell_data;  // DataArrays by Name
+};
 
-CellTable read_vtu(const MeshSource& src) {
-  VtuReader r{src, XmlScan{src, {}, 0, 0, {}, 0}};
-  r.xml.run();
-  const Tag *vtk = nullptr, *piece = nullptr;
-  std::map<std::string, const Tag*> cells, cell_data;
-  const Tag* points = nullptr;
-  for (const Tag& t : r.xml.tags) {
-    if (t.name == "VTKFile" && !vtk) vtk = &t;
-    else if (t.name == "Piece") {
-      if (piece) src.unsupported("line " + std::to_string(src.line_of(t.offset)) + ": several Pieces are not supported");
-      piece = &t;
+Layout layout(const MeshSource& src, const XmlScan& xml) {
+  Layout l;
+  for (const Tag& t : xml.tags) {
+    if (t.name == "VTKFile" && !l.vtk) {
+      l.vtk = &t;
+    } else if (t.name == "Piece") {
+      if (l.piece) src.unsupported("line " + std::to_string(src.line_of(t.offset)) + ": several Pieces are not supported");
+      l.piece = &t;
     } else if (t.name == "DataArray") {
       const std::string name = t.attr("Name").value_or("");
       auto put = [&](std::map<std::string, const Tag*>& into) {
-        if (!into.emplace(name, &t).second) src.fail_at_line(t.offset, "a second DataArray '" + shown(name) + "' in <" + t.parent + ">");
+        if (!into.emplace(name, &t).second)
+          src.fail_at_line(t.offset, "a second DataArray '" + shown(name) + "' in <" + t.parent + ">");
       };
       if (t.parent == "Points") {
-        if (points) src.fail_at_line(t.offset, "a second DataArray in <Points>");
-        points = &t;
-      } else if (t.parent == "Cells") put(cells);
-      else if (t.parent == "CellData") put(cell_data);
+        if (l.points) src.fail_at_line(t.offset, "a second DataArray in <Points>");
+        l.points = &t;
+      } else if (t.parent == "Cells") {
+        put(l.cells);
+      } else if (t.parent == "CellData") {
+        put(l.cell_data);
+      }
     }
   }
-  if (!vtk) src.fail("not a VTK XML file (no <VTKFile> element)");
-  check_header(src, *vtk, r);
-  if (!piece) src.fail("no <Piece> element");
-  const auto np = static_cast<std::size_t>(piece_count(src, *piece, "NumberOfPoints"));
-  const auto nc = static_cast<std::size_t>(piece_count(src, *piece, "NumberOfCells"));
-  auto need = [&](const std::map<std::string, const Tag*>& in, const char* name) -> const Tag& {
-    auto it = in.find(name);
-    if (it == in.end()) src.fail_at_line(piece->offset, std::string("no DataArray '") + name + "' in <Cells>");
+  if (!l.vtk) src.fail("not a VTK XML file (no <VTKFile> element)");
+  if (!l.piece) src.fail("no <Piece> element");
+  return l;
+}
+
+std::vector<Eigen::Vector3d> points(VtuReader& r, const Tag& tag, std::size_t np) {
+  const ArrayRef a = r.ref(tag);
+  if (a.components != 3) r.fail_at(tag, "Points have " + std::to_string(a.components) + " components, expected 3");
+  if (a.type != "Float32" && a.type != "Float64") r.fail_at(tag, "Points of type '" + shown(a.type) + "', expected Float32 or Float64");
+  const Values p = r.values(a, 3 * np);
+  std::vector<Eigen::Vector3d> v(np);
+  for (std::size_t i = 0; i < np; ++i) {
+    v[i] = {p.real[3 * i], p.real[3 * i + 1], p.real[3 * i + 2]};
+    if (!v[i].allFinite()) r.fail_at(tag, "point " + std::to_string(i) + " has a non-finite coordinate");
+  }
+  return v;
+}
+
+Values integers(VtuReader& r, const Tag& tag, std::size_t count) {
+  const ArrayRef a = r.ref(tag);
+  Values v = r.values(a, count);
+  if (!v.integer) r.fail_at(tag, "DataArray '" + a.name + "' is " + a.type + ", expected an integer type");
+  return v;
+}
+
+// types, offsets and connectivity of nc cells into t.
+void cells(VtuReader& r, const Layout& l, std::size_t np, std::size_t nc, CellTable& t) {
+  auto need = [&](const char* name) -> const Tag& {
+    auto it = l.cells.find(name);
+    if (it == l.cells.end()) r.fail_at(*l.piece, std::string("no DataArray '") + name + "' in <Cells>");
     return *it->second;
   };
-  CellTable t;
-  if (!points && np > 0) src.fail_at_line(piece->offset, "no <Points> DataArray");
-  if (points) {
-    const ArrayRef a = r.ref(*points);
-    if (a.components != 3) src.fail_at_line(points->offset, "Points have " + std::to_string(a.components) + " components, expected 3");
-    if (a.type != "Float32" && a.type != "Float64") src.fail_at_line(points->offset, "Points of type '" + shown(a.type) + "', expected Float32 or Float64");
-    const Values p = r.values(a, 3 * np);
-    t.vertices.resize(np);
-    for (std::size_t i = 0; i < np; ++i) t.vertices[i] = {p.real[3 * i], p.real[3 * i + 1], p.real[3 * i + 2]};
-    for (std::size_t i = 0; i < np; ++i)
-      if (!t.vertices[i].allFinite()) src.fail_at_line(points->offset, "point " + std::to_string(i) + " has a non-finite coordinate");
-  }
-  if (nc == 0) return t;
-  auto integers = [&](const Tag& tag, std::size_t count) {
-    const ArrayRef a = r.ref(tag);
-    const Values v = r.values(a, count);
-    if (!v.integer) src.fail_at_line(tag.offset, "DataArray '" + a.name + "' is " + a.type + ", expected an integer type");
-    return v;
-  };
-  const Tag& types_tag = need(cells, "types");
-  t.nodes = cell_kind(src, types_tag, integers(types_tag, nc));
+  const Tag& types = need("types");
+  t.nodes = cell_kind(r.src, types, integers(r, types, nc));
   const auto n = static_cast<std::size_t>(t.nodes);
-  const Tag& offsets_tag = need(cells, "offsets");
-  const Values offsets = integers(offsets_tag, nc);
+  const Tag& offsets_tag = need("offsets");
+  const Values offsets = integers(r, offsets_tag, nc);
   for (std::size_t c = 0; c < nc; ++c)
     if (offsets.whole[c] != static_cast<int64_t>(n * (c + 1)))
-      src.fail_at_line(offsets_tag.offset, "cell " + std::to_string(c) + " has offset " + std::to_string(offsets.whole[c]) +
-                                               ", expected " + std::to_string(n * (c + 1)) + " for cells of " + std::to_string(n) + " points");
-  const Tag& conn_tag = need(cells, "connectivity");
-  const Values conn = integers(conn_tag, n * nc);
+      r.fail_at(offsets_tag, "cell " + std::to_string(c) + " has offset " + std::to_string(offsets.whole[c]) + ", expected " +
+                                 std::to_string(n * (c + 1)) + " for cells of " + std::to_string(n) + " points");
+  const Tag& conn_tag = need("connectivity");
+  const Values conn = integers(r, conn_tag, n * nc);
   t.index.resize(n * nc);
   for (std::size_t i = 0; i < n * nc; ++i) {
     const int64_t v = conn.whole[i];
     if (v < 0 || static_cast<uint64_t>(v) >= np)
-      src.fail_at_line(conn_tag.offset, "cell " + std::to_string(i / n) + " has point index " + std::to_string(v) +
-                                            ", expected 0.." + std::to_string(static_cast<int64_t>(np) - 1));
+      r.fail_at(conn_tag, "cell " + std::to_string(i / n) + " has point index " + std::to_string(v) + ", expected 0.." +
+                              std::to_string(static_cast<int64_t>(np) - 1));
     t.index[i] = static_cast<int32_t>(v);
   }
-  t.materials.assign(nc, 0);
+}
+
+// The first of the material arrays present, else 0 for every cell.
+std::vector<uint16_t> materials(VtuReader& r, const Layout& l, std::size_t nc) {
+  std::vector<uint16_t> out(nc, 0);
   for (const char* name : {"material", "medit:ref", "gmsh:physical"}) {
-    auto it = cell_data.find(name);
-    if (it == cell_data.end()) continue;
+    auto it = l.cell_data.find(name);
+    if (it == l.cell_data.end()) continue;
     const Values m = r.values(r.ref(*it->second), nc);
     for (std::size_t c = 0; c < nc; ++c) {
       const double v = m.at(c);
       const bool background = std::string_view(name) == "gmsh:physical" && v == 65536;
       if (!background && !(v >= 0 && v <= 65535 && v == static_cast<double>(static_cast<int64_t>(v))))
-        src.fail_at_line(it->second->offset, "cell " + std::to_string(c) + " has " + name + " " + fmt::format("{}", v) +
-                                                 ", expected a material label 0..65535");
-      t.materials[c] = background ? 0 : static_cast<uint16_t>(v);
+        r.fail_at(*it->second, "cell " + std::to_string(c) + " has " + name + " " + fmt::format("{}", v) +
+                                   ", expected a material label 0..65535");
+      out[c] = background ? 0 : static_cast<uint16_t>(v);
     }
     break;
   }
+  return out;
+}
+
+}  // namespace
+
+CellTable read_vtu(const MeshSource& src) {
+  VtuReader r{src, XmlScan{src, {}, 0, 0, {}, 0}};
+  r.xml.run();
+  const Layout l = layout(src, r.xml);
+  check_header(src, *l.vtk, r);
+  const auto np = static_cast<std::size_t>(piece_count(src, *l.piece, "NumberOfPoints"));
+  const auto nc = static_cast<std::size_t>(piece_count(src, *l.piece, "NumberOfCells"));
+  CellTable t;
+  if (!l.points && np > 0) r.fail_at(*l.piece, "no <Points> DataArray");
+  if (l.points) t.vertices = points(r, *l.points, np);
+  if (nc == 0) return t;
+  cells(r, l, np, nc, t);
+  t.materials = materials(r, l, nc);
   return t;
 }
 

@@ -1,10 +1,13 @@
 // libFuzzer target for one volume reader (HEWMESH_FUZZ_FORMAT: nifti, nrrd, metaimage, raw). The input is
 // written to a file with that format's extension (the readers work on paths, as the tool does) and read
 // back; a hewmesh::Error is the expected answer to a bad file, anything else (crash, leak, sanitizer
-// report, other exception) is a bug. The raw target takes its dims and type from the first 4 bytes.
+// report, other exception) is a bug; read_volume_typed must agree with it. The raw target takes its dims and type from the first 4 bytes.
 #include <hewmesh/io/volume_io.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -48,8 +51,22 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   }
   try {
-    Volume v = io::read_volume(path, opts);
+    io::VolumeFileInfo info;
+    Volume v = io::read_volume(path, opts, &info);
     if (static_cast<int64_t>(v.data.size()) != v.grid.voxel_count()) __builtin_trap();
+    // The typed read of the same file gives the same voxels in the stored type (scaled NIfTI: float64).
+    const io::TypedVolume t = io::read_volume_typed(path, opts);
+    if (t.grid.dims != v.grid.dims || t.bytes.size() != static_cast<std::size_t>(v.grid.voxel_count()) * size_of(t.type))
+      __builtin_trap();
+    const bool scaled = info.scl_slope != 1.0 || info.scl_inter != 0.0;
+    if (t.type != (scaled ? DataType::Float64 : info.type)) __builtin_trap();
+    for (int64_t i = 0; i < v.grid.voxel_count() && !scaled; ++i) {
+      const float a = v.data[static_cast<std::size_t>(i)];
+      const double b = t.value(i);
+      constexpr double kMax = std::numeric_limits<float>::max();
+      const float ref = b > kMax ? INFINITY : b < -kMax ? -INFINITY : static_cast<float>(b);
+      if (!(std::isnan(a) && std::isnan(b)) && a != ref) __builtin_trap();
+    }
     // What we read must also be writable and read back the same (round trip through NRRD).
     if (v.grid.voxel_count() <= 4096) {
       std::string out = scratch_path(".out.nrrd");
