@@ -466,7 +466,6 @@ Layout layout(const MeshSource& src, const XmlScan& xml) {
     }
   }
   if (!l.vtk) src.fail("not a VTK XML file (no <VTKFile> element)");
-  if (!l.piece) src.fail("no <Piece> element");
   return l;
 }
 
@@ -545,6 +544,7 @@ CellTable read_vtu(const MeshSource& src) {
   r.xml.run();
   const Layout l = layout(src, r.xml);
   check_header(src, *l.vtk, r);
+  if (!l.piece) src.fail("no <Piece> element");
   const auto np = static_cast<std::size_t>(piece_count(src, *l.piece, "NumberOfPoints"));
   const auto nc = static_cast<std::size_t>(piece_count(src, *l.piece, "NumberOfCells"));
   CellTable t;
