@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <exception>
 #include <memory>
+#include <new>
+#include <stdexcept>
 
 #include "commands.h"
 
@@ -62,6 +64,9 @@ int main(int argc, char** argv) {
     return exit_code(e.kind());
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "hewmesh: error: out of memory\n");
+    return 2;
+  } catch (const std::length_error&) {  // an allocation larger than any vector can hold
+    std::fprintf(stderr, "hewmesh: error: out of memory (an allocation beyond the address space)\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hewmesh: internal error: %s\n", e.what());
