@@ -51,7 +51,8 @@ const Tissue* TissueTable::find_name(std::string_view name) const {
 
 std::string TissueTable::name(uint16_t label) const {
   const Tissue* x = find(label);
-  return x ? x->name : fmt::format("material_{}", label);
+  if (x) return x->name;
+  return label == 0 ? std::string("background") : fmt::format("material_{}", label);
 }
 
 std::optional<int> TissueTable::simnibs_tag(uint16_t label) const {

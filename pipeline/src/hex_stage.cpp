@@ -76,7 +76,7 @@ StageEnd adopt_hex(RunState& s, HexResult&& h) {
 }  // namespace
 
 HexResult make_hex(const PipelineParams& p, const LabelVolume& labels, const LabelVolume& mesh_labels, const flow::SurfaceFlowFn& flow,
-                   const std::filesystem::path& dir, const Progress& progress) {
+                   const std::filesystem::path& dir, const io::MeshWriteOptions& names, const Progress& progress) {
   HexResult out;
   mesh::MeshHexReport r;
   flow::SmoothInterfacesReport sr;
@@ -89,7 +89,7 @@ HexResult make_hex(const PipelineParams& p, const LabelVolume& labels, const Lab
   if (q.inverted != 0) fail(ErrorKind::Internal, fmt::format("hex meshing left {} inverted hexes", q.inverted));
   json outs = json::array();
   for (const auto& f : mesh_files(p, "hex")) {
-    io::write_hex_mesh(out.hex, dir / f);
+    io::write_hex_mesh(out.hex, dir / f, names);
     outs.push_back(f);
   }
   double deviation = 0;
@@ -118,7 +118,7 @@ HexResult make_hex(const PipelineParams& p, const LabelVolume& labels, const Lab
 }
 
 StageEnd mesh_hex_stage(RunState& s, const Progress& progress) {
-  return adopt_hex(s, make_hex(s.p, s.labels, s.mesh_labels, surface_flow(s.p.device, s.ctx.get()), s.dir, progress));
+  return adopt_hex(s, make_hex(s.p, s.labels, s.mesh_labels, surface_flow(s.p.device, s.ctx.get()), s.dir, s.write, progress));
 }
 
 HexBeside::HexBeside(const RunState& s) : started_(s.clock.seconds()) {
@@ -133,7 +133,7 @@ HexBeside::HexBeside(const RunState& s) : started_(s.clock.seconds()) {
   thread_ = std::jthread([this, &s, progress] {
     core::Stopwatch clock;
     try {
-      result_ = make_hex(s.p, s.labels, s.mesh_labels, flow_, s.dir, progress);
+      result_ = make_hex(s.p, s.labels, s.mesh_labels, flow_, s.dir, s.write, progress);
     } catch (...) {
       error_ = std::current_exception();
     }

@@ -20,8 +20,9 @@ struct HexResult {
   std::string summary;
 };
 
+// names: how the files name the tissues (RunState::write).
 HexResult make_hex(const PipelineParams& p, const LabelVolume& labels, const LabelVolume& mesh_labels, const flow::SurfaceFlowFn& flow,
-                   const std::filesystem::path& dir, const Progress& progress);
+                   const std::filesystem::path& dir, const io::MeshWriteOptions& names, const Progress& progress);
 
 // The mesh_hex stage in order: make_hex on the run's device, adopted into s.
 StageEnd mesh_hex_stage(RunState& s, const Progress& progress);

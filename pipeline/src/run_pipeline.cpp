@@ -45,6 +45,10 @@ void validate(const PipelineParams& p) {
   if (p.classes < 2 || p.classes > 255) fail(ErrorKind::InvalidInput, "--classes must be in 2..255");
   if (p.mesh_step < 1 || p.mesh_step > 16)
     fail(ErrorKind::InvalidInput, fmt::format("mesh step must be in 1..16, got {}", p.mesh_step));
+  if (p.labels_from.given() && p.from != ResumeFrom::Mesh)
+    fail(ErrorKind::InvalidInput, "labels or probability maps from another tool are meshed from mesh (--from mesh)");
+  if (p.labels_from.given() && !p.labels_from.labels.empty() && !p.labels_from.prob.empty())
+    fail(ErrorKind::InvalidInput, "--labels and --prob: expected one source of labels");
 }
 
 void create_output_dir(const PipelineParams& p) {
@@ -69,6 +73,8 @@ json parameters_json(const PipelineParams& p) {
           {"pillow", p.pillow ? "on" : "off"},
           {"mesh_step", p.mesh_step},
           {"adaptive", p.adaptive},
+          {"tissues", p.tissues ? json(p.tissues->source) : json()},
+          {"tags", p.tags == io::MeshTags::SimNIBS ? "simnibs" : "labels"},
           {"lambda", p.lambda ? json(*p.lambda) : json()}};
 }
 

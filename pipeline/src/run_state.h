@@ -46,6 +46,8 @@ struct RunState {
   Volume image;
   LabelVolume labels;
   LabelVolume mesh_labels;  // labels on the meshing grid (mesh_step)
+  core::TissueTable tissues;   // what the labels are called (empty: numbers only), set with the labels
+  io::MeshWriteOptions write;  // how the mesh files name them
   TetMesh tet;
   HexMesh hex;
   std::unique_ptr<gpu::Context> ctx;

@@ -5,6 +5,7 @@
 #include <hewmesh/mesh/downsample_labels.h>
 #include <hewmesh/pipeline/device_policy.h>
 #include <hewmesh/pipeline/run_report.h>
+#include <hewmesh/pipeline/tissue_labels.h>
 #include <hewmesh/segment/segment.h>
 
 #include <fmt/format.h>
@@ -17,6 +18,52 @@
 namespace fs = std::filesystem;
 
 namespace hewmesh::pipeline::detail {
+
+namespace {
+
+// The run's tissue table once its labels are known (relabelling them by params.tissues when `relabel`),
+// and how the mesh files name them: by the table, or with SimNIBS tags and no table by the
+// segmentation's class names. Returns the relabelling's report ({} without a table).
+nlohmann::json adopt_tissues(RunState& s, bool relabel, const std::string& what) {
+  nlohmann::json j = nlohmann::json::object();
+  if (s.p.tissues) {
+    if (relabel) s.labels = relabel_by_table(s.labels, *s.p.tissues, s.p.labels_from.unlisted, what, &j);
+    s.tissues = *s.p.tissues;
+  }
+  const bool class_names = s.tissues.empty() && s.p.tags == io::MeshTags::SimNIBS && !s.p.labels_from.given();
+  s.write.tissues = class_names ? segmentation_tissue_table(s.p.classes) : s.tissues;
+  s.write.tags = s.p.tags;
+  s.write.msh = s.p.msh_version;
+  return j;
+}
+
+nlohmann::json report_tissues(const RunState& s) {
+  return s.tissues.empty() ? tissues_json(s.labels, s.p.classes) : tissues_json(s.labels, s.tissues);
+}
+
+// From Mesh with labels_from: another tool's labels (or probability maps) as the run's labels, on the
+// input image's grid, written to labels.nii.gz as they are meshed.
+StageEnd labels_from_elsewhere(RunState& s) {
+  const TissueSource& src = s.p.labels_from;
+  nlohmann::json j = nlohmann::json::object();
+  core::TissueTable table = s.p.tissues.value_or(core::TissueTable{});
+  s.labels = read_tissue_labels(src, table, s.p.read, &j);
+  const std::string what = src.labels.empty() ? "--prob " + src.prob : src.labels.string();
+  if (!s.labels.grid.same_geometry(s.image.grid))
+    fail(ErrorKind::InvalidInput, what + ": its grid differs from the input image's; give the image the labels were made "
+                                         "on, or none (the labels are then their own image)");
+  s.tissues = table;
+  adopt_tissues(s, false, what);
+  s.writes.add("segment", [copy = std::make_shared<const LabelVolume>(s.labels), path = s.dir / "labels.nii.gz"] {
+    io::write_labels(*copy, path);
+  });
+  s.json()["stages"]["segment"] = {{"reused", what}, {"labels_from", j}, {"output", "labels.nii.gz"}};
+  s.json()["tissues"] = report_tissues(s);
+  if (s.hooks.show_labels) s.hooks.show_labels(s.labels);
+  return {fmt::format("{} -> labels.nii.gz ({} tissues)", what, table.tissues.size())};
+}
+
+}  // namespace
 
 StageEnd load_input(RunState& s, const Progress&) {
   io::VolumeFileInfo info;
@@ -52,12 +99,13 @@ StageEnd segment_image(RunState& s, const Progress& progress) {
   gpu::Context* dev = segmentation_device(s.p.device, s.ctx.get());
   segment::SegmentResult r = dev ? gpu::segment_volume_gpu(*dev, s.image, nullptr, p) : segment::segment_volume(s.image, nullptr, p);
   s.labels = std::move(r.labels);
+  const nlohmann::json relabelled = adopt_tissues(s, true, "the segmentation");
   // Written beside the meshing stages from a copy (the hex stage and the live view read s.labels).
   s.writes.add("segment", [copy = std::make_shared<const LabelVolume>(s.labels), path = s.dir / "labels.nii.gz"] {
     io::write_labels(*copy, path);
   });
   if (s.hooks.show_labels) s.hooks.show_labels(s.labels);
-  s.json()["tissues"] = tissues_json(s.labels, s.p.classes);
+  s.json()["tissues"] = report_tissues(s);
   const segment::SegmentReport& rep = r.report;
   s.json()["stages"]["segment"] = {{"method", to_string(rep.method)},
                                    {"classes", rep.classes},
@@ -75,17 +123,20 @@ StageEnd segment_image(RunState& s, const Progress& progress) {
                                    {"seconds_per_iteration", rep.seconds_per_iteration},
                                    {"device", rep.device},
                                    {"output", "labels.nii.gz"}};
+  if (!relabelled.empty()) s.json()["stages"]["segment"]["tissue_table"] = relabelled;
   return {fmt::format("{} iterations, {} classes -> labels.nii.gz", rep.iterations, rep.classes)};
 }
 
 StageEnd reuse_labels(RunState& s, const Progress&) {
+  if (s.p.labels_from.given()) return labels_from_elsewhere(s);
   fs::path f = s.dir / "labels.nii.gz";
   if (!fs::exists(f)) fail(ErrorKind::InvalidInput, f.string() + ": not found; --from mesh needs a finished segment stage");
   s.labels = io::read_labels(f);
   if (!s.labels.grid.same_geometry(s.image.grid))
     fail(ErrorKind::InvalidInput, f.string() + ": its grid differs from the input's; rerun from segment");
   s.json()["stages"]["segment"] = {{"reused", "labels.nii.gz"}};
-  s.json()["tissues"] = tissues_json(s.labels, s.p.classes);
+  if (const nlohmann::json j = adopt_tissues(s, true, f.string()); !j.empty()) s.json()["stages"]["segment"]["tissue_table"] = j;
+  s.json()["tissues"] = report_tissues(s);
   if (s.hooks.show_labels) s.hooks.show_labels(s.labels);
   return {"reused labels.nii.gz"};
 }

@@ -91,8 +91,10 @@ StageEnd mesh_tet(RunState& s, const Progress& progress) {
   auto q = core::measure_tet_quality(s.tet);
   json j = tet_quality_json(q);
   json mats = json::object();
-  for (const auto& m : rep.materials)
+  for (const auto& m : rep.materials) {
     mats[std::to_string(m.material)] = {{"elements", m.elements}, {"volume", m.volume}, {"voxel_volume", m.voxel_volume}};
+    if (!s.tissues.empty()) mats[std::to_string(m.material)]["name"] = s.tissues.name(m.material);
+  }
   j["materials"] = mats;
   j["bridged_faces"] = rep.bridged_faces;
   j["cored_cells"] = rep.cored_cells;
@@ -103,8 +105,8 @@ StageEnd mesh_tet(RunState& s, const Progress& progress) {
   const bool changes_later = s.p.flow != flow::FlowKind::None || s.p.improve;
   if (changes_later) {
     // Written beside the flow from a copy (the flow moves s.tet's vertices).
-    s.writes.add("mesh_tet", [copy = std::make_shared<const TetMesh>(s.tet), path = s.dir / "tet_raw.vtu"] {
-      io::write_tet_mesh(*copy, path);
+    s.writes.add("mesh_tet", [copy = std::make_shared<const TetMesh>(s.tet), path = s.dir / "tet_raw.vtu", &s] {
+      io::write_tet_mesh(*copy, path, s.write);
     });
     j["outputs"] = {"tet_raw.vtu"};
   } else {
@@ -153,7 +155,7 @@ StageEnd write_tet(RunState& s, const Progress&) {
   // The files are written beside the hex join and the pictures (which only read s.tet).
   const std::vector<std::string> files = mesh_files(s.p, "tet");
   s.writes.add("write_tet", [&s, files] {
-    for (const auto& f : files) io::write_tet_mesh(s.tet, s.dir / f);
+    for (const auto& f : files) io::write_tet_mesh(s.tet, s.dir / f, s.write);
   });
   json& j = s.json()["stages"]["final_tet"];
   j = tet_quality_json(core::measure_tet_quality(s.tet));

@@ -8,6 +8,9 @@
 // the interfaces, 2:1 graded cubes of up to 2^B voxels inside (engine/mesh/mesh_hex_octree.h), or with
 // --adaptive-scheme sheets cubes of up to 3^B voxels (engine/mesh/mesh_hex_adaptive.h).
 // --step N meshes the labels downsampled by N (as hewmesh run's --mesh-step), volumes against the input.
+// --tissues FILE relabels the labels by a tissue table (another tool's labels merged into tissues) and names
+// the tissues and their interfaces in the mesh file; --prob meshes probability maps instead of labels
+// (tissue_options.h, pipeline/tissue_labels.h).
 // hewmesh quality MESH [--json] and hewmesh check MESH [--json] read a .vtu or .mesh of tets or hexes back.
 #include <hewmesh/error.h>
 #include <hewmesh/io/atomic_write.h>
@@ -35,6 +38,7 @@
 #include "device.h"
 #include "flow_options.h"
 #include "terminal.h"
+#include "tissue_options.h"
 #include "volume_options.h"
 
 namespace hewmesh::tool {
@@ -86,7 +90,22 @@ struct MeshArgs {
   FlowOptions flow;             // --flow (default none here), --steps, --dt: GHO smoothing after meshing
   std::string improve = "off";  // tets: quality improvement after the smoothing
   int step = 1;                 // --step: mesh the labels downsampled by this factor (volumes against the input's voxels)
+  TissueOptions tissues;        // --tissues, --prob, --tags, ...
 };
+
+// The labels to mesh: LABELS as they are, or relabelled by --tissues, or the arg-max of --prob's maps;
+// table gets the tissue table (made up from --prob's names without --tissues), report its section.
+LabelVolume input_labels(const MeshArgs& a, core::TissueTable& table, json& report) {
+  if (a.in.empty() == a.tissues.prob.empty())
+    fail(ErrorKind::InvalidInput, a.in.empty() ? "expected a label volume LABELS or --prob maps"
+                                               : "LABELS and --prob: expected one of them, not both");
+  table = tissue_table(a.tissues);
+  if (table.empty() && a.tissues.prob.empty()) return io::read_labels(a.in, a.read);
+  return pipeline::read_tissue_labels(tissue_source(a.tissues, a.in), table, a.read, &report);
+}
+
+// What the report and messages call the input.
+std::string input_name(const MeshArgs& a) { return a.in.empty() ? "--prob " + a.tissues.prob : a.in; }
 
 // --step: the labels on a grid `step` voxels coarser (downsample_labels, majority vote keeping each
 // label's volume where it can); the input itself when step is 1.
@@ -101,6 +120,8 @@ LabelVolume meshing_grid(const LabelVolume& input, int step) {
 
 void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   const core::Stopwatch clock;
+  core::TissueTable table;
+  json tissue_report = json::object();
   if (a.type == "hex") {
     const bool octree = a.adaptive_scheme == "octree";
     if (a.adaptive && a.max_level_set && !octree && a.max_level > 4)
@@ -110,17 +131,18 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     if (!a.surfaces.empty()) fail(ErrorKind::InvalidInput, "--surfaces is for --type tet only");
     if (a.improve == "on")
       fail(ErrorKind::InvalidInput, "--improve is for --type tet only (hex meshes are always optimised for the scaled Jacobian)");
-    MeshHexOptions o{a.in, a.out, a.report, a.pillow == "on", a.repair == "on", a.dc.mesh_background, a.hex_mass_centre,
+    MeshHexOptions o{input_name(a), a.out, a.report, a.pillow == "on", a.repair == "on", a.dc.mesh_background, a.hex_mass_centre,
                      a.adaptive, a.adaptive_scheme, a.max_level_set ? a.max_level : (octree ? 3 : 2), a.flow};
     io::mesh_format(a.out);  // refuse a bad extension before reading
-    const LabelVolume input = io::read_labels(a.in, a.read);
+    const LabelVolume input = input_labels(a, table, tissue_report);
+    o.write = mesh_write_options(a.tissues, table);
     o.step = a.step;
     o.source = &input;
     mesh_hex_command(g, meshing_grid(input, a.step), o);
     return;
   }
   const auto format = io::mesh_format(a.out);  // refuse a bad extension before the work
-  const LabelVolume input = io::read_labels(a.in, a.read);
+  const LabelVolume input = input_labels(a, table, tissue_report);
   const LabelVolume labels = meshing_grid(input, a.step);
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
   mesh::DualContourTetReport dc;
@@ -132,12 +154,12 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
       m = mesh::dual_contour_tet(labels, a.dc, &dc);
   } catch (const Error& e) {
     if (e.kind() != ErrorKind::InvalidInput) throw;
-    fail(ErrorKind::InvalidInput, a.in + ": " + e.what());
+    fail(ErrorKind::InvalidInput, input_name(a) + ": " + e.what());
   }
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
   if (a.step > 1) pipeline::use_source_voxels(dc.materials, input);
   auto chk = core::check_tet_mesh(m);
-  if (!chk.ok()) fail(ErrorKind::Internal, check_failure(a.in, chk));
+  if (!chk.ok()) fail(ErrorKind::Internal, check_failure(input_name(a), chk));
   // --flow / --improve: smoothing then improvement, each checked again before anything is written.
   json post = json::object();
   const flow::SmoothInterfacesParams sp = smooth_params(a.flow);
@@ -160,7 +182,7 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     if (!chk.ok()) fail(ErrorKind::Internal, check_failure(a.in + " after smoothing/improvement", chk));
   }
   const auto q = core::measure_tet_quality(m);
-  io::write_tet_mesh(m, a.out, format);
+  io::write_tet_mesh(m, a.out, format, mesh_write_options(a.tissues, table));
   std::vector<std::string> surface_files;
   if (!a.surfaces.empty()) {
     const std::filesystem::path p(a.surfaces);
@@ -181,12 +203,17 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
       for (const auto& mq : q.materials)
         if (mq.material == s.material) elements = mq.elements, volume = mq.volume;
       mats[std::to_string(s.material)] = {{"elements", elements}, {"volume", volume}, {"voxels", s.voxels}, {"voxel_volume", s.voxel_volume}};
+      if (!table.empty()) mats[std::to_string(s.material)]["name"] = table.name(s.material);
     }
     r["materials"] = mats;
+    if (!table.empty()) {
+      r["tissues"] = pipeline::tissues_json(input, table);
+      r["labels_from"] = tissue_report;
+    }
     r.update(post);
     r["seconds"] = seconds;
     r["mesh_seconds"] = dc.seconds;
-    r["input"] = a.in;
+    r["input"] = input_name(a);
     r["output"] = a.out;
     r["type"] = a.type;
     r["step"] = a.step;
@@ -214,9 +241,10 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   for (const auto& s : dc.materials)
     for (const auto& mq : q.materials)
       if (mq.material == s.material)
-        vols += fmt::format(" {}:{:+.3f}%", s.material, s.voxel_volume > 0 ? 100 * (mq.volume - s.voxel_volume) / s.voxel_volume : 0.0);
+        vols += fmt::format(" {}:{:+.3f}%", table.empty() ? std::to_string(s.material) : table.name(s.material),
+                            s.voxel_volume > 0 ? 100 * (mq.volume - s.voxel_volume) / s.voxel_volume : 0.0);
   notice(g, fmt::format("{} -> {}: {} tets, {} vertices, dihedral {:.1f}..{:.1f} deg, Joe-Liu min {:.3f}, volume vs voxels{}, {:.1f} s",
-                        a.in, a.out, q.elements, q.vertices, q.dihedral_min, q.dihedral_max, q.joe_liu_min, vols, seconds));
+                        input_name(a), a.out, q.elements, q.vertices, q.dihedral_min, q.dihedral_max, q.joe_liu_min, vols, seconds));
 }
 
 void run_quality(const std::string& in, bool as_json) {
@@ -292,7 +320,7 @@ void run_check(const std::string& in, bool as_json, bool intersections) {
 void register_mesh(CLI::App& app, GlobalOptions& g) {
   auto a = std::make_shared<MeshArgs>();
   auto* cmd = app.add_subcommand("mesh", "Multi-material tetrahedral or hexahedral mesh of a label volume by dual contouring (to .vtu, .msh, .mesh, .inp)");
-  cmd->add_option("LABELS", a->in, "label volume (integer voxels 0..65535; 0 is background)")->required();
+  cmd->add_option("LABELS", a->in, "label volume (integer voxels 0..65535; 0 is background); or --prob maps");
   cmd->add_option("-o,--output", a->out, "output mesh; format from the extension: .vtu, .msh (Gmsh 4.1), .mesh (Medit), .inp (Abaqus)")->required();
   add_read_options(cmd, a->read);
   // --type names the element type here; the raw voxel type of the input moves to --raw-type.
@@ -356,6 +384,7 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--surfaces", a->surfaces, "also write each material's boundary surface to PREFIX_<material>.{stl,ply,obj}")
       ->type_name("PREFIX.EXT");
   cmd->add_option("--report", a->report, "write a JSON report (counts, per-material volumes, quality, histogram, seconds)");
+  add_tissue_options(cmd, a->tissues);
   cmd->callback([&g, a, max_level] {
     a->max_level_set = max_level->count() > 0;
     run_mesh(g, *a);

@@ -3,6 +3,7 @@
 // turns the options into PipelineParams and supplies the hooks: a StageProgress line per stage, notices,
 // Ctrl-C and the live window's Stop button as cancellation, the live views and the viewer's pictures.
 #include <hewmesh/error.h>
+#include <hewmesh/io/probability_maps.h>
 #include <hewmesh/pipeline/run_pipeline.h>
 
 #include <fmt/format.h>
@@ -16,6 +17,7 @@
 #include "live.h"
 #include "run_pictures.h"
 #include "terminal.h"
+#include "tissue_options.h"
 #include "volume_options.h"
 
 namespace fs = std::filesystem;
@@ -34,7 +36,29 @@ struct RunOptions {
   std::string improve = "on", pillow = "on";
   bool view = false;        // --view: a live window
   bool view_close = false;  // --view-close: close it when the job ends
+  TissueOptions tissues;    // --tissues, --prob, --tags, ...
+  std::string labels;       // --labels: another tool's label volume
+  bool from_given = false;  // --from was given (else --labels / --prob imply mesh)
 };
+
+// --tissues, --labels, --prob, --tags: labels from elsewhere are meshed from mesh, and without IN their
+// own file is the image the pictures show (a 4D map file: its first volume).
+void tissue_params(const RunOptions& o, pipeline::PipelineParams& p) {
+  if (!o.tissues.tissues.empty()) p.tissues = tissue_table(o.tissues);
+  p.labels_from = tissue_source(o.tissues, o.labels);
+  p.tags = io::parse_mesh_tags(o.tissues.tags);
+  p.msh_version = io::parse_gmsh_version(o.tissues.msh_version);
+  if (!p.labels_from.given()) return;
+  if (!o.from_given) p.from = pipeline::ResumeFrom::Mesh;
+  if (!o.input.empty()) return;
+  if (!o.labels.empty()) {
+    p.input = o.labels;
+    return;
+  }
+  const io::ProbabilitySpec spec = io::parse_probability_spec(o.tissues.prob);
+  p.input = spec.named.empty() ? spec.single : spec.named.front().second;
+  if (spec.named.empty() && !p.read.volume_index) p.read.volume_index = 0;
+}
 
 // "a,b,c" -> {"a", "b", "c"}, empty items dropped.
 std::vector<std::string> split_commas(const std::string& s) {
@@ -51,9 +75,10 @@ pipeline::PipelineParams make_params(const GlobalOptions& g, const RunOptions& o
   pipeline::PipelineParams p = o.params;
   p.input = o.input.empty() ? kDefaultInput : o.input;
   p.output_dir = o.output;
-  if (o.input.empty() && !fs::exists(p.input))
-    fail(ErrorKind::Io, p.input.string() + ": the default input is missing (install Debian package mricron-data) or give IN");
   p.from = pipeline::parse_resume_from(o.from);
+  tissue_params(o, p);
+  if (p.input == kDefaultInput && !fs::exists(p.input))
+    fail(ErrorKind::Io, p.input.string() + ": the default input is missing (install Debian package mricron-data) or give IN");
   const std::vector<std::string> meshes = split_commas(o.meshes);
   p.tet = std::find(meshes.begin(), meshes.end(), "tet") != meshes.end();
   p.hex = std::find(meshes.begin(), meshes.end(), "hex") != meshes.end();
@@ -114,7 +139,8 @@ void register_run(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--bias", o->bias, "joint bias-field correction: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   cmd->add_option("--seed", p.seed, "random seed")->capture_default_str();
   cmd->add_option("--max-iter", p.max_iterations, "segmentation iterations at most")->capture_default_str();
-  cmd->add_option("--from", o->from, "resume: segment | mesh (reuses DIR/labels.nii.gz) | smooth (reuses DIR/tet_raw.vtu)")->capture_default_str();
+  auto* from = cmd->add_option("--from", o->from, "resume: segment | mesh (reuses DIR/labels.nii.gz) | smooth (reuses DIR/tet_raw.vtu)")
+                   ->capture_default_str();
   cmd->add_option("--mesh", o->meshes, "meshes to make: tet, hex or tet,hex")->capture_default_str();
   cmd->add_option("--mesh-step", p.mesh_step, "mesh the labels on a grid this many voxels coarser (majority vote); 1 = full resolution")->capture_default_str();
   cmd->add_flag("--adaptive", p.adaptive,
@@ -127,9 +153,15 @@ void register_run(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--improve", o->improve, "tet quality improvement: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   cmd->add_option("--pillow", o->pillow, "hex pillowing: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   add_read_options(cmd, p.read);
+  cmd->add_option("--labels", o->labels,
+                  "mesh a label volume made by another tool (FreeSurfer, SynthSeg, charm, ...) instead of segmenting: "
+                  "relabelled by --tissues, written to DIR/labels.nii.gz; implies --from mesh; IN defaults to it")
+      ->type_name("FILE");
+  add_tissue_options(cmd, o->tissues);
   cmd->add_flag("--view", o->view, "show the stages live in a window (closing it lets the job finish; its Stop button stops it)");
   cmd->add_flag("--view-close", o->view_close, "with --view: close the window when the job ends");
-  cmd->callback([&g, o] {
+  cmd->callback([&g, o, from] {
+    o->from_given = from->count() > 0;
     if (o->view) run_with_live_view(g, [&g, o] { run(g, *o); }, o->view_close);
     else run(g, *o);
   });

@@ -141,7 +141,7 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
   const auto chk = core::check_hex_mesh(m);
   if (!chk.ok()) fail(ErrorKind::Internal, check_failure(o.in, chk));
   const auto& q = r.quality;
-  io::write_hex_mesh(m, o.out, format);
+  io::write_hex_mesh(m, o.out, format, o.write);
   const double seconds = clock.seconds();
   if (!o.report.empty()) {
     json j = quality_json(q);

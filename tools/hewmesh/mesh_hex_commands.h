@@ -4,6 +4,7 @@
 // invariant reports of a hex mesh read back.
 #pragma once
 #include <hewmesh/hex_mesh.h>
+#include <hewmesh/io/mesh_io.h>
 #include <hewmesh/volume.h>
 
 #include <string>
@@ -26,6 +27,7 @@ struct MeshHexOptions {
   FlowOptions flow{"none"};  // --flow: GHO smoothing of the interfaces after meshing (volumes restored, no inversion)
   int step = 1;                        // --step the labels were downsampled by (for the report)
   const LabelVolume* source = nullptr;  // with step > 1: the labels before, whose voxels the volumes are against
+  io::MeshWriteOptions write;           // --tissues, --tags: how the mesh file names the tissues
 };
 
 void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const MeshHexOptions& o);

@@ -36,7 +36,7 @@ struct TissueTable {
   bool empty() const { return tissues.empty(); }
   const Tissue* find(uint16_t label) const;        // null when absent
   const Tissue* find_name(std::string_view name) const;  // exact name; null when absent
-  // The tissue's name, or "material_<label>" when the table has no such tissue.
+  // The tissue's name, or when the table has no such tissue "background" for 0, else "material_<label>".
   std::string name(uint16_t label) const;
   // The SimNIBS tag of a tissue: its own, else simnibs_tag_for_name of its name; unset when neither.
   std::optional<int> simnibs_tag(uint16_t label) const;

@@ -6,7 +6,10 @@
 // Stages, in this order; each name is the key of report.json's totals.stage_seconds and the name
 // hooks.stage_started gets:
 //   load       read params.input (report "input": path, format, type, dims, spacing, checksum)
-//   segment    segment the image -> labels.nii.gz; from Mesh or Smooth: read output_dir/labels.nii.gz back
+//   segment    segment the image -> labels.nii.gz; from Mesh or Smooth: read output_dir/labels.nii.gz back,
+//              or from Mesh with params.labels_from: another tool's labels or probability maps
+//              (tissue_labels.h) -> labels.nii.gz; with params.tissues the labels are relabelled by
+//              the table first (report "tissues" then names them after it)
 //   mesh_grid  the labels downsampled by mesh_step (majority vote), the grid both meshes are made on
 //   mesh_tet   dual contouring (on a 2:1 voxel octree with adaptive) -> tet_raw.vtu when a later stage
 //              changes the mesh; from Smooth: read output_dir/tet_raw.vtu back          (tet only)
@@ -30,8 +33,11 @@
 #include <hewmesh/flow/gho_flow.h>
 #include <hewmesh/gpu/context.h>
 #include <hewmesh/hex_mesh.h>
+#include <hewmesh/core/tissue_table.h>
+#include <hewmesh/io/mesh_io.h>
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/pipeline/pictures.h>
+#include <hewmesh/pipeline/tissue_labels.h>
 #include <hewmesh/progress.h>
 #include <hewmesh/segment/segment.h>
 #include <hewmesh/tet_mesh.h>
@@ -78,6 +84,13 @@ struct PipelineParams {
   bool improve = true;  // tet quality improvement after the smoothing
   bool pillow = true;   // hex pillowing
   gpu::DeviceChoice device = gpu::DeviceChoice::Auto;  // device_policy.h
+  // Tissues. A table relabels the run's labels (merging classes or another tool's labels into tissues)
+  // and names them in the report and in every mesh file (io::MeshWriteOptions); without one the classes
+  // keep their labels, the report names them by tissue_name and the mesh files number them only.
+  std::optional<core::TissueTable> tissues;
+  TissueSource labels_from;  // from Mesh: labels made by another tool (its unlisted also applies to tissues)
+  io::MeshTags tags = io::MeshTags::Labels;          // SimNIBS: SimNIBS's numbers in the mesh files
+  io::GmshVersion msh_version = io::GmshVersion::V41;
 };
 
 // What a caller sees of one stage; both members optional. If the stage throws, finished is not called
