@@ -1,4 +1,5 @@
-# Catch2 v2 tests, one file per algorithm, named for the property they check. One executable per library
+# Catch2 v2 tests, one file per algorithm, named for the property they check; tests/engine/<folder> mirrors
+# engine/<folder>. One executable per library
 # (test_engine, test_host, test_pipeline) plus command-line tests (tests/cli). Each Catch2 test case is
 # its own ctest entry (catch_discover_tests). Tests that need ../shared/data skip with exit code 77 when it is absent.
 find_package(Catch2 2 REQUIRED CONFIG)
@@ -22,9 +23,11 @@ set(HEWMESH_TEST_ENV "HEWMESH_CTEST=1;XDG_RUNTIME_DIR=/tmp;HEWMESH_VALIDATION=1;
 # (support/catch_main.cpp).
 set(HEWMESH_CATCH_TEST_ENV "HEWMESH_CTEST=1")
 
-file(GLOB HEWMESH_ENGINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.cpp)
+file(GLOB_RECURSE HEWMESH_ENGINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.cpp)
 add_executable(test_engine ${HEWMESH_ENGINE_TESTS})
 target_link_libraries(test_engine PRIVATE hewmesh_test_main hewmesh::engine PkgConfig::STB)
+# tests/engine/<folder>/ mirrors engine/<folder>/; the shared fixtures (shapes, meshes, phantoms) stay in tests/engine.
+target_include_directories(test_engine PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/engine)
 hewmesh_warnings(test_engine)
 catch_discover_tests(test_engine TEST_PREFIX "engine: "
   PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_CATCH_TEST_ENV}")

@@ -84,8 +84,8 @@ json smooth_json(const flow::SmoothInterfacesReport& r, double seconds) {
 
 StageEnd mesh_tet(RunState& s, const Progress& progress) {
   mesh::DualContourTetReport rep;
-  if (s.p.adaptive) s.tet = mesh::dual_contour_tet_adaptive(s.mesh_labels, {}, &rep);
-  else s.tet = mesh::dual_contour_tet(s.mesh_labels, {}, &rep);
+  if (s.p.adaptive) s.tet = mesh::dual_contour_tet_adaptive(s.mesh_labels, {}, &rep, progress);
+  else s.tet = mesh::dual_contour_tet(s.mesh_labels, {}, &rep, progress);
   progress.check_cancelled();
   require_valid(s.tet, "dual contouring");
   auto q = core::measure_tet_quality(s.tet);
@@ -142,7 +142,7 @@ StageEnd smooth_tet(RunState& s, const Progress& progress) {
 
 StageEnd improve_tet(RunState& s, const Progress& progress) {
   quality::ImproveTetMeshReport r;
-  s.tet = quality::improve_tet_mesh(s.tet, {}, &r);
+  s.tet = quality::improve_tet_mesh(s.tet, {}, &r, progress);
   progress.check_cancelled();
   require_valid(s.tet, "quality improvement");
   s.json()["stages"]["improve"] = improve_json(r);

@@ -5,11 +5,7 @@
 # Good files of every format (ours and meshio's) must read to the same mesh.
 # Usage: bash test_bad_files.sh HEWMESH_BINARY SOURCE_DIR WORK_DIR
 set -u
-HEWMESH=$1
-WORK=$3
-rm -rf "$WORK" && mkdir -p "$WORK" && cd "$WORK" || exit 1
-export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
-PY=${HEWMESH_PYTHON:-/usr/bin/python3}
+source "$(dirname "$0")/lib.sh"
 failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 

@@ -3,12 +3,10 @@
 # byte-identical files over repeated runs and for --threads 1, 2 and 4, on the CPU paths and on lavapipe
 # (each compared with itself: GPU results may differ from CPU results within tolerances, not from
 # themselves). The label volume is random blobs large enough that the flow's parallel sums split into
-# several chunks (tests/engine/test_flow_arrays.cpp checks those sums bit for bit at any thread count).
+# several chunks (tests/engine/flow/test_flow_arrays.cpp checks those sums bit for bit at any thread count).
 # Usage: test_determinism.sh HEWMESH SOURCE_DIR WORK_DIR
 set -euo pipefail
-hewmesh=$(realpath "$1"); work=$3
-py=${HEWMESH_PYTHON:-/usr/bin/python3}
-rm -rf "$work"; mkdir -p "$work"; cd "$work"
+source "$(dirname "$0")/lib.sh"
 "$py" -c 'import nibabel, numpy' 2>/dev/null || { echo "SKIPPED: needs python3-nibabel"; exit 77; }
 
 "$py" - <<'PY'

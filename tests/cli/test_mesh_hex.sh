@@ -7,11 +7,7 @@
 # --adaptive (mesh_hex_adaptive, and mesh_hex_octree with --adaptive-scheme octree) checked and reported the same way.
 # Usage: test_mesh_hex.sh HEWMESH SOURCE_DIR WORK_DIR
 set -u
-HEWMESH=$1
-WORK=$3
-PY=${HEWMESH_PYTHON:-/usr/bin/python3}
-rm -rf "$WORK" && mkdir -p "$WORK" && cd "$WORK" || exit 1
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/lib.sh"
 
 "$PY" - <<'PYEOF' || fail "cannot generate inputs"
 nx, ny, nz = 12, 10, 9

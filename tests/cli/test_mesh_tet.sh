@@ -5,11 +5,7 @@
 # for --adaptive, whose volumes equal the uniform mesh's.
 # Usage: test_mesh_tet.sh HEWMESH SOURCE_DIR WORK_DIR
 set -u
-HEWMESH=$1
-WORK=$3
-PY=${HEWMESH_PYTHON:-/usr/bin/python3}
-rm -rf "$WORK" && mkdir -p "$WORK" && cd "$WORK" || exit 1
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/lib.sh"
 
 "$PY" - <<'PYEOF' || fail "cannot generate inputs"
 import struct

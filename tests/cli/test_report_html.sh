@@ -6,12 +6,10 @@
 # same page, and rebuilds an earlier run's report (no "tissues", no totals.stages) from what it holds.
 # Keeps the screenshots (report_1280.png, report_390.png) in the work dir. Skips (77) without chromium.
 set -euo pipefail
-hewmesh=$1; src=$2; work=$3
-py=${HEWMESH_PYTHON:-/usr/bin/python3}
+source "$(dirname "$0")/lib.sh"
 chromium=${HEWMESH_CHROMIUM:-$(command -v chromium || command -v chromium-browser || true)}
 [[ -n $chromium ]] || { echo "SKIPPED: needs headless Chromium (Debian package chromium; tools/install-deps.sh installs it)"; exit 77; }
 "$py" -c 'import nibabel, numpy, jsonschema' 2>/dev/null || { echo "SKIPPED: needs python3-nibabel, python3-numpy, python3-jsonschema"; exit 77; }
-rm -rf "$work"; mkdir -p "$work"; cd "$work"
 
 # browser OUT-OPTION URL WIDTH HEIGHT: one headless Chromium run with a fresh profile, nothing fetched.
 browser() {

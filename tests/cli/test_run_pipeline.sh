@@ -4,9 +4,7 @@
 # tets; --from mesh reuses the labels; a bad input names
 # its stage and exits 2 while keeping the finished stages' files.
 set -euo pipefail
-hewmesh=$1; src=$2; work=$3
-py=${HEWMESH_PYTHON:-/usr/bin/python3}
-rm -rf "$work"; mkdir -p "$work"; cd "$work"
+source "$(dirname "$0")/lib.sh"
 "$py" -c 'import nibabel, meshio, jsonschema, numpy' 2>/dev/null || { echo "SKIPPED: needs python3-nibabel, python3-meshio, python3-jsonschema"; exit 77; }
 
 # Three nested tissues (bright core, mid shell, dark shell) with noise, 28^3 voxels of 1.5 mm.

@@ -2,10 +2,7 @@
 # hewmesh segment / evaluate / stability on a generated raw volume: outputs, report keys, and bad input
 # refused with one line and exit code 2.
 set -u
-BIN=$1; SRC=$2; WORK=$3
-PY=${HEWMESH_PYTHON:-python3}
-rm -rf "$WORK"; mkdir -p "$WORK"; cd "$WORK" || exit 1
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/lib.sh"
 $PY - <<'PY' || fail "python could not write the test volumes"
 import struct, random
 random.seed(3)

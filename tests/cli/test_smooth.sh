@@ -8,11 +8,7 @@
 # with nothing written.
 # Usage: test_smooth.sh HEWMESH SOURCE_DIR WORK_DIR
 set -u
-HEWMESH=$1
-WORK=$3
-PY=${HEWMESH_PYTHON:-/usr/bin/python3}
-rm -rf "$WORK" && mkdir -p "$WORK" && cd "$WORK" || exit 1
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/lib.sh"
 
 "$PY" - <<'PYEOF' || fail "cannot generate inputs"
 nx, ny, nz = 18, 16, 14

@@ -7,11 +7,7 @@
 # unlisted labels and bad maps exit 2 with one line naming the file (and line).
 # Usage: test_tissues.sh HEWMESH SOURCE_DIR WORK_DIR
 set -u
-HEWMESH=$1
-WORK=$3
-PY=${HEWMESH_PYTHON:-/usr/bin/python3}
-rm -rf "$WORK" && mkdir -p "$WORK" && cd "$WORK" || exit 1
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/lib.sh"
 "$PY" -c "import nibabel, meshio" 2>/dev/null || { echo "SKIP: python3-nibabel and python3-meshio are needed"; exit 77; }
 
 # A head-like ball as FreeSurfer labels it (left/right hemispheres apart), and three probability maps

@@ -3,11 +3,7 @@
 # was expected, and exit code 2; conversions keep dims, spacing, type and values.
 # Usage: bash test_volume_io.sh HEWMESH_BINARY SOURCE_DIR WORK_DIR
 set -u
-HEWMESH=$1
-WORK=$3
-rm -rf "$WORK" && mkdir -p "$WORK" && cd "$WORK" || exit 1
-export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
-PY=${HEWMESH_PYTHON:-python3}
+source "$(dirname "$0")/lib.sh"
 failures=0
 
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }

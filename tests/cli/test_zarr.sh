@@ -4,11 +4,7 @@
 # and malformed stores are exit 2 with one line naming the store, the key and what is wrong.
 # Usage: bash test_zarr.sh HEWMESH_BINARY SOURCE_DIR WORK_DIR
 set -u
-HEWMESH=$1
-WORK=$3
-rm -rf "$WORK" && mkdir -p "$WORK" && cd "$WORK" || exit 1
-export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
-PY=${HEWMESH_PYTHON:-python3}
+source "$(dirname "$0")/lib.sh"
 failures=0
 
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }

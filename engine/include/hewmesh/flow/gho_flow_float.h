@@ -11,7 +11,7 @@
 // Why a third implementation: on a machine whose only Vulkan device is a CPU (Mesa lavapipe) the float
 // kernels compiled as C++ run the same flow in a fraction of lavapipe's time and of the double
 // reference's (see docs/benchmarks/devices.md); `--device auto` picks it there. The double reference
-// (smooth_surface) stays the oracle; tests/engine/test_gho_flow_float.cpp checks this path against it
+// (smooth_surface) stays the oracle; tests/engine/flow/test_gho_flow_float.cpp checks this path against it
 // and the Vulkan path against this one (tests/host/test_flow_gpu.cpp).
 #pragma once
 #include <hewmesh/flow/gho_flow.h>

@@ -3,7 +3,7 @@
 // coneable -- checked against every closed corner set on every binary and three-label 2x2x2
 // configuration and on sampled four- and five-label ones. Both meshers' invariants and shared interfaces
 // on those cells are checked in test_dual_contour_tet*.cpp.
-#include "../../engine/mesh/dual_contour_ambiguity.h"
+#include "../../../engine/mesh/dual_contour_ambiguity.h"
 
 #include <catch2/catch.hpp>
 #include <random>

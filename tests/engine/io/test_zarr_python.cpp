@@ -30,7 +30,7 @@ std::string python() {
 
 bool have_zarr() { return std::system((python() + " -c 'import zarr, numcodecs' > /dev/null 2>&1").c_str()) == 0; }
 
-fs::path script(const char* name) { return fs::path(HEWMESH_SOURCE_DIR) / "tests/engine/zarr_python" / name; }
+fs::path script(const char* name) { return fs::path(HEWMESH_SOURCE_DIR) / "tests/engine/io/zarr_python" / name; }
 
 int run_python(const fs::path& py, const fs::path& arg, const fs::path& log) {
   const std::string cmd = python() + " " + py.string() + " " + arg.string() + " > " + log.string() + " 2>&1";
