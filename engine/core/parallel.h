@@ -51,6 +51,18 @@ std::vector<std::size_t> indices_where(std::size_t n, Keep&& keep, std::size_t g
   return out;
 }
 
+// f() on at most `threads` threads (threads <= 0: as many as TBB may use). With for_fixed_chunks inside,
+// the thread count changes the speed, never the result.
+template <class F>
+void with_threads(int threads, F&& f) {
+  if (threads <= 0) {
+    f();
+    return;
+  }
+  tbb::task_arena arena(threads);
+  arena.execute(f);
+}
+
 // threads > 0 as given; 0 or less: the threads TBB may use (the hardware's count unless a
 // tbb::global_control limits it, as `hewmesh --threads N` does), at most 64.
 inline int resolve_threads(int threads) {

@@ -1,5 +1,7 @@
 #include "improve_parts.h"
 
+#include "../core/parallel.h"
+
 #include <hewmesh/core/check_tet_mesh.h>
 #include <hewmesh/core/progress_meter.h>
 #include <hewmesh/core/stopwatch.h>
@@ -273,8 +275,7 @@ int improvement_parts(const TetMesh& input, const ImproveTetMeshParams& params) 
 }
 
 int improvement_threads(const ImproveTetMeshParams& params) {
-  const int threads = params.threads > 0 ? params.threads : static_cast<int>(std::thread::hardware_concurrency());
-  return std::max(1, threads);
+  return core::detail::resolve_threads(params.threads);  // 0: what TBB may use (hewmesh --threads limits it)
 }
 
 std::vector<std::vector<int32_t>> tets_by_job(const std::vector<int>& job, int jobs) {

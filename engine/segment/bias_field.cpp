@@ -169,41 +169,48 @@ NormalEquations normal_equations(const Residuals& res, const BiasField& previous
   const std::size_t T = terms.size();
   const int64_t nx = grid.dims[0], ny = grid.dims[1], nz = grid.dims[2], s = std::max(1, res.p.subsample);
   const int64_t zs = (nz + s - 1) / s;
-  std::vector<Eigen::MatrixXd> A(static_cast<std::size_t>(threads), Eigen::MatrixXd::Zero(Eigen::Index(T), Eigen::Index(T)));
-  std::vector<Eigen::VectorXd> bvec(static_cast<std::size_t>(threads), Eigen::VectorXd::Zero(Eigen::Index(T)));
-  std::vector<int64_t> used(static_cast<std::size_t>(threads), 0);
-  core::detail::parallel_ranges(zs, threads, [&](int64_t zb, int64_t ze, int part) {
-    Eigen::MatrixXd& a = A[static_cast<std::size_t>(part)];
-    Eigen::VectorXd& b = bvec[static_cast<std::size_t>(part)];
-    Eigen::VectorXd phi(static_cast<Eigen::Index>(T));
-    std::vector<double> prow;
-    for (int64_t zi = zb; zi < ze; ++zi) {
-      const int64_t z = zi * s;
-      for (int64_t y = 0; y < ny; y += s) {
-        if (res.have_prev) row_coefficients(previous, tab, y, z, prow);
-        for (int64_t x = 0; x < nx; x += s) {
-          double r;
-          std::size_t k;
-          if (!res(x, y, z, prow, &r, &k)) continue;
-          for (std::size_t t = 0; t < T; ++t) {
-            const auto& d = terms[t];
-            phi[Eigen::Index(t)] = tab.px[static_cast<std::size_t>(d[0])][static_cast<std::size_t>(x)] *
-                                   tab.py[static_cast<std::size_t>(d[1])][static_cast<std::size_t>(y)] *
-                                   tab.pz[static_cast<std::size_t>(d[2])][static_cast<std::size_t>(z)];
-          }
-          a.selfadjointView<Eigen::Lower>().rankUpdate(phi, res.wclass[k]);
-          b += res.wclass[k] * r * phi;
-          ++used[static_cast<std::size_t>(part)];
-        }
-      }
-    }
-  });
+  struct Partial {
+    Eigen::MatrixXd a;
+    Eigen::VectorXd b;
+    int64_t used = 0;
+  };
   NormalEquations ne{Eigen::MatrixXd::Zero(Eigen::Index(T), Eigen::Index(T)), Eigen::VectorXd::Zero(Eigen::Index(T)), 0};
-  for (int t = 0; t < threads; ++t) {
-    ne.M += A[static_cast<std::size_t>(t)];
-    ne.rhs += bvec[static_cast<std::size_t>(t)];
-    ne.used += used[static_cast<std::size_t>(t)];
-  }
+  // Sums by fixed chunks of slices merged in order: the same for any thread count.
+  core::detail::with_threads(threads, [&] {
+    core::detail::for_fixed_chunks<Partial>(
+        static_cast<std::size_t>(zs), 2,
+        [&](std::size_t zb, std::size_t ze, Partial& part) {
+          part.a = Eigen::MatrixXd::Zero(Eigen::Index(T), Eigen::Index(T));
+          part.b = Eigen::VectorXd::Zero(Eigen::Index(T));
+          Eigen::VectorXd phi(static_cast<Eigen::Index>(T));
+          std::vector<double> prow;
+          for (auto zi = static_cast<int64_t>(zb); zi < static_cast<int64_t>(ze); ++zi) {
+            const int64_t z = zi * s;
+            for (int64_t y = 0; y < ny; y += s) {
+              if (res.have_prev) row_coefficients(previous, tab, y, z, prow);
+              for (int64_t x = 0; x < nx; x += s) {
+                double r;
+                std::size_t k;
+                if (!res(x, y, z, prow, &r, &k)) continue;
+                for (std::size_t t = 0; t < T; ++t) {
+                  const auto& d = terms[t];
+                  phi[Eigen::Index(t)] = tab.px[static_cast<std::size_t>(d[0])][static_cast<std::size_t>(x)] *
+                                         tab.py[static_cast<std::size_t>(d[1])][static_cast<std::size_t>(y)] *
+                                         tab.pz[static_cast<std::size_t>(d[2])][static_cast<std::size_t>(z)];
+                }
+                part.a.selfadjointView<Eigen::Lower>().rankUpdate(phi, res.wclass[k]);
+                part.b += res.wclass[k] * r * phi;
+                ++part.used;
+              }
+            }
+          }
+        },
+        [&](const Partial& part) {
+          ne.M += part.a;
+          ne.rhs += part.b;
+          ne.used += part.used;
+        });
+  });
   return ne;
 }
 

@@ -57,6 +57,9 @@ void add_harmonic_voxel(CvtSums& s, const VoxelTerm& v, const RingCounts* counts
   }
 }
 
+// Voxels per partial sum: fixed, so that the sums (and the segmentation) do not depend on the thread count.
+constexpr std::size_t kSumChunk = std::size_t{1} << 16;
+
 }  // namespace
 
 CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const float> g, const RingCounts* counts,
@@ -64,41 +67,42 @@ CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const flo
                    int threads, bool interior) {
   const int64_t n = in.grid.voxel_count();
   const auto Ls = centroids.size();
-  threads = core::detail::resolve_threads(threads);
-  std::vector<CvtSums> parts(static_cast<std::size_t>(threads));
-  core::detail::parallel_ranges(n, threads, [&](int64_t b, int64_t e, int part) {
-    CvtSums& s = parts[static_cast<std::size_t>(part)];
-    s.weighted_sum.assign(Ls, 0.0);
-    s.weight.assign(Ls, 0.0);
-    std::vector<float> d2(Ls);
-    for (int64_t i = b; i < e; ++i) {
-      const auto u = static_cast<std::size_t>(i);
-      if (!in.inside[u]) continue;
-      VoxelTerm v{i, g[u], labels[u], 0, 0.0f};
-      if (counts && method != SegmentMethod::KMeans) {
-        v.m = counts->valid(i);
-        v.w = table[v.m];
-      }
-      if (method != SegmentMethod::HEWCVT) {
-        add_hard_voxel(s, v, counts, centroids);
-        continue;
-      }
-      // A voxel with a ring neighbour outside its own class: partial volume, left out of the centroid sums.
-      const bool boundary = interior && v.w != 0.0f && v.m != counts->count(i, v.own);
-      add_harmonic_voxel(s, v, counts, centroids, boundary, d2);
-    }
-  });
   CvtSums total;
   total.weighted_sum.assign(Ls, 0.0);
   total.weight.assign(Ls, 0.0);
-  for (const auto& p : parts) {
-    if (p.weight.empty()) continue;  // a part that got no voxels (fewer voxels than threads)
-    total.energy += p.energy;
-    for (std::size_t k = 0; k < Ls; ++k) {
-      total.weighted_sum[k] += p.weighted_sum[k];
-      total.weight[k] += p.weight[k];
-    }
-  }
+  // Sums by fixed chunks merged in order: the same for any thread count.
+  core::detail::with_threads(threads, [&] {
+    core::detail::for_fixed_chunks<CvtSums>(
+        static_cast<std::size_t>(n), kSumChunk,
+        [&](std::size_t b, std::size_t e, CvtSums& s) {
+          s.weighted_sum.assign(Ls, 0.0);
+          s.weight.assign(Ls, 0.0);
+          std::vector<float> d2(Ls);
+          for (auto i = static_cast<int64_t>(b); i < static_cast<int64_t>(e); ++i) {
+            const auto u = static_cast<std::size_t>(i);
+            if (!in.inside[u]) continue;
+            VoxelTerm v{i, g[u], labels[u], 0, 0.0f};
+            if (counts && method != SegmentMethod::KMeans) {
+              v.m = counts->valid(i);
+              v.w = table[v.m];
+            }
+            if (method != SegmentMethod::HEWCVT) {
+              add_hard_voxel(s, v, counts, centroids);
+              continue;
+            }
+            // A voxel with a ring neighbour outside its own class: partial volume, left out of the centroid sums.
+            const bool boundary = interior && v.w != 0.0f && v.m != counts->count(i, v.own);
+            add_harmonic_voxel(s, v, counts, centroids, boundary, d2);
+          }
+        },
+        [&](const CvtSums& p) {  // in chunk order
+          total.energy += p.energy;
+          for (std::size_t k = 0; k < Ls; ++k) {
+            total.weighted_sum[k] += p.weighted_sum[k];
+            total.weight[k] += p.weight[k];
+          }
+        });
+  });
   return total;
 }
 

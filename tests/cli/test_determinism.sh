@@ -7,7 +7,7 @@
 # Usage: test_determinism.sh HEWMESH SOURCE_DIR WORK_DIR
 set -euo pipefail
 source "$(dirname "$0")/lib.sh"
-"$py" -c 'import nibabel, numpy' 2>/dev/null || { echo "SKIPPED: needs python3-nibabel"; exit 77; }
+needs_python nibabel numpy
 
 "$py" - <<'PY'
 import numpy as np, nibabel as nib
@@ -27,9 +27,14 @@ r = np.sqrt((x - 15.5) ** 2 + (y - 15.5) ** 2 + (z - 15.5) ** 2)
 img = np.where(r < 7, 150.0, np.where(r < 10, 100.0, np.where(r < 13, 50.0, 0.0)))
 img += np.random.default_rng(1).normal(0, 4, img.shape) * (r < 13)
 nib.save(nib.Nifti1Image(img.astype(np.float32), np.diag([1.5, 1.5, 1.5, 1.0])), "image.nii.gz")
+# For segment: 72^3 voxels (the centroid sums then span several fixed chunks) under a smooth field.
+m = 72; z, y, x = np.mgrid[0:m, 0:m, 0:m]
+r = np.sqrt((x - 35.5) ** 2 + (y - 35.5) ** 2 + (z - 35.5) ** 2)
+img = np.where(r < 15, 150.0, np.where(r < 23, 100.0, np.where(r < 31, 50.0, 0.0))) * (1 + 0.002 * (x - 36))
+img += np.random.default_rng(2).normal(0, 8, img.shape) * (r < 31)
+nib.save(nib.Nifti1Image(img.astype(np.float32), np.eye(4)), "big.nii.gz")
 PY
 
-fail() { echo "FAIL: $*" >&2; exit 1; }
 digest() { md5sum "$@" | awk '{print $1}' | tr '\n' ' '; }
 # same NAME N CMD...: runs CMD N times (its outputs go to files named in OUTS), all digests equal.
 same() {
@@ -46,10 +51,7 @@ same() {
 }
 
 for dev in cpu gpu; do
-  if [[ $dev == gpu ]] && ! "$hewmesh" --device gpu info > /dev/null 2>&1; then
-    [[ ${CI:-} == true ]] && fail "no Vulkan device under CI"
-    echo "no Vulkan device: the lavapipe half is skipped"; continue
-  fi
+  if [[ $dev == gpu ]] && ! has_lavapipe; then continue; fi
   D="--device $dev"
   # The CPU paths get every check; lavapipe (slower here) the combined mesh command and run, repeated.
   runs=5; [[ $dev == gpu ]] && runs=3
@@ -74,5 +76,26 @@ for dev in cpu gpu; do
   OUTS="out/labels.nii.gz out/tet_raw.vtu out/tet.vtu out/hex.vtu"
   same "run_$dev" 2 "$hewmesh" $D run image.nii.gz -o out --mesh-step 1 --steps 30 > /dev/null
   echo "ok: run, 2 runs ($dev)"
+  # The segmentation (every method; HEWCVT with the bias field): repeated and, on the CPU, at 1, 2 and 4
+  # threads, which change the speed but not the labels.
+  for method in hewcvt ewcvt kmeans; do
+    OUTS="seg.nii.gz"
+    ref=$(same "segment_${method}_$dev" 2 "$hewmesh" $D segment big.nii.gz -o seg.nii.gz --method $method)
+    if [[ $dev == cpu ]]; then
+      for t in 1 2 4; do
+        [[ $(same "segment_${method}_t$t" 1 "$hewmesh" $D --threads $t segment big.nii.gz -o seg.nii.gz --method $method) == "$ref" ]] \
+          || fail "segment --method $method: --threads $t differs from the default ($dev)"
+      done
+    fi
+  done
+  echo "ok: segment, every method, repeated$([[ $dev == cpu ]] && echo ' and at 1, 2, 4 threads') ($dev)"
+  if [[ $dev == cpu ]]; then
+    OUTS="out/labels.nii.gz out/tet_raw.vtu out/tet.vtu out/hex.vtu"
+    for t in 1 4; do
+      [[ $(same "run_${dev}_t$t" 1 "$hewmesh" $D --threads $t run image.nii.gz -o out --mesh-step 1 --steps 30) == "$(same "run_${dev}_ref" 1 "$hewmesh" $D run image.nii.gz -o out --mesh-step 1 --steps 30)" ]] \
+        || fail "run: --threads $t differs from the default ($dev)"
+    done
+    echo "ok: run at 1 and 4 threads ($dev)"
+  fi
 done
 echo "determinism: ok"
