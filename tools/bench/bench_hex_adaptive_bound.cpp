@@ -1,7 +1,7 @@
 // Benchmark (analysis): how many hexes any adaptive all-hex scheme can save on a label volume when every
-// material interface stays among voxel cubes, as the uniform mesh_hex pipeline makes them (issue 6's
-// adaptive hex mesh). Runs on the labels the hex meshers mesh (repair_hex_labels of the input, after
-// downsample_labels with --step) and prints
+// material interface stays among voxel cubes, as the uniform mesh_hex pipeline makes them (the adaptive
+// hex mesh of docs/method/adaptive_hex.md). Runs on the labels the hex meshers mesh (repair_hex_labels of
+// the input, after downsample_labels with --step) and prints
 //   * the uniform pipeline's hex count from the labels alone: one hex per labelled voxel plus one pillow
 //     hex per voxel face on each meshed side of a material boundary (2 on an interface between two
 //     materials, 1 against the unmeshed background), which is what mesh_hex makes;

@@ -1,7 +1,7 @@
 // Benchmark: the hex meshing pipeline (mesh::mesh_hex: dual contouring, pillowing, boundary smoothing,
 // scaled-Jacobian optimisation) on the BrainWeb crisp phantom merged to CSF=1, GM=2 (grey + glial),
 // WM=3, or on any label volume hewmesh reads. Prints each stage's wall time, the whole run's wall and
-// process CPU time, the numbers (inverted, scaled Jacobian min/mean, condition max, volumes vs
+// process CPU time, the hex quality figures (inverted, scaled Jacobian min/mean, condition max, volumes vs
 // voxels, doublets before/after pillowing) and where the hexes below --bad (default 0.3) are: pillow
 // or original hexes, by the surface role of their worst corner's vertex (interior, on one surface, on a
 // junction of surfaces) and that vertex's number of boundary quads on its surface (3: corner, 5: saddle).

@@ -11,7 +11,7 @@
 //            needle) — a bad surface triangle bounds the tet's dihedrals whatever the operations inside do;
 //   flat     for the extreme edge on a surface: the angle between the two surface triangles through it
 //            (180° = coplanar; near 180° an interface edge flip would be free).
-// and prints the counts plus the counts below the thresholds (defaults: the 20°, 150°, 0.3).
+// and prints the counts plus the counts below the thresholds (defaults 20°, 150°, 0.3: the improver's targets).
 #include <hewmesh/io/mesh_io.h>
 #include <hewmesh/core/tet_connectivity.h>
 #include <hewmesh/core/tet_quality.h>

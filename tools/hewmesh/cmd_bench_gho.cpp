@@ -2,7 +2,7 @@
 // [--flow gho|gho-iso] [--mesh tet,hex] [--workgroup W]:
 // the GHO interface flow at brain scale. The labels are merged (--merge), reduced to the --keep labels
 // (others become background), cropped to a voxel box of the input (--crop, half-open ranges; sizes the mesh,
-// e.g. to the issue's ~1.5 M tets), downsampled (--mesh-step, majority vote, as
+// e.g. to a target element count), downsampled (--mesh-step, majority vote, as
 // `hewmesh run` does), meshed by dual contouring (tets) and mesh_hex (hexes, pillowed), and each mesh's
 // interfaces are smoothed for N steps on --device (GPU kernels, else the CPU reference), the interior
 // following. Meshing is not timed. One JSON line per mesh: elements, interface size, seconds (whole

@@ -1,4 +1,4 @@
-// check_hex_mesh: the invariants every hewmesh hexahedral mesh keeps (issue 6), checked without
+// check_hex_mesh: the invariants every hewmesh hexahedral mesh keeps, checked without
 // assumptions about how the mesh was made. A mesh passes when
 //   * every hex has in-range, distinct vertex indices and all eight corner Jacobians > 0;
 //   * every face is used by one hex (a boundary face) or by two hexes with the same four vertices in

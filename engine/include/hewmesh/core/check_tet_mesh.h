@@ -1,4 +1,4 @@
-// check_tet_mesh: the invariants every hewmesh tetrahedral mesh keeps (issue 5), checked without
+// check_tet_mesh: the invariants every hewmesh tetrahedral mesh keeps, checked without
 // assumptions about how the mesh was made. A mesh passes when
 //   * every tet has in-range, distinct vertex indices and positive signed volume;
 //   * every face is used by one tet (a boundary face) or two tets with opposite orientations (an

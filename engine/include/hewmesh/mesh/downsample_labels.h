@@ -3,7 +3,7 @@
 // what they have); its transform keeps the world frame: voxel centres move to the block centres and the
 // spacing grows by `step`. Each block first takes its majority label (ties go to the lowest label;
 // background counts like any label). A majority vote alone biases volumes (thin CSF vanishes, ties favour
-// one side: on a ch2bet segmentation step 2 gives CSF +3.1% and WM −5.3%, step 3 CSF −14.5%), so with
+// one side: on a brain segmentation CSF and WM move by several percent, more at larger steps), so with
 // keep_volumes the mixed blocks are then re-voted. A label short of volume by more than half a coarse
 // voxel takes a block from the nearest label with as much too much, directly ("block b, majority a, takes
 // its minority label l") or along a chain of such changes (white matter from background through grey

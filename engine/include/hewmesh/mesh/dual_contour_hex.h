@@ -15,8 +15,9 @@
 // offending cell one voxel of the other labels is given the offending material (the one with fewest
 // same-label face neighbours) or, when none may change, one of its voxels takes its most common other
 // neighbour label; each voxel changes at most four times, so repair ends, and cells near each change are
-// re-examined. Repair alone moves volume (thin layers break up into non-manifold spots that it removes: on a
-// ch2bet segmentation at 2 mm it took 14% of the CSF, at 3 mm 17%), so with keep_volumes the labels that grew then give voxels back to their face
+// re-examined. Repair alone moves volume (thin layers break up into non-manifold spots that it removes: on
+// a brain segmentation at 2 and 3 mm it took a sizeable share of the CSF), so with keep_volumes the labels
+// that grew then give voxels back to their face
 // neighbours of the labels that shrank, one voxel at a time and only where every cell around it stays
 // manifold and untwisted, until each label has its input count or no such voxel is left. A configuration that cannot be resolved (or is left after max_repair_sweeps) is an
 // Error(InvalidInput) naming the voxel (x, y, z) and material; with repair off the first one is.

@@ -25,9 +25,8 @@ namespace hewmesh::quality {
 
 struct OffsetSurfaceVertexParams {
   int steps = 8;                        // trial offsets per direction, evenly spaced up to the gate
-  // Also curve vertices. Off by default: on step-3 ch2bet (8 passes, one run each, load ~6) it ended at
-  // 18.37°..153.52°, Joe–Liu 0.258 (12 tets < 20°, 8 > 150°, 20 < 0.3) against 17.17°..145.31°, 0.300 (2, 0,
-  // 1) with surface vertices alone; the runs diverge from pass 2, so one mesh does not rank them well.
+  // Also curve vertices. Off by default: on a brain mesh it left more tets outside the targets than surface
+  // vertices alone; runs diverge after the first pass, so a single mesh ranks the two settings only weakly.
   bool curves = false;
   double min_gain = 1e-3;               // the worst quality around v must rise by more than this
   double max_surface_deviation = 0.2;   // mm (the improver passes the smoothing's gate)

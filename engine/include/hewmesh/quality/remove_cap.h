@@ -25,9 +25,8 @@ namespace hewmesh::quality {
 struct RemoveCapParams {
   double below_joe_liu = 0.3;
   double min_dihedral = 20, max_dihedral = 150;  // degrees
-  // Also interface caps (relabelling). Off by default: on the step-6 ch2bet mesh it spent the volume budget
-  // early (1114 relabels in pass 1) and ended no better (Joe–Liu 0.276–0.291, max dihedral 150.6–150.8°
-  // against 0.287 and 149.7° with boundary caps alone).
+  // Also interface caps (relabelling). Off by default: on a brain mesh it spent the volume budget early
+  // (most relabels in the first pass) and ended no better than boundary caps alone.
   bool interfaces = false;
 };
 

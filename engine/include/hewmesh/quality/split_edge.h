@@ -28,22 +28,20 @@ struct SplitEdgeParams {
   double min_gain = 1e-4;  // required increase of the worst smoothing quality among the touched tets
   int smoothing_rounds = 3;  // smooth_vertex calls placing the new vertex
   // Trials not worth smoothing (Failed at once): with the new vertex at the midpoint the worst half is below
-  // min_midpoint_ratio × the ring's old worst smoothing quality (on a BrainWeb crop, at ratio 0.5, 1 of 112
-  // such trials passed the gate, against 92 of 228 others); and after the first round the worst is still
-  // more than give_up_margin short of the gate (0 of 93 passing trials were, 96 of 247 failing ones).
-  // 0.7 (0.5 before): fewer, better-placed new vertices, so the mesh grows less and every later pass has less
-  // to do. `hewmesh improve` on the pipeline's step-3 ch2bet GHO mesh: 57.8 -> 45.2 CPU s, 2.58 M -> 2.18 M
-  // tets, with the improver's rescue round (improve_tet_mesh.h) 21.09°/147.90°/0.312 -> 21.07°/147.55°/0.314;
-  // on the phantom's 3.13 M-tet GHO mesh 152.7 -> 115.8 CPU s, 5.75 M -> 4.51 M tets, 21.00°/147.92°/0.311 ->
-  // 20.79°/147.39°/0.311. Not a free knob: 0.6, 0.8 and 0.9 leave that phantom mesh at 19.3°, 15.5° and
-  // 12.7° (a few tets with needle faces on feature curves, which neither the cleanup nor the rescue reach).
+  // min_midpoint_ratio (a factor) × the ring's old worst smoothing quality; or after the first round the
+  // worst is still more than give_up_margin (smoothing-quality units) short of the gate. Trials cut by either
+  // test almost never pass the gate, so cutting them saves their smoothing.
+  // Default 0.7: fewer, better-placed new vertices than a lower ratio, so the mesh grows less and every later
+  // pass has less to do, at about the same final quality after the improver's rescue round
+  // (improve_tet_mesh.h). Not a free knob: on a brain mesh other ratios left a few tets with needle faces on
+  // feature curves, which neither the cleanup nor the rescue reach.
   double min_midpoint_ratio = 0.7;
   double give_up_margin = 0.01;
   // For the improver's split pass (improve_tet_mesh.cpp): whether the other tets around an edge whose
   // smoothed trial was dropped are still tried in the same pass. Off: they wait for the next pass, as when
   // a dropped trial moved them to new tet slots and so out of the pass's queue (how the trials were made
-  // before smooth_new_vertex). On, step-3 ch2bet ended at 21.25..146.60 deg, Joe-Liu 0.318 with 3.05 M tets
-  // against 19.12..147.34, 0.274, 2.59 M and ~35% more improver time (one run each, load ~4).
+  // before smooth_new_vertex). On gave better worst angles and Joe–Liu on a brain mesh, but a larger mesh
+  // and more improver time; off by default for the time and the size.
   bool revisit_rings = false;
 };
 
