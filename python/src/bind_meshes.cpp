@@ -39,12 +39,18 @@ py::tuple smooth(const py::tuple& mesh, const std::string& flow_kind, std::optio
   json j = call.run([&] {
     const core::Stopwatch clock;
     const DeviceFlow device_flow = open_surface_flow(choice, call);
-    const flow::SmoothInterfacesReport r = call.call_stage("smooth", [&](const Progress& pr) {
-      return m.hexahedral ? pipeline::smooth_hex_mesh(m.hexes, p, device_flow.flow, pr)
-                          : pipeline::smooth_tet_mesh(m.tets, p, device_flow.flow, pr);
-    });
     json out = {{"type", m.hexahedral ? "hex" : "tet"}, {"elements", elements}};
-    out.update(pipeline::smooth_report_json(r, clock.seconds()));
+    if (m.hexahedral) {
+      flow::SmoothHexInterfacesParams hp;
+      hp.flow = p.flow;
+      const flow::SmoothHexInterfacesReport r = call.call_stage(
+          "smooth", [&](const Progress& pr) { return pipeline::smooth_hex_mesh(m.hexes, hp, device_flow.flow, pr); });
+      out.update(pipeline::smooth_report_json(r, clock.seconds()));
+    } else {
+      const flow::SmoothInterfacesReport r = call.call_stage(
+          "smooth", [&](const Progress& pr) { return pipeline::smooth_tet_mesh(m.tets, p, device_flow.flow, pr); });
+      out.update(pipeline::smooth_report_json(r, clock.seconds()));
+    }
     return out;
   });
   py::tuple arrays = m.hexahedral ? hex_mesh_arrays(std::move(m.hexes)) : tet_mesh_arrays(std::move(m.tets));
