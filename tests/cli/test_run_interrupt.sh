@@ -33,11 +33,11 @@ interrupt_in_improve() {  # $1: device
   wait $pid || rc=$?
   t1=$(date +%s.%N)
   local took
-  took=$(echo "$t1 - $t0" | bc)
+  took=$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.2f", b - a }')
   echo "device $1: exit $rc, $took s after SIGINT"
   [[ $rc == 130 ]] || { cat run.log; echo "expected exit 130 after SIGINT, got $rc"; exit 1; }
   grep -q '^\[improve\] done' run.log && { cat run.log; echo "the improve stage finished although interrupted"; exit 1; }
-  (( $(echo "$took < 1.0" | bc) )) || { cat run.log; echo "took $took s to stop (expected under 1 s)"; exit 1; }
+  awk -v t="$took" 'BEGIN { exit !(t < 1.0) }' || { cat run.log; echo "took $took s to stop (expected under 1 s)"; exit 1; }
   grep -qi 'interrupted' run.log || { cat run.log; echo "no 'interrupted' message"; exit 1; }
   local left
   left=$(find out -name '*.tmp*' -o -name '.*' -type f | head -5)
