@@ -228,7 +228,8 @@ HexMesh hex_meshing(const LabelVolume& labels, const HexArgs& a, gpu::DeviceChoi
   p.mass_centre_weight = a.hex_mass_centre;
   const bool octree = a.adaptive_scheme == "octree";
   const int levels = a.max_level ? *a.max_level : (octree ? 3 : 2);
-  const flow::SmoothInterfacesParams sp = flow_arg(a.flow, a.steps, a.dt);
+  flow::SmoothHexInterfacesParams sp;
+  sp.flow = flow_arg(a.flow, a.steps, a.dt).flow;
   const bool flowing = sp.flow.flow != flow::FlowKind::None;
   HexMesh m;
   if (a.adaptive && octree) {
@@ -256,7 +257,7 @@ HexMesh hex_meshing(const LabelVolume& labels, const HexArgs& a, gpu::DeviceChoi
   } else if (flowing) {
     const core::Stopwatch smoothing;
     const DeviceFlow device = open_surface_flow(choice, call);
-    flow::SmoothInterfacesReport sr;
+    flow::SmoothHexInterfacesReport sr;
     m = call.call_stage("mesh_hex", [&](const Progress& pr) {
       return naming_input([&] { return pipeline::mesh_hex_smoothed_on(device.flow, labels, p, sp, &r, &sr, pr); });
     });
@@ -267,7 +268,7 @@ HexMesh hex_meshing(const LabelVolume& labels, const HexArgs& a, gpu::DeviceChoi
   if (flowing && a.adaptive) {
     const core::Stopwatch smoothing;
     const DeviceFlow device = open_surface_flow(choice, call);
-    const flow::SmoothInterfacesReport sr =
+    const flow::SmoothHexInterfacesReport sr =
         call.call_stage("smooth", [&](const Progress& pr) { return pipeline::smooth_hex_mesh(m, sp, device.flow, pr); });
     smooth = pipeline::smooth_report_json(sr, smoothing.seconds());
     r.quality = core::measure_hex_quality(m);
