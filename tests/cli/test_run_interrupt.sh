@@ -6,14 +6,15 @@ set -uo pipefail
 source "$(dirname "$0")/lib.sh"
 needs_python numpy nibabel
 
-# Three nested noisy tissues, 64^3 voxels: the improver works on it for several seconds.
+# Three nested noisy tissues, 48^3 voxels (about half a million tets): the improver works on it for
+# several seconds.
 "$py" - <<'PY'
 import numpy as np, nibabel as nib
-n = 64; z, y, x = np.mgrid[0:n, 0:n, 0:n]
-r = np.sqrt((x - 31.5) ** 2 + (y - 31.5) ** 2 + (z - 31.5) ** 2)
+n = 48; z, y, x = np.mgrid[0:n, 0:n, 0:n]
+r = np.sqrt((x - 23.5) ** 2 + (y - 23.5) ** 2 + (z - 23.5) ** 2)
 r += 2.5 * np.sin(x / 4.0) * np.cos(y / 5.0)
-img = np.where(r < 12, 150.0, np.where(r < 20, 100.0, np.where(r < 28, 50.0, 0.0)))
-img += np.random.default_rng(3).normal(0, 6, img.shape) * (r < 28)
+img = np.where(r < 9, 150.0, np.where(r < 15, 100.0, np.where(r < 21, 50.0, 0.0)))
+img += np.random.default_rng(3).normal(0, 6, img.shape) * (r < 21)
 nib.save(nib.Nifti1Image(img.astype(np.float32).transpose(2, 1, 0), np.eye(4)), "blobs.nii.gz")
 PY
 
@@ -27,7 +28,7 @@ interrupt_in_improve() {  # $1: device
     sleep 0.1
   done
   grep -q '^\[improve\] started' run.log || { kill -9 $pid; cat run.log; echo "improve stage not reached"; exit 1; }
-  sleep 0.5  # well inside the stage
+  sleep 1  # well inside the stage, and tet_raw.vtu (written beside it) complete
   t0=$(date +%s.%N)
   kill -INT $pid
   wait $pid || rc=$?
