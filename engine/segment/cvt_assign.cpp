@@ -12,7 +12,7 @@ std::vector<float> edge_weight_table(double lambda, int ring_size) {
 
 int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCounts* counts, std::span<const float> table,
                    std::span<const float> centroids, std::span<const uint8_t> labels, std::span<uint8_t> next,
-                   std::vector<int64_t>& changed, int threads) {
+                   std::vector<int64_t>& changed, int threads, std::span<const float> offsets) {
   const int64_t n = in.grid.voxel_count();
   const int L = static_cast<int>(centroids.size());
   threads = core::detail::resolve_threads(threads);
@@ -36,7 +36,8 @@ int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCount
       float best_d = 0;
       for (int k = 0; k < L; ++k) {
         const uint32_t notk = counts ? m - counts->count(i, k) : 0u;
-        const float d = cvt_distance2(f, centroids[static_cast<std::size_t>(k)], w, notk);
+        float d = cvt_distance2(f, centroids[static_cast<std::size_t>(k)], w, notk);
+        if (!offsets.empty()) d += offsets[static_cast<std::size_t>(k)];
         if (k == 0 || d < best_d) {
           best = k;
           best_d = d;

@@ -1,13 +1,18 @@
 #include <hewmesh/segment/bias_field.h>
+#include <hewmesh/segment/bias_selection.h>
 #include <hewmesh/segment/cvt_assign.h>
 #include <hewmesh/segment/cvt_convergence.h>
 #include <hewmesh/segment/cvt_loop.h>
 #include <hewmesh/segment/edge_lambda.h>
 #include <hewmesh/segment/finish_segmentation.h>
 #include <hewmesh/segment/initial_centroids.h>
+#include <hewmesh/segment/pv_volumes.h>
 #include <hewmesh/segment/ring_counts.h>
+#include <hewmesh/segment/volume_assignment.h>
 
+#include <algorithm>
 #include <limits>
+#include <numeric>
 
 #include "../core/parallel.h"
 
@@ -29,6 +34,7 @@ CvtStart start_segmentation(const Volume& image, const LabelVolume* mask, const 
   r.seed = p.seed;
   r.init = to_string(p.init);
   r.bias = p.bias;
+  r.bias_mode = !p.bias ? "off" : p.bias_select ? "auto" : "on";
   r.interior_centroids = interior_centroids(p);
   r.clustered_voxels = s.input.clustered;
   r.intensity_lo = s.input.lo;
@@ -52,9 +58,22 @@ struct BiasRefit {
     params.threads = threads;
   }
 
-  void refit(const CvtInput& in, std::span<const float> centroids, const CvtSteps& steps, SegmentReport& r) {
+  void refit(const CvtInput& in, std::span<const float> centroids, const CvtSteps& steps, const SegmentParams& p,
+             SegmentReport& r) {
     const core::Stopwatch t;
-    field = fit_bias_field(in.grid, in.f, in.inside, steps.labels(), centroids, field, params);
+    if (p.bias_select) {
+      BiasSelectionParams sp;
+      sp.max_degree = p.bias_max_degree;
+      sp.cross_class = static_cast<int>(r.bias_degree_history.size()) >= p.bias_trial_refits;
+      BiasSelection s = select_bias_field(in.grid, in.f, in.inside, steps.labels(), centroids, field, params, sp);
+      field = std::move(s.field);
+      r.bias_degree_history.push_back(s.degree);
+      r.bias_candidates = std::move(s.candidates);
+      r.bias_classes_scored = s.classes_scored;
+      r.bias_reason = std::move(s.reason);
+    } else {
+      field = fit_bias_field(in.grid, in.f, in.inside, steps.labels(), centroids, field, params);
+    }
     g.resize(in.f.size());
     correct_bias(in.grid, field, in.f, in.inside, g, &r.bias_min, &r.bias_max, params.threads);
     steps.set_intensities(g);
@@ -70,7 +89,40 @@ bool converged(const SegmentParams& p, int t, double previous, const SegmentRepo
   const double energy = r.energy_history.back();
   const bool flat = energy_converged(previous, energy, p.tolerance, relative_change) ||
                     energy_cycle_converged(r.energy_history, p.tolerance);
-  return flat && !bias_still_moving(p, t, r.changed_history, clustered);
+  // A field selected away at this refit and the one before it (b ≡ 1 both times) does not move the labels;
+  // a trial field is not a decision: the run goes on until a cross-class selection has been made.
+  const auto& h = r.bias_degree_history;
+  const bool unit_field = p.bias_select && h.size() >= 2 && h.back() == 0 && h[h.size() - 2] == 0;
+  const bool in_trial = p.bias_select && p.bias && t < p.bias_iterations && int(h.size()) <= p.bias_trial_refits;
+  return flat && !in_trial && (unit_field || !bias_still_moving(p, t, r.changed_history, clustered));
+}
+
+// The volume-unbiased assignment of the final partition through the driver's sweeps, on intensities g
+// (the steps' current ones), and its report fields (targets sorted by centroid, in mm³).
+void unbias_volumes(const CvtInput& in, const SegmentParams& p, const CvtSteps& steps, std::span<const float> g,
+                    std::span<const float> c, SegmentReport& r) {
+  const core::Stopwatch t;
+  if (!(r.noise_sigma > 0)) r.noise_sigma = estimate_noise_sigma(in, histogram_centroids(in, p.classes));
+  const std::span<const uint8_t> labels = steps.labels();
+  const PvVolumes v = estimate_pv_volumes(in, g, labels, c, r.noise_sigma);
+  VolumeAssignmentParams vp;
+  vp.max_shift = p.pv_max_shift;
+  const VolumeAssignment a = assign_to_volumes(
+      in, g, c, v, labels,
+      [&](std::span<const float> offsets) {
+        steps.reassign(c, offsets);
+        return steps.labels();
+      },
+      vp);
+  std::vector<int> order(c.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return c[std::size_t(x)] < c[std::size_t(y)]; });
+  r.pv_volumes_mm3.clear();
+  for (int k : order) r.pv_volumes_mm3.push_back(v.voxels[std::size_t(k)] * in.grid.voxel_volume());
+  r.volume_rounds = a.rounds;
+  r.volume_changed_voxels = a.changed;
+  r.volume_gap = a.max_gap;
+  r.seconds_volumes = t.seconds();
 }
 
 }  // namespace
@@ -84,7 +136,7 @@ SegmentResult run_segmentation(CvtStart& start, const SegmentParams& p, const Cv
   double previous = std::numeric_limits<double>::quiet_NaN();
   for (int it = 1; it <= p.max_iterations; ++it) {
     const core::Stopwatch t_it;
-    if (p.bias && it <= p.bias_iterations) bias.refit(in, c, steps, r);
+    if (p.bias && it <= p.bias_iterations) bias.refit(in, c, steps, p, r);
     const CvtSums s = steps.sums(c);
     c = centroids_from_sums(s, c);
     SegmentIteration info;
@@ -95,7 +147,7 @@ SegmentResult run_segmentation(CvtStart& start, const SegmentParams& p, const Cv
     previous = s.energy;
     r.iterations = it;
     if (done) r.converged = true;
-    if (!done && it < p.max_iterations) info.changed = steps.reassign(c);
+    if (!done && it < p.max_iterations) info.changed = steps.reassign(c, {});
     r.changed_history.push_back(info.changed);
     info.seconds = t_it.seconds();
     info.snapshot = [&] { return preview_labels(in, steps.labels(), c); };
@@ -103,12 +155,16 @@ SegmentResult run_segmentation(CvtStart& start, const SegmentParams& p, const Cv
     if (done) break;
   }
   r.final_energy = r.energy_history.empty() ? 0.0 : r.energy_history.back();
+  if (p.pv_volumes)
+    unbias_volumes(in, p, steps, bias.g.empty() ? std::span<const float>(in.f) : std::span<const float>(bias.g), c, r);
   const std::span<const uint8_t> last = steps.labels();
   std::vector<uint8_t> labels(last.begin(), last.end());
   SegmentResult result;
   const core::Stopwatch t_merge;
   result.labels = finish_segmentation(in, labels, c, p, r);
   r.seconds_merge = t_merge.seconds();
+  r.class_volumes_mm3.clear();
+  for (const int64_t n : r.class_voxels) r.class_volumes_mm3.push_back(double(n) * in.grid.voxel_volume());
   if (steps.report) steps.report(r);
   r.seconds = start.clock.seconds();
   r.seconds_per_iteration = r.iterations ? r.seconds / r.iterations : 0.0;

@@ -40,8 +40,8 @@ struct CpuCvt {
     seconds_counts += t.seconds();
   }
 
-  int64_t reassign(std::span<const float> c) {
-    const int64_t n_changed = cvt_assign(in, g, counts.get(), table, c, labels, next, changed, threads);
+  int64_t reassign(std::span<const float> c, std::span<const float> offsets) {
+    const int64_t n_changed = cvt_assign(in, g, counts.get(), table, c, labels, next, changed, threads, offsets);
     if (counts) {
       const core::Stopwatch t;
       counts->apply_changes(changed, labels, next);
@@ -62,7 +62,7 @@ CvtSteps cpu_cvt_steps(const CvtInput& in, const SegmentParams& p, std::span<con
   auto s = std::make_shared<CpuCvt>(in, p, edge_table, threads);
   CvtSteps steps;
   steps.assign_initial = [s](std::span<const float> c) { s->assign_initial(c); };
-  steps.reassign = [s](std::span<const float> c) { return s->reassign(c); };
+  steps.reassign = [s](std::span<const float> c, std::span<const float> offsets) { return s->reassign(c, offsets); };
   steps.sums = [s](std::span<const float> c) { return s->sums(c); };
   steps.set_intensities = [s](std::span<const float> g) { s->g = g; };
   steps.labels = [s] { return std::span<const uint8_t>(s->labels); };

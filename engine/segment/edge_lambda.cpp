@@ -48,8 +48,9 @@ double estimate_noise_sigma(const CvtInput& in, std::span<const float> centroids
 double resolve_lambda(const SegmentParams& p, const CvtInput& in, SegmentReport& r) {
   const double fixed = validate_segment_params(p);
   if (p.method == SegmentMethod::KMeans || p.lambda) return fixed;
-  // The explicit noise rule, else (HEWCVT, bias off) the no-bias rule with the default as its floor.
-  const bool no_bias_rule = !(p.lambda_noise_scale > 0) && !p.bias && p.method == SegmentMethod::HEWCVT &&
+  // The explicit noise rule, else (HEWCVT, the field not forced on) the no-bias rule with the default as
+  // its floor.
+  const bool no_bias_rule = !(p.lambda_noise_scale > 0) && (!p.bias || p.bias_select) && p.method == SegmentMethod::HEWCVT &&
                             p.lambda_noise_scale_no_bias > 0;
   const double scale = p.lambda_noise_scale > 0 ? p.lambda_noise_scale : no_bias_rule ? p.lambda_noise_scale_no_bias : 0.0;
   if (!(scale > 0)) return fixed;

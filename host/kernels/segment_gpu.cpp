@@ -96,11 +96,11 @@ class SegmentDevice {
                 const SegmentGpuOptions& options);
   // U_0 by intensity; the scatter from "none" is the initial full count.
   void assign_initial(std::span<const float> c) {
-    cent_.upload(c);
+    upload_generators(c, {});
     assign(false);
   }
-  int64_t reassign(std::span<const float> c) {
-    cent_.upload(c);
+  int64_t reassign(std::span<const float> c, std::span<const float> offsets) {
+    upload_generators(c, offsets);
     return assign(edges_);
   }
   segment::CvtSums sums(std::span<const float> c);
@@ -110,6 +110,12 @@ class SegmentDevice {
 
  private:
   void upload_inputs(const segment::CvtStart& start);
+  // The centroid buffer: L generators, then L per-class distance offsets (zeros when none).
+  void upload_generators(std::span<const float> c, std::span<const float> offsets) {
+    cent_.upload(c);
+    const std::vector<float> zeros(c.size(), 0.0f);
+    cent_.upload(offsets.empty() ? std::span<const float>(zeros) : offsets, c.size());
+  }
   int64_t assign(bool use_counts);
   void account(const Timings& t);
 
@@ -158,7 +164,7 @@ SegmentDevice::SegmentDevice(Context& ctx, const segment::CvtStart& start, const
   next_ = TypedBuffer<uint32_t>(ctx, n_);
   counts_ = TypedBuffer<uint32_t>(ctx, edges_ ? n_ * W_ : 1);
   table_buf_ = TypedBuffer<float>(ctx, start.edge_table.size());
-  cent_ = TypedBuffer<float>(ctx, L_, MemoryUse::HostVisible);
+  cent_ = TypedBuffer<float>(ctx, 2 * L_, MemoryUse::HostVisible);
   offsets_ = TypedBuffer<int32_t>(ctx, 4 * ring_.size());
   partials_ = TypedBuffer<float>(ctx, total_groups * class_blocks_ * kUpdateValues, MemoryUse::HostVisible);
   changed_ = TypedBuffer<uint32_t>(ctx, total_groups, MemoryUse::HostVisible);
@@ -218,7 +224,7 @@ int64_t SegmentDevice::assign(bool use_counts) {
 
 // seg_update per class block and piece, then the per-workgroup partials added on the host in double.
 segment::CvtSums SegmentDevice::sums(std::span<const float> c) {
-  cent_.upload(c);
+  upload_generators(c, {});
   Recorder rec(ctx_);
   uint32_t part = 0;
   for (uint32_t blk = 0; blk < class_blocks_; ++blk)
@@ -270,7 +276,7 @@ segment::SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, con
   SegmentDevice device(ctx, start, p, options);
   segment::CvtSteps steps;
   steps.assign_initial = [&](std::span<const float> c) { device.assign_initial(c); };
-  steps.reassign = [&](std::span<const float> c) { return device.reassign(c); };
+  steps.reassign = [&](std::span<const float> c, std::span<const float> offsets) { return device.reassign(c, offsets); };
   steps.sums = [&](std::span<const float> c) { return device.sums(c); };
   steps.set_intensities = [&](std::span<const float> g) { device.set_intensities(g); };
   steps.labels = [&] { return device.labels(); };

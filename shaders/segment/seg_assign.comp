@@ -2,8 +2,9 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 // Assignment sweep of the CVT segmentation (engine cvt_assign): every clustered voxel of the slab takes
-// the generator with the smallest edge-weighted distance (first minimum on ties), computed from the ring
-// counts of the current labels (use_counts = 0: intensity only). Writes `next` and one count of changed
+// the generator with the smallest edge-weighted distance plus its class offset (first minimum on ties),
+// computed from the ring counts of the current labels (use_counts = 0: intensity only). Centroids holds
+// the L generators, then L offsets (zeros outside the volume-unbiased assignment). Writes `next` and one count of changed
 // voxels per workgroup into changed[first_partial + group]. Each invocation handles per_thread voxels
 // (strided by the workgroup size), so the workgroup's barriers are paid once per 256 · per_thread voxels.
 #include "segment_common.glsl"
@@ -59,7 +60,7 @@ void main() {
       [[unroll]] for (uint k = 0u; k < 8u; ++k)
         if (k < pc.classes) {
           const uint notk = pc.use_counts != 0u ? m - ((cw[k / 2u] >> (16u * (k & 1u))) & 0xFFFFu) : 0u;
-          const float d = seg_distance2(f, centres[k], w, notk);
+          const float d = seg_distance2(f, centres[k], w, notk) + centres[pc.classes + k];
           if (k == 0u || d < best_d) {
             best = k;
             best_d = d;
@@ -75,7 +76,7 @@ void main() {
       }
       for (uint k = 0u; k < pc.classes; ++k) {
         const uint notk = pc.use_counts != 0u ? m - seg_count(counts[v * pc.words + k / 2u], k) : 0u;
-        const float d = seg_distance2(f, centres[k], w, notk);
+        const float d = seg_distance2(f, centres[k], w, notk) + centres[pc.classes + k];
         if (k == 0u || d < best_d) {
           best = k;
           best_d = d;

@@ -26,10 +26,12 @@ namespace {
 double sa_of(const segment::SegmentResult& r, const test::Phantom& p) {
   return segment::evaluate_segmentation(r.labels, p.truth, nullptr, 4).sa;
 }
+// bias: the field forced on (--bias on); the data-selected field has its own tests (test_bias_selection.cpp).
 segment::SegmentParams params(segment::SegmentMethod m, bool bias = false) {
   segment::SegmentParams p;
   p.method = m;
   p.bias = bias;
+  p.bias_select = false;
   p.threads = 2;
   return p;
 }
@@ -238,6 +240,7 @@ TEST_CASE("the per-iteration snapshot is the partition so far: at the last itera
   for (bool masked : {false, true}) {
     segment::SegmentParams p = params(segment::SegmentMethod::HEWCVT);
     p.merge = false;
+    p.pv_volumes = false;  // the volume-unbiased assignment moves labels after the last iteration
     LabelVolume mask(ph.image.grid, 1);
     for (std::size_t i = 0; i < mask.data.size(); i += 7) mask.data[i] = 0;
     std::vector<LabelVolume> snaps;
@@ -288,10 +291,14 @@ TEST_CASE("HEWCVT with the bias off raises lambda to 8 noise-sigma squared, neve
     else CHECK(lambda == def);               // quiet: the floor
     // The segmentation reports the λ it used.
     CHECK(segment::segment_volume(ph.image, nullptr, p).report.lambda == Approx(lambda));
-    // Not with the bias on, not for EWCVT, not with an explicit λ or the rule switched off.
+    // Also with the field selected by the data (the default); not with the field forced on, not for EWCVT,
+    // not with an explicit λ or the rule switched off.
     segment::SegmentReport r2;
     segment::SegmentParams q = p;
     q.bias = true;
+    q.bias_select = true;
+    CHECK(segment::resolve_lambda(q, in, r2) == Approx(lambda));
+    q.bias_select = false;
     CHECK(segment::resolve_lambda(q, in, r2) == def);
     q = p;
     q.method = segment::SegmentMethod::EWCVT;

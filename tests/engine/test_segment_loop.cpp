@@ -18,8 +18,9 @@ using namespace hewmesh;
 
 namespace {
 
-// The CPU steps with every call logged: I assign_initial, S sums, R reassign, G set_intensities,
-// L labels; `changed` adds up what reassign returned.
+// The CPU steps with every call logged: I assign_initial, S sums, R reassign, V reassign with class
+// offsets (the volume-unbiased assignment), G set_intensities, L labels; `changed` adds up what the
+// iteration's reassignments returned.
 struct LoggedSteps {
   std::string calls;
   int64_t changed = 0;
@@ -29,10 +30,10 @@ struct LoggedSteps {
       calls += 'I';
       inner.assign_initial(c);
     };
-    s.reassign = [this, inner](std::span<const float> c) {
-      calls += 'R';
-      const int64_t n = inner.reassign(c);
-      changed += n;
+    s.reassign = [this, inner](std::span<const float> c, std::span<const float> offsets) {
+      calls += offsets.empty() ? 'R' : 'V';
+      const int64_t n = inner.reassign(c, offsets);
+      if (offsets.empty()) changed += n;
       return n;
     };
     s.sums = [this, inner](std::span<const float> c) {
@@ -87,6 +88,11 @@ TEST_CASE("the loop calls a driver's steps in the documented order and segment_v
     CHECK(count_of(log.calls, 'S') == static_cast<std::size_t>(t));
     CHECK(count_of(log.calls, 'R') == static_cast<std::size_t>(t - 1));
     CHECK(log.calls.find('R', log.calls.rfind('S')) == std::string::npos);
+    // The volume-unbiased assignment's sweeps come after the last sums, each followed by reading the labels.
+    CHECK(count_of(log.calls, 'V') == static_cast<std::size_t>(r.report.volume_rounds));
+    if (r.report.volume_rounds) CHECK(log.calls.find('V') > log.calls.rfind('S'));
+    for (std::size_t i = 0; i < log.calls.size(); ++i)
+      if (log.calls[i] == 'V') CHECK(log.calls.substr(i + 1, 1) == "L");
     std::string sweeps;
     for (char c : log.calls)
       if (c == 'S' || c == 'R') sweeps += c;
@@ -111,13 +117,14 @@ TEST_CASE("the loop stops on a flat energy, on a 2-cycle of the energy, and not 
   p.bias = false;
   p.threads = 2;
   p.merge = false;
+  p.pv_volumes = false;  // the scripted driver's labels do not move
   auto run = [&](std::vector<double> energies) {
     segment::CvtStart start = segment::start_segmentation(ph.image, nullptr, p);
     const std::vector<uint8_t> labels(start.input.f.size(), 0);
     std::size_t next = 0;
     segment::CvtSteps s;
     s.assign_initial = [](std::span<const float>) {};
-    s.reassign = [](std::span<const float>) { return int64_t{5}; };
+    s.reassign = [](std::span<const float>, std::span<const float>) { return int64_t{5}; };
     s.sums = [&](std::span<const float> c) {
       segment::CvtSums sums;
       sums.energy = energies.at(next++);

@@ -19,10 +19,12 @@ int64_t label_differences(const LabelVolume& a, const LabelVolume& b) {
   for (std::size_t i = 0; i < a.data.size(); ++i) d += a.data[i] != b.data[i];
   return d;
 }
-segment::SegmentParams params(segment::SegmentMethod m, bool bias) {
+// bias: the field selected by the data (the default, --bias auto) or off; forced: --bias on.
+segment::SegmentParams params(segment::SegmentMethod m, bool bias, bool forced = false) {
   segment::SegmentParams p;
   p.method = m;
   p.bias = bias;
+  p.bias_select = !forced;
   p.threads = 2;
   return p;
 }
@@ -32,15 +34,16 @@ TEST_CASE("GPU k-means, EWCVT and HEWCVT labels equal the CPU reference up to fl
   HEWMESH_REQUIRE_GPU();
   auto ph = test::make_phantom(36, 10.0, 0.3);
   for (auto m : {segment::SegmentMethod::KMeans, segment::SegmentMethod::EWCVT, segment::SegmentMethod::HEWCVT})
-    for (bool bias : {false, true}) {
-      segment::SegmentParams p = params(m, bias);
+    for (int mode : {0, 1, 2}) {  // off, on, auto; each with the volume-unbiased assignment (the default)
+      const bool bias = mode != 0;
+      segment::SegmentParams p = params(m, bias, mode == 1);
       // k-means with the bias field does not converge on this phantom (the field runs away); many refits
       // over chaotic iterations amplify float rounding between the devices, so this case keeps 10 refits.
       if (m == segment::SegmentMethod::KMeans && bias) p.bias_iterations = 10;
       segment::SegmentResult cpu = segment::segment_volume(ph.image, nullptr, p);
       segment::SegmentResult gpu = gpu::segment_volume_gpu(ctx, ph.image, nullptr, p);
       const int64_t diff = label_differences(cpu.labels, gpu.labels);
-      INFO(to_string(m) << " bias " << bias << ": " << diff << " of " << cpu.labels.data.size()
+      INFO(to_string(m) << " bias mode " << mode << ": " << diff << " of " << cpu.labels.data.size()
                         << " labels differ; iterations " << cpu.report.iterations << " vs " << gpu.report.iterations);
       CHECK(double(diff) <= 1e-3 * double(cpu.labels.data.size()));
       CHECK(std::abs(gpu.report.final_energy - cpu.report.final_energy) <= 1e-3 * cpu.report.final_energy);
@@ -49,6 +52,8 @@ TEST_CASE("GPU k-means, EWCVT and HEWCVT labels equal the CPU reference up to fl
       for (std::size_t k = 0; k < cpu.report.centroids.size(); ++k)
         CHECK(gpu.report.centroids[k] == Approx(cpu.report.centroids[k]).margin(0.05));
       CHECK_FALSE(gpu.report.kernel_seconds.empty());
+      CHECK(gpu.report.bias_degree_history == cpu.report.bias_degree_history);
+      CHECK(std::abs(gpu.report.volume_rounds - cpu.report.volume_rounds) <= 1);
     }
   test::require_no_validation_messages();
 }
@@ -111,6 +116,7 @@ TEST_CASE("the GPU path's per-iteration snapshot equals its unmerged output at t
   auto ph = test::make_phantom(24, 8.0);
   segment::SegmentParams p = params(segment::SegmentMethod::HEWCVT, true);
   p.merge = false;
+  p.pv_volumes = false;  // the volume-unbiased assignment moves labels after the last iteration
   LabelVolume last;
   int calls = 0;
   p.progress = [&](const segment::SegmentIteration& it) {

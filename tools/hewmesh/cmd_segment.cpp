@@ -28,10 +28,10 @@ namespace hewmesh::tool {
 namespace {
 
 struct SegmentOptions {
-  std::string input, output, mask, report, method = "hewcvt", bias = "on", init, interior = "on";
+  std::string input, output, mask, report, method = "hewcvt", bias = "auto", init, interior = "on", pv_volumes = "on";
   int classes = 4, omega = 1, max_iter = 50;
-  std::optional<double> lambda, lambda_noise;
-  std::optional<int> bias_degree, bias_strong_degree, bias_iterations, random_candidates;
+  std::optional<double> lambda, lambda_noise, pv_max_shift;
+  std::optional<int> bias_degree, bias_strong_degree, bias_iterations, bias_max_degree, random_candidates;
   std::optional<uint64_t> seed;
   io::ReadOptions read;
   bool view = false, view_close = false;  // --view: live window; --view-close: close it at the end
@@ -50,12 +50,15 @@ void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
   cmd->add_option("--init", o.init, "histogram | quantile | random (default histogram; random when --seed is given)");
   cmd->add_option("--max-iter", o.max_iter, "maximum iterations")->capture_default_str();
   cmd->add_option("--mask", o.mask, "only voxels where this label image is non-zero are clustered (labels 1..L; outside 0)");
-  cmd->add_option("--bias", o.bias, "joint bias-field correction: on (MRI, default) | off (the paper)")
-      ->check(CLI::IsMember({"on", "off"}))
+  cmd->add_option("--bias", o.bias,
+                  "joint bias-field correction: auto (default: the degree, none included, chosen by held-out cross-class "
+                  "model selection) | on (always fitted) | off (the paper)")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
       ->capture_default_str();
   cmd->add_option("--lambda-noise", o.lambda_noise,
                   "when --lambda is not given: lambda = this x (estimated noise sigma)^2; 0 = fixed lambda (also with --bias off)");
-  cmd->add_option("--bias-degree", o.bias_degree, "total degree of the log bias-field polynomial, [1, 7]");
+  cmd->add_option("--bias-degree", o.bias_degree, "--bias on: total degree of the log bias-field polynomial, [1, 7]");
+  cmd->add_option("--bias-max-degree", o.bias_max_degree, "--bias auto: the highest candidate degree, [1, 7] (default 5)");
   cmd->add_option("--bias-degree-strong", o.bias_strong_degree,
                   "degree once the fitted log field spreads more than 0.05 (strong non-uniformity); <= --bias-degree: "
                   "never (default 5)");
@@ -65,6 +68,14 @@ void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   cmd->add_option("--bias-iterations", o.bias_iterations, "refit the bias field during the first N iterations");
+  cmd->add_option("--pv-volumes", o.pv_volumes,
+                  "after the iteration, move the class boundaries so that each class holds its partial-volume volume: "
+                  "on (default) | off (the paper's assignment)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--pv-max-shift", o.pv_max_shift,
+                  "--pv-volumes on: the largest shift of a class boundary, as a fraction of the gap between the two centroids, "
+                  "[0, 0.5] (default 0.035)");
   add_read_options(cmd, o.read);
 }
 
@@ -75,13 +86,17 @@ segment::SegmentParams to_params(const SegmentOptions& o) {
   p.lambda = o.lambda;
   p.omega = o.omega;
   p.max_iterations = o.max_iter;
-  p.bias = o.bias == "on";
+  p.bias = o.bias != "off";
+  p.bias_select = o.bias == "auto";
   p.interior_centroids = o.interior == "on";
+  p.pv_volumes = o.pv_volumes == "on";
+  if (o.pv_max_shift) p.pv_max_shift = *o.pv_max_shift;
   if (o.lambda_noise) {
     p.lambda_noise_scale = *o.lambda_noise;
     if (*o.lambda_noise == 0) p.lambda_noise_scale_no_bias = 0;  // 0: a fixed λ, with the bias off too
   }
   if (o.bias_degree) p.bias_degree = *o.bias_degree;
+  if (o.bias_max_degree) p.bias_max_degree = *o.bias_max_degree;
   if (o.bias_strong_degree) p.bias_strong_degree = *o.bias_strong_degree;
   if (o.bias_iterations) p.bias_iterations = *o.bias_iterations;
   if (o.random_candidates) p.random_candidates = *o.random_candidates;
@@ -125,6 +140,20 @@ nlohmann::json report_json(const segment::SegmentReport& r) {
   j["init"] = r.init;
   j["bias"] = r.bias;
   j["bias_degree"] = r.bias_degree;
+  j["bias_mode"] = r.bias_mode;
+  nlohmann::json cand = nlohmann::json::array();
+  for (const auto& c : r.bias_candidates)
+    cand.push_back({{"degree", c.degree},
+                    {"terms", c.terms},
+                    {"heldout_gain", c.heldout_gain},
+                    {"cross_class_gain", c.cross_class_gain},
+                    {"heldout_fraction", c.heldout_fraction},
+                    {"cross_class_fraction", c.cross_class_fraction},
+                    {"log_sd", c.log_sd}});
+  j["bias_selection"] = {{"degree_history", r.bias_degree_history},
+                         {"candidates", cand},
+                         {"classes_scored", r.bias_classes_scored},
+                         {"reason", r.bias_reason}};
   j["interior_centroids"] = r.interior_centroids;
   j["bias_log_sd"] = r.bias_log_sd;
   j["iterations"] = r.iterations;
@@ -134,6 +163,12 @@ nlohmann::json report_json(const segment::SegmentReport& r) {
   j["final_energy"] = r.final_energy;
   j["centroids"] = r.centroids;
   j["class_voxels"] = r.class_voxels;
+  j["class_volumes_mm3"] = r.class_volumes_mm3;
+  j["pv_volumes"] = {{"volumes_mm3", r.pv_volumes_mm3},
+                     {"rounds", r.volume_rounds},
+                     {"changed_voxels", r.volume_changed_voxels},
+                     {"gap", r.volume_gap}};
+  j["seconds_volumes"] = r.seconds_volumes;
   j["merged_segments"] = r.merged_segments;
   j["merged_voxels"] = r.merged_voxels;
   j["min_segment_voxels"] = r.min_segment_voxels;

@@ -30,15 +30,18 @@ inline float cvt_distance2(float f, float c, float edge_weight, uint32_t not_in_
   return dd + e;
 }
 
-// One Jacobi sweep: next[i] = argmin_k dist²(g_i, c_k) (the first minimum on ties) for every clustered
+// One Jacobi sweep: next[i] = argmin_k dist²(g_i, c_k) + offsets[k] (the first minimum on ties) for every clustered
 // voxel, from the counts of the current `labels`, and next[i] = 0 outside the region.
 // Inputs: g, the n (bias-corrected) intensities; counts, the ring counts of `labels` (null: intensity
 // only, no edge term); table, edge_weight_table for the counts' ring size (unread when counts is null);
 // centroids, the L generators; labels, the n current labels (class indices). Outputs: next (n values) and
 // `changed`, the ascending indices of the voxels whose label changed; returns changed.size(). The voxels
 // are split into `threads` contiguous parts (0: all hardware threads); the result does not depend on it.
+// offsets: empty (none, the paper's rule) or L per-class terms added to dist² in float after it (the
+// volume-unbiased assignment, volume_assignment.h).
 int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCounts* counts,
                    std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
-                   std::span<uint8_t> next, std::vector<int64_t>& changed, int threads);
+                   std::span<uint8_t> next, std::vector<int64_t>& changed, int threads,
+                   std::span<const float> offsets = {});
 
 }  // namespace hewmesh::segment

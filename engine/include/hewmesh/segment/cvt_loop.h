@@ -11,7 +11,9 @@
 //   3. stop if the energy converged (cvt_convergence.h); otherwise, unless t = max_iterations, U_{t+1} =
 //      the Jacobi sweep with C_{t+1} and the counts of U_t;
 //   4. progress(t) with E_t, the relative change, the changed voxels and a snapshot of the partition.
-// Then the partition is finished (finish_segmentation.h) with the last generators.
+// Then, with p.pv_volumes, the class boundaries are moved to the partial-volume volumes (pv_volumes.h,
+// volume_assignment.h; on the host, with CPU ring counts, whatever the device), and the partition is
+// finished (finish_segmentation.h) with the last generators.
 #pragma once
 #include <hewmesh/core/stopwatch.h>
 #include <hewmesh/segment/cvt_input.h>

@@ -11,6 +11,9 @@
 //     sums(C_t)                               E(C_t; U_t) and the update sums;
 //     reassign(C_{t+1})                       unless iteration t is the last;
 //     labels()                                only when a progress callback asks for a snapshot;
+//   labels()                                  once after the last iteration;
+//   reassign(C, β), labels()                  per round of the volume-unbiased assignment (p.pv_volumes,
+//                                             volume_assignment.h), if any;
 //   labels()                                  once at the end (the partition to finish);
 //   report(r)                                 once, last (if set).
 // Labels are class indices 0..L−1 (0 outside the clustered region); centroids are L values in the [0, 1]
@@ -30,10 +33,11 @@ struct CvtSteps {
   // U_0: every clustered voxel to its nearest generator by intensity alone (no edge term), then, for the
   // edge-weighted methods, the ω-ring counts of U_0.
   std::function<void(std::span<const float> centroids)> assign_initial;
-  // One Jacobi sweep (cvt_assign): every clustered voxel to argmin_k dist²(g_i, c_k) with the counts of the
-  // current partition (k-means: intensity only), then the counts brought up to date. Returns the number of
+  // One Jacobi sweep (cvt_assign): every clustered voxel to argmin_k dist²(g_i, c_k) + offsets[k] with the
+  // counts of the current partition (k-means: intensity only), then the counts brought up to date. offsets:
+  // empty during the iteration (none), L values in the volume-unbiased assignment. Returns the number of
   // voxels whose label changed.
-  std::function<int64_t(std::span<const float> centroids)> reassign;
+  std::function<int64_t(std::span<const float> centroids, std::span<const float> offsets)> reassign;
   // E(C; U) and the update sums of the current partition with these generators (cvt_update).
   std::function<CvtSums(std::span<const float> centroids)> sums;
   // The bias-corrected intensities g (n values) replace the current ones (initially CvtInput::f). The span

@@ -19,8 +19,8 @@ double estimate_noise_sigma(const CvtInput& in, std::span<const float> centroids
 // λ for these params and data, ≥ 0 (p valid: throws what validate_segment_params throws):
 //  * p.lambda set: p.lambda; k-means without it: default_lambda(k-means) = 0;
 //  * p.lambda_noise_scale > 0: lambda_noise_scale · σ̂²;
-//  * HEWCVT with the bias off and p.lambda_noise_scale_no_bias > 0: max(default_lambda(HEWCVT),
-//    lambda_noise_scale_no_bias · σ̂²);
+//  * HEWCVT with the bias field not forced on (off, or selected by the data: p.bias_select) and
+//    p.lambda_noise_scale_no_bias > 0: max(default_lambda(HEWCVT), lambda_noise_scale_no_bias · σ̂²);
 //  * otherwise, or when σ̂ = 0: default_lambda(p.method).
 // σ̂ is estimate_noise_sigma with histogram_centroids (whatever p.init is, so that λ does not depend on the
 // seed); it is written to r.noise_sigma when estimated (r is not otherwise changed).

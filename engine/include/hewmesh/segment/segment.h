@@ -19,6 +19,7 @@
 //  * Output labels are sorted by centroid: 0 is the darkest cluster. With a mask, voxels outside are 0 and
 //    clusters are 1..L (darkest = 1), so that 0 always means "outside".
 #pragma once
+#include <hewmesh/segment/bias_selection.h>
 #include <hewmesh/volume.h>
 
 #include <cstdint>
@@ -50,8 +51,9 @@ struct SegmentIteration {
   double relative_change = 0;  // |E_t − E_{t−1}| / E_{t−1}; 0 at the first iteration
   int64_t changed = 0;         // voxels whose label changed in this iteration's reassignment
   double seconds = 0;
-  // The partition after this iteration as output labels (sorted by centroid, not merged), made on demand
-  // (the GPU path downloads it); valid only during the progress call.
+  // The partition after this iteration as output labels (sorted by centroid, before the volume-unbiased
+  // assignment and the merging), made on demand (the GPU path downloads it); valid only during the
+  // progress call.
   std::function<LabelVolume()> snapshot;
 };
 
@@ -63,9 +65,9 @@ struct SegmentParams {
   // in edge_lambda.h, [0,1] units). The edge term then keeps its weight relative to (f − c)², which scales
   // with σ², as the Potts prior does in a Gaussian MRF (λ plays σ²·β). ≥ 0; 0: off.
   double lambda_noise_scale = 0;
-  // HEWCVT with the bias field off, λ unset and lambda_noise_scale = 0: λ = max(default_lambda(HEWCVT),
-  // lambda_noise_scale_no_bias · σ̂²): a stronger edge term on noisy images, never below the default. ≥ 0;
-  // 0: the fixed default.
+  // HEWCVT with the bias field not forced on (off, or bias_select), λ unset and lambda_noise_scale = 0:
+  // λ = max(default_lambda(HEWCVT), lambda_noise_scale_no_bias · σ̂²): a stronger edge term on noisy
+  // images, never below the default. ≥ 0; 0: the fixed default.
   double lambda_noise_scale_no_bias = 8;
   int omega = 1;                   // ω-ring radius in voxels, [1, 10] (the paper uses 3)
   SegmentInit init = SegmentInit::Histogram;
@@ -77,6 +79,18 @@ struct SegmentParams {
   int max_iterations = 50;         // ≥ 1
   double tolerance = 1e-4;         // ε on the relative energy change, ≥ 0
   bool bias = true;                // joint bias-field estimation (see bias_field.h); false = the paper
+  // With bias: true (`--bias auto`) fits the field only as far as the data support it: at every refit the
+  // degree, 0 (none) … bias_max_degree, is chosen by held-out, cross-class model selection
+  // (select_bias_field, bias_selection.h); false (`--bias on`) always fits it (fit_bias_field with
+  // bias_degree and bias_strong_degree).
+  bool bias_select = true;
+  int bias_max_degree = 5;         // with bias_select: the highest candidate degree, [1, 7]
+  // With bias_select: the first refits choose the degree by the spatial held-out score alone (a trial
+  // field), so that a strong field has corrected the labels before the cross-class test judges it on them
+  // (on labels made without it, each class is cut out of the intensity range it would have under the
+  // field, and the classes disagree). The run does not stop before the first cross-class selection
+  // (unless the refits end first). ≥ 0.
+  int bias_trial_refits = 4;
   int bias_degree = 3;             // total degree of the log-bias polynomial, [1, 7]
   // Strong fields (BiasFieldParams::strong_degree): this degree once a refined fit's log b spreads more than
   // bias_strong_log_sd; a value ≤ bias_degree keeps bias_degree throughout. [0, 7].
@@ -89,6 +103,13 @@ struct SegmentParams {
   // still assigned. false: every voxel, the paper's update (the paper exactly is bias = false,
   // interior_centroids = false and a fixed λ).
   bool interior_centroids = true;
+  // Beyond the paper: after the iteration, the boundary between each two classes adjacent in intensity is
+  // moved so that every class holds its expected volume under partial volume (volume_assignment.h, with the
+  // volumes of pv_volumes.h); the generators and the edge term stay. false: the paper's assignment.
+  bool pv_volumes = true;
+  // The largest threshold shift of the volume-unbiased assignment, as a fraction of the gap between the
+  // two generators (VolumeAssignmentParams::max_shift), in [0, 0.5].
+  double pv_max_shift = 0.035;
   bool merge = true;               // step (4)
   int64_t min_segment_voxels = 0;  // ≥ 0: merge components smaller than this; 0: default_min_segment(grid)
   int threads = 0;                 // CPU threads; 0 = all hardware threads
@@ -110,6 +131,7 @@ struct SegmentReport {
   uint64_t seed = 0;
   std::string init;
   bool bias = false;
+  std::string bias_mode = "off";       // "off" | "on" (forced) | "auto" (selected by the data)
   int iterations = 0;
   bool converged = false;
   std::vector<double> energy_history;  // E_t, one per iteration, [0,1]² intensity units
@@ -117,6 +139,14 @@ struct SegmentReport {
   double final_energy = 0;             // the last E_t (the "minimised energy" of eq. 14)
   std::vector<double> centroids;       // sorted ascending, in image intensity units (bias-corrected)
   std::vector<int64_t> class_voxels;   // voxels per output cluster after merging, sorted like centroids
+  std::vector<double> class_volumes_mm3;  // the same in mm³ (voxels × voxel volume)
+  // pv_volumes: each class's expected volume under partial volume (mm³, sorted like centroids; the target
+  // of the volume-unbiased assignment), the rounds it took, the voxels it moved and the largest remaining
+  // gap between a cumulative target and count (fraction of the tissue voxels).
+  std::vector<double> pv_volumes_mm3;
+  int volume_rounds = 0;
+  int64_t volume_changed_voxels = 0;
+  double volume_gap = 0;
   int64_t clustered_voxels = 0;
   int64_t merged_segments = 0;
   int64_t merged_voxels = 0;
@@ -125,10 +155,17 @@ struct SegmentReport {
   int bias_degree = 0;                 // degree of the last fitted field (0: none fitted)
   bool interior_centroids = false;     // the centroid update used interior voxels only
   double bias_log_sd = 0;              // its weighted SD of log b over the fitted voxels
+  // bias_mode "auto": the degree chosen at each refit (0: no field), and the last selection's scores per
+  // candidate degree, the classes it could compare and why it chose what it chose (bias_selection.h).
+  std::vector<int> bias_degree_history;
+  std::vector<BiasCandidate> bias_candidates;
+  int bias_classes_scored = 0;
+  std::string bias_reason;
   double intensity_lo = 0, intensity_hi = 1;  // the [0,1] normalisation
   double seconds = 0;                  // whole segmentation, wall clock
   double seconds_per_iteration = 0;
   double seconds_bias = 0, seconds_merge = 0;  // bias fits and corrections; label sorting and merging
+  double seconds_volumes = 0;          // the partial-volume estimate and the volume-unbiased assignment
   double seconds_counts = 0;           // CPU path: building and updating the ω-ring counts
   std::string device = "cpu-reference";
   std::vector<std::pair<std::string, double>> kernel_seconds;  // GPU path: device time per kernel

@@ -1,0 +1,93 @@
+#include <hewmesh/segment/volume_assignment.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <cstdlib>
+#include <cstring>
+
+
+namespace hewmesh::segment {
+
+namespace {
+
+// The tissue classes in centroid order (the masked background left out).
+std::vector<int> tissue_order(std::span<const float> centroids, int background) {
+  std::vector<int> order(centroids.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return centroids[std::size_t(a)] < centroids[std::size_t(b)]; });
+  order.erase(std::remove(order.begin(), order.end(), background), order.end());
+  return order;
+}
+
+// The intensity histogram of the tissue voxels (the masked background left out), for the voxel density
+// at a threshold.
+struct Density {
+  double lo = 0, width = 1;
+  std::vector<double> h;
+
+  Density(const CvtInput& in, std::span<const float> g, std::span<const uint8_t> labels, int background) : h(2048, 0.0) {
+    double mn = 1e300, mx = -1e300;
+    for (std::size_t i = 0; i < labels.size(); ++i)
+      if (in.inside[i] && int(labels[i]) != background) mn = std::min(mn, double(g[i])), mx = std::max(mx, double(g[i]));
+    lo = mn;
+    width = mx > mn ? (mx - mn) / double(h.size()) : 1.0;
+    for (std::size_t i = 0; i < labels.size(); ++i)
+      if (in.inside[i] && int(labels[i]) != background) h[bin(g[i])] += 1;
+  }
+  std::size_t bin(double v) const { return std::size_t(std::clamp(int((v - lo) / width), 0, int(h.size()) - 1)); }
+  // Voxels per unit intensity within ±half of t, at least 1.
+  double at(double t, double half) const {
+    double n = 0;
+    for (std::size_t b = bin(t - half); b <= bin(t + half); ++b) n += h[b];
+    return std::max(1.0, n / (2 * half));
+  }
+};
+
+}  // namespace
+
+VolumeAssignment assign_to_volumes(const CvtInput& in, std::span<const float> g, std::span<const float> centroids,
+                                   const PvVolumes& targets, std::span<const uint8_t> labels, const VolumeSweep& sweep,
+                                   const VolumeAssignmentParams& p) {
+  const std::size_t L = centroids.size();
+  VolumeAssignment out;
+  out.offsets.assign(L, 0.0f);
+  const std::vector<int> order = tissue_order(centroids, targets.background);
+  if (!targets.estimated || order.size() < 2 || targets.chain_voxels == 0) return out;
+  const std::size_t m = order.size();
+  const std::vector<uint8_t> before(labels.begin(), labels.end());
+  const Density density(in, g, labels, targets.background);
+  const double N = double(targets.chain_voxels);
+  std::vector<double> shift(m - 1, 0.0);  // threshold shift per boundary (positive: more of the darker side)
+  std::span<const uint8_t> now = labels;
+  for (int round = 0;; ++round) {
+    std::vector<double> n(L, 0.0);
+    for (std::size_t i = 0; i < now.size(); ++i)
+      if (in.inside[i]) n[now[i]] += 1;
+    double target_cum = 0, count_cum = 0, worst = 0;
+    std::vector<double> gap(m - 1);
+    for (std::size_t r = 0; r + 1 < m; ++r) {
+      target_cum += targets.voxels[std::size_t(order[r])];
+      count_cum += n[std::size_t(order[r])];
+      gap[r] = target_cum - count_cum;
+      worst = std::max(worst, std::abs(gap[r]) / N);
+    }
+    out.max_gap = worst;
+    if (worst <= p.tolerance || round >= p.rounds) break;
+    float beta = 0.0f;
+    for (std::size_t r = 0; r + 1 < m; ++r) {
+      const double ca = centroids[std::size_t(order[r])], cb = centroids[std::size_t(order[r + 1])];
+      const double mid = 0.5 * (ca + cb), limit = p.max_shift * (cb - ca);
+      shift[r] = std::clamp(shift[r] + gap[r] / density.at(mid + shift[r], 0.05 * (cb - ca)), -limit, limit);
+      out.offsets[std::size_t(order[r])] = beta;
+      beta += static_cast<float>(2.0 * (cb - ca) * shift[r]);
+    }
+    out.offsets[std::size_t(order[m - 1])] = beta;
+    now = sweep(out.offsets);
+    out.rounds = round + 1;
+  }
+  for (std::size_t i = 0; i < now.size(); ++i) out.changed += now[i] != before[i];
+  return out;
+}
+
+}  // namespace hewmesh::segment
