@@ -40,12 +40,12 @@ struct SegmentOptions {
 void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
   cmd->add_option("--classes,-L", o.classes, "number of clusters L, in [2, 255]")->capture_default_str();
   cmd->add_option("--method", o.method, "hewcvt | ewcvt | kmeans")->capture_default_str();
-  cmd->add_option("--lambda", o.lambda, "edge-term weight (intensities in [0,1], n̂ a fraction); default 0.015 for hewcvt (with --bias off: "
-                  "max(0.015, 8 x noise sigma^2)), 0.01 for ewcvt");
+  cmd->add_option("--lambda", o.lambda, "edge-term weight (intensities in [0,1], n̂ a fraction); default 0.015 for hewcvt (with --bias auto or "
+                  "off: max(0.015, 8 x noise sigma^2)), 0.01 for ewcvt");
   cmd->add_option("--omega", o.omega, "ω-ring radius in voxels, [1, 10]")->capture_default_str();
   cmd->add_option("--seed", o.seed, "random initialisation from this seed (default: deterministic histogram init)");
   cmd->add_option("--random-candidates", o.random_candidates,
-                  "random init with --bias on or HEWCVT's interior centroids: converge this many seeded random starts by 1D k-means, keep the "
+                  "random init with the bias field (auto, on) or HEWCVT's interior centroids: converge this many seeded random starts by 1D k-means, keep the "
                   "lowest-energy one (default 16)");
   cmd->add_option("--init", o.init, "histogram | quantile | random (default histogram; random when --seed is given)");
   cmd->add_option("--max-iter", o.max_iter, "maximum iterations")->capture_default_str();
@@ -60,8 +60,8 @@ void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
   cmd->add_option("--bias-degree", o.bias_degree, "--bias on: total degree of the log bias-field polynomial, [1, 7]");
   cmd->add_option("--bias-max-degree", o.bias_max_degree, "--bias auto: the highest candidate degree, [1, 7] (default 5)");
   cmd->add_option("--bias-degree-strong", o.bias_strong_degree,
-                  "degree once the fitted log field spreads more than 0.05 (strong non-uniformity); <= --bias-degree: "
-                  "never (default 5)");
+                  "--bias on: degree once the fitted log field spreads more than 0.05 (strong non-uniformity); <= "
+                  "--bias-degree: never (default 5)");
   cmd->add_option("--interior-centroids", o.interior,
                   "HEWCVT: centroids from voxels whose ring neighbours share their label (partial volume left out): "
                   "on (default, bias on or off) | off (the paper's update)")
