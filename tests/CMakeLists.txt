@@ -1,6 +1,7 @@
-# Catch2 v2 tests, one file per algorithm, named for the property they check. One executable per library
-# (test_engine, test_host) plus command-line tests (tests/cli). Each Catch2 test case is its own ctest
-# entry (catch_discover_tests). Tests that need ../shared/data skip with exit code 77 when it is absent.
+# Catch2 v2 tests, one file per algorithm, named for the property they check; tests/engine/<folder> mirrors
+# engine/<folder>. One executable per library
+# (test_engine, test_host, test_pipeline) plus command-line tests (tests/cli). Each Catch2 test case is
+# its own ctest entry (catch_discover_tests). Tests that need ../shared/data skip with exit code 77 when it is absent.
 find_package(Catch2 2 REQUIRED CONFIG)
 include(Catch)
 # Real readers (nibabel, meshio, jsonschema) are Debian packages for the system Python; a python3 earlier
@@ -22,9 +23,11 @@ set(HEWMESH_TEST_ENV "HEWMESH_CTEST=1;XDG_RUNTIME_DIR=/tmp;HEWMESH_VALIDATION=1;
 # (support/catch_main.cpp).
 set(HEWMESH_CATCH_TEST_ENV "HEWMESH_CTEST=1")
 
-file(GLOB HEWMESH_ENGINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.cpp)
+file(GLOB_RECURSE HEWMESH_ENGINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.cpp)
 add_executable(test_engine ${HEWMESH_ENGINE_TESTS})
 target_link_libraries(test_engine PRIVATE hewmesh_test_main hewmesh::engine PkgConfig::STB)
+# tests/engine/<folder>/ mirrors engine/<folder>/; the shared fixtures (shapes, meshes, phantoms) stay in tests/engine.
+target_include_directories(test_engine PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/engine)
 hewmesh_warnings(test_engine)
 catch_discover_tests(test_engine TEST_PREFIX "engine: "
   PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_CATCH_TEST_ENV}")
@@ -36,6 +39,15 @@ hewmesh_warnings(test_host)
 catch_discover_tests(test_host TEST_PREFIX "host: "
   PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_CATCH_TEST_ENV}")
 
+file(GLOB HEWMESH_PIPELINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/*.cpp)
+add_executable(test_pipeline ${HEWMESH_PIPELINE_TESTS})
+target_link_libraries(test_pipeline PRIVATE hewmesh_test_main hewmesh::pipeline hewmesh::host hewmesh::engine)
+# The report writer's private pieces (html_text.h, svg_plot.h, report_model.h) are tested directly.
+target_include_directories(test_pipeline PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
+hewmesh_warnings(test_pipeline)
+catch_discover_tests(test_pipeline TEST_PREFIX "pipeline: "
+  PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_CATCH_TEST_ENV}")
+
 # Command-line tests: each tests/cli/test_*.sh is run with the hewmesh binary and the source dir.
 file(GLOB HEWMESH_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_*.sh)
 foreach(t IN LISTS HEWMESH_CLI_TESTS)
@@ -44,9 +56,28 @@ foreach(t IN LISTS HEWMESH_CLI_TESTS)
   set_tests_properties("cli: ${n}" PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_TEST_ENV}")
 endforeach()
 
+# Python tests: each tests/python/test_*.py under pytest with the module from build/python, compared with
+# the hewmesh command ($HEWMESH_BIN); skipped (77) when the module is not built or pytest is missing.
+file(GLOB HEWMESH_PYTHON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+foreach(t IN LISTS HEWMESH_PYTHON_TESTS)
+  get_filename_component(n ${t} NAME_WE)
+  if(TARGET _hewmesh)
+    add_test(NAME "python: ${n}" COMMAND ${HEWMESH_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python/pytest_or_skip.py ${t}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties("python: ${n}" PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT
+      "${HEWMESH_TEST_ENV};PYTHONPATH=${PROJECT_BINARY_DIR}/python;HEWMESH_BIN=$<TARGET_FILE:hewmesh>")
+  else()
+    add_test(NAME "python: ${n}" COMMAND sh -c "echo 'skipped: the hewmesh Python module is not built'; exit 77")
+    set_tests_properties("python: ${n}" PROPERTIES SKIP_RETURN_CODE 77)
+  endif()
+endforeach()
+
 # The engine's folder order is enforced at configure time; this shows the check refuses what it must.
 add_test(NAME "build: engine layering" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/build/test_engine_layers.sh
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/build_work/layers)
+# Nothing in the pipeline library includes a header of the tools or the viewer above it.
+add_test(NAME "build: pipeline includes" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/build/test_pipeline_includes.sh
+         ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/build_work/pipeline_includes)
 
 if(HEWMESH_FUZZ AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
   add_subdirectory(fuzz)

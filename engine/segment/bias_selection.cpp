@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <vector>
 
 #include "../core/parallel.h"
@@ -130,35 +131,49 @@ std::vector<Cell> accumulate(const Residuals& res, const BiasField& prev, const 
   const int64_t nx = g.dims[0], ny = g.dims[1], nz = g.dims[2], s = std::max(1, res.p.subsample);
   const int64_t zs = (nz + s - 1) / s;
   const int n_cells = static_cast<int>(res.use.size()) * kFolds;
-  std::vector<Accumulator> parts;
-  for (int t = 0; t < threads; ++t) parts.emplace_back(sep, n_cells);
-  core::detail::parallel_ranges(zs, threads, [&](int64_t zb, int64_t ze, int part) {
-    Accumulator& acc = parts[std::size_t(part)];
-    std::vector<double> prow;
-    for (int64_t zi = zb; zi < ze; ++zi) {
-      const int64_t z = zi * s;
-      for (int64_t y = 0; y < ny; y += s) {
-        row_coefficients(prev, res.tab, y, z, prow);
-        for (int64_t x = 0; x < nx; x += s) {
-          double r;
-          std::size_t k;
-          if (!res(x, y, z, prow, &r, &k)) continue;
-          const auto fold = std::size_t((x / block + y / block + z / block) & 1);
-          acc.add(k * kFolds + fold, res.tab, x, r);
-        }
-        acc.end_row(res.tab, y);
-      }
-      acc.end_plane(res.tab, z);
-    }
+  // Sums by fixed chunks of subsampled slices merged in order: the same for any thread count.
+  struct Part {
+    std::unique_ptr<Accumulator> acc;
+  };
+  std::vector<Cell> total;
+  core::detail::with_threads(threads, [&] {
+    core::detail::for_fixed_chunks<Part>(
+        static_cast<std::size_t>(zs), 4,
+        [&](std::size_t zb, std::size_t ze, Part& part) {
+          part.acc = std::make_unique<Accumulator>(sep, n_cells);
+          Accumulator& acc = *part.acc;
+          std::vector<double> prow;
+          for (auto zi = static_cast<int64_t>(zb); zi < static_cast<int64_t>(ze); ++zi) {
+            const int64_t z = zi * s;
+            for (int64_t y = 0; y < ny; y += s) {
+              row_coefficients(prev, res.tab, y, z, prow);
+              for (int64_t x = 0; x < nx; x += s) {
+                double r;
+                std::size_t k;
+                if (!res(x, y, z, prow, &r, &k)) continue;
+                const auto fold = std::size_t((x / block + y / block + z / block) & 1);
+                acc.add(k * kFolds + fold, res.tab, x, r);
+              }
+              acc.end_row(res.tab, y);
+            }
+            acc.end_plane(res.tab, z);
+          }
+        },
+        [&](Part& part) {
+          if (total.empty()) {
+            total = std::move(part.acc->cells);
+            return;
+          }
+          for (std::size_t c = 0; c < total.size(); ++c) {
+            total[c].M += part.acc->cells[c].M;
+            total[c].b += part.acc->cells[c].b;
+            total[c].s += part.acc->cells[c].s;
+            total[c].n += part.acc->cells[c].n;
+          }
+          part.acc.reset();
+        });
   });
-  std::vector<Cell> total = std::move(parts[0].cells);
-  for (std::size_t t = 1; t < parts.size(); ++t)
-    for (std::size_t c = 0; c < total.size(); ++c) {
-      total[c].M += parts[t].cells[c].M;
-      total[c].b += parts[t].cells[c].b;
-      total[c].s += parts[t].cells[c].s;
-      total[c].n += parts[t].cells[c].n;
-    }
+  if (total.empty()) total = Accumulator(sep, n_cells).cells;
   for (auto& c : total) c.M = c.M.selfadjointView<Eigen::Lower>();
   return total;
 }

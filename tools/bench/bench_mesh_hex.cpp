@@ -1,7 +1,7 @@
 // Benchmark: the hex meshing pipeline (mesh::mesh_hex: dual contouring, pillowing, boundary smoothing,
 // scaled-Jacobian optimisation) on the BrainWeb crisp phantom merged to CSF=1, GM=2 (grey + glial),
 // WM=3, or on any label volume hewmesh reads. Prints each stage's wall time, the whole run's wall and
-// process CPU time, the numbers (inverted, scaled Jacobian min/mean, condition max, volumes vs
+// process CPU time, the hex quality figures (inverted, scaled Jacobian min/mean, condition max, volumes vs
 // voxels, doublets before/after pillowing) and where the hexes below --bad (default 0.3) are: pillow
 // or original hexes, by the surface role of their worst corner's vertex (interior, on one surface, on a
 // junction of surfaces) and that vertex's number of boundary quads on its surface (3: corner, 5: saddle).
@@ -21,6 +21,7 @@
 #include <hewmesh/mesh/mesh_hex_adaptive.h>
 #include <hewmesh/mesh/mesh_hex_octree.h>
 #include <hewmesh/core/hex_quality.h>
+#include <hewmesh/core/label_volumes.h>
 
 #include <sys/resource.h>
 #include <zlib.h>
@@ -153,10 +154,7 @@ int main(int argc, char** argv) {
   }
   LabelVolume l = file.ends_with(".rawb.gz") ? phantom(file) : io::read_labels(file);
   // The user's labels are the volume reference (before downsampling and cropping them to the same block).
-  std::vector<double> source_volume(65536, 0);
-  const double source_voxel = std::abs(l.grid.voxel_to_world.topLeftCorner<3, 3>().determinant());
-  if (crop == 0)
-    for (uint16_t v : l.data) source_volume[v] += source_voxel;
+  const core::LabelVolumes source = core::label_volumes(l);
   mesh::DownsampleLabelsReport ds;
   if (step > 1) l = mesh::downsample_labels(l, step, keep_volumes, &ds);
   if (crop > 0) {  // the central crop³ block, for quick experiments
@@ -200,7 +198,7 @@ int main(int argc, char** argv) {
     for (const auto& mv : q.materials)
       for (const auto& st : ar.contour.materials)
         if (st.material == mv.material) {
-          const double ref = crop == 0 ? source_volume[st.material] : st.voxel_volume;
+          const double ref = crop == 0 ? source.volume(st.material) : st.voxel_volume;
           const double d = 100.0 * (mv.volume - ref) / ref;
           worst_dev = std::max(worst_dev, std::abs(d));
           std::printf("  material %u: %lld hexes, volume %.1f mm3 vs source voxels %.1f mm3 (%+.3f%%)\n", mv.material,
@@ -265,7 +263,9 @@ int main(int argc, char** argv) {
     flow_params.flow = flow::parse_flow_kind(flow);
     if (p.move_rounds <= 1 && !move_rounds_given) p.move_rounds = 4;  // as mesh_hex_smoothed
     flow::HexFlowTargetsReport ftr;
-    flow::hex_flow_targets(m, flow_params, [](SurfaceMesh& s, const flow::GhoFlowParams& fp) { return flow::smooth_surface(s, fp); }, targets, &ftr);
+    flow::hex_flow_targets(
+        m, flow_params, [](SurfaceMesh& s, const flow::GhoFlowParams& fp, const Progress& pr) { return flow::smooth_surface(s, fp, pr); },
+        targets, &ftr);
     const flow::GhoFlowReport& fr = ftr.surface;
     std::printf("flow %s: %d steps, %ld substeps, interface rms displacement %.4f max %.4f mm, %.2f s\n", flow.c_str(), fr.steps,
                 fr.substeps, fr.rms_displacement, fr.max_displacement, fr.seconds);
@@ -343,7 +343,7 @@ int main(int argc, char** argv) {
   for (const auto& mv : q.materials)
     for (const auto& s : r.contour.materials)
       if (s.material == mv.material) {
-        const double ref = crop == 0 ? source_volume[s.material] : s.voxel_volume;
+        const double ref = crop == 0 ? source.volume(s.material) : s.voxel_volume;
         const double d = 100.0 * (mv.volume - ref) / ref;
         worst_dev = std::max(worst_dev, std::abs(d));
         std::printf("  material %u: %lld hexes, volume %.1f mm3 vs source voxels %.1f mm3 (%+.3f%%; meshed grid's voxels %+.3f%%, "

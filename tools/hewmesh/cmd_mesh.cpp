@@ -8,6 +8,9 @@
 // the interfaces, 2:1 graded cubes of up to 2^B voxels inside (engine/mesh/mesh_hex_octree.h), or with
 // --adaptive-scheme sheets cubes of up to 3^B voxels (engine/mesh/mesh_hex_adaptive.h).
 // --step N meshes the labels downsampled by N (as hewmesh run's --mesh-step), volumes against the input.
+// --tissues FILE relabels the labels by a tissue table (another tool's labels merged into tissues) and names
+// the tissues and their interfaces in the mesh file; --prob meshes probability maps instead of labels
+// (tissue_options.h, pipeline/tissue_labels.h).
 // hewmesh quality MESH [--json] and hewmesh check MESH [--json] read a .vtu or .mesh of tets or hexes back.
 #include <hewmesh/error.h>
 #include <hewmesh/io/atomic_write.h>
@@ -15,62 +18,33 @@
 #include <hewmesh/io/surface_io.h>
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/core/check_tet_mesh.h>
-#include <hewmesh/mesh/downsample_labels.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
 #include <hewmesh/mesh/dual_contour_tet_adaptive.h>
 #include <hewmesh/mesh/material_surfaces.h>
 #include <hewmesh/core/surface_intersections.h>
 #include <hewmesh/core/tet_quality.h>
+#include <hewmesh/core/stopwatch.h>
+#include <hewmesh/pipeline/command_reports.h>
+#include <hewmesh/pipeline/mesh_postprocess.h>
 
 #include <fmt/format.h>
 
-#include <chrono>
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "mesh_hex_commands.h"
-#include "mesh_postprocess.h"
+#include "device.h"
+#include "flow_options.h"
 #include "terminal.h"
+#include "tissue_options.h"
 #include "volume_options.h"
 
 namespace hewmesh::tool {
 namespace {
 
 using json = nlohmann::json;
-
-json check_json(const core::TetMeshCheckReport& c) {
-  json ex = json::array();
-  for (const auto& e : c.examples)
-    ex.push_back({{"kind", e.kind}, {"material", e.material}, {"location", {e.location[0], e.location[1], e.location[2]}}, {"detail", e.detail}});
-  return {{"ok", c.ok()},
-          {"vertices", c.vertices},
-          {"tets", c.tets},
-          {"materials", c.materials},
-          {"boundary_faces", c.boundary_faces},
-          {"interface_faces", c.interface_faces},
-          {"bad_tets", c.bad_tets},
-          {"non_positive_tets", c.non_positive_tets},
-          {"overshared_faces", c.overshared_faces},
-          {"misoriented_faces", c.misoriented_faces},
-          {"open_edges", c.open_edges},
-          {"non_manifold_edges", c.non_manifold_edges},
-          {"non_manifold_vertices", c.non_manifold_vertices},
-          {"unused_vertices", c.unused_vertices},
-          {"duplicate_vertices", c.duplicate_vertices},
-          {"examples", ex}};
-}
-
-std::string check_failure(const std::string& what, const core::TetMeshCheckReport& c) {
-  std::string s = what + ": the mesh breaks its invariants: " + c.summary();
-  if (!c.examples.empty()) {
-    const auto& e = c.examples[0];
-    s += fmt::format("first: {} (material {}) at ({:.3f}, {:.3f}, {:.3f}) mm, {}", e.kind, e.material, e.location[0],
-                     e.location[1], e.location[2], e.detail);
-  }
-  return s;
-}
 
 struct MeshArgs {
   std::string in, out, type = "tet", report, surfaces, pillow = "on", repair = "on";
@@ -84,21 +58,27 @@ struct MeshArgs {
   FlowOptions flow;             // --flow (default none here), --steps, --dt: GHO smoothing after meshing
   std::string improve = "off";  // tets: quality improvement after the smoothing
   int step = 1;                 // --step: mesh the labels downsampled by this factor (volumes against the input's voxels)
+  TissueOptions tissues;        // --tissues, --prob, --tags, ...
 };
 
-// --step: the labels on a grid `step` voxels coarser (downsample_labels, majority vote keeping each
-// label's volume where it can); the input itself when step is 1.
-LabelVolume meshing_grid(const LabelVolume& input, int step) {
-  if (step <= 1) return input;
-  for (int a = 0; a < 3; ++a)
-    if (input.grid.dims[static_cast<std::size_t>(a)] < step)
-      fail(ErrorKind::InvalidInput, fmt::format("--step {}: the volume has only {} voxels along axis {}", step,
-                                                input.grid.dims[static_cast<std::size_t>(a)], a));
-  return mesh::downsample_labels(input, step);
+// The labels to mesh: LABELS as they are, or relabelled by --tissues, or the arg-max of --prob's maps;
+// table gets the tissue table (made up from --prob's names without --tissues), report its section.
+LabelVolume input_labels(const MeshArgs& a, core::TissueTable& table, json& report) {
+  if (a.in.empty() == a.tissues.prob.empty())
+    fail(ErrorKind::InvalidInput, a.in.empty() ? "expected a label volume LABELS or --prob maps"
+                                               : "LABELS and --prob: expected one of them, not both");
+  table = tissue_table(a.tissues);
+  if (table.empty() && a.tissues.prob.empty()) return io::read_labels(a.in, a.read);
+  return pipeline::read_tissue_labels(tissue_source(a.tissues, a.in), table, a.read, &report);
 }
 
+// What the report and messages call the input.
+std::string input_name(const MeshArgs& a) { return a.in.empty() ? "--prob " + a.tissues.prob : a.in; }
+
 void run_mesh(const GlobalOptions& g, MeshArgs& a) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const core::Stopwatch clock;
+  core::TissueTable table;
+  json tissue_report = json::object();
   if (a.type == "hex") {
     const bool octree = a.adaptive_scheme == "octree";
     if (a.adaptive && a.max_level_set && !octree && a.max_level > 4)
@@ -108,18 +88,19 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     if (!a.surfaces.empty()) fail(ErrorKind::InvalidInput, "--surfaces is for --type tet only");
     if (a.improve == "on")
       fail(ErrorKind::InvalidInput, "--improve is for --type tet only (hex meshes are always optimised for the scaled Jacobian)");
-    MeshHexOptions o{a.in, a.out, a.report, a.pillow == "on", a.repair == "on", a.dc.mesh_background, a.hex_mass_centre,
+    MeshHexOptions o{input_name(a), a.out, a.report, a.pillow == "on", a.repair == "on", a.dc.mesh_background, a.hex_mass_centre,
                      a.adaptive, a.adaptive_scheme, a.max_level_set ? a.max_level : (octree ? 3 : 2), a.flow};
     io::mesh_format(a.out);  // refuse a bad extension before reading
-    const LabelVolume input = io::read_labels(a.in, a.read);
+    const LabelVolume input = input_labels(a, table, tissue_report);
+    o.write = mesh_write_options(a.tissues, table);
     o.step = a.step;
     o.source = &input;
-    mesh_hex_command(g, meshing_grid(input, a.step), o);
+    mesh_hex_command(g, pipeline::meshing_grid(input, a.step), o);
     return;
   }
   const auto format = io::mesh_format(a.out);  // refuse a bad extension before the work
-  const LabelVolume input = io::read_labels(a.in, a.read);
-  const LabelVolume labels = meshing_grid(input, a.step);
+  const LabelVolume input = input_labels(a, table, tissue_report);
+  const LabelVolume labels = pipeline::meshing_grid(input, a.step);
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
   mesh::DualContourTetReport dc;
   TetMesh m;
@@ -130,34 +111,35 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
       m = mesh::dual_contour_tet(labels, a.dc, &dc);
   } catch (const Error& e) {
     if (e.kind() != ErrorKind::InvalidInput) throw;
-    fail(ErrorKind::InvalidInput, a.in + ": " + e.what());
+    fail(ErrorKind::InvalidInput, input_name(a) + ": " + e.what());
   }
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
-  if (a.step > 1) use_source_voxels(dc.materials, input);
+  if (a.step > 1) pipeline::use_source_voxels(dc.materials, input);
   auto chk = core::check_tet_mesh(m);
-  if (!chk.ok()) fail(ErrorKind::Internal, check_failure(a.in, chk));
+  if (!chk.ok()) fail(ErrorKind::Internal, pipeline::tet_check_failure(input_name(a), chk));
   // --flow / --improve: smoothing then improvement, each checked again before anything is written.
   json post = json::object();
   const flow::SmoothInterfacesParams sp = smooth_params(a.flow);
   if (sp.flow.flow != flow::FlowKind::None) {
-    const auto ts = std::chrono::steady_clock::now();
-    const flow::SmoothInterfacesReport sr = smooth_tet_mesh(g, m, sp);
-    post["smooth"] = smooth_report_json(sr, std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count());
-    post["raw"] = tet_quality_report_json(core::measure_tet_quality(m));
+    const core::Stopwatch smoothing;
+    const DeviceFlow device = open_surface_flow(g);
+    const flow::SmoothInterfacesReport sr = pipeline::smooth_tet_mesh(m, sp, device.flow, interrupt_progress());
+    post["smooth"] = pipeline::smooth_report_json(sr, smoothing.seconds());
+    post["raw"] = pipeline::tet_quality_report_json(core::measure_tet_quality(m));
   }
   if (a.improve == "on") {
-    if (!post.contains("raw")) post["raw"] = tet_quality_report_json(core::measure_tet_quality(m));
+    if (!post.contains("raw")) post["raw"] = pipeline::tet_quality_report_json(core::measure_tet_quality(m));
     quality::ImproveTetMeshReport ir;
     m = quality::improve_tet_mesh(m, {}, &ir);
     if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
-    post["improve"] = improve_report_json(ir);
+    post["improve"] = pipeline::improve_report_json(ir);
   }
   if (!post.empty()) {
     chk = core::check_tet_mesh(m);
-    if (!chk.ok()) fail(ErrorKind::Internal, check_failure(a.in + " after smoothing/improvement", chk));
+    if (!chk.ok()) fail(ErrorKind::Internal, pipeline::tet_check_failure(input_name(a) + " after smoothing/improvement", chk));
   }
   const auto q = core::measure_tet_quality(m);
-  io::write_tet_mesh(m, a.out, format);
+  io::write_tet_mesh(m, a.out, format, mesh_write_options(a.tissues, table));
   std::vector<std::string> surface_files;
   if (!a.surfaces.empty()) {
     const std::filesystem::path p(a.surfaces);
@@ -167,9 +149,9 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
       surface_files.push_back(f.string());
     }
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds = clock.seconds();
   if (!a.report.empty()) {
-    json r = tet_quality_report_json(q);
+    json r = pipeline::tet_quality_report_json(q);
     json mats = json::object();
     for (const auto& s : dc.materials) {
       // The written mesh's elements and volume (after --flow / --improve when given).
@@ -178,12 +160,17 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
       for (const auto& mq : q.materials)
         if (mq.material == s.material) elements = mq.elements, volume = mq.volume;
       mats[std::to_string(s.material)] = {{"elements", elements}, {"volume", volume}, {"voxels", s.voxels}, {"voxel_volume", s.voxel_volume}};
+      if (!table.empty()) mats[std::to_string(s.material)]["name"] = table.name(s.material);
     }
     r["materials"] = mats;
+    if (!table.empty()) {
+      r["tissues"] = pipeline::tissues_json(input, table);
+      r["labels_from"] = tissue_report;
+    }
     r.update(post);
     r["seconds"] = seconds;
     r["mesh_seconds"] = dc.seconds;
-    r["input"] = a.in;
+    r["input"] = input_name(a);
     r["output"] = a.out;
     r["type"] = a.type;
     r["step"] = a.step;
@@ -203,7 +190,7 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
                        {"corner_coned_cells", dc.corner_coned_cells},
                        {"tets_per_level", dc.tets_per_level}};
     r["surfaces"] = surface_files;
-    r["check"] = check_json(chk);
+    r["check"] = pipeline::tet_check_report_json(chk);
     const std::string text = r.dump(2) + "\n";
     io::write_atomic(a.report, [&](std::ostream& os) { os << text; });
   }
@@ -211,9 +198,10 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   for (const auto& s : dc.materials)
     for (const auto& mq : q.materials)
       if (mq.material == s.material)
-        vols += fmt::format(" {}:{:+.3f}%", s.material, s.voxel_volume > 0 ? 100 * (mq.volume - s.voxel_volume) / s.voxel_volume : 0.0);
+        vols += fmt::format(" {}:{:+.3f}%", table.empty() ? std::to_string(s.material) : table.name(s.material),
+                            s.voxel_volume > 0 ? 100 * (mq.volume - s.voxel_volume) / s.voxel_volume : 0.0);
   notice(g, fmt::format("{} -> {}: {} tets, {} vertices, dihedral {:.1f}..{:.1f} deg, Joe-Liu min {:.3f}, volume vs voxels{}, {:.1f} s",
-                        a.in, a.out, q.elements, q.vertices, q.dihedral_min, q.dihedral_max, q.joe_liu_min, vols, seconds));
+                        input_name(a), a.out, q.elements, q.vertices, q.dihedral_min, q.dihedral_max, q.joe_liu_min, vols, seconds));
 }
 
 void run_quality(const std::string& in, bool as_json) {
@@ -222,7 +210,7 @@ void run_quality(const std::string& in, bool as_json) {
   const TetMesh& m = file.tets;
   const auto q = core::measure_tet_quality(m);
   if (as_json) {
-    std::fputs((tet_quality_report_json(q).dump(2) + "\n").c_str(), stdout);
+    std::fputs((pipeline::tet_quality_report_json(q).dump(2) + "\n").c_str(), stdout);
     return;
   }
   std::string out = fmt::format("{}: {} vertices, {} tets, {} inverted\n", in, q.vertices, q.elements, q.inverted);
@@ -244,35 +232,15 @@ void run_check(const std::string& in, bool as_json, bool intersections) {
   if (intersections) x = core::find_tet_surface_intersections(m);
   const auto crossing = static_cast<long long>(x.search.count());
   if (as_json) {
-    json j = check_json(c);
+    json j = pipeline::tet_check_report_json(c);
     if (intersections) {
-      json e = json::array();
-      for (std::size_t k = 0; k < x.search.pairs.size() && k < 20; ++k) {
-        const auto& pr = x.search.pairs[k];
-        e.push_back({{"faces", {x.faces[static_cast<std::size_t>(pr.a)], x.faces[static_cast<std::size_t>(pr.b)]}},
-                     {"location", {pr.location.x(), pr.location.y(), pr.location.z()}}});
-      }
-      j["surface_intersections"] = {{"pairs", crossing},
-                                    {"boundary_boundary", x.boundary_boundary},
-                                    {"interface_boundary", x.interface_boundary},
-                                    {"interface_interface", x.interface_interface},
-                                    {"surface_faces", x.search.faces},
-                                    {"seconds", x.search.seconds},
-                                    {"faces_seconds", x.faces_seconds},
-                                    {"examples", e}};
+      j["surface_intersections"] = pipeline::tet_intersections_report_json(x);
       j["ok"] = c.ok() && crossing == 0;
     }
     std::fputs((j.dump(2) + "\n").c_str(), stdout);
   }
-  if (!c.ok()) fail(ErrorKind::InvalidInput, check_failure(in, c));
-  if (crossing > 0) {
-    const auto& pr = x.search.pairs.front();
-    fail(ErrorKind::InvalidInput,
-         fmt::format("{}: {} pairs of surface faces intersect ({} boundary/boundary, {} interface/boundary, {} "
-                     "interface/interface), the first near ({:.3f}, {:.3f}, {:.3f}) mm: the mesh overlaps itself",
-                     in, crossing, x.boundary_boundary, x.interface_boundary, x.interface_interface, pr.location.x(),
-                     pr.location.y(), pr.location.z()));
-  }
+  if (!c.ok()) fail(ErrorKind::InvalidInput, pipeline::tet_check_failure(in, c));
+  if (crossing > 0) fail(ErrorKind::InvalidInput, pipeline::tet_intersections_failure(in, x));
   if (!as_json) {
     std::printf("%s: ok: %lld tets, %lld vertices, %lld materials, %lld interface faces, %lld boundary faces\n", in.c_str(),
                 static_cast<long long>(c.tets), static_cast<long long>(c.vertices), static_cast<long long>(c.materials),
@@ -289,7 +257,7 @@ void run_check(const std::string& in, bool as_json, bool intersections) {
 void register_mesh(CLI::App& app, GlobalOptions& g) {
   auto a = std::make_shared<MeshArgs>();
   auto* cmd = app.add_subcommand("mesh", "Multi-material tetrahedral or hexahedral mesh of a label volume by dual contouring (to .vtu, .msh, .mesh, .inp)");
-  cmd->add_option("LABELS", a->in, "label volume (integer voxels 0..65535; 0 is background)")->required();
+  cmd->add_option("LABELS", a->in, "label volume (integer voxels 0..65535; 0 is background); or --prob maps");
   cmd->add_option("-o,--output", a->out, "output mesh; format from the extension: .vtu, .msh (Gmsh 4.1), .mesh (Medit), .inp (Abaqus)")->required();
   add_read_options(cmd, a->read);
   // --type names the element type here; the raw voxel type of the input moves to --raw-type.
@@ -353,6 +321,7 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--surfaces", a->surfaces, "also write each material's boundary surface to PREFIX_<material>.{stl,ply,obj}")
       ->type_name("PREFIX.EXT");
   cmd->add_option("--report", a->report, "write a JSON report (counts, per-material volumes, quality, histogram, seconds)");
+  add_tissue_options(cmd, a->tissues);
   cmd->callback([&g, a, max_level] {
     a->max_level_set = max_level->count() > 0;
     run_mesh(g, *a);

@@ -8,6 +8,8 @@
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/segment/segment.h>
 #include <hewmesh/segment/segmentation_metrics.h>
+#include <hewmesh/pipeline/command_reports.h>
+#include <hewmesh/pipeline/device_policy.h>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -34,6 +36,7 @@ struct SegmentOptions {
   std::optional<int> bias_degree, bias_strong_degree, bias_iterations, bias_max_degree, random_candidates;
   std::optional<uint64_t> seed;
   io::ReadOptions read;
+  io::WriteOptions write;
   bool view = false, view_close = false;  // --view: live window; --view-close: close it at the end
 };
 
@@ -129,61 +132,6 @@ segment::SegmentResult run_segment(gpu::Context* ctx, const Loaded& l, const seg
   return ctx ? gpu::segment_volume_gpu(*ctx, l.image, l.mask.get(), p) : segment::segment_volume(l.image, l.mask.get(), p);
 }
 
-nlohmann::json report_json(const segment::SegmentReport& r) {
-  nlohmann::json j;
-  j["method"] = to_string(r.method);
-  j["classes"] = r.classes;
-  j["lambda"] = r.lambda;
-  j["noise_sigma"] = r.noise_sigma;
-  j["omega"] = r.omega;
-  j["seed"] = r.seed;
-  j["init"] = r.init;
-  j["bias"] = r.bias;
-  j["bias_degree"] = r.bias_degree;
-  j["bias_mode"] = r.bias_mode;
-  nlohmann::json cand = nlohmann::json::array();
-  for (const auto& c : r.bias_candidates)
-    cand.push_back({{"degree", c.degree},
-                    {"terms", c.terms},
-                    {"heldout_gain", c.heldout_gain},
-                    {"cross_class_gain", c.cross_class_gain},
-                    {"heldout_fraction", c.heldout_fraction},
-                    {"cross_class_fraction", c.cross_class_fraction},
-                    {"log_sd", c.log_sd}});
-  j["bias_selection"] = {{"degree_history", r.bias_degree_history},
-                         {"candidates", cand},
-                         {"classes_scored", r.bias_classes_scored},
-                         {"reason", r.bias_reason}};
-  j["interior_centroids"] = r.interior_centroids;
-  j["bias_log_sd"] = r.bias_log_sd;
-  j["iterations"] = r.iterations;
-  j["converged"] = r.converged;
-  j["energy_history"] = r.energy_history;
-  j["changed_history"] = r.changed_history;
-  j["final_energy"] = r.final_energy;
-  j["centroids"] = r.centroids;
-  j["class_voxels"] = r.class_voxels;
-  j["class_volumes_mm3"] = r.class_volumes_mm3;
-  j["pv_volumes"] = {{"volumes_mm3", r.pv_volumes_mm3},
-                     {"rounds", r.volume_rounds},
-                     {"changed_voxels", r.volume_changed_voxels},
-                     {"gap", r.volume_gap}};
-  j["seconds_volumes"] = r.seconds_volumes;
-  j["merged_segments"] = r.merged_segments;
-  j["merged_voxels"] = r.merged_voxels;
-  j["min_segment_voxels"] = r.min_segment_voxels;
-  j["bias_range"] = {r.bias_min, r.bias_max};
-  j["seconds"] = r.seconds;
-  j["seconds_per_iteration"] = r.seconds_per_iteration;
-  j["seconds_bias"] = r.seconds_bias;
-  j["seconds_merge"] = r.seconds_merge;
-  nlohmann::json k = nlohmann::json::object();
-  for (const auto& [name, s] : r.kernel_seconds) k[name] = s;
-  j["kernel_seconds"] = k;
-  j["device"] = r.device;
-  return j;
-}
-
 void write_text(const std::string& path, const std::string& text) {
   io::write_atomic(path, [&](std::ostream& f) { f << text << "\n"; });
 }
@@ -204,10 +152,10 @@ void segment_command(const GlobalOptions& g, SegmentOptions& o) {
     if ((live.stop_requested && live.stop_requested()) || interrupt_requested())
       fail(ErrorKind::Cancelled, fmt::format("interrupted after iteration {} of at most {}", it.iteration, p.max_iterations));
   };
-  segment::SegmentResult r = run_segment(segmentation_device(g, ctx.get()), l, p);
+  segment::SegmentResult r = run_segment(pipeline::segmentation_device(device_choice(g), ctx.get()), l, p);
   if (live_hooks().labels) live_hooks().labels(r.labels);
-  io::write_labels(r.labels, o.output);
-  if (!o.report.empty()) write_text(o.report, report_json(r.report).dump(2));
+  io::write_labels(r.labels, o.output, o.write);
+  if (!o.report.empty()) write_text(o.report, pipeline::segment_report_json(r.report).dump(2));
   if (!g.quiet)
     std::fprintf(stderr, "%s: %s L=%d, %d iterations, %.2f s on %s, %lld segments merged\n", o.output.c_str(),
                  to_string(r.report.method), r.report.classes, r.report.iterations, r.report.seconds,
@@ -259,17 +207,13 @@ void evaluate_command(const GlobalOptions&, const EvaluateOptions& o) {
     region = std::make_unique<LabelVolume>(truth.grid, 0);
     for (std::size_t i = 0; i < truth.data.size(); ++i) region->data[i] = truth.data[i] != 0;
   }
-  int classes = o.classes;
-  if (classes <= 0) {
-    uint16_t mx = 0;
-    for (auto v : seg.data) mx = std::max(mx, v);
-    for (auto v : truth.data) mx = std::max(mx, v);
-    classes = mx + 1;
-  }
-  segment::SegmentationScores s = segment::evaluate_segmentation(seg, truth, region.get(), classes);
+  // Without --classes, the confusion matrix covers the labels present (any values up to 65535).
+  segment::SegmentationScores s = segment::evaluate_segmentation(seg, truth, region.get(), std::max(o.classes, 0));
+  const int classes = s.classes;
   nlohmann::json j;
   j["sa"] = s.sa;
   j["br"] = s.br;
+  j["labels"] = s.labels;
   j["dice"] = s.dice;
   j["evaluated_voxels"] = s.evaluated;
   j["truth_boundary_voxels"] = s.truth_boundary;
@@ -284,7 +228,8 @@ void evaluate_command(const GlobalOptions&, const EvaluateOptions& o) {
     std::printf("%s\n", j.dump().c_str());
   } else {
     std::printf("SA %.2f%%  BR %.2f%%  over %lld voxels\n", s.sa, s.br, static_cast<long long>(s.evaluated));
-    for (int k = 0; k < classes; ++k) std::printf("  class %d  Dice %.4f\n", k, s.dice[static_cast<std::size_t>(k)]);
+    for (int k = 0; k < classes; ++k)
+      std::printf("  class %d  Dice %.4f\n", s.labels[static_cast<std::size_t>(k)], s.dice[static_cast<std::size_t>(k)]);
   }
 }
 
@@ -304,7 +249,7 @@ void stability_command(const GlobalOptions& g, StabilityOptions& o) {
   std::vector<double> energies, seconds;
   for (int r = 0; r < o.runs; ++r) {
     p.seed = o.first_seed + uint64_t(r);
-    segment::SegmentResult res = run_segment(segmentation_device(g, ctx.get()), l, p);
+    segment::SegmentResult res = run_segment(pipeline::segmentation_device(device_choice(g), ctx.get()), l, p);
     energies.push_back(res.report.final_energy);
     seconds.push_back(res.report.seconds);
     if (!g.quiet)
@@ -319,7 +264,7 @@ void stability_command(const GlobalOptions& g, StabilityOptions& o) {
   j["scv_percent"] = scv;
   j["energies"] = energies;
   j["seconds"] = seconds;
-  j["device"] = device_label(segmentation_device(g, ctx.get()));
+  j["device"] = pipeline::device_label(pipeline::segmentation_device(device_choice(g), ctx.get()));
   if (o.json) std::printf("%s\n", j.dump().c_str());
   else std::printf("SCV %.4f%% over %d runs (%s)\n", scv, o.runs, to_string(p.method));
 }
@@ -331,8 +276,9 @@ void register_segment(CLI::App& app, GlobalOptions& g) {
     auto o = std::make_shared<SegmentOptions>();
     auto* cmd = app.add_subcommand("segment", "Segment a 3D image into L classes (HEWCVT-3D, EWCVT-3D or k-means)");
     cmd->add_option("input", o->input, "input volume")->required();
-    cmd->add_option("-o,--output", o->output, "output labels (.nii/.nii.gz)")->required();
+    cmd->add_option("-o,--output", o->output, "output labels (.nii/.nii.gz, .nrrd, .mha, or .zarr: OME-Zarr labels/)")->required();
     cmd->add_option("--report", o->report, "write a JSON report here");
+    add_write_options(cmd, o->write);
     add_segment_options(cmd, *o);
     cmd->add_flag("--view", o->view, "show the iterations live in a window (closing it lets the job finish)");
     cmd->add_flag("--view-close", o->view_close, "with --view: close the window when the job ends");
@@ -351,7 +297,7 @@ void register_segment(CLI::App& app, GlobalOptions& g) {
     cmd->add_option("--region", o->region, "all | truth (voxels whose mapped truth is non-zero), when no --mask")
         ->check(CLI::IsMember({"all", "truth"}))
         ->capture_default_str();
-    cmd->add_option("--classes", o->classes, "number of classes (default: largest label + 1)");
+    cmd->add_option("--classes", o->classes, "number of classes: labels 0..N-1 (default: the labels present, any values up to 65535)");
     cmd->add_flag("--json", o->json, "print JSON");
     add_read_options(cmd, o->read);
     cmd->callback([&g, o] { evaluate_command(g, *o); });
