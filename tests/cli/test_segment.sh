@@ -27,8 +27,28 @@ RAW="--dims 24,24,24 --type float32"
 [ -s seg.nii.gz ] || fail "no output written"
 grep -q "iteration" log.txt || fail "no per-iteration progress on stderr"
 for k in method classes lambda omega seed iterations energy_history centroids merged_segments seconds \
-         seconds_per_iteration kernel_seconds device; do
+         seconds_per_iteration kernel_seconds device bias bias_mode bias_degree bias_selection bias_log_sd \
+         class_volumes_mm3 pv_volumes; do
   grep -q "\"$k\"" r.json || fail "report lacks key $k"
+done
+# The default is --bias auto; the report says what it chose and why, and gives per-class volumes in mm3
+# (3 classes + background; the volumes of the brain classes add up to the voxels inside).
+$PY - <<'PY' || fail "report: bias selection or class volumes malformed"
+import json
+r = json.load(open("r.json"))
+sel = r["bias_selection"]
+assert r["bias_mode"] == "auto", r["bias_mode"]
+assert sel["reason"] and isinstance(sel["candidates"], list) and sel["degree_history"], sel
+for c in sel["candidates"]:
+    assert {"degree", "heldout_gain", "cross_class_gain", "log_sd"} <= set(c), c
+v = r["class_volumes_mm3"]
+assert len(v) == 4 and all(x >= 0 for x in v), v
+assert abs(sum(v[1:]) - sum(r["class_voxels"][1:])) < 1e-6 * sum(v), (v, r["class_voxels"])
+assert len(r["pv_volumes"]["volumes_mm3"]) == 4, r["pv_volumes"]
+PY
+for b in on off; do
+  "$BIN" --device cpu segment img.raw $RAW -o seg_$b.nii.gz --bias $b --report r_$b.json -q || fail "segment --bias $b failed"
+  $PY -c "import json,sys; sys.exit(0 if json.load(open('r_$b.json'))['bias_mode'] == '$b' else 1)" || fail "--bias $b: bias_mode not $b"
 done
 # Device policy: --device auto on a CPU-type Vulkan device (lavapipe) segments on the CPU reference (faster
 # there); --device gpu keeps it on the Vulkan device. Skipped when no Vulkan device is found.
@@ -60,6 +80,12 @@ expect_bad segment flat.raw $RAW -o x.nii.gz
 expect_bad segment nan.raw $RAW -o x.nii.gz
 expect_bad segment img.raw $RAW -o x.nii.gz --mask empty.raw  # empty mask
 expect_bad segment img.raw $RAW -o x.nii.gz --bias-degree 9
+expect_bad segment img.raw $RAW -o x.nii.gz --bias-max-degree 8
+expect_bad segment img.raw $RAW -o x.nii.gz --pv-max-shift 0.9
+for bad in "--bias sometimes" "--pv-volumes maybe"; do  # option parser: exit 2 (its message has two lines)
+  "$BIN" --device cpu segment img.raw $RAW -o x.nii.gz $bad > /dev/null 2>&1
+  [ $? -eq 2 ] || fail "expected exit 2 for $bad"
+done
 "$BIN" --device cpu segment empty.raw $RAW -o emptymask.nii.gz --bias off -q 2>/dev/null  # constant: refused
 [ -e emptymask.nii.gz ] && fail "a constant image must not produce output"
 # --view: the iterations live in a window under Xvfb (when the viewer is built and a Vulkan device and
