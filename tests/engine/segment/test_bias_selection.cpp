@@ -151,3 +151,27 @@ TEST_CASE("with one tissue class the spatial score decides and the selection say
   CHECK(s.degree >= 1);
   CHECK(s.reason.find("cannot be told apart") != std::string::npos);
 }
+
+TEST_CASE("the selection's gains and field do not depend on the thread count", "[segment][bias]") {
+  auto ph = test::make_phantom(40, 3.0, 1.2);
+  const segment::CvtInput in = segment::prepare_cvt_input(ph.image, nullptr);
+  std::vector<uint8_t> labels(ph.truth.data.begin(), ph.truth.data.end());
+  std::vector<float> c;
+  for (int k = 0; k < 4; ++k) c.push_back(static_cast<float>((30.0 * k - in.lo) / (in.hi - in.lo)));
+  c[0] = 0;
+  std::vector<segment::BiasSelection> s;
+  for (int t : {1, 2, 3}) {
+    segment::BiasFieldParams fit;
+    fit.threads = t;
+    s.push_back(segment::select_bias_field(in.grid, in.f, in.inside, labels, c, segment::BiasField{}, fit, {}));
+  }
+  for (std::size_t i = 1; i < s.size(); ++i) {
+    CHECK(s[i].degree == s[0].degree);
+    CHECK(s[i].field.coefficients == s[0].field.coefficients);
+    REQUIRE(s[i].candidates.size() == s[0].candidates.size());
+    for (std::size_t d = 0; d < s[0].candidates.size(); ++d) {
+      CHECK(s[i].candidates[d].heldout_gain == s[0].candidates[d].heldout_gain);
+      CHECK(s[i].candidates[d].cross_class_gain == s[0].candidates[d].cross_class_gain);
+    }
+  }
+}
