@@ -20,6 +20,20 @@ json segment_report_json(const segment::SegmentReport& r) {
   j["init"] = r.init;
   j["bias"] = r.bias;
   j["bias_degree"] = r.bias_degree;
+  j["bias_mode"] = r.bias_mode;
+  json cand = json::array();
+  for (const auto& c : r.bias_candidates)
+    cand.push_back({{"degree", c.degree},
+                    {"terms", c.terms},
+                    {"heldout_gain", c.heldout_gain},
+                    {"cross_class_gain", c.cross_class_gain},
+                    {"heldout_fraction", c.heldout_fraction},
+                    {"cross_class_fraction", c.cross_class_fraction},
+                    {"log_sd", c.log_sd}});
+  j["bias_selection"] = {{"degree_history", r.bias_degree_history},
+                         {"candidates", cand},
+                         {"classes_scored", r.bias_classes_scored},
+                         {"reason", r.bias_reason}};
   j["interior_centroids"] = r.interior_centroids;
   j["bias_log_sd"] = r.bias_log_sd;
   j["iterations"] = r.iterations;
@@ -29,6 +43,12 @@ json segment_report_json(const segment::SegmentReport& r) {
   j["final_energy"] = r.final_energy;
   j["centroids"] = r.centroids;
   j["class_voxels"] = r.class_voxels;
+  j["class_volumes_mm3"] = r.class_volumes_mm3;
+  j["pv_volumes"] = {{"volumes_mm3", r.pv_volumes_mm3},
+                     {"rounds", r.volume_rounds},
+                     {"changed_voxels", r.volume_changed_voxels},
+                     {"gap", r.volume_gap}};
+  j["seconds_volumes"] = r.seconds_volumes;
   j["merged_segments"] = r.merged_segments;
   j["merged_voxels"] = r.merged_voxels;
   j["min_segment_voxels"] = r.min_segment_voxels;
