@@ -61,7 +61,7 @@ json parameters_json(const PipelineParams& p) {
   const char* meshes = p.tet && p.hex ? "tet,hex" : p.tet ? "tet" : "hex";
   return {{"classes", p.classes},
           {"method", to_string(p.method)},
-          {"bias", p.bias ? "on" : "off"},
+          {"bias", !p.bias ? "off" : p.bias_select ? "auto" : "on"},
           {"seed", p.seed},
           {"max_iterations", p.max_iterations},
           {"from", to_string(p.from)},

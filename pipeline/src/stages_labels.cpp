@@ -110,6 +110,7 @@ StageEnd segment_image(RunState& s, const Progress& progress) {
   p.classes = s.p.classes;
   p.lambda = s.p.lambda;
   p.bias = s.p.bias;
+  p.bias_select = s.p.bias_select;
   p.seed = s.p.seed;
   p.max_iterations = s.p.max_iterations;
   p.progress = [&](const segment::SegmentIteration& it) {
@@ -135,6 +136,11 @@ StageEnd segment_image(RunState& s, const Progress& progress) {
                                    {"lambda", rep.lambda},
                                    {"omega", rep.omega},
                                    {"bias", rep.bias},
+                                   {"bias_mode", rep.bias_mode},
+                                   {"bias_degree", rep.bias_degree},
+                                   {"bias_log_sd", rep.bias_log_sd},
+                                   {"bias_reason", rep.bias_reason},
+                                   {"class_volumes_mm3", rep.class_volumes_mm3},
                                    {"iterations", rep.iterations},
                                    {"converged", rep.converged},
                                    {"energy_history", rep.energy_history},

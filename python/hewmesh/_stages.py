@@ -12,7 +12,7 @@ from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
 from . import _hewmesh
 from ._mesh import Mesh, mesh_tuple, wrap as _wrap_mesh
-from ._util import device as _device, input_error, on_off
+from ._util import bias_mode, device as _device, input_error, on_off
 from ._volume import Volume, labels_tuple, load_labels, load_volume, volume_tuple, wrap as _wrap_volume
 
 Progress = Optional[Callable[[str, float, str], Any]]
@@ -21,7 +21,7 @@ Report = Dict[str, Any]
 
 def segment(image: Any, *, classes: int = 4, method: str = "hewcvt", lambda_: Optional[float] = None, omega: int = 1,
             seed: Optional[int] = None, random_candidates: Optional[int] = None, init: Optional[str] = None,
-            max_iter: int = 50, mask: Any = None, bias: Any = True, lambda_noise: Optional[float] = None,
+            max_iter: int = 50, mask: Any = None, bias: Any = "auto", lambda_noise: Optional[float] = None,
             bias_degree: Optional[int] = None, bias_degree_strong: Optional[int] = None, interior_centroids: Any = True,
             bias_iterations: Optional[int] = None, spacing: Optional[Sequence[float]] = None, affine: Any = None,
             device: Optional[str] = None, progress: Progress = None) -> Tuple[Volume, Report]:
@@ -41,7 +41,8 @@ def segment(image: Any, *, classes: int = 4, method: str = "hewcvt", lambda_: Op
     max_iter            maximum iterations (--max-iter, default 50)
     mask                only voxels where this label image is non-zero are clustered (labels 1..L;
                         outside 0); a volume like image, of the same dimensions
-    bias                joint bias-field correction: True/"on" (MRI, default) | False/"off" (the paper)
+    bias                joint bias-field correction: "auto" (default: its degree, none included, chosen by the
+                        data) | True/"on" (forced) | False/"off" (the paper)
     lambda_noise        when lambda_ is not given: lambda = this x (estimated noise sigma)^2; 0 = fixed
                         lambda (also with bias off)
     bias_degree         total degree of the log bias-field polynomial, [1, 7]
@@ -61,7 +62,7 @@ def segment(image: Any, *, classes: int = 4, method: str = "hewcvt", lambda_: Op
     t = volume_tuple(image, spacing, affine, "image")
     m = None if mask is None else labels_tuple(mask, None, t[1] if _is_bare(mask) else None, "mask")
     labels, report = _hewmesh.segment(t, m, classes, method, lambda_, omega, seed, random_candidates, init or "", max_iter,
-                                      on_off("bias", bias), lambda_noise, bias_degree, bias_degree_strong,
+                                      bias_mode(bias), lambda_noise, bias_degree, bias_degree_strong,
                                       on_off("interior-centroids", interior_centroids), bias_iterations, _device(device),
                                       progress)
     return _wrap_volume(labels), report
@@ -254,7 +255,7 @@ class RunResult:
 
 
 def run(image: Any = None, output_dir: "os.PathLike[str] | str" = "hewmesh-out", *, classes: int = 4, method: str = "hewcvt",
-        lambda_: Optional[float] = None, bias: Any = True, seed: int = 1, max_iter: int = 50, from_: str = "segment",
+        lambda_: Optional[float] = None, bias: Any = "auto", seed: int = 1, max_iter: int = 50, from_: str = "segment",
         mesh: str = "tet,hex", formats: Any = "", mesh_step: int = 3, adaptive: bool = False, flow: str = "gho",
         steps: int = 100, improve: Any = True, pillow: Any = True, dims: Any = None, type: Optional[str] = None,
         spacing: Any = None, affine: Any = None, volume: Optional[int] = None, device: Optional[str] = None,
@@ -269,7 +270,7 @@ def run(image: Any = None, output_dir: "os.PathLike[str] | str" = "hewmesh-out",
     classes     number of tissue classes L, background included (--classes, default 4)
     method      segmentation: hewcvt | ewcvt | kmeans
     lambda_     edge-weight λ (default: per method)
-    bias        joint bias-field correction: True/"on" | False/"off"
+    bias        joint bias-field correction: "auto" (default) | True/"on" | False/"off"
     seed        random seed (default 1)
     max_iter    segmentation iterations at most (default 50)
     from_       resume: segment | mesh (reuses output_dir/labels.nii.gz) | smooth (reuses tet_raw.vtu)
@@ -298,14 +299,14 @@ def run(image: Any = None, output_dir: "os.PathLike[str] | str" = "hewmesh-out",
         if affine is not None:
             raise input_error("affine: only with an image in memory")
         path = None if image is None else os.fspath(image)
-        report = _hewmesh.run(path, None, os.fspath(output_dir), classes, method, lambda_, on_off("bias", bias), seed,
+        report = _hewmesh.run(path, None, os.fspath(output_dir), classes, method, lambda_, bias_mode(bias), seed,
                               max_iter, from_, mesh, fmts, mesh_step, bool(adaptive), flow, steps, on_off("improve", improve),
                               on_off("pillow", pillow), _csv(dims), type, _csv(spacing), volume, _device(device), progress)
     else:
         if dims is not None or type is not None or volume is not None:
             raise input_error("dims, type and volume: only for a headerless raw input file")
         t = volume_tuple(image, spacing, affine, "image")
-        report = _hewmesh.run(None, t, os.fspath(output_dir), classes, method, lambda_, on_off("bias", bias), seed, max_iter,
+        report = _hewmesh.run(None, t, os.fspath(output_dir), classes, method, lambda_, bias_mode(bias), seed, max_iter,
                               from_, mesh, fmts, mesh_step, bool(adaptive), flow, steps, on_off("improve", improve),
                               on_off("pillow", pillow), None, None, None, None, _device(device), progress)
     return RunResult(report, Path(output_dir))

@@ -19,6 +19,15 @@ def device(value):
     return value if value is not None else os.environ.get("HEWMESH_DEVICE", "auto")
 
 
+def bias_mode(value) -> str:
+    """The bias option as the CLI's word: "auto" | "on" | "off"; True means "on", False "off"."""
+    if isinstance(value, str):
+        if value not in ("auto", "on", "off"):
+            raise input_error(f"--bias: {value} not in {{auto,on,off}}")
+        return value
+    return "on" if value else "off"
+
+
 def on_off(name: str, value) -> bool:
     """A CLI on|off option as a bool: True/False or "on"/"off"."""
     if isinstance(value, str):

@@ -44,7 +44,8 @@ struct RunArgs {
   fs::path output;
   pipeline::PipelineParams params;  // the fields set directly
   std::string method, from, meshes, formats, flow;
-  bool bias = true, improve = true, pillow = true;
+  std::string bias = "auto";
+  bool improve = true, pillow = true;
   std::optional<std::string> dims, type, spacing;
   std::optional<int> volume;
   std::string device;
@@ -66,7 +67,8 @@ pipeline::PipelineParams run_params(const RunArgs& o, bool image_given) {
   p.flow = flow::parse_flow_kind(o.flow);
   p.formats = split_commas(o.formats);
   p.method = segment::parse_segment_method(o.method);
-  p.bias = o.bias;
+  p.bias = o.bias != "off";
+  p.bias_select = o.bias == "auto";
   p.improve = o.improve;
   p.pillow = o.pillow;
   p.device = device_arg(o.device);
@@ -110,7 +112,7 @@ py::dict defaults() {
   py::dict d;
   const segment::SegmentParams sp;
   d["segment"] = py::dict(py::arg("classes") = sp.classes, py::arg("omega") = sp.omega, py::arg("max_iter") = sp.max_iterations,
-                          py::arg("method") = segment::to_string(sp.method), py::arg("bias") = sp.bias,
+                          py::arg("method") = segment::to_string(sp.method), py::arg("bias") = !sp.bias ? "off" : sp.bias_select ? "auto" : "on",
                           py::arg("interior_centroids") = sp.interior_centroids);
   const mesh::DualContourTetParams dc;
   const flow::GhoFlowParams gp;
@@ -128,7 +130,7 @@ py::dict defaults() {
                           py::arg("cleanup_targets") = py::make_tuple(ip.cleanup_joe_liu, ip.cleanup_min_dihedral, ip.cleanup_max_dihedral),
                           py::arg("cleanup_rounds") = ip.cleanup_rounds);
   const pipeline::PipelineParams pp;
-  d["run"] = py::dict(py::arg("classes") = pp.classes, py::arg("method") = segment::to_string(pp.method), py::arg("bias") = pp.bias,
+  d["run"] = py::dict(py::arg("classes") = pp.classes, py::arg("method") = segment::to_string(pp.method), py::arg("bias") = !pp.bias ? "off" : pp.bias_select ? "auto" : "on",
                       py::arg("seed") = pp.seed, py::arg("max_iter") = pp.max_iterations, py::arg("mesh_step") = pp.mesh_step,
                       py::arg("adaptive") = pp.adaptive, py::arg("flow") = flow::to_string(pp.flow), py::arg("steps") = pp.flow_steps,
                       py::arg("improve") = pp.improve, py::arg("pillow") = pp.pillow);
@@ -142,7 +144,7 @@ void bind_run(py::module_& m) {
   m.def(
       "run",
       [](const std::optional<fs::path>& input, const py::object& image, const fs::path& output, int classes, const std::string& method,
-         std::optional<double> lambda, bool bias, uint64_t seed, int max_iter, const std::string& from, const std::string& mesh,
+         std::optional<double> lambda, const std::string& bias, uint64_t seed, int max_iter, const std::string& from, const std::string& mesh,
          const std::string& formats, int mesh_step, bool adaptive, const std::string& flow, int steps, bool improve, bool pillow,
          const std::optional<std::string>& dims, const std::optional<std::string>& type, const std::optional<std::string>& spacing,
          std::optional<int> volume, const std::string& device, const py::object& progress) {

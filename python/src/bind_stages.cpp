@@ -43,7 +43,8 @@ struct SegmentArgs {
   std::optional<double> lambda, lambda_noise;
   std::optional<uint64_t> seed;
   std::optional<int> random_candidates, bias_degree, bias_strong_degree, bias_iterations;
-  bool bias = true, interior_centroids = true;
+  std::string bias = "auto";
+  bool interior_centroids = true;
 };
 
 // hewmesh segment's to_params.
@@ -54,7 +55,8 @@ segment::SegmentParams segment_params(const SegmentArgs& o) {
   p.lambda = o.lambda;
   p.omega = o.omega;
   p.max_iterations = o.max_iter;
-  p.bias = o.bias;
+  p.bias = o.bias != "off";
+  p.bias_select = o.bias == "auto";
   p.interior_centroids = o.interior_centroids;
   if (o.lambda_noise) {
     p.lambda_noise_scale = *o.lambda_noise;
@@ -347,7 +349,7 @@ void bind_stages(py::module_& m) {
       "segment",
       [](const py::tuple& image, const py::object& mask, int classes, const std::string& method, std::optional<double> lambda,
          int omega, std::optional<uint64_t> seed, std::optional<int> random_candidates, const std::string& init, int max_iter,
-         bool bias, std::optional<double> lambda_noise, std::optional<int> bias_degree, std::optional<int> bias_degree_strong,
+         const std::string& bias, std::optional<double> lambda_noise, std::optional<int> bias_degree, std::optional<int> bias_degree_strong,
          bool interior_centroids, std::optional<int> bias_iterations, const std::string& device, const py::object& progress) {
         SegmentArgs a;
         a.classes = classes, a.method = method, a.lambda = lambda, a.omega = omega, a.seed = seed;

@@ -32,7 +32,7 @@ constexpr const char* kDefaultInput = "/usr/share/mricron/templates/ch2bet.nii.g
 struct RunOptions {
   std::string input, output = "hewmesh-out";
   pipeline::PipelineParams params;
-  std::string method = "hewcvt", bias = "on", from = "segment", meshes = "tet,hex", formats, flow = "gho";
+  std::string method = "hewcvt", bias = "auto", from = "segment", meshes = "tet,hex", formats, flow = "gho";
   std::string improve = "on", pillow = "on";
   bool view = false;        // --view: a live window
   bool view_close = false;  // --view-close: close it when the job ends
@@ -87,7 +87,8 @@ pipeline::PipelineParams make_params(const GlobalOptions& g, const RunOptions& o
   p.flow = flow::parse_flow_kind(o.flow);
   p.formats = split_commas(o.formats);
   p.method = segment::parse_segment_method(o.method);
-  p.bias = o.bias == "on";
+  p.bias = o.bias != "off";
+  p.bias_select = o.bias == "auto";
   p.improve = o.improve == "on";
   p.pillow = o.pillow == "on";
   p.device = device_choice(g);
@@ -136,7 +137,7 @@ void register_run(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--classes", p.classes, "number of tissue classes L, background included")->capture_default_str();
   cmd->add_option("--method", o->method, "segmentation: hewcvt | ewcvt | kmeans")->capture_default_str();
   cmd->add_option("--lambda", p.lambda, "edge-weight λ (default: per method)");
-  cmd->add_option("--bias", o->bias, "joint bias-field correction: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+  cmd->add_option("--bias", o->bias, "joint bias-field correction: auto (its degree, none included, chosen by the data) | on (forced) | off (the paper)")->check(CLI::IsMember({"auto", "on", "off"}))->capture_default_str();
   cmd->add_option("--seed", p.seed, "random seed")->capture_default_str();
   cmd->add_option("--max-iter", p.max_iterations, "segmentation iterations at most")->capture_default_str();
   auto* from = cmd->add_option("--from", o->from, "resume: segment | mesh (reuses DIR/labels.nii.gz) | smooth (reuses DIR/tet_raw.vtu)")

@@ -70,7 +70,10 @@ struct PipelineParams {
   int classes = 4;  // tissue classes L, background included, 2..255
   segment::SegmentMethod method = segment::SegmentMethod::HEWCVT;
   std::optional<double> lambda;  // edge weight λ; default per method
-  bool bias = true;              // joint bias-field correction
+  // Joint bias-field correction (segment::SegmentParams::bias, bias_select): on, with its degree chosen
+  // by the data (auto, the default); bias_select = false forces the field (on); bias = false: none (off).
+  bool bias = true;
+  bool bias_select = true;
   uint64_t seed = 1;
   int max_iterations = 50;
   ResumeFrom from = ResumeFrom::Segment;
