@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <mutex>
 #include <string>
 #include <unistd.h>
 
@@ -14,30 +15,33 @@ namespace hewmesh::io {
 namespace {
 
 // The only process-wide state in the engine: the table of temporaries in flight, needed because a
-// signal handler cannot reach any object. Fixed size, lock-free slots.
+// signal handler cannot reach any object. Fixed size. Threads register and unregister under a mutex;
+// a slot's path is written only while the slot is not marked ready, and the signal handler reads only
+// ready slots (lock-free, as a handler must).
 constexpr int kSlots = 64;
 constexpr std::size_t kPathMax = 4096;
 char g_paths[kSlots][kPathMax];
-std::atomic<bool> g_used[kSlots];
+std::atomic<bool> g_ready[kSlots];
+std::mutex g_slots;
 std::atomic<unsigned> g_counter{0};
 
 int register_temporary(const std::string& p) {
   if (p.size() >= kPathMax) return -1;
-  for (int i = 0; i < kSlots; ++i) {
-    bool expected = false;
-    if (g_used[i].compare_exchange_strong(expected, true)) {
+  const std::lock_guard<std::mutex> lock(g_slots);
+  for (int i = 0; i < kSlots; ++i)
+    if (!g_ready[i].load(std::memory_order_relaxed)) {
       std::memcpy(g_paths[i], p.c_str(), p.size() + 1);
+      g_ready[i].store(true, std::memory_order_release);
       return i;
     }
-  }
   return -1;
 }
 
 void unregister_temporary(const std::string& p) noexcept {
+  const std::lock_guard<std::mutex> lock(g_slots);
   for (int i = 0; i < kSlots; ++i)
-    if (g_used[i].load() && p == g_paths[i]) {
-      g_paths[i][0] = '\0';
-      g_used[i].store(false);
+    if (g_ready[i].load(std::memory_order_relaxed) && p == g_paths[i]) {
+      g_ready[i].store(false, std::memory_order_release);
       return;
     }
 }
@@ -93,7 +97,7 @@ void write_atomic(const std::filesystem::path& target, const std::function<void(
 
 void remove_pending_temporaries() noexcept {
   for (int i = 0; i < kSlots; ++i)
-    if (g_used[i].load() && g_paths[i][0]) ::unlink(g_paths[i]);
+    if (g_ready[i].load(std::memory_order_acquire)) ::unlink(g_paths[i]);
 }
 
 }  // namespace hewmesh::io

@@ -284,6 +284,7 @@ bool read_brainweb_merged(const std::filesystem::path& file, LabelVolume& out) {
 
 TEST_CASE("BrainWeb phantom CSF/GM/WM mesh keeps every invariant and each volume within 1%", "[dual_contour][data]") {
   const auto file = test::shared_data_file("brainweb/phantom_1.0mm_normal_crisp.rawb.gz");
+  if (file.empty()) HEWMESH_SKIP("../shared/data/brainweb/phantom_1.0mm_normal_crisp.rawb.gz not found");
   LabelVolume l;
   REQUIRE(read_brainweb_merged(file, l));
   TetMesh m;

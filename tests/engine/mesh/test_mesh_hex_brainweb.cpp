@@ -14,6 +14,7 @@ using namespace hewmesh;
 
 TEST_CASE("BrainWeb CSF/GM/WM hex mesh meets the issue's quality and volume targets", "[.][brainweb_hex]") {
   const auto file = test::shared_data_file("brainweb/phantom_1.0mm_normal_crisp.rawb.gz");
+  if (file.empty()) HEWMESH_SKIP("../shared/data/brainweb/phantom_1.0mm_normal_crisp.rawb.gz not found");
   io::ReadOptions ro;
   ro.raw.dims = std::array<int64_t, 3>{181, 217, 181};
   LabelVolume l = io::read_labels(file, ro);
