@@ -64,18 +64,18 @@ for dev in cpu gpu; do
     done
     "$hewmesh" $D mesh blobs.nii.gz -o raw.vtu > /dev/null 2>&1 || fail "mesh raw.vtu"
     OUTS="s.vtu"
-    ref=$(same "smooth_$dev" 3 "$hewmesh" $D smooth raw.vtu -o s.vtu --flow gho)
+    ref=$(same "smooth_$dev" 5 "$hewmesh" $D smooth raw.vtu -o s.vtu --flow gho)
     [[ $(same "smooth_${dev}_t1" 1 "$hewmesh" $D --threads 1 smooth raw.vtu -o s.vtu --flow gho) == "$ref" ]] \
       || fail "smooth: --threads 1 differs ($dev)"
     OUTS="i.vtu"
-    ref=$(same "improve_$dev" 3 "$hewmesh" $D improve s.vtu -o i.vtu)
+    ref=$(same "improve_$dev" 5 "$hewmesh" $D improve s.vtu -o i.vtu)
     [[ $(same "improve_${dev}_t1" 1 "$hewmesh" $D --threads 1 improve s.vtu -o i.vtu) == "$ref" ]] \
       || fail "improve: --threads 1 differs ($dev)"
   fi
   echo "ok: mesh --flow gho --improve on ($runs runs), smooth, improve ($dev)"
   OUTS="out/labels.nii.gz out/tet_raw.vtu out/tet.vtu out/hex.vtu"
-  same "run_$dev" 2 "$hewmesh" $D run image.nii.gz -o out --mesh-step 1 --steps 30 > /dev/null
-  echo "ok: run, 2 runs ($dev)"
+  runref=$(same "run_$dev" $runs "$hewmesh" $D run image.nii.gz -o out --mesh-step 1 --steps 30)
+  echo "ok: run, $runs runs ($dev)"
   # The segmentation (every method; HEWCVT with the bias field): repeated and, on the CPU, at 1, 2 and 4
   # threads, which change the speed but not the labels.
   for method in hewcvt ewcvt kmeans; do
@@ -92,7 +92,7 @@ for dev in cpu gpu; do
   if [[ $dev == cpu ]]; then
     OUTS="out/labels.nii.gz out/tet_raw.vtu out/tet.vtu out/hex.vtu"
     for t in 1 4; do
-      [[ $(same "run_${dev}_t$t" 1 "$hewmesh" $D --threads $t run image.nii.gz -o out --mesh-step 1 --steps 30) == "$(same "run_${dev}_ref" 1 "$hewmesh" $D run image.nii.gz -o out --mesh-step 1 --steps 30)" ]] \
+      [[ $(same "run_${dev}_t$t" 1 "$hewmesh" $D --threads $t run image.nii.gz -o out --mesh-step 1 --steps 30) == "$runref" ]] \
         || fail "run: --threads $t differs from the default ($dev)"
     done
     echo "ok: run at 1 and 4 threads ($dev)"
