@@ -1,0 +1,52 @@
+// head_layers_ct: the nested layers of a head in a CT (Hounsfield units), inside a head mask
+// (head_mask.h). In CT bone is far brighter than soft tissue and air far darker, so the hard tissues come
+// from ranges and the soft ones from HEWCVT:
+//   0. a holder or table in contact with the head is cut off: the head mask is opened by a ball of
+//      detach_mm, its largest component kept and grown back by detach_mm + 1 mm inside the mask;
+//   1. bone: HU above bone_hu; air: HU below air_hu (inside the head mask: sinuses, mastoid cells,
+//      airways); soft tissue: the rest of the head;
+//   2. the intracranial volume (ICV): the bone closed by a ball of skull_closing_mm (sutures, foramina
+//      and partial-volume gaps narrower than twice that are sealed), its holes filled slice by slice along
+//      every axis; the largest soft-tissue component inside, grown back by skull_closing_mm through soft
+//      tissue (the closing had moved the inner table inwards), holes filled in 3D (calcifications of the
+//      pineal gland, choroid plexus or falx are not skull);
+//   3. brain tissues: HEWCVT with 3 classes inside the ICV on the HU clamped to [brain_window_low,
+//      brain_window_high] (CSF, GM, WM by increasing density; no bias field: a CT has no receive-coil
+//      shading);
+//   4. outside the ICV: bone is skull, air is air, soft tissue is scalp.
+#pragma once
+#include <hewmesh/segment/head_t1.h>
+#include <hewmesh/segment/segment.h>
+#include <hewmesh/volume.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace hewmesh::segment {
+
+struct HeadCtParams {
+  double bone_hu = 300;             // > air_hu
+  double air_hu = -300;
+  double skull_closing_mm = 3;      // ≥ 0
+  double brain_window_low = -20;    // HU, < brain_window_high
+  double brain_window_high = 100;
+  double eye_fluid_low = -15;       // HU of the vitreous body on the 1 mm-smoothed image (head_eyes.h)
+  double eye_fluid_high = 35;
+  double detach_mm = 3;             // the head mask is opened by this ball to cut off a holder; ≥ 0
+};
+
+struct HeadCtReport {
+  int64_t bone_voxels = 0, air_voxels = 0, icv_voxels = 0, head_voxels = 0;
+  int64_t detached_voxels = 0;           // head-mask voxels cut off with a holder or table
+  std::vector<double> brain_centroids;   // CSF, GM, WM in HU
+  int brain_iterations = 0;
+  double brain_seconds = 0, rules_seconds = 0;
+};
+
+// image: the CT in HU; head: its head mask (same grid; updated by the detach step). intensity: the
+// HEWCVT params of step 3 (classes, mask and the bias field are set here). Throws Error(InvalidInput)
+// for params out of range or when no soft tissue is enclosed by bone, and what segment_volume throws.
+HeadLayers head_layers_ct(const Volume& image, Mask& head, const HeadCtParams& params, const SegmentParams& intensity,
+                          HeadCtReport& report);
+
+}  // namespace hewmesh::segment

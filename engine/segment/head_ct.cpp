@@ -1,0 +1,110 @@
+#include <hewmesh/core/stopwatch.h>
+#include <hewmesh/error.h>
+#include <hewmesh/segment/head_components.h>
+#include <hewmesh/segment/head_ct.h>
+#include <hewmesh/segment/head_mask.h>
+#include <hewmesh/segment/head_tissues.h>
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+namespace hewmesh::segment {
+
+namespace {
+
+void check_params(const HeadCtParams& p) {
+  const auto bad = [](const std::string& what) { fail(ErrorKind::InvalidInput, "head model (CT): " + what); };
+  if (!(p.bone_hu > p.air_hu)) bad(fmt::format("bone_hu ({}) must be above air_hu ({})", p.bone_hu, p.air_hu));
+  if (!(p.skull_closing_mm >= 0) || !(p.detach_mm >= 0)) bad("skull_closing_mm and detach_mm must be >= 0");
+  if (!(p.brain_window_low < p.brain_window_high)) bad("brain_window_low must be below brain_window_high");
+  if (!(p.eye_fluid_low < p.eye_fluid_high)) bad("eye_fluid_low must be below eye_fluid_high");
+}
+
+int64_t count(const Mask& m) { return static_cast<int64_t>(std::count_if(m.begin(), m.end(), [](uint8_t v) { return v != 0; })); }
+
+// Step 0: the head without what touches it through a neck thinner than 2·detach_mm.
+int64_t detach(const Grid& g, Mask& head, double r_mm) {
+  if (r_mm <= 0) return 0;
+  const Mask body = largest_component(g, erode(g, head, r_mm));
+  if (count(body) == 0) return 0;
+  const Mask near = dilate(g, body, r_mm + 1);
+  int64_t cut = 0;
+  for (std::size_t i = 0; i < head.size(); ++i)
+    if (head[i] && !near[i]) {
+      head[i] = 0;
+      ++cut;
+    }
+  head = largest_component(g, head);
+  return cut;
+}
+
+// Step 2: the soft tissue enclosed by the (closed) bone.
+Mask intracranial(const Grid& g, const Mask& bone, const Mask& soft, double closing_mm) {
+  const Mask shell = close(g, bone, closing_mm);
+  const Mask filled = fill_holes_in_slices(g, shell);
+  Mask inside(bone.size());
+  for (std::size_t i = 0; i < inside.size(); ++i) inside[i] = filled[i] && !shell[i] && soft[i];
+  const Mask core = largest_component(g, inside);
+  if (count(core) == 0) fail(ErrorKind::InvalidInput, "head model (CT): no soft tissue enclosed by bone (is this a head CT?)");
+  const Mask near = dilate(g, core, closing_mm + 0.5);
+  Mask grow(bone.size());
+  for (std::size_t i = 0; i < grow.size(); ++i) grow[i] = core[i] || (near[i] && soft[i]);
+  return fill_holes(g, components_touching(g, grow, core));
+}
+
+// Step 3: CSF, GM and WM by HEWCVT on the clamped HU inside the ICV (labels 1..3).
+LabelVolume brain_tissues(const Volume& image, const Mask& icv, const HeadCtParams& p, SegmentParams s, HeadCtReport& r) {
+  Volume clamped = image;
+  for (float& v : clamped.data) v = std::clamp(v, static_cast<float>(p.brain_window_low), static_cast<float>(p.brain_window_high));
+  s.classes = 3;
+  s.bias = false;
+  const LabelVolume m = mask_labels(image.grid, icv);
+  SegmentResult res = segment_volume(clamped, &m, s);
+  r.brain_centroids = res.report.centroids;
+  r.brain_iterations = res.report.iterations;
+  return std::move(res.labels);
+}
+
+}  // namespace
+
+HeadLayers head_layers_ct(const Volume& image, Mask& head, const HeadCtParams& p, const SegmentParams& intensity,
+                          HeadCtReport& r) {
+  check_params(p);
+  const Grid& g = image.grid;
+  core::Stopwatch clock;
+  r.detached_voxels = detach(g, head, p.detach_mm);
+  r.head_voxels = count(head);
+  Mask bone(head.size()), air(head.size()), soft(head.size());
+  for (std::size_t i = 0; i < head.size(); ++i) {
+    bone[i] = head[i] && image.data[i] > p.bone_hu;
+    air[i] = head[i] && image.data[i] < p.air_hu;
+    soft[i] = head[i] && !bone[i] && !air[i];
+  }
+  const Mask icv = intracranial(g, bone, soft, p.skull_closing_mm);
+  r.bone_voxels = count(bone);
+  r.air_voxels = count(air);
+  r.icv_voxels = count(icv);
+  r.rules_seconds = clock.lap();
+  const LabelVolume brain3 = brain_tissues(image, icv, p, intensity, r);
+  r.brain_seconds = clock.lap();
+  const Volume smooth = smooth_gaussian(image, 1.0);
+  HeadLayers out;
+  out.labels = LabelVolume(g, kHeadBackground);
+  out.fluid.assign(head.size(), 0);
+  static constexpr uint16_t kBrain[4] = {kHeadCsf, kHeadCsf, kHeadGm, kHeadWm};
+  for (std::size_t i = 0; i < head.size(); ++i) {
+    uint16_t& l = out.labels.data[i];
+    if (icv[i]) l = kBrain[std::min<int>(3, brain3.data[i])];
+    else if (bone[i]) l = kHeadSkull;
+    else if (air[i]) l = kHeadAir;
+    else if (soft[i]) {
+      l = kHeadScalp;
+      out.fluid[i] = smooth.data[i] >= p.eye_fluid_low && smooth.data[i] <= p.eye_fluid_high;
+    }
+  }
+  r.rules_seconds += clock.lap();
+  return out;
+}
+
+}  // namespace hewmesh::segment
