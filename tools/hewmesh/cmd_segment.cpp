@@ -9,6 +9,8 @@
 #include <hewmesh/segment/segment.h>
 #include <hewmesh/segment/segmentation_metrics.h>
 #include <hewmesh/pipeline/device_policy.h>
+#include <hewmesh/pipeline/head_report.h>
+#include <hewmesh/segment/head_model.h>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -37,6 +39,8 @@ struct SegmentOptions {
   io::ReadOptions read;
   io::WriteOptions write;
   bool view = false, view_close = false;  // --view: live window; --view-close: close it at the end
+  bool head = false, allow_openings = false;  // --head: the head model (segment_head)
+  std::string modality = "auto";
 };
 
 void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
@@ -155,7 +159,38 @@ void write_text(const std::string& path, const std::string& text) {
   io::write_atomic(path, [&](std::ostream& f) { f << text << "\n"; });
 }
 
+// --head: the head model's tissues (scalp, skull, CSF, GM, WM, eyes, air) instead of L classes.
+void head_command(const GlobalOptions& g, SegmentOptions& o) {
+  if (!o.mask.empty()) fail(ErrorKind::InvalidInput, "--mask: not with --head (the head model finds its own head mask)");
+  install_interrupt_handlers();
+  segment::HeadParams hp;
+  hp.intensity = to_params(o);
+  hp.modality = segment::parse_head_modality(o.modality);
+  hp.allow_openings = o.allow_openings;
+  hp.intensity.progress = [&g](const segment::SegmentIteration& it) {
+    if (!g.quiet)
+      std::fprintf(stderr, "iteration %3d  energy %.6g  relative change %.3e  changed %lld  (%.2f s)\n", it.iteration, it.energy,
+                   it.relative_change, static_cast<long long>(it.changed), it.seconds);
+    if (interrupt_requested()) fail(ErrorKind::Cancelled, fmt::format("interrupted after iteration {}", it.iteration));
+  };
+  const Volume image = io::read_volume(o.input, o.read);
+  segment::HeadResult r = segment::segment_head(image, hp);
+  io::write_labels(r.labels, o.output, o.write);
+  if (!o.report.empty()) write_text(o.report, pipeline::head_report_json(r.report).dump(2));
+  if (g.quiet) return;
+  const auto& rep = r.report;
+  std::fprintf(stderr, "%s: head model from a %s%s in %.1f s\n", o.output.c_str(), rep.modality == segment::HeadModality::CT ? "CT" : "T1",
+               rep.modality_detected ? " (detected)" : "", rep.seconds);
+  if (!rep.note.empty()) std::fprintf(stderr, "note: %s\n", rep.note.c_str());
+  for (const auto& t : rep.tissues)
+    if (t.label != 0) std::fprintf(stderr, "  %-6s %10lld voxels  %8.1f mL\n", t.name.c_str(), static_cast<long long>(t.voxels), t.volume_ml);
+  std::fprintf(stderr, "  eyes found: %zu; forbidden contacts: %zu pairs before, %zu after; skull %s\n", rep.eyes.volume_ml.size(),
+               rep.topology.forbidden_before.size(), rep.topology.forbidden_after.size(),
+               rep.brain_extracted ? "not in the image" : rep.topology.skull_closed ? "closed" : "open");
+}
+
 void segment_command(const GlobalOptions& g, SegmentOptions& o) {
+  if (o.head) return head_command(g, o);
   install_interrupt_handlers();  // Ctrl-C stops after the current iteration; nothing is written then
   segment::SegmentParams p = to_params(o);
   Loaded l = load(o);
@@ -302,6 +337,13 @@ void register_segment(CLI::App& app, GlobalOptions& g) {
     cmd->add_option("--report", o->report, "write a JSON report here");
     add_write_options(cmd, o->write);
     add_segment_options(cmd, *o);
+    cmd->add_flag("--head", o->head,
+                  "whole-head model: labels 1 scalp, 2 skull, 3 CSF, 4 GM, 5 WM, 6 eyes, 7 air from a T1 or a head CT (--classes is "
+                  "not used; a brain-extracted T1 gets CSF, GM, WM only)");
+    cmd->add_option("--modality", o->modality, "with --head: auto (CT when many voxels are below -500 HU) | t1 | ct")
+        ->check(CLI::IsMember({"auto", "t1", "ct"}))
+        ->capture_default_str();
+    cmd->add_flag("--allow-openings", o->allow_openings, "with --head: the skull need not close over the CSF (CSF may touch scalp, eyes, air)");
     cmd->add_flag("--view", o->view, "show the iterations live in a window (closing it lets the job finish)");
     cmd->add_flag("--view-close", o->view_close, "with --view: close the window when the job ends");
     cmd->callback([&g, o] {
