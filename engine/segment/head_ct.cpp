@@ -2,6 +2,7 @@
 #include <hewmesh/error.h>
 #include <hewmesh/segment/head_components.h>
 #include <hewmesh/segment/head_ct.h>
+#include <hewmesh/segment/head_enclosure.h>
 #include <hewmesh/segment/head_mask.h>
 #include <hewmesh/segment/head_tissues.h>
 
@@ -16,7 +17,8 @@ namespace {
 void check_params(const HeadCtParams& p) {
   const auto bad = [](const std::string& what) { fail(ErrorKind::InvalidInput, "head model (CT): " + what); };
   if (!(p.bone_hu > p.air_hu)) bad(fmt::format("bone_hu ({}) must be above air_hu ({})", p.bone_hu, p.air_hu));
-  if (!(p.skull_closing_mm >= 0) || !(p.detach_mm >= 0)) bad("skull_closing_mm and detach_mm must be >= 0");
+  if (p.enclosed_directions < 1 || p.enclosed_directions > 26) bad(fmt::format("enclosed_directions must be in [1, 26], got {}", p.enclosed_directions));
+  if (!(p.detach_mm >= 0)) bad("detach_mm must be >= 0");
   if (!(p.brain_window_low < p.brain_window_high)) bad("brain_window_low must be below brain_window_high");
   if (!(p.eye_fluid_low < p.eye_fluid_high)) bad("eye_fluid_low must be below eye_fluid_high");
 }
@@ -39,25 +41,24 @@ int64_t detach(const Grid& g, Mask& head, double r_mm) {
   return cut;
 }
 
-// Step 2: the soft tissue enclosed by the (closed) bone.
-Mask intracranial(const Grid& g, const Mask& bone, const Mask& soft, double closing_mm) {
-  const Mask shell = close(g, bone, closing_mm);
-  const Mask filled = fill_holes_in_slices(g, shell);
+// Step 2: the largest body of soft tissue enclosed by bone in at least min_directions of the 26
+// directions, holes filled.
+Mask intracranial(const Grid& g, const Mask& head, const Mask& bone, const Mask& soft, int min_directions) {
+  Mask outside(head.size());
+  for (std::size_t i = 0; i < head.size(); ++i) outside[i] = !head[i];
+  const std::vector<uint8_t> enclosed = enclosure_counts(g, bone, outside);
   Mask inside(bone.size());
-  for (std::size_t i = 0; i < inside.size(); ++i) inside[i] = filled[i] && !shell[i] && soft[i];
+  for (std::size_t i = 0; i < inside.size(); ++i) inside[i] = soft[i] && enclosed[i] >= min_directions;
   const Mask core = largest_component(g, inside);
   if (count(core) == 0) fail(ErrorKind::InvalidInput, "head model (CT): no soft tissue enclosed by bone (is this a head CT?)");
-  const Mask near = dilate(g, core, closing_mm + 0.5);
-  Mask grow(bone.size());
-  for (std::size_t i = 0; i < grow.size(); ++i) grow[i] = core[i] || (near[i] && soft[i]);
-  return fill_holes(g, components_touching(g, grow, core));
+  return fill_holes(g, core);
 }
 
-// Step 3: CSF, GM and WM by HEWCVT on the clamped HU inside the ICV (labels 1..3).
+// Step 3: four classes by HEWCVT on the clamped HU inside the ICV (labels 1..4: CSF, WM, GM, dense).
 LabelVolume brain_tissues(const Volume& image, const Mask& icv, const HeadCtParams& p, SegmentParams s, HeadCtReport& r) {
   Volume clamped = image;
   for (float& v : clamped.data) v = std::clamp(v, static_cast<float>(p.brain_window_low), static_cast<float>(p.brain_window_high));
-  s.classes = 3;
+  s.classes = 4;
   s.bias = false;
   const LabelVolume m = mask_labels(image.grid, icv);
   SegmentResult res = segment_volume(clamped, &m, s);
@@ -81,7 +82,7 @@ HeadLayers head_layers_ct(const Volume& image, Mask& head, const HeadCtParams& p
     air[i] = head[i] && image.data[i] < p.air_hu;
     soft[i] = head[i] && !bone[i] && !air[i];
   }
-  const Mask icv = intracranial(g, bone, soft, p.skull_closing_mm);
+  const Mask icv = intracranial(g, head, bone, soft, p.enclosed_directions);
   r.bone_voxels = count(bone);
   r.air_voxels = count(air);
   r.icv_voxels = count(icv);
@@ -92,10 +93,12 @@ HeadLayers head_layers_ct(const Volume& image, Mask& head, const HeadCtParams& p
   HeadLayers out;
   out.labels = LabelVolume(g, kHeadBackground);
   out.fluid.assign(head.size(), 0);
-  static constexpr uint16_t kBrain[4] = {kHeadCsf, kHeadCsf, kHeadGm, kHeadWm};
+  // In CT grey matter is denser than white; the densest class is partial volume with the inner table of
+  // the skull (and vessels, calcifications), where the subarachnoid CSF lies.
+  static constexpr uint16_t kBrain[5] = {kHeadCsf, kHeadCsf, kHeadWm, kHeadGm, kHeadCsf};
   for (std::size_t i = 0; i < head.size(); ++i) {
     uint16_t& l = out.labels.data[i];
-    if (icv[i]) l = kBrain[std::min<int>(3, brain3.data[i])];
+    if (icv[i]) l = kBrain[std::min<int>(4, brain3.data[i])];
     else if (bone[i]) l = kHeadSkull;
     else if (air[i]) l = kHeadAir;
     else if (soft[i]) {

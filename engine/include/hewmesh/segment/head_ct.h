@@ -5,14 +5,15 @@
 //      detach_mm, its largest component kept and grown back by detach_mm + 1 mm inside the mask;
 //   1. bone: HU above bone_hu; air: HU below air_hu (inside the head mask: sinuses, mastoid cells,
 //      airways); soft tissue: the rest of the head;
-//   2. the intracranial volume (ICV): the bone closed by a ball of skull_closing_mm (sutures, foramina
-//      and partial-volume gaps narrower than twice that are sealed), its holes filled slice by slice along
-//      every axis; the largest soft-tissue component inside, grown back by skull_closing_mm through soft
-//      tissue (the closing had moved the inner table inwards), holes filled in 3D (calcifications of the
-//      pineal gland, choroid plexus or falx are not skull);
-//   3. brain tissues: HEWCVT with 3 classes inside the ICV on the HU clamped to [brain_window_low,
-//      brain_window_high] (CSF, GM, WM by increasing density; no bias field: a CT has no receive-coil
-//      shading);
+//   2. the intracranial volume (ICV): the largest face-connected body of soft tissue enclosed by bone,
+//      i.e. whose rays meet bone before leaving the head in at least enclosed_directions of the 26 grid
+//      directions (head_enclosure.h: gaps in the vault, sutures and foramina let only a few rays out,
+//      while from the scalp about half the rays leave the head), holes filled in 3D (calcifications of
+//      the pineal gland, choroid plexus or falx are not skull);
+//   3. brain tissues: HEWCVT with 4 classes inside the ICV on the HU clamped to [brain_window_low,
+//      brain_window_high]: by increasing density CSF, WM, GM (grey matter is the denser in CT) and a
+//      dense class of partial volume with the inner table (and vessels, calcifications), which is
+//      labelled CSF, the tissue lining the skull; no bias field: a CT has no receive-coil shading;
 //   4. outside the ICV: bone is skull, air is air, soft tissue is scalp.
 #pragma once
 #include <hewmesh/segment/head_t1.h>
@@ -27,9 +28,9 @@ namespace hewmesh::segment {
 struct HeadCtParams {
   double bone_hu = 300;             // > air_hu
   double air_hu = -300;
-  double skull_closing_mm = 3;      // ≥ 0
+  int enclosed_directions = 22;     // of 26, in [1, 26]
   double brain_window_low = -20;    // HU, < brain_window_high
-  double brain_window_high = 100;
+  double brain_window_high = 60;
   double eye_fluid_low = -15;       // HU of the vitreous body on the 1 mm-smoothed image (head_eyes.h)
   double eye_fluid_high = 35;
   double detach_mm = 3;             // the head mask is opened by this ball to cut off a holder; ≥ 0
@@ -38,7 +39,7 @@ struct HeadCtParams {
 struct HeadCtReport {
   int64_t bone_voxels = 0, air_voxels = 0, icv_voxels = 0, head_voxels = 0;
   int64_t detached_voxels = 0;           // head-mask voxels cut off with a holder or table
-  std::vector<double> brain_centroids;   // CSF, GM, WM in HU
+  std::vector<double> brain_centroids;   // CSF, WM, GM, dense in HU
   int brain_iterations = 0;
   double brain_seconds = 0, rules_seconds = 0;
 };
