@@ -1,4 +1,5 @@
-# Catch2 v2 tests, one file per algorithm, named for the property they check. One executable per library
+# Catch2 v2 tests, one file per algorithm, named for the property they check; tests/engine/<folder> mirrors
+# engine/<folder>. One executable per library
 # (test_engine, test_host, test_pipeline) plus command-line tests (tests/cli). Each Catch2 test case is
 # its own ctest entry (catch_discover_tests). Tests that need ../shared/data skip with exit code 77 when it is absent.
 find_package(Catch2 2 REQUIRED CONFIG)
@@ -22,9 +23,11 @@ set(HEWMESH_TEST_ENV "HEWMESH_CTEST=1;XDG_RUNTIME_DIR=/tmp;HEWMESH_VALIDATION=1;
 # (support/catch_main.cpp).
 set(HEWMESH_CATCH_TEST_ENV "HEWMESH_CTEST=1")
 
-file(GLOB HEWMESH_ENGINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.cpp)
+file(GLOB_RECURSE HEWMESH_ENGINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.cpp)
 add_executable(test_engine ${HEWMESH_ENGINE_TESTS})
 target_link_libraries(test_engine PRIVATE hewmesh_test_main hewmesh::engine PkgConfig::STB)
+# tests/engine/<folder>/ mirrors engine/<folder>/; the shared fixtures (shapes, meshes, phantoms) stay in tests/engine.
+target_include_directories(test_engine PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/engine)
 hewmesh_warnings(test_engine)
 catch_discover_tests(test_engine TEST_PREFIX "engine: "
   PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_CATCH_TEST_ENV}")
@@ -51,6 +54,22 @@ foreach(t IN LISTS HEWMESH_CLI_TESTS)
   get_filename_component(n ${t} NAME_WE)
   add_test(NAME "cli: ${n}" COMMAND bash ${t} $<TARGET_FILE:hewmesh> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_work/${n})
   set_tests_properties("cli: ${n}" PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_TEST_ENV}")
+endforeach()
+
+# Python tests: each tests/python/test_*.py under pytest with the module from build/python, compared with
+# the hewmesh command ($HEWMESH_BIN); skipped (77) when the module is not built or pytest is missing.
+file(GLOB HEWMESH_PYTHON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+foreach(t IN LISTS HEWMESH_PYTHON_TESTS)
+  get_filename_component(n ${t} NAME_WE)
+  if(TARGET _hewmesh)
+    add_test(NAME "python: ${n}" COMMAND ${HEWMESH_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python/pytest_or_skip.py ${t}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties("python: ${n}" PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT
+      "${HEWMESH_TEST_ENV};PYTHONPATH=${PROJECT_BINARY_DIR}/python;HEWMESH_BIN=$<TARGET_FILE:hewmesh>")
+  else()
+    add_test(NAME "python: ${n}" COMMAND sh -c "echo 'skipped: the hewmesh Python module is not built'; exit 77")
+    set_tests_properties("python: ${n}" PROPERTIES SKIP_RETURN_CODE 77)
+  endif()
 endforeach()
 
 # The engine's folder order is enforced at configure time; this shows the check refuses what it must.

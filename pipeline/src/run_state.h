@@ -44,8 +44,11 @@ struct RunState {
   PipelineReport& report;
   std::filesystem::path dir;
   Volume image;
+  bool image_given = false;  // image came in memory (run_pipeline's Volume overload); load takes it
   LabelVolume labels;
   LabelVolume mesh_labels;  // labels on the meshing grid (mesh_step)
+  core::TissueTable tissues;   // what the labels are called (empty: numbers only), set with the labels
+  io::MeshWriteOptions write;  // how the mesh files name them
   TetMesh tet;
   HexMesh hex;
   std::unique_ptr<gpu::Context> ctx;

@@ -8,6 +8,7 @@
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/segment/segment.h>
 #include <hewmesh/segment/segmentation_metrics.h>
+#include <hewmesh/pipeline/command_reports.h>
 #include <hewmesh/pipeline/device_policy.h>
 #include <hewmesh/pipeline/head_report.h>
 #include <hewmesh/segment/head_model.h>
@@ -120,41 +121,6 @@ segment::SegmentResult run_segment(gpu::Context* ctx, const Loaded& l, const seg
   return ctx ? gpu::segment_volume_gpu(*ctx, l.image, l.mask.get(), p) : segment::segment_volume(l.image, l.mask.get(), p);
 }
 
-nlohmann::json report_json(const segment::SegmentReport& r) {
-  nlohmann::json j;
-  j["method"] = to_string(r.method);
-  j["classes"] = r.classes;
-  j["lambda"] = r.lambda;
-  j["noise_sigma"] = r.noise_sigma;
-  j["omega"] = r.omega;
-  j["seed"] = r.seed;
-  j["init"] = r.init;
-  j["bias"] = r.bias;
-  j["bias_degree"] = r.bias_degree;
-  j["interior_centroids"] = r.interior_centroids;
-  j["bias_log_sd"] = r.bias_log_sd;
-  j["iterations"] = r.iterations;
-  j["converged"] = r.converged;
-  j["energy_history"] = r.energy_history;
-  j["changed_history"] = r.changed_history;
-  j["final_energy"] = r.final_energy;
-  j["centroids"] = r.centroids;
-  j["class_voxels"] = r.class_voxels;
-  j["merged_segments"] = r.merged_segments;
-  j["merged_voxels"] = r.merged_voxels;
-  j["min_segment_voxels"] = r.min_segment_voxels;
-  j["bias_range"] = {r.bias_min, r.bias_max};
-  j["seconds"] = r.seconds;
-  j["seconds_per_iteration"] = r.seconds_per_iteration;
-  j["seconds_bias"] = r.seconds_bias;
-  j["seconds_merge"] = r.seconds_merge;
-  nlohmann::json k = nlohmann::json::object();
-  for (const auto& [name, s] : r.kernel_seconds) k[name] = s;
-  j["kernel_seconds"] = k;
-  j["device"] = r.device;
-  return j;
-}
-
 void write_text(const std::string& path, const std::string& text) {
   io::write_atomic(path, [&](std::ostream& f) { f << text << "\n"; });
 }
@@ -209,7 +175,7 @@ void segment_command(const GlobalOptions& g, SegmentOptions& o) {
   segment::SegmentResult r = run_segment(pipeline::segmentation_device(device_choice(g), ctx.get()), l, p);
   if (live_hooks().labels) live_hooks().labels(r.labels);
   io::write_labels(r.labels, o.output, o.write);
-  if (!o.report.empty()) write_text(o.report, report_json(r.report).dump(2));
+  if (!o.report.empty()) write_text(o.report, pipeline::segment_report_json(r.report).dump(2));
   if (!g.quiet)
     std::fprintf(stderr, "%s: %s L=%d, %d iterations, %.2f s on %s, %lld segments merged\n", o.output.c_str(),
                  to_string(r.report.method), r.report.classes, r.report.iterations, r.report.seconds,
@@ -261,17 +227,13 @@ void evaluate_command(const GlobalOptions&, const EvaluateOptions& o) {
     region = std::make_unique<LabelVolume>(truth.grid, 0);
     for (std::size_t i = 0; i < truth.data.size(); ++i) region->data[i] = truth.data[i] != 0;
   }
-  int classes = o.classes;
-  if (classes <= 0) {
-    uint16_t mx = 0;
-    for (auto v : seg.data) mx = std::max(mx, v);
-    for (auto v : truth.data) mx = std::max(mx, v);
-    classes = mx + 1;
-  }
-  segment::SegmentationScores s = segment::evaluate_segmentation(seg, truth, region.get(), classes);
+  // Without --classes, the confusion matrix covers the labels present (any values up to 65535).
+  segment::SegmentationScores s = segment::evaluate_segmentation(seg, truth, region.get(), std::max(o.classes, 0));
+  const int classes = s.classes;
   nlohmann::json j;
   j["sa"] = s.sa;
   j["br"] = s.br;
+  j["labels"] = s.labels;
   j["dice"] = s.dice;
   j["evaluated_voxels"] = s.evaluated;
   j["truth_boundary_voxels"] = s.truth_boundary;
@@ -286,7 +248,8 @@ void evaluate_command(const GlobalOptions&, const EvaluateOptions& o) {
     std::printf("%s\n", j.dump().c_str());
   } else {
     std::printf("SA %.2f%%  BR %.2f%%  over %lld voxels\n", s.sa, s.br, static_cast<long long>(s.evaluated));
-    for (int k = 0; k < classes; ++k) std::printf("  class %d  Dice %.4f\n", k, s.dice[static_cast<std::size_t>(k)]);
+    for (int k = 0; k < classes; ++k)
+      std::printf("  class %d  Dice %.4f\n", s.labels[static_cast<std::size_t>(k)], s.dice[static_cast<std::size_t>(k)]);
   }
 }
 
@@ -361,7 +324,7 @@ void register_segment(CLI::App& app, GlobalOptions& g) {
     cmd->add_option("--region", o->region, "all | truth (voxels whose mapped truth is non-zero), when no --mask")
         ->check(CLI::IsMember({"all", "truth"}))
         ->capture_default_str();
-    cmd->add_option("--classes", o->classes, "number of classes (default: largest label + 1)");
+    cmd->add_option("--classes", o->classes, "number of classes: labels 0..N-1 (default: the labels present, any values up to 65535)");
     cmd->add_flag("--json", o->json, "print JSON");
     add_read_options(cmd, o->read);
     cmd->callback([&g, o] { evaluate_command(g, *o); });

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstddef>
 #include <filesystem>
 #include <string>
 
@@ -14,6 +15,8 @@ namespace hewmesh::pipeline {
 // crc32 and byte count of a file, for the report's input checksum: {"crc32": "8 hex digits", "bytes": n}.
 // Throws Error(Io) when the file cannot be read.
 nlohmann::json file_checksum(const std::filesystem::path& file);
+// The same of bytes in memory (an image given as an array rather than a file).
+nlohmann::json memory_checksum(const void* data, std::size_t bytes);
 
 // The name of class `label` (0-based) of a segmentation into `classes` classes, whose labels run by
 // increasing intensity (segment.h): label 0 is "background" (never meshed); with 4 classes, the tissues
