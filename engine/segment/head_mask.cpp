@@ -106,11 +106,12 @@ HeadMaskResult head_mask(const Volume& image, const HeadMaskParams& params) {
   r.tissue_peak = v.tissue;
   Mask above(smooth.data.size());
   for (std::size_t i = 0; i < above.size(); ++i) above[i] = smooth.data[i] > r.threshold;
-  const Mask largest = largest_component(g, above);
-  r.mask = fill_holes_in_slices(g, fill_holes(g, largest));
+  // Holes first: a scalp shell and the brain inside it, parted by dark skull and CSF, are one body.
+  const Mask largest = largest_component(g, fill_holes(g, above));
+  r.mask = fill_holes_in_slices(g, largest);
   for (std::size_t i = 0; i < r.mask.size(); ++i) {
     r.voxels += r.mask[i] != 0;
-    r.filled_voxels += r.mask[i] && !largest[i];
+    r.filled_voxels += r.mask[i] && !above[i];
   }
   return r;
 }

@@ -2,7 +2,8 @@
 // MRI, air at about −1000 HU in a CT). The image is smoothed by a Gaussian (which divides the noise by
 // about 10 at σ = 1 voxel and keeps a step edge where it was), thresholded at the valley of its
 // histogram between the background's peak and the tissue's main peak (the minimum-error split between
-// two modes), and the largest face-connected component is kept; its holes are filled in 3D and slice by
+// two modes); its holes are filled in 3D (the brain inside the scalp, parted from it by dark skull and
+// CSF in a T1, joins it), the largest face-connected component is kept and its holes are filled slice by
 // slice along every axis, so that cavities inside the head (dark skull and air in a T1) belong to it
 // even where the head is cut by the image's border at the neck.
 #pragma once
