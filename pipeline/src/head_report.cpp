@@ -82,6 +82,38 @@ json head_tissues_json(const LabelVolume& labels) {
   return out;
 }
 
+core::TissueTable head_tissue_table() {
+  core::TissueTable t;
+  for (uint16_t l = 1; l < segment::kHeadTissueCount; ++l) {
+    core::Tissue x;
+    x.label = l;
+    x.name = segment::head_tissue_name(l);
+    x.colour = picture::label_colour(l);
+    x.simnibs = core::simnibs_tag_for_name(x.name);
+    x.sources = {l};
+    t.tissues.push_back(std::move(x));
+  }
+  t.source = "head model";
+  core::finish_tissue_table(t);
+  return t;
+}
+
+namespace {
+
+json contacts_section(const std::vector<core::MaterialContact>& all, bool allow_openings) {
+  const auto rules = segment::head_forbidden_contacts(allow_openings);
+  return {{"contacts", contacts_json(all)}, {"forbidden", contacts_json(core::forbidden_contacts(all, rules))}};
+}
+
+}  // namespace
+
+json mesh_contacts_json(const TetMesh* tet, const HexMesh* hex, bool allow_openings) {
+  json j = json::object();
+  if (tet) j["tet"] = contacts_section(core::material_contacts(*tet), allow_openings);
+  if (hex) j["hex"] = contacts_section(core::material_contacts(*hex), allow_openings);
+  return j;
+}
+
 json head_report_json(const segment::HeadReport& r) {
   json j;
   j["modality"] = to_string(r.modality);

@@ -4,6 +4,7 @@
 #include <hewmesh/error.h>
 #include <hewmesh/io/atomic_write.h>
 #include <hewmesh/pipeline/device_policy.h>
+#include <hewmesh/pipeline/head_report.h>
 #include <hewmesh/pipeline/run_report.h>
 
 #include <fmt/format.h>
@@ -47,6 +48,8 @@ void validate(const PipelineParams& p, bool image_given) {
     fail(ErrorKind::InvalidInput, fmt::format("mesh step must be in 1..16, got {}", p.mesh_step));
   if (p.labels_from.given() && p.from != ResumeFrom::Mesh)
     fail(ErrorKind::InvalidInput, "labels or probability maps from another tool are meshed from mesh (--from mesh)");
+  if (p.head && (p.tissues || p.labels_from.given()))
+    fail(ErrorKind::InvalidInput, "the head model names its own tissues: not with a tissue table or labels from another tool");
   if (p.labels_from.given() && !p.labels_from.labels.empty() && !p.labels_from.prob.empty())
     fail(ErrorKind::InvalidInput, "--labels and --prob: expected one source of labels");
 }
@@ -75,6 +78,7 @@ json parameters_json(const PipelineParams& p) {
           {"adaptive", p.adaptive},
           {"tissues", p.tissues ? json(p.tissues->source) : json()},
           {"tags", p.tags == io::MeshTags::SimNIBS ? "simnibs" : "labels"},
+          {"head", p.head ? json(p.head->allow_openings ? "allow-openings" : "closed") : json()},
           {"lambda", p.lambda ? json(*p.lambda) : json()}};
 }
 
@@ -111,6 +115,7 @@ void run_stages(RunState& s) {
   if (beside) run_stage(s, "mesh_hex", [&](const Progress&) { return beside->join(s); });
   else if (p.hex) run_stage(s, "mesh_hex", [&](const Progress& pr) { return mesh_hex_stage(s, pr); });
   run_stage(s, "pictures", [&](const Progress& pr) { return write_pictures(s, pr); });
+  if (p.head) s.json()["head_mesh_contacts"] = mesh_contacts_json(p.tet ? &s.tet : nullptr, p.hex ? &s.hex : nullptr, p.head->allow_openings);
   s.writes.finish();
 }
 

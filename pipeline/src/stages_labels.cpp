@@ -4,8 +4,10 @@
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/mesh/downsample_labels.h>
 #include <hewmesh/pipeline/device_policy.h>
+#include <hewmesh/pipeline/head_report.h>
 #include <hewmesh/pipeline/run_report.h>
 #include <hewmesh/pipeline/tissue_labels.h>
+#include <hewmesh/segment/head_tissues.h>
 #include <hewmesh/segment/segment.h>
 
 #include <fmt/format.h>
@@ -80,6 +82,43 @@ StageEnd labels_from_elsewhere(RunState& s) {
   return {fmt::format("{} -> labels.nii.gz ({} tissues)", what, table.tissues.size())};
 }
 
+// The head model's tissues (segment_head) as the run's labels, named by the head tissue table.
+StageEnd segment_head_image(RunState& s, const Progress& progress) {
+  segment::HeadParams hp = *s.p.head;
+  hp.intensity.method = s.p.method;
+  hp.intensity.lambda = s.p.lambda;
+  hp.intensity.bias = s.p.bias;
+  hp.intensity.seed = s.p.seed;
+  hp.intensity.max_iterations = s.p.max_iterations;
+  hp.intensity.progress = [&](const segment::SegmentIteration& it) {
+    progress.check_cancelled();
+    progress.report(std::min(1.0, double(it.iteration) / s.p.max_iterations),
+                    fmt::format("iteration {}: energy {:.6g}, {} voxels moved", it.iteration, it.energy, it.changed));
+  };
+  segment::HeadResult r = segment::segment_head(s.image, hp);
+  s.labels = std::move(r.labels);
+  s.tissues = head_tissue_table();
+  // SimNIBS has no air tissue: its head models leave the cavities out of the mesh, and so does this.
+  if (s.p.tags == io::MeshTags::SimNIBS) {
+    for (uint16_t& l : s.labels.data)
+      if (l == segment::kHeadAir) l = segment::kHeadBackground;
+    std::erase_if(s.tissues.tissues, [](const core::Tissue& t) { return t.label == segment::kHeadAir; });
+  }
+  adopt_tissues(s, false, "the head model");
+  s.writes.add("segment", [copy = std::make_shared<const LabelVolume>(s.labels), path = s.dir / "labels.nii.gz"] {
+    io::write_labels(*copy, path);
+  });
+  if (s.hooks.show_labels) s.hooks.show_labels(s.labels);
+  s.json()["tissues"] = report_tissues(s);
+  s.json()["stages"]["segment"] = {{"method", "head model"}, {"output", "labels.nii.gz"}};
+  s.json()["head"] = head_report_json(r.report);
+  const segment::HeadReport& rep = r.report;
+  return {fmt::format("head model from a {}{}: {} forbidden contact pairs before, {} after; skull {} -> labels.nii.gz",
+                      rep.modality == segment::HeadModality::CT ? "CT" : "T1", rep.brain_extracted ? " (brain only)" : "",
+                      rep.topology.forbidden_before.size(), rep.topology.forbidden_after.size(),
+                      rep.topology.skull_closed ? "closed" : "open")};
+}
+
 }  // namespace
 
 StageEnd load_input(RunState& s, const Progress&) {
@@ -105,6 +144,7 @@ StageEnd load_input(RunState& s, const Progress&) {
 }
 
 StageEnd segment_image(RunState& s, const Progress& progress) {
+  if (s.p.head) return segment_head_image(s, progress);
   segment::SegmentParams p;
   p.method = s.p.method;
   p.classes = s.p.classes;

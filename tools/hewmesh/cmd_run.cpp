@@ -39,6 +39,8 @@ struct RunOptions {
   TissueOptions tissues;    // --tissues, --prob, --tags, ...
   std::string labels;       // --labels: another tool's label volume
   bool from_given = false;  // --from was given (else --labels / --prob imply mesh)
+  bool head = false, allow_openings = false;  // --head: the head model (segment_head)
+  std::string modality = "auto";
 };
 
 // --tissues, --labels, --prob, --tags: labels from elsewhere are meshed from mesh, and without IN their
@@ -91,6 +93,14 @@ pipeline::PipelineParams make_params(const GlobalOptions& g, const RunOptions& o
   p.improve = o.improve == "on";
   p.pillow = o.pillow == "on";
   p.device = device_choice(g);
+  if (o.head) {
+    segment::HeadParams hp;
+    hp.modality = segment::parse_head_modality(o.modality);
+    hp.allow_openings = o.allow_openings;
+    p.head = hp;
+  } else if (o.allow_openings || o.modality != "auto") {
+    fail(ErrorKind::InvalidInput, "--modality and --allow-openings go with --head");
+  }
   return p;
 }
 
@@ -158,6 +168,13 @@ void register_run(CLI::App& app, GlobalOptions& g) {
                   "relabelled by --tissues, written to DIR/labels.nii.gz; implies --from mesh; IN defaults to it")
       ->type_name("FILE");
   add_tissue_options(cmd, o->tissues);
+  cmd->add_flag("--head", o->head,
+                "whole-head model: tissues scalp, skull, CSF, GM, WM, eyes, air from a T1 or a head CT (as segment --head; --classes is "
+                "not used), named with their SimNIBS tags in every mesh file");
+  cmd->add_option("--modality", o->modality, "with --head: auto (CT when many voxels are below -500 HU) | t1 | ct")
+      ->check(CLI::IsMember({"auto", "t1", "ct"}))
+      ->capture_default_str();
+  cmd->add_flag("--allow-openings", o->allow_openings, "with --head: the skull need not close over the CSF");
   cmd->add_flag("--view", o->view, "show the stages live in a window (closing it lets the job finish; its Stop button stops it)");
   cmd->add_flag("--view-close", o->view_close, "with --view: close the window when the job ends");
   cmd->callback([&g, o, from] {

@@ -3,6 +3,9 @@
 // contacts. No algorithms here.
 #pragma once
 #include <hewmesh/core/material_contacts.h>
+#include <hewmesh/core/tissue_table.h>
+#include <hewmesh/hex_mesh.h>
+#include <hewmesh/tet_mesh.h>
 #include <hewmesh/segment/head_model.h>
 #include <hewmesh/segment/head_topology.h>
 #include <hewmesh/volume.h>
@@ -26,5 +29,14 @@ nlohmann::json head_tissues_json(const LabelVolume& labels);
 nlohmann::json contacts_json(const std::vector<core::MaterialContact>& contacts);
 
 nlohmann::json topology_json(const segment::HeadTopologyReport& r);
+
+// The head tissues as a tissue table: each its own source, named as head_tissues.h names them, with
+// their picture colour and SimNIBS tag (scalp 5, skull 4 (Bone), CSF 3, GM 2, WM 1, eyes 6); air has
+// no SimNIBS tag (SimNIBS has no air tissue; run_pipeline leaves air out of the mesh with SimNIBS tags).
+core::TissueTable head_tissue_table();
+
+// {"tet": {...}, "hex": {...}} for the meshes given (null: left out): each {"contacts": all interface
+// contacts, "forbidden": those head_forbidden_contacts(allow_openings) lists}.
+nlohmann::json mesh_contacts_json(const TetMesh* tet, const HexMesh* hex, bool allow_openings);
 
 }  // namespace hewmesh::pipeline

@@ -7,7 +7,10 @@
 // hooks.stage_started gets:
 //   load       read params.input (report "input": path, format, type, dims, spacing, checksum), or take
 //              the image given in memory
-//   segment    segment the image -> labels.nii.gz; from Mesh or Smooth: read output_dir/labels.nii.gz back,
+//   segment    segment the image -> labels.nii.gz (with params.head: the head model's tissues by
+//              segment::segment_head, named by head_tissue_table; report "head": its report, and
+//              "head_mesh_contacts" the tissue contacts of each mesh, forbidden ones apart; with SimNIBS tags
+//              the air cavities become background, as SimNIBS leaves them out); from Mesh or Smooth: read output_dir/labels.nii.gz back,
 //              or from Mesh with params.labels_from: another tool's labels or probability maps
 //              (tissue_labels.h) -> labels.nii.gz; with params.tissues the labels are relabelled by
 //              the table first (report "tissues" then names them after it)
@@ -40,6 +43,7 @@
 #include <hewmesh/pipeline/pictures.h>
 #include <hewmesh/pipeline/tissue_labels.h>
 #include <hewmesh/progress.h>
+#include <hewmesh/segment/head_model.h>
 #include <hewmesh/segment/segment.h>
 #include <hewmesh/tet_mesh.h>
 #include <hewmesh/volume.h>
@@ -73,6 +77,9 @@ struct PipelineParams {
   bool bias = true;              // joint bias-field correction
   uint64_t seed = 1;
   int max_iterations = 50;
+  // Whole-head model instead of `classes` classes (segment_head; its intensity model takes method,
+  // lambda, bias, seed and max_iterations from above). Not with tissues or labels_from.
+  std::optional<segment::HeadParams> head;
   ResumeFrom from = ResumeFrom::Segment;
   // Meshes: at least one of tet and hex.
   bool tet = true;
