@@ -8,6 +8,7 @@
 #include <hewmesh/pipeline/run_report.h>
 #include <hewmesh/pipeline/tissue_labels.h>
 #include <hewmesh/segment/head_tissues.h>
+#include <hewmesh/segment/head_topology.h>
 #include <hewmesh/segment/segment.h>
 
 #include <fmt/format.h>
@@ -208,6 +209,13 @@ StageEnd make_mesh_grid(RunState& s, const Progress&) {
   s.mesh_labels = mesh::downsample_labels(s.labels, s.p.mesh_step);
   const auto& g = s.mesh_labels.grid;
   s.json()["stages"]["mesh_grid"] = {{"step", s.p.mesh_step}, {"dims", g.dims}, {"spacing", g.spacing}};
+  // A layer thinner than a cell of the meshing grid can vanish in the majority vote: the head's rules
+  // are enforced again at the meshing resolution.
+  if (s.p.head && s.p.mesh_step > 1) {
+    segment::HeadTopologyParams tp = s.p.head->topology_params;
+    tp.allow_openings = s.p.head->allow_openings;
+    s.json()["stages"]["mesh_grid"]["head_topology"] = topology_json(segment::enforce_head_topology(s.mesh_labels, tp));
+  }
   return {fmt::format("step {}: {}x{}x{} voxels", s.p.mesh_step, g.dims[0], g.dims[1], g.dims[2])};
 }
 

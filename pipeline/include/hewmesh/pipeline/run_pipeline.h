@@ -15,6 +15,7 @@
 //              (tissue_labels.h) -> labels.nii.gz; with params.tissues the labels are relabelled by
 //              the table first (report "tissues" then names them after it)
 //   mesh_grid  the labels downsampled by mesh_step (majority vote), the grid both meshes are made on
+//              (with params.head its topology enforced again: report "head_topology")
 //   mesh_tet   dual contouring (on a 2:1 voxel octree with adaptive) -> tet_raw.vtu when a later stage
 //              changes the mesh; from Smooth: read output_dir/tet_raw.vtu back          (tet only)
 //   smooth     interface smoothing by params.flow                         (tet only, flow not None)
