@@ -100,8 +100,12 @@ core::TissueTable head_tissue_table() {
 
 namespace {
 
+// The head's rules on a mesh, whose background is its outside.
 json contacts_section(const std::vector<core::MaterialContact>& all, bool allow_openings) {
-  const auto rules = segment::head_forbidden_contacts(allow_openings);
+  auto rules = segment::head_forbidden_contacts(allow_openings);
+  for (auto& r : rules)
+    for (uint32_t* m : {&r.a, &r.b})
+      if (*m == segment::kHeadBackground) *m = core::kMeshOutside;
   return {{"contacts", contacts_json(all)}, {"forbidden", contacts_json(core::forbidden_contacts(all, rules))}};
 }
 

@@ -58,6 +58,14 @@ for mesh in ("tet", "hex"):
     assert c["contacts"] and c["forbidden"] == [], (mesh, c)
 assert r["parameters"]["head"] == "closed"
 PY
+# hewmesh check --forbid: the head's rules on the SimNIBS-numbered mesh files hold; a contact that does occur fails.
+for f in tet hex; do
+  "$BIN" check out/$f.vtu --forbid head-simnibs --no-intersections > chk.log 2>&1 || { cat chk.log; fail "check --forbid head-simnibs $f exited $?"; }
+  grep -q "no forbidden contact" chk.log || fail "check --forbid: no verdict line"
+done
+"$BIN" check out/tet.vtu --forbid scalp:outside,5:outside --no-intersections > chk.log 2>&1; [ $? -eq 2 ] || fail "check --forbid 5:outside should exit 2"
+grep -q "forbidden contact 5:outside" chk.log || fail "check --forbid: the contact is not named"
+"$BIN" check out/tet.vtu --forbid GM-skull 2> bad.log; [ $? -eq 2 ] || fail "--forbid GM-skull should exit 2"
 grep -q '\$PhysicalNames' out/tet.msh && grep -q '"WM"' out/tet.msh || fail "tet.msh does not name the tissues"
 # A brain-extracted T1 is recognised and gets CSF, GM and WM only.
 ch2=/usr/share/mricron/templates/ch2bet.nii.gz

@@ -11,13 +11,15 @@
 // --tissues FILE relabels the labels by a tissue table (another tool's labels merged into tissues) and names
 // the tissues and their interfaces in the mesh file; --prob meshes probability maps instead of labels
 // (tissue_options.h, pipeline/tissue_labels.h).
-// hewmesh quality MESH [--json] and hewmesh check MESH [--json] read a .vtu or .mesh of tets or hexes back.
+// hewmesh quality MESH [--json] and hewmesh check MESH [--json] [--forbid RULES] read a .vtu or .mesh of tets or hexes back.
 #include <hewmesh/error.h>
 #include <hewmesh/io/atomic_write.h>
 #include <hewmesh/io/mesh_io.h>
 #include <hewmesh/io/surface_io.h>
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/core/check_tet_mesh.h>
+#include <hewmesh/core/material_contacts.h>
+#include <hewmesh/segment/head_tissues.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
 #include <hewmesh/mesh/dual_contour_tet_adaptive.h>
 #include <hewmesh/mesh/material_surfaces.h>
@@ -30,6 +32,9 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <stdexcept>
+#include <string>
+#include <vector>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -222,8 +227,66 @@ void run_quality(const std::string& in, bool as_json) {
   std::fputs((out + "\n").c_str(), stdout);
 }
 
-void run_check(const std::string& in, bool as_json, bool intersections) {
+// The head model's rules for a mesh of head labels (head-simnibs: with SimNIBS tags, as --tags simnibs
+// writes them; air has no tag and drops out); background is the outside of the mesh.
+std::vector<core::MaterialPair> head_mesh_rules(bool simnibs) {
+  static constexpr uint32_t kTag[8] = {0, 5, 4, 3, 2, 1, 6, 0};
+  std::vector<core::MaterialPair> out;
+  for (core::MaterialPair r : segment::head_forbidden_contacts(false)) {
+    if (simnibs && (r.a == segment::kHeadAir || r.b == segment::kHeadAir)) continue;
+    for (uint32_t* m : {&r.a, &r.b}) *m = *m == segment::kHeadBackground ? core::kMeshOutside : simnibs ? kTag[*m] : *m;
+    out.push_back(r);
+  }
+  return out;
+}
+
+// --forbid: "head" or "head-simnibs" (head_mesh_rules) or pairs A:B,C:D of head tissue names or material
+// numbers ("outside" for the mesh's boundary).
+std::vector<core::MaterialPair> parse_forbidden(const std::string& spec) {
+  if (spec == "head" || spec == "head-simnibs") return head_mesh_rules(spec == "head-simnibs");
+  const auto material = [&](const std::string& w) -> uint32_t {
+    if (w == "outside") return core::kMeshOutside;
+    if (const auto l = segment::parse_head_tissue(w)) return *l;
+    std::size_t used = 0;
+    unsigned long v = 0;
+    try {
+      v = std::stoul(w, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (w.empty() || used != w.size() || v > 0xffff)
+      fail(ErrorKind::InvalidInput, "--forbid " + spec + ": '" + w + "' is neither a head tissue name nor a material number");
+    return static_cast<uint32_t>(v);
+  };
+  std::vector<core::MaterialPair> out;
+  for (std::size_t pos = 0; pos <= spec.size();) {
+    const std::size_t comma = std::min(spec.find(',', pos), spec.size());
+    const std::string item = spec.substr(pos, comma - pos);
+    const std::size_t colon = item.find(':');
+    if (colon == std::string::npos) fail(ErrorKind::InvalidInput, "--forbid " + spec + ": expected head or A:B pairs, got '" + item + "'");
+    out.push_back({material(item.substr(0, colon)), material(item.substr(colon + 1))});
+    pos = comma + 1;
+  }
+  return out;
+}
+
+// The mesh's interface contacts that `spec` forbids: one line each (on stderr with --json, whose
+// stdout is the JSON); exit 2 when any.
+void check_forbidden(const std::string& in, const io::VolumeMeshFile& file, const std::string& spec, bool as_json) {
+  FILE* out = as_json ? stderr : stdout;
+  const auto rules = parse_forbidden(spec);
+  const auto all = file.hexahedral ? core::material_contacts(file.hexes) : core::material_contacts(file.tets);
+  const auto bad = core::forbidden_contacts(all, rules);
+  const auto name = [](uint32_t m) { return m == core::kMeshOutside ? std::string("outside") : std::to_string(m); };
+  for (const auto& c : bad)
+    std::fprintf(out, "%s: forbidden contact %s:%s, %lld faces\n", in.c_str(), name(c.a).c_str(), name(c.b).c_str(), static_cast<long long>(c.count));
+  if (!bad.empty()) fail(ErrorKind::InvalidInput, fmt::format("{}: {} forbidden material contacts (--forbid {})", in, bad.size(), spec));
+  std::fprintf(out, "%s: no forbidden contact (%zu rules)\n", in.c_str(), rules.size());
+}
+
+void run_check(const std::string& in, bool as_json, bool intersections, const std::string& forbid) {
   io::VolumeMeshFile file = io::read_volume_mesh(in);
+  if (!forbid.empty()) check_forbidden(in, file, forbid, as_json);
   if (file.hexahedral) return check_hex_command(in, file.hexes, as_json);
   const TetMesh& m = file.tets;
   const auto c = core::check_tet_mesh(m);
@@ -345,7 +408,12 @@ void register_check(CLI::App& app, GlobalOptions&) {
   cmd->add_option("MESH", *in, "tetrahedral or hexahedral mesh (.vtu, .mesh)")->required();
   cmd->add_flag("--json", *js, "print the report as JSON");
   cmd->add_flag("--no-intersections", *no_x, "tets: skip the search for intersecting boundary/interface faces");
-  cmd->callback([in, js, no_x] { run_check(*in, *js, !*no_x); });
+  auto forbid = std::make_shared<std::string>();
+  cmd->add_option("--forbid", *forbid,
+                  "material contacts that must not occur: head (the head model's rules on its labels: GM/WM only with GM, WM, CSF; CSF "
+                  "not with the outside, scalp, eyes, air), head-simnibs (the same on SimNIBS tags), or pairs A:B,C:D of head tissue "
+                  "names, material numbers or outside (exit 2 when one occurs)");
+  cmd->callback([in, js, no_x, forbid] { run_check(*in, *js, !*no_x, *forbid); });
 }
 
 }  // namespace hewmesh::tool

@@ -36,7 +36,8 @@ nlohmann::json topology_json(const segment::HeadTopologyReport& r);
 core::TissueTable head_tissue_table();
 
 // {"tet": {...}, "hex": {...}} for the meshes given (null: left out): each {"contacts": all interface
-// contacts, "forbidden": those head_forbidden_contacts(allow_openings) lists}.
+// contacts, "forbidden": those head_forbidden_contacts(allow_openings) lists, background
+// read as the mesh's outside}.
 nlohmann::json mesh_contacts_json(const TetMesh* tet, const HexMesh* hex, bool allow_openings);
 
 }  // namespace hewmesh::pipeline
