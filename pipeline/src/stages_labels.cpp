@@ -89,6 +89,7 @@ StageEnd segment_head_image(RunState& s, const Progress& progress) {
   hp.intensity.method = s.p.method;
   hp.intensity.lambda = s.p.lambda;
   hp.intensity.bias = s.p.bias;
+  hp.intensity.bias_select = s.p.bias_select;
   hp.intensity.seed = s.p.seed;
   hp.intensity.max_iterations = s.p.max_iterations;
   hp.intensity.progress = [&](const segment::SegmentIteration& it) {
