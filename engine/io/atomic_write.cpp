@@ -7,6 +7,8 @@
 #include <cstring>
 #include <fstream>
 #include <string>
+#include <fcntl.h>
+#include <set>
 #include <unistd.h>
 
 namespace hewmesh::io {
@@ -20,6 +22,8 @@ constexpr std::size_t kPathMax = 4096;
 char g_paths[kSlots][kPathMax];
 std::atomic<bool> g_used[kSlots];
 std::atomic<unsigned> g_counter{0};
+std::atomic<int> g_committing{0};
+thread_local OutputSet* t_current = nullptr;
 
 int register_temporary(const std::string& p) {
   if (p.size() >= kPathMax) return -1;
@@ -60,13 +64,67 @@ std::filesystem::path make_temporary(const std::filesystem::path& target) {
   return tmp;
 }
 
-void commit_temporary(const std::filesystem::path& tmp, const std::filesystem::path& target) {
+namespace {
+
+// What a failed write says: a full disk and a file-size limit by name, else the system's message.
+std::string write_failure(const std::filesystem::path& target, int err) {
+  if (err == ENOSPC || err == EDQUOT) return target.string() + ": cannot write: disk full (" + std::strerror(err) + ")";
+  if (err == EFBIG) return target.string() + ": cannot write: file too large (" + std::strerror(err) + ")";
+  if (err == 0) return target.string() + ": cannot write: the write failed";
+  return target.string() + ": cannot write: " + std::strerror(err);
+}
+
+// fsync of a file or folder by path; returns errno, 0 on success.
+int sync_path(const std::filesystem::path& p, int flags) {
+  const int fd = ::open(p.c_str(), flags | O_CLOEXEC);
+  if (fd < 0) return errno;
+  int err = ::fsync(fd) == 0 ? 0 : errno;
+  if (::close(fd) != 0 && err == 0) err = errno;
+  return err == EINVAL || err == EROFS ? 0 : err;  // a folder or file system that cannot be synced
+}
+
+void sync_folder(const std::filesystem::path& target) {
+  auto dir = target.parent_path();
+  if (dir.empty()) dir = ".";
+  sync_path(dir, O_RDONLY | O_DIRECTORY);  // best effort: the rename itself has succeeded
+}
+
+void rename_into_place(const std::filesystem::path& tmp, const std::filesystem::path& target) {
   if (std::rename(tmp.c_str(), target.c_str()) != 0) {
     int err = errno;
     discard_temporary(tmp);
-    fail(ErrorKind::Io, target.string() + ": cannot write: " + std::strerror(err));
+    fail(ErrorKind::Io, write_failure(target, err));
   }
   unregister_temporary(tmp.string());
+}
+
+// Writes, flushes, syncs and closes the temporary; any failure throws naming the target.
+void write_temporary(const std::filesystem::path& tmp, const std::filesystem::path& target,
+                     const std::function<void(std::ostream&)>& write) {
+  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+  if (!out) fail(ErrorKind::Io, write_failure(target, errno));
+  errno = 0;
+  write(out);
+  out.flush();
+  if (!out) fail(ErrorKind::Io, write_failure(target, errno));
+  if (const int err = sync_path(tmp, O_WRONLY)) fail(ErrorKind::Io, write_failure(target, err));
+  errno = 0;
+  out.close();
+  if (out.fail()) fail(ErrorKind::Io, write_failure(target, errno));
+}
+
+}  // namespace
+
+void commit_temporary(const std::filesystem::path& tmp, const std::filesystem::path& target) {
+  ++g_committing;
+  try {
+    rename_into_place(tmp, target);
+  } catch (...) {
+    --g_committing;
+    throw;
+  }
+  --g_committing;
+  sync_folder(target);
 }
 
 void discard_temporary(const std::filesystem::path& tmp) noexcept {
@@ -77,18 +135,53 @@ void discard_temporary(const std::filesystem::path& tmp) noexcept {
 void write_atomic(const std::filesystem::path& target, const std::function<void(std::ostream&)>& write) {
   auto tmp = make_temporary(target);
   try {
-    {
-      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-      if (!out) fail(ErrorKind::Io, target.string() + ": cannot write: " + std::strerror(errno));
-      write(out);
-      out.flush();
-      if (!out) fail(ErrorKind::Io, target.string() + ": write failed (disk full?)");
-    }
-    commit_temporary(tmp, target);
+    write_temporary(tmp, target, write);
+    if (OutputSet* set = OutputSet::current()) set->add(tmp, target);
+    else commit_temporary(tmp, target);
   } catch (...) {
     discard_temporary(tmp);
     throw;
   }
+}
+
+bool committing() noexcept { return g_committing.load() > 0; }
+
+OutputSet::OutputSet(Mode mode) : outer_(t_current), mode_(mode) { t_current = this; }
+
+OutputSet::~OutputSet() {
+  if (t_current == this) t_current = outer_;
+  if (!done_)
+    for (const auto& e : entries_) discard_temporary(e.temporary);
+}
+
+OutputSet* OutputSet::current() noexcept { return t_current; }
+
+void OutputSet::add(const std::filesystem::path& temporary, const std::filesystem::path& target) {
+  entries_.push_back({temporary, target});
+}
+
+void OutputSet::commit() {
+  if (t_current == this) t_current = outer_;
+  done_ = true;
+  if (mode_ == Mode::Joined && outer_) {
+    for (auto& e : entries_) outer_->add(e.temporary, e.target);
+    return;
+  }
+  ++g_committing;
+  std::set<std::filesystem::path> folders;
+  std::size_t i = 0;
+  try {
+    for (; i < entries_.size(); ++i) {
+      rename_into_place(entries_[i].temporary, entries_[i].target);
+      folders.insert(entries_[i].target.parent_path());
+    }
+  } catch (...) {
+    for (std::size_t j = i + 1; j < entries_.size(); ++j) discard_temporary(entries_[j].temporary);
+    --g_committing;
+    throw;
+  }
+  --g_committing;
+  for (const auto& f : folders) sync_folder(f / "x");
 }
 
 void remove_pending_temporaries() noexcept {

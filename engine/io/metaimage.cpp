@@ -250,8 +250,10 @@ void write_metaimage(const VoxelSource& src, const fs::path& file) {
     fs::path data = file;
     data.replace_extension(".zraw");
     uint64_t csize = 0;
+    OutputSet pair;  // data first, header last, both or neither
     write_atomic(data, [&](std::ostream& out) { csize = write_voxels(out, src, true, Deflater::Framing::Zlib); });
     write_atomic(file, [&](std::ostream& out) { out << header(true, csize, data.filename().string()); });
+    pair.commit();
   } else {
     write_atomic(file, [&](std::ostream& out) {
       out << header(false, 0, "LOCAL");

@@ -343,12 +343,14 @@ void write_nifti_source(const VoxelSource& src, const fs::path& file, const Nift
       if (!two_files) write_voxels(out, s, false);
     }
   };
+  OutputSet pair;  // .hdr/.img: data first, header last, both or neither
   if (two_files) {
     std::string f = file.string();
     std::string img = f.substr(0, f.size() - (gz ? 7 : 4)) + (gz ? ".img.gz" : ".img");
     write_atomic(img, [&](std::ostream& out) { write_voxels(out, s, gz); });
   }
   write_atomic(file, write_header);
+  pair.commit();
 }
 
 }  // namespace

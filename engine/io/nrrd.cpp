@@ -334,8 +334,10 @@ void write_nrrd(const VoxelSource& src, const fs::path& file) {
     fs::path data = file;
     data.replace_extension(".raw.gz");
     header += "data file: " + data.filename().string() + "\n";
+    OutputSet pair;  // data first, header last, both or neither
     write_atomic(data, [&](std::ostream& out) { write_voxels(out, src, true); });
     write_atomic(file, [&](std::ostream& out) { out << header; });
+    pair.commit();
   } else {
     header += "\n";
     write_atomic(file, [&](std::ostream& out) {

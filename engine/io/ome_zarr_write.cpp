@@ -120,7 +120,11 @@ void write_store(const fs::path& target, Build&& build) {
   const fs::path tmp = temporary_store(target);
   std::error_code ec;
   try {
-    build(tmp);
+    {
+      OutputSet chunks(OutputSet::Mode::Independent);  // in place before the folder is renamed
+      build(tmp);
+      chunks.commit();
+    }
     if (fs::exists(target, ec)) {
       const fs::path old = make_temporary(target.parent_path() / (target.filename().string() + ".old"));
       fs::rename(target, old, ec);
