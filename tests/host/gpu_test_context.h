@@ -20,5 +20,5 @@ void require_no_validation_messages();
 
 #define HEWMESH_REQUIRE_GPU()                                                 \
   ::hewmesh::gpu::Context* ctx_ptr = ::hewmesh::test::gpu_context();          \
-  if (!ctx_ptr) HEWMESH_SKIP("no Vulkan device (install mesa-vulkan-drivers)"); \
+  if (!ctx_ptr) HEWMESH_SKIP_NO_DEVICE("no Vulkan device (install mesa-vulkan-drivers)"); \
   ::hewmesh::gpu::Context& ctx = *ctx_ptr

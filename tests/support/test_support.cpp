@@ -29,6 +29,11 @@ bool under_ctest() {
   return v && std::string(v) == "1";
 }
 
+bool device_required() {
+  const char* v = std::getenv("CI");
+  return v && std::string(v) == "true";
+}
+
 void skip_under_ctest(const std::string& why) {
   std::cout << "SKIPPED: " << why << std::endl;
   std::fflush(stdout);

@@ -15,6 +15,8 @@ std::filesystem::path shared_data_file(const std::string& relative);
 // through the SKIP_TEST macro.
 [[noreturn]] void skip_under_ctest(const std::string& why);
 bool under_ctest();
+// True when CI=true: a test that needs a Vulkan device (lavapipe in CI) fails there instead of skipping.
+bool device_required();
 // A fresh empty scratch folder for one test.
 std::filesystem::path scratch_dir(const std::string& name);
 
@@ -25,4 +27,12 @@ std::filesystem::path scratch_dir(const std::string& name);
     if (::hewmesh::test::under_ctest()) ::hewmesh::test::skip_under_ctest(why); \
     WARN("SKIPPED: " << (why));                                          \
     return;                                                              \
+  } while (0)
+
+// For a missing Vulkan device: HEWMESH_SKIP, except under CI (CI=true), where the test fails, so that
+// the GPU tests are never skipped there unnoticed.
+#define HEWMESH_SKIP_NO_DEVICE(why)                                                  \
+  do {                                                                               \
+    if (::hewmesh::test::device_required()) FAIL((why) << " (CI=true: a Vulkan device is required)"); \
+    HEWMESH_SKIP(why);                                                               \
   } while (0)

@@ -55,7 +55,7 @@ std::size_t distinct_colours(const picture::RgbImage& img) {
 
 TEST_CASE("a window draws non-blank frames, follows a resize and closes", "[window]") {
   if (!have_display()) HEWMESH_SKIP("no X display (run under xvfb-run)");
-  if (!graphics_context()) HEWMESH_SKIP("no Vulkan device (install mesa-vulkan-drivers)");
+  if (!graphics_context()) HEWMESH_SKIP_NO_DEVICE("no Vulkan device (install mesa-vulkan-drivers)");
   view::ViewOptions vo;  // axial slice with labels
   view::WindowOptions wo;
   wo.width = 320;
@@ -94,7 +94,7 @@ TEST_CASE("a window draws non-blank frames, follows a resize and closes", "[wind
 
 TEST_CASE("the 3D view in a window shows both materials of a generated mesh", "[window]") {
   if (!have_display()) HEWMESH_SKIP("no X display (run under xvfb-run)");
-  if (!graphics_context()) HEWMESH_SKIP("no Vulkan device (install mesa-vulkan-drivers)");
+  if (!graphics_context()) HEWMESH_SKIP_NO_DEVICE("no Vulkan device (install mesa-vulkan-drivers)");
   view::ViewOptions vo;
   vo.view = view::ViewKind::ThreeD;
   vo.camera.azimuth_deg = 0;
@@ -116,7 +116,7 @@ TEST_CASE("the 3D view in a window shows both materials of a generated mesh", "[
 
 TEST_CASE("live mode: the window follows the job's posts, and closing it early lets the job finish", "[window]") {
   if (!have_display()) HEWMESH_SKIP("no X display (run under xvfb-run)");
-  if (!graphics_context()) HEWMESH_SKIP("no Vulkan device (install mesa-vulkan-drivers)");
+  if (!graphics_context()) HEWMESH_SKIP_NO_DEVICE("no Vulkan device (install mesa-vulkan-drivers)");
   view::WindowOptions wo;
   wo.width = 320;
   wo.height = 240;
@@ -150,7 +150,7 @@ TEST_CASE("live mode: the window follows the job's posts, and closing it early l
 
 TEST_CASE("live mode: an error in the job reaches the caller after the window closes", "[window]") {
   if (!have_display()) HEWMESH_SKIP("no X display (run under xvfb-run)");
-  if (!graphics_context()) HEWMESH_SKIP("no Vulkan device (install mesa-vulkan-drivers)");
+  if (!graphics_context()) HEWMESH_SKIP_NO_DEVICE("no Vulkan device (install mesa-vulkan-drivers)");
   view::WindowOptions wo;
   wo.width = 200;
   wo.height = 150;

@@ -32,5 +32,5 @@ double fraction_near(const picture::RgbImage& img, int x0, int y0, int x1, int y
 
 #define HEWMESH_REQUIRE_GRAPHICS()                                                  \
   ::hewmesh::gpu::Context* gctx_ptr = ::hewmesh::test::graphics_context();          \
-  if (!gctx_ptr) HEWMESH_SKIP("no Vulkan device (install mesa-vulkan-drivers)");    \
+  if (!gctx_ptr) HEWMESH_SKIP_NO_DEVICE("no Vulkan device (install mesa-vulkan-drivers)");    \
   [[maybe_unused]] ::hewmesh::gpu::Context& gctx = *gctx_ptr
