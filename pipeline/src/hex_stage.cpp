@@ -4,6 +4,7 @@
 #include <hewmesh/core/label_volumes.h>
 #include <hewmesh/core/stopwatch.h>
 #include <hewmesh/error.h>
+#include <hewmesh/io/atomic_write.h>
 #include <hewmesh/io/mesh_io.h>
 #include <hewmesh/mesh/mesh_hex.h>
 #include <hewmesh/mesh/mesh_hex_octree.h>
@@ -88,10 +89,12 @@ HexResult make_hex(const PipelineParams& p, const LabelVolume& labels, const Lab
   const auto& q = r.quality;
   if (q.inverted != 0) fail(ErrorKind::Internal, fmt::format("hex meshing left {} inverted hexes", q.inverted));
   json outs = json::array();
+  io::OutputSet set;  // the stage's formats: all renamed into place together, or none
   for (const auto& f : mesh_files(p, "hex")) {
     io::write_hex_mesh(out.hex, dir / f, names);
     outs.push_back(f);
   }
+  set.commit();
   double deviation = 0;
   json mats = hex_materials_json(q, labels, deviation);
   out.mesh_hex = {{"vertices", q.vertices},

@@ -23,14 +23,14 @@ void check_smoothed(const flow::InterfaceSmoothingReport& r, const Progress& pro
 
 flow::SmoothInterfacesReport smooth_tet_mesh(TetMesh& m, const flow::SmoothInterfacesParams& p, const flow::SurfaceFlowFn& flow,
                                              const Progress& progress) {
-  flow::SmoothInterfacesReport r = flow::smooth_interfaces_with(m, p, flow);
+  flow::SmoothInterfacesReport r = flow::smooth_interfaces_with(m, p, flow, progress);
   check_smoothed(r, progress, "tets");
   return r;
 }
 
 flow::SmoothHexInterfacesReport smooth_hex_mesh(HexMesh& m, const flow::SmoothHexInterfacesParams& p, const flow::SurfaceFlowFn& flow,
                                                 const Progress& progress) {
-  flow::SmoothHexInterfacesReport r = flow::smooth_hex_interfaces_with(m, p, flow);
+  flow::SmoothHexInterfacesReport r = flow::smooth_hex_interfaces_with(m, p, flow, progress);
   check_smoothed(r, progress, "hexes");
   return r;
 }
@@ -40,7 +40,7 @@ HexMesh mesh_hex_smoothed_on(const flow::SurfaceFlowFn& flow, const LabelVolume&
                              flow::SmoothHexInterfacesReport* sr, const Progress& progress) {
   flow::SmoothHexInterfacesReport own;
   if (!sr) sr = &own;
-  HexMesh m = flow::mesh_hex_smoothed(labels, p, sp, flow, r, sr);
+  HexMesh m = flow::mesh_hex_smoothed(labels, p, sp, flow, r, sr, progress);
   check_smoothed(*sr, progress, "hexes");
   return m;
 }

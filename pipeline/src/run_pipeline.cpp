@@ -45,6 +45,8 @@ void validate(const PipelineParams& p, bool image_given) {
   if (p.classes < 2 || p.classes > 255) fail(ErrorKind::InvalidInput, "--classes must be in 2..255");
   if (p.mesh_step < 1 || p.mesh_step > 16)
     fail(ErrorKind::InvalidInput, fmt::format("mesh step must be in 1..16, got {}", p.mesh_step));
+  if (p.flow_steps < 0) fail(ErrorKind::InvalidInput, fmt::format("smoothing steps must be at least 0, got {}", p.flow_steps));
+  if (p.max_iterations < 1) fail(ErrorKind::InvalidInput, fmt::format("--max-iter must be at least 1, got {}", p.max_iterations));
   if (p.labels_from.given() && p.from != ResumeFrom::Mesh)
     fail(ErrorKind::InvalidInput, "labels or probability maps from another tool are meshed from mesh (--from mesh)");
   if (p.labels_from.given() && !p.labels_from.labels.empty() && !p.labels_from.prob.empty())

@@ -2,6 +2,7 @@
 #include <hewmesh/core/stopwatch.h>
 #include <hewmesh/core/tet_quality.h>
 #include <hewmesh/error.h>
+#include <hewmesh/io/atomic_write.h>
 #include <hewmesh/io/mesh_io.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
 #include <hewmesh/mesh/dual_contour_tet_adaptive.h>
@@ -155,7 +156,9 @@ StageEnd write_tet(RunState& s, const Progress&) {
   // The files are written beside the hex join and the pictures (which only read s.tet).
   const std::vector<std::string> files = mesh_files(s.p, "tet");
   s.writes.add("write_tet", [&s, files] {
+    io::OutputSet set;  // the stage's formats: all renamed into place together, or none
     for (const auto& f : files) io::write_tet_mesh(s.tet, s.dir / f, s.write);
+    set.commit();
   });
   json& j = s.json()["stages"]["final_tet"];
   j = tet_quality_json(core::measure_tet_quality(s.tet));

@@ -73,7 +73,7 @@ void run_improve(const GlobalOptions& g, const ImproveArgs& a) {
   quality::ImproveTetMeshReport r;
   TetMesh out;
   try {
-    out = quality::improve_tet_mesh(m, p, &r);
+    out = quality::improve_tet_mesh(m, p, &r, interrupt_progress());
   } catch (const Error& e) {
     if (e.kind() != ErrorKind::InvalidInput) throw;
     fail(ErrorKind::InvalidInput, a.in + ": " + e.what());
@@ -81,12 +81,15 @@ void run_improve(const GlobalOptions& g, const ImproveArgs& a) {
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
   const auto after = core::check_tet_mesh(out);
   if (!after.ok()) fail(ErrorKind::Internal, "improvement broke the mesh; nothing written: " + after.summary());
+  io::OutputSet outputs;  // the mesh and the report: both renamed into place at the end, or neither
   io::write_tet_mesh(out, a.out, format);
   const double seconds = clock.seconds();
   if (!a.report.empty()) {
     const std::string text = report_json(a, r, seconds).dump(2) + "\n";
     io::write_atomic(a.report, [&](std::ostream& os) { os << text; });
   }
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  outputs.commit();
   notice(g, fmt::format("{} -> {}: {} tets -> {}, dihedral {:.2f}..{:.2f} -> {:.2f}..{:.2f} deg, Joe-Liu min {:.4f} -> {:.4f}",
                         a.in, a.out, r.before.elements, r.after.elements, r.before.dihedral_min, r.before.dihedral_max,
                         r.after.dihedral_min, r.after.dihedral_max, r.before.joe_liu_min, r.after.joe_liu_min));

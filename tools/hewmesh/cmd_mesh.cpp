@@ -106,9 +106,9 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   TetMesh m;
   try {
     if (a.adaptive)
-      m = mesh::dual_contour_tet_adaptive(labels, {a.dc, a.max_level}, &dc);
+      m = mesh::dual_contour_tet_adaptive(labels, {a.dc, a.max_level}, &dc, interrupt_progress());
     else
-      m = mesh::dual_contour_tet(labels, a.dc, &dc);
+      m = mesh::dual_contour_tet(labels, a.dc, &dc, interrupt_progress());
   } catch (const Error& e) {
     if (e.kind() != ErrorKind::InvalidInput) throw;
     fail(ErrorKind::InvalidInput, input_name(a) + ": " + e.what());
@@ -130,7 +130,7 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   if (a.improve == "on") {
     if (!post.contains("raw")) post["raw"] = pipeline::tet_quality_report_json(core::measure_tet_quality(m));
     quality::ImproveTetMeshReport ir;
-    m = quality::improve_tet_mesh(m, {}, &ir);
+    m = quality::improve_tet_mesh(m, {}, &ir, interrupt_progress());
     if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
     post["improve"] = pipeline::improve_report_json(ir);
   }
@@ -139,6 +139,7 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     if (!chk.ok()) fail(ErrorKind::Internal, pipeline::tet_check_failure(input_name(a) + " after smoothing/improvement", chk));
   }
   const auto q = core::measure_tet_quality(m);
+  io::OutputSet outputs;  // the mesh, the surfaces and the report: all renamed into place at the end, or none
   io::write_tet_mesh(m, a.out, format, mesh_write_options(a.tissues, table));
   std::vector<std::string> surface_files;
   if (!a.surfaces.empty()) {
@@ -194,6 +195,8 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     const std::string text = r.dump(2) + "\n";
     io::write_atomic(a.report, [&](std::ostream& os) { os << text; });
   }
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  outputs.commit();
   std::string vols;
   for (const auto& s : dc.materials)
     for (const auto& mq : q.materials)

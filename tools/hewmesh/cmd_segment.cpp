@@ -139,8 +139,11 @@ void segment_command(const GlobalOptions& g, SegmentOptions& o) {
   };
   segment::SegmentResult r = run_segment(pipeline::segmentation_device(device_choice(g), ctx.get()), l, p);
   if (live_hooks().labels) live_hooks().labels(r.labels);
+  io::OutputSet outputs;  // the labels and the report: both renamed into place at the end, or neither
   io::write_labels(r.labels, o.output, o.write);
   if (!o.report.empty()) write_text(o.report, pipeline::segment_report_json(r.report).dump(2));
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  outputs.commit();
   if (!g.quiet)
     std::fprintf(stderr, "%s: %s L=%d, %d iterations, %.2f s on %s, %lld segments merged\n", o.output.c_str(),
                  to_string(r.report.method), r.report.classes, r.report.iterations, r.report.seconds,
@@ -229,10 +232,14 @@ void stability_command(const GlobalOptions& g, StabilityOptions& o) {
   if (o.runs < 2) fail(ErrorKind::InvalidInput, "--runs must be at least 2");
   segment::SegmentParams p = to_params(o.seg);
   p.init = segment::SegmentInit::Random;
+  p.progress = [](const segment::SegmentIteration& it) {
+    if (cancel_requested()) fail(ErrorKind::Cancelled, fmt::format("interrupted in iteration {}", it.iteration));
+  };
   Loaded l = load(o.seg);
   auto ctx = open_device(g);
   std::vector<double> energies, seconds;
   for (int r = 0; r < o.runs; ++r) {
+    if (cancel_requested()) fail(ErrorKind::Cancelled, "interrupted");
     p.seed = o.first_seed + uint64_t(r);
     segment::SegmentResult res = run_segment(pipeline::segmentation_device(device_choice(g), ctx.get()), l, p);
     energies.push_back(res.report.final_energy);

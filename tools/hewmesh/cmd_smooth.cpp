@@ -39,6 +39,8 @@ void run_smooth(const GlobalOptions& g, const SmoothArgs& a) {
   const flow::InterfaceSmoothingReport& r = m.hexahedral ? static_cast<const flow::InterfaceSmoothingReport&>(hex_report) : tet_report;
   const double seconds = clock.seconds();
   const char* kind = m.hexahedral ? "hexes" : "tets";
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  io::OutputSet outputs;  // the mesh and the report: both renamed into place at the end, or neither
   if (m.hexahedral)
     io::write_hex_mesh(m.hexes, a.out);
   else
@@ -49,6 +51,8 @@ void run_smooth(const GlobalOptions& g, const SmoothArgs& a) {
     const std::string text = j.dump(2) + "\n";
     io::write_atomic(a.report, [&](std::ostream& os) { os << text; });
   }
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  outputs.commit();
   notice(g, fmt::format("{} -> {}: {} {}, flow {}, {} steps ({} sub-steps) on {}, {:.2f} s ({:.2f} s flow, {:.2f} s in kernels)",
                         a.in, a.out, elements, kind, to_string(r.surface.flow), r.surface.steps, r.surface.substeps,
                         r.surface.device, seconds, r.surface.seconds, r.surface.kernel_seconds));

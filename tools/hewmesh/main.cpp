@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "commands.h"
+#include "terminal.h"
 
 int main(int argc, char** argv) {
   using namespace hewmesh;
@@ -50,6 +51,7 @@ int main(int argc, char** argv) {
   tool::register_improve(app, g);
   tool::register_report(app, g);
 
+  tool::install_interrupt_handlers();  // every command: Ctrl-C and SIGTERM end it with 130 within a second
   try {
     app.parse(argc, argv);
     if (app.get_subcommands().empty()) {

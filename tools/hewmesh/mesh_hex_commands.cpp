@@ -47,7 +47,7 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
       mesh::MeshHexOctreeParams op;
       op.hex = p;
       op.levels = o.adaptive_levels;
-      m = mesh::mesh_hex_octree(labels, op, &orp);
+      m = mesh::mesh_hex_octree(labels, op, &orp, interrupt_progress());
       r.contour = orp.contour;
       r.pillowing = orp.pillowing;
       r.move = orp.move;
@@ -58,7 +58,7 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
       mesh::MeshHexAdaptiveParams ap;
       ap.hex = p;
       ap.levels = o.adaptive_levels;
-      m = mesh::mesh_hex_adaptive(labels, ap, &ar);
+      m = mesh::mesh_hex_adaptive(labels, ap, &ar, interrupt_progress());
       r.contour = ar.contour;
       r.pillowing = ar.pillowing;
       r.move = ar.move;
@@ -74,7 +74,7 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
       m = pipeline::mesh_hex_smoothed_on(device.flow, labels, p, sp, &r, &sr, interrupt_progress());
       smooth = pipeline::smooth_report_json(sr, smoothing.seconds());
     } else {
-      m = mesh::mesh_hex(labels, p, &r);
+      m = mesh::mesh_hex(labels, p, &r, interrupt_progress());
     }
   } catch (const Error& e) {
     if (e.kind() != ErrorKind::InvalidInput) throw;
@@ -92,6 +92,7 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
   const auto chk = core::check_hex_mesh(m);
   if (!chk.ok()) fail(ErrorKind::Internal, pipeline::hex_check_failure(o.in, chk));
   const auto& q = r.quality;
+  io::OutputSet outputs;  // the mesh and the report: both renamed into place at the end, or neither
   io::write_hex_mesh(m, o.out, format, o.write);
   const double seconds = clock.seconds();
   if (!o.report.empty()) {
@@ -142,6 +143,8 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
     const std::string text = j.dump(2) + "\n";
     io::write_atomic(o.report, [&](std::ostream& os) { os << text; });
   }
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  outputs.commit();
   std::string vols;
   for (const auto& s : r.contour.materials)
     for (const auto& mv : q.materials)

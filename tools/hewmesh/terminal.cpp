@@ -12,21 +12,49 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <mutex>
+#include <semaphore.h>
+#include <thread>
 #include <unistd.h>
 
 namespace hewmesh::tool {
 
 namespace {
 std::atomic<int> g_interrupts{0};
+sem_t g_first_signal;  // posted by the first SIGINT/SIGTERM, waited for by the deadline thread
+
+// The time a command has after the first signal to reach a safe point before it is stopped anyway.
+constexpr auto kGrace = std::chrono::milliseconds(500);
+
+void write_stderr(const char* msg, std::size_t n) {
+  ssize_t r = write(STDERR_FILENO, msg, n);
+  (void)r;
+}
+
+// Unlinks the temporaries in flight (after any rename of a set in progress) and exits with 130.
+[[noreturn]] void abort_now() {
+  for (int i = 0; i < 200 && io::committing(); ++i) usleep(5000);
+  io::remove_pending_temporaries();
+  _exit(130);
+}
 
 extern "C" void on_signal(int) {
-  if (g_interrupts.fetch_add(1) >= 1) {
-    io::remove_pending_temporaries();
-    _exit(130);
-  }
+  if (g_interrupts.fetch_add(1) >= 1) abort_now();
   static const char msg[] = "\nhewmesh: interrupted; stopping at the next safe point (again to abort now)\n";
-  ssize_t r = write(STDERR_FILENO, msg, sizeof(msg) - 1);
-  (void)r;
+  write_stderr(msg, sizeof(msg) - 1);
+  sem_post(&g_first_signal);
+}
+
+// The deadline: a stage with no safe point for kGrace after the first signal (a reader, a writer, a
+// measure) is stopped here, so that every command ends within a second; files already renamed into
+// place are kept, temporaries removed.
+void deadline_thread() {
+  while (sem_wait(&g_first_signal) != 0) {
+  }
+  std::this_thread::sleep_for(kGrace);
+  static const char msg[] = "hewmesh: error: interrupted (stopped between safe points)\n";
+  write_stderr(msg, sizeof(msg) - 1);
+  abort_now();
 }
 
 // " ~12 s left" from the elapsed seconds and the fraction done; empty until 2% are done and at the end.
@@ -40,6 +68,11 @@ std::string time_left(double elapsed, double fraction) {
 }  // namespace
 
 void install_interrupt_handlers() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    sem_init(&g_first_signal, 0, 0);
+    std::thread(deadline_thread).detach();
+  });
   struct sigaction sa{};
   sa.sa_handler = &on_signal;
   sigemptyset(&sa.sa_mask);

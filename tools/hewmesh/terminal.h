@@ -52,8 +52,9 @@ class StageProgress {
 void notice(const GlobalOptions& g, const std::string& line);
 
 // SIGINT/SIGTERM: the first sets a flag that cancel_requested() reports (Progress::check_cancelled()
-// turns it into Error(Cancelled) at the next safe point); a second removes temporaries in flight and
-// exits with 130 at once.
+// turns it into Error(Cancelled) at the next safe point); a second, or 0.5 s without reaching a safe
+// point, removes the temporaries in flight (waiting for a set being renamed into place) and exits with
+// 130. main() installs them for every command; calling again does nothing more.
 void install_interrupt_handlers();
 bool interrupt_requested();
 // The interrupt flag, or the live window's Stop button (live.h).
