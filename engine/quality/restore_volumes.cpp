@@ -15,9 +15,14 @@
 namespace hewmesh::quality {
 namespace {
 
-// volume_offsets names materials by uint16_t; the outside of the mesh boundary gets a number no material
-// uses, with no equation of its own (it is not in the targets), so a boundary patch moves its one material.
-constexpr uint16_t kOutsideCode = 65535;
+// volume_offsets names materials by uint16_t; the outside of the mesh boundary gets a number with no
+// equation of its own (not in the targets), so a boundary patch moves its one material: the largest value
+// not among the targets' materials (every material 0..65535 may be in the mesh).
+uint16_t outside_code(const std::map<uint16_t, double>& target) {
+  for (int code = 65535; code >= 0; --code)
+    if (!target.count(static_cast<uint16_t>(code))) return static_cast<uint16_t>(code);
+  fail(ErrorKind::InvalidInput, "volume restoration: every value 0..65535 is a material with a volume target");
+}
 
 double worst_drift(const std::vector<double>& reference, const std::vector<double>& now) {
   double worst = 0;
@@ -82,7 +87,7 @@ struct Candidate {
 
 // The patch numbering (in order of first appearance), pairs and patch_mass (G_P, summed in candidate order)
 // of a candidate list.
-void number_patches(std::vector<Candidate>& cand, const std::vector<std::array<int32_t, 2>>& keys,
+void number_patches(std::vector<Candidate>& cand, const std::vector<std::array<int32_t, 2>>& keys, uint16_t outside,
                     std::vector<std::array<uint16_t, 2>>& pairs, std::vector<double>& patch_mass) {
   std::map<std::pair<int32_t, int32_t>, int32_t> patch_of;
   pairs.clear();
@@ -92,7 +97,7 @@ void number_patches(std::vector<Candidate>& cand, const std::vector<std::array<i
     auto [it, fresh] = patch_of.try_emplace(key, static_cast<int32_t>(pairs.size()));
     if (fresh) {
       pairs.push_back({static_cast<uint16_t>(key.first),
-                       key.second == core::kOutside ? kOutsideCode : static_cast<uint16_t>(key.second)});
+                       key.second == core::kOutside ? outside : static_cast<uint16_t>(key.second)});
       patch_mass.push_back(0);
     }
     patch_mass[static_cast<std::size_t>(it->second)] += cand[i].mass;
@@ -132,6 +137,7 @@ RestoreVolumesReport restore_volumes(core::TetConnectivity& mesh, VertexRoles& r
   std::map<uint16_t, double> target;
   for (std::size_t m = 0; m < reference.size(); ++m)
     if (reference[m] > 0) target[static_cast<uint16_t>(m)] = reference[m];
+  const uint16_t outside = outside_code(target);
   std::vector<double> now = core::live_material_volumes(mesh);
   rep.drift_before = rep.drift_after = worst_drift(reference, now);
   // blocked: a gate refused the vertex in this call; checked: its star passed the deviation pre-check;
@@ -207,7 +213,7 @@ RestoreVolumesReport restore_volumes(core::TetConnectivity& mesh, VertexRoles& r
     // remaining candidates (normals, masses) are those of the first list, renumbered.
     std::vector<Candidate> cand = candidates(mesh, roles, blocked, keys);
     if (cand.empty()) break;
-    number_patches(cand, keys, pairs, mass);
+    number_patches(cand, keys, outside, pairs, mass);
     std::vector<double> s = offsets();
     {
       std::size_t kept = 0;
@@ -227,7 +233,7 @@ RestoreVolumesReport restore_volumes(core::TetConnectivity& mesh, VertexRoles& r
     }
     if (cand.empty()) break;
     meter.check_cancelled();
-    number_patches(cand, keys, pairs, mass);
+    number_patches(cand, keys, outside, pairs, mass);
     s = offsets();
     double largest = 0;
     for (double x : s) largest = std::max(largest, std::abs(x));
