@@ -14,6 +14,7 @@
 
 #include "commands.h"
 #include "device.h"
+#include "flow_options.h"
 #include "live.h"
 #include "run_pictures.h"
 #include "terminal.h"
@@ -137,7 +138,7 @@ void register_run(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--method", o->method, "segmentation: hewcvt | ewcvt | kmeans")
       ->check(CLI::IsMember({"hewcvt", "ewcvt", "kmeans"}))
       ->capture_default_str();
-  cmd->add_option("--lambda", p.lambda, "edge-weight λ (default: per method)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--lambda", p.lambda, "edge-weight λ (default: per method)")->check(number_above(0, false));
   cmd->add_option("--bias", o->bias, "joint bias-field correction: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   cmd->add_option("--seed", p.seed, "random seed")->capture_default_str();
   cmd->add_option("--max-iter", p.max_iterations, "segmentation iterations at most")->check(CLI::Range(1, 1000000))->capture_default_str();

@@ -1,14 +1,35 @@
 #include "flow_options.h"
 
+#include <fmt/format.h>
+
+#include <cmath>
+
 namespace hewmesh::tool {
+
+CLI::Validator number_above(double lowest, bool strictly) {
+  const std::string want = std::string(strictly ? "a number > " : "a number >= ") + fmt::format("{:g}", lowest);
+  return CLI::Validator(
+      [lowest, strictly, want](std::string& s) -> std::string {
+        std::size_t used = 0;
+        double v = 0;
+        try {
+          v = std::stod(s, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        const bool ok = used == s.size() && std::isfinite(v) && (strictly ? v > lowest : v >= lowest);
+        return ok ? std::string() : s + ": expected " + want;
+      },
+      strictly ? "NUMBER > " + fmt::format("{:g}", lowest) : "NUMBER >= " + fmt::format("{:g}", lowest));
+}
 
 void add_flow_options(CLI::App* cmd, FlowOptions& o, const std::string& default_flow) {
   o.flow = default_flow;
   cmd->add_option("--flow", o.flow, "interface smoothing: gho (anisotropic), gho-iso (chi = 1), laplace (umbrella, shrinks) or none")
       ->check(CLI::IsMember({"gho", "gho-iso", "laplace", "none"}))
       ->capture_default_str();
-  cmd->add_option("--steps", o.steps, "flow steps (default 100 for gho, 150 for gho-iso)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--dt", o.dt, "step in units of the mean edge length^5 (default 0.02)")->check(CLI::PositiveNumber);
+  cmd->add_option("--steps", o.steps, "flow steps (default 100 for gho, 150 for gho-iso)")->check(CLI::Range(0, 10000000));
+  cmd->add_option("--dt", o.dt, "step in units of the mean edge length^5 (default 0.02)")->check(number_above(0, true));
 }
 
 flow::SmoothInterfacesParams smooth_params(const FlowOptions& o) {

@@ -16,6 +16,9 @@ struct FlowOptions {
   double dt = 0.02;
 };
 
+// A validator for a finite number above 0 (strictly) or at least 0: "--dt 0: expected a number > 0".
+CLI::Validator number_above(double lowest, bool strictly);
+
 // Adds --flow, --steps and --dt to a subcommand (default_flow shown in the help).
 void add_flow_options(CLI::App* cmd, FlowOptions& o, const std::string& default_flow);
 flow::SmoothInterfacesParams smooth_params(const FlowOptions& o);
