@@ -29,6 +29,7 @@ nib.save(nib.Nifti1Image(rng.normal(100, 30, (320, 320, 320)).astype(np.float32)
 nib.save(nib.Nifti1Image(rng.integers(0, 4, (320, 320, 320)).astype(np.uint16), np.eye(4)), "big_labels.nii")
 PY
 "$hewmesh" -q mesh labels.nii.gz -o mesh.vtu --step 2 || fail "could not make the test mesh"
+"$hewmesh" -q mesh labels.nii.gz -o full.vtu || fail "could not make the full-resolution test mesh"
 "$hewmesh" -q mesh big_labels.nii.gz -o big.vtu || fail "could not make the big test mesh"
 "$hewmesh" -q mesh labels.nii.gz -o hex.vtu --type hex --step 2 || fail "could not make the test hex mesh"
 
@@ -73,7 +74,7 @@ interrupt mesh-flow-improve INT m.vtu -- mesh "$W/labels.nii.gz" -o m.vtu --step
 interrupt mesh-hex INT h.vtu -- mesh "$W/labels.nii.gz" -o h.vtu --type hex --flow gho --steps 100000
 interrupt smooth INT s.vtu -- smooth "$W/mesh.vtu" -o s.vtu --flow gho --steps 100000 --report s.json
 interrupt smooth-hex-term TERM s.vtu -- smooth "$W/hex.vtu" -o s.vtu --flow gho --steps 100000
-interrupt improve INT i.vtu -- improve "$W/mesh.vtu" -o i.vtu --max-passes 1000 --cleanup-rounds 100 --report i.json
+interrupt improve INT i.vtu -- improve "$W/full.vtu" -o i.vtu --max-passes 1000 --cleanup-rounds 100 --report i.json
 interrupt convert INT c.nii.gz -- convert "$W/big.nii" c.nii.gz
 interrupt convert-term TERM c.nrrd -- convert "$W/big.nii" c.nrrd
 interrupt evaluate INT - -- evaluate "$W/big_labels.nii" --truth "$W/big_labels.nii" --json

@@ -135,15 +135,12 @@ void register_run(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("input", o->input, std::string("input volume (default ") + kDefaultInput + ")");
   cmd->add_option("-o,--output", o->output, "output folder")->capture_default_str();
   cmd->add_option("--classes", p.classes, "number of tissue classes L, background included")->check(CLI::Range(2, 255))->capture_default_str();
-  cmd->add_option("--method", o->method, "segmentation: hewcvt | ewcvt | kmeans")
-      ->check(CLI::IsMember({"hewcvt", "ewcvt", "kmeans"}))
-      ->capture_default_str();
+  cmd->add_option("--method", o->method, "segmentation: hewcvt | ewcvt | kmeans")->capture_default_str();
   cmd->add_option("--lambda", p.lambda, "edge-weight λ (default: per method)")->check(number_above(0, false));
   cmd->add_option("--bias", o->bias, "joint bias-field correction: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   cmd->add_option("--seed", p.seed, "random seed")->capture_default_str();
   cmd->add_option("--max-iter", p.max_iterations, "segmentation iterations at most")->check(CLI::Range(1, 1000000))->capture_default_str();
   auto* from = cmd->add_option("--from", o->from, "resume: segment | mesh (reuses DIR/labels.nii.gz) | smooth (reuses DIR/tet_raw.vtu)")
-                   ->check(CLI::IsMember({"segment", "mesh", "smooth"}))
                    ->capture_default_str();
   cmd->add_option("--mesh", o->meshes, "meshes to make: tet, hex or tet,hex")->capture_default_str();
   cmd->add_option("--mesh-step", p.mesh_step, "mesh the labels on a grid this many voxels coarser (majority vote); 1 = full resolution")
@@ -154,9 +151,7 @@ void register_run(CLI::App& app, GlobalOptions& g) {
                 "(dual_contour_tet_adaptive, up to 32 voxels), hexes by the 2:1 octree of pillowed sheets (mesh_hex_octree, up to 8 voxels; "
                 "the flow then smooths the finished hex mesh)");
   cmd->add_option("--formats", o->formats, "mesh formats besides .vtu: msh,mesh,inp");
-  cmd->add_option("--flow", o->flow, "interface smoothing: gho | gho-iso | laplace | none")
-      ->check(CLI::IsMember({"gho", "gho-iso", "laplace", "none"}))
-      ->capture_default_str();
+  cmd->add_option("--flow", o->flow, "interface smoothing: gho | gho-iso | laplace | none")->capture_default_str();
   cmd->add_option("--steps", p.flow_steps, "smoothing steps")->check(CLI::Range(0, 1000000))->capture_default_str();
   cmd->add_option("--improve", o->improve, "tet quality improvement: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   cmd->add_option("--pillow", o->pillow, "hex pillowing: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
