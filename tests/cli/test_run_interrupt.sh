@@ -6,8 +6,8 @@ set -uo pipefail
 source "$(dirname "$0")/lib.sh"
 needs_python numpy nibabel
 
-# Three nested noisy tissues, 48^3 voxels (about half a million tets): the improver works on it for
-# several seconds.
+# Three nested noisy tissues, 48^3 voxels (about half a million tets), smoothed by 20 flow steps: the
+# improver works on it for several seconds (the voxel mesh alone it improves in under one).
 "$py" - <<'PY'
 import numpy as np, nibabel as nib
 n = 48; z, y, x = np.mgrid[0:n, 0:n, 0:n]
@@ -20,7 +20,7 @@ PY
 
 interrupt_in_improve() {  # $1: device
   rm -rf out run.log
-  "$hewmesh" --device "$1" run blobs.nii.gz -o out --mesh tet --mesh-step 1 --flow none 2> run.log &
+  "$hewmesh" --device "$1" run blobs.nii.gz -o out --mesh tet --mesh-step 1 --flow gho --steps 20 2> run.log &
   local pid=$! t0 t1 rc=0
   for _ in $(seq 1 1200); do  # up to 120 s to reach the stage
     grep -q '^\[improve\] started' run.log && break
@@ -28,7 +28,11 @@ interrupt_in_improve() {  # $1: device
     sleep 0.1
   done
   grep -q '^\[improve\] started' run.log || { kill -9 $pid; cat run.log; echo "improve stage not reached"; exit 1; }
-  sleep 1  # well inside the stage, and tet_raw.vtu (written beside it) complete
+  for _ in $(seq 1 200); do  # tet_raw.vtu, written beside the flow, renamed into place once complete
+    [[ -e out/tet_raw.vtu ]] && break
+    sleep 0.05
+  done
+  sleep 0.3  # inside the stage
   t0=$(date +%s.%N)
   kill -INT $pid
   wait $pid || rc=$?
@@ -45,6 +49,8 @@ interrupt_in_improve() {  # $1: device
   [[ -z $left ]] || { echo "temporary files left: $left"; exit 1; }
   [[ ! -e out/tet.vtu ]] || { echo "tet.vtu written by an interrupted run"; exit 1; }
   [[ -s out/labels.nii.gz ]] || { ls -la out; echo "the finished segment stage lost labels.nii.gz"; exit 1; }
+  [[ -s out/tet_raw.vtu ]] || { ls -la out; echo "the finished mesh stage lost tet_raw.vtu"; exit 1; }
+  "$hewmesh" -q check --no-intersections out/tet_raw.vtu || { echo "tet_raw.vtu is not a complete mesh"; exit 1; }
   "$py" -c 'import nibabel as nib, sys; nib.load("out/labels.nii.gz").get_fdata()' || { echo "labels.nii.gz unreadable"; exit 1; }
 }
 
