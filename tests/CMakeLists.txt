@@ -55,6 +55,9 @@ foreach(t IN LISTS HEWMESH_CLI_TESTS)
   add_test(NAME "cli: ${n}" COMMAND bash ${t} $<TARGET_FILE:hewmesh> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_work/${n})
   set_tests_properties("cli: ${n}" PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_TEST_ENV}")
 endforeach()
+# The interrupt tests time how fast a signal is honoured (within 1 s): they run alone, not beside another
+# test competing for the same cores.
+set_tests_properties("cli: test_interrupts" "cli: test_run_interrupt" PROPERTIES RUN_SERIAL TRUE)
 
 # Python tests: each tests/python/test_*.py under pytest with the module from build/python, compared with
 # the hewmesh command ($HEWMESH_BIN); skipped (77) when the module is not built or pytest is missing.
