@@ -217,6 +217,7 @@ void run_quality(const std::string& in, bool as_json) {
   if (file.hexahedral) return quality_hex_command(in, file.hexes, as_json);
   const TetMesh& m = file.tets;
   const auto q = core::measure_tet_quality(m);
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");  // nothing printed after a Ctrl-C
   if (as_json) {
     std::fputs((pipeline::tet_quality_report_json(q).dump(2) + "\n").c_str(), stdout);
     return;

@@ -158,6 +158,7 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
 
 void quality_hex_command(const std::string& in, const HexMesh& m, bool as_json) {
   const auto q = core::measure_hex_quality(m);
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");  // nothing printed after a Ctrl-C
   if (as_json) {
     std::fputs((pipeline::hex_quality_report_json(q).dump(2) + "\n").c_str(), stdout);
     return;
