@@ -247,6 +247,7 @@ void evaluate_command(const GlobalOptions&, const EvaluateOptions& o) {
   }
   // Without --classes, the confusion matrix covers the labels present (any values up to 65535).
   segment::SegmentationScores s = segment::evaluate_segmentation(seg, truth, region.get(), std::max(o.classes, 0));
+  if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");  // nothing printed after a Ctrl-C
   const int classes = s.classes;
   nlohmann::json j;
   j["sa"] = s.sa;

@@ -58,6 +58,9 @@ int main(int argc, char** argv) {
       std::fputs(app.help().c_str(), stdout);
       return 0;
     }
+    // A signal that came after the command's last safe point: its outputs are complete, but the user
+    // asked to stop, and the exit code says so.
+    if (tool::interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
   } catch (const CLI::ParseError& e) {
     int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
