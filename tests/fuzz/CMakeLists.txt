@@ -9,7 +9,8 @@ endif()
 set(_fuzz_flags -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
 file(GLOB _io_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/engine/io/*.cpp)
 add_library(hewmesh_io_fuzz STATIC ${_io_sources} ${PROJECT_SOURCE_DIR}/engine/core/volume.cpp
-                                   ${PROJECT_SOURCE_DIR}/engine/core/error.cpp)
+                                   ${PROJECT_SOURCE_DIR}/engine/core/error.cpp
+                                   ${PROJECT_SOURCE_DIR}/engine/core/tissue_table.cpp)
 target_include_directories(hewmesh_io_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/engine/include)
 target_link_libraries(hewmesh_io_fuzz PUBLIC Eigen3::Eigen PRIVATE hewmesh::nifti ZLIB::ZLIB fmt::fmt)
 target_compile_definitions(hewmesh_io_fuzz PUBLIC HEWMESH_VERSION="${PROJECT_VERSION}")
