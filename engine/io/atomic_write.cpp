@@ -8,6 +8,7 @@
 #include <fstream>
 #include <mutex>
 #include <string>
+#include <dirent.h>
 #include <fcntl.h>
 #include <set>
 #include <unistd.h>
@@ -28,6 +29,7 @@ std::mutex g_slots;
 std::atomic<unsigned> g_counter{0};
 std::atomic<int> g_committing{0};
 thread_local OutputSet* t_current = nullptr;
+constexpr int kTreeDepth = 8;  // how deep a temporary folder is removed (a store: group/level/chunk folders)
 
 int register_temporary(const std::string& p) {
   if (p.size() >= kPathMax) return -1;
@@ -102,6 +104,52 @@ void rename_into_place(const std::filesystem::path& tmp, const std::filesystem::
   unregister_temporary(tmp.string());
 }
 
+// Puts a complete temporary folder at `target`: an existing folder there is moved aside first and
+// removed only once the new one is in place; when the second rename fails the old one is put back.
+void place_folder(const std::filesystem::path& tmp, const std::filesystem::path& target) {
+  std::error_code ec;
+  if (!std::filesystem::exists(target, ec)) {
+    rename_into_place(tmp, target);
+    return;
+  }
+  const auto old = make_temporary(target.parent_path() / (target.filename().string() + ".old"));
+  if (std::rename(target.c_str(), old.c_str()) != 0) {
+    const int err = errno;
+    unregister_temporary(old.string());
+    discard_temporary(tmp);
+    fail(ErrorKind::Io, target.string() + ": cannot replace the existing folder: " + std::strerror(err));
+  }
+  if (std::rename(tmp.c_str(), target.c_str()) != 0) {
+    const int err = errno;
+    if (std::rename(old.c_str(), target.c_str()) == 0) unregister_temporary(old.string());
+    discard_temporary(tmp);
+    fail(ErrorKind::Io, write_failure(target, err));
+  }
+  unregister_temporary(tmp.string());
+  discard_temporary(old);
+}
+
+// Removes a file, or a folder with its contents up to `depth` levels, by path; for the interrupt path
+// (fixed buffers, no locks of ours).
+void remove_tree(const char* path, int depth) noexcept {
+  if (::unlink(path) == 0 || (errno != EISDIR && errno != EPERM) || depth <= 0) return;
+  if (DIR* dir = ::opendir(path)) {
+    char child[kPathMax];
+    const std::size_t n = std::strlen(path);
+    while (const dirent* e = ::readdir(dir)) {
+      if (std::strcmp(e->d_name, ".") == 0 || std::strcmp(e->d_name, "..") == 0) continue;
+      const std::size_t m = std::strlen(e->d_name);
+      if (n + 1 + m >= kPathMax) continue;
+      std::memcpy(child, path, n);
+      child[n] = '/';
+      std::memcpy(child + n + 1, e->d_name, m + 1);
+      remove_tree(child, depth - 1);
+    }
+    ::closedir(dir);
+  }
+  ::rmdir(path);
+}
+
 // Writes, flushes, syncs and closes the temporary; any failure throws naming the target.
 void write_temporary(const std::filesystem::path& tmp, const std::filesystem::path& target,
                      const std::function<void(std::ostream&)>& write) {
@@ -132,8 +180,24 @@ void commit_temporary(const std::filesystem::path& tmp, const std::filesystem::p
 }
 
 void discard_temporary(const std::filesystem::path& tmp) noexcept {
-  ::unlink(tmp.c_str());
+  remove_tree(tmp.c_str(), kTreeDepth);
   unregister_temporary(tmp.string());
+}
+
+void commit_folder(const std::filesystem::path& tmp, const std::filesystem::path& target) {
+  if (OutputSet* set = OutputSet::current()) {
+    set->add(tmp, target, true);
+    return;
+  }
+  ++g_committing;
+  try {
+    place_folder(tmp, target);
+  } catch (...) {
+    --g_committing;
+    throw;
+  }
+  --g_committing;
+  sync_folder(target);
 }
 
 void write_atomic(const std::filesystem::path& target, const std::function<void(std::ostream&)>& write) {
@@ -160,15 +224,15 @@ OutputSet::~OutputSet() {
 
 OutputSet* OutputSet::current() noexcept { return t_current; }
 
-void OutputSet::add(const std::filesystem::path& temporary, const std::filesystem::path& target) {
-  entries_.push_back({temporary, target});
+void OutputSet::add(const std::filesystem::path& temporary, const std::filesystem::path& target, bool folder) {
+  entries_.push_back({temporary, target, folder});
 }
 
 void OutputSet::commit() {
   if (t_current == this) t_current = outer_;
   done_ = true;
   if (mode_ == Mode::Joined && outer_) {
-    for (auto& e : entries_) outer_->add(e.temporary, e.target);
+    for (auto& e : entries_) outer_->add(e.temporary, e.target, e.folder);
     return;
   }
   ++g_committing;
@@ -176,7 +240,8 @@ void OutputSet::commit() {
   std::size_t i = 0;
   try {
     for (; i < entries_.size(); ++i) {
-      rename_into_place(entries_[i].temporary, entries_[i].target);
+      if (entries_[i].folder) place_folder(entries_[i].temporary, entries_[i].target);
+      else rename_into_place(entries_[i].temporary, entries_[i].target);
       folders.insert(entries_[i].target.parent_path());
     }
   } catch (...) {
@@ -190,7 +255,7 @@ void OutputSet::commit() {
 
 void remove_pending_temporaries() noexcept {
   for (int i = 0; i < kSlots; ++i)
-    if (g_ready[i].load(std::memory_order_acquire)) ::unlink(g_paths[i]);
+    if (g_ready[i].load(std::memory_order_acquire)) remove_tree(g_paths[i], kTreeDepth);
 }
 
 }  // namespace hewmesh::io

@@ -114,38 +114,19 @@ fs::path temporary_store(const fs::path& target) {
   return tmp;
 }
 
-// Builds a store with build(folder) in a temporary folder and renames it over `target`.
+// Builds a store with build(folder) in a temporary folder and puts it at `target` (with the thread's
+// open OutputSet, when there is one, so that a command's store and its other files land together).
 template <class Build>
 void write_store(const fs::path& target, Build&& build) {
   const fs::path tmp = temporary_store(target);
-  std::error_code ec;
   try {
     {
-      OutputSet chunks(OutputSet::Mode::Independent);  // in place before the folder is renamed
+      OutputSet chunks(OutputSet::Mode::Independent);  // in place in the folder before it is committed
       build(tmp);
       chunks.commit();
     }
-    if (fs::exists(target, ec)) {
-      const fs::path old = make_temporary(target.parent_path() / (target.filename().string() + ".old"));
-      fs::rename(target, old, ec);
-      if (ec) {
-        discard_temporary(old);
-        fail(ErrorKind::Io, target.string() + ": cannot replace the existing store: " + ec.message());
-      }
-      try {
-        commit_temporary(tmp, target);
-      } catch (...) {
-        fs::rename(old, target, ec);  // the old store back in place
-        discard_temporary(old);
-        throw;
-      }
-      fs::remove_all(old, ec);
-      discard_temporary(old);
-    } else {
-      commit_temporary(tmp, target);
-    }
+    commit_folder(tmp, target);
   } catch (...) {
-    fs::remove_all(tmp, ec);
     discard_temporary(tmp);
     throw;
   }
@@ -243,9 +224,14 @@ void add_labels_to_image(const LabelVolume& l, const fs::path& store, const Zarr
   std::vector<std::string> names = img.labels;
   if (std::find(names.begin(), names.end(), o.label_name) == names.end()) names.push_back(o.label_name);
   std::error_code ec;
-  fs::create_directories(store / "labels", ec);
-  const fs::path target = store / "labels" / o.label_name;
-  write_store(target, [&](const fs::path& tmp) {
+  if (!fs::is_directory(store / "labels", ec)) {  // the whole labels group is new: built aside, then put in
+    write_store(store / "labels", [&](const fs::path& tmp) {
+      write_group(tmp, {{"labels", names}});
+      write_label_group(tmp, o.label_name, l, o, levels);
+    });
+    return;
+  }
+  write_store(store / "labels" / o.label_name, [&](const fs::path& tmp) {
     write_label_group(tmp.parent_path(), tmp.filename().string(), l, o, levels);
   });
   write_group(store / "labels", {{"labels", names}});

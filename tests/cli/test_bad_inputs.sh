@@ -72,6 +72,7 @@ open("in/garbage.mesh", "w").write("MeshVersionFormatted 2\nDimension 3\nVertice
 open("in/notets.mesh", "w").write("MeshVersionFormatted 2\nDimension 3\nVertices\n1\n0 0 0 0\nEnd\n")
 open("in/surface.stl", "w").write("solid x\nendsolid x\n")
 PY
+"$hewmesh" -q convert in/labels.nii.gz in/prev.zarr || fail "could not make the previous store"
 mkdir -p in/adir.vtu o_dir_missing_parent
 printf 'x' > in/afile
 
@@ -88,6 +89,8 @@ case_() {
   rm -rf o && mkdir o
   local f
   for f in prev.vtu prev.json prev.nii.gz prev.nhdr prev.raw.gz; do echo "previous $f" > "o/$f"; done
+  cp -r in/prev.zarr o/prev.zarr
+  touch -r in/labels.nii.gz $(find o/prev.zarr)
   local rc=0
   H=$hewmesh eval "$cmd" > out.txt 2> err.txt || rc=$?
   local msg; msg=$(grep -v '^Run with --help' err.txt | grep -v '^\[' | grep -v '^ *$' | tail -1 | cut -c1-160)
@@ -100,7 +103,8 @@ case_() {
   for f in prev.vtu prev.json prev.nii.gz prev.nhdr prev.raw.gz; do
     echo "previous $f" | cmp -s - "o/$f" || bad "o/$f was replaced or lost"
   done
-  local extra; extra=$(cd o && find . -type f | grep -vxE '\./prev\.(vtu|json|nii\.gz|nhdr|raw\.gz)' | head -3)
+  diff -r -q in/prev.zarr o/prev.zarr > /dev/null || bad "the store o/prev.zarr was replaced or changed"
+  local extra; extra=$(cd o && find . -type f | grep -vxE '\./prev\.(vtu|json|nii\.gz|nhdr|raw\.gz)' | grep -v '^\./prev\.zarr/' | head -3)
   [[ -z $extra ]] || bad "partial output in o/: $extra"
   local shown=${cmd//\$H /hewmesh }
   rows+=("| $n | $kind | \`${shown//|/\\|}\` | $rc | ${msg//|/\\|} |")
@@ -196,6 +200,7 @@ case_ filesystem 2 '$H mesh in/labels.nii.gz -o o/prev.vtu --type hex --report o
 case_ filesystem 2 '$H improve in/mesh.vtu -o o/prev.vtu --max-passes 1 --report o/missing/r.json'
 case_ filesystem 2 '$H smooth in/mesh.vtu -o o/prev.vtu --steps 2 --report o/missing/r.json'
 case_ filesystem 2 '$H segment in/image.nii.gz -o o/prev.nii.gz --max-iter 2 --report o/missing/r.json'
+case_ filesystem 2 '$H segment in/image.nii.gz -o o/prev.zarr --max-iter 2 --report o/missing/r.json'
 case_ filesystem 2 '$H convert in/image.nii o/missing/x.nii.gz'
 case_ filesystem 2 '$H run in/image.nii.gz -o in/afile'
 case_ filesystem 2 '(trap "" XFSZ; ulimit -f 16; exec $H mesh in/labels.nii.gz -o o/prev.vtu --report o/prev.json)'

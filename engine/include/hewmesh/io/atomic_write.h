@@ -29,7 +29,15 @@ std::filesystem::path make_temporary(const std::filesystem::path& target);
 void commit_temporary(const std::filesystem::path& temporary, const std::filesystem::path& target);
 void discard_temporary(const std::filesystem::path& temporary) noexcept;
 
-// Unlinks every temporary still in flight. Async-signal-safe (unlink on a fixed-size table).
+// For a folder built complete at `temporary` (from make_temporary; e.g. a Zarr store): queued in the
+// thread's open OutputSet, or put in place now when none is open. Putting it in place moves an existing
+// folder at `target` aside, renames the new one in and only then removes the old one (restored when the
+// rename fails). A folder not committed is removed with its contents.
+void commit_folder(const std::filesystem::path& temporary, const std::filesystem::path& target);
+
+// Unlinks every temporary still in flight; a temporary folder is removed with its contents (a few
+// levels deep, as a store is). Meant for the interrupt path: no allocation, no locks (a fixed-size table,
+// unlink/rmdir and directory streams).
 void remove_pending_temporaries() noexcept;
 // True while temporaries are being renamed into place (a signal handler waits for that to end, so that a
 // set is not left half renamed).
@@ -50,11 +58,12 @@ class OutputSet {
   void commit();
   // The current set of the calling thread, or nullptr.
   static OutputSet* current() noexcept;
-  void add(const std::filesystem::path& temporary, const std::filesystem::path& target);
+  void add(const std::filesystem::path& temporary, const std::filesystem::path& target, bool folder = false);
 
  private:
   struct Entry {
     std::filesystem::path temporary, target;
+    bool folder = false;
   };
   std::vector<Entry> entries_;
   OutputSet* outer_;
