@@ -62,13 +62,21 @@ set_tests_properties("cli: test_interrupts" "cli: test_run_interrupt" PROPERTIES
 # Python tests: each tests/python/test_*.py under pytest with the module from build/python, compared with
 # the hewmesh command ($HEWMESH_BIN); skipped (77) when the module is not built or pytest is missing.
 file(GLOB HEWMESH_PYTHON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+# In a sanitised build (HEWMESH_SANITIZE) the module needs the ASan runtime loaded first in an
+# uninstrumented Python; Python's own allocations at exit are not ours to check for leaks.
+set(HEWMESH_PYTHON_SANITIZE_ENV "")
+if(HEWMESH_SANITIZE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                  OUTPUT_VARIABLE HEWMESH_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(HEWMESH_PYTHON_SANITIZE_ENV ";LD_PRELOAD=${HEWMESH_LIBASAN};ASAN_OPTIONS=halt_on_error=1:detect_leaks=0")
+endif()
 foreach(t IN LISTS HEWMESH_PYTHON_TESTS)
   get_filename_component(n ${t} NAME_WE)
   if(TARGET _hewmesh)
     add_test(NAME "python: ${n}" COMMAND ${HEWMESH_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python/pytest_or_skip.py ${t}
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
     set_tests_properties("python: ${n}" PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT
-      "${HEWMESH_TEST_ENV};PYTHONPATH=${PROJECT_BINARY_DIR}/python;HEWMESH_BIN=$<TARGET_FILE:hewmesh>")
+      "${HEWMESH_TEST_ENV};PYTHONPATH=${PROJECT_BINARY_DIR}/python;HEWMESH_BIN=$<TARGET_FILE:hewmesh>${HEWMESH_PYTHON_SANITIZE_ENV}")
   else()
     add_test(NAME "python: ${n}" COMMAND sh -c "echo 'skipped: the hewmesh Python module is not built'; exit 77")
     set_tests_properties("python: ${n}" PROPERTIES SKIP_RETURN_CODE 77)
