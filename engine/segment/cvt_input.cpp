@@ -17,6 +17,7 @@ double validate_segment_params(const SegmentParams& p) {
   if (p.bias_degree < 1 || p.bias_degree > 7) bad("the bias-field degree must be in [1, 7]");
   if (p.bias_max_degree < 1 || p.bias_max_degree > 7) bad("the highest candidate bias-field degree must be in [1, 7]");
   if (!(p.pv_max_shift >= 0 && p.pv_max_shift <= 0.5)) bad("the largest volume threshold shift must be in [0, 0.5]");
+  if (!std::isfinite(p.noise_filter_target) || p.noise_filter_target < 0) bad("the noise filter target must be >= 0");
   if (p.bias_trial_refits < 0) bad("the trial bias-field refits must be >= 0");
   if (p.bias_strong_degree < 0 || p.bias_strong_degree > 7) bad("the strong bias-field degree must be in [0, 7]");
   if (!(p.bias_strong_log_sd >= 0)) bad("the strong-field threshold must be >= 0");

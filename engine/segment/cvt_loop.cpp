@@ -6,6 +6,7 @@
 #include <hewmesh/segment/edge_lambda.h>
 #include <hewmesh/segment/finish_segmentation.h>
 #include <hewmesh/segment/initial_centroids.h>
+#include <hewmesh/segment/noise_filter.h>
 #include <hewmesh/segment/pv_volumes.h>
 #include <hewmesh/segment/ring_counts.h>
 #include <hewmesh/segment/volume_assignment.h>
@@ -23,8 +24,16 @@ CvtStart start_segmentation(const Volume& image, const LabelVolume* mask, const 
   validate_segment_params(p);
   s.input = prepare_cvt_input(image, mask);
   s.threads = core::detail::resolve_threads(p.threads);
-  s.centroids = initial_centroids(s.input, p);
   SegmentReport& r = s.report;
+  if (p.noise_filter_target > 0) {
+    NoiseFilterParams fp;
+    fp.target = p.noise_filter_target;
+    const NoiseFilterChoice fc = choose_noise_filter(s.input, p.classes, fp);
+    filter_intensities(s.input, fc.weight, s.threads);
+    r.noise_to_contrast = fc.noise_to_contrast;
+    r.noise_filter_weight = fc.weight;
+  }
+  s.centroids = initial_centroids(s.input, p);
   s.lambda = resolve_lambda(p, s.input, r);
   s.edge_table = edge_weight_table(s.lambda, static_cast<int>(ring_offsets(p.omega).size()));
   r.method = p.method;

@@ -15,6 +15,8 @@ json segment_report_json(const segment::SegmentReport& r) {
   j["classes"] = r.classes;
   j["lambda"] = r.lambda;
   j["noise_sigma"] = r.noise_sigma;
+  j["noise_to_contrast"] = r.noise_to_contrast;
+  j["noise_filter_weight"] = r.noise_filter_weight;
   j["omega"] = r.omega;
   j["seed"] = r.seed;
   j["init"] = r.init;

@@ -34,7 +34,7 @@ namespace {
 struct SegmentOptions {
   std::string input, output, mask, report, method = "hewcvt", bias = "auto", init, interior = "on", pv_volumes = "on";
   int classes = 4, omega = 1, max_iter = 50;
-  std::optional<double> lambda, lambda_noise, pv_max_shift;
+  std::optional<double> lambda, lambda_noise, pv_max_shift, denoise;
   std::optional<int> bias_degree, bias_strong_degree, bias_iterations, bias_max_degree, random_candidates;
   std::optional<uint64_t> seed;
   io::ReadOptions read;
@@ -83,6 +83,9 @@ void add_segment_options(CLI::App* cmd, SegmentOptions& o) {
   cmd->add_option("--pv-max-shift", o.pv_max_shift,
                   "--pv-volumes on: the largest shift of a class boundary, as a fraction of the gap between the two centroids, "
                   "[0, 0.5] (default 0.035)");
+  cmd->add_option("--denoise", o.denoise,
+                  "before segmenting, smooth the intensities just enough to bring the noise to this fraction of the smallest "
+                  "tissue contrast; images below it are unchanged; 0 = off (the paper) (default 0.14)");
   add_read_options(cmd, o.read);
 }
 
@@ -98,6 +101,7 @@ segment::SegmentParams to_params(const SegmentOptions& o) {
   p.interior_centroids = o.interior == "on";
   p.pv_volumes = o.pv_volumes == "on";
   if (o.pv_max_shift) p.pv_max_shift = *o.pv_max_shift;
+  if (o.denoise) p.noise_filter_target = *o.denoise;
   if (o.lambda_noise) {
     p.lambda_noise_scale = *o.lambda_noise;
     if (*o.lambda_noise == 0) p.lambda_noise_scale_no_bias = 0;  // 0: a fixed λ, with the bias off too

@@ -27,9 +27,12 @@ double sa_of(const segment::SegmentResult& r, const test::Phantom& p) {
   return segment::evaluate_segmentation(r.labels, p.truth, nullptr, 4).sa;
 }
 // bias: the field forced on (--bias on); the data-selected field has its own tests (test_bias_selection.cpp).
+// These tests are about the iteration on the given intensities: the noise filter, which would smooth the
+// noisier phantoms first, is off (it has its own tests, test_noise_filter.cpp).
 segment::SegmentParams params(segment::SegmentMethod m, bool bias = false) {
   segment::SegmentParams p;
   p.method = m;
+  p.noise_filter_target = 0;
   p.bias = bias;
   p.bias_select = false;
   p.threads = 2;

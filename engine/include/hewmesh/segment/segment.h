@@ -110,6 +110,10 @@ struct SegmentParams {
   // The largest threshold shift of the volume-unbiased assignment, as a fraction of the gap between the
   // two generators (VolumeAssignmentParams::max_shift), in [0, 0.5].
   double pv_max_shift = 0.035;
+  // Beyond the paper: before the iteration, smooth the intensities just enough to bring the noise-to-
+  // contrast ratio down to this target (choose_noise_filter and filter_intensities in noise_filter.h);
+  // an image below it is not changed. ≥ 0; 0: off (the paper).
+  double noise_filter_target = 0.14;
   bool merge = true;               // step (4)
   int64_t min_segment_voxels = 0;  // ≥ 0: merge components smaller than this; 0: default_min_segment(grid)
   int threads = 0;                 // CPU threads; 0 = all hardware threads
@@ -126,7 +130,11 @@ struct SegmentReport {
   SegmentMethod method = SegmentMethod::HEWCVT;
   int classes = 0;
   double lambda = 0;                   // the λ used, [0,1]² units (0 for k-means)
-  double noise_sigma = 0;              // σ̂ in [0,1] units (0 when not estimated)
+  double noise_sigma = 0;              // σ̂ in [0,1] units (0 when not estimated; after the noise filter)
+  // The noise filter (noise_filter.h): the noise-to-contrast ratio before it (0: not measured) and the
+  // tap weight used (0: the intensities were not filtered).
+  double noise_to_contrast = 0;
+  double noise_filter_weight = 0;
   int omega = 0;
   uint64_t seed = 0;
   std::string init;
