@@ -20,6 +20,7 @@ using detail::kOutside;
 using detail::PaddedLabels;
 
 constexpr uint8_t kMaxChanges = 4;  // relabellings per voxel during repair
+constexpr int64_t kNoCandidate = -2;  // Mesher::relabel_one: no voxel of the cell may change
 
 // Corners of the six faces of a cell in cyclic order.
 constexpr std::array<std::array<int, 4>, 6> kCellFaces = [] {
@@ -79,6 +80,7 @@ class Mesher {
         if (!prm_.repair || sweep >= prm_.max_repair_sweeps) report_problem(c, pr);
         if (resolve(c, pr) < 0) report_problem(c, pr);
         rep.repaired_voxels++;
+        rep.forbidden_fallbacks = fallbacks_;
         // Re-examine every cell that shares a voxel with this one (a filled cell changed all eight).
         for (int dz = -1; dz <= 1; ++dz)
           for (int dy = -1; dy <= 1; ++dy)
@@ -125,7 +127,7 @@ class Mesher {
       for (int s = 6; s >= 1; --s)
         for (const auto& [p, to] : by_support[static_cast<std::size_t>(s)]) {
           const uint32_t from = L_[p];
-          if (!surplus(from) || !deficit(to)) continue;
+          if (!surplus(from) || !deficit(to) || !may_take(p, to)) continue;
           L_.lab[static_cast<std::size_t>(p)] = to;
           if (!clean_around(p)) {
             L_.lab[static_cast<std::size_t>(p)] = from;
@@ -203,6 +205,7 @@ class Mesher {
   const DualContourHexParams& prm_;
   PaddedLabels L_;
   std::vector<uint8_t> frozen_;
+  int64_t fallbacks_ = 0;
  public:
   int64_t filled_cells_ = 0;
  private:
@@ -229,12 +232,28 @@ class Mesher {
     }
     return true;
   }
-  // The least supported corner of `candidates` that may change (inside the grid, changed < kMaxChanges times).
-  int pick(int64_t c, uint32_t candidates) const {
+  // Labels a and b are a forbidden pair.
+  bool forbidden(uint32_t a, uint32_t b) const {
+    for (const core::MaterialPair& f : prm_.forbidden)
+      if ((f.a == a && f.b == b) || (f.a == b && f.b == a)) return true;
+    return false;
+  }
+  // Voxel p may take label `to` without sharing a face with a label forbidden next to it.
+  bool may_take(int64_t p, uint32_t to) const {
+    if (prm_.forbidden.empty()) return true;
+    for (int a = 0; a < 3; ++a)
+      for (int64_t q : {p + L_.stride[static_cast<std::size_t>(a)], p - L_.stride[static_cast<std::size_t>(a)]})
+        if (L_[q] != kOutside && L_[q] != to && forbidden(to, L_[q])) return false;
+    return true;
+  }
+  // The least supported corner of `candidates` that may change (inside the grid, changed < kMaxChanges
+  // times) and, when `to` is a label, may take it (may_take).
+  int pick(int64_t c, uint32_t candidates, uint32_t to = kOutside) const {
     int best = -1, best_s = 99;
     for (int b = 0; b < 8; ++b) {
       const int64_t p = L_.corner(c, b);
-      if ((candidates & (1u << b)) && L_[p] != kOutside && frozen_[static_cast<std::size_t>(p)] < kMaxChanges) {
+      if ((candidates & (1u << b)) && L_[p] != kOutside && frozen_[static_cast<std::size_t>(p)] < kMaxChanges &&
+          (to == kOutside || may_take(p, to))) {
         const int s = support(p);
         if (s < best_s) best = b, best_s = s;
       }
@@ -244,29 +263,55 @@ class Mesher {
 
   // Relabels one voxel so that the problem goes away: a neighbour takes the material or, when none may
   // change, one of the material's voxels takes its most common other face-neighbour label. Each voxel
-  // changes at most kMaxChanges times, so repair ends. Returns the voxel, or -1 when nothing may change.
+  // changes at most kMaxChanges times, so repair ends. With forbidden pairs, the choices that keep them
+  // apart come first (a neighbour, a voxel of the material, a cell fill), then the unconstrained ones.
+  // Returns the voxel, or -1 when nothing may change.
   int64_t resolve(int64_t c, const Problem& pr) {
-    int b = pick(c, pr.add);
-    uint32_t to = pr.material;
-    if (b < 0) {
-      b = pick(c, pr.remove);
-      if (b < 0) return fill_cell(c);
-      const int64_t p = L_.corner(c, b);
-      std::array<std::pair<uint32_t, int>, 6> votes{};
-      int nv = 0;
-      for (int a = 0; a < 3; ++a)
-        for (int64_t q : {p + L_.stride[static_cast<std::size_t>(a)], p - L_.stride[static_cast<std::size_t>(a)]}) {
-          const uint32_t l = L_[q];
-          if (l == pr.material || l == kOutside) continue;
-          int k = 0;
-          while (k < nv && votes[static_cast<std::size_t>(k)].first != l) ++k;
-          if (k == nv) votes[static_cast<std::size_t>(nv++)] = {l, 0};
-          votes[static_cast<std::size_t>(k)].second++;
-        }
-      if (nv == 0) return -1;
-      to = std::max_element(votes.begin(), votes.begin() + nv, [](const auto& x, const auto& y) {
+    if (!prm_.forbidden.empty()) {
+      if (const int64_t p = relabel_one(c, pr, true); p >= 0) return p;
+      if (const int64_t p = fill_cell(c, true); p >= 0) return p;
+      fallbacks_++;
+    }
+    const int64_t p = relabel_one(c, pr, false);
+    return p == kNoCandidate ? fill_cell(c, false) : p;
+  }
+
+  // The most common face-neighbour label of voxel p other than `material` (and, when `keep`, one that p
+  // may take), or kOutside when there is none.
+  uint32_t neighbour_vote(int64_t p, uint32_t material, bool keep) const {
+    std::array<std::pair<uint32_t, int>, 6> votes{};
+    int nv = 0;
+    for (int a = 0; a < 3; ++a)
+      for (int64_t q : {p + L_.stride[static_cast<std::size_t>(a)], p - L_.stride[static_cast<std::size_t>(a)]}) {
+        const uint32_t l = L_[q];
+        if (l == material || l == kOutside || (keep && !may_take(p, l))) continue;
+        int k = 0;
+        while (k < nv && votes[static_cast<std::size_t>(k)].first != l) ++k;
+        if (k == nv) votes[static_cast<std::size_t>(nv++)] = {l, 0};
+        votes[static_cast<std::size_t>(k)].second++;
+      }
+    if (nv == 0) return kOutside;
+    return std::max_element(votes.begin(), votes.begin() + nv, [](const auto& x, const auto& y) {
              return x.second < y.second || (x.second == y.second && x.first > y.first);
            })->first;
+  }
+
+  // One relabelling for the problem (keep: only those keeping the forbidden pairs apart). Returns the
+  // voxel, kNoCandidate when no voxel may change, -1 when the material's voxel has no label to take.
+  int64_t relabel_one(int64_t c, const Problem& pr, bool keep) {
+    int b = pick(c, pr.add, keep ? pr.material : kOutside);
+    uint32_t to = pr.material;
+    if (b < 0) {
+      // The material's voxels, least supported first, until one has a label it may take.
+      uint32_t left = pr.remove;
+      for (to = kOutside; to == kOutside;) {
+        b = pick(c, left);
+        if (b < 0) return kNoCandidate;
+        to = neighbour_vote(L_.corner(c, b), pr.material, keep);
+        left &= ~(1u << b);
+        if (!keep) break;
+      }
+      if (to == kOutside) return -1;
     }
     const int64_t p = L_.corner(c, b);
     L_.lab[static_cast<std::size_t>(p)] = to;
@@ -275,8 +320,9 @@ class Mesher {
   }
 
   // Last resort where single relabellings went round in circles: the whole cell takes its most common
-  // label (outside voxels stay). Returns a voxel of the cell, or -1 when the cell is all outside.
-  int64_t fill_cell(int64_t c) {
+  // label (outside voxels stay; keep: only when no changed voxel then faces a label forbidden next to
+  // it). Returns a voxel of the cell, or -1 when the cell is all outside (or keep refuses).
+  int64_t fill_cell(int64_t c, bool keep) {
     std::array<uint32_t, 8> l;
     int best = -1, best_n = 0;
     for (int b = 0; b < 8; ++b) l[static_cast<std::size_t>(b)] = L_[L_.corner(c, b)];
@@ -286,8 +332,15 @@ class Mesher {
       if (n > best_n) best = b, best_n = n;
     }
     if (best < 0) return -1;
+    const uint32_t to = l[static_cast<std::size_t>(best)];
     for (int b = 0; b < 8; ++b)
-      if (l[static_cast<std::size_t>(b)] != kOutside) L_.lab[static_cast<std::size_t>(L_.corner(c, b))] = l[static_cast<std::size_t>(best)];
+      if (l[static_cast<std::size_t>(b)] != kOutside) L_.lab[static_cast<std::size_t>(L_.corner(c, b))] = to;
+    if (keep)
+      for (int b = 0; b < 8; ++b)
+        if (l[static_cast<std::size_t>(b)] != kOutside && !may_take(L_.corner(c, b), to)) {
+          for (int k = 0; k < 8; ++k) L_.lab[static_cast<std::size_t>(L_.corner(c, k))] = l[static_cast<std::size_t>(k)];
+          return -1;
+        }
     filled_cells_++;
     return L_.corner(c, best);
   }

@@ -10,6 +10,7 @@
 #include <hewmesh/mesh/mesh_hex_octree.h>
 #include <hewmesh/pipeline/device_policy.h>
 #include <hewmesh/pipeline/mesh_postprocess.h>
+#include <hewmesh/segment/head_tissues.h>
 
 #include <fmt/format.h>
 
@@ -29,6 +30,8 @@ HexMesh mesh_hex_on_grid(const PipelineParams& p, const LabelVolume& mesh_labels
                          const Progress& progress, mesh::MeshHexReport& r, flow::SmoothHexInterfacesReport& sr, json& adaptive) {
   mesh::MeshHexParams hp;
   hp.pillow = p.pillow;
+  // The repair of non-manifold voxels keeps the head's rules (the grid's topology step made them hold).
+  if (p.head) hp.contour.forbidden = segment::head_forbidden_contacts(p.head->allow_openings);
   flow::SmoothHexInterfacesParams sp;
   sp.flow.flow = p.flow;
   sp.flow.steps = p.flow_steps;
@@ -98,6 +101,7 @@ HexResult make_hex(const PipelineParams& p, const LabelVolume& labels, const Lab
   double deviation = 0;
   json mats = hex_materials_json(q, labels, deviation);
   out.mesh_hex = {{"vertices", q.vertices},
+
                   {"volume_deviation_max_percent", deviation},
                   {"elements", q.elements},
                   {"materials", mats},

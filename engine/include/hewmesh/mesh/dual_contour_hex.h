@@ -21,6 +21,12 @@
 // neighbours of the labels that shrank, one voxel at a time and only where every cell around it stays
 // manifold and untwisted, until each label has its input count or no such voxel is left. A configuration that cannot be resolved (or is left after max_repair_sweeps) is an
 // Error(InvalidInput) naming the voxel (x, y, z) and material; with repair off the first one is.
+// Forbidden contacts: a voxel that repair or rebalancing relabels to l must not then share a face with
+// a voxel of a label that `forbidden` pairs with l (tissues that a field solver needs kept apart, such
+// as the head rules of segment/head_tissues.h). Repair takes the first of: a neighbour that may take
+// the material, one of the material's voxels that may take another neighbour label, a cell fill that
+// creates no such face; only when none exists does it fall back to the unconstrained choice (reported
+// as forbidden_fallbacks). Rebalancing never makes such a face.
 //
 // Dual vertices moved towards mass centres can flatten hexes. With keep_positive, a moved vertex of any
 // hex whose scaled Jacobian falls to min_scaled_jacobian or below goes back to its cell centre, until no
@@ -28,6 +34,7 @@
 // positively oriented (hex_mesh.h) also for left-handed voxel_to_world. Label 0 is not meshed unless
 // mesh_background. Throws Error(InvalidInput) for an empty grid or a constant volume.
 #pragma once
+#include <hewmesh/core/material_contacts.h>
 #include <hewmesh/hex_mesh.h>
 #include <hewmesh/mesh/dual_contour_tet.h>  // MaterialStats
 #include <hewmesh/volume.h>
@@ -48,12 +55,14 @@ struct DualContourHexParams {
   int max_repair_sweeps = 1000;
   bool keep_volumes = true;         // after repair, relabel further voxels so that every label keeps
                                     // its input voxel count where the topology allows (see above)
+  std::vector<core::MaterialPair> forbidden;  // label pairs the relabelling must not bring face to face
 };
 
 struct DualContourHexReport {
   int64_t vertices = 0, hexes = 0;
   int64_t repaired_voxels = 0;      // voxels relabelled to make every material's boundary manifold
   int64_t rebalanced_voxels = 0;    // further voxels relabelled to give each label back its input count
+  int64_t forbidden_fallbacks = 0;  // repairs that found no choice keeping the forbidden pairs apart
   int64_t moved_vertices = 0;       // dual vertices moved towards their mass centre
   int64_t recentred_vertices = 0;   // of those, put back at the centre to keep hexes positive
   std::vector<MaterialStats> materials;  // meshed materials, ascending (voxels of the input, before repair)
