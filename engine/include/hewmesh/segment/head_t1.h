@@ -10,7 +10,9 @@
 //      tissue of the same intensity, the largest component, dilated back by brain_erosion_mm + ½ mm
 //      within those classes, holes (ventricles) filled;
 //   4. intracranial volume (ICV): the brain closed by a ball of sulcal_closing_mm (sulci and fissures
-//      hold CSF), holes filled slice by slice, plus the fluid voxels connected to it within
+//      hold CSF, and so do the basal cisterns between the temporal lobes, the brainstem and the
+//      cerebellum, gaps of one to two centimetres that a smaller ball leaves open, where the dark CSF
+//      would otherwise be taken for skull), holes filled slice by slice, plus the fluid voxels connected to it within
 //      csf_reach_mm (the subarachnoid CSF over the brain is a few mm thick; the reach stops the CSF from
 //      running into the scalp where the skull is thin);
 //   5. brain tissues: HEWCVT with 3 classes inside the ICV (CSF, GM, WM by increasing intensity);
@@ -33,7 +35,7 @@ struct HeadT1Params {
   int coarse_iterations = 20;      // step 1's iteration cap, ≥ 1
   double deep_mm = 30;             // step 2, > 0
   double brain_erosion_mm = 1.5;   // step 3, ≥ 0
-  double sulcal_closing_mm = 6;    // step 4, ≥ 0
+  double sulcal_closing_mm = 12;   // step 4, ≥ 0
   double csf_reach_mm = 4;         // step 4, ≥ 0
   double skull_reach_mm = 15;      // step 6, > 0
   double brain_extracted_fraction = 0.75;  // in (0, 1]
