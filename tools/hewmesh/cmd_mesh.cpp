@@ -20,6 +20,7 @@
 #include <hewmesh/core/check_tet_mesh.h>
 #include <hewmesh/core/material_contacts.h>
 #include <hewmesh/segment/head_tissues.h>
+#include <hewmesh/segment/head_topology.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
 #include <hewmesh/mesh/dual_contour_tet_adaptive.h>
 #include <hewmesh/mesh/material_surfaces.h>
@@ -63,8 +64,18 @@ struct MeshArgs {
   FlowOptions flow;             // --flow (default none here), --steps, --dt: GHO smoothing after meshing
   std::string improve = "off";  // tets: quality improvement after the smoothing
   int step = 1;                 // --step: mesh the labels downsampled by this factor (volumes against the input's voxels)
+  bool head = false;            // --head: the labels are a head model's tissues (segment/head_tissues.h)
   TissueOptions tissues;        // --tissues, --prob, --tags, ...
 };
+
+// The labels on the meshing grid (--step); with --head the head's rules enforced there (as hewmesh run
+// --head does on its grid: the majority vote can thin a layer away; on labels that keep the rules
+// already, as segment --head writes them at step 1, this changes nothing).
+LabelVolume grid_labels(const MeshArgs& a, const LabelVolume& input) {
+  LabelVolume labels = pipeline::meshing_grid(input, a.step);
+  if (a.head) segment::enforce_head_topology(labels);
+  return labels;
+}
 
 // The labels to mesh: LABELS as they are, or relabelled by --tissues, or the arg-max of --prob's maps;
 // table gets the tissue table (made up from --prob's names without --tissues), report its section.
@@ -100,12 +111,13 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     o.write = mesh_write_options(a.tissues, table);
     o.step = a.step;
     o.source = &input;
-    mesh_hex_command(g, pipeline::meshing_grid(input, a.step), o);
+    if (a.head) o.forbidden = segment::head_forbidden_contacts(false);
+    mesh_hex_command(g, grid_labels(a, input), o);
     return;
   }
   const auto format = io::mesh_format(a.out);  // refuse a bad extension before the work
   const LabelVolume input = input_labels(a, table, tissue_report);
-  const LabelVolume labels = pipeline::meshing_grid(input, a.step);
+  const LabelVolume labels = grid_labels(a, input);
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
   mesh::DualContourTetReport dc;
   TetMesh m;
@@ -354,6 +366,10 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   cmd->add_flag("--mesh-background", a->dc.mesh_background, "also mesh label 0");
+  cmd->add_flag("--head", a->head,
+                "the labels are a head model's (segment --head: 1 scalp, 2 skull, 3 CSF, 4 GM, 5 WM, 6 eyes, 7 air): the head's "
+                "topology rules are enforced on the meshing grid (as run --head does), and the hex repair keeps the tissues the "
+                "rules forbid to touch apart");
   cmd->add_option("--step", a->step,
                   "mesh the labels on a grid this many voxels coarser (majority vote keeping each label's volume); volumes are "
                   "reported against the input's voxels; 1 = full resolution")

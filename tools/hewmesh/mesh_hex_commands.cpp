@@ -34,6 +34,7 @@ void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const M
   p.pillow = o.pillow;
   p.contour.repair = o.repair;
   p.contour.mesh_background = o.mesh_background;
+  p.contour.forbidden = o.forbidden;
   p.mass_centre_weight = o.mass_centre_weight;
   mesh::MeshHexReport r;
   mesh::MeshHexAdaptiveReport ar;

@@ -3,11 +3,13 @@
 // pillowing, boundary smoothing, scaled-Jacobian optimisation), its report, and the hex quality and
 // invariant reports of a hex mesh read back.
 #pragma once
+#include <hewmesh/core/material_contacts.h>
 #include <hewmesh/hex_mesh.h>
 #include <hewmesh/io/mesh_io.h>
 #include <hewmesh/volume.h>
 
 #include <string>
+#include <vector>
 
 #include "commands.h"
 #include "flow_options.h"
@@ -28,6 +30,7 @@ struct MeshHexOptions {
   int step = 1;                        // --step the labels were downsampled by (for the report)
   const LabelVolume* source = nullptr;  // with step > 1: the labels before, whose voxels the volumes are against
   io::MeshWriteOptions write;           // --tissues, --tags: how the mesh file names the tissues
+  std::vector<core::MaterialPair> forbidden;  // --head: label pairs the hex repair keeps apart
 };
 
 void mesh_hex_command(const GlobalOptions& g, const LabelVolume& labels, const MeshHexOptions& o);
