@@ -83,6 +83,18 @@ StageEnd labels_from_elsewhere(RunState& s) {
   return {fmt::format("{} -> labels.nii.gz ({} tissues)", what, table.tissues.size())};
 }
 
+// The head tissue table for the run's head labels (made here or reused). SimNIBS has no air tissue: its
+// head models leave the cavities out of the mesh, and so does this.
+void adopt_head_tissues(RunState& s) {
+  s.tissues = head_tissue_table();
+  if (s.p.tags == io::MeshTags::SimNIBS) {
+    for (uint16_t& l : s.labels.data)
+      if (l == segment::kHeadAir) l = segment::kHeadBackground;
+    std::erase_if(s.tissues.tissues, [](const core::Tissue& t) { return t.label == segment::kHeadAir; });
+  }
+  adopt_tissues(s, false, "the head model");
+}
+
 // The head model's tissues (segment_head) as the run's labels, named by the head tissue table.
 StageEnd segment_head_image(RunState& s, const Progress& progress) {
   segment::HeadParams hp = *s.p.head;
@@ -99,14 +111,7 @@ StageEnd segment_head_image(RunState& s, const Progress& progress) {
   };
   segment::HeadResult r = segment::segment_head(s.image, hp);
   s.labels = std::move(r.labels);
-  s.tissues = head_tissue_table();
-  // SimNIBS has no air tissue: its head models leave the cavities out of the mesh, and so does this.
-  if (s.p.tags == io::MeshTags::SimNIBS) {
-    for (uint16_t& l : s.labels.data)
-      if (l == segment::kHeadAir) l = segment::kHeadBackground;
-    std::erase_if(s.tissues.tissues, [](const core::Tissue& t) { return t.label == segment::kHeadAir; });
-  }
-  adopt_tissues(s, false, "the head model");
+  adopt_head_tissues(s);
   s.writes.add("segment", [copy = std::make_shared<const LabelVolume>(s.labels), path = s.dir / "labels.nii.gz"] {
     io::write_labels(*copy, path);
   });
@@ -206,7 +211,8 @@ StageEnd reuse_labels(RunState& s, const Progress&) {
   if (!s.labels.grid.same_geometry(s.image.grid))
     fail(ErrorKind::InvalidInput, f.string() + ": its grid differs from the input's; rerun from segment");
   s.json()["stages"]["segment"] = {{"reused", "labels.nii.gz"}};
-  if (const nlohmann::json j = adopt_tissues(s, true, f.string()); !j.empty()) s.json()["stages"]["segment"]["tissue_table"] = j;
+  if (s.p.head) adopt_head_tissues(s);  // a head run's labels keep their head tissue table
+  else if (const nlohmann::json j = adopt_tissues(s, true, f.string()); !j.empty()) s.json()["stages"]["segment"]["tissue_table"] = j;
   s.json()["tissues"] = report_tissues(s);
   if (s.hooks.show_labels) s.hooks.show_labels(s.labels);
   return {"reused labels.nii.gz"};

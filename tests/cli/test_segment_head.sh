@@ -58,6 +58,11 @@ for mesh in ("tet", "hex"):
     assert c["contacts"] and c["forbidden"] == [], (mesh, c)
 assert r["parameters"]["head"] == "closed"
 PY
+# run --head --from mesh reuses the head labels with their tissue table (SimNIBS tags need the names).
+mkdir -p again && cp out/labels.nii.gz again/
+"$BIN" --device cpu run --head t1.nii.gz -o again --from mesh --mesh hex --flow none --formats msh --tags simnibs -q > again.log 2>&1 ||
+  { cat again.log; fail "run --head --from mesh exited $?"; }
+"$BIN" check again/hex.msh --forbid head-simnibs > again-check.log 2>&1 || { cat again-check.log; fail "run --head --from mesh: forbidden contacts"; }
 # hewmesh check --forbid: the head's rules on the SimNIBS-numbered mesh files hold; a contact that does occur fails.
 for f in tet hex; do
   "$BIN" check out/$f.vtu --forbid head-simnibs --no-intersections > chk.log 2>&1 || { cat chk.log; fail "check --forbid head-simnibs $f exited $?"; }
