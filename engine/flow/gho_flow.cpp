@@ -95,6 +95,14 @@ std::vector<double> flow_weights(const SurfaceMesh& m, const SurfaceTopology& t,
   return chi;
 }
 
+void finish_features(SurfaceMesh& m, const SurfaceTopology& t, const GhoFlowParams& p,
+                     const std::map<uint16_t, double>& target, GhoFlowReport& r) {
+  if (p.flow != FlowKind::Gho || !p.features.enabled || p.steps == 0) return;
+  r.features = sharpen_features(m.vertices, m, t, p.features);
+  if (p.preserve_volume)
+    for (int k = 0; k < 2; ++k) correct_volumes(m.vertices, m, t, target);
+}
+
 void finish_flow_report(const SurfaceMesh& m, const std::vector<Vector3d>& original, GhoFlowReport& r) {
   r.volume_after = material_volumes(m);
   double sq = 0, mx = 0;
@@ -208,6 +216,7 @@ GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p, const Pr
   // Only free vertices are written back: the frame's round trip is not exact in floating point.
   for (std::size_t i = 0; i < y.size(); ++i)
     if (topo.free[i] && p.flow != FlowKind::None) mesh.vertices[i] = frame.origin + frame.scale * y[i];
+  finish_features(mesh, topo, p, r.volume_before, r);
   finish_flow_report(mesh, original, r);
   r.seconds = t0.seconds();
   r.kernel_seconds = r.seconds;

@@ -330,6 +330,7 @@ GhoFlowReport smooth_surface_float(SurfaceMesh& mesh, const GhoFlowParams& p, ui
   if (pending_correction) timed("flow_correct", [&] { s.correct(s.pos[cur]); });
   r.kernel_seconds = tk.seconds();
   write_back_positions(arr, topo, frame, s.pos[cur], mesh);
+  finish_features(mesh, topo, p, r.volume_before, r);
   finish_flow_report(mesh, original, r);
   r.seconds = t0.seconds();
   return r;

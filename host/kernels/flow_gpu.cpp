@@ -195,6 +195,7 @@ flow::GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const fl
   }
   b_pos[cur].download(std::span<std::array<float, 4>>(host));
   flow::write_back_positions(arr, topo, frame, host, mesh);
+  flow::finish_features(mesh, topo, p, r.volume_before, r);
   flow::finish_flow_report(mesh, original, r);
   r.seconds = t0.seconds();
   return r;

@@ -6,8 +6,11 @@
 #include <hewmesh/flow/gho_flow.h>
 #include <hewmesh/flow/gho_kernels.h>
 #include <hewmesh/flow/label_surface.h>
+#include <hewmesh/flow/sharpen_features.h>
 #include <hewmesh/flow/surface_topology.h>
 
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 
 #include "flow_shapes.h"
@@ -192,4 +195,106 @@ TEST_CASE("flow names parse, and an unknown one is a clear InvalidInput error", 
     CHECK(e.kind() == ErrorKind::InvalidInput);
     CHECK(std::string(e.what()).find("taubin") != std::string::npos);
   }
+}
+
+namespace {
+
+// A cube of half-size a turned off the grid (rotations about x, y, z in degrees) in an n³ grid.
+struct TurnedCube {
+  Eigen::Matrix3d R;
+  Eigen::Vector3d centre;
+  double a;
+  TurnedCube(double half, Eigen::Vector3d deg, int n) : a(half) {
+    const double d = M_PI / 180;
+    R = (Eigen::AngleAxisd(deg.z() * d, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(deg.y() * d, Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(deg.x() * d, Eigen::Vector3d::UnitX()))
+            .toRotationMatrix();
+    centre = Eigen::Vector3d::Constant(0.5 * (n - 1) + 0.137);
+  }
+  Eigen::Vector3d local(const Eigen::Vector3d& p) const { return R.transpose() * (p - centre); }
+  double sdf(const Eigen::Vector3d& p) const {
+    return box_sdf(local(p), Eigen::Vector3d::Constant(-a), Eigen::Vector3d::Constant(a));
+  }
+  // Within 2 voxels of an edge: the two smallest of |a − |q_k|| are both below 2.
+  bool near_edge(const Eigen::Vector3d& p) const {
+    Eigen::Vector3d q = (a - local(p).cwiseAbs().array()).abs().matrix();
+    std::sort(q.data(), q.data() + 3);
+    return q(1) < 2.0;
+  }
+};
+
+struct SurfaceErrors {
+  double hausdorff = 0, face_rms = 0;
+};
+
+SurfaceErrors surface_errors(const TurnedCube& c, const SurfaceMesh& m) {
+  SurfaceErrors e;
+  double sq = 0;
+  std::size_t n = 0;
+  for (const auto& p : m.vertices) {
+    const double d = std::abs(c.sdf(p));
+    e.hausdorff = std::max(e.hausdorff, d);
+    if (!c.near_edge(p)) sq += d * d, ++n;
+  }
+  e.face_rms = std::sqrt(sq / double(std::max<std::size_t>(n, 1)));
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("on a cube turned off the grid, gho with its feature step is >= 20% closer than gho-iso in Hausdorff, as good on faces, volumes within 0.5%", "[flow][features]") {
+  const int n = 64;
+  const TurnedCube cube(17.3, {23, 31, 11}, n);
+  const SurfaceMesh input = flow::label_surface(voxelise(n, [&](const Eigen::Vector3d& p) { return cube.sdf(p) < 0; }));
+  SurfaceMesh g = input, iso = input;
+  flow::GhoFlowParams pg = flow_params(flow::FlowKind::Gho, 100);
+  pg.features.enabled = true;
+  const flow::GhoFlowReport rg = flow::smooth_surface(g, pg);
+  const flow::GhoFlowReport ri = flow::smooth_surface(iso, flow_params(flow::FlowKind::GhoIso, 100));
+  const SurfaceErrors e0 = surface_errors(cube, input), eg = surface_errors(cube, g), ei = surface_errors(cube, iso);
+  INFO("Hausdorff input " << e0.hausdorff << " gho " << eg.hausdorff << " iso " << ei.hausdorff << "; face RMS input "
+                          << e0.face_rms << " gho " << eg.face_rms << " iso " << ei.face_rms << "; features: "
+                          << rg.features.edge_vertices << " edge, " << rg.features.corner_vertices << " corner, "
+                          << rg.features.plane_vertices << " plane, " << rg.features.pinch_vertices << " pinch");
+  CHECK(eg.hausdorff <= 0.8 * ei.hausdorff);
+  CHECK(eg.face_rms <= ei.face_rms + 0.01);
+  CHECK(eg.face_rms * 3 < e0.face_rms);
+  CHECK(rg.features.edge_vertices > 0);
+  CHECK(rg.max_relative_volume_change() < 0.005);
+  CHECK(ri.max_relative_volume_change() < 0.005);
+}
+
+TEST_CASE("the feature step turns no triangle over and leaves a smooth sphere alone; off, gho is unchanged", "[flow][features]") {
+  const Sphere s;
+  SurfaceMesh m = sphere_surface(s), plain = m;
+  const double rms0 = s.rms_distance(m.vertices);
+  flow::GhoFlowParams p = flow_params(flow::FlowKind::Gho, 100);
+  p.features.enabled = true;
+  const flow::GhoFlowReport r = flow::smooth_surface(m, p);
+  flow::smooth_surface(plain, flow_params(flow::FlowKind::Gho, 100));
+  CHECK(r.features.edge_vertices + r.features.corner_vertices == 0);
+  CHECK(s.rms_distance(m.vertices) * 3 < rms0);
+  CHECK(r.max_relative_volume_change() < 0.005);
+  // Off by default: the same flow without the step is the plain flow, vertex for vertex.
+  SurfaceMesh again = sphere_surface(s);
+  flow::smooth_surface(again, flow_params(flow::FlowKind::Gho, 100));
+  CHECK(again.vertices == plain.vertices);
+  // On the turned cube, every triangle keeps its orientation.
+  const int n = 40;
+  const TurnedCube cube(9.3, {38, 13, 29}, n);
+  SurfaceMesh c = flow::label_surface(voxelise(n, [&](const Eigen::Vector3d& q) { return cube.sdf(q) < 0; }));
+  flow::smooth_surface(c, flow_params(flow::FlowKind::Gho, 100));
+  const flow::SurfaceTopology t = flow::build_surface_topology(c);
+  std::vector<Eigen::Vector3d> x = c.vertices;
+  flow::FeatureParams fp;
+  fp.enabled = true;
+  const flow::FeatureReport fr = flow::sharpen_features(x, c, t, fp);
+  CHECK(fr.edge_vertices > 0);
+  std::size_t flipped = 0;
+  for (const auto& tri : c.triangles) {
+    const Eigen::Vector3d before = (c.vertices[tri[1]] - c.vertices[tri[0]]).cross(c.vertices[tri[2]] - c.vertices[tri[0]]);
+    const Eigen::Vector3d after = (x[tri[1]] - x[tri[0]]).cross(x[tri[2]] - x[tri[0]]);
+    flipped += after.dot(before) <= 0;
+  }
+  CHECK(flipped == 0);
 }

@@ -33,6 +33,7 @@
 #pragma once
 #include <hewmesh/flow/anisotropy_weight.h>
 #include <hewmesh/flow/gho_kernels.h>
+#include <hewmesh/flow/sharpen_features.h>
 #include <hewmesh/flow/surface_topology.h>
 #include <hewmesh/progress.h>
 #include <hewmesh/surface_mesh.h>
@@ -56,6 +57,7 @@ struct GhoFlowParams {
   double dt = 0.02;               // in h̄-units (see above)
   double tangential = 2.5;        // v of eq. (11), per unit time, scaled by χ_i (features get none)
   AnisotropyParams anisotropy{};  // T and the pre-smoothing of the classified copy
+  FeatureParams features{};       // gho only: edges and corners put back after the flow (sharpen_features.h)
   bool preserve_volume = true;    // correct_volumes after each step (gho, gho-iso)
   double cfl_safety = 1.0;        // sub-step = cfl_safety · 2 / rate bound (see above)
   int max_substeps = 2;
@@ -71,6 +73,7 @@ struct GhoFlowReport {
   std::size_t scaled_vertices = 0;  // largest number of stiff vertices slowed in one step
   std::size_t free_vertices = 0, fixed_vertices = 0;
   std::array<std::size_t, 5> chi_cases{};
+  FeatureReport features{};
   std::map<uint16_t, double> volume_before, volume_after;  // mm³ per material
   double max_step_volume_drift = 0;  // largest relative volume change of one step before correction
   double rms_displacement = 0, max_displacement = 0;  // of surface vertices, mm
@@ -113,6 +116,11 @@ SubstepPlan gho_substep_plan(const std::vector<Eigen::Vector3d>& y, const Surfac
 // χ per vertex for a flow (all ones for gho-iso); fills report->chi_cases for gho.
 std::vector<double> flow_weights(const SurfaceMesh& mesh, const SurfaceTopology& topo, const GhoFlowParams& params,
                                  GhoFlowReport* report);
+// After a gho flow with params.features.enabled: sharpen_features on the mesh's vertices, then the
+// per-material volumes restored to `target` (mm³) by correct_volumes; fills report.features. Every
+// flow implementation (double, float, GPU) ends with it, in double on the CPU.
+void finish_features(SurfaceMesh& mesh, const SurfaceTopology& topo, const GhoFlowParams& params,
+                     const std::map<uint16_t, double>& target, GhoFlowReport& report);
 // Fills volumes after and displacements, given the original positions.
 void finish_flow_report(const SurfaceMesh& mesh, const std::vector<Eigen::Vector3d>& original, GhoFlowReport& report);
 

@@ -1,0 +1,312 @@
+#include <hewmesh/flow/sharpen_features.h>
+
+#include <Eigen/Dense>
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+
+namespace hewmesh::flow {
+
+using Eigen::Vector3d;
+
+namespace {
+
+constexpr double kDegree = std::numbers::pi / 180.0;
+
+struct Plane {
+  Vector3d n;
+  double d = 0;
+};
+
+// What a vertex is asked to do: move onto the feature (edge or corner), onto its nearest plane, or stay.
+struct Target {
+  enum Kind : uint8_t { None, Plane, Edge, Corner } kind = None;
+  Vector3d feature = Vector3d::Zero(), plane = Vector3d::Zero();  // the two candidate positions
+  double fraction = 1;  // of the move to the plane position that is made (demotions shorten it)
+};
+
+double mean_edge_length(const std::vector<Vector3d>& x, const SurfaceMesh& m) {
+  double sum = 0;
+  for (const auto& t : m.triangles)
+    for (int e = 0; e < 3; ++e) sum += (x[static_cast<std::size_t>(t[e])] - x[static_cast<std::size_t>(t[(e + 1) % 3])]).norm();
+  return m.triangles.empty() ? 1.0 : std::max(sum / (3.0 * double(m.triangles.size())), 1e-300);
+}
+
+std::vector<Vector3d> vertex_normals(const std::vector<Vector3d>& x, const SurfaceMesh& m) {
+  std::vector<Vector3d> n(x.size(), Vector3d::Zero());
+  for (const auto& t : m.triangles) {
+    const Vector3d c = (x[static_cast<std::size_t>(t[1])] - x[static_cast<std::size_t>(t[0])])
+                           .cross(x[static_cast<std::size_t>(t[2])] - x[static_cast<std::size_t>(t[0])]);
+    for (int k = 0; k < 3; ++k) n[static_cast<std::size_t>(t[k])] += c;
+  }
+  for (Vector3d& v : n) v = v.norm() > 1e-300 ? Vector3d(v.normalized()) : Vector3d::Zero();
+  return n;
+}
+
+// Per-thread work arrays of the neighbourhood search (seen[v] == stamp: v visited for this vertex).
+struct Scratch {
+  explicit Scratch(std::size_t nv) : seen(nv, 0) {}
+  std::vector<int32_t> nb, samples;
+  std::vector<uint32_t> seen;
+  uint32_t stamp = 0;
+};
+
+// The vertices within Euclidean distance r of vertex i, reached along mesh edges (i included).
+void neighbourhood(const std::vector<Vector3d>& x, const SurfaceTopology& t, std::size_t i, double r,
+                   std::vector<int32_t>& out, std::vector<uint32_t>& seen, uint32_t stamp) {
+  out.clear();
+  out.push_back(static_cast<int32_t>(i));
+  seen[i] = stamp;
+  for (std::size_t head = 0; head < out.size(); ++head) {
+    const auto v = static_cast<std::size_t>(out[head]);
+    for (int32_t k = t.vv_offset[v]; k < t.vv_offset[v + 1]; ++k) {
+      const int32_t j = t.vv_neighbor[static_cast<std::size_t>(k)];
+      if (seen[static_cast<std::size_t>(j)] == stamp) continue;
+      seen[static_cast<std::size_t>(j)] = stamp;
+      if ((x[static_cast<std::size_t>(j)] - x[i]).norm() <= r) out.push_back(j);
+    }
+  }
+}
+
+// Step 1: flat at the scale flat_radius.
+std::vector<uint8_t> face_samples(const std::vector<Vector3d>& x, const std::vector<Vector3d>& n, const SurfaceTopology& t,
+                                  const std::vector<uint8_t>& movable, const std::vector<uint8_t>& manifold,
+                                  double r, double cos_flat) {
+  std::vector<uint8_t> flat(x.size(), 0);
+  tbb::enumerable_thread_specific<Scratch> scratch([&] { return Scratch(x.size()); });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, x.size(), 2048), [&](const tbb::blocked_range<std::size_t>& range) {
+    Scratch& s = scratch.local();
+    for (std::size_t i = range.begin(); i < range.end(); ++i) {
+      if (!manifold[i] || !movable[i] || n[i].isZero()) continue;
+      std::vector<int32_t>& nb = s.nb;
+      neighbourhood(x, t, i, r, nb, s.seen, ++s.stamp);
+      bool ok = nb.size() > 1;
+      for (int32_t j : nb) ok = ok && n[static_cast<std::size_t>(j)].dot(n[i]) >= cos_flat;
+      flat[i] = ok;
+    }
+  });
+  return flat;
+}
+
+// A bevel: a normal between two larger planes' normals, near the great circle through them (the chamfer
+// that the voxel staircase cuts along an edge turned off the grid, flattened by the flow).
+bool is_bevel(const std::vector<Plane>& larger, const Vector3d& n) {
+  const double sin_off = std::sin(15.0 * kDegree);
+  for (std::size_t a = 0; a < larger.size(); ++a)
+    for (std::size_t b = a + 1; b < larger.size(); ++b) {
+      const Vector3d& na = larger[a].n;
+      const Vector3d& nb = larger[b].n;
+      const Vector3d axis = na.cross(nb);
+      if (axis.norm() < 1e-6) continue;
+      const double ab = na.dot(nb);
+      if (std::abs(n.dot(axis.normalized())) < sin_off && n.dot(na) > ab && n.dot(nb) > ab) return true;
+    }
+  return false;
+}
+
+// Step 2: planes from the normal clusters of the face samples near a vertex, largest first.
+std::vector<Plane> cluster_planes(const std::vector<Vector3d>& x, const std::vector<Vector3d>& n,
+                                  const std::vector<int32_t>& samples, const FeatureParams& p, double h) {
+  struct Cluster {
+    Vector3d sum = Vector3d::Zero();
+    std::vector<int32_t> members;
+  };
+  std::vector<Cluster> cs;
+  const double cos_c = std::cos(p.cluster_angle * kDegree);
+  for (int32_t j : samples) {
+    const Vector3d& nj = n[static_cast<std::size_t>(j)];
+    Cluster* best = nullptr;
+    double best_dot = cos_c;
+    for (Cluster& c : cs) {
+      const double d = c.sum.normalized().dot(nj);
+      if (d >= best_dot) best_dot = d, best = &c;
+    }
+    if (!best) best = &cs.emplace_back();
+    best->sum += nj;
+    best->members.push_back(j);
+  }
+  std::stable_sort(cs.begin(), cs.end(), [](const Cluster& a, const Cluster& b) { return a.members.size() > b.members.size(); });
+  std::vector<Plane> planes;
+  const double cos_min = std::cos(p.min_dihedral * kDegree);
+  for (const Cluster& c : cs) {
+    if (int(c.members.size()) < p.min_samples) break;
+    // The plane through the samples' centroid with the normal of least positional variance (their
+    // normals are noisier than their positions after the flow), oriented like the cluster's normals.
+    Vector3d centroid = Vector3d::Zero();
+    for (int32_t j : c.members) centroid += x[static_cast<std::size_t>(j)];
+    centroid /= double(c.members.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (int32_t j : c.members) {
+      const Vector3d dx = x[static_cast<std::size_t>(j)] - centroid;
+      cov += dx * dx.transpose();
+    }
+    Vector3d normal = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
+    if (normal.dot(c.sum) < 0) normal = -normal;
+    if (normal.dot(c.sum.normalized()) < cos_c) continue;  // samples along a line: no plane
+    Plane pl{normal, normal.dot(centroid)};
+    double sq = 0;
+    for (int32_t j : c.members) sq += std::pow(pl.n.dot(x[static_cast<std::size_t>(j)]) - pl.d, 2);
+    if (std::sqrt(sq / double(c.members.size())) > p.plane_tolerance * h) continue;
+    bool distinct = true;
+    for (const Plane& q : planes) distinct = distinct && std::abs(q.n.dot(pl.n)) <= cos_min;
+    if (distinct && !is_bevel(planes, pl.n)) planes.push_back(pl);
+  }
+  return planes;
+}
+
+// Step 3: the feature point (quadric pseudo-inverse) and the nearest-plane projection of x.
+Target feature_target(const Vector3d& x, const std::vector<Plane>& planes, const FeatureParams& p, double h) {
+  Target tg;
+  if (planes.size() < 2) return tg;
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Vector3d b = Vector3d::Zero();
+  double nearest = 1e300;
+  for (const Plane& pl : planes) {
+    const double r = pl.d - pl.n.dot(x);
+    A += pl.n * pl.n.transpose();
+    b += pl.n * r;
+    if (std::abs(r) < nearest) nearest = std::abs(r), tg.plane = x + r * pl.n;
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(A);
+  const Vector3d ev = es.eigenvalues();
+  Vector3d move = Vector3d::Zero();
+  int rank = 0;
+  for (int k = 0; k < 3; ++k)
+    if (ev(k) > 0.05 * ev(2)) move += es.eigenvectors().col(k) * (es.eigenvectors().col(k).dot(b) / ev(k)), ++rank;
+  tg.feature = x + move;
+  if (move.norm() <= p.snap * h) tg.kind = rank >= 3 ? Target::Corner : Target::Edge;
+  else if (nearest <= p.max_move * h) tg.kind = Target::Plane;
+  return tg;
+}
+
+Vector3d position_of(const Target& t, const Vector3d& x) {
+  if (t.kind == Target::Edge || t.kind == Target::Corner) return t.feature;
+  return t.kind == Target::Plane ? Vector3d(x + t.fraction * (t.plane - x)) : x;
+}
+
+// Step 4: demote the targets of triangles that would collapse or turn over, one vertex per triangle and
+// round: the one moving farthest onto an edge or corner goes to its nearest plane, else the one moving
+// farthest towards a plane goes half as far (below 1/8 it stays). After the last round every vertex of a
+// triangle still bad stays.
+std::size_t apply_targets(std::vector<Vector3d>& x, const SurfaceMesh& m, std::vector<Target>& tg) {
+  const std::vector<Vector3d> x0 = x;
+  std::size_t demoted = 0;
+  auto bad = [&](const std::array<int32_t, 3>& t) {
+    const auto a = static_cast<std::size_t>(t[0]), b = static_cast<std::size_t>(t[1]), c = static_cast<std::size_t>(t[2]);
+    const Vector3d before = (x0[b] - x0[a]).cross(x0[c] - x0[a]), after = (x[b] - x[a]).cross(x[c] - x[a]);
+    return after.dot(before) <= 0.05 * before.squaredNorm();
+  };
+  constexpr int kRounds = 10;
+  for (int round = 0; round <= kRounds; ++round) {
+    for (std::size_t i = 0; i < x.size(); ++i) x[i] = position_of(tg[i], x0[i]);
+    std::size_t count = 0;
+    for (const auto& t : m.triangles) {
+      if (!bad(t)) continue;
+      ++count;
+      if (round == kRounds) {
+        for (int32_t v : t) tg[static_cast<std::size_t>(v)].kind = Target::None;
+        continue;
+      }
+      std::size_t pick = x.size();
+      double far = -1;
+      for (bool feature : {true, false}) {
+        for (int32_t v : t) {
+          const auto i = static_cast<std::size_t>(v);
+          const bool on_feature = tg[i].kind == Target::Edge || tg[i].kind == Target::Corner;
+          if (on_feature != feature || tg[i].kind == Target::None) continue;
+          const double d = (x[i] - x0[i]).norm();
+          if (d > far) far = d, pick = i;
+        }
+        if (pick < x.size()) break;
+      }
+      if (pick == x.size()) continue;
+      Target& q = tg[pick];
+      if (q.kind != Target::Plane) q.kind = Target::Plane;
+      else if ((q.fraction *= 0.5) < 0.125) q.kind = Target::None;
+      ++demoted;
+    }
+    if (count == 0) break;
+    if (round == kRounds)
+      for (std::size_t i = 0; i < x.size(); ++i) x[i] = position_of(tg[i], x0[i]);
+  }
+  return demoted;
+}
+
+}  // namespace
+
+std::vector<uint8_t> feature_movable(const SurfaceMesh& m, const SurfaceTopology& t) {
+  std::vector<uint8_t> movable(t.free.begin(), t.free.end());
+  // A pinch: not free, one {inside, outside} pair on all its triangles, every edge at it shared by an
+  // even number (≥ 2) of them.
+  std::vector<int32_t> count;
+  for (std::size_t i = 0; i < movable.size(); ++i) {
+    if (movable[i] || t.vf_offset[i] == t.vf_offset[i + 1]) continue;
+    bool ok = true;
+    const auto pair0 = m.materials[static_cast<std::size_t>(t.vf_corner[static_cast<std::size_t>(t.vf_offset[i])] / 3)];
+    const int32_t n0 = t.vv_offset[i], n1 = t.vv_offset[i + 1];
+    count.assign(static_cast<std::size_t>(n1 - n0), 0);
+    for (int32_t k = t.vf_offset[i]; k < t.vf_offset[i + 1] && ok; ++k) {
+      const int32_t fc = t.vf_corner[static_cast<std::size_t>(k)];
+      const auto f = static_cast<std::size_t>(fc / 3);
+      ok = m.materials[f] == pair0;
+      for (int e : {1, 2}) {
+        const int32_t j = m.triangles[f][static_cast<std::size_t>((fc % 3 + e) % 3)];
+        const auto it = std::lower_bound(t.vv_neighbor.begin() + n0, t.vv_neighbor.begin() + n1, j);
+        ++count[static_cast<std::size_t>(it - (t.vv_neighbor.begin() + n0))];
+      }
+    }
+    for (int32_t c : count) ok = ok && c >= 2 && c % 2 == 0;
+    movable[i] = ok;
+  }
+  return movable;
+}
+
+FeatureReport sharpen_features(std::vector<Vector3d>& x, const SurfaceMesh& m, const SurfaceTopology& t,
+                               const FeatureParams& p) {
+  FeatureReport r;
+  if (!p.enabled || x.empty() || m.triangles.empty()) return r;
+  const double h = mean_edge_length(x, m);
+  const std::vector<uint8_t> movable = feature_movable(m, t);
+  const std::vector<Vector3d> n = vertex_normals(x, m);
+  const std::vector<uint8_t> flat =
+      face_samples(x, n, t, movable, t.free, p.flat_radius * h, std::cos(p.flat_angle * kDegree));
+  std::vector<Target> tg(x.size());
+  tbb::enumerable_thread_specific<Scratch> scratch([&] { return Scratch(x.size()); });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, x.size(), 1024), [&](const tbb::blocked_range<std::size_t>& range) {
+    Scratch& s = scratch.local();
+    for (std::size_t i = range.begin(); i < range.end(); ++i) {
+      if (!movable[i]) continue;
+      neighbourhood(x, t, i, p.radius * h, s.nb, s.seen, ++s.stamp);
+      std::vector<int32_t>& samples = s.samples;
+      samples.clear();
+      for (int32_t j : s.nb)
+        if (flat[static_cast<std::size_t>(j)]) samples.push_back(j);
+      tg[i] = feature_target(x[i], cluster_planes(x, n, samples, p, h), p, h);
+    }
+  });
+  // A pinch that no plane fit reaches goes to the centroid of its neighbours (the flow left it behind).
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (t.free[i] || !movable[i] || tg[i].kind != Target::None) continue;
+    Vector3d c = Vector3d::Zero();
+    for (int32_t k = t.vv_offset[i]; k < t.vv_offset[i + 1]; ++k) c += x[static_cast<std::size_t>(t.vv_neighbor[static_cast<std::size_t>(k)])];
+    tg[i].plane = c / double(t.vv_offset[i + 1] - t.vv_offset[i]);
+    tg[i].kind = Target::Plane;
+  }
+  r.demoted = apply_targets(x, m, tg);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    r.face_samples += flat[i];
+    if (tg[i].kind == Target::None) continue;
+    r.edge_vertices += tg[i].kind == Target::Edge;
+    r.corner_vertices += tg[i].kind == Target::Corner;
+    r.plane_vertices += tg[i].kind == Target::Plane;
+    r.pinch_vertices += !t.free[i];
+  }
+  return r;
+}
+
+}  // namespace hewmesh::flow
