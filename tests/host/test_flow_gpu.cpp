@@ -5,6 +5,7 @@
 #include <hewmesh/flow/label_surface.h>
 #include <hewmesh/gpu/flow_gpu.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 
 #include "../engine/flow_shapes.h"
@@ -126,5 +127,31 @@ TEST_CASE("GPU GHO flow and the float CPU path (the same kernels as C++) agree w
   CHECK(rg.substeps == rf.substeps);
   CHECK(rf.rms_displacement > 0.01);
   CHECK(diff < 2e-5);  // float both; lavapipe may contract to FMA and divides where C++ multiplies by 1/x
+  test::require_no_validation_messages();
+}
+
+TEST_CASE("with the feature step, the GPU GHO flow matches the CPU reference on a turned solid", "[flow][gpu][features]") {
+  HEWMESH_REQUIRE_GPU();
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix();
+  const Eigen::Vector3d c(14.1, 13.9, 14.2);
+  const SurfaceMesh shape = flow::label_surface(test::voxelise(28, [&](const Eigen::Vector3d& q) {
+    return test::box_sdf(R.transpose() * (q - c), Eigen::Vector3d::Constant(-7.3), Eigen::Vector3d::Constant(7.3)) < 0;
+  }));
+  flow::GhoFlowParams p;
+  p.steps = 100;
+  p.features.enabled = true;
+  SurfaceMesh ref = shape, gpu = shape;
+  const double edge = flow::flow_frame(shape).scale;
+  const flow::GhoFlowReport rr = flow::smooth_surface(ref, p);
+  const flow::GhoFlowReport rg = gpu::smooth_surface_gpu(ctx, gpu, p);
+  const double diff = max_difference(ref, gpu, edge);
+  INFO("max |x_gpu - x_ref| = " << diff << " edge lengths; edge vertices " << rr.features.edge_vertices << " / "
+                                << rg.features.edge_vertices);
+  CHECK(rr.features.edge_vertices > 0);
+  CHECK(rg.features.edge_vertices == rr.features.edge_vertices);
+  CHECK(diff < 1e-4);
+  CHECK(rg.max_relative_volume_change() < 1e-5);
   test::require_no_validation_messages();
 }

@@ -12,6 +12,7 @@
 // --quick: one size (half-size ~17) and the three rotations; --write-labels writes the turned cube's
 // labels (NIfTI) for `hewmesh mesh --flow` and the viewer's pictures; --svg draws the section of the cube
 // (half-size 17.3, turned 23°/31°/11°) through its centre, across its z axis, after each flow.
+#include <hewmesh/flow/anisotropy_weight.h>
 #include <hewmesh/flow/gho_flow.h>
 #include <hewmesh/flow/label_surface.h>
 #include <hewmesh/flow/surface_topology.h>
@@ -188,6 +189,20 @@ void print_row(const char* shape, double a, const char* rot, const char* flow, c
               e.n_fixed, e.h_fixed, seconds);
 }
 
+// How χ classifies the input's vertices near the true edges and on the faces (cases 1..5 of eq. 11).
+void print_chi_cases(const Placed& s, const SurfaceMesh& m, double edge_radius) {
+  const flow::SurfaceTopology topo = flow::build_surface_topology(m);
+  const std::vector<double> chi = flow::anisotropy_weights(m, topo, flow::AnisotropyParams{});
+  std::size_t count[2][3] = {};  // [edge, face][chi < 0.1, 0.1..0.9, > 0.9]
+  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+    if (!topo.free[i]) continue;
+    const bool edge = s.solid->edge_distance(s.local(m.vertices[i])) <= edge_radius;
+    ++count[edge ? 0 : 1][chi[i] < 0.1 ? 0 : (chi[i] > 0.9 ? 2 : 1)];
+  }
+  std::printf("|  |  |  | chi | edge vertices: %zu kept (chi < 0.1), %zu partly, %zu smoothed (> 0.9); face vertices: %zu, %zu, %zu |\n",
+              count[0][0], count[0][1], count[0][2], count[1][0], count[1][1], count[1][2]);
+}
+
 double run_flow(SurfaceMesh& m, flow::FlowKind k, int steps, bool features = false) {
   flow::GhoFlowParams p;
   p.flow = k;
@@ -221,6 +236,7 @@ void bench_case(const Solid& solid, double a, const Vector3d& angles, int steps,
   char rot[64];
   std::snprintf(rot, sizeof rot, "%g/%g/%g", angles.x(), angles.y(), angles.z());
   print_row(solid.name.c_str(), a, rot, "input", measure(s, input, edge_radius, voxels), 0);
+  print_chi_cases(s, input, edge_radius);
   SurfaceMesh g = input, gf = input, iso = input;
   const double tg = run_flow(g, flow::FlowKind::Gho, steps), ti = run_flow(iso, flow::FlowKind::GhoIso, steps);
   const double tf = run_flow(gf, flow::FlowKind::Gho, steps, true);

@@ -7,6 +7,7 @@
 
 #include <tbb/global_control.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 
 #include "flow_shapes.h"
@@ -101,4 +102,29 @@ TEST_CASE("float CPU GHO flow: laplace runs the reference, bad parameters are re
   bad.dt = 0;
   SurfaceMesh c = shape;
   CHECK_THROWS(flow::smooth_surface_float(c, bad));
+}
+
+TEST_CASE("with the feature step, the float CPU GHO flow still matches the double reference on a turned solid", "[flow][float][features]") {
+  // A box turned off the grid: its cuberille surface has sharp edges, bevels and pinches.
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix();
+  const Eigen::Vector3d c(14.1, 13.9, 14.2);
+  const SurfaceMesh shape = flow::label_surface(test::voxelise(28, [&](const Eigen::Vector3d& q) {
+    return test::box_sdf(R.transpose() * (q - c), Eigen::Vector3d::Constant(-7.3), Eigen::Vector3d::Constant(7.3)) < 0;
+  }));
+  flow::GhoFlowParams p;
+  p.steps = 100;
+  p.features.enabled = true;
+  SurfaceMesh ref = shape, fl = shape;
+  const double edge = flow::flow_frame(shape).scale;
+  const flow::GhoFlowReport rr = flow::smooth_surface(ref, p);
+  const flow::GhoFlowReport rf = flow::smooth_surface_float(fl, p);
+  const double diff = max_difference(ref, fl, edge);
+  INFO("max |x_float - x_ref| = " << diff << " edge lengths; edge vertices " << rr.features.edge_vertices << " / "
+                                  << rf.features.edge_vertices);
+  CHECK(rr.features.edge_vertices > 0);
+  CHECK(rf.features.edge_vertices == rr.features.edge_vertices);
+  CHECK(diff < 1e-4);
+  CHECK(rf.max_relative_volume_change() < 1e-5);
 }
