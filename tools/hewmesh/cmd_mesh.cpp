@@ -92,6 +92,7 @@ LabelVolume input_labels(const MeshArgs& a, core::TissueTable& table, json& repo
 std::string input_name(const MeshArgs& a) { return a.in.empty() ? "--prob " + a.tissues.prob : a.in; }
 
 void run_mesh(const GlobalOptions& g, MeshArgs& a) {
+  check_flow_options(a.flow);
   const core::Stopwatch clock;
   core::TissueTable table;
   json tissue_report = json::object();

@@ -27,6 +27,7 @@ struct SmoothArgs {
 };
 
 void run_smooth(const GlobalOptions& g, const SmoothArgs& a) {
+  check_flow_options(a.flow);
   io::VolumeMeshFile m = io::read_volume_mesh(a.in);
   const std::size_t elements = m.hexahedral ? m.hexes.hexes.size() : m.tets.tets.size();
   if (elements == 0) fail(ErrorKind::InvalidInput, a.in + ": no tetrahedra or hexahedra to smooth");

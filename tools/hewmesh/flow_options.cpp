@@ -1,5 +1,7 @@
 #include "flow_options.h"
 
+#include <hewmesh/error.h>
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -30,13 +32,23 @@ void add_flow_options(CLI::App* cmd, FlowOptions& o, const std::string& default_
       ->capture_default_str();
   cmd->add_option("--steps", o.steps, "flow steps (default 100 for gho, 150 for gho-iso)")->check(CLI::Range(0, 10000000));
   cmd->add_option("--dt", o.dt, "step in units of the mean edge length^5 (default 0.02)")->check(number_above(0, true));
+  cmd->add_flag("--features", o.features,
+                "after a gho flow, put back the sharp edges of flat faces (planes fitted, vertices snapped to "
+                "their edge lines; for machined or off-grid solids, off by default)");
+}
+
+void check_flow_options(const FlowOptions& o) {
+  if (o.features && o.flow != "gho")
+    fail(ErrorKind::InvalidInput, "--features: the feature step follows the gho flow only (--flow " + o.flow + " given)");
 }
 
 flow::SmoothInterfacesParams smooth_params(const FlowOptions& o) {
+  check_flow_options(o);
   flow::SmoothInterfacesParams p;
   p.flow.flow = flow::parse_flow_kind(o.flow);
   p.flow.steps = o.steps >= 0 ? o.steps : (p.flow.flow == flow::FlowKind::GhoIso ? 150 : 100);
   p.flow.dt = o.dt;
+  p.flow.features.enabled = o.features;
   return p;
 }
 
