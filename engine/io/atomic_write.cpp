@@ -28,6 +28,7 @@ std::atomic<bool> g_ready[kSlots];
 std::mutex g_slots;
 std::atomic<unsigned> g_counter{0};
 std::atomic<int> g_committing{0};
+std::atomic<bool> g_aborting{false};
 thread_local OutputSet* t_current = nullptr;
 constexpr int kTreeDepth = 8;  // how deep a temporary folder is removed (a store: group/level/chunk folders)
 
@@ -51,6 +52,21 @@ void unregister_temporary(const std::string& p) noexcept {
       return;
     }
 }
+
+// Counts a rename in progress for committing(); refuses to start one once abort_renames() was called
+// (the count is raised before the flag is read, so abort_renames() either sees this rename or stops it).
+struct RenameGuard {
+  RenameGuard() {
+    ++g_committing;
+    if (g_aborting.load()) {
+      --g_committing;
+      fail(ErrorKind::Cancelled, "interrupted");
+    }
+  }
+  ~RenameGuard() { --g_committing; }
+  RenameGuard(const RenameGuard&) = delete;
+  RenameGuard& operator=(const RenameGuard&) = delete;
+};
 
 }  // namespace
 
@@ -168,14 +184,10 @@ void write_temporary(const std::filesystem::path& tmp, const std::filesystem::pa
 }  // namespace
 
 void commit_temporary(const std::filesystem::path& tmp, const std::filesystem::path& target) {
-  ++g_committing;
-  try {
+  {
+    const RenameGuard renaming;
     rename_into_place(tmp, target);
-  } catch (...) {
-    --g_committing;
-    throw;
   }
-  --g_committing;
   sync_folder(target);
 }
 
@@ -189,14 +201,10 @@ void commit_folder(const std::filesystem::path& tmp, const std::filesystem::path
     set->add(tmp, target, true);
     return;
   }
-  ++g_committing;
-  try {
+  {
+    const RenameGuard renaming;
     place_folder(tmp, target);
-  } catch (...) {
-    --g_committing;
-    throw;
   }
-  --g_committing;
   sync_folder(target);
 }
 
@@ -214,6 +222,8 @@ void write_atomic(const std::filesystem::path& target, const std::function<void(
 
 bool committing() noexcept { return g_committing.load() > 0; }
 
+void abort_renames() noexcept { g_aborting.store(true); }
+
 OutputSet::OutputSet(Mode mode) : outer_(t_current), mode_(mode) { t_current = this; }
 
 OutputSet::~OutputSet() {
@@ -230,32 +240,34 @@ void OutputSet::add(const std::filesystem::path& temporary, const std::filesyste
 
 void OutputSet::commit() {
   if (t_current == this) t_current = outer_;
-  done_ = true;
   if (mode_ == Mode::Joined && outer_) {
+    done_ = true;
     for (auto& e : entries_) outer_->add(e.temporary, e.target, e.folder);
     return;
   }
-  ++g_committing;
   std::set<std::filesystem::path> folders;
-  std::size_t i = 0;
-  try {
-    for (; i < entries_.size(); ++i) {
-      if (entries_[i].folder) place_folder(entries_[i].temporary, entries_[i].target);
-      else rename_into_place(entries_[i].temporary, entries_[i].target);
-      folders.insert(entries_[i].target.parent_path());
+  {
+    const RenameGuard renaming;  // after an abort: throws, and the destructor removes the temporaries
+    done_ = true;
+    std::size_t i = 0;
+    try {
+      for (; i < entries_.size(); ++i) {
+        if (entries_[i].folder) place_folder(entries_[i].temporary, entries_[i].target);
+        else rename_into_place(entries_[i].temporary, entries_[i].target);
+        folders.insert(entries_[i].target.parent_path());
+      }
+    } catch (...) {
+      for (std::size_t j = i + 1; j < entries_.size(); ++j) discard_temporary(entries_[j].temporary);
+      throw;
     }
-  } catch (...) {
-    for (std::size_t j = i + 1; j < entries_.size(); ++j) discard_temporary(entries_[j].temporary);
-    --g_committing;
-    throw;
   }
-  --g_committing;
   for (const auto& f : folders) sync_folder(f / "x");
 }
 
 void remove_pending_temporaries() noexcept {
   for (int i = 0; i < kSlots; ++i)
-    if (g_ready[i].load(std::memory_order_acquire)) remove_tree(g_paths[i], kTreeDepth);
+    if (g_ready[i].load(std::memory_order_acquire))
+      for (int pass = 0; pass < 3 && ::access(g_paths[i], F_OK) == 0; ++pass) remove_tree(g_paths[i], kTreeDepth);
 }
 
 }  // namespace hewmesh::io

@@ -77,7 +77,7 @@ interrupt smooth-hex-term TERM s.vtu -- smooth "$W/hex.vtu" -o s.vtu --flow gho 
 interrupt improve INT i.vtu -- improve "$W/full.vtu" -o i.vtu --max-passes 1000 --cleanup-rounds 100 --report i.json
 interrupt convert INT c.nii.gz -- convert "$W/big.nii" c.nii.gz
 interrupt convert-term TERM c.nrrd -- convert "$W/big.nii" c.nrrd
-interrupt convert-zarr INT - -- convert "$W/big.nii" c.zarr
+interrupt convert-zarr INT - -- convert "$W/big.nii" c.zarr --chunks 32,32,32 --compressor gzip
 interrupt evaluate INT - -- evaluate "$W/big_labels.nii" --truth "$W/big_labels.nii" --json
 interrupt check INT - -- check "$W/big.vtu"
 interrupt quality INT - -- quality "$W/big.vtu" --json

@@ -33,6 +33,7 @@ void write_stderr(const char* msg, std::size_t n) {
 
 // Unlinks the temporaries in flight (after any rename of a set in progress) and exits with 130.
 [[noreturn]] void abort_now() {
+  io::abort_renames();
   for (int i = 0; i < 200 && io::committing(); ++i) usleep(5000);
   io::remove_pending_temporaries();
   _exit(130);

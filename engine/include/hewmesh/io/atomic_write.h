@@ -42,6 +42,10 @@ void remove_pending_temporaries() noexcept;
 // True while temporaries are being renamed into place (a signal handler waits for that to end, so that a
 // set is not left half renamed).
 bool committing() noexcept;
+// From the interrupt path, before waiting for committing() to end: no rename starts after this (a
+// commit that would start throws Error(Cancelled)), so that writers on other threads cannot keep the
+// wait going or put files in place while the temporaries are removed.
+void abort_renames() noexcept;
 
 // The files one command (or one pipeline stage) writes, renamed together. Opening a set makes it the
 // thread's current one; a Joined set opened inside another hands its files to the outer set at commit()
