@@ -19,6 +19,8 @@ target_compile_definitions(hewmesh_test_main PUBLIC
   HEWMESH_TEST_PYTHON="${HEWMESH_PYTHON}")
 
 set(HEWMESH_TEST_ENV "HEWMESH_CTEST=1;XDG_RUNTIME_DIR=/tmp;HEWMESH_VALIDATION=1;HEWMESH_PYTHON=${HEWMESH_PYTHON}")
+# Each entry runs its test case by name with -w NoTests, so that a name the registration mangles (a ';'
+# splits it into two entries that match nothing) fails instead of passing with "No tests ran".
 # catch_discover_tests forwards only the first ENVIRONMENT entry; the test main sets the others itself
 # (support/catch_main.cpp).
 set(HEWMESH_CATCH_TEST_ENV "HEWMESH_CTEST=1")
@@ -29,14 +31,14 @@ target_link_libraries(test_engine PRIVATE hewmesh_test_main hewmesh::engine PkgC
 # tests/engine/<folder>/ mirrors engine/<folder>/; the shared fixtures (shapes, meshes, phantoms) stay in tests/engine.
 target_include_directories(test_engine PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/engine)
 hewmesh_warnings(test_engine)
-catch_discover_tests(test_engine TEST_PREFIX "engine: "
+catch_discover_tests(test_engine EXTRA_ARGS -w NoTests TEST_PREFIX "engine: "
   PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_CATCH_TEST_ENV}")
 
 file(GLOB HEWMESH_HOST_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/*.cpp)
 add_executable(test_host ${HEWMESH_HOST_TESTS})
 target_link_libraries(test_host PRIVATE hewmesh_test_main hewmesh::host hewmesh::engine)
 hewmesh_warnings(test_host)
-catch_discover_tests(test_host TEST_PREFIX "host: "
+catch_discover_tests(test_host EXTRA_ARGS -w NoTests TEST_PREFIX "host: "
   PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_CATCH_TEST_ENV}")
 
 file(GLOB HEWMESH_PIPELINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/*.cpp)
@@ -45,7 +47,7 @@ target_link_libraries(test_pipeline PRIVATE hewmesh_test_main hewmesh::pipeline 
 # The report writer's private pieces (html_text.h, svg_plot.h, report_model.h) are tested directly.
 target_include_directories(test_pipeline PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
 hewmesh_warnings(test_pipeline)
-catch_discover_tests(test_pipeline TEST_PREFIX "pipeline: "
+catch_discover_tests(test_pipeline EXTRA_ARGS -w NoTests TEST_PREFIX "pipeline: "
   PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_CATCH_TEST_ENV}")
 
 # Command-line tests: each tests/cli/test_*.sh is run with the hewmesh binary and the source dir.

@@ -6,7 +6,7 @@ target_link_libraries(test_viewer PRIVATE hewmesh_test_main hewmesh::view hewmes
 target_compile_definitions(test_viewer PRIVATE HEWMESH_VIEW_EXE="$<TARGET_FILE:hewmesh-view>")
 add_dependencies(test_viewer hewmesh-view)
 hewmesh_warnings(test_viewer)
-catch_discover_tests(test_viewer TEST_PREFIX "viewer: " TEST_SPEC "~[window]"
+catch_discover_tests(test_viewer EXTRA_ARGS -w NoTests TEST_PREFIX "viewer: " TEST_SPEC "~[window]"
   PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_CATCH_TEST_ENV}")
 
 # Window tests need an X server: run them under xvfb-run (Debian xvfb, xauth); skipped without it.

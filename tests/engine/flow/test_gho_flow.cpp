@@ -264,7 +264,7 @@ TEST_CASE("on a cube turned off the grid, gho with its feature step is >= 20% cl
   CHECK(ri.max_relative_volume_change() < 0.005);
 }
 
-TEST_CASE("the feature step turns no triangle over and leaves a smooth sphere alone; off, gho is unchanged", "[flow][features]") {
+TEST_CASE("the feature step turns no triangle over and leaves a smooth sphere alone and when off changes nothing in gho", "[flow][features]") {
   const Sphere s;
   SurfaceMesh m = sphere_surface(s), plain = m;
   const double rms0 = s.rms_distance(m.vertices);

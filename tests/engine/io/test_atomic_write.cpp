@@ -55,7 +55,7 @@ int temporaries_in(const fs::path& dir) {
 
 }  // namespace
 
-TEST_CASE("files of an uncommitted set never appear; the previous ones stay", "[io][atomic]") {
+TEST_CASE("files of an uncommitted set never appear and the previous ones stay", "[io][atomic]") {
   const fs::path dir = fresh_folder("set");
   write_text(dir / "a.txt", "old a");
   {

@@ -149,7 +149,7 @@ TEST_CASE("labels written to an existing image store join it under labels/", "[i
   CHECK(io::read_labels(dir / "img.zarr/labels/second").data == l.data);
 }
 
-TEST_CASE("NGFF axes, units and transforms map to a millimetre grid; time and channel axes are volumes", "[io][ome-zarr]") {
+TEST_CASE("NGFF axes, units and transforms map to a millimetre grid and time and channel axes are volumes", "[io][ome-zarr]") {
   auto dir = scratch_dir("ome_zarr_foreign");
   const fs::path store = dir / "f.zarr";
   write_text(store / ".zgroup", R"({"zarr_format":2})");

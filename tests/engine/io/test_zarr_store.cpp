@@ -132,7 +132,7 @@ TEST_CASE("a region read gives the same elements as the whole array, for boxes a
   }
 }
 
-TEST_CASE("one chunk is read and rewritten alone; missing chunks read as fill_value", "[io][zarr]") {
+TEST_CASE("one chunk is read and rewritten alone and missing chunks read as fill_value", "[io][zarr]") {
   auto dir = scratch_dir("zarr_chunk");
   ZarrArrayMeta m = meta_of({6, 6}, {4, 4}, DataType::UInt16, ZarrCodec::Zstd);
   m.fill_value = 7;

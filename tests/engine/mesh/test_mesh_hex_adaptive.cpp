@@ -108,7 +108,7 @@ TEST_CASE("adaptive hex meshes of random label blobs pass the checker with volum
   }
 }
 
-TEST_CASE("levels 0 is the voxel mesh; bad parameters are refused", "[mesh_hex_adaptive]") {
+TEST_CASE("levels 0 is the voxel mesh and bad parameters are refused", "[mesh_hex_adaptive]") {
   const LabelVolume v = ball(12, 4);
   mesh::MeshHexAdaptiveParams p;
   p.levels = 0;

@@ -250,7 +250,7 @@ TEST_CASE("octree hex mesh, its quality and its checker's report with examples a
   CHECK(ba.examples[0].detail.rfind("hex 5 ", 0) == 0);
 }
 
-TEST_CASE("octree levels 0 is the voxel mesh; bad parameters are refused", "[mesh_hex_octree]") {
+TEST_CASE("octree levels 0 is the voxel mesh and bad parameters are refused", "[mesh_hex_octree]") {
   const LabelVolume v = ball(12, 4);
   mesh::MeshHexOctreeParams p;
   p.levels = 0;

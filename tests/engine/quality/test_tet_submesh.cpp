@@ -91,7 +91,7 @@ TEST_CASE("a part locks exactly the vertices it shares with other tets and carri
   CHECK(locked_total == 2 * shared);
 }
 
-TEST_CASE("splicing unchanged parts gives the whole mesh back; a moved locked vertex is refused",
+TEST_CASE("splicing unchanged parts gives the whole mesh back and a moved locked vertex is refused",
           "[quality][submesh]") {
   const TetMesh m = mesh::dual_contour_tet(test::nested_spheres(14, 3.5, 5.5));
   const core::TetConnectivity whole(m);
