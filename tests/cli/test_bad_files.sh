@@ -182,7 +182,11 @@ r = subprocess.run([sys.argv[1], "info", "big.nii.gz"], capture_output=True, tex
 open("err.txt", "w").write(r.stderr)
 peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
 assert r.returncode == 2 and "truncated" in r.stderr and r.stderr.count("\n") == 1, (r.returncode, r.stderr)
-assert peak_mb < 400, "peak memory %.0f MB for 20 MB of data" % peak_mb
+# Under ASan (tests/sanitize/run_asan.sh sets HEWMESH_SANITIZED) the reserved address space gets shadow
+# memory (1/8 of it, touched), so the resident size no longer measures what the reader allocated.
+import os
+if not os.environ.get("HEWMESH_SANITIZED"):
+    assert peak_mb < 400, "peak memory %.0f MB for 20 MB of data" % peak_mb
 PY
 # An uncompressed header claiming 1 TiB of uint8 on a sparse file of that size: refused by memory (4 TiB of
 # floats), before anything is allocated.

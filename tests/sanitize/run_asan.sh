@@ -23,6 +23,8 @@ export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:detect_stack_use_after_retur
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:${UBSAN_OPTIONS:-}"
 export LSAN_OPTIONS="suppressions=$SRC/tests/sanitize/lsan.supp:print_suppressions=0:${LSAN_OPTIONS:-}"
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
+# Tests that bound a command's resident memory skip that bound (ASan's shadow memory is resident).
+export HEWMESH_SANITIZED=1
 t0=$SECONDS
 ctest --test-dir "$BUILD" --output-on-failure -j"${HEWMESH_ASAN_JOBS:-2}" "$@"
 echo "asan: the whole suite passed under ASan+UBSan in $((SECONDS - t0)) s"
