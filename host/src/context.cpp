@@ -4,8 +4,35 @@
 #include <cstdlib>
 #include <cstring>
 #include <fmt/format.h>
+#if defined(__SANITIZE_ADDRESS__)
+#include <dlfcn.h>
+#include <link.h>
+#include <string>
+#include <vector>
+#endif
 
 namespace hewmesh::gpu {
+
+namespace {
+// Sanitised builds only. LeakSanitizer decides reachability at exit, after the Vulkan loader has unloaded
+// the driver in vkDestroyInstance; memory a driver keeps in its globals until exit (lavapipe keeps two
+// 56-byte blocks once it has rendered) then looks leaked, from an "<unknown module>" no suppression can name.
+// Pinning the loaded drivers (RTLD_NODELETE) keeps their globals mapped, so LSan sees that memory as
+// reachable and still checks everything else (docs/benchmarks/sanitizers.md has the experiment).
+void pin_vulkan_drivers_for_leak_check() noexcept {
+#if defined(__SANITIZE_ADDRESS__)
+  std::vector<std::string> drivers;
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, size_t, void* out) -> int {
+        const char* n = info->dlpi_name;
+        if (n && std::strstr(n, "/libvulkan_")) static_cast<std::vector<std::string>*>(out)->emplace_back(n);
+        return 0;
+      },
+      &drivers);
+  for (const auto& d : drivers) (void)dlopen(d.c_str(), RTLD_LAZY | RTLD_NOLOAD | RTLD_NODELETE);
+#endif
+}
+}  // namespace
 
 DeviceChoice parse_device_choice(std::string_view s) {
   if (s == "auto") return DeviceChoice::Auto;
@@ -228,6 +255,7 @@ DeviceSurvey survey_devices(DeviceChoice choice) {
   } catch (const VulkanError& e) {
     s.loader_error = e.what();
   }
+  pin_vulkan_drivers_for_leak_check();
   vkDestroyInstance(inst, nullptr);
   s.chosen = pick(s.devices);
   s.reason = s.loader_error.empty() ? pick_reason(s.devices, s.chosen) : s.loader_error;
@@ -320,7 +348,10 @@ void Context::release() noexcept {
         vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
     if (destroy) destroy(instance_, messenger_, nullptr);
   }
-  if (instance_) vkDestroyInstance(instance_, nullptr);
+  if (instance_) {
+    pin_vulkan_drivers_for_leak_check();
+    vkDestroyInstance(instance_, nullptr);
+  }
   pool_ = VK_NULL_HANDLE;
   device_ = VK_NULL_HANDLE;
   messenger_ = VK_NULL_HANDLE;
