@@ -1,5 +1,6 @@
 #include "voxel_octree.h"
 
+#include <algorithm>
 #include <utility>
 
 namespace hewmesh::mesh::detail {
@@ -18,7 +19,8 @@ void for_blocks(const Vec3i& d, F&& f) {
 
 }  // namespace
 
-VoxelOctree::VoxelOctree(const Vec3i& dims, std::vector<uint32_t> voxel_class, int max_level) {
+VoxelOctree::VoxelOctree(const Vec3i& dims, std::vector<uint32_t> voxel_class, int max_level,
+                         const std::vector<int8_t>& class_max_level) {
   Vec3i d = dims;
   dims_.push_back(d);
   while (d[0] > 1 || d[1] > 1 || d[2] > 1) {
@@ -27,7 +29,7 @@ VoxelOctree::VoxelOctree(const Vec3i& dims, std::vector<uint32_t> voxel_class, i
   }
   K_ = static_cast<int>(dims_.size()) - 1;
   classify(std::move(voxel_class));
-  choose_leaves(max_level);
+  choose_leaves(max_level, class_max_level);
   balance();
   split_surrounded_leaves();
   mark_corners();
@@ -63,11 +65,18 @@ void VoxelOctree::classify(std::vector<uint32_t> voxel_class) {
 }
 
 // Step 1, leaves: from the top down, a present block is a leaf if it can be (one class, no larger than
-// 2^max_level, or a voxel), else refined.
-void VoxelOctree::choose_leaves(int max_level) {
+// its class's cap, or a voxel), else refined.
+void VoxelOctree::choose_leaves(int max_level, const std::vector<int8_t>& class_max_level) {
   state_.resize(dims_.size());
   for (std::size_t k = 0; k < dims_.size(); ++k) state_[k].assign(offset_[k + 1] - offset_[k], kAbsent);
-  const auto leafable = [&](int k, const Vec3i& b) { return k == 0 || (k <= max_level && leaf_class(k, b) != kMixedClass); };
+  const auto cap = [&](uint32_t c) {
+    return c < class_max_level.size() ? std::min(max_level, static_cast<int>(class_max_level[c])) : max_level;
+  };
+  const auto leafable = [&](int k, const Vec3i& b) {
+    if (k == 0) return true;
+    const uint32_t c = leaf_class(k, b);
+    return c != kMixedClass && k <= cap(c);
+  };
   state(K_, {0, 0, 0}) = leafable(K_, {0, 0, 0}) ? kLeaf : kRefined;
   for (int k = K_; k >= 1; --k)
     for_blocks(dims(k), [&](const Vec3i& b) {

@@ -2,8 +2,8 @@
 // blocks of 2^k voxels a side (block b spans voxels 2^k·b .. 2^k·(b + 1) − 1); each block is absent
 // (inside a coarser leaf), a leaf, or refined (its children are present). Built in three steps:
 //   1. classes: a block's class is its voxels' common class, or kMixedClass when they differ (blocks
-//      reaching beyond the grid count the missing voxels as kUnmeshedClass); a block of one class no
-//      larger than 2^max_level is a leaf, and single voxels always are;
+//      reaching beyond the grid count the missing voxels as kUnmeshedClass); a block of one class c no
+//      larger than 2^level_cap(c) is a leaf, and single voxels always are;
 //   2. 2:1 balance across faces, edges and corners: no leaf has a neighbour (26-neighbourhood) more than
 //      one level finer;
 //   3. a meshed leaf (class neither kMixedClass nor kUnmeshedClass) whose six face neighbours are all
@@ -15,6 +15,10 @@
 //   voxel_class   per voxel, index x + dims[0]·(y + dims[1]·z): its class (a material, kUnmeshedClass, or
 //                 kMixedClass for a voxel that must stay a leaf of its own)
 //   max_level     the coarsest leaf: 2^max_level voxels a side
+//   class_max_level  optional per-class caps, indexed by class 0..65535 (a material's label): a block of
+//                 class c is a leaf only up to 2^min(max_level, class_max_level[c]) voxels a side; classes
+//                 past its end (kUnmeshedClass among them) are capped by max_level alone. Balance and
+//                 step 3 only split, so every leaf of class c ends at most that coarse.
 // Private to engine/mesh.
 #pragma once
 #include <array>
@@ -31,7 +35,8 @@ inline constexpr uint32_t kMixedClass = 0xFFFFFFFFu;  // several classes in the 
 
 class VoxelOctree {
  public:
-  VoxelOctree(const Vec3i& dims, std::vector<uint32_t> voxel_class, int max_level);
+  VoxelOctree(const Vec3i& dims, std::vector<uint32_t> voxel_class, int max_level,
+              const std::vector<int8_t>& class_max_level = {});
 
   int top() const { return K_; }  // the coarsest level (one block)
   const Vec3i& dims(int k) const { return dims_[static_cast<std::size_t>(k)]; }
@@ -57,7 +62,7 @@ class VoxelOctree {
   void split(int k, const Vec3i& b);
 
   void classify(std::vector<uint32_t> voxel_class);
-  void choose_leaves(int max_level);
+  void choose_leaves(int max_level, const std::vector<int8_t>& class_max_level);
   void balance();
   void split_surrounded_leaves();
   void mark_corners();
