@@ -5,8 +5,11 @@
 #include <hewmesh/core/stopwatch.h>
 
 #include <Eigen/LU>
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <optional>
 #include <unordered_map>
 
@@ -30,7 +33,9 @@ using Ref = int64_t;
 
 class Adaptive {
  public:
-  Adaptive(const LabelVolume& in, const AdaptiveTetParams& prm) : prm_(prm), L_(in) {
+  // caps: per material label, its level cap (tissue sizes; empty: max_level for all).
+  Adaptive(const LabelVolume& in, const AdaptiveTetParams& prm, std::vector<int8_t> caps)
+      : prm_(prm), L_(in), caps_(std::move(caps)) {
     for (int a = 0; a < 3; ++a) {
       P_[static_cast<std::size_t>(a)] = L_.P[static_cast<std::size_t>(a)];
       X_[static_cast<std::size_t>(a)] = 2 * P_[static_cast<std::size_t>(a)] + 1;
@@ -42,7 +47,7 @@ class Adaptive {
   void run(DualContourTetReport& rep, core::ProgressMeter& meter) {
     find_ambiguities(dc_, rep);
     meter.check_cancelled();
-    oct_.emplace(P_, voxel_classes(), prm_.max_level);
+    oct_.emplace(P_, voxel_classes(), prm_.max_level, caps_);
     meter.check_cancelled();
     meter.report(0.2, "octree");
     for (int64_t v = 0; v < L_.size(); ++v)
@@ -75,12 +80,16 @@ class Adaptive {
             if (c == kMixed || c == kUnmeshed) continue;  // DC voxel (done) or nothing to mesh
             const std::size_t before = tets_.size();
             emit_leaf(k, b, c, rep);
+            coarsest_[c] = static_cast<int8_t>(k);  // levels ascend
             rep.cells_per_level[static_cast<std::size_t>(k)]++;
             rep.tets_per_level[static_cast<std::size_t>(k)] += static_cast<int64_t>(tets_.size() - before);
           }
       }
     }
   }
+
+  // The coarsest leaf level of each material's leaves (-1: none).
+  const std::vector<int8_t>& coarsest() const { return coarsest_; }
 
   TetMesh finish(const Grid& grid) {
     TetMesh m;
@@ -98,6 +107,8 @@ class Adaptive {
  private:
   const AdaptiveTetParams& prm_;
   detail::PaddedLabels L_;
+  std::vector<int8_t> caps_;                          // per material label: its level cap (or empty)
+  std::vector<int8_t> coarsest_ = std::vector<int8_t>(65536, -1);  // per material label: its coarsest leaf level
   Vec3i P_{}, X_{};
   std::optional<detail::VoxelOctree> oct_;  // over the padded grid's voxels (step 2)
   std::vector<uint8_t> dc_;         // per voxel: meshed as the uniform mesher
@@ -786,6 +797,71 @@ class Adaptive {
   }
 };
 
+// The largest level k ≤ max_level whose leaf edge 2^k · h is at most mm (0 when even one voxel is longer).
+int size_level(double mm, double h, int max_level) {
+  int k = 0;
+  while (k < max_level && std::ldexp(h, k + 1) <= mm * (1 + 1e-12)) ++k;
+  return k;
+}
+
+void check_sizes(const TissueSizes& ts) {
+  const auto bad = [](double v) { return !std::isfinite(v) || v <= 0; };
+  if (ts.default_size != 0 && bad(ts.default_size))
+    fail(ErrorKind::InvalidInput, fmt::format("adaptive dual contouring: the default size must be a positive finite length in mm, got {}", ts.default_size));
+  std::vector<uint8_t> seen(65536, 0);
+  for (const auto& t : ts.sizes) {
+    if (bad(t.mm))
+      fail(ErrorKind::InvalidInput,
+           fmt::format("adaptive dual contouring: the size of material {} must be a positive finite length in mm, got {}", t.material, t.mm));
+    if (seen[t.material]++) fail(ErrorKind::InvalidInput, fmt::format("adaptive dual contouring: material {} has two sizes", t.material));
+  }
+}
+
+// Per material label, its level cap from params.size; empty when no size is asked (max_level for all).
+std::vector<int8_t> level_caps(const AdaptiveTetParams& p, double h) {
+  if (p.size.empty()) return {};
+  std::vector<int8_t> caps(65536, static_cast<int8_t>(p.size.default_size > 0 ? size_level(p.size.default_size, h, p.max_level) : p.max_level));
+  for (const auto& t : p.size.sizes) caps[t.material] = static_cast<int8_t>(size_level(t.mm, h, p.max_level));
+  return caps;
+}
+
+// report.tissue_sizes: per meshed material, the size asked and got and its tets' edges (world mm).
+void fill_tissue_sizes(const TetMesh& m, const AdaptiveTetParams& p, double h, const std::vector<int8_t>& caps,
+                       const std::vector<int8_t>& coarsest, DualContourTetReport& rep) {
+  std::vector<int32_t> row(65536, -1);
+  rep.tissue_sizes.clear();
+  for (const auto& s : rep.materials) {
+    row[s.material] = static_cast<int32_t>(rep.tissue_sizes.size());
+    TissueSizeStats t;
+    t.material = s.material;
+    t.size_asked = p.size.default_size;
+    for (const auto& z : p.size.sizes)
+      if (z.material == s.material) t.size_asked = z.mm;
+    t.level_cap = caps.empty() ? p.max_level : caps[s.material];
+    t.leaf_edge = std::ldexp(h, t.level_cap);
+    t.clamped = t.size_asked > 0 && t.size_asked < h;
+    t.coarsest_level = coarsest[s.material];
+    rep.tissue_sizes.push_back(t);
+  }
+  std::vector<double> sum(rep.tissue_sizes.size(), 0.0);
+  for (std::size_t i = 0; i < m.tets.size(); ++i) {
+    const int32_t r = row[m.materials[i]];
+    if (r < 0) continue;
+    auto& t = rep.tissue_sizes[static_cast<std::size_t>(r)];
+    const auto& T = m.tets[i];
+    t.tets++;
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b) {
+        const double e = (m.vertices[static_cast<std::size_t>(T[static_cast<std::size_t>(a)])] -
+                          m.vertices[static_cast<std::size_t>(T[static_cast<std::size_t>(b)])]).norm();
+        sum[static_cast<std::size_t>(r)] += e;
+        t.max_edge = std::max(t.max_edge, e);
+      }
+  }
+  for (std::size_t r = 0; r < sum.size(); ++r)
+    if (rep.tissue_sizes[r].tets > 0) rep.tissue_sizes[r].mean_edge = sum[r] / (6.0 * static_cast<double>(rep.tissue_sizes[r].tets));
+}
+
 }  // namespace
 
 TetMesh dual_contour_tet_adaptive(const LabelVolume& labels, const AdaptiveTetParams& params, DualContourTetReport* report,
@@ -798,15 +874,22 @@ TetMesh dual_contour_tet_adaptive(const LabelVolume& labels, const AdaptiveTetPa
                                   "cell centres keep every tet inside one voxel)");
   if (params.max_level < 0 || params.max_level > 12)
     fail(ErrorKind::InvalidInput, "adaptive dual contouring: max_level must be in 0..12, got " + std::to_string(params.max_level));
+  check_sizes(params.size);
+  const auto& sp = labels.grid.spacing;
+  const double h = std::max({sp[0], sp[1], sp[2]});  // the longest voxel edge: sizes cap leaves along every axis
+  const std::vector<int8_t> caps = level_caps(params, h);
   DualContourTetReport rep;
   TetMesh mesh;
+  std::vector<int8_t> coarsest;
   {
-    Adaptive b(labels, params);
+    Adaptive b(labels, params, caps);
     b.run(rep, meter);
     meter.check_cancelled();
+    coarsest = b.coarsest();
     mesh = b.finish(labels.grid);
   }
   detail::fill_material_stats(mesh, labels.grid, count, params.dc, rep);
+  fill_tissue_sizes(mesh, params, h, caps, coarsest, rep);
   rep.seconds = t0.seconds();
   meter.report(1, "done");
   if (report) *report = std::move(rep);

@@ -54,6 +54,18 @@ struct MaterialStats {
   double voxel_volume = 0;  // voxels × voxel volume, mm³
 };
 
+// One material of an adaptive mesh (dual_contour_tet_adaptive.h): the size asked and got, and its tets.
+struct TissueSizeStats {
+  uint16_t material = 0;
+  double size_asked = 0;    // mm, from params.size (its own or the default); 0: none asked
+  int level_cap = 0;        // its leaves are at most 2^level_cap voxels a side
+  double leaf_edge = 0;     // the size got: 2^level_cap × the grid's largest spacing, mm
+  bool clamped = false;     // size_asked is below one voxel (the largest spacing): leaves of one voxel
+  int coarsest_level = -1;  // the coarsest leaf of it in the mesh (-1: none, only DC voxels)
+  int64_t tets = 0;
+  double mean_edge = 0, max_edge = 0;  // mm, over its tets' six edges (an edge once per tet it is in)
+};
+
 struct DualContourTetReport {
   int64_t vertices = 0, tets = 0;
   int64_t bridged_faces = 0;        // ambiguous faces
@@ -73,6 +85,7 @@ struct DualContourTetReport {
   int64_t corner_coned_tets = 0, coned_tets = 0;  // the tets in those and in the centre-coned leaves
   std::vector<int64_t> cells_per_level;  // meshed octree leaves of 2^level voxels per side
   std::vector<int64_t> tets_per_level;   // the tets in them
+  std::vector<TissueSizeStats> tissue_sizes;  // per meshed material, ascending
 };
 
 // progress: the stages in turn; cancellation checked between them (Error(Cancelled), no output).

@@ -43,18 +43,36 @@
 // triangles instead of four, and an interface between two coarse leaves is the same plane in larger ones.
 // The finest level is always one voxel (the uniform interface resolution), so there is no min level.
 //
+//
+// Per-tissue size (params.size, tissue_sizes.h). A size S mm for material L caps L's leaves: a block of L
+// is a leaf only up to 2^k voxels a side with k the largest level ≤ max_level such that 2^k · h ≤ S,
+// where h is the grid's largest spacing (so with anisotropic voxels no leaf edge along any axis exceeds
+// S; along the finer axes the leaves are shorter than S). A size below one voxel (S < h) gives k = 0,
+// leaves of one voxel, and is reported as clamped. Materials without a size take default_size, and
+// without that max_level alone. Interfaces and volumes are unaffected: the octree is built on the same
+// DC voxels and balanced 2:1 after the caps (balance only splits, so the caps still hold and the size
+// grades by at most a factor of 2 per leaf), and any such octree meshes to the uniform interfaces.
+// The bound that holds on the tets: a leaf's tets are cones inside it (or its 5-tet split), and a DC
+// voxel's tets join voxel centres, corners and face points of at most two face-adjacent voxels, no
+// farther apart than a voxel's diagonal; so each edge of a tet of L is at most the diagonal of a leaf
+// of level k, 2^k · sqrt(hx² + hy² + hz²) ≤ √3 · 2^k · h ≤ √3 · max(S, h) (hx, hy, hz the spacings).
+//
 // Input as dual_contour_tet; params.dc.mass_centre_weight must be 0 (moved dual vertices would leave
-// the voxels); max_level in 0..12. Throws Error(InvalidInput) for bad input or parameters.
+// the voxels); max_level in 0..12; every size and default_size positive and finite (default_size 0: none),
+// one size per material. Throws Error(InvalidInput) for bad input or parameters, naming the value.
 #pragma once
 #include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/mesh/tissue_sizes.h>
 
 namespace hewmesh::mesh {
 
 struct AdaptiveTetParams {
   DualContourTetParams dc;  // mesh_background, bridge_fraction, core_radius as the uniform mesher
   int max_level = 5;        // coarsest leaf: 2^max_level voxels a side (0: every voxel is a leaf)
+  TissueSizes size;         // per-material leaf size caps in mm (none: max_level alone)
 };
 
+// report->tissue_sizes: per meshed material, the size asked and got and its tets' edge lengths.
 // progress: the steps in turn; cancellation checked between them and while the leaves are meshed
 // (Error(Cancelled), no output).
 TetMesh dual_contour_tet_adaptive(const LabelVolume& labels, const AdaptiveTetParams& params = {},
