@@ -800,7 +800,7 @@ class Adaptive {
 // The largest level k ≤ max_level whose leaf edge 2^k · h is at most mm (0 when even one voxel is longer).
 int size_level(double mm, double h, int max_level) {
   int k = 0;
-  while (k < max_level && std::ldexp(h, k + 1) <= mm * (1 + 1e-12)) ++k;
+  while (k < max_level && std::ldexp(h, k + 1) <= mm * (1 + 1e-6)) ++k;  // 1 ppm: spacings stored as float32
   return k;
 }
 
@@ -839,7 +839,7 @@ void fill_tissue_sizes(const TetMesh& m, const AdaptiveTetParams& p, double h, c
       if (z.material == s.material) t.size_asked = z.mm;
     t.level_cap = caps.empty() ? p.max_level : caps[s.material];
     t.leaf_edge = std::ldexp(h, t.level_cap);
-    t.clamped = t.size_asked > 0 && t.size_asked < h;
+    t.clamped = t.size_asked > 0 && t.size_asked * (1 + 1e-6) < h;  // as size_level compares
     t.coarsest_level = coarsest[s.material];
     rep.tissue_sizes.push_back(t);
   }

@@ -46,7 +46,7 @@
 //
 // Per-tissue size (params.size, tissue_sizes.h). A size S mm for material L caps L's leaves: a block of L
 // is a leaf only up to 2^k voxels a side with k the largest level ≤ max_level such that 2^k · h ≤ S,
-// where h is the grid's largest spacing (so with anisotropic voxels no leaf edge along any axis exceeds
+// where h is the grid's largest spacing (compared to 1 ppm, as NIfTI stores spacings in float32; so with anisotropic voxels no leaf edge along any axis exceeds
 // S; along the finer axes the leaves are shorter than S). A size below one voxel (S < h) gives k = 0,
 // leaves of one voxel, and is reported as clamped. Materials without a size take default_size, and
 // without that max_level alone. Interfaces and volumes are unaffected: the octree is built on the same
