@@ -172,4 +172,31 @@ json hex_quality_report_json(const core::HexQualityReport& q) {
           {"histogram", {{"scaled_jacobian", {{"range", {0.0, 1.0}}, {"counts", q.scaled_jacobian_histogram}}}}}};
 }
 
+json tissue_sizes_json(const std::vector<mesh::TissueSizeStats>& sizes, const core::TissueTable& table) {
+  json out = json::array();
+  for (const auto& t : sizes) {
+    json j = {{"material", t.material},
+              {"size_asked_mm", t.size_asked > 0 ? json(t.size_asked) : json()},
+              {"level_cap", t.level_cap},
+              {"leaf_edge_mm", t.leaf_edge},
+              {"clamped", t.clamped},
+              {"coarsest_level", t.coarsest_level},
+              {"tets", t.tets},
+              {"mean_edge_mm", t.mean_edge},
+              {"max_edge_mm", t.max_edge}};
+    if (!table.empty()) j["name"] = table.name(t.material);
+    out.push_back(std::move(j));
+  }
+  return out;
+}
+
+std::vector<std::string> clamped_size_notes(const std::vector<mesh::TissueSizeStats>& sizes, const core::TissueTable& table) {
+  std::vector<std::string> out;
+  for (const auto& t : sizes)
+    if (t.clamped)
+      out.push_back(fmt::format("--size {}={:g} mm is below one voxel of the meshing grid ({:g} mm): meshed at one voxel",
+                                table.empty() ? std::to_string(t.material) : table.name(t.material), t.size_asked, t.leaf_edge));
+  return out;
+}
+
 }  // namespace hewmesh::pipeline

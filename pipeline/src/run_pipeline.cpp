@@ -54,6 +54,7 @@ void validate(const PipelineParams& p, bool image_given) {
     fail(ErrorKind::InvalidInput, "the head model names its own tissues: not with a tissue table or labels from another tool");
   if (p.labels_from.given() && !p.labels_from.labels.empty() && !p.labels_from.prob.empty())
     fail(ErrorKind::InvalidInput, "--labels and --prob: expected one source of labels");
+  tet_sizes(p);
 }
 
 void create_output_dir(const PipelineParams& p) {
@@ -64,24 +65,26 @@ void create_output_dir(const PipelineParams& p) {
 
 json parameters_json(const PipelineParams& p) {
   const char* meshes = p.tet && p.hex ? "tet,hex" : p.tet ? "tet" : "hex";
-  return {{"classes", p.classes},
-          {"method", to_string(p.method)},
-          {"bias", !p.bias ? "off" : p.bias_select ? "auto" : "on"},
-          {"seed", p.seed},
-          {"max_iterations", p.max_iterations},
-          {"from", to_string(p.from)},
-          {"mesh", meshes},
-          {"formats", fmt::format("{}", fmt::join(p.formats, ","))},
-          {"flow", to_string(p.flow)},
-          {"steps", p.flow_steps},
-          {"improve", p.improve ? "on" : "off"},
-          {"pillow", p.pillow ? "on" : "off"},
-          {"mesh_step", p.mesh_step},
-          {"adaptive", p.adaptive},
-          {"tissues", p.tissues ? json(p.tissues->source) : json()},
-          {"tags", p.tags == io::MeshTags::SimNIBS ? "simnibs" : "labels"},
-          {"head", p.head ? json(p.head->allow_openings ? "allow-openings" : "closed") : json()},
-          {"lambda", p.lambda ? json(*p.lambda) : json()}};
+  json j = {{"classes", p.classes},
+            {"method", to_string(p.method)},
+            {"bias", !p.bias ? "off" : p.bias_select ? "auto" : "on"},
+            {"seed", p.seed},
+            {"max_iterations", p.max_iterations},
+            {"from", to_string(p.from)},
+            {"mesh", meshes},
+            {"formats", fmt::format("{}", fmt::join(p.formats, ","))},
+            {"flow", to_string(p.flow)},
+            {"steps", p.flow_steps},
+            {"improve", p.improve ? "on" : "off"},
+            {"pillow", p.pillow ? "on" : "off"},
+            {"mesh_step", p.mesh_step},
+            {"adaptive", p.adaptive},
+            {"tissues", p.tissues ? json(p.tissues->source) : json()},
+            {"tags", p.tags == io::MeshTags::SimNIBS ? "simnibs" : "labels"},
+            {"head", p.head ? json(p.head->allow_openings ? "allow-openings" : "closed") : json()},
+            {"lambda", p.lambda ? json(*p.lambda) : json()}};
+  if (!p.tet_sizes.empty()) j["tet_sizes"] = p.tet_sizes;
+  return j;
 }
 
 // Both meshes: the hex stage starts beside the tet stages (not with live mesh views, which follow the

@@ -3,6 +3,7 @@
 #pragma once
 #include <hewmesh/core/stopwatch.h>
 #include <hewmesh/gpu/context.h>
+#include <hewmesh/mesh/tissue_sizes.h>
 #include <hewmesh/pipeline/run_pipeline.h>
 
 #include <nlohmann/json.hpp>
@@ -87,6 +88,9 @@ StageEnd segment_image(RunState& s, const Progress& progress);
 StageEnd reuse_labels(RunState& s, const Progress& progress);
 StageEnd make_mesh_grid(RunState& s, const Progress& progress);
 StageEnd mesh_tet(RunState& s, const Progress& progress);
+// params.tet_sizes parsed, names by the tissues the run will have (empty when none are asked); throws
+// Error(InvalidInput) naming the item, or when sizes are asked without adaptive tets.
+mesh::TissueSizes tet_sizes(const PipelineParams& p);
 StageEnd reuse_tet(RunState& s, const Progress& progress);
 StageEnd smooth_tet(RunState& s, const Progress& progress);
 StageEnd improve_tet(RunState& s, const Progress& progress);

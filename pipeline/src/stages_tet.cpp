@@ -6,7 +6,9 @@
 #include <hewmesh/io/mesh_io.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
 #include <hewmesh/mesh/dual_contour_tet_adaptive.h>
+#include <hewmesh/pipeline/command_reports.h>
 #include <hewmesh/pipeline/device_policy.h>
+#include <hewmesh/pipeline/head_report.h>
 #include <hewmesh/pipeline/mesh_postprocess.h>
 #include <hewmesh/quality/improve_tet_mesh.h>
 
@@ -83,10 +85,22 @@ json smooth_json(const flow::SmoothInterfacesReport& r, double seconds) {
 
 }  // namespace
 
+mesh::TissueSizes tet_sizes(const PipelineParams& p) {
+  if (p.tet_sizes.empty()) return {};
+  if (!p.adaptive || !p.tet)
+    fail(ErrorKind::InvalidInput, "--size " + p.tet_sizes + ": per-tissue sizes are for the adaptive tet mesh (--adaptive, --mesh tet)");
+  const core::TissueTable names = p.head ? head_tissue_table() : p.tissues.value_or(core::TissueTable{});
+  return mesh::parse_tissue_sizes(p.tet_sizes, names);
+}
+
 StageEnd mesh_tet(RunState& s, const Progress& progress) {
   mesh::DualContourTetReport rep;
-  if (s.p.adaptive) s.tet = mesh::dual_contour_tet_adaptive(s.mesh_labels, {}, &rep, progress);
+  mesh::AdaptiveTetParams ap;
+  ap.size = tet_sizes(s.p);
+  if (s.p.adaptive) s.tet = mesh::dual_contour_tet_adaptive(s.mesh_labels, ap, &rep, progress);
   else s.tet = mesh::dual_contour_tet(s.mesh_labels, {}, &rep, progress);
+  if (s.hooks.notice)
+    for (const auto& line : pipeline::clamped_size_notes(rep.tissue_sizes, s.tissues)) s.hooks.notice(line);
   progress.check_cancelled();
   require_valid(s.tet, "dual contouring");
   auto q = core::measure_tet_quality(s.tet);
@@ -99,7 +113,10 @@ StageEnd mesh_tet(RunState& s, const Progress& progress) {
   j["materials"] = mats;
   j["bridged_faces"] = rep.bridged_faces;
   j["cored_cells"] = rep.cored_cells;
-  if (s.p.adaptive) j["adaptive"] = {{"max_level", mesh::AdaptiveTetParams{}.max_level}, {"cells_per_level", rep.cells_per_level}};
+  if (s.p.adaptive) {
+    j["adaptive"] = {{"max_level", ap.max_level}, {"cells_per_level", rep.cells_per_level}};
+    if (!ap.size.empty()) j["adaptive"]["sizes"] = pipeline::tissue_sizes_json(rep.tissue_sizes, s.tissues);
+  }
   j["seconds"] = rep.seconds;
   // tet_raw.vtu is what a run from Smooth resumes from; written only when a later stage changes the
   // mesh (otherwise it would be tet.vtu again).

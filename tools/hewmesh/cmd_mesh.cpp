@@ -1,7 +1,7 @@
-// hewmesh mesh LABELS -o OUT.{vtu,msh,mesh,inp} [--type tet|hex] [--adaptive [--max-level B]]: a
+// hewmesh mesh LABELS -o OUT.{vtu,msh,mesh,inp} [--type tet|hex] [--adaptive [--max-level B] [--size SPEC]]: a
 // multi-material tetrahedral mesh of a label volume by dual contouring (engine/mesh/dual_contour_tet.h;
 // with --adaptive on a 2:1 balanced voxel octree with the same interfaces,
-// engine/mesh/dual_contour_tet_adaptive.h), optionally each material's boundary surface
+// engine/mesh/dual_contour_tet_adaptive.h, --size capping each tissue's leaves, tissue_sizes.h), optionally each material's boundary surface
 // (--surfaces PREFIX.{stl,ply,obj}) and a JSON report (--report); or with --type hex a pillowed,
 // optimised hexahedral mesh (engine/mesh/mesh_hex.h, mesh_hex_commands.cpp). The mesh is checked
 // (check_tet_mesh, check_hex_mesh) before anything is written. --type hex --adaptive: voxel cubes at
@@ -27,7 +27,9 @@
 #include <hewmesh/core/surface_intersections.h>
 #include <hewmesh/core/tet_quality.h>
 #include <hewmesh/core/stopwatch.h>
+#include <hewmesh/mesh/tissue_sizes.h>
 #include <hewmesh/pipeline/command_reports.h>
+#include <hewmesh/pipeline/head_report.h>
 #include <hewmesh/pipeline/mesh_postprocess.h>
 
 #include <fmt/format.h>
@@ -61,6 +63,7 @@ struct MeshArgs {
   std::string adaptive_scheme = "octree";  // hex only: octree is valid on every input tried; sheets inverted 136 hexes on a whole head
   int max_level = mesh::AdaptiveTetParams{}.max_level;
   bool max_level_set = false;
+  std::string size;             // --size: per-tissue leaf sizes of the adaptive tet mesh (mesh::parse_tissue_sizes)
   FlowOptions flow;             // --flow (default none here), --steps, --dt: GHO smoothing after meshing
   std::string improve = "off";  // tets: quality improvement after the smoothing
   int step = 1;                 // --step: mesh the labels downsampled by this factor (volumes against the input's voxels)
@@ -77,13 +80,13 @@ LabelVolume grid_labels(const MeshArgs& a, const LabelVolume& input) {
   return labels;
 }
 
-// The labels to mesh: LABELS as they are, or relabelled by --tissues, or the arg-max of --prob's maps;
-// table gets the tissue table (made up from --prob's names without --tissues), report its section.
+// The labels to mesh: LABELS as they are, or relabelled by table (--tissues), or the arg-max of --prob's
+// maps; table (tissue_table(a.tissues)) gets the names made up from --prob's without --tissues, report its
+// section.
 LabelVolume input_labels(const MeshArgs& a, core::TissueTable& table, json& report) {
   if (a.in.empty() == a.tissues.prob.empty())
     fail(ErrorKind::InvalidInput, a.in.empty() ? "expected a label volume LABELS or --prob maps"
                                                : "LABELS and --prob: expected one of them, not both");
-  table = tissue_table(a.tissues);
   if (table.empty() && a.tissues.prob.empty()) return io::read_labels(a.in, a.read);
   return pipeline::read_tissue_labels(tissue_source(a.tissues, a.in), table, a.read, &report);
 }
@@ -94,8 +97,10 @@ std::string input_name(const MeshArgs& a) { return a.in.empty() ? "--prob " + a.
 void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   check_flow_options(a.flow);
   const core::Stopwatch clock;
-  core::TissueTable table;
+  core::TissueTable table = tissue_table(a.tissues);
   json tissue_report = json::object();
+  if (!a.size.empty() && a.type != "tet")
+    fail(ErrorKind::InvalidInput, "--size " + a.size + ": per-tissue sizes are for the adaptive tet mesh (--type tet --adaptive)");
   if (a.type == "hex") {
     const bool octree = a.adaptive_scheme == "octree";
     if (a.adaptive && a.max_level_set && !octree && a.max_level > 4)
@@ -117,6 +122,9 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     return;
   }
   const auto format = io::mesh_format(a.out);  // refuse a bad extension before the work
+  mesh::AdaptiveTetParams adaptive{a.dc, a.max_level, {}};
+  // Sizes by the tissues' names (--tissues, or with --head the head model's) before the labels are read.
+  if (!a.size.empty()) adaptive.size = mesh::parse_tissue_sizes(a.size, table.empty() && a.head ? pipeline::head_tissue_table() : table);
   const LabelVolume input = input_labels(a, table, tissue_report);
   const LabelVolume labels = grid_labels(a, input);
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
@@ -124,7 +132,7 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   TetMesh m;
   try {
     if (a.adaptive)
-      m = mesh::dual_contour_tet_adaptive(labels, {a.dc, a.max_level}, &dc, interrupt_progress());
+      m = mesh::dual_contour_tet_adaptive(labels, adaptive, &dc, interrupt_progress());
     else
       m = mesh::dual_contour_tet(labels, a.dc, &dc, interrupt_progress());
   } catch (const Error& e) {
@@ -132,6 +140,8 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     fail(ErrorKind::InvalidInput, input_name(a) + ": " + e.what());
   }
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  const core::TissueTable& names = table.empty() && a.head ? pipeline::head_tissue_table() : table;
+  for (const auto& line : pipeline::clamped_size_notes(dc.tissue_sizes, names)) notice(g, line);
   if (a.step > 1) pipeline::use_source_voxels(dc.materials, input);
   auto chk = core::check_tet_mesh(m);
   if (!chk.ok()) fail(ErrorKind::Internal, pipeline::tet_check_failure(input_name(a), chk));
@@ -207,7 +217,9 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
                        {"dc_tets", dc.dc_tets},
                        {"cored_tets", dc.cored_tets},
                        {"corner_coned_cells", dc.corner_coned_cells},
-                       {"tets_per_level", dc.tets_per_level}};
+                       {"tets_per_level", dc.tets_per_level},
+                       {"sizes", pipeline::tissue_sizes_json(dc.tissue_sizes, names)}};
+    if (a.adaptive && !a.size.empty()) r["adaptive"]["size"] = a.size;
     r["surfaces"] = surface_files;
     r["check"] = pipeline::tet_check_report_json(chk);
     const std::string text = r.dump(2) + "\n";
@@ -402,6 +414,13 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
       ->needs(adaptive)
       ->type_name("B")
       ->capture_default_str();
+  cmd->add_option("--size", a->size,
+                  "tet --adaptive: per-tissue element size, the longest leaf edge in mm: NAME=MM,... with names from "
+                  "--tissues (or --head's: scalp, skull, CSF, GM, WM, eyes, air) or label numbers, and default=MM for the "
+                  "rest (without it, --max-level caps them); tets stay within √3 × the size (the leaf diagonal), sizes "
+                  "below one voxel clamp to one voxel; interfaces and volumes are unchanged")
+      ->needs(adaptive)
+      ->type_name("SPEC");
   cmd->add_option("--surfaces", a->surfaces, "also write each material's boundary surface to PREFIX_<material>.{stl,ply,obj}")
       ->type_name("PREFIX.EXT");
   cmd->add_option("--report", a->report, "write a JSON report (counts, per-material volumes, quality, histogram, seconds)");

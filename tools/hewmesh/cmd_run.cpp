@@ -166,10 +166,16 @@ void register_run(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--mesh-step", p.mesh_step, "mesh the labels on a grid this many voxels coarser (majority vote); 1 = full resolution")
       ->check(CLI::Range(1, 16))
       ->capture_default_str();
-  cmd->add_flag("--adaptive", p.adaptive,
+  auto* adaptive = cmd->add_flag("--adaptive", p.adaptive,
                 "adaptive meshes, the same interfaces as the uniform ones: tets on a 2:1 balanced voxel octree "
                 "(dual_contour_tet_adaptive, up to 32 voxels), hexes by the 2:1 octree of pillowed sheets (mesh_hex_octree, up to 8 voxels; "
                 "the flow then smooths the finished hex mesh)");
+  cmd->add_option("--size", p.tet_sizes,
+                  "with --adaptive: per-tissue element size of the tet mesh, the longest leaf edge in mm on the meshing "
+                  "grid: NAME=MM,... (tissue names, with --head scalp, skull, CSF, GM, WM, eyes, air, or label numbers) and "
+                  "default=MM for the rest; below one voxel clamps to one voxel")
+      ->needs(adaptive)
+      ->type_name("SPEC");
   cmd->add_option("--formats", o->formats, "mesh formats besides .vtu: msh,mesh,inp");
   cmd->add_option("--flow", o->flow, "interface smoothing: gho | gho-iso | laplace | none")->capture_default_str();
   cmd->add_option("--steps", o->steps, fmt::format("smoothing steps (default {}; {} with --head)", p.flow_steps, kHeadFlowSteps))

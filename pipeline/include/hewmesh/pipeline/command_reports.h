@@ -6,11 +6,14 @@
 #include <hewmesh/core/check_tet_mesh.h>
 #include <hewmesh/core/hex_quality.h>
 #include <hewmesh/core/surface_intersections.h>
+#include <hewmesh/core/tissue_table.h>
+#include <hewmesh/mesh/dual_contour_tet.h>
 #include <hewmesh/segment/segment.h>
 
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <vector>
 
 namespace hewmesh::pipeline {
 
@@ -37,5 +40,14 @@ std::string tet_intersections_failure(const std::string& what, const core::TetSu
 // Hex quality: per-material elements and volumes, scaled Jacobian min/mean, condition number max/mean
 // (null when infinite), inverted, the scaled-Jacobian histogram over [0, 1].
 nlohmann::json hex_quality_report_json(const core::HexQualityReport& q);
+
+// The adaptive tet mesh's per-tissue sizes (dual_contour_tet_adaptive.h): one object per material with
+// material, name (by the table; omitted without one), size_asked_mm (null when none was asked),
+// level_cap, leaf_edge_mm (the size got), clamped, coarsest_level, tets, mean_edge_mm, max_edge_mm.
+nlohmann::json tissue_sizes_json(const std::vector<mesh::TissueSizeStats>& sizes, const core::TissueTable& table);
+
+// One line per size asked below one voxel of the meshing grid ("--size GM=0.5 mm is below one voxel
+// (1.2 mm): meshed at one voxel"); none when no size was clamped.
+std::vector<std::string> clamped_size_notes(const std::vector<mesh::TissueSizeStats>& sizes, const core::TissueTable& table);
 
 }  // namespace hewmesh::pipeline

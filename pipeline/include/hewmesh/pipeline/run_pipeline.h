@@ -16,8 +16,9 @@
 //              the table first (report "tissues" then names them after it)
 //   mesh_grid  the labels downsampled by mesh_step (majority vote), the grid both meshes are made on
 //              (with params.head its topology enforced again: report "head_topology")
-//   mesh_tet   dual contouring (on a 2:1 voxel octree with adaptive) -> tet_raw.vtu when a later stage
-//              changes the mesh; from Smooth: read output_dir/tet_raw.vtu back          (tet only)
+//   mesh_tet   dual contouring (on a 2:1 voxel octree with adaptive, its leaves capped per tissue by
+//              tet_sizes: report "adaptive"."sizes") -> tet_raw.vtu when a later stage changes the mesh;
+//              from Smooth: read output_dir/tet_raw.vtu back                          (tet only)
 //   smooth     interface smoothing by params.flow                         (tet only, flow not None)
 //   improve    tet quality improvement                                    (tet only, improve)
 //   write_tet  tet.vtu and params.formats                                 (tet only)
@@ -91,6 +92,10 @@ struct PipelineParams {
   std::vector<std::string> formats;  // mesh files besides .vtu: "msh", "mesh", "inp" ("vtu" is always written)
   int mesh_step = 3;                 // mesh the labels on a grid this many voxels coarser; 1: full resolution
   bool adaptive = false;             // tets on a 2:1 voxel octree, hexes by the 2:1 octree of pillowed sheets
+  // Per-tissue leaf sizes of the adaptive tet mesh (mesh::parse_tissue_sizes: "GM=1,WM=3,default=4", mm),
+  // names by the run's tissues (the head model's with head, else params.tissues; label numbers always);
+  // empty: none. Needs adaptive and tet. In mm on the meshing grid (mesh_step voxels a side).
+  std::string tet_sizes;
   flow::FlowKind flow = flow::FlowKind::Gho;  // interface smoothing of both meshes; None: none
   int flow_steps = 100;
   bool improve = true;  // tet quality improvement after the smoothing
