@@ -75,8 +75,8 @@ def _is_bare(obj: Any) -> bool:
 
 def mesh_tet(labels: Any, *, step: int = 1, adaptive: bool = False, max_level: int = 5, mass_centre: float = 0.0,
              mesh_background: bool = False, flow: str = "none", steps: Optional[int] = None, dt: float = 0.02,
-             improve: Any = False, spacing: Optional[Sequence[float]] = None, affine: Any = None,
-             device: Optional[str] = None, progress: Progress = None) -> Tuple[Mesh, Report]:
+             improve: Any = False, size: Optional[str] = None, spacing: Optional[Sequence[float]] = None,
+             affine: Any = None, device: Optional[str] = None, progress: Progress = None) -> Tuple[Mesh, Report]:
     """Multi-material tetrahedral mesh of a label volume by dual contouring, as `hewmesh mesh`.
 
     labels           label volume (integers 0..65535; 0 is background): a Volume, a nibabel image, a
@@ -96,6 +96,8 @@ def mesh_tet(labels: Any, *, step: int = 1, adaptive: bool = False, max_level: i
     steps            flow steps (default 100 for gho, 150 for gho-iso)
     dt               step in units of the mean edge length^5 (default 0.02)
     improve          quality improvement after the smoothing (as hewmesh.improve): True/"on" | False/"off"
+    size             with adaptive: per-tissue leaf sizes in mm, "LABEL=MM,...,default=MM" (label numbers;
+                     --size); report["adaptive"]["sizes"] lists the sizes asked and got
     spacing, affine  the geometry of a bare array: voxel size in mm, or the 4x4 voxel-to-world affine
     device           auto | gpu | cpu, for the flow
     progress         callable(stage, fraction, detail)
@@ -105,7 +107,7 @@ def mesh_tet(labels: Any, *, step: int = 1, adaptive: bool = False, max_level: i
     """
     labels_t = labels_tuple(labels, spacing, affine)
     mesh, report = _hewmesh.mesh_tet(labels_t, step, bool(adaptive), max_level, mass_centre, bool(mesh_background), flow, steps,
-                                     dt, on_off("improve", improve), _device(device), progress)
+                                     dt, on_off("improve", improve), size or "", _device(device), progress)
     return _wrap_mesh(mesh), report
 
 

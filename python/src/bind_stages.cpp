@@ -13,6 +13,7 @@
 #include <hewmesh/mesh/mesh_hex.h>
 #include <hewmesh/mesh/mesh_hex_adaptive.h>
 #include <hewmesh/mesh/mesh_hex_octree.h>
+#include <hewmesh/mesh/tissue_sizes.h>
 #include <hewmesh/pipeline/command_reports.h>
 #include <hewmesh/pipeline/device_policy.h>
 #include <hewmesh/pipeline/mesh_postprocess.h>
@@ -119,6 +120,7 @@ struct TetArgs {
   std::string flow = "none";
   std::optional<int> steps;
   double dt = 0.02;
+  std::string size;  // --size: per-tissue leaf sizes of the adaptive mesh (label numbers and default)
 };
 
 // The smoothing and improvement after meshing (hewmesh mesh --flow/--improve) and their report sections.
@@ -169,7 +171,9 @@ json tet_report(const TetArgs& a, const mesh::DualContourTetReport& dc, const co
                      {"kuhn_cells", dc.kuhn_cells},    {"coned_cells", dc.coned_cells},
                      {"dc_voxels", dc.dc_voxels},      {"dc_tets", dc.dc_tets},
                      {"cored_tets", dc.cored_tets},    {"corner_coned_cells", dc.corner_coned_cells},
-                     {"tets_per_level", dc.tets_per_level}};
+                     {"tets_per_level", dc.tets_per_level},
+                     {"sizes", pipeline::tissue_sizes_json(dc.tissue_sizes, {})}};
+  if (a.adaptive && !a.size.empty()) r["adaptive"]["size"] = a.size;
   r["check"] = pipeline::tet_check_report_json(chk);
   return r;
 }
@@ -181,6 +185,8 @@ py::tuple mesh_tet(const py::tuple& labels_in, const TetArgs& a, const std::stri
   check_range("--mass-centre", a.mass_centre, 0.0, 1.0);
   const gpu::DeviceChoice choice = device_arg(device);
   flow_arg(a.flow, a.steps, a.dt);  // refuse bad flow options before the work
+  if (!a.size.empty() && !a.adaptive) fail(ErrorKind::InvalidInput, "size: per-tissue sizes need adaptive=True");
+  const mesh::TissueSizes sizes = a.size.empty() ? mesh::TissueSizes{} : mesh::parse_tissue_sizes(a.size);
   const LabelVolume input = labels_arg(labels_in, "labels");
   json report;
   TetMesh m = call.run([&] {
@@ -192,7 +198,7 @@ py::tuple mesh_tet(const py::tuple& labels_in, const TetArgs& a, const std::stri
     dp.mass_centre_weight = a.mass_centre;
     TetMesh mesh = call.call_stage("mesh_tet", [&](const Progress&) {
       return naming_input([&] {
-        return a.adaptive ? mesh::dual_contour_tet_adaptive(labels, {dp, a.max_level}, &dc) : mesh::dual_contour_tet(labels, dp, &dc);
+        return a.adaptive ? mesh::dual_contour_tet_adaptive(labels, {dp, a.max_level, sizes}, &dc) : mesh::dual_contour_tet(labels, dp, &dc);
       });
     });
     if (a.step > 1) pipeline::use_source_voxels(dc.materials, input);
@@ -365,14 +371,16 @@ void bind_stages(py::module_& m) {
   m.def(
       "mesh_tet",
       [](const py::tuple& labels, int step, bool adaptive, int max_level, double mass_centre, bool mesh_background,
-         const std::string& flow, std::optional<int> steps, double dt, bool improve, const std::string& device, const py::object& progress) {
+         const std::string& flow, std::optional<int> steps, double dt, bool improve, const std::string& size, const std::string& device,
+         const py::object& progress) {
         TetArgs a;
+        a.size = size;
         a.step = step, a.adaptive = adaptive, a.max_level = max_level, a.mass_centre = mass_centre;
         a.mesh_background = mesh_background, a.flow = flow, a.steps = steps, a.dt = dt, a.improve = improve;
         return mesh_tet(labels, a, device, progress);
       },
       py::arg("labels"), py::arg("step"), py::arg("adaptive"), py::arg("max_level"), py::arg("mass_centre"), py::arg("mesh_background"),
-      py::arg("flow"), py::arg("steps"), py::arg("dt"), py::arg("improve"), py::arg("device"), py::arg("progress"),
+      py::arg("flow"), py::arg("steps"), py::arg("dt"), py::arg("improve"), py::arg("size"), py::arg("device"), py::arg("progress"),
       "hewmesh mesh (tets) on a labels tuple; see hewmesh.mesh_tet.");
   m.def(
       "mesh_hex",

@@ -62,6 +62,7 @@ def test_segment_options_reach_the_engine_as_the_cli_passes_them(hewmesh_bin, im
     ([], {}),
     (["--step", "2"], {"step": 2}),
     (["--adaptive", "--max-level", "2"], {"adaptive": True, "max_level": 2}),
+    (["--adaptive", "--size", "1=1,default=4"], {"adaptive": True, "size": "1=1,default=4"}),
     (["--flow", "gho", "--steps", "20", "--improve", "on"], {"flow": "gho", "steps": 20, "improve": True}),
 ])
 def test_mesh_tet_equals_hewmesh_mesh(hewmesh_bin, cli_labels, tmp_path, args, kwargs):
