@@ -65,12 +65,18 @@ set_tests_properties("cli: test_interrupts" "cli: test_run_interrupt" PROPERTIES
 # the hewmesh command ($HEWMESH_BIN); skipped (77) when the module is not built or pytest is missing.
 file(GLOB HEWMESH_PYTHON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
 # In a sanitised build (HEWMESH_SANITIZE) the module needs the ASan runtime loaded first in an
-# uninstrumented Python; Python's own allocations at exit are not ours to check for leaks.
+# uninstrumented Python, and libstdc++ loaded with it: ASan binds its __cxa_throw interceptor when it
+# starts, and Python (a C program) has no libstdc++ then, so the module's first C++ exception would
+# stop the process with "CHECK failed: real___cxa_throw != 0". Python's own allocations at exit are not
+# ours to check for leaks.
 set(HEWMESH_PYTHON_SANITIZE_ENV "")
 if(HEWMESH_SANITIZE)
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
                   OUTPUT_VARIABLE HEWMESH_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
-  set(HEWMESH_PYTHON_SANITIZE_ENV ";LD_PRELOAD=${HEWMESH_LIBASAN};ASAN_OPTIONS=halt_on_error=1:detect_leaks=0")
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so
+                  OUTPUT_VARIABLE HEWMESH_LIBSTDCXX OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(HEWMESH_PYTHON_SANITIZE_ENV
+      ";LD_PRELOAD=${HEWMESH_LIBASAN}:${HEWMESH_LIBSTDCXX};ASAN_OPTIONS=halt_on_error=1:detect_leaks=0")
 endif()
 foreach(t IN LISTS HEWMESH_PYTHON_TESTS)
   get_filename_component(n ${t} NAME_WE)
