@@ -17,16 +17,18 @@ img += np.random.default_rng(3).normal(0, 6, img.shape) * (r < 28)
 nib.save(nib.Nifti1Image(img.astype(np.float32).transpose(2, 1, 0), np.eye(4)), "blobs.nii.gz")
 lab = np.where(r < 12, 3, np.where(r < 20, 2, np.where(r < 28, 1, 0))).astype(np.uint16)
 nib.save(nib.Nifti1Image(lab.transpose(2, 1, 0), np.eye(4)), "labels.nii.gz")
-# Labels for a mesh big enough that reading and measuring it takes seconds (80^3).
-n = 80; z, y, x = np.mgrid[0:n, 0:n, 0:n]
-r = np.sqrt((x - 39.5) ** 2 + (y - 39.5) ** 2 + (z - 39.5) ** 2) + 2.5 * np.sin(x / 4.0) * np.cos(y / 5.0)
-big_lab = np.where(r < 15, 3, np.where(r < 25, 2, np.where(r < 35, 1, 0))).astype(np.uint16)
+# Labels for a mesh big enough that reading and measuring it takes seconds (120^3; at 80^3 check and
+# quality finished within the 1.5 s once large blocks got huge pages).
+n = 120; z, y, x = np.mgrid[0:n, 0:n, 0:n]
+r = np.sqrt((x - 59.5) ** 2 + (y - 59.5) ** 2 + (z - 59.5) ** 2) + 3.6 * np.sin(x / 6.0) * np.cos(y / 7.0)
+big_lab = np.where(r < 23, 3, np.where(r < 37, 2, np.where(r < 53, 1, 0))).astype(np.uint16)
 nib.save(nib.Nifti1Image(big_lab, np.eye(4)), "big_labels.nii.gz")
-# Noise that the segmentation needs many iterations for, and a big volume to convert and evaluate.
+# Noise that the segmentation needs many iterations for, and big volumes to convert and evaluate (the
+# labels at 480^3: at 320^3 evaluate finished within the 1.5 s once large blocks got huge pages).
 rng = np.random.default_rng(1)
 nib.save(nib.Nifti1Image(rng.normal(100, 40, (96, 96, 96)).astype(np.float32), np.eye(4)), "noise.nii.gz")
 nib.save(nib.Nifti1Image(rng.normal(100, 30, (320, 320, 320)).astype(np.float32), np.eye(4)), "big.nii")
-nib.save(nib.Nifti1Image(rng.integers(0, 4, (320, 320, 320)).astype(np.uint16), np.eye(4)), "big_labels.nii")
+nib.save(nib.Nifti1Image(rng.integers(0, 4, (480, 480, 480)).astype(np.uint16), np.eye(4)), "big_labels.nii")
 PY
 "$hewmesh" -q mesh labels.nii.gz -o mesh.vtu --step 2 || fail "could not make the test mesh"
 "$hewmesh" -q mesh labels.nii.gz -o full.vtu || fail "could not make the full-resolution test mesh"
