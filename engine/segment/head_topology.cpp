@@ -58,6 +58,20 @@ int64_t border_icv(const LabelVolume& labels) {
   return n;
 }
 
+// CSF, GM and WM voxels on the grid's border become skull; returns the count.
+int64_t cap_border_icv(LabelVolume& labels) {
+  const auto& d = labels.grid.dims;
+  int64_t n = 0;
+  for (int64_t z = 0; z < d[2]; ++z)
+    for (int64_t y = 0; y < d[1]; ++y)
+      for (int64_t x = 0; x < d[0]; ++x) {
+        const bool border = x == 0 || y == 0 || z == 0 || x + 1 == d[0] || y + 1 == d[1] || z + 1 == d[2];
+        uint16_t& l = labels.at(x, y, z);
+        if (border && in_icv(l)) l = kHeadSkull, ++n;
+      }
+  return n;
+}
+
 }  // namespace
 
 std::vector<core::MaterialContact> head_forbidden_face_contacts(const LabelVolume& labels, bool allow_openings) {
@@ -70,6 +84,7 @@ HeadTopologyReport enforce_head_topology(LabelVolume& labels, const HeadTopology
   HeadTopologyReport r;
   r.forbidden_before = head_forbidden_face_contacts(labels, params.allow_openings);
   const bool full = params.connectivity == core::ContactConnectivity::Full;
+  if (!params.allow_openings) r.border_to_skull = cap_border_icv(labels);
   r.brain_to_csf = pass(labels, full, is_brain, [](uint16_t l) { return !in_icv(l); }, kHeadCsf);
   if (!params.allow_openings)
     r.closed_to_skull = pass(

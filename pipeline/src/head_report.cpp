@@ -63,6 +63,7 @@ json topology_json(const segment::HeadTopologyReport& r) {
           {"forbidden_after", contacts_json(r.forbidden_after)},
           {"brain_to_csf", r.brain_to_csf},
           {"closed_to_skull", r.closed_to_skull},
+          {"border_to_skull", r.border_to_skull},
           {"icv_border_voxels", r.icv_border_voxels},
           {"skull_closed", r.skull_closed},
           {"seconds", r.seconds}};

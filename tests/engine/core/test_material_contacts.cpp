@@ -4,6 +4,9 @@
 #include <hewmesh/core/material_contacts.h>
 #include <hewmesh/segment/head_tissues.h>
 #include <hewmesh/segment/head_topology.h>
+#include <hewmesh/mesh/dual_contour_tet.h>
+
+#include <cmath>
 
 using namespace hewmesh;
 
@@ -66,4 +69,51 @@ TEST_CASE("enforce_head_topology: brain off the skull, the skull closed over the
   allow.allow_openings = true;
   enforce_head_topology(open, allow);
   CHECK(open.at(8, 2, 2) == kHeadScalp);  // openings allowed: the CSF may meet the scalp
+}
+
+TEST_CASE("enforce_head_topology: a head cut by the grid's border is closed by skull over the cut", "[core][contacts][head]") {
+  using namespace segment;
+  // A head cut at the neck: nested balls (scalp > skull > CSF > GM > WM) centred in a 16x16x16 grid, with a
+  // spinal canal (CSF round a GM cord) running from the brain down through the bottom slice z = 0.
+  auto make = [] {
+    LabelVolume l(Grid::axis_aligned({16, 16, 16}, {1, 1, 1}), kHeadBackground);
+    for (int64_t z = 0; z < 16; ++z)
+      for (int64_t y = 0; y < 16; ++y)
+        for (int64_t x = 0; x < 16; ++x) {
+          const double r = std::sqrt((x - 7.5) * (x - 7.5) + (y - 7.5) * (y - 7.5) + (z - 9.5) * (z - 9.5));
+          const double c = std::sqrt((x - 7.5) * (x - 7.5) + (y - 7.5) * (y - 7.5));
+          uint16_t v = r < 3 ? kHeadWm : r < 4 ? kHeadGm : r < 5 ? kHeadCsf : r < 6 ? kHeadSkull : r < 7.5 ? kHeadScalp : kHeadBackground;
+          if (z < 10 && c < 4.5 && v == kHeadBackground) v = kHeadScalp;  // the neck
+          if (z < 10 && c < 1) v = kHeadGm;                               // the cord
+          else if (z < 10 && c < 2) v = kHeadCsf;                         // the canal
+          l.at(x, y, z) = v;
+        }
+    return l;
+  };
+  LabelVolume l = make();
+  int64_t on_border = 0;
+  for (int64_t y = 0; y < 16; ++y)
+    for (int64_t x = 0; x < 16; ++x) on_border += l.at(x, y, 0) == kHeadCsf || l.at(x, y, 0) == kHeadGm;
+  REQUIRE(on_border > 0);
+  const HeadTopologyReport r = enforce_head_topology(l);
+  CHECK(r.border_to_skull == on_border);
+  CHECK(r.icv_border_voxels == 0);
+  CHECK(r.forbidden_after.empty());
+  CHECK(r.skull_closed);
+  for (int64_t y = 0; y < 16; ++y)
+    for (int64_t x = 0; x < 16; ++x) {
+      const uint16_t v = l.at(x, y, 0);
+      CHECK((v != kHeadCsf && v != kHeadGm && v != kHeadWm));
+    }
+  // The mesh of the labels has no CSF, GM or WM face on its outer boundary (what check --forbid head tests).
+  const TetMesh m = mesh::dual_contour_tet(l);
+  for (const auto& c : core::material_contacts(m))
+    if (c.b == core::kMeshOutside) CHECK((c.a != kHeadCsf && c.a != kHeadGm && c.a != kHeadWm));
+  // Openings allowed: the cut stays open.
+  LabelVolume open = make();
+  HeadTopologyParams allow;
+  allow.allow_openings = true;
+  const HeadTopologyReport ro = enforce_head_topology(open, allow);
+  CHECK(ro.border_to_skull == 0);
+  CHECK(ro.icv_border_voxels > 0);
 }
