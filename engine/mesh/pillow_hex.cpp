@@ -10,6 +10,8 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
+#include <limits>
 
 namespace hewmesh::mesh {
 namespace {
@@ -112,6 +114,7 @@ void pillow_hex(HexMesh& m, const PillowHexParams& params, PillowHexReport* repo
     }
   }
   m.vertices.resize(m.vertices.size() + nc);
+  const std::size_t first_hexes = m.hexes.size();  // the input's hexes (the pillow hexes come after)
   // Each copy goes inwards along the sum of the unit mean normals of the distinct directions its
   // boundary quads face (quads within 45 degrees of each other count as one direction), so that each
   // face of a staircase corner pulls equally: a plain mean of the quad normals at a vertex with three
@@ -157,10 +160,41 @@ void pillow_hex(HexMesh& m, const PillowHexParams& params, PillowHexReport* repo
     if (!use_centroid && offset[c].norm() > 0.5) return Eigen::Vector3d(offset[c].normalized());
     return pl.centroid[c].norm() > 0 ? Eigen::Vector3d(pl.centroid[c].normalized()) : Eigen::Vector3d(pl.normal[c].normalized());
   };
+  // How far a copy may go: thickness × the mean edge of its boundary quads, but no more than thickness ×
+  // the edge of each of its material's hexes at the vertex that is most aligned with the direction. On
+  // cubes both are the edge; on anisotropic cells (a 1 × 1 × 3 mm image) the mean mixes the short and
+  // long edges, and the copies of the two faces of a one-cell plate one short edge wide would meet in
+  // its middle (coincident vertices, flat pillow hexes).
+  std::array<std::vector<double>, 2> reach{std::vector<double>(nc, std::numeric_limits<double>::infinity()),
+                                           std::vector<double>(nc, std::numeric_limits<double>::infinity())};
+  for (std::size_t h = 0; h < first_hexes; ++h) {
+    const auto& hex = m.hexes[h];
+    auto position = [&](int32_t w) -> const Eigen::Vector3d& {
+      return m.vertices[static_cast<std::size_t>(w >= cp.base ? static_cast<int32_t>(cp.keys[static_cast<std::size_t>(w - cp.base)] >> 16) : w)];
+    };
+    for (int k = 0; k < 8; ++k) {
+      if (hex[static_cast<std::size_t>(k)] < cp.base) continue;
+      const auto c = static_cast<std::size_t>(hex[static_cast<std::size_t>(k)] - cp.base);
+      const int lo = k < 4 ? 0 : 4, j = k - lo;
+      const std::array<int, 3> nbr{lo + (j + 1) % 4, lo + (j + 3) % 4, k < 4 ? k + 4 : k - 4};
+      const Eigen::Vector3d& x = position(hex[static_cast<std::size_t>(k)]);
+      for (int cen = 0; cen < 2; ++cen) {
+        const Eigen::Vector3d d = direction(c, cen == 1);
+        double best = -1, length = 0;
+        for (int n : nbr) {
+          const Eigen::Vector3d e = position(hex[static_cast<std::size_t>(n)]) - x;
+          const double len = e.norm();
+          const double a = len > 0 ? std::abs(e.dot(d)) / len : 0;
+          if (a > best) best = a, length = len;
+        }
+        if (length > 0) reach[static_cast<std::size_t>(cen)][c] = std::min(reach[static_cast<std::size_t>(cen)][c], length);
+      }
+    }
+  }
   auto place = [&](std::size_t c, double scale, bool use_centroid) {
     const auto v = static_cast<std::size_t>(cp.keys[c] >> 16);
-    m.vertices[static_cast<std::size_t>(cp.base) + c] =
-        m.vertices[v] + scale * params.thickness * (pl.length[c] / pl.edges[c]) * direction(c, use_centroid);
+    const double along = std::min(pl.length[c] / pl.edges[c], reach[use_centroid ? 1 : 0][c]);
+    m.vertices[static_cast<std::size_t>(cp.base) + c] = m.vertices[v] + scale * params.thickness * along * direction(c, use_centroid);
   };
   core::detail::for_each_index(nc, [&](std::size_t c) { place(c, 1.0, false); });
   // Step 4: the pillow hexes.

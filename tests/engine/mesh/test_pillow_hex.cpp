@@ -101,3 +101,29 @@ TEST_CASE("pillow hexes around staircase corners, edges and L-shaped steps of vo
   INFO("min scaled Jacobian " << q.scaled_jacobian_min);
   CHECK(q.scaled_jacobian_min >= 0.35);
 }
+
+TEST_CASE("pillowing a one-voxel plate on anisotropic voxels: the copies of its two faces stay apart", "[pillow_hex]") {
+  // A plate of material 1 one voxel thick across x, in material 2, on 1 x 1 x 3 mm voxels (a 3 mm-slice
+  // scan). The mean edge of its x-facing quads is 2 mm, so copies going a quarter of it inwards from both
+  // faces would meet in the plate's middle (coincident vertices and flat pillow hexes, as on the real
+  // BrainWeb 3 mm head's skull); each copy may go only a quarter of the 1 mm edge it moves along.
+  LabelVolume v(Grid::axis_aligned({7, 6, 6}, {1, 1, 3}), 0);
+  for (int z = 1; z < 5; ++z)
+    for (int y = 1; y < 5; ++y)
+      for (int x = 1; x < 6; ++x) v.at(x, y, z) = x == 3 ? 1 : 2;
+  mesh::DualContourHexParams dp;
+  dp.mass_centre_weight = 0;
+  HexMesh m = mesh::dual_contour_hex(v, dp);
+  const auto before = core::measure_hex_quality(m);
+  mesh::PillowHexReport r;
+  mesh::pillow_hex(m, {}, &r);
+  CHECK(r.non_positive_hexes == 0);
+  const auto c = core::check_hex_mesh(m);
+  INFO(c.summary());
+  CHECK(c.ok());
+  const auto q = core::measure_hex_quality(m);
+  CHECK(q.inverted == 0);
+  CHECK(q.scaled_jacobian_min > 0.3);
+  for (std::size_t i = 0; i < q.materials.size(); ++i)
+    CHECK(q.materials[i].volume == Approx(before.materials[i].volume).epsilon(1e-9));
+}
