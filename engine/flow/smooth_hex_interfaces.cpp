@@ -1,5 +1,6 @@
 #include <hewmesh/flow/gho_kernels.h>
 #include <hewmesh/flow/smooth_hex_interfaces.h>
+#include <hewmesh/core/label_volumes.h>
 #include <hewmesh/quality/optimize_hex.h>
 #include <hewmesh/flow/volume_correction.h>
 #include <hewmesh/core/hex_quality.h>
@@ -98,8 +99,17 @@ bool acceptable(HexMesh& m, const HexAdjacency& a, std::size_t i, const Vector3d
 // thin pillowed layers pull many surface vertices back) by the same minimum-norm normal offset per
 // interface patch as correct_volumes, on the hex volumes, moving only free surface vertices; a vertex
 // moves only if its hexes stay positive. A few Newton rounds; returns the vertices moved.
+// The corner quality the gated move keeps (quality::move_towards): min(scaled Jacobian, 3 / condition).
+double corner_quality(const HexMesh& m, std::size_t h) {
+  const core::HexPoints x = core::hex_points(m, h);
+  return std::min(core::hex_scaled_jacobian(x), 3.0 / core::hex_condition(x));
+}
+
+// min_quality > 0: a move is also kept only if no hex's corner quality min(SJ, 3/κ) ends below min(its
+// value before the move, min_quality) (the gated move's gate, instead of the relaxation's Jacobian floor alone).
 std::size_t restore_hex_volumes(HexMesh& m, const HexAdjacency& a, const InterfaceSurface& s,
-                                const std::map<uint16_t, double>& target, const std::vector<double>& floor0) {
+                                const std::map<uint16_t, double>& target, const std::vector<double>& floor0,
+                                double min_quality = 0) {
   const SurfaceTopology topo = build_surface_topology(s.surface);
   if (topo.patch_pairs.empty()) return 0;
   std::map<uint16_t, double> goal;
@@ -125,7 +135,19 @@ std::size_t restore_hex_volumes(HexMesh& m, const HexAdjacency& a, const Interfa
       for (int32_t h : a.hexes[v])
         floor[static_cast<std::size_t>(h)] =
             std::max(0.0, std::min(min_jacobian(m, static_cast<std::size_t>(h)), floor0[static_cast<std::size_t>(h)]));
-      if (acceptable(m, a, v, p, floor)) m.vertices[v] = p, ++moved;
+      if (!acceptable(m, a, v, p, floor)) continue;
+      if (min_quality > 0) {
+        const Vector3d old = m.vertices[v];
+        std::vector<double> before;
+        for (int32_t h : a.hexes[v]) before.push_back(corner_quality(m, static_cast<std::size_t>(h)));
+        m.vertices[v] = p;
+        bool ok = true;
+        for (std::size_t k = 0; k < a.hexes[v].size() && ok; ++k)
+          ok = corner_quality(m, static_cast<std::size_t>(a.hexes[v][k])) >= std::min(before[k], min_quality);
+        m.vertices[v] = old;
+        if (!ok) continue;
+      }
+      m.vertices[v] = p, ++moved;
     }
   }
   return moved;
@@ -197,6 +219,21 @@ HexMesh mesh_hex_smoothed(const LabelVolume& labels, mesh::MeshHexParams params,
   }
   mesh::MeshHexReport mr;
   HexMesh m = mesh::mesh_hex(labels, params, &mr, meter.part(0, 0.97));
+  // The repair of non-manifold voxels (under the head's contact rules, thin layers lose voxels it cannot
+  // give back), the gated move and the optimisation each change the materials' volumes a little: they are
+  // restored to the voxels' under the quality gate.
+  const bool keeps_volume = smooth.flow.flow == FlowKind::Gho || smooth.flow.flow == FlowKind::GhoIso;
+  if (keeps_volume && smooth.flow.preserve_volume && smooth.restore_voxel_volumes) {
+    meter.check_cancelled();
+    const core::LabelVolumes voxels = core::label_volumes(labels);
+    std::map<uint16_t, double> target;
+    for (const auto& [mat, v] : core::hex_material_volume_map(m))
+      if (mat != 0 && voxels.count(mat) > 0) target[mat] = voxels.volume(mat);
+    const HexAdjacency a = hex_adjacency(m);
+    const std::vector<double> floor0(m.hexes.size(), 0.0);
+    r.volume_restored = restore_hex_volumes(m, a, extract_hex_interfaces(m), target, floor0, smooth.restore_min_quality);
+    mr.quality = core::measure_hex_quality(m);
+  }
   r.surface = fr.surface;
   r.volume_after = core::hex_material_volume_map(m);
   if (r.volume_before.empty()) r.volume_before = r.volume_after;

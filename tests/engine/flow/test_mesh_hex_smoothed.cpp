@@ -14,6 +14,8 @@
 #include <map>
 
 #include "hex_shapes.h"
+#include "head_shapes.h"
+#include <hewmesh/core/material_contacts.h>
 #include <test_support.h>
 
 using namespace hewmesh;
@@ -152,4 +154,46 @@ TEST_CASE("GHO-smoothed hex mesh of the BrainWeb phantom at 3 mm keeps the hex b
   check_hex_bounds(m, q, voxels);
   CHECK(sr.interface_angle_after < 0.65 * sr.interface_angle_before);
   CHECK(sr.target_gap_rms < 0.3 * sr.surface.rms_displacement);
+}
+
+TEST_CASE("GHO-smoothed hex meshes of ragged heads end with every tissue within 1% of its voxels",
+          "[mesh_hex_smoothed][head]") {
+  // One-voxel CSF and skull, ragged: the repair of non-manifold voxels under the head's contact rules
+  // cannot give every voxel back, and the gated move and the optimisation drift a little more; the final
+  // restoration (restore_voxel_volumes) takes each tissue back to its voxels under the quality gate.
+  double worst_without = 0, worst_with = 0;
+  for (uint32_t seed : {26u, 38u, 40u, 52u}) {
+    INFO("seed " << seed);
+    const LabelVolume labels = test::ragged_head(seed);
+    const auto voxels = voxel_volumes(labels);
+    mesh::MeshHexParams p;
+    p.contour.forbidden = segment::head_forbidden_contacts(false);
+    for (bool restore : {false, true}) {
+      flow::SmoothHexInterfacesParams sp;
+      sp.flow.steps = 50;
+      sp.restore_voxel_volumes = restore;
+      mesh::MeshHexReport mr;
+      flow::SmoothHexInterfacesReport sr;
+      const HexMesh m = flow::mesh_hex_smoothed(labels, p, sp, cpu_flow(), &mr, &sr);
+      const auto q = core::measure_hex_quality(m);
+      CHECK(q.inverted == 0);
+      CHECK(q.scaled_jacobian_min >= 0.3 - 1e-9);
+      CHECK(q.condition_max <= 10 + 1e-9);
+      CHECK(core::check_hex_mesh(m).ok());
+      CHECK(core::forbidden_contacts(core::material_contacts(m), p.contour.forbidden).empty());
+      double worst = 0;
+      for (const auto& mv : q.materials) {
+        const double v = voxels.count(mv.material) ? voxels.at(mv.material) : 0.0;
+        worst = std::max(worst, std::abs(mv.volume - v) / v);
+      }
+      INFO("restore " << restore << " worst volume deviation " << worst << ", restoring moves " << sr.volume_restored);
+      if (restore) {
+        CHECK(worst <= 0.01);
+        CHECK(sr.volume_restored > 0);
+      }
+      (restore ? worst_with : worst_without) = std::max(restore ? worst_with : worst_without, worst);
+    }
+  }
+  INFO("worst deviation without " << worst_without << ", with " << worst_with);
+  CHECK(worst_with < 0.5 * worst_without);
 }

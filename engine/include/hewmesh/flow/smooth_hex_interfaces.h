@@ -46,6 +46,12 @@ struct SmoothHexInterfacesParams : InterfaceSmoothingParams {
   bool gated_move = true;
   int move_rounds = 4;
   quality::MoveTowardsParams move{};
+  // mesh_hex_smoothed only, volume-preserving flows: after the optimisation each material's hex volume is
+  // restored to its voxels' (the labels meshed) by minimum-norm normal offsets of the interface patches
+  // (a few Newton rounds), a vertex moving only if no hex's corner quality min(SJ, 3/κ) falls below
+  // min(its value, restore_min_quality), as in the gated move.
+  bool restore_voxel_volumes = true;
+  double restore_min_quality = 0.3;
 };
 
 struct SmoothHexInterfacesReport : InterfaceSmoothingReport {
@@ -100,7 +106,8 @@ double surface_mean_angle(const SurfaceMesh& surface);
 // gate, so thin layers keep their quality. The vertices a gate stops stay short of the smooth surface
 // (the report says how far). Only the shared part of `smooth` is used (flow); the report's optimize_*,
 // targets*, moved_*, target_gap_* and interface_angle_* fields are filled, volume_before is the pillowed
-// voxel mesh's (the voxels'), inverted counts hexes with a corner Jacobian ≤ 0 at the end. progress as
+// voxel mesh's, volume_restored counts the vertex moves of the final restoration to the voxels' volumes
+// (restore_voxel_volumes), inverted counts hexes with a corner Jacobian ≤ 0 at the end. progress as
 // mesh::mesh_hex's, the flow taking its share.
 HexMesh mesh_hex_smoothed(const LabelVolume& labels, mesh::MeshHexParams params, const SmoothHexInterfacesParams& smooth,
                           const SurfaceFlowFn& flow, mesh::MeshHexReport* mesh_report,
