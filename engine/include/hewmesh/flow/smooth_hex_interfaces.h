@@ -51,7 +51,7 @@ struct SmoothHexInterfacesParams : InterfaceSmoothingParams {
   // (a few Newton rounds), a vertex moving only if no hex's corner quality min(SJ, 3/κ) falls below
   // min(its value, restore_min_quality), as in the gated move.
   bool restore_voxel_volumes = true;
-  double restore_min_quality = 0.3;
+  double restore_min_quality = 0.32;
 };
 
 struct SmoothHexInterfacesReport : InterfaceSmoothingReport {
