@@ -115,6 +115,8 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
   VertexRoles roles;
   TetMesh out = parts > 1 ? improve_parts(input, params, smooth, parts, roles, rep, meter)
                           : improve_whole(input, params, smooth, roles, rep, meter);
+  meter.check_cancelled();
+  if (params.repair_crossings) rep.crossings = repair_surface_crossings(out, input.vertices, params.crossings);
   finish_report(out, roles, params, t0, rep, meter);
   meter.report(1, "done");
   return out;

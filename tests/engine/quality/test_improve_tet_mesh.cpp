@@ -84,7 +84,7 @@ TEST_CASE("improving a perturbed two-material sphere mesh raises the worst quali
 }
 
 // measure_pass looks only at the tets whose Joe–Liu allows an extreme dihedral angle (Joe–Liu <= √2 sin θ);
-// with no volume restoration after the last pass, its summary must be that of the full measurement of the
+// with no volume restoration or crossing repair after the last pass, its summary must be that of the full measurement of the
 // output, whichever band of tets held the extremes.
 TEST_CASE("the per-pass quality summary equals the full measurement of the mesh after the pass",
           "[quality][improve]") {
@@ -97,6 +97,7 @@ TEST_CASE("the per-pass quality summary equals the full measurement of the mesh 
     p.restore_volumes = false;
     p.parts = 1;           // the whole mesh, and nothing after the last pass
     p.cleanup_rounds = 0;
+    p.repair_crossings = false;  // (it moves vertices after the last pass where the passes crossed surfaces)
     p.min_pass_gain = -1;  // run every pass
     p.min_pass_angle = -1;
     ImproveTetMeshReport r;

@@ -30,6 +30,11 @@
 // the cleanup targets again from a fresh schedule, and a rescue round with a wider interface gate follows
 // while tets are short of the rescue bounds (see the parameters).
 //
+// Last, the surface moves that made two surface faces cross (two sheets of the outer boundary pushed
+// through each other across a thin gap of background by the smoothing, the offsets or the restorations)
+// are undone locally, back towards the input's positions (repair_surface_crossings.h), so the output's
+// surfaces are embedded where the input's were.
+//
 // Input: a mesh passing check_tet_mesh (positive tets; Error(InvalidInput) otherwise). Output: the
 // improved mesh; report (optional) holds before/after quality, per-pass counts per operation, the
 // interface deviation and the time. progress (optional): the fraction done (passes, phases, cleanup
@@ -41,6 +46,7 @@
 #include <hewmesh/quality/offset_surface_vertex.h>
 #include <hewmesh/quality/remove_cap.h>
 #include <hewmesh/quality/remove_edge.h>
+#include <hewmesh/quality/repair_surface_crossings.h>
 #include <hewmesh/quality/restore_volumes.h>
 #include <hewmesh/quality/smooth_vertices.h>
 #include <hewmesh/quality/split_edge.h>
@@ -146,6 +152,10 @@ struct ImproveTetMeshParams {
   double min_pass_gain = 1e-3;      // stop when the worst Joe–Liu gains less than this and
   double min_pass_angle = 0.1;      // neither dihedral extreme improves by this (degrees) in a pass
   double min_pass_bad_drop = 0.1;   // and the tets below flip_below did not fall by this fraction
+  // The crossing repair after everything else (repair_surface_crossings.h); off only to see what the
+  // operations do without it.
+  bool repair_crossings = true;
+  RepairSurfaceCrossingsParams crossings{};
 #ifdef NDEBUG
   bool check_each_pass = false;     // run check_tet_mesh after every pass (throws Error(Internal) on a violation)
 #else
@@ -186,6 +196,7 @@ struct ImproveTetMeshReport {
   OpCounts interface_flip;            // interface edge flips (flip_interface_edge.h)
   OpCounts surface_offset;            // surface vertices moved off their interface (offset_surface_vertex.h)
   RestoreVolumesReport final_restore{};  // the restoration after the last pass
+  RepairSurfaceCrossingsReport crossings{};  // the crossing repair (found: what the operations made; left: 0 unless blocked)
   int64_t interior_vertices = 0, surface_vertices = 0, curve_vertices = 0, corner_vertices = 0;
   SurfaceDeviation interface_before{};  // always 0: the input against itself (kept for the report's symmetry)
   SurfaceDeviation interface_after{};   // output interfaces against the input's, mm
