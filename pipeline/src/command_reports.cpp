@@ -150,6 +150,12 @@ json tet_intersections_report_json(const core::TetSurfaceIntersectionReport& x) 
           {"examples", e}};
 }
 
+json surface_crossings_json(const quality::RepairSurfaceCrossingsReport& r) {
+  return {{"found", r.found},   {"left", r.left},         {"rounds", r.rounds},
+          {"parted", r.parted}, {"halved", r.halved}, {"reverted", r.reverted}, {"blocked", r.blocked},
+          {"inherited", r.inherited}, {"tested_faces", r.tested_faces}, {"seconds", r.seconds}};
+}
+
 std::string tet_intersections_failure(const std::string& what, const core::TetSurfaceIntersectionReport& x) {
   const auto& pr = x.search.pairs.front();
   return fmt::format("{}: {} pairs of surface faces intersect ({} boundary/boundary, {} interface/boundary, {} "

@@ -1,4 +1,5 @@
 #include <hewmesh/pipeline/mesh_postprocess.h>
+#include <hewmesh/pipeline/command_reports.h>
 
 #include <hewmesh/core/label_volumes.h>
 #include <hewmesh/mesh/downsample_labels.h>
@@ -210,6 +211,7 @@ json improve_report_json(const quality::ImproveTetMeshReport& r) {
           {"cleanup",
            {{"short_tets_per_round", r.cleanup_short_tets}, {"tets", r.cleanup_tets}, {"seconds", r.cleanup_seconds},
             {"rescue_short_tets", r.rescue_short_tets}, {"rescue_left_tets", r.rescue_left_tets}}},
+          {"surface_crossings", surface_crossings_json(r.crossings)},
           {"improve_seconds", r.seconds}};
 }
 

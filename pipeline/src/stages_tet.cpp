@@ -1,5 +1,6 @@
 // The tet stages: mesh_tet (or reuse tet_raw.vtu), smooth, improve, write_tet.
 #include <hewmesh/core/stopwatch.h>
+#include <hewmesh/core/surface_intersections.h>
 #include <hewmesh/core/tet_quality.h>
 #include <hewmesh/error.h>
 #include <hewmesh/io/atomic_write.h>
@@ -58,6 +59,7 @@ json improve_json(const quality::ImproveTetMeshReport& r) {
           {"band_seconds", r.band_seconds},
           {"cleanup_short_tets", r.cleanup_short_tets},
           {"cleanup_seconds", r.cleanup_seconds},
+          {"surface_crossings", surface_crossings_json(r.crossings)},
           {"seconds", r.seconds}};
 }
 
@@ -170,6 +172,13 @@ StageEnd improve_tet(RunState& s, const Progress& progress) {
 }
 
 StageEnd write_tet(RunState& s, const Progress&) {
+  // The final check: besides the invariants each stage's require_valid saw, the surfaces must not cross
+  // (a mesh that overlaps itself has every tet positive, so only this search sees it); nothing is written
+  // when they do.
+  const core::TetSurfaceIntersectionReport crossings = core::find_tet_surface_intersections(s.tet);
+  json& j = s.json()["stages"]["final_tet"];
+  j["surface_intersections"] = tet_intersections_report_json(crossings);
+  if (crossings.search.count() > 0) fail(ErrorKind::Internal, tet_intersections_failure("final tet mesh", crossings));
   // The files are written beside the hex join and the pictures (which only read s.tet).
   const std::vector<std::string> files = mesh_files(s.p, "tet");
   s.writes.add("write_tet", [&s, files] {
@@ -177,8 +186,9 @@ StageEnd write_tet(RunState& s, const Progress&) {
     for (const auto& f : files) io::write_tet_mesh(s.tet, s.dir / f, s.write);
     set.commit();
   });
-  json& j = s.json()["stages"]["final_tet"];
+  json x = std::move(j["surface_intersections"]);
   j = tet_quality_json(core::measure_tet_quality(s.tet));
+  j["surface_intersections"] = std::move(x);
   j["outputs"] = files;
   return {fmt::format("{} (written beside the next stages)", fmt::join(files, ", "))};
 }

@@ -8,6 +8,7 @@
 #include <hewmesh/core/surface_intersections.h>
 #include <hewmesh/core/tissue_table.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/quality/repair_surface_crossings.h>
 #include <hewmesh/segment/segment.h>
 
 #include <nlohmann/json.hpp>
@@ -36,6 +37,10 @@ nlohmann::json tet_intersections_report_json(const core::TetSurfaceIntersectionR
 // "<what>: N pairs of surface faces intersect (...), the first near (x, y, z) mm: the mesh overlaps
 // itself"; x must have at least one pair.
 std::string tet_intersections_failure(const std::string& what, const core::TetSurfaceIntersectionReport& x);
+
+// The quality improvement's crossing repair (repair_surface_crossings.h): pairs found and left, moves,
+// seconds (the improve section of hewmesh improve --report and of a run's report.json).
+nlohmann::json surface_crossings_json(const quality::RepairSurfaceCrossingsReport& r);
 
 // Hex quality: per-material elements and volumes, scaled Jacobian min/mean, condition number max/mean
 // (null when infinite), inverted, the scaled-Jacobian histogram over [0, 1].
