@@ -1,4 +1,5 @@
 // The tet stages: mesh_tet (or reuse tet_raw.vtu), smooth, improve, write_tet.
+#include <hewmesh/core/label_volumes.h>
 #include <hewmesh/core/stopwatch.h>
 #include <hewmesh/core/surface_intersections.h>
 #include <hewmesh/core/tet_quality.h>
@@ -189,6 +190,17 @@ StageEnd write_tet(RunState& s, const Progress&) {
   json x = std::move(j["surface_intersections"]);
   j = tet_quality_json(core::measure_tet_quality(s.tet));
   j["surface_intersections"] = std::move(x);
+  // Each tissue's volume against the meshing grid's voxels (which the mesh keeps) and against the
+  // segmentation's (which a coarser grid's majority vote and one-cell layers can miss by far).
+  const core::LabelVolumes seg = core::label_volumes(s.labels), grid = core::label_volumes(s.mesh_labels);
+  for (auto& [key, m] : j["materials"].items()) {
+    const auto mat = static_cast<uint32_t>(std::stoul(key));
+    const double v = m["volume"].get<double>(), vs = seg.volume(mat), vg = grid.volume(mat);
+    m["grid_voxel_volume"] = vg;
+    m["grid_deviation_percent"] = vg > 0 ? 100 * (v - vg) / vg : 0.0;
+    m["voxel_volume"] = vs;
+    m["volume_deviation_percent"] = vs > 0 ? 100 * (v - vs) / vs : 0.0;
+  }
   j["outputs"] = files;
   return {fmt::format("{} (written beside the next stages)", fmt::join(files, ", "))};
 }
