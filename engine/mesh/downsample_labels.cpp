@@ -3,6 +3,7 @@
 #include <hewmesh/error.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <string>
@@ -23,7 +24,7 @@ struct Revote {
 // Volume moves along chains of labels: when the label short of volume shares no mixed block with one
 // that has too much (white matter and background), the label between them (grey matter) passes it on,
 // so each step flips one block along each link of the shortest such chain.
-int64_t keep_volumes(LabelVolume& out, std::vector<Revote> cands, const std::vector<int64_t>& source, int step) {
+int64_t keep_volumes(LabelVolume& out, std::vector<Revote> cands, const std::vector<int64_t>& source, int64_t cube) {
   const auto& d = out.grid.dims;
   const std::array<int64_t, 3> stride{1, d[0], d[0] * d[1]};
   for (auto& c : cands) {
@@ -52,7 +53,6 @@ int64_t keep_volumes(LabelVolume& out, std::vector<Revote> cands, const std::vec
     if (fresh) links.push_back({from, c.label, {}});
     links[it->second].blocks.push_back(c.block);
   }
-  const int64_t cube = int64_t{step} * step * step;
   std::vector<int64_t> excess(source.size(), 0);  // coarse minus source volume, in source voxels
   for (uint16_t l : out.data) excess[l] += cube;
   for (std::size_t l = 0; l < source.size(); ++l) excess[l] -= source[l];
@@ -110,22 +110,24 @@ int64_t keep_volumes(LabelVolume& out, std::vector<Revote> cands, const std::vec
 
 }  // namespace
 
-LabelVolume downsample_labels(const LabelVolume& labels, int step, bool keep, DownsampleLabelsReport* report) {
-  if (step < 1 || step > 16) fail(ErrorKind::InvalidInput, "mesh step must be in 1..16, got " + std::to_string(step));
+LabelVolume downsample_labels(const LabelVolume& labels, const std::array<int, 3>& steps, bool keep, DownsampleLabelsReport* report) {
+  for (int st : steps)
+    if (st < 1 || st > 16) fail(ErrorKind::InvalidInput, "mesh step must be in 1..16, got " + std::to_string(st));
   if (report) *report = {};
-  if (step == 1) return labels;
+  if (steps[0] == 1 && steps[1] == 1 && steps[2] == 1) return labels;
   const auto& d = labels.grid.dims;
+  const std::array<int64_t, 3> st{steps[0], steps[1], steps[2]};
   Grid g;
   for (int a = 0; a < 3; ++a) {
     auto sa = static_cast<std::size_t>(a);
-    g.dims[sa] = (d[sa] + step - 1) / step;
-    g.spacing[sa] = labels.grid.spacing[sa] * step;
+    g.dims[sa] = (d[sa] + st[sa] - 1) / st[sa];
+    g.spacing[sa] = labels.grid.spacing[sa] * static_cast<double>(st[sa]);
   }
-  // Voxel index i of the coarse grid sits at fine index step·i + (step − 1)/2.
+  // Voxel index i of the coarse grid sits at fine index step·i + (step − 1)/2 (per axis).
   Eigen::Matrix4d scale = Eigen::Matrix4d::Identity();
   for (int a = 0; a < 3; ++a) {
-    scale(a, a) = step;
-    scale(a, 3) = 0.5 * (step - 1);
+    scale(a, a) = static_cast<double>(st[static_cast<std::size_t>(a)]);
+    scale(a, 3) = 0.5 * static_cast<double>(st[static_cast<std::size_t>(a)] - 1);
   }
   g.voxel_to_world = labels.grid.voxel_to_world * scale;
   g.sform_code = labels.grid.sform_code;
@@ -137,13 +139,14 @@ LabelVolume downsample_labels(const LabelVolume& labels, int step, bool keep, Do
   std::vector<int64_t> source(votes.size(), 0);
   std::vector<uint16_t> seen;
   std::vector<Revote> cands;
+  const int64_t cube = st[0] * st[1] * st[2];
   for (int64_t z = 0; z < g.dims[2]; ++z)
     for (int64_t y = 0; y < g.dims[1]; ++y)
       for (int64_t x = 0; x < g.dims[0]; ++x) {
         seen.clear();
-        for (int64_t k = z * step; k < std::min(d[2], (z + 1) * step); ++k)
-          for (int64_t j = y * step; j < std::min(d[1], (y + 1) * step); ++j)
-            for (int64_t i = x * step; i < std::min(d[0], (x + 1) * step); ++i) {
+        for (int64_t k = z * st[2]; k < std::min(d[2], (z + 1) * st[2]); ++k)
+          for (int64_t j = y * st[1]; j < std::min(d[1], (y + 1) * st[1]); ++j)
+            for (int64_t i = x * st[0]; i < std::min(d[0], (x + 1) * st[0]); ++i) {
               uint16_t l = labels.at(i, j, k);
               if (votes[l]++ == 0) seen.push_back(l);
             }
@@ -153,9 +156,8 @@ LabelVolume downsample_labels(const LabelVolume& labels, int step, bool keep, Do
         const int64_t b = g.index(x, y, z);
         // A partial block at the far border is a whole coarse voxel: its majority label gets the rest,
         // so that the re-vote does not chase volume that only the border added.
-        source[best] += int64_t{step} * step * step -
-                        (std::min(d[0], (x + 1) * step) - x * step) * (std::min(d[1], (y + 1) * step) - y * step) *
-                            (std::min(d[2], (z + 1) * step) - z * step);
+        source[best] += cube - (std::min(d[0], (x + 1) * st[0]) - x * st[0]) * (std::min(d[1], (y + 1) * st[1]) - y * st[1]) *
+                                   (std::min(d[2], (z + 1) * st[2]) - z * st[2]);
         for (uint16_t l : seen) {
           if (l != best && keep) cands.push_back({b, l, votes[best] - votes[l], 0});
           source[l] += votes[l];
@@ -163,8 +165,22 @@ LabelVolume downsample_labels(const LabelVolume& labels, int step, bool keep, Do
         }
         out.data[static_cast<std::size_t>(b)] = best;
       }
-  const int64_t n = keep ? keep_volumes(out, std::move(cands), source, step) : 0;
+  const int64_t n = keep ? keep_volumes(out, std::move(cands), source, cube) : 0;
   if (report) report->revoted_blocks = n;
+  return out;
+}
+
+LabelVolume downsample_labels(const LabelVolume& labels, int step, bool keep, DownsampleLabelsReport* report) {
+  return downsample_labels(labels, std::array<int, 3>{step, step, step}, keep, report);
+}
+
+std::array<int, 3> isotropic_steps(const Grid& grid, int step) {
+  const double finest = std::min({grid.spacing[0], grid.spacing[1], grid.spacing[2]});
+  std::array<int, 3> out{};
+  for (int a = 0; a < 3; ++a) {
+    const double r = step * finest / grid.spacing[static_cast<std::size_t>(a)];
+    out[static_cast<std::size_t>(a)] = std::clamp(static_cast<int>(std::lround(r)), 1, 16);
+  }
   return out;
 }
 

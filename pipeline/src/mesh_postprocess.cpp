@@ -217,11 +217,12 @@ json improve_report_json(const quality::ImproveTetMeshReport& r) {
 
 LabelVolume meshing_grid(const LabelVolume& input, int step) {
   if (step <= 1) return input;
+  const std::array<int, 3> steps = mesh::isotropic_steps(input.grid, step);
   for (int a = 0; a < 3; ++a)
-    if (input.grid.dims[static_cast<std::size_t>(a)] < step)
+    if (input.grid.dims[static_cast<std::size_t>(a)] < steps[static_cast<std::size_t>(a)])
       fail(ErrorKind::InvalidInput, fmt::format("--step {}: the volume has only {} voxels along axis {}", step,
                                                 input.grid.dims[static_cast<std::size_t>(a)], a));
-  return mesh::downsample_labels(input, step);
+  return mesh::downsample_labels(input, steps);
 }
 
 void use_source_voxels(std::vector<mesh::MaterialStats>& materials, const LabelVolume& source) {

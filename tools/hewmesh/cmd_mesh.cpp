@@ -384,7 +384,7 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
                 "topology rules are enforced on the meshing grid (as run --head does), and the hex repair keeps the tissues the "
                 "rules forbid to touch apart");
   cmd->add_option("--step", a->step,
-                  "mesh the labels on a grid this many voxels coarser (majority vote keeping each label's volume); volumes are "
+                  "mesh the labels on a grid this many voxels coarser (majority vote keeping each label's volume; on anisotropic voxels per axis, for cells of this many times the finest spacing); volumes are "
                   "reported against the input's voxels; 1 = full resolution")
       ->check(CLI::Range(1, 16))
       ->capture_default_str();

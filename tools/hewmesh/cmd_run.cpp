@@ -163,7 +163,7 @@ void register_run(CLI::App& app, GlobalOptions& g) {
   auto* from = cmd->add_option("--from", o->from, "resume: segment | mesh (reuses DIR/labels.nii.gz) | smooth (reuses DIR/tet_raw.vtu)")
                    ->capture_default_str();
   cmd->add_option("--mesh", o->meshes, "meshes to make: tet, hex or tet,hex")->capture_default_str();
-  cmd->add_option("--mesh-step", p.mesh_step, "mesh the labels on a grid this many voxels coarser (majority vote); 1 = full resolution")
+  cmd->add_option("--mesh-step", p.mesh_step, "mesh the labels on a grid this many voxels coarser (majority vote; on anisotropic voxels per axis, for cells of this many times the finest spacing); 1 = full resolution")
       ->check(CLI::Range(1, 16))
       ->capture_default_str();
   auto* adaptive = cmd->add_flag("--adaptive", p.adaptive,

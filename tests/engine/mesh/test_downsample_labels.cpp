@@ -65,3 +65,33 @@ TEST_CASE("downsampling keeps each label's volume within a coarse voxel where a 
     for (int m = 1; m <= 3; ++m) CHECK(std::abs(kept[static_cast<std::size_t>(m)] * cube - fine[static_cast<std::size_t>(m)]) <= cube);
   }
 }
+
+TEST_CASE("on anisotropic voxels the meshing steps make near-cubic cells, and per-axis blocks keep volumes", "[downsample]") {
+  // A 1 x 1 x 3 mm scan (the real BrainWeb 3 mm head): step 3 on every axis would give 3 x 3 x 9 mm cells.
+  const Grid g = Grid::axis_aligned({30, 30, 10}, {1, 1, 3});
+  CHECK(mesh::isotropic_steps(g, 3) == std::array<int, 3>{3, 3, 1});
+  CHECK(mesh::isotropic_steps(g, 1) == std::array<int, 3>{1, 1, 1});
+  CHECK(mesh::isotropic_steps(Grid::axis_aligned({8, 8, 8}, {1, 1, 1}), 3) == std::array<int, 3>{3, 3, 3});
+  // 0.957 x 0.957 x 1.5 mm (the head CT): 3, 3, 2 (2.9 x 2.9 x 3.0 mm cells).
+  CHECK(mesh::isotropic_steps(Grid::axis_aligned({8, 8, 8}, {0.957, 0.957, 1.5}), 3) == std::array<int, 3>{3, 3, 2});
+  LabelVolume l(g, 0);
+  for (int64_t z = 0; z < 10; ++z)
+    for (int64_t y = 0; y < 30; ++y)
+      for (int64_t x = 0; x < 30; ++x) {
+        const double r = std::sqrt((x - 14.3) * (x - 14.3) + (y - 15.1) * (y - 15.1) + 9.0 * (z - 4.6) * (z - 4.6));
+        l.at(x, y, z) = r < 6 ? 2 : r < 11 ? 1 : 0;
+      }
+  const LabelVolume c = mesh::downsample_labels(l, mesh::isotropic_steps(g, 3));
+  REQUIRE(c.grid.dims == std::array<int64_t, 3>{10, 10, 10});
+  CHECK(c.grid.spacing == std::array<double, 3>{3, 3, 3});
+  // The world frame is kept: coarse voxel (i, j, k) sits at the centre of its 3 x 3 x 1 block.
+  const Eigen::Vector3d w = c.grid.voxel_to_world.block<3, 4>(0, 0) * Eigen::Vector4d(1, 2, 3, 1);
+  CHECK(w.isApprox(Eigen::Vector3d(4, 7, 9)));
+  for (uint16_t lab : {1, 2}) {
+    int64_t fine = 0, coarse = 0;
+    for (uint16_t v : l.data) fine += v == lab;
+    for (uint16_t v : c.data) coarse += v == lab;
+    INFO("label " << lab << ": " << fine << " fine voxels, " << coarse << " coarse cells of 9");
+    CHECK(std::abs(9 * coarse - fine) <= 9);
+  }
+}

@@ -15,6 +15,8 @@
 #pragma once
 #include <hewmesh/volume.h>
 
+#include <array>
+
 namespace hewmesh::mesh {
 
 struct DownsampleLabelsReport {
@@ -23,5 +25,13 @@ struct DownsampleLabelsReport {
 
 LabelVolume downsample_labels(const LabelVolume& labels, int step, bool keep_volumes = true,
                               DownsampleLabelsReport* report = nullptr);
+// The same with a step per axis (blocks of steps[0] × steps[1] × steps[2] source voxels).
+LabelVolume downsample_labels(const LabelVolume& labels, const std::array<int, 3>& steps, bool keep_volumes = true,
+                              DownsampleLabelsReport* report = nullptr);
+
+// The per-axis steps that make cells of `step` × the grid's finest spacing, as near cubes as whole voxels
+// allow: round(step × finest / spacing) per axis, in 1..16. Isotropic voxels: step on every axis; a
+// 1 × 1 × 3 mm scan at step 3: 3, 3, 1 (3 mm cubes, where step 3 on every axis would give 3 × 3 × 9 mm).
+std::array<int, 3> isotropic_steps(const Grid& grid, int step);
 
 }  // namespace hewmesh::mesh

@@ -44,8 +44,10 @@ nlohmann::json tet_quality_report_json(const core::TetQualityReport& q);
 nlohmann::json improve_report_json(const quality::ImproveTetMeshReport& r);
 
 // The labels on a grid `step` voxels coarser (mesh::downsample_labels, a majority vote keeping each
-// label's volume where it can), as hewmesh mesh --step meshes them; the input itself when step is 1.
-// Throws Error(InvalidInput) when an axis has fewer than step voxels.
+// label's volume where it can), as hewmesh mesh --step and hewmesh run --mesh-step mesh them; the input
+// itself when step is 1. On anisotropic voxels the step is per axis (mesh::isotropic_steps: cells of step
+// × the finest spacing, as near cubes as whole voxels allow). Throws Error(InvalidInput) when an axis has
+// fewer voxels than its step.
 LabelVolume meshing_grid(const LabelVolume& input, int step);
 
 // Meshing on a coarser grid (downsample_labels): each material's voxel count and voxel volume taken
