@@ -219,12 +219,17 @@ StageEnd reuse_labels(RunState& s, const Progress&) {
 }
 
 StageEnd make_mesh_grid(RunState& s, const Progress&) {
-  s.mesh_labels = mesh::downsample_labels(s.labels, s.p.mesh_step);
+  s.mesh_labels = mesh::downsample_labels(s.labels, mesh::isotropic_steps(s.labels.grid, s.p.mesh_step));
   const auto& g = s.mesh_labels.grid;
-  s.json()["stages"]["mesh_grid"] = {{"step", s.p.mesh_step}, {"dims", g.dims}, {"spacing", g.spacing}};
+  s.json()["stages"]["mesh_grid"] = {{"step", s.p.mesh_step}, {"steps", mesh::isotropic_steps(s.labels.grid, s.p.mesh_step)},
+                                     {"dims", g.dims}, {"spacing", g.spacing}};
   // A layer thinner than a cell of the meshing grid can vanish in the majority vote: the head's rules
-  // are enforced again at the meshing resolution.
-  if (s.p.head && s.p.mesh_step > 1) {
+  // are enforced again at the meshing resolution. Not on a brain-only model (a brain-extracted image:
+  // no skull or scalp voxel; segment_head does not enforce them there either), where they would wrap the
+  // brain in a skull the image does not have.
+  const bool shell = std::any_of(s.labels.data.begin(), s.labels.data.end(),
+                                 [](uint16_t l) { return l == segment::kHeadSkull || l == segment::kHeadScalp; });
+  if (s.p.head && s.p.mesh_step > 1 && shell) {
     segment::HeadTopologyParams tp = s.p.head->topology_params;
     tp.allow_openings = s.p.head->allow_openings;
     s.json()["stages"]["mesh_grid"]["head_topology"] = topology_json(segment::enforce_head_topology(s.mesh_labels, tp));
