@@ -215,6 +215,11 @@ json improve_report_json(const quality::ImproveTetMeshReport& r) {
           {"improve_seconds", r.seconds}};
 }
 
+void require_embedded(const TetMesh& m, const std::string& what) {
+  const core::TetSurfaceIntersectionReport x = core::find_tet_surface_intersections(m);
+  if (x.search.count() > 0) fail(ErrorKind::Internal, tet_intersections_failure(what, x));
+}
+
 LabelVolume meshing_grid(const LabelVolume& input, int step) {
   if (step <= 1) return input;
   const std::array<int, 3> steps = mesh::isotropic_steps(input.grid, step);

@@ -208,6 +208,7 @@ py::tuple mesh_tet(const py::tuple& labels_in, const TetArgs& a, const std::stri
     if (!post.empty()) {
       chk = core::check_tet_mesh(mesh);
       if (!chk.ok()) fail(ErrorKind::Internal, pipeline::tet_check_failure("labels after smoothing/improvement", chk));
+      pipeline::require_embedded(mesh, "labels after smoothing/improvement");
     }
     report = tet_report(a, dc, core::measure_tet_quality(mesh), chk, std::move(post), clock.seconds());
     return mesh;

@@ -4,7 +4,8 @@
 // engine/mesh/dual_contour_tet_adaptive.h, --size capping each tissue's leaves, tissue_sizes.h), optionally each material's boundary surface
 // (--surfaces PREFIX.{stl,ply,obj}) and a JSON report (--report); or with --type hex a pillowed,
 // optimised hexahedral mesh (engine/mesh/mesh_hex.h, mesh_hex_commands.cpp). The mesh is checked
-// (check_tet_mesh, check_hex_mesh) before anything is written. --type hex --adaptive: voxel cubes at
+// (check_tet_mesh, check_hex_mesh; after --flow/--improve also for crossing surfaces) before anything is
+// written. --type hex --adaptive: voxel cubes at
 // the interfaces, 2:1 graded cubes of up to 2^B voxels inside (engine/mesh/mesh_hex_octree.h), or with
 // --adaptive-scheme sheets cubes of up to 3^B voxels (engine/mesh/mesh_hex_adaptive.h).
 // --step N meshes the labels downsampled by N (as hewmesh run's --mesh-step), volumes against the input.
@@ -165,6 +166,7 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   if (!post.empty()) {
     chk = core::check_tet_mesh(m);
     if (!chk.ok()) fail(ErrorKind::Internal, pipeline::tet_check_failure(input_name(a) + " after smoothing/improvement", chk));
+    pipeline::require_embedded(m, input_name(a) + " after smoothing/improvement");
   }
   const auto q = core::measure_tet_quality(m);
   io::OutputSet outputs;  // the mesh, the surfaces and the report: all renamed into place at the end, or none

@@ -28,6 +28,11 @@ flow::SmoothInterfacesReport smooth_tet_mesh(TetMesh& m, const flow::SmoothInter
 flow::SmoothHexInterfacesReport smooth_hex_mesh(HexMesh& m, const flow::SmoothHexInterfacesParams& p, const flow::SurfaceFlowFn& flow,
                                                 const Progress& progress = {});
 
+// A tet mesh made from labels and then smoothed or improved, about to be written, must not overlap
+// itself (dual contouring gives an embedded one; the smoothing and the improver repair what they push
+// through each other): Error(Internal) naming the crossing pairs (tet_intersections_failure) otherwise.
+void require_embedded(const TetMesh& m, const std::string& what);
+
 // Hex meshing with the interfaces smoothed while meshing (flow::mesh_hex_smoothed) by `flow`; r and sr
 // (may be null) get the meshing and smoothing reports. The same checks as smooth_hex_mesh.
 HexMesh mesh_hex_smoothed_on(const flow::SurfaceFlowFn& flow, const LabelVolume& labels, const mesh::MeshHexParams& p,
