@@ -69,6 +69,23 @@ json topology_json(const segment::HeadTopologyReport& r) {
           {"seconds", r.seconds}};
 }
 
+json balance_json(const mesh::BalanceLabelVolumesReport& r) {
+  json tissues = json::array(), left = json::array();
+  for (const auto& t : r.labels)
+    tissues.push_back({{"name", material_name(t.label)}, {"label", t.label}, {"source_mm3", t.source_volume},
+                       {"before_mm3", t.before}, {"after_mm3", t.after}});
+  for (uint16_t l : r.short_labels) left.push_back(material_name(l));
+  return {{"flips", r.flips},
+          {"unsupported", r.unsupported},
+          {"worst_before_percent", r.worst_before_percent},
+          {"worst_after_percent", r.worst_after_percent},
+          {"agreement_before", r.agreement_before},
+          {"agreement_after", r.agreement_after},
+          {"short", left},
+          {"tissues", tissues},
+          {"seconds", r.seconds}};
+}
+
 json head_tissues_json(const LabelVolume& labels) {
   const core::LabelVolumes v = core::label_volumes(labels);
   json out = json::array();

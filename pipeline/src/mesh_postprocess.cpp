@@ -2,7 +2,11 @@
 #include <hewmesh/pipeline/command_reports.h>
 
 #include <hewmesh/core/label_volumes.h>
+#include <hewmesh/mesh/balance_label_volumes.h>
 #include <hewmesh/mesh/downsample_labels.h>
+#include <hewmesh/pipeline/head_report.h>
+#include <hewmesh/segment/head_tissues.h>
+#include <hewmesh/segment/head_topology.h>
 #include <hewmesh/error.h>
 
 #include <fmt/format.h>
@@ -228,6 +232,27 @@ LabelVolume meshing_grid(const LabelVolume& input, int step) {
       fail(ErrorKind::InvalidInput, fmt::format("--step {}: the volume has only {} voxels along axis {}", step,
                                                 input.grid.dims[static_cast<std::size_t>(a)], a));
   return mesh::downsample_labels(input, steps);
+}
+
+LabelVolume head_meshing_grid(const LabelVolume& input, int step, const segment::HeadTopologyParams& rules, json* report) {
+  LabelVolume grid = meshing_grid(input, step);
+  const bool shell = std::any_of(input.data.begin(), input.data.end(),
+                                 [](uint16_t l) { return l == segment::kHeadSkull || l == segment::kHeadScalp; });
+  if (step <= 1 || !shell) return grid;
+  const segment::HeadTopologyReport tr = segment::enforce_head_topology(grid, rules);
+  mesh::BalanceLabelVolumesParams bp;
+  bp.forbidden = segment::head_forbidden_contacts(rules.allow_openings);
+  bp.connectivity = rules.connectivity;
+  // Closed (no openings): the grid's outside is background to the rules, as step 0 of the topology has it.
+  if (!rules.allow_openings) bp.outside = segment::kHeadBackground;
+  bp.sink = segment::kHeadBackground;  // the air outside the head: its volume is no tissue's
+  const mesh::BalanceLabelVolumesReport br =
+      mesh::balance_label_volumes(grid, input, mesh::isotropic_steps(input.grid, step), bp);
+  if (report) {
+    (*report)["head_topology"] = topology_json(tr);
+    (*report)["volume_balance"] = balance_json(br);
+  }
+  return grid;
 }
 
 void use_source_voxels(std::vector<mesh::MaterialStats>& materials, const LabelVolume& source) {

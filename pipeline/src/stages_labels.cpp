@@ -5,6 +5,7 @@
 #include <hewmesh/mesh/downsample_labels.h>
 #include <hewmesh/pipeline/device_policy.h>
 #include <hewmesh/pipeline/head_report.h>
+#include <hewmesh/pipeline/mesh_postprocess.h>
 #include <hewmesh/pipeline/run_report.h>
 #include <hewmesh/pipeline/tissue_labels.h>
 #include <hewmesh/segment/head_tissues.h>
@@ -219,21 +220,21 @@ StageEnd reuse_labels(RunState& s, const Progress&) {
 }
 
 StageEnd make_mesh_grid(RunState& s, const Progress&) {
-  s.mesh_labels = mesh::downsample_labels(s.labels, mesh::isotropic_steps(s.labels.grid, s.p.mesh_step));
-  const auto& g = s.mesh_labels.grid;
-  s.json()["stages"]["mesh_grid"] = {{"step", s.p.mesh_step}, {"steps", mesh::isotropic_steps(s.labels.grid, s.p.mesh_step)},
-                                     {"dims", g.dims}, {"spacing", g.spacing}};
-  // A layer thinner than a cell of the meshing grid can vanish in the majority vote: the head's rules
-  // are enforced again at the meshing resolution. Not on a brain-only model (a brain-extracted image:
-  // no skull or scalp voxel; segment_head does not enforce them there either), where they would wrap the
-  // brain in a skull the image does not have.
-  const bool shell = std::any_of(s.labels.data.begin(), s.labels.data.end(),
-                                 [](uint16_t l) { return l == segment::kHeadSkull || l == segment::kHeadScalp; });
-  if (s.p.head && s.p.mesh_step > 1 && shell) {
+  const std::array<int, 3> steps = mesh::isotropic_steps(s.labels.grid, s.p.mesh_step);
+  nlohmann::json grid_report;
+  if (s.p.head) {
+    // A layer thinner than a cell of the meshing grid can vanish in the majority vote: the head's rules
+    // are enforced again at the meshing resolution, and the tissues' volumes balanced back to the labels'
+    // under them (head_meshing_grid; not on a brain-only model).
     segment::HeadTopologyParams tp = s.p.head->topology_params;
     tp.allow_openings = s.p.head->allow_openings;
-    s.json()["stages"]["mesh_grid"]["head_topology"] = topology_json(segment::enforce_head_topology(s.mesh_labels, tp));
+    s.mesh_labels = head_meshing_grid(s.labels, s.p.mesh_step, tp, &grid_report);
+  } else {
+    s.mesh_labels = mesh::downsample_labels(s.labels, steps);
   }
+  const auto& g = s.mesh_labels.grid;
+  s.json()["stages"]["mesh_grid"] = {{"step", s.p.mesh_step}, {"steps", steps}, {"dims", g.dims}, {"spacing", g.spacing}};
+  for (const auto& [k, v] : grid_report.items()) s.json()["stages"]["mesh_grid"][k] = v;
   return {fmt::format("step {}: {}x{}x{} voxels", s.p.mesh_step, g.dims[0], g.dims[1], g.dims[2])};
 }
 

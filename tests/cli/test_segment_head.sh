@@ -57,6 +57,13 @@ for mesh in ("tet", "hex"):
     c = r["head_mesh_contacts"][mesh]
     assert c["contacts"] and c["forbidden"] == [], (mesh, c)
 assert r["parameters"]["head"] == "closed"
+# The meshing grid (6 mm cells on this 2 mm head) after the rules, balanced back towards the labels'
+# volumes; the meshes are made of that grid.
+b = r["stages"]["mesh_grid"]["volume_balance"]
+assert b["flips"] > 0 and b["worst_after_percent"] < b["worst_before_percent"], b
+after = {t["label"]: t["after_mm3"] for t in b["tissues"]}
+for lab, m in r["stages"]["final_tet"]["materials"].items():
+    assert abs(m["grid_voxel_volume"] - after[int(lab)]) <= 1e-9 * after[int(lab)], (lab, m, after)
 PY
 # run --head --from mesh reuses the head labels with their tissue table (SimNIBS tags need the names).
 mkdir -p again && cp out/labels.nii.gz again/

@@ -76,9 +76,13 @@ struct MeshArgs {
 // --head does on its grid: the majority vote can thin a layer away; on labels that keep the rules
 // already, as segment --head writes them at step 1, this changes nothing).
 LabelVolume grid_labels(const MeshArgs& a, const LabelVolume& input) {
-  LabelVolume labels = pipeline::meshing_grid(input, a.step);
-  if (a.head) segment::enforce_head_topology(labels);
-  return labels;
+  if (!a.head) return pipeline::meshing_grid(input, a.step);
+  if (a.step <= 1) {  // labels at full resolution: the rules only (a no-op on segment --head's output)
+    LabelVolume labels = input;
+    segment::enforce_head_topology(labels);
+    return labels;
+  }
+  return pipeline::head_meshing_grid(input, a.step, {});
 }
 
 // The labels to mesh: LABELS as they are, or relabelled by table (--tissues), or the arg-max of --prob's

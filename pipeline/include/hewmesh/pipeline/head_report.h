@@ -5,6 +5,7 @@
 #include <hewmesh/core/material_contacts.h>
 #include <hewmesh/core/tissue_table.h>
 #include <hewmesh/hex_mesh.h>
+#include <hewmesh/mesh/balance_label_volumes.h>
 #include <hewmesh/tet_mesh.h>
 #include <hewmesh/segment/head_model.h>
 #include <hewmesh/segment/head_topology.h>
@@ -29,6 +30,11 @@ nlohmann::json head_tissues_json(const LabelVolume& labels);
 nlohmann::json contacts_json(const std::vector<core::MaterialContact>& contacts);
 
 nlohmann::json topology_json(const segment::HeadTopologyReport& r);
+
+// mesh::balance_label_volumes's report, tissues named as head_tissues.h names them: flips, unsupported,
+// worst_before_percent, worst_after_percent, agreement_before, agreement_after, short (names), tissues [{name, label, source_mm3, before_mm3,
+// after_mm3}], seconds.
+nlohmann::json balance_json(const mesh::BalanceLabelVolumesReport& r);
 
 // The head tissues as a tissue table: each its own source, named as head_tissues.h names them, with
 // their picture colour and SimNIBS tag (scalp 5, skull 4 (Bone), CSF 3, GM 2, WM 1, eyes 6); air has

@@ -14,6 +14,8 @@
 #include <hewmesh/tet_mesh.h>
 #include <hewmesh/volume.h>
 
+#include <hewmesh/segment/head_topology.h>
+
 #include <nlohmann/json.hpp>
 
 #include <vector>
@@ -54,6 +56,16 @@ nlohmann::json improve_report_json(const quality::ImproveTetMeshReport& r);
 // × the finest spacing, as near cubes as whole voxels allow). Throws Error(InvalidInput) when an axis has
 // fewer voxels than its step.
 LabelVolume meshing_grid(const LabelVolume& input, int step);
+
+// The meshing grid of a head model's labels (hewmesh run --head, hewmesh mesh --head): meshing_grid, then,
+// when step > 1 and the labels have a skull or scalp (not a brain-only model, where the rules would wrap
+// the brain in a skull the image lacks), the head's rules enforced again at that resolution
+// (segment::enforce_head_topology with `rules`: the majority vote can thin a layer away) and each tissue's volume
+// brought back to the labels' under the same rules (mesh::balance_label_volumes: the rules' one-cell
+// layers overstate skull and CSF by a third on a 3 mm grid). report (optional) gets "head_topology" and
+// "volume_balance" (absent when not done).
+LabelVolume head_meshing_grid(const LabelVolume& input, int step, const segment::HeadTopologyParams& rules,
+                              nlohmann::json* report = nullptr);
 
 // Meshing on a coarser grid (downsample_labels): each material's voxel count and voxel volume taken
 // from `source`, the labels before the downsampling, so that reports compare the mesh with the input.
