@@ -80,19 +80,27 @@ ZarrArrayMeta level_meta(const Grid& g, DataType type, const ZarrWriteOptions& o
   return m;
 }
 
+// Writes one level whose chunks fill makes (in parallel) as array <store>/<path>.
+void write_level_blocks(const fs::path& store, const std::string& path, const Grid& g, DataType type, const ZarrWriteOptions& o,
+                        const VoxelBlockFill& fill) {
+  const ZarrArray arr = ZarrArray::create(store, path, level_meta(g, type, o));
+  const auto& c = arr.meta().chunks;  // z, y, x
+  arr.write_all_chunks([&](std::span<const int64_t> chunk, std::span<std::byte> out) {
+    const ZarrBox b = arr.chunk_box(chunk);  // z, y, x
+    fill(VoxelBlock{{b.begin[2], b.begin[1], b.begin[0]}, {b.end[2], b.end[1], b.end[0]}, {1, c[2], c[2] * c[1]}, out});
+  });
+}
+
 // Writes one level held in memory (x fastest, `in_type` elements) as array <store>/<path>.
 void write_level(const fs::path& store, const std::string& path, const Grid& g, DataType in_type, const void* data,
                  DataType type, const ZarrWriteOptions& o) {
-  const ZarrArray arr = ZarrArray::create(store, path, level_meta(g, type, o));
-  const auto& c = arr.meta().chunks;
   const std::size_t in_item = size_of(in_type), out_item = size_of(type);
-  arr.write_all_chunks([&](std::span<const int64_t> chunk, std::span<std::byte> out) {
-    const ZarrBox b = arr.chunk_box(chunk);  // z, y, x
-    for (int64_t z = b.begin[0]; z < b.end[0]; ++z)
+  write_level_blocks(store, path, g, type, o, [&](const VoxelBlock& b) {
+    for (int64_t z = b.begin[2]; z < b.end[2]; ++z)
       for (int64_t y = b.begin[1]; y < b.end[1]; ++y) {
-        const int64_t dst = ((z - b.begin[0]) * c[1] + (y - b.begin[1])) * c[2];
-        convert_elements(in_type, static_cast<const std::byte*>(data) + static_cast<std::size_t>(g.index(b.begin[2], y, z)) * in_item,
-                         type, out.data() + static_cast<std::size_t>(dst) * out_item, static_cast<std::size_t>(b.end[2] - b.begin[2]));
+        const int64_t dst = (z - b.begin[2]) * b.stride[2] + (y - b.begin[1]) * b.stride[1];
+        convert_elements(in_type, static_cast<const std::byte*>(data) + static_cast<std::size_t>(g.index(b.begin[0], y, z)) * in_item,
+                         type, b.data.data() + static_cast<std::size_t>(dst) * out_item, static_cast<std::size_t>(b.end[0] - b.begin[0]));
       }
   });
 }
@@ -162,6 +170,14 @@ void write_ome_zarr_image(const Volume& v, const fs::path& store, const ZarrWrit
       write_level(tmp, std::to_string(k), level.grid, DataType::Float32, level.data.data(), type, o);
       fine = &level;
     }
+  });
+}
+
+void write_ome_zarr_image_blocks(const Grid& g, DataType type, const VoxelBlockFill& fill, const fs::path& store, const ZarrWriteOptions& o) {
+  check_options(o, store);
+  write_store(store, [&](const fs::path& tmp) {
+    write_group(tmp, {{"multiscales", multiscales_json(g, 1, "", store.stem().string(), "mean")}, {"hewmesh", hewmesh_json(g)}});
+    write_level_blocks(tmp, "0", g, type, o, fill);
   });
 }
 

@@ -264,22 +264,40 @@ void ZarrArray::read_region(const ZarrBox& box, DataType out_type, void* out) co
   }, 1);
 }
 
-void ZarrArray::write_all_chunks(const ChunkFill& fill) const {
-  const std::vector<int64_t> grid = meta_.chunk_grid();
+namespace {
+
+// f(chunk, decoded, coded) for every chunk of `grid` in parallel, with two buffers per thread, reused.
+template <class F>
+void for_each_chunk(const std::vector<int64_t>& grid, F&& f) {
   int64_t total = 1;
   for (int64_t g : grid) total *= g;
   struct Scratch {
-    detail::ChunkBuffer decoded, encoded;
+    detail::ChunkBuffer decoded, coded;
   };
-  tbb::enumerable_thread_specific<Scratch> scratch;  // one chunk's buffers per thread, reused
+  tbb::enumerable_thread_specific<Scratch> scratch;
   core::detail::for_each_index(static_cast<std::size_t>(total), [&](std::size_t t) {
-    const std::vector<int64_t> chunk = unravel(static_cast<int64_t>(t), grid);
     Scratch& s = scratch.local();
-    s.decoded.resize(chunk_bytes());
-    std::memset(s.decoded.data(), 0, s.decoded.size());  // edge chunks: the padding beyond the shape
-    fill(chunk, s.decoded.span());
-    write_chunk(chunk, s.decoded.view(), s.encoded);
+    f(unravel(static_cast<int64_t>(t), grid), s.decoded, s.coded);
   }, 1);
+}
+
+}  // namespace
+
+void ZarrArray::write_all_chunks(const ChunkFill& fill) const {
+  for_each_chunk(meta_.chunk_grid(), [&](const std::vector<int64_t>& chunk, detail::ChunkBuffer& decoded, detail::ChunkBuffer& encoded) {
+    decoded.resize(chunk_bytes());
+    std::memset(decoded.data(), 0, decoded.size());  // edge chunks: the padding beyond the shape
+    fill(chunk, decoded.span());
+    write_chunk(chunk, decoded.view(), encoded);
+  });
+}
+
+void ZarrArray::read_all_chunks(const ChunkVisit& visit) const {
+  for_each_chunk(meta_.chunk_grid(), [&](const std::vector<int64_t>& chunk, detail::ChunkBuffer& decoded, detail::ChunkBuffer& stored) {
+    decoded.resize(chunk_bytes());
+    read_chunk(chunk, decoded.span(), stored);
+    visit(chunk, decoded.view());
+  });
 }
 
 }  // namespace hewmesh::io

@@ -33,6 +33,8 @@
 
 #include <array>
 #include <filesystem>
+#include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -87,6 +89,25 @@ Volume read_ome_zarr(const std::filesystem::path& path, const ReadOptions& opts,
 // Writes v as an OME-Zarr image store at `store` (stored type as write_volume chooses: the source type
 // when every value fits, else float32), with a mean pyramid.
 void write_ome_zarr_image(const Volume& v, const std::filesystem::path& store, const ZarrWriteOptions& opts = {});
+
+// One chunk of an image being made by write_ome_zarr_image_blocks: the voxels [begin, end) (x, y, z,
+// inside the grid) to store in data, voxel (x, y, z) at element (x − begin[0]) + stride[1]·(y − begin[1])
+// + stride[2]·(z − begin[2]), as elements of the stored type in native byte order. data is the whole chunk,
+// zeroed; an edge chunk's elements beyond `end` are padding and stay as they are.
+struct VoxelBlock {
+  std::array<int64_t, 3> begin, end;
+  std::array<int64_t, 3> stride;  // {1, chunk x, chunk x · chunk y} elements
+  std::span<std::byte> data;
+};
+using VoxelBlockFill = std::function<void(const VoxelBlock&)>;
+
+// Writes an OME-Zarr image store of grid g, stored as `type`, whose voxels fill makes chunk by chunk, the
+// chunks in parallel: each thread holds one chunk at a time and the volume is never whole in memory. The
+// metadata, chunking, compressor and atomic replacement are write_ome_zarr_image's; the store has level 0
+// only (opts.pyramid_levels is not used: the coarser levels would need the whole volume). fill is called
+// from several threads at once; what it throws reaches the caller and nothing is left at `store`.
+void write_ome_zarr_image_blocks(const Grid& g, DataType type, const VoxelBlockFill& fill, const std::filesystem::path& store,
+                                 const ZarrWriteOptions& opts = {});
 
 // Writes labels (uint8 when max <= 255, else uint16) under <store>/labels/<opts.label_name> with a mode
 // pyramid. When `store` is an OME-Zarr image with the same level-0 dims, the label image is added to it

@@ -118,6 +118,11 @@ class ZarrArray {
   // Each thread holds one chunk at a time.
   using ChunkFill = std::function<void(std::span<const int64_t> chunk, std::span<std::byte> data)>;
   void write_all_chunks(const ChunkFill& fill) const;
+  // Calls visit(chunk, data) for every chunk, in parallel, with the chunk decoded as read_chunk does
+  // (chunk_bytes(), edge chunks padded with what the file holds there). Each thread holds one chunk at a
+  // time; visit must be safe to call from several threads at once.
+  using ChunkVisit = std::function<void(std::span<const int64_t> chunk, std::span<const std::byte> data)>;
+  void read_all_chunks(const ChunkVisit& visit) const;
 
   // The "<store>: <key>" prefix of messages about `key` (a path inside the array's folder).
   std::string where(const std::string& key) const;
