@@ -1,6 +1,7 @@
 // hewmesh bench: benchmarks (not tests). Each prints one JSON line with medians over several runs.
 //   bench reduce: GB/s of the GPU sum/min/max and histogram kernels (device time from timestamp
 //   queries) and of their CPU references, on N random floats.
+//   bench gho: cmd_bench_gho.cpp; bench segment: cmd_bench_segment.cpp.
 #include <hewmesh/gpu/reduce_gpu.h>
 #include <hewmesh/reduce/reduce.h>
 #include <hewmesh/pipeline/device_policy.h>
@@ -82,7 +83,8 @@ void bench_reduce(const GlobalOptions& g, const ReduceBenchOptions& o) {
 
 }  // namespace
 
-void register_bench_gho(CLI::App& bench, GlobalOptions& g);  // cmd_bench_gho.cpp
+void register_bench_gho(CLI::App& bench, GlobalOptions& g);      // cmd_bench_gho.cpp
+void register_bench_segment(CLI::App& bench, GlobalOptions& g);  // cmd_bench_segment.cpp
 
 void register_bench(CLI::App& app, GlobalOptions& g) {
   auto* bench = app.add_subcommand("bench", "Benchmarks (medians of several runs, one JSON line)");
@@ -93,6 +95,7 @@ void register_bench(CLI::App& app, GlobalOptions& g) {
   reduce->add_option("--runs", o->runs, "runs per measurement (median is reported)")->capture_default_str();
   reduce->callback([&g, o] { bench_reduce(g, *o); });
   register_bench_gho(*bench, g);
+  register_bench_segment(*bench, g);
 }
 
 }  // namespace hewmesh::tool
