@@ -74,6 +74,7 @@ void phase(nlohmann::json& j, const GlobalOptions& g, const char* name, F&& f) {
 }
 
 void bench_segment(const GlobalOptions& g, const SegmentBenchOptions& o) {
+  if (o.dims.empty() && o.size < 1) fail(ErrorKind::InvalidInput, "--size must be at least 1");
   segment::BrainPhantomParams pp;
   pp.dims = o.dims.empty() ? std::array<int64_t, 3>{o.size, o.size, o.size} : io::parse_dims(o.dims);
   pp.noise_percent = o.noise;
