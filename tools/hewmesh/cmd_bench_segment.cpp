@@ -116,6 +116,12 @@ void bench_segment(const GlobalOptions& g, const SegmentBenchOptions& o) {
   j["iterations"] = iterations;
   j["converged"] = r.report.converged;
   j["segment_report_seconds"] = r.report.seconds;
+  // Where the segmentation's time went (SegmentReport): bias fits, the ω-ring counts (CPU path), the
+  // partial-volume assignment after the loop, label sorting and merging.
+  j["segment_parts_seconds"] = {{"bias", r.report.seconds_bias},
+                                {"counts", r.report.seconds_counts},
+                                {"volumes", r.report.seconds_volumes},
+                                {"merge", r.report.seconds_merge}};
   image = Volume();
   r = segment::SegmentResult();
   segment::BrainPhantomScore score;
