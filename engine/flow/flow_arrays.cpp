@@ -61,6 +61,10 @@ std::vector<uint32_t> pack_topology(const SurfaceMesh& m, const SurfaceTopology&
 
 }  // namespace
 
+void set_flow_target(FlowArrays& a, const FlowFrame& frame, const std::map<uint16_t, double>& target) {
+  for (const auto& [mat, v] : target) a.target[mat] = v / (frame.scale * frame.scale * frame.scale);
+}
+
 FlowArrays build_flow_arrays(const SurfaceMesh& mesh, const SurfaceTopology& topo, const std::vector<double>& chi,
                              const FlowFrame& frame, const std::map<uint16_t, double>& target, uint32_t sort_chunk) {
   FlowArrays a;
@@ -82,7 +86,7 @@ FlowArrays build_flow_arrays(const SurfaceMesh& mesh, const SurfaceTopology& top
   a.topo = pack_topology(mesh, topo, a.order, a.rank, a.base);
   a.info.resize(nv);
   for (std::size_t n = 0; n < nv; ++n) a.info[n] = {float(chi[a.order[n]]), topo.free[a.order[n]] ? 1.0f : 0.0f};
-  for (const auto& [mat, v] : target) a.target[mat] = v / (frame.scale * frame.scale * frame.scale);
+  set_flow_target(a, frame, target);
   std::map<uint16_t, uint32_t> mat_slot;
   for (const auto& [mat, v] : a.target) mat_slot[mat] = static_cast<uint32_t>(a.materials.size()), a.materials.push_back(mat);
   const auto n_mat = static_cast<uint32_t>(a.materials.size());

@@ -95,6 +95,17 @@ std::vector<double> flow_weights(const SurfaceMesh& m, const SurfaceTopology& t,
   return chi;
 }
 
+std::map<uint16_t, double> flow_volume_target(const GhoFlowParams& p, const std::map<uint16_t, double>& before,
+                                              int steps_done) {
+  if (p.target_volumes.empty()) return before;
+  const int ramp = std::max(1, static_cast<int>(std::ceil(p.target_ramp * p.steps)));
+  const double f = std::clamp(double(steps_done) / ramp, 0.0, 1.0);
+  std::map<uint16_t, double> t = before;
+  for (auto& [mat, v] : t)
+    if (const auto it = p.target_volumes.find(mat); it != p.target_volumes.end()) v += f * (it->second - v);
+  return t;
+}
+
 void finish_features(SurfaceMesh& m, const SurfaceTopology& t, const GhoFlowParams& p,
                      const std::map<uint16_t, double>& target, GhoFlowReport& r) {
   if (p.flow != FlowKind::Gho || !p.features.enabled || p.steps == 0) return;
@@ -161,7 +172,11 @@ GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p, const Pr
   std::vector<Vector3d> y(mesh.vertices.size()), next(mesh.vertices.size());
   for (std::size_t i = 0; i < y.size(); ++i) y[i] = (mesh.vertices[i] - frame.origin) / frame.scale;
   std::map<uint16_t, double> target;
-  for (const auto& [mat, v] : r.volume_before) target[mat] = v / (frame.scale * frame.scale * frame.scale);
+  auto set_target = [&](int steps_done) {
+    for (const auto& [mat, v] : flow_volume_target(p, r.volume_before, steps_done))
+      target[mat] = v / (frame.scale * frame.scale * frame.scale);
+  };
+  set_target(0);
   const std::vector<double> chi = flow_weights(mesh, topo, p, &r);
   meter.check_cancelled();
   r.setup_seconds = t0.seconds();
@@ -206,6 +221,7 @@ GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p, const Pr
           gho_substep(y, next, mesh, topo, chi, p.tangential, plan.dt_sub, geo, faces, scale);
         }
         // The correction moves along the last sub-step's normals (see correct_volumes).
+        if (p.preserve_volume) set_target(s + 1);
         if (p.preserve_volume)
           r.max_step_volume_drift = std::max(r.max_step_volume_drift, correct_volumes(y, mesh, topo, target, geo));
       }
@@ -216,7 +232,7 @@ GhoFlowReport smooth_surface(SurfaceMesh& mesh, const GhoFlowParams& p, const Pr
   // Only free vertices are written back: the frame's round trip is not exact in floating point.
   for (std::size_t i = 0; i < y.size(); ++i)
     if (topo.free[i] && p.flow != FlowKind::None) mesh.vertices[i] = frame.origin + frame.scale * y[i];
-  finish_features(mesh, topo, p, r.volume_before, r);
+  finish_features(mesh, topo, p, flow_final_volumes(p, r.volume_before), r);
   finish_flow_report(mesh, original, r);
   r.seconds = t0.seconds();
   r.kernel_seconds = r.seconds;

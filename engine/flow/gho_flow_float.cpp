@@ -280,7 +280,7 @@ GhoFlowReport smooth_surface_float(SurfaceMesh& mesh, const GhoFlowParams& p, ui
     r.seconds = t0.seconds();
     return r;
   }
-  const FlowArrays arr = build_flow_arrays(mesh, topo, chi, frame, r.volume_before, sort_chunk);
+  FlowArrays arr = build_flow_arrays(mesh, topo, chi, frame, r.volume_before, sort_chunk);
   State s{arr, nv, nf, {arr.pos, arr.pos}, {}, {}, {}, {}, {}, {}};
   s.geo.resize(nv);
   s.fan.resize(nv);
@@ -320,6 +320,7 @@ GhoFlowReport smooth_surface_float(SurfaceMesh& mesh, const GhoFlowParams& p, ui
     // The correction uses the last sub-step's vertex pass (at that sub-step's start), as the device does.
     if (p.preserve_volume) {
       double worst = 0;
+      if (!p.target_volumes.empty()) set_flow_target(arr, frame, flow_volume_target(p, r.volume_before, step + 1));
       s.offset = flow_volume_offsets(arr, slot_sums(arr, s.pos[cur], s.geo), worst, topo.patch_pairs);
       r.max_step_volume_drift = std::max(r.max_step_volume_drift, worst);
       pending_correction = true;
@@ -330,7 +331,7 @@ GhoFlowReport smooth_surface_float(SurfaceMesh& mesh, const GhoFlowParams& p, ui
   if (pending_correction) timed("flow_correct", [&] { s.correct(s.pos[cur]); });
   r.kernel_seconds = tk.seconds();
   write_back_positions(arr, topo, frame, s.pos[cur], mesh);
-  finish_features(mesh, topo, p, r.volume_before, r);
+  finish_features(mesh, topo, p, flow_final_volumes(p, r.volume_before), r);
   finish_flow_report(mesh, original, r);
   r.seconds = t0.seconds();
   return r;

@@ -227,8 +227,12 @@ HexMesh mesh_hex_smoothed(const LabelVolume& labels, mesh::MeshHexParams params,
     meter.check_cancelled();
     const core::LabelVolumes voxels = core::label_volumes(labels);
     std::map<uint16_t, double> target;
+    // The flow's targets where it has them (volumes of labels finer than the grid), else the voxels'.
     for (const auto& [mat, v] : core::hex_material_volume_map(m))
-      if (mat != 0 && voxels.count(mat) > 0) target[mat] = voxels.volume(mat);
+      if (mat != 0 && voxels.count(mat) > 0) {
+        const auto t = smooth.flow.target_volumes.find(mat);
+        target[mat] = t != smooth.flow.target_volumes.end() ? t->second : voxels.volume(mat);
+      }
     const HexAdjacency a = hex_adjacency(m);
     const std::vector<double> floor0(m.hexes.size(), 0.0);
     r.volume_restored = restore_hex_volumes(m, a, extract_hex_interfaces(m), target, floor0, smooth.restore_min_quality);
@@ -395,7 +399,7 @@ SmoothHexInterfacesReport smooth_hex_interfaces_with(HexMesh& m, const SmoothHex
     pull_back_inverted(m, a, input, on_surface, r, meter);
     // The volume-preserving flows only (laplace is the shrinking baseline; none moves no surface vertex).
     const bool keeps_volume = p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso;
-    if (keeps_volume && p.flow.preserve_volume) r.volume_restored = restore_hex_volumes(m, a, s, r.volume_before, floor0);
+    if (keeps_volume && p.flow.preserve_volume) r.volume_restored = restore_hex_volumes(m, a, s, flow_final_volumes(p.flow, r.volume_before), floor0);
   }
   if (p.optimize && p.flow.flow != FlowKind::None) {
     quality::OptimizeHexReport o;

@@ -235,10 +235,13 @@ class Balancer {
     return true;
   }
 
+  // A candidate grows `to` into a dent (two face neighbours or more are `to` already), never into a
+  // one-cell spike, which dual contouring would turn into a sliver-prone bump of the interface.
   bool valid(int64_t cell, std::size_t from, std::size_t to) const {
-    return c_.data[static_cast<std::size_t>(cell)] == from && support(cell, static_cast<uint16_t>(to)) > 0 &&
+    return c_.data[static_cast<std::size_t>(cell)] == from && support(cell, static_cast<uint16_t>(to)) >= kMinSupport &&
            allowed(cell, static_cast<uint16_t>(to));
   }
+  static constexpr int kMinSupport = 2;
 
   // Whether link from → to has a valid candidate on top (dropping the stale ones above it).
   bool has_valid(std::size_t from, std::size_t to) {
@@ -262,7 +265,7 @@ class Balancer {
         const uint16_t b = c_.data[static_cast<std::size_t>(cell + sgn * stride_[sa])];
         if (b == a || std::find(done, done + nd, b) != done + nd) continue;
         done[nd++] = b;
-        if (!allowed(cell, b)) continue;  // may become allowed later: flip() pushes the neighbourhood again
+        if (support(cell, b) < kMinSupport || !allowed(cell, b)) continue;  // may become valid later: flip() pushes the neighbourhood again
         queue(a, b).push({int64_t{votes(cell, b)} - votes(cell, a), support(cell, b), cell});
       }
   }

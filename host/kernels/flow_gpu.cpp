@@ -181,6 +181,7 @@ flow::GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const fl
       b_pos[cur].download(std::span<std::array<float, 4>>(host));
       b_geo.download(std::span<std::array<float, 4>>(geo_host));
       double worst = 0;
+      if (!p.target_volumes.empty()) flow::set_flow_target(arr, frame, flow::flow_volume_target(p, r.volume_before, s + 1));
       offset = flow::flow_volume_offsets(arr, flow::slot_sums(arr, host, geo_host), worst, topo.patch_pairs);
       r.max_step_volume_drift = std::max(r.max_step_volume_drift, worst);
       b_offset.upload(std::span<const float>(offset));
@@ -195,7 +196,7 @@ flow::GhoFlowReport smooth_surface_gpu(Context& ctx, SurfaceMesh& mesh, const fl
   }
   b_pos[cur].download(std::span<std::array<float, 4>>(host));
   flow::write_back_positions(arr, topo, frame, host, mesh);
-  flow::finish_features(mesh, topo, p, r.volume_before, r);
+  flow::finish_features(mesh, topo, p, flow::flow_final_volumes(p, r.volume_before), r);
   flow::finish_flow_report(mesh, original, r);
   r.seconds = t0.seconds();
   return r;

@@ -26,7 +26,7 @@ namespace {
 // the finished mesh (as hewmesh mesh --type hex --adaptive --flow), its optimisation keeping SJ up;
 // uniform with a flow, smoothed while meshing (mesh_hex_smoothed: vertices to their flow positions as far
 // as the quality gate allows); else plain mesh_hex. r, sr and adaptive get the reports.
-HexMesh mesh_hex_on_grid(const PipelineParams& p, const LabelVolume& mesh_labels, const flow::SurfaceFlowFn& flow,
+HexMesh mesh_hex_on_grid(const PipelineParams& p, const LabelVolume& labels, const LabelVolume& mesh_labels, const flow::SurfaceFlowFn& flow,
                          const Progress& progress, mesh::MeshHexReport& r, flow::SmoothHexInterfacesReport& sr, json& adaptive) {
   mesh::MeshHexParams hp;
   hp.pillow = p.pillow;
@@ -35,6 +35,7 @@ HexMesh mesh_hex_on_grid(const PipelineParams& p, const LabelVolume& mesh_labels
   flow::SmoothHexInterfacesParams sp;
   sp.flow.flow = p.flow;
   sp.flow.steps = p.flow_steps;
+  if (p.segmentation_volumes && p.head && p.mesh_step > 1) sp.flow.target_volumes = source_volume_targets(labels, mesh_labels, p.segmentation_volume_max_change);
   if (p.adaptive) {
     mesh::MeshHexOctreeParams op;
     op.hex = hp;
@@ -86,7 +87,7 @@ HexResult make_hex(const PipelineParams& p, const LabelVolume& labels, const Lab
   flow::SmoothHexInterfacesReport sr;
   json adaptive;
   core::Stopwatch clock;
-  out.hex = mesh_hex_on_grid(p, mesh_labels, flow, progress, r, sr, adaptive);
+  out.hex = mesh_hex_on_grid(p, labels, mesh_labels, flow, progress, r, sr, adaptive);
   const double hex_seconds = clock.seconds();
   progress.check_cancelled();
   const auto& q = r.quality;

@@ -11,6 +11,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 namespace hewmesh::pipeline {
 
 using json = nlohmann::json;
@@ -261,6 +263,18 @@ void use_source_voxels(std::vector<mesh::MaterialStats>& materials, const LabelV
     s.voxels = v.count(s.material);
     s.voxel_volume = v.volume(s.material);
   }
+}
+
+std::map<uint16_t, double> source_volume_targets(const LabelVolume& source, const LabelVolume& grid, double max_change) {
+  const core::LabelVolumes v = core::label_volumes(source), g = core::label_volumes(grid);
+  std::map<uint16_t, double> t;
+  for (std::size_t l = 1; l < v.voxels.size(); ++l) {
+    const auto m = static_cast<uint32_t>(l);
+    if (v.voxels[l] == 0 || g.count(m) == 0) continue;
+    const double have = g.volume(m);
+    t[static_cast<uint16_t>(l)] = std::clamp(v.volume(m), have * (1 - max_change), have * (1 + max_change));
+  }
+  return t;
 }
 
 }  // namespace hewmesh::pipeline

@@ -152,6 +152,7 @@ StageEnd smooth_tet(RunState& s, const Progress& progress) {
   flow::SmoothInterfacesParams p;
   p.flow.flow = s.p.flow;
   p.flow.steps = s.p.flow_steps;
+  if (s.p.segmentation_volumes && s.p.head && s.p.mesh_step > 1) p.flow.target_volumes = source_volume_targets(s.labels, s.mesh_labels, s.p.segmentation_volume_max_change);
   core::Stopwatch clock;
   flow::SmoothInterfacesReport r = smooth_tet_mesh(s.tet, p, surface_flow(s.p.device, s.ctx.get()), progress);
   require_valid(s.tet, "interface smoothing");

@@ -64,6 +64,10 @@ assert b["flips"] > 0 and b["worst_after_percent"] < b["worst_before_percent"], 
 after = {t["label"]: t["after_mm3"] for t in b["tissues"]}
 for lab, m in r["stages"]["final_tet"]["materials"].items():
     assert abs(m["grid_voxel_volume"] - after[int(lab)]) <= 1e-9 * after[int(lab)], (lab, m, after)
+    # The flow takes each tissue from its grid volume towards the labels' (up to 10% of the grid's).
+    g, want, got = m["grid_voxel_volume"], m["voxel_volume"], m["volume"]
+    assert abs(got - want) <= abs(g - want) + 1e-3 * g, (lab, m)
+    assert abs(got - want) <= max(0.01 * want, abs(g - want) - 0.09 * g), (lab, m)
 PY
 # run --head --from mesh reuses the head labels with their tissue table (SimNIBS tags need the names).
 mkdir -p again && cp out/labels.nii.gz again/

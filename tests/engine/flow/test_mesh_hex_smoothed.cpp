@@ -197,3 +197,34 @@ TEST_CASE("GHO-smoothed hex meshes of ragged heads end with every tissue within 
   INFO("worst deviation without " << worst_without << ", with " << worst_with);
   CHECK(worst_with < 0.5 * worst_without);
 }
+
+TEST_CASE("GHO-smoothed hex meshes of ragged heads reach volume targets other than their voxels'",
+          "[mesh_hex_smoothed][head]") {
+  // run --head gives the hex flow the segmentation's volumes when the meshing grid's differ: the flow's
+  // correction and the final restoration aim at them (CSF 5% below its voxels here, the skull given it).
+  for (uint32_t seed : {26u, 40u}) {
+    INFO("seed " << seed);
+    const LabelVolume labels = test::ragged_head(seed);
+    const auto voxels = voxel_volumes(labels);
+    mesh::MeshHexParams p;
+    p.contour.forbidden = segment::head_forbidden_contacts(false);
+    flow::SmoothHexInterfacesParams sp;
+    sp.flow.steps = 50;
+    const double csf = voxels.at(segment::kHeadCsf);
+    sp.flow.target_volumes = {{segment::kHeadCsf, 0.95 * csf}, {segment::kHeadSkull, voxels.at(segment::kHeadSkull) + 0.05 * csf}};
+    mesh::MeshHexReport mr;
+    flow::SmoothHexInterfacesReport sr;
+    const HexMesh m = flow::mesh_hex_smoothed(labels, p, sp, cpu_flow(), &mr, &sr);
+    const auto q = core::measure_hex_quality(m);
+    CHECK(q.inverted == 0);
+    CHECK(q.scaled_jacobian_min >= 0.3 - 1e-9);
+    CHECK(core::check_hex_mesh(m).ok());
+    CHECK(core::forbidden_contacts(core::material_contacts(m), p.contour.forbidden).empty());
+    for (const auto& mv : q.materials) {
+      const auto t = sp.flow.target_volumes.find(mv.material);
+      const double want = t != sp.flow.target_volumes.end() ? t->second : voxels.at(mv.material);
+      INFO("material " << mv.material << " volume " << mv.volume << " target " << want);
+      CHECK(std::abs(mv.volume - want) <= 0.01 * want);
+    }
+  }
+}

@@ -427,3 +427,39 @@ TEST_CASE("a cancel request stops the hex smoothing with Error(Cancelled)", "[fl
     CHECK(rec.polls == at);
   }
 }
+
+TEST_CASE("flow volume targets: the correction ramps from the input's volumes to the targets and keeps them", "[flow]") {
+  flow::GhoFlowParams p;
+  p.steps = 10;
+  p.target_ramp = 0.5;
+  const std::map<uint16_t, double> before{{1, 100.0}, {2, 50.0}};
+  CHECK(flow::flow_volume_target(p, before, 3) == before);  // no targets: the input's
+  p.target_volumes = {{2, 60.0}, {7, 1.0}};                 // 7 is not in the mesh: left out
+  CHECK(flow::flow_volume_target(p, before, 0).at(2) == Approx(50));
+  CHECK(flow::flow_volume_target(p, before, 2).at(2) == Approx(54));
+  CHECK(flow::flow_volume_target(p, before, 5).at(2) == Approx(60));
+  CHECK(flow::flow_final_volumes(p, before).at(2) == Approx(60));
+  CHECK(flow::flow_final_volumes(p, before).at(1) == Approx(100));  // not named: kept
+  CHECK(flow::flow_final_volumes(p, before).count(7) == 0);
+}
+
+TEST_CASE("tet interfaces with volume targets: each material ends at its target, no tet inverted", "[flow]") {
+  // The meshing grid of a head overstates a thin tissue: the flow takes it to the volume of the finer
+  // labels (run --head's segmentation volumes). Here the inner ball grows 6% and the shell gives it.
+  TetMesh m = two_material_ball();
+  const auto before = core::tet_material_volume_map(m);
+  const auto tets = m.tets;
+  flow::SmoothInterfacesParams p;
+  p.flow.flow = flow::FlowKind::Gho;
+  p.flow.target_volumes = {{2, 1.06 * before.at(2)}, {1, before.at(1) - 0.06 * before.at(2)}};
+  const flow::SmoothInterfacesReport r = flow::smooth_interfaces(m, p);
+  CHECK(r.inverted == 0);
+  CHECK(m.tets == tets);
+  CHECK(core::check_tet_mesh(m).ok());
+  const auto after = core::tet_material_volume_map(m);
+  for (const auto& [mat, v] : p.flow.target_volumes) {
+    INFO("material " << mat << " before " << before.at(mat) << " after " << after.at(mat) << " target " << v);
+    CHECK(std::abs(after.at(mat) - v) < 0.002 * v);
+  }
+  CHECK(core::find_tet_surface_intersections(m).search.count() == 0);
+}

@@ -43,6 +43,10 @@ struct FlowArrays {
 FlowArrays build_flow_arrays(const SurfaceMesh& mesh, const SurfaceTopology& topo, const std::vector<double>& chi,
                              const FlowFrame& frame, const std::map<uint16_t, double>& target, uint32_t sort_chunk);
 
+// Sets a.target from per-material volumes in mesh units (mm³), the materials build_flow_arrays was given
+// (flow_volume_target keeps them), so the slots stay as they are.
+void set_flow_target(FlowArrays& a, const FlowFrame& frame, const std::map<uint16_t, double>& target);
+
 // Per slot: the signed volumes of the faces about `centre` (+ inside, − outside) and then, for the patch
 // slots, the masses geo[i][3] of their free vertices; in double.
 std::vector<double> slot_sums(const FlowArrays& a, const std::vector<std::array<float, 4>>& pos,

@@ -59,6 +59,15 @@ struct GhoFlowParams {
   AnisotropyParams anisotropy{};  // T and the pre-smoothing of the classified copy
   FeatureParams features{};       // gho only: edges and corners put back after the flow (sharpen_features.h)
   bool preserve_volume = true;    // correct_volumes after each step (gho, gho-iso)
+  // Per-material volumes (mm³) for the correction to reach instead of the input's; a material not named
+  // keeps its own, empty keeps every one's. For meshes of a coarser grid than their segmentation, whose
+  // one-cell layers overstate thin tissues (run_pipeline passes the segmentation's voxel volumes). The
+  // target goes linearly from the input's volumes to these over the first target_ramp × steps steps (at
+  // least one), so that no step's correction is large, and stays there; the interfaces move along their
+  // normals (volume_correction.h), the topology is the input's. Used by gho and gho-iso with
+  // preserve_volume only.
+  std::map<uint16_t, double> target_volumes;
+  double target_ramp = 0.5;
   double cfl_safety = 1.0;        // sub-step = cfl_safety · 2 / rate bound (see above)
   int max_substeps = 2;
   bool scale_stiff = true;  // see above: slow the stiff vertices instead of shortening capped steps
@@ -83,6 +92,16 @@ struct GhoFlowReport {
   std::string device = "cpu";
   double max_relative_volume_change() const;
 };
+
+// The per-material volumes (mm³) the correction after step `steps_done` (1..params.steps) restores:
+// `before` (the input's) moved towards params.target_volumes as described there; `before`'s materials
+// only, so the slots of the volume sums do not change.
+std::map<uint16_t, double> flow_volume_target(const GhoFlowParams& params, const std::map<uint16_t, double>& before,
+                                              int steps_done);
+// The same after the last step (what the flow ends at, and what later volume restorations aim for).
+inline std::map<uint16_t, double> flow_final_volumes(const GhoFlowParams& params, const std::map<uint16_t, double>& before) {
+  return flow_volume_target(params, before, params.steps);
+}
 
 // Flow coordinates: y = (x − origin) / scale, scale = mean edge length.
 struct FlowFrame {

@@ -163,7 +163,7 @@ SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfa
   const bool keeps_volume = p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso;
   if (keeps_volume && p.flow.preserve_volume && r.pulled_back + r.reverted + untangled > 0) {
     const std::vector<Eigen::Vector3d> before = mesh.vertices;
-    r.volume_restored = restore_tet_volumes(mesh, s, input, p, r.volume_before, untangled ? &held : nullptr, meter.cancellation());
+    r.volume_restored = restore_tet_volumes(mesh, s, input, p, flow_final_volumes(p.flow, r.volume_before), untangled ? &held : nullptr, meter.cancellation());
     if (p.repair_intersections && r.volume_restored > 0) {
       std::vector<uint8_t> moved(mesh.vertices.size(), 0);
       for (std::size_t i = 0; i < moved.size(); ++i) moved[i] = mesh.vertices[i] != before[i];

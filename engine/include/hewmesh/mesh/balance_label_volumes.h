@@ -10,9 +10,10 @@
 // again. While a label is short of its source volume by more than half a coarse voxel, it takes one coarse
 // voxel from the nearest label (along chains of touching labels: grey matter passes volume on from CSF
 // to white matter) that has more than half a coarse voxel too much. Each link "a gives a voxel to b" takes
-// its best candidate: a voxel labelled a with a face neighbour b (so labels grow and shrink at their
-// interfaces only), the most votes for b less those for a first, then the most face neighbours b, then
-// the lowest index. A candidate is valid only if, relabelled b, it has no forbidden pair with any
+// its best candidate: a voxel labelled a with at least two face neighbours b (so labels grow into dents
+// of their interfaces, never as one-cell spikes, which dual contouring would make into bumps that the
+// tet improver cannot clear), the most votes for b less those for a first, then the most face
+// neighbours b, then the lowest index. A candidate is valid only if, relabelled b, it has no forbidden pair with any
 // neighbour (faces, or faces, edges and corners with Full connectivity; voxels past the grid's border
 // count as `outside` when that is set). So the rules that held still hold. Labels no valid chain reaches
 // stay short (the report says so). A coarse voxel counts whole, also where a partial block at the far

@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <map>
 #include <vector>
 
 namespace hewmesh::pipeline {
@@ -70,5 +71,12 @@ LabelVolume head_meshing_grid(const LabelVolume& input, int step, const segment:
 // Meshing on a coarser grid (downsample_labels): each material's voxel count and voxel volume taken
 // from `source`, the labels before the downsampling, so that reports compare the mesh with the input.
 void use_source_voxels(std::vector<mesh::MaterialStats>& materials, const LabelVolume& source);
+
+// The flow's per-material volume targets (flow::GhoFlowParams::target_volumes) that take a mesh of
+// `grid` (the meshing grid) to the volumes of `source`, the labels before the downsampling: every label
+// but 0 that both have, in mm³, each within max_change (a fraction) of its grid volume, so that no
+// interface is pushed further than a mesh of that grid can follow (the head CT's one-cell CSF 13% over
+// and its small WM 19% short: the whole way left its tets at 6°).
+std::map<uint16_t, double> source_volume_targets(const LabelVolume& source, const LabelVolume& grid, double max_change);
 
 }  // namespace hewmesh::pipeline

@@ -98,6 +98,14 @@ struct PipelineParams {
   std::string tet_sizes;
   flow::FlowKind flow = flow::FlowKind::Gho;  // interface smoothing of both meshes; None: none
   int flow_steps = 100;
+  // With head, mesh_step > 1 and a volume-keeping flow: the flow of both meshes (and the hex mesh's
+  // final volume restoration) takes each tissue to its volume in the labels (the segmentation's voxels)
+  // instead of keeping the meshing grid's. The grid is balanced to those volumes in whole cells already
+  // (head_meshing_grid); this makes up what the head's one-cell layers leave (a skull thinner than its
+  // one-cell shell) and the sub-cell rest (flow::GhoFlowParams::target_volumes). false: the grid's
+  // volumes are kept.
+  bool segmentation_volumes = true;
+  double segmentation_volume_max_change = 0.1;  // each tissue moves at most this fraction of its grid volume
   bool improve = true;  // tet quality improvement after the smoothing
   bool pillow = true;   // hex pillowing
   gpu::DeviceChoice device = gpu::DeviceChoice::Auto;  // device_policy.h
