@@ -89,6 +89,28 @@ TEST_CASE("GPU GHO flow on two materials (three interface patches, volume sums i
   test::require_no_validation_messages();
 }
 
+TEST_CASE("GPU GHO flow with volume targets matches the CPU reference and ends at the targets", "[flow][gpu]") {
+  HEWMESH_REQUIRE_GPU();
+  // run --head's segmentation volumes: the correction aims at given volumes, ramped in over the steps.
+  const SurfaceMesh shape = two_half_balls();
+  flow::GhoFlowParams p;
+  p.steps = 20;
+  const auto before = material_volumes(shape);
+  p.target_volumes = {{1, 1.04 * before.at(1)}, {2, 0.97 * before.at(2)}};
+  SurfaceMesh cpu = shape, gpu = shape;
+  const double edge = flow::flow_frame(shape).scale;
+  flow::smooth_surface(cpu, p);
+  const flow::GhoFlowReport rg = gpu::smooth_surface_gpu(ctx, gpu, p);
+  const double diff = max_difference(cpu, gpu, edge);
+  INFO("max |x_gpu - x_cpu| = " << diff << " edge lengths");
+  CHECK(diff < 1e-4);
+  for (const auto& [mat, v] : p.target_volumes) {
+    INFO("material " << mat << " gpu " << rg.volume_after.at(mat) << " target " << v);
+    CHECK(std::abs(rg.volume_after.at(mat) - v) < 1e-4 * v);
+  }
+  test::require_no_validation_messages();
+}
+
 TEST_CASE("GPU GHO flow gives the same surface whatever the device's vertex order (valence batches)", "[flow][gpu]") {
   HEWMESH_REQUIRE_GPU();
   // Two materials, so fixed junction vertices and several valences are mixed in each run of vertices.
