@@ -12,6 +12,7 @@
 #include <functional>
 #include <future>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -51,6 +52,10 @@ struct RunState {
   core::TissueTable tissues;   // what the labels are called (empty: numbers only), set with the labels
   io::MeshWriteOptions write;  // how the mesh files name them
   TetMesh tet;
+  // The tet mesh before a smoothing that took the tissues to the segmentation's volumes
+  // (segmentation_volumes): improve_tet smooths it again without them when the improver then misses its
+  // bounds. Empty otherwise.
+  std::optional<TetMesh> tet_before_targets;
   HexMesh hex;
   std::unique_ptr<gpu::Context> ctx;
   BesideWrites writes;

@@ -14,6 +14,8 @@
 #include <hewmesh/pipeline/mesh_postprocess.h>
 #include <hewmesh/quality/improve_tet_mesh.h>
 
+#include <hewmesh/core/progress_meter.h>
+
 #include <fmt/format.h>
 
 #include <memory>
@@ -148,15 +150,35 @@ StageEnd reuse_tet(RunState& s, const Progress&) {
   return {"reused tet_raw.vtu"};
 }
 
-StageEnd smooth_tet(RunState& s, const Progress& progress) {
+namespace {
+
+// The smoothing of run's tet mesh; with targets the segmentation's volumes (segmentation_volumes).
+flow::SmoothInterfacesReport smooth_with(RunState& s, bool targets, const Progress& progress) {
   flow::SmoothInterfacesParams p;
   p.flow.flow = s.p.flow;
   p.flow.steps = s.p.flow_steps;
-  if (s.p.segmentation_volumes && s.p.head && s.p.mesh_step > 1) p.flow.target_volumes = source_volume_targets(s.labels, s.mesh_labels, s.p.segmentation_volume_max_change);
-  core::Stopwatch clock;
+  if (targets) p.flow.target_volumes = source_volume_targets(s.labels, s.mesh_labels, s.p.segmentation_volume_max_change);
   flow::SmoothInterfacesReport r = smooth_tet_mesh(s.tet, p, surface_flow(s.p.device, s.ctx.get()), progress);
   require_valid(s.tet, "interface smoothing");
+  return r;
+}
+
+// Whether the improved mesh misses the improver's bounds (the rescue bounds: 20°, 150°, Joe–Liu 0.3).
+bool misses_bounds(const quality::ImproveTetMeshReport& r) {
+  const quality::ImproveTetMeshParams b;
+  return r.after.dihedral_min < b.rescue_min_dihedral || r.after.dihedral_max > b.rescue_max_dihedral ||
+         r.after.joe_liu_min < b.rescue_joe_liu;
+}
+
+}  // namespace
+
+StageEnd smooth_tet(RunState& s, const Progress& progress) {
+  const bool targets = s.p.segmentation_volumes && s.p.head && s.p.mesh_step > 1 && s.p.improve;
+  if (targets) s.tet_before_targets = s.tet;
+  core::Stopwatch clock;
+  const flow::SmoothInterfacesReport r = smooth_with(s, targets, progress);
   s.json()["stages"]["smooth"] = smooth_json(r, clock.seconds());
+  s.json()["stages"]["smooth"]["segmentation_volumes"] = targets;
   if (s.hooks.show_tet) s.hooks.show_tet(s.tet);
   return {fmt::format("{} {} steps, volume change {:.3f}%", to_string(r.surface.flow), r.surface.steps,
                       100 * r.max_relative_volume_change())};
@@ -164,13 +186,34 @@ StageEnd smooth_tet(RunState& s, const Progress& progress) {
 
 StageEnd improve_tet(RunState& s, const Progress& progress) {
   quality::ImproveTetMeshReport r;
-  s.tet = quality::improve_tet_mesh(s.tet, {}, &r, progress);
+  const bool retry = s.tet_before_targets.has_value();
+  core::ProgressMeter meter(progress);
+  TetMesh improved = quality::improve_tet_mesh(s.tet, {}, &r, retry ? meter.part(0, 0.5) : progress);
   progress.check_cancelled();
+  // Quality first: when the mesh taken to the segmentation's volumes misses the bounds (interfaces pushed
+  // further than the mesh can follow: the head CT's one-cell CSF), it is smoothed again keeping the
+  // meshing grid's volumes (balanced to the labels' in whole cells) and improved again.
+  json dropped;
+  if (retry && misses_bounds(r)) {
+    dropped = {{"dihedral_min", r.after.dihedral_min}, {"dihedral_max", r.after.dihedral_max},
+               {"joe_liu_min", r.after.joe_liu_min}, {"seconds", r.seconds}};
+    s.tet = std::move(*s.tet_before_targets);
+    core::Stopwatch clock;
+    const flow::SmoothInterfacesReport sr = smooth_with(s, false, meter.part(0.5, 0.6));
+    s.json()["stages"]["smooth"] = smooth_json(sr, clock.seconds());
+    s.json()["stages"]["smooth"]["segmentation_volumes"] = false;
+    r = {};
+    improved = quality::improve_tet_mesh(s.tet, {}, &r, meter.part(0.6, 1));
+    progress.check_cancelled();
+  }
+  s.tet_before_targets.reset();
+  s.tet = std::move(improved);
   require_valid(s.tet, "quality improvement");
   s.json()["stages"]["improve"] = improve_json(r);
+  if (!dropped.is_null()) s.json()["stages"]["improve"]["segmentation_volumes_dropped"] = dropped;
   if (s.hooks.show_tet) s.hooks.show_tet(s.tet);
-  return {fmt::format("dihedral {:.1f}..{:.1f} deg, Joe-Liu min {:.3f}", r.after.dihedral_min, r.after.dihedral_max,
-                      r.after.joe_liu_min)};
+  return {fmt::format("dihedral {:.1f}..{:.1f} deg, Joe-Liu min {:.3f}{}", r.after.dihedral_min, r.after.dihedral_max,
+                      r.after.joe_liu_min, dropped.is_null() ? "" : " (smoothed again keeping the grid's volumes)")};
 }
 
 StageEnd write_tet(RunState& s, const Progress&) {
