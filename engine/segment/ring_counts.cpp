@@ -23,8 +23,23 @@ RingCounts::RingCounts(const Grid& grid, std::span<const uint8_t> inside, int cl
   for (const auto& d : offsets_) linear_.push_back(d[0] + grid.dims[0] * (d[1] + grid.dims[1] * d[2]));
   HEWMESH_ASSERT(static_cast<int64_t>(inside.size()) == grid.voxel_count(), "inside flags do not match the grid");
   HEWMESH_ASSERT(classes >= 1 && classes <= 255, "class count out of range");
-  counts_.assign(inside.size() * static_cast<std::size_t>(classes), 0);
-  valid_.assign(inside.size(), 0);
+  const std::size_t size = inside.size() * static_cast<std::size_t>(classes);
+  wide_ = offsets_.size() > 255;
+  if (wide_)
+    wide_counts_.assign(size, 0);
+  else
+    narrow_counts_.assign(size, 0);
+}
+
+std::vector<uint16_t> RingCounts::valid_counts() const {
+  std::vector<uint16_t> v(inside_.size());
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = static_cast<uint16_t>(valid(static_cast<int64_t>(i)));
+  return v;
+}
+
+std::vector<uint16_t> RingCounts::counts() const {
+  if (wide_) return wide_counts_;
+  return std::vector<uint16_t>(narrow_counts_.begin(), narrow_counts_.end());
 }
 
 // Calls f(j) for every in-region ring neighbour j of voxel i whose z lies in [zlo, zhi).
@@ -50,20 +65,22 @@ void RingCounts::for_each_ring_neighbour(int64_t i, int64_t zlo, int64_t zhi, F&
 }
 
 void RingCounts::recount(std::span<const uint8_t> labels) {
+  if (wide_)
+    recount_into(wide_counts_, labels);
+  else
+    recount_into(narrow_counts_, labels);
+}
+
+template <class T>
+void RingCounts::recount_into(std::vector<T>& counts, std::span<const uint8_t> labels) {
   const int64_t nz = grid_.dims[2], slice = grid_.dims[0] * grid_.dims[1];
   const std::size_t L = static_cast<std::size_t>(classes_);
   core::detail::parallel_ranges(nz, threads_, [&](int64_t z0, int64_t z1, int) {
     for (int64_t i = z0 * slice; i < z1 * slice; ++i) {
-      uint16_t* c = counts_.data() + static_cast<std::size_t>(i) * L;
-      std::fill(c, c + L, uint16_t{0});
-      valid_[static_cast<std::size_t>(i)] = 0;
+      T* c = counts.data() + static_cast<std::size_t>(i) * L;
+      std::fill(c, c + L, T{0});
       if (!inside_[static_cast<std::size_t>(i)]) continue;
-      uint16_t v = 0;
-      for_each_ring_neighbour(i, 0, nz, [&](int64_t j) {
-        ++c[labels[static_cast<std::size_t>(j)]];
-        ++v;
-      });
-      valid_[static_cast<std::size_t>(i)] = v;
+      for_each_ring_neighbour(i, 0, nz, [&](int64_t j) { ++c[labels[static_cast<std::size_t>(j)]]; });
     }
   });
 }
@@ -71,6 +88,15 @@ void RingCounts::recount(std::span<const uint8_t> labels) {
 void RingCounts::apply_changes(std::span<const int64_t> changed, std::span<const uint8_t> old_labels,
                                std::span<const uint8_t> new_labels) {
   if (changed.empty()) return;
+  if (wide_)
+    apply_changes_to(wide_counts_, changed, old_labels, new_labels);
+  else
+    apply_changes_to(narrow_counts_, changed, old_labels, new_labels);
+}
+
+template <class T>
+void RingCounts::apply_changes_to(std::vector<T>& counts, std::span<const int64_t> changed,
+                                  std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels) {
   const int64_t nz = grid_.dims[2], slice = grid_.dims[0] * grid_.dims[1];
   const std::size_t L = static_cast<std::size_t>(classes_);
   // Each thread updates the targets in its own z-slab; a changed voxel affects targets within ω slices.
@@ -82,7 +108,7 @@ void RingCounts::apply_changes(std::span<const int64_t> changed, std::span<const
       const std::size_t o = old_labels[static_cast<std::size_t>(i)], l = new_labels[static_cast<std::size_t>(i)];
       if (o == l) continue;
       for_each_ring_neighbour(i, z0, z1, [&](int64_t j) {
-        uint16_t* c = counts_.data() + static_cast<std::size_t>(j) * L;
+        T* c = counts.data() + static_cast<std::size_t>(j) * L;
         --c[o];
         ++c[l];
       });

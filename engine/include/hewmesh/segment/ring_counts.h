@@ -2,8 +2,11 @@
 //
 // The ω-ring of voxel i is every voxel i + d with integer offset d ≠ 0, |d| ≤ ω (Euclidean, in voxel
 // index units, as in the paper; ω = 3 gives 122 neighbours). RingCounts keeps, for every voxel inside
-// the clustered region, how many ring neighbours inside the region carry each label: L uint16 counters
-// per voxel (ω ≤ 10 gives at most 4 168 neighbours), n × L × 2 bytes in all.
+// the clustered region, how many ring neighbours inside the region carry each label: L counters per
+// voxel, uint8 when the ring has at most 255 neighbours (ω ≤ 3: 6, 32 or 122) and uint16 otherwise
+// (ω ≤ 10 gives at most 4 168), so n × L bytes in all for ω ≤ 3 and n × L × 2 beyond. The number of
+// in-region ring neighbours, m_i, is not stored: every in-region neighbour carries one of the L labels,
+// so m_i = Σ_k count_k(i).
 // The counts are built once and then updated incrementally from the list of voxels whose label changed:
 // after the first iterations few labels change, so an iteration costs O(changed × ring) instead of
 // O(n × ring). Updates run on `threads` threads, each owning a z-slab of target voxels (no atomics).
@@ -34,25 +37,39 @@ class RingCounts {
   int classes() const { return classes_; }
   int omega() const { return omega_; }
   int ring_size() const { return static_cast<int>(offsets_.size()); }
-  // Count of ring neighbours of voxel i with label k, and of all in-region ring neighbours.
+  // Whether the counters are uint16 (ring of more than 255 neighbours) rather than uint8.
+  bool wide() const { return wide_; }
+  // Count of ring neighbours of voxel i with label k, and of all in-region ring neighbours (the sum of
+  // the L counts; 0 outside the region).
   uint32_t count(int64_t i, int k) const {
     std::size_t a = static_cast<std::size_t>(i) * static_cast<std::size_t>(classes_) + static_cast<std::size_t>(k);
-    return counts_[a];
+    return wide_ ? uint32_t{wide_counts_[a]} : uint32_t{narrow_counts_[a]};
   }
-  uint32_t valid(int64_t i) const { return valid_[static_cast<std::size_t>(i)]; }
-  const std::vector<uint16_t>& valid_counts() const { return valid_; }
-  const std::vector<uint16_t>& counts() const { return counts_; }
+  uint32_t valid(int64_t i) const {
+    uint32_t m = 0;
+    for (int k = 0; k < classes_; ++k) m += count(i, k);
+    return m;
+  }
+  // Copies for tests: every voxel's valid(i), and every count(i, k) (voxel-major, L per voxel).
+  std::vector<uint16_t> valid_counts() const;
+  std::vector<uint16_t> counts() const;
 
  private:
   template <class F>
   void for_each_ring_neighbour(int64_t i, int64_t zlo, int64_t zhi, F&& f) const;
+  template <class T>
+  void recount_into(std::vector<T>& counts, std::span<const uint8_t> labels);
+  template <class T>
+  void apply_changes_to(std::vector<T>& counts, std::span<const int64_t> changed, std::span<const uint8_t> old_labels,
+                        std::span<const uint8_t> new_labels);
   Grid grid_;
   std::span<const uint8_t> inside_;
   int classes_, omega_, threads_;
   std::vector<std::array<int, 3>> offsets_;
   std::vector<int64_t> linear_;  // the offsets as linear index steps
-  std::vector<uint16_t> counts_;
-  std::vector<uint16_t> valid_;
+  bool wide_ = false;
+  std::vector<uint8_t> narrow_counts_;   // n × L, when !wide_
+  std::vector<uint16_t> wide_counts_;    // n × L, when wide_
 };
 
 }  // namespace hewmesh::segment
