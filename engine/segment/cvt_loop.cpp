@@ -168,6 +168,11 @@ SegmentResult run_segmentation(CvtStart& start, const SegmentParams& p, const Cv
     unbias_volumes(in, p, steps, bias.g.empty() ? std::span<const float>(in.f) : std::span<const float>(bias.g), c, r);
   const std::span<const uint8_t> last = steps.labels();
   std::vector<uint8_t> labels(last.begin(), last.end());
+  // Only the partition, the flags and the grid are read from here on: free the driver's state and both
+  // float copies of the intensities before merging allocates its component ids.
+  if (steps.release) steps.release();
+  bias.g = {};
+  start.input.f = {};
   SegmentResult result;
   const core::Stopwatch t_merge;
   result.labels = finish_segmentation(in, labels, c, p, r);

@@ -51,6 +51,13 @@ struct CpuCvt {
     return n_changed;
   }
 
+  void release() {
+    counts.reset();
+    labels = {};
+    next = {};
+    changed = {};
+  }
+
   CvtSums sums(std::span<const float> c) const {
     return cvt_update(method, in, g, counts.get(), table, c, labels, threads, interior);
   }
@@ -66,6 +73,7 @@ CvtSteps cpu_cvt_steps(const CvtInput& in, const SegmentParams& p, std::span<con
   steps.sums = [s](std::span<const float> c) { return s->sums(c); };
   steps.set_intensities = [s](std::span<const float> g) { s->g = g; };
   steps.labels = [s] { return std::span<const uint8_t>(s->labels); };
+  steps.release = [s] { s->release(); };
   steps.report = [s](SegmentReport& r) {
     r.seconds_counts = s->seconds_counts;
     r.device = "cpu-reference";

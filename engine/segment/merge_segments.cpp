@@ -33,32 +33,83 @@ struct Components {
   std::vector<uint8_t> label;
 };
 
+// Two-pass labelling with union-find, so that no per-voxel search stack is needed: the first pass gives
+// each voxel the provisional id of an earlier face neighbour (−x, −y, −z) with its label, or a new one, and
+// unites the ids of the others; the second numbers the roots. A component's smallest provisional id is its
+// first voxel's (the first voxel has no earlier neighbour in the component, and ids are handed out in scan
+// order), and every union keeps the smaller root, so numbering the roots in increasing order numbers the
+// components in scan order of their first voxel, as a depth-first search from each unvisited voxel does.
+// Memory: comp (int32 per voxel) and two int32 per provisional id.
 Components label_components(const FaceNeighbours& nb, int64_t n, std::span<const uint8_t> labels,
                             std::span<const uint8_t> inside) {
   Components cs;
   cs.comp.assign(static_cast<std::size_t>(n), -1);
-  std::vector<int64_t> stack;
-  for (int64_t s = 0; s < n; ++s) {
-    if (!inside[static_cast<std::size_t>(s)] || cs.comp[static_cast<std::size_t>(s)] >= 0) continue;
-    const auto id = static_cast<int32_t>(cs.size.size());
-    const uint8_t l = labels[static_cast<std::size_t>(s)];
-    int64_t count = 0;
-    cs.comp[static_cast<std::size_t>(s)] = id;
-    stack.push_back(s);
-    while (!stack.empty()) {
-      const int64_t i = stack.back();
-      stack.pop_back();
-      ++count;
-      nb(i, [&](int64_t j) {
-        const auto u = static_cast<std::size_t>(j);
-        if (inside[u] && cs.comp[u] < 0 && labels[u] == l) {
-          cs.comp[u] = id;
-          stack.push_back(j);
-        }
-      });
+  std::vector<int32_t> parent;
+  auto find = [&](int32_t a) {
+    int32_t r = a;
+    while (parent[static_cast<std::size_t>(r)] != r) r = parent[static_cast<std::size_t>(r)];
+    while (parent[static_cast<std::size_t>(a)] != r) {  // path compression
+      const int32_t next = parent[static_cast<std::size_t>(a)];
+      parent[static_cast<std::size_t>(a)] = r;
+      a = next;
     }
-    cs.size.push_back(count);
-    cs.label.push_back(l);
+    return r;
+  };
+  const int64_t step[3] = {1, nb.nx, nb.nx * nb.ny};
+  int64_t x = 0, y = 0, z = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    if (inside[u]) {
+      const uint8_t l = labels[u];
+      const bool has[3] = {x > 0, y > 0, z > 0};
+      int32_t id = -1;
+      for (int a = 0; a < 3; ++a) {
+        if (!has[a]) continue;
+        const auto v = static_cast<std::size_t>(i - step[a]);
+        if (!inside[v] || labels[v] != l) continue;
+        const int32_t r = find(cs.comp[v]);
+        if (id < 0) {
+          id = r;
+        } else if (r != id) {
+          const int32_t lo = std::min(r, id), hi = std::max(r, id);
+          parent[static_cast<std::size_t>(hi)] = lo;
+          id = lo;
+        }
+      }
+      if (id < 0) {
+        id = static_cast<int32_t>(parent.size());
+        parent.push_back(id);
+      }
+      cs.comp[u] = id;
+    }
+    if (++x == nb.nx) {
+      x = 0;
+      if (++y == nb.ny) {
+        y = 0;
+        ++z;
+      }
+    }
+  }
+  // Roots in increasing order get the final ids; every other id takes its root's (a root is smaller).
+  std::vector<int32_t> final_id(parent.size());
+  for (std::size_t p = 0; p < parent.size(); ++p) {
+    const int32_t r = find(static_cast<int32_t>(p));
+    if (r == static_cast<int32_t>(p)) {
+      final_id[p] = static_cast<int32_t>(cs.size.size());
+      cs.size.push_back(0);
+      cs.label.push_back(0);
+    } else {
+      final_id[p] = final_id[static_cast<std::size_t>(r)];
+    }
+  }
+  parent = {};
+  for (int64_t i = 0; i < n; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    if (!inside[u]) continue;
+    const int32_t c = final_id[static_cast<std::size_t>(cs.comp[u])];
+    cs.comp[u] = c;
+    ++cs.size[static_cast<std::size_t>(c)];
+    cs.label[static_cast<std::size_t>(c)] = labels[u];
   }
   return cs;
 }

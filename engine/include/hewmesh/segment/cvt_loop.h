@@ -41,7 +41,8 @@ CvtStart start_segmentation(const Volume& image, const LabelVolume* mask, const 
 
 // Runs the iteration on `steps` (set up on `start`, which must be the one start_segmentation made for the
 // same p) and returns the finished labels and the full report. `start` is used up: its report is moved
-// into the result. Throws what the steps throw.
+// into the result and its intensities (input.f) are freed before the partition is finished. Throws what
+// the steps throw.
 SegmentResult run_segmentation(CvtStart& start, const SegmentParams& p, const CvtSteps& steps);
 
 }  // namespace hewmesh::segment

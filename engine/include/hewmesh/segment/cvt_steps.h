@@ -15,6 +15,7 @@
 //   reassign(C, β), labels()                  per round of the volume-unbiased assignment (p.pv_volumes,
 //                                             volume_assignment.h), if any;
 //   labels()                                  once at the end (the partition to finish);
+//   release()                                 once, right after that copy is made (if set);
 //   report(r)                                 once, last (if set).
 // Labels are class indices 0..L−1 (0 outside the clustered region); centroids are L values in the [0, 1]
 // units of CvtInput::f.
@@ -45,6 +46,10 @@ struct CvtSteps {
   std::function<void(std::span<const float> g)> set_intensities;
   // The current partition, n class indices; valid until the next call of any step.
   std::function<std::span<const uint8_t>()> labels;
+  // Optional: the partition to finish has been copied and no step but report() follows, so the driver may
+  // free its per-voxel state (the CPU steps free their ring counts, labels and changed-voxel list) before
+  // the loop merges small segments, the run's largest transient allocation.
+  std::function<void()> release;
   // Optional: the driver's fields of the report (device, kernel_seconds, seconds_counts).
   std::function<void(SegmentReport& report)> report;
 };
