@@ -1,5 +1,7 @@
 #include <hewmesh/segment/cvt_assign.h>
 
+#include <vector>
+
 #include "../core/parallel.h"
 
 namespace hewmesh::segment {
@@ -10,15 +12,17 @@ std::vector<float> edge_weight_table(double lambda, int ring_size) {
   return t;
 }
 
-int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCounts* counts, std::span<const float> table,
-                   std::span<const float> centroids, std::span<const uint8_t> labels, std::span<uint8_t> next,
-                   std::vector<int64_t>& changed, int threads, std::span<const float> offsets) {
+namespace {
+
+// The sweep; changed(part, i) is called for every voxel i whose label changes, in ascending order within
+// each of the `threads` contiguous parts.
+template <class Changed>
+void sweep(const CvtInput& in, std::span<const float> g, const RingCounts* counts, std::span<const float> table,
+           std::span<const float> centroids, std::span<const uint8_t> labels, std::span<uint8_t> next, int threads,
+           std::span<const float> offsets, Changed&& changed) {
   const int64_t n = in.grid.voxel_count();
   const int L = static_cast<int>(centroids.size());
-  threads = core::detail::resolve_threads(threads);
-  std::vector<std::vector<int64_t>> parts(static_cast<std::size_t>(threads));
   core::detail::parallel_ranges(n, threads, [&](int64_t b, int64_t e, int part) {
-    auto& out = parts[static_cast<std::size_t>(part)];
     for (int64_t i = b; i < e; ++i) {
       const auto u = static_cast<std::size_t>(i);
       if (!in.inside[u]) {
@@ -44,12 +48,35 @@ int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCount
         }
       }
       next[u] = static_cast<uint8_t>(best);
-      if (next[u] != labels[u]) out.push_back(i);
+      if (next[u] != labels[u]) changed(part, i);
     }
   });
+}
+
+}  // namespace
+
+int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCounts* counts, std::span<const float> table,
+                   std::span<const float> centroids, std::span<const uint8_t> labels, std::span<uint8_t> next,
+                   std::vector<int64_t>& changed, int threads, std::span<const float> offsets) {
+  threads = core::detail::resolve_threads(threads);
+  std::vector<std::vector<int64_t>> parts(static_cast<std::size_t>(threads));
+  sweep(in, g, counts, table, centroids, labels, next, threads, offsets,
+        [&](int part, int64_t i) { parts[static_cast<std::size_t>(part)].push_back(i); });
   changed.clear();
   for (auto& p : parts) changed.insert(changed.end(), p.begin(), p.end());
   return static_cast<int64_t>(changed.size());
+}
+
+int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCounts* counts, std::span<const float> table,
+                   std::span<const float> centroids, std::span<const uint8_t> labels, std::span<uint8_t> next,
+                   int threads, std::span<const float> offsets) {
+  threads = core::detail::resolve_threads(threads);
+  std::vector<int64_t> count(static_cast<std::size_t>(threads), 0);  // one per part: no sharing
+  sweep(in, g, counts, table, centroids, labels, next, threads, offsets,
+        [&](int part, int64_t) { ++count[static_cast<std::size_t>(part)]; });
+  int64_t total = 0;
+  for (const int64_t c : count) total += c;
+  return total;
 }
 
 }  // namespace hewmesh::segment

@@ -21,7 +21,6 @@ struct CpuCvt {
   std::span<const float> g;
   std::unique_ptr<RingCounts> counts;  // null for k-means
   std::vector<uint8_t> labels, next;
-  std::vector<int64_t> changed;
   double seconds_counts = 0;
 
   CpuCvt(const CvtInput& input, const SegmentParams& p, std::span<const float> edge_table, int thread_count)
@@ -32,7 +31,7 @@ struct CpuCvt {
   }
 
   void assign_initial(std::span<const float> c) {
-    cvt_assign(in, g, nullptr, table, c, labels, next, changed, threads);
+    cvt_assign(in, g, nullptr, table, c, labels, next, threads);
     labels.swap(next);
     if (!counts) return;
     const core::Stopwatch t;
@@ -41,10 +40,10 @@ struct CpuCvt {
   }
 
   int64_t reassign(std::span<const float> c, std::span<const float> offsets) {
-    const int64_t n_changed = cvt_assign(in, g, counts.get(), table, c, labels, next, changed, threads, offsets);
+    const int64_t n_changed = cvt_assign(in, g, counts.get(), table, c, labels, next, threads, offsets);
     if (counts) {
       const core::Stopwatch t;
-      counts->apply_changes(changed, labels, next);
+      counts->apply_changes(labels, next);
       seconds_counts += t.seconds();
     }
     labels.swap(next);
@@ -55,7 +54,6 @@ struct CpuCvt {
     counts.reset();
     labels = {};
     next = {};
-    changed = {};
   }
 
   CvtSums sums(std::span<const float> c) const {

@@ -88,31 +88,55 @@ void RingCounts::recount_into(std::vector<T>& counts, std::span<const uint8_t> l
 void RingCounts::apply_changes(std::span<const int64_t> changed, std::span<const uint8_t> old_labels,
                                std::span<const uint8_t> new_labels) {
   if (changed.empty()) return;
+  // The listed voxels with linear index in [a, b), ascending.
+  auto listed = [&](int64_t a, int64_t b, auto&& f) {
+    auto first = std::lower_bound(changed.begin(), changed.end(), a);
+    auto last = std::lower_bound(changed.begin(), changed.end(), b);
+    for (auto it = first; it != last; ++it) f(*it);
+  };
   if (wide_)
-    apply_changes_to(wide_counts_, changed, old_labels, new_labels);
+    apply_changes_to(wide_counts_, old_labels, new_labels, listed);
   else
-    apply_changes_to(narrow_counts_, changed, old_labels, new_labels);
+    apply_changes_to(narrow_counts_, old_labels, new_labels, listed);
 }
 
-template <class T>
-void RingCounts::apply_changes_to(std::vector<T>& counts, std::span<const int64_t> changed,
-                                  std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels) {
+void RingCounts::apply_changes(std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels) {
+  // The clustered voxels with linear index in [a, b) whose label differs, ascending; runs of equal labels
+  // are skipped with std::mismatch.
+  auto differing = [&](int64_t a, int64_t b, auto&& f) {
+    const uint8_t* o = old_labels.data();
+    const uint8_t* l = new_labels.data();
+    const uint8_t* end = o + b;
+    for (const uint8_t* p = o + a; p != end; ++p) {
+      p = std::mismatch(p, end, l + (p - o)).first;
+      if (p == end) break;
+      const int64_t i = p - o;
+      if (inside_[static_cast<std::size_t>(i)]) f(i);
+    }
+  };
+  if (wide_)
+    apply_changes_to(wide_counts_, old_labels, new_labels, differing);
+  else
+    apply_changes_to(narrow_counts_, old_labels, new_labels, differing);
+}
+
+template <class T, class Visit>
+void RingCounts::apply_changes_to(std::vector<T>& counts, std::span<const uint8_t> old_labels,
+                                  std::span<const uint8_t> new_labels, Visit&& visit_changed) {
   const int64_t nz = grid_.dims[2], slice = grid_.dims[0] * grid_.dims[1];
   const std::size_t L = static_cast<std::size_t>(classes_);
   // Each thread updates the targets in its own z-slab; a changed voxel affects targets within ω slices.
   core::detail::parallel_ranges(nz, threads_, [&](int64_t z0, int64_t z1, int) {
-    auto first = std::lower_bound(changed.begin(), changed.end(), std::max<int64_t>(0, z0 - omega_) * slice);
-    auto last = std::lower_bound(changed.begin(), changed.end(), std::min<int64_t>(nz, z1 + omega_) * slice);
-    for (auto it = first; it != last; ++it) {
-      const int64_t i = *it;
+    const int64_t a = std::max<int64_t>(0, z0 - omega_) * slice, b = std::min<int64_t>(nz, z1 + omega_) * slice;
+    visit_changed(a, b, [&](int64_t i) {
       const std::size_t o = old_labels[static_cast<std::size_t>(i)], l = new_labels[static_cast<std::size_t>(i)];
-      if (o == l) continue;
+      if (o == l) return;
       for_each_ring_neighbour(i, z0, z1, [&](int64_t j) {
         T* c = counts.data() + static_cast<std::size_t>(j) * L;
         --c[o];
         ++c[l];
       });
-    }
+    });
   });
 }
 

@@ -44,4 +44,10 @@ int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCount
                    std::span<uint8_t> next, std::vector<int64_t>& changed, int threads,
                    std::span<const float> offsets = {});
 
+// The same sweep without the list of changed voxels (next differs from labels exactly there; see
+// RingCounts::apply_changes(old, new)): returns their number only, and needs no memory beyond next.
+int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCounts* counts,
+                   std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
+                   std::span<uint8_t> next, int threads, std::span<const float> offsets = {});
+
 }  // namespace hewmesh::segment

@@ -47,7 +47,7 @@ struct CvtSteps {
   // The current partition, n class indices; valid until the next call of any step.
   std::function<std::span<const uint8_t>()> labels;
   // Optional: the partition to finish has been copied and no step but report() follows, so the driver may
-  // free its per-voxel state (the CPU steps free their ring counts, labels and changed-voxel list) before
+  // free its per-voxel state (the CPU steps free their ring counts and both label arrays) before
   // the loop merges small segments, the run's largest transient allocation.
   std::function<void()> release;
   // Optional: the driver's fields of the report (device, kernel_seconds, seconds_counts).

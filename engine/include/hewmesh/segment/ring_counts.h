@@ -33,6 +33,9 @@ class RingCounts {
   // Voxels `changed` (ascending linear indices, inside) went from old_labels[i] to new_labels[i].
   void apply_changes(std::span<const int64_t> changed, std::span<const uint8_t> old_labels,
                      std::span<const uint8_t> new_labels);
+  // The same update with the changed voxels found by comparing old_labels and new_labels (n values each)
+  // on the clustered voxels, so that no list is needed; the counts come out the same.
+  void apply_changes(std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels);
 
   int classes() const { return classes_; }
   int omega() const { return omega_; }
@@ -59,9 +62,9 @@ class RingCounts {
   void for_each_ring_neighbour(int64_t i, int64_t zlo, int64_t zhi, F&& f) const;
   template <class T>
   void recount_into(std::vector<T>& counts, std::span<const uint8_t> labels);
-  template <class T>
-  void apply_changes_to(std::vector<T>& counts, std::span<const int64_t> changed, std::span<const uint8_t> old_labels,
-                        std::span<const uint8_t> new_labels);
+  template <class T, class Visit>
+  void apply_changes_to(std::vector<T>& counts, std::span<const uint8_t> old_labels,
+                        std::span<const uint8_t> new_labels, Visit&& visit_changed);
   Grid grid_;
   std::span<const uint8_t> inside_;
   int classes_, omega_, threads_;
