@@ -59,4 +59,10 @@ SegmentResult segment_volume(const Volume& image, const LabelVolume* mask, const
   return run_segmentation(start, p, cpu_cvt_steps(start.input, p, start.edge_table, start.threads));
 }
 
+SegmentResult segment_volume(Volume&& image, const LabelVolume* mask, const SegmentParams& p) {
+  CvtStart start = start_segmentation(image, mask, p);
+  image = Volume();  // start.input holds what the segmentation reads
+  return run_segmentation(start, p, cpu_cvt_steps(start.input, p, start.edge_table, start.threads));
+}
+
 }  // namespace hewmesh::segment

@@ -268,9 +268,11 @@ void SegmentDevice::report(segment::SegmentReport& r) const {
 
 }  // namespace
 
-segment::SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelVolume* mask,
-                                          const segment::SegmentParams& p, const SegmentGpuOptions& options) {
-  segment::CvtStart start = segment::start_segmentation(image, mask, p);
+namespace {
+
+// The loop on the device for a start made by start_segmentation.
+segment::SegmentResult run_on_device(Context& ctx, segment::CvtStart& start, const segment::SegmentParams& p,
+                                     const SegmentGpuOptions& options) {
   if (uint64_t(start.input.grid.voxel_count()) >= (uint64_t(1) << 32) - 2)
     fail(ErrorKind::Unsupported, "volumes of 2^32 voxels or more are not supported on the GPU");
   SegmentDevice device(ctx, start, p, options);
@@ -282,6 +284,21 @@ segment::SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, con
   steps.labels = [&] { return device.labels(); };
   steps.report = [&](segment::SegmentReport& r) { device.report(r); };
   return segment::run_segmentation(start, p, steps);
+}
+
+}  // namespace
+
+segment::SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelVolume* mask,
+                                          const segment::SegmentParams& p, const SegmentGpuOptions& options) {
+  segment::CvtStart start = segment::start_segmentation(image, mask, p);
+  return run_on_device(ctx, start, p, options);
+}
+
+segment::SegmentResult segment_volume_gpu(Context& ctx, Volume&& image, const LabelVolume* mask,
+                                          const segment::SegmentParams& p, const SegmentGpuOptions& options) {
+  segment::CvtStart start = segment::start_segmentation(image, mask, p);
+  image = Volume();  // start.input holds what the segmentation reads
+  return run_on_device(ctx, start, p, options);
 }
 
 }  // namespace hewmesh::gpu

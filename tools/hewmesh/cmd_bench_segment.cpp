@@ -110,7 +110,8 @@ void bench_segment(const GlobalOptions& g, const SegmentBenchOptions& o) {
   Volume image;
   phase(j, g, "read", [&] { image = io::read_volume(image_store); });
   segment::SegmentResult r;
-  phase(j, g, "segment", [&] { r = segment_on(device, image, nullptr, params); });
+  // The image is handed over, as `hewmesh segment` does: freed once the segmentation has scaled it.
+  phase(j, g, "segment", [&] { r = segment_on(device, std::move(image), nullptr, params); });
   phase(j, g, "write", [&] { io::write_labels(r.labels, label_store); });
   const int iterations = r.report.iterations;
   j["iterations"] = iterations;

@@ -52,6 +52,12 @@ segment::SegmentResult run_segment(gpu::Context* ctx, const Loaded& l, const seg
   return segment_on(ctx, l.image, l.mask.get(), p);
 }
 
+// The same for the last use of l: the image is handed over and freed once the segmentation has scaled its
+// own copy.
+segment::SegmentResult run_segment_last(gpu::Context* ctx, Loaded& l, const segment::SegmentParams& p) {
+  return segment_on(ctx, std::move(l.image), l.mask.get(), p);
+}
+
 void write_text(const std::string& path, const std::string& text) {
   io::write_atomic(path, [&](std::ostream& f) { f << text << "\n"; });
 }
@@ -103,7 +109,7 @@ void segment_command(const GlobalOptions& g, SegmentOptions& o) {
     if ((live.stop_requested && live.stop_requested()) || interrupt_requested())
       fail(ErrorKind::Cancelled, fmt::format("interrupted after iteration {} of at most {}", it.iteration, p.max_iterations));
   };
-  segment::SegmentResult r = run_segment(pipeline::segmentation_device(device_choice(g), ctx.get()), l, p);
+  segment::SegmentResult r = run_segment_last(pipeline::segmentation_device(device_choice(g), ctx.get()), l, p);
   if (live_hooks().labels) live_hooks().labels(r.labels);
   io::OutputSet outputs;  // the labels and the report: both renamed into place at the end, or neither
   io::write_labels(r.labels, o.output, o.write);

@@ -88,4 +88,9 @@ segment::SegmentResult segment_on(gpu::Context* ctx, const Volume& image, const 
   return ctx ? gpu::segment_volume_gpu(*ctx, image, mask, p) : segment::segment_volume(image, mask, p);
 }
 
+segment::SegmentResult segment_on(gpu::Context* ctx, Volume&& image, const LabelVolume* mask, const segment::SegmentParams& p) {
+  return ctx ? gpu::segment_volume_gpu(*ctx, std::move(image), mask, p)
+             : segment::segment_volume(std::move(image), mask, p);
+}
+
 }  // namespace hewmesh::tool

@@ -33,7 +33,9 @@ void add_segment_options(CLI::App* cmd, SegmentOptions& o);
 // The params the options name; throws Error(InvalidInput) for a value outside its range.
 segment::SegmentParams to_params(const SegmentOptions& o);
 
-// segment_volume on the CPU (ctx null) or segment_volume_gpu on ctx.
+// segment_volume on the CPU (ctx null) or segment_volume_gpu on ctx; the second takes the image over and
+// frees it once the segmentation holds its own copy of the intensities.
 segment::SegmentResult segment_on(gpu::Context* ctx, const Volume& image, const LabelVolume* mask, const segment::SegmentParams& p);
+segment::SegmentResult segment_on(gpu::Context* ctx, Volume&& image, const LabelVolume* mask, const segment::SegmentParams& p);
 
 }  // namespace hewmesh::tool

@@ -153,3 +153,16 @@ TEST_CASE("the loop stops on a flat energy, on a 2-cycle of the energy, and not 
   CHECK(falling.changed_history == std::vector<int64_t>{5, 5, 5, 0});
   CHECK(falling.final_energy == 65.0);
 }
+
+TEST_CASE("segment_volume taking the image over frees it and gives the same labels and report", "[segment]") {
+  auto ph = test::make_phantom(20, 6.0, 0.2);
+  segment::SegmentParams p;
+  p.threads = 2;
+  const segment::SegmentResult kept = segment::segment_volume(ph.image, nullptr, p);
+  Volume image = ph.image;
+  const segment::SegmentResult owned = segment::segment_volume(std::move(image), nullptr, p);
+  CHECK(image.data.empty());
+  CHECK(owned.labels.data == kept.labels.data);
+  CHECK(owned.report.energy_history == kept.report.energy_history);
+  CHECK(owned.report.centroids == kept.report.centroids);
+}

@@ -191,5 +191,9 @@ struct SegmentResult {
 // mask, constant clustered intensities, NaN/Inf voxels, or a random start that finds fewer than L distinct
 // intensities.
 SegmentResult segment_volume(const Volume& image, const LabelVolume* mask, const SegmentParams& params);
+// The same, taking the image over: its data is freed (image left empty) once the scaled intensities are
+// made, before the first iteration, so that the caller's copy does not stay alive beside the
+// segmentation's. The result is that of the overload above.
+SegmentResult segment_volume(Volume&& image, const LabelVolume* mask, const SegmentParams& params);
 
 }  // namespace hewmesh::segment

@@ -28,5 +28,9 @@ struct SegmentGpuOptions {
 // not fit a storage binding, and Error(Device) for device failures.
 segment::SegmentResult segment_volume_gpu(Context& ctx, const Volume& image, const LabelVolume* mask,
                                           const segment::SegmentParams& params, const SegmentGpuOptions& options = {});
+// The same, taking the image over as segment::segment_volume(Volume&&, …) does: its data is freed once the
+// scaled intensities are made.
+segment::SegmentResult segment_volume_gpu(Context& ctx, Volume&& image, const LabelVolume* mask,
+                                          const segment::SegmentParams& params, const SegmentGpuOptions& options = {});
 
 }  // namespace hewmesh::gpu
