@@ -56,3 +56,42 @@ TEST_CASE("ring counts updated from changed voxels equal a full recount, with a 
       for (int k = 0; k < 3; ++k) CHECK(full.count(i, k) == direct[k]);
   }
 }
+
+TEST_CASE("ring counts found by comparing labels equal those from a changed list, for uint8 and uint16 counters", "[segment][ring]") {
+  Grid g = Grid::axis_aligned({19, 13, 21}, {1, 1, 1});
+  const auto n = static_cast<std::size_t>(g.voxel_count());
+  std::mt19937 rng(11);
+  std::vector<uint8_t> inside(n), labels(n), next(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    inside[i] = rng() % 5 != 0;
+    labels[i] = inside[i] ? static_cast<uint8_t>(rng() % 4) : 0;
+  }
+  for (int omega : {1, 3, 4}) {
+    segment::RingCounts listed(g, inside, 4, omega, 2), compared(g, inside, 4, omega, 2), full(g, inside, 4, omega, 1);
+    CHECK(listed.wide() == (omega == 4));  // 6 and 122 neighbours fit uint8, 256 do not
+    listed.recount(labels);
+    compared.recount(labels);
+    std::vector<uint8_t> cur = labels;
+    for (int round = 0; round < 3; ++round) {
+      std::vector<int64_t> changed;
+      next = cur;
+      for (std::size_t i = 0; i < n; ++i)
+        if (inside[i] && rng() % 3 == 0) {
+          next[i] = static_cast<uint8_t>(rng() % 4);
+          if (next[i] != cur[i]) changed.push_back(static_cast<int64_t>(i));
+        }
+      listed.apply_changes(changed, cur, next);
+      compared.apply_changes(cur, next);
+      cur = next;
+    }
+    full.recount(cur);
+    INFO("omega " << omega);
+    CHECK(compared.counts() == listed.counts());
+    CHECK(compared.counts() == full.counts());
+    // The valid count is the number of in-region ring neighbours, whatever their labels.
+    const int64_t i = g.index(9, 6, 10);
+    uint32_t m = 0;
+    for (const auto& d : segment::ring_offsets(omega)) m += inside[static_cast<std::size_t>(g.index(9 + d[0], 6 + d[1], 10 + d[2]))];
+    CHECK(full.valid(i) == (inside[static_cast<std::size_t>(i)] ? m : 0u));
+  }
+}
