@@ -166,13 +166,15 @@ SegmentResult run_segmentation(CvtStart& start, const SegmentParams& p, const Cv
   r.final_energy = r.energy_history.empty() ? 0.0 : r.energy_history.back();
   if (p.pv_volumes)
     unbias_volumes(in, p, steps, bias.g.empty() ? std::span<const float>(in.f) : std::span<const float>(bias.g), c, r);
+  // Only the partition, the flags and the grid are read from here on: free both float copies of the
+  // intensities before the partition is copied, and the driver's state after, so that neither the copy
+  // nor merging's component ids come on top of them. (Swapped with empty vectors: `v = {}` would keep
+  // the capacity.)
+  std::vector<float>().swap(bias.g);
+  std::vector<float>().swap(start.input.f);
   const std::span<const uint8_t> last = steps.labels();
   std::vector<uint8_t> labels(last.begin(), last.end());
-  // Only the partition, the flags and the grid are read from here on: free the driver's state and both
-  // float copies of the intensities before merging allocates its component ids.
   if (steps.release) steps.release();
-  bias.g = {};
-  start.input.f = {};
   SegmentResult result;
   const core::Stopwatch t_merge;
   result.labels = finish_segmentation(in, labels, c, p, r);

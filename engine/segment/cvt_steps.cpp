@@ -52,8 +52,8 @@ struct CpuCvt {
 
   void release() {
     counts.reset();
-    labels = {};
-    next = {};
+    std::vector<uint8_t>().swap(labels);  // not `labels = {}`, which keeps the capacity
+    std::vector<uint8_t>().swap(next);
   }
 
   CvtSums sums(std::span<const float> c) const {

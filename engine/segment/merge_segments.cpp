@@ -102,7 +102,7 @@ Components label_components(const FaceNeighbours& nb, int64_t n, std::span<const
       final_id[p] = final_id[static_cast<std::size_t>(r)];
     }
   }
-  parent = {};
+  std::vector<int32_t>().swap(parent);
   for (int64_t i = 0; i < n; ++i) {
     const auto u = static_cast<std::size_t>(i);
     if (!inside[u]) continue;
