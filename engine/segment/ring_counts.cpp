@@ -2,6 +2,7 @@
 #include <hewmesh/segment/ring_counts.h>
 
 #include <algorithm>
+#include <bit>
 
 #include "../core/parallel.h"
 
@@ -24,6 +25,13 @@ RingCounts::RingCounts(const Grid& grid, std::span<const uint8_t> inside, int cl
   HEWMESH_ASSERT(static_cast<int64_t>(inside.size()) == grid.voxel_count(), "inside flags do not match the grid");
   HEWMESH_ASSERT(classes >= 1 && classes <= 255, "class count out of range");
   const std::size_t size = inside.size() * static_cast<std::size_t>(classes);
+  const int b = static_cast<int>(std::bit_width(offsets_.size()));  // bits for a count in [0, ring size]
+  if (classes * b <= 16) {
+    bits_ = b;
+    mask_ = (uint32_t{1} << b) - 1;
+    packed_counts_.assign(inside.size(), 0);
+    return;
+  }
   wide_ = offsets_.size() > 255;
   if (wide_)
     wide_counts_.assign(size, 0);
@@ -38,6 +46,13 @@ std::vector<uint16_t> RingCounts::valid_counts() const {
 }
 
 std::vector<uint16_t> RingCounts::counts() const {
+  if (bits_) {
+    std::vector<uint16_t> c(inside_.size() * static_cast<std::size_t>(classes_));
+    for (std::size_t i = 0; i < inside_.size(); ++i)
+      for (int k = 0; k < classes_; ++k)
+        c[i * static_cast<std::size_t>(classes_) + static_cast<std::size_t>(k)] = static_cast<uint16_t>(count(static_cast<int64_t>(i), k));
+    return c;
+  }
   if (wide_) return wide_counts_;
   return std::vector<uint16_t>(narrow_counts_.begin(), narrow_counts_.end());
 }
@@ -65,6 +80,19 @@ void RingCounts::for_each_ring_neighbour(int64_t i, int64_t zlo, int64_t zhi, F&
 }
 
 void RingCounts::recount(std::span<const uint8_t> labels) {
+  if (bits_) {
+    // Each field stays below 2^b (a count is at most the ring size), so the adds never carry.
+    const int64_t nz = grid_.dims[2], slice = grid_.dims[0] * grid_.dims[1];
+    core::detail::parallel_ranges(nz, threads_, [&](int64_t z0, int64_t z1, int) {
+      for (int64_t i = z0 * slice; i < z1 * slice; ++i) {
+        uint32_t w = 0;
+        if (inside_[static_cast<std::size_t>(i)])
+          for_each_ring_neighbour(i, 0, nz, [&](int64_t j) { w += uint32_t{1} << (labels[static_cast<std::size_t>(j)] * bits_); });
+        packed_counts_[static_cast<std::size_t>(i)] = static_cast<uint16_t>(w);
+      }
+    });
+    return;
+  }
   if (wide_)
     recount_into(wide_counts_, labels);
   else
@@ -94,10 +122,7 @@ void RingCounts::apply_changes(std::span<const int64_t> changed, std::span<const
     auto last = std::lower_bound(changed.begin(), changed.end(), b);
     for (auto it = first; it != last; ++it) f(*it);
   };
-  if (wide_)
-    apply_changes_to(wide_counts_, old_labels, new_labels, listed);
-  else
-    apply_changes_to(narrow_counts_, old_labels, new_labels, listed);
+  apply_changes_with(old_labels, new_labels, listed);
 }
 
 void RingCounts::apply_changes(std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels) {
@@ -114,28 +139,46 @@ void RingCounts::apply_changes(std::span<const uint8_t> old_labels, std::span<co
       if (inside_[static_cast<std::size_t>(i)]) f(i);
     }
   };
-  if (wide_)
-    apply_changes_to(wide_counts_, old_labels, new_labels, differing);
-  else
-    apply_changes_to(narrow_counts_, old_labels, new_labels, differing);
+  apply_changes_with(old_labels, new_labels, differing);
 }
 
-template <class T, class Visit>
-void RingCounts::apply_changes_to(std::vector<T>& counts, std::span<const uint8_t> old_labels,
-                                  std::span<const uint8_t> new_labels, Visit&& visit_changed) {
-  const int64_t nz = grid_.dims[2], slice = grid_.dims[0] * grid_.dims[1];
+template <class Visit>
+void RingCounts::apply_changes_with(std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels,
+                                    Visit&& visit_changed) {
   const std::size_t L = static_cast<std::size_t>(classes_);
+  if (bits_) {
+    // Field o is at least 1 where it is decremented (the changed voxel was counted there), so the word
+    // arithmetic never borrows nor carries across fields.
+    apply_changes_to(old_labels, new_labels, visit_changed, [&](int64_t j, std::size_t o, std::size_t l) {
+      uint16_t& w = packed_counts_[static_cast<std::size_t>(j)];
+      w = static_cast<uint16_t>(w - (1u << (o * unsigned(bits_))) + (1u << (l * unsigned(bits_))));
+    });
+  } else if (wide_) {
+    apply_changes_to(old_labels, new_labels, visit_changed, [&](int64_t j, std::size_t o, std::size_t l) {
+      uint16_t* c = wide_counts_.data() + static_cast<std::size_t>(j) * L;
+      --c[o];
+      ++c[l];
+    });
+  } else {
+    apply_changes_to(old_labels, new_labels, visit_changed, [&](int64_t j, std::size_t o, std::size_t l) {
+      uint8_t* c = narrow_counts_.data() + static_cast<std::size_t>(j) * L;
+      --c[o];
+      ++c[l];
+    });
+  }
+}
+
+template <class Visit, class Update>
+void RingCounts::apply_changes_to(std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels,
+                                  Visit&& visit_changed, Update&& update) {
+  const int64_t nz = grid_.dims[2], slice = grid_.dims[0] * grid_.dims[1];
   // Each thread updates the targets in its own z-slab; a changed voxel affects targets within ω slices.
   core::detail::parallel_ranges(nz, threads_, [&](int64_t z0, int64_t z1, int) {
     const int64_t a = std::max<int64_t>(0, z0 - omega_) * slice, b = std::min<int64_t>(nz, z1 + omega_) * slice;
     visit_changed(a, b, [&](int64_t i) {
       const std::size_t o = old_labels[static_cast<std::size_t>(i)], l = new_labels[static_cast<std::size_t>(i)];
       if (o == l) return;
-      for_each_ring_neighbour(i, z0, z1, [&](int64_t j) {
-        T* c = counts.data() + static_cast<std::size_t>(j) * L;
-        --c[o];
-        ++c[l];
-      });
+      for_each_ring_neighbour(i, z0, z1, [&](int64_t j) { update(j, o, l); });
     });
   });
 }

@@ -57,7 +57,7 @@ TEST_CASE("ring counts updated from changed voxels equal a full recount, with a 
   }
 }
 
-TEST_CASE("ring counts found by comparing labels equal those from a changed list, for uint8 and uint16 counters", "[segment][ring]") {
+TEST_CASE("ring counts found by comparing labels equal those from a changed list, for packed, uint8 and uint16 counters", "[segment][ring]") {
   Grid g = Grid::axis_aligned({19, 13, 21}, {1, 1, 1});
   const auto n = static_cast<std::size_t>(g.voxel_count());
   std::mt19937 rng(11);
@@ -68,7 +68,8 @@ TEST_CASE("ring counts found by comparing labels equal those from a changed list
   }
   for (int omega : {1, 3, 4}) {
     segment::RingCounts listed(g, inside, 4, omega, 2), compared(g, inside, 4, omega, 2), full(g, inside, 4, omega, 1);
-    CHECK(listed.wide() == (omega == 4));  // 6 and 122 neighbours fit uint8, 256 do not
+    CHECK(listed.packed() == (omega == 1));  // 4 classes × 3 bits fit a uint16 word; 4 × 7 bits do not
+    CHECK(listed.wide() == (omega == 4));    // 6 and 122 neighbours fit uint8, 256 do not
     listed.recount(labels);
     compared.recount(labels);
     std::vector<uint8_t> cur = labels;

@@ -3,8 +3,10 @@
 // The ω-ring of voxel i is every voxel i + d with integer offset d ≠ 0, |d| ≤ ω (Euclidean, in voxel
 // index units, as in the paper; ω = 3 gives 122 neighbours). RingCounts keeps, for every voxel inside
 // the clustered region, how many ring neighbours inside the region carry each label: L counters per
-// voxel, uint8 when the ring has at most 255 neighbours (ω ≤ 3: 6, 32 or 122) and uint16 otherwise
-// (ω ≤ 10 gives at most 4 168), so n × L bytes in all for ω ≤ 3 and n × L × 2 beyond. The number of
+// voxel of b = bit_width(ring size) bits each. When L · b ≤ 16 (ω = 1, b = 3, up to 5 classes) the L
+// counters are packed into one uint16 per voxel (2 bytes); otherwise they are uint8 when the ring has at
+// most 255 neighbours (ω ≤ 3: 6, 32 or 122; n × L bytes) and uint16 beyond (ω ≤ 10 gives at most
+// 4 168; n × L × 2 bytes). The number of
 // in-region ring neighbours, m_i, is not stored: every in-region neighbour carries one of the L labels,
 // so m_i = Σ_k count_k(i).
 // The counts are built once and then updated incrementally from the list of voxels whose label changed:
@@ -40,11 +42,14 @@ class RingCounts {
   int classes() const { return classes_; }
   int omega() const { return omega_; }
   int ring_size() const { return static_cast<int>(offsets_.size()); }
-  // Whether the counters are uint16 (ring of more than 255 neighbours) rather than uint8.
+  // Whether the L counters of a voxel are packed into one uint16 (L · b ≤ 16), and, if not, whether
+  // each is a uint16 (ring of more than 255 neighbours) rather than a uint8.
+  bool packed() const { return bits_ > 0; }
   bool wide() const { return wide_; }
   // Count of ring neighbours of voxel i with label k, and of all in-region ring neighbours (the sum of
   // the L counts; 0 outside the region).
   uint32_t count(int64_t i, int k) const {
+    if (bits_) return (uint32_t{packed_counts_[static_cast<std::size_t>(i)]} >> (k * bits_)) & mask_;
     std::size_t a = static_cast<std::size_t>(i) * static_cast<std::size_t>(classes_) + static_cast<std::size_t>(k);
     return wide_ ? uint32_t{wide_counts_[a]} : uint32_t{narrow_counts_[a]};
   }
@@ -62,16 +67,22 @@ class RingCounts {
   void for_each_ring_neighbour(int64_t i, int64_t zlo, int64_t zhi, F&& f) const;
   template <class T>
   void recount_into(std::vector<T>& counts, std::span<const uint8_t> labels);
-  template <class T, class Visit>
-  void apply_changes_to(std::vector<T>& counts, std::span<const uint8_t> old_labels,
-                        std::span<const uint8_t> new_labels, Visit&& visit_changed);
+  template <class Visit>
+  void apply_changes_with(std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels,
+                          Visit&& visit_changed);
+  template <class Visit, class Update>
+  void apply_changes_to(std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels,
+                        Visit&& visit_changed, Update&& update);
   Grid grid_;
   std::span<const uint8_t> inside_;
   int classes_, omega_, threads_;
   std::vector<std::array<int, 3>> offsets_;
   std::vector<int64_t> linear_;  // the offsets as linear index steps
+  int bits_ = 0;                         // b when packed, else 0
+  uint32_t mask_ = 0;                    // 2^b − 1
   bool wide_ = false;
-  std::vector<uint8_t> narrow_counts_;   // n × L, when !wide_
+  std::vector<uint16_t> packed_counts_;  // n words, count k in bits [k·b, (k+1)·b), when packed
+  std::vector<uint8_t> narrow_counts_;   // n × L, when neither packed nor wide_
   std::vector<uint16_t> wide_counts_;    // n × L, when wide_
 };
 
