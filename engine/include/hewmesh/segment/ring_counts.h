@@ -6,11 +6,11 @@
 // voxel of b = bit_width(ring size) bits each. When L · b ≤ 16 (ω = 1, b = 3, up to 5 classes) the L
 // counters are packed into one uint16 per voxel (2 bytes); otherwise they are uint8 when the ring has at
 // most 255 neighbours (ω ≤ 3: 6, 32 or 122; n × L bytes) and uint16 beyond (ω ≤ 10 gives at most
-// 4 168; n × L × 2 bytes). The number of
-// in-region ring neighbours, m_i, is not stored: every in-region neighbour carries one of the L labels,
-// so m_i = Σ_k count_k(i).
-// The counts are built once and then updated incrementally from the list of voxels whose label changed:
-// after the first iterations few labels change, so an iteration costs O(changed × ring) instead of
+// 4 168; n × L × 2 bytes). The number of in-region ring neighbours, m_i, is not stored: every
+// in-region neighbour carries one of the L labels, so m_i = Σ_k count_k(i).
+// The counts are built once and then updated incrementally from the voxels whose label changed (a list,
+// or found by comparing the old and new labels): after the first iterations few labels change, so an
+// iteration costs O(changed × ring) plus, without a list, one pass over the labels instead of
 // O(n × ring). Updates run on `threads` threads, each owning a z-slab of target voxels (no atomics).
 #pragma once
 #include <hewmesh/volume.h>
