@@ -21,7 +21,6 @@ struct CpuCvt {
   std::span<const float> g;
   std::unique_ptr<RingCounts> counts;  // null for k-means
   std::vector<uint8_t> labels, next;
-  std::vector<int64_t> changed;
   double seconds_counts = 0;
 
   CpuCvt(const CvtInput& input, const SegmentParams& p, std::span<const float> edge_table, int thread_count)
@@ -32,7 +31,7 @@ struct CpuCvt {
   }
 
   void assign_initial(std::span<const float> c) {
-    cvt_assign(in, g, nullptr, table, c, labels, next, changed, threads);
+    cvt_assign(in, g, nullptr, table, c, labels, next, threads);
     labels.swap(next);
     if (!counts) return;
     const core::Stopwatch t;
@@ -41,14 +40,20 @@ struct CpuCvt {
   }
 
   int64_t reassign(std::span<const float> c, std::span<const float> offsets) {
-    const int64_t n_changed = cvt_assign(in, g, counts.get(), table, c, labels, next, changed, threads, offsets);
+    const int64_t n_changed = cvt_assign(in, g, counts.get(), table, c, labels, next, threads, offsets);
     if (counts) {
       const core::Stopwatch t;
-      counts->apply_changes(changed, labels, next);
+      counts->apply_changes(labels, next);
       seconds_counts += t.seconds();
     }
     labels.swap(next);
     return n_changed;
+  }
+
+  void release() {
+    counts.reset();
+    std::vector<uint8_t>().swap(labels);  // not `labels = {}`, which keeps the capacity
+    std::vector<uint8_t>().swap(next);
   }
 
   CvtSums sums(std::span<const float> c) const {
@@ -66,6 +71,7 @@ CvtSteps cpu_cvt_steps(const CvtInput& in, const SegmentParams& p, std::span<con
   steps.sums = [s](std::span<const float> c) { return s->sums(c); };
   steps.set_intensities = [s](std::span<const float> g) { s->g = g; };
   steps.labels = [s] { return std::span<const uint8_t>(s->labels); };
+  steps.release = [s] { s->release(); };
   steps.report = [s](SegmentReport& r) {
     r.seconds_counts = s->seconds_counts;
     r.device = "cpu-reference";
