@@ -1,5 +1,6 @@
 #include <hewmesh/segment/cvt_assign.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "../core/parallel.h"
@@ -23,6 +24,7 @@ void sweep(const CvtInput& in, std::span<const float> g, const RingCounts* count
   const int64_t n = in.grid.voxel_count();
   const int L = static_cast<int>(centroids.size());
   core::detail::parallel_ranges(n, threads, [&](int64_t b, int64_t e, int part) {
+    std::vector<uint32_t> c(static_cast<std::size_t>(std::max(L, counts ? counts->classes() : 0)), 0u);  // voxel i's counts (0 without)
     for (int64_t i = b; i < e; ++i) {
       const auto u = static_cast<std::size_t>(i);
       if (!in.inside[u]) {
@@ -33,13 +35,13 @@ void sweep(const CvtInput& in, std::span<const float> g, const RingCounts* count
       uint32_t m = 0;
       float w = 0.0f;
       if (counts) {
-        m = counts->valid(i);
+        m = counts->counts_of(i, c.data());
         w = table[m];
       }
       int best = 0;
       float best_d = 0;
       for (int k = 0; k < L; ++k) {
-        const uint32_t notk = counts ? m - counts->count(i, k) : 0u;
+        const uint32_t notk = m - c[static_cast<std::size_t>(k)];
         float d = cvt_distance2(f, centroids[static_cast<std::size_t>(k)], w, notk);
         if (!offsets.empty()) d += offsets[static_cast<std::size_t>(k)];
         if (k == 0 || d < best_d) {

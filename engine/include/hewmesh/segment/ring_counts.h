@@ -58,6 +58,20 @@ class RingCounts {
     for (int k = 0; k < classes_; ++k) m += count(i, k);
     return m;
   }
+  // Every count(i, k) into out[0..L) and their sum valid(i), decoding voxel i's storage once (the
+  // sweeps read all L counts of each voxel: one word to unpack instead of L + L lookups).
+  uint32_t counts_of(int64_t i, uint32_t* out) const {
+    uint32_t m = 0;
+    if (bits_) {
+      uint32_t w = packed_counts_[static_cast<std::size_t>(i)];
+      for (int k = 0; k < classes_; ++k, w >>= bits_) m += out[k] = w & mask_;
+      return m;
+    }
+    const std::size_t a = static_cast<std::size_t>(i) * static_cast<std::size_t>(classes_);
+    for (int k = 0; k < classes_; ++k)
+      m += out[k] = wide_ ? uint32_t{wide_counts_[a + static_cast<std::size_t>(k)]} : uint32_t{narrow_counts_[a + static_cast<std::size_t>(k)]};
+    return m;
+  }
   // Copies for tests: every voxel's valid(i), and every count(i, k) (voxel-major, L per voxel).
   std::vector<uint16_t> valid_counts() const;
   std::vector<uint16_t> counts() const;
