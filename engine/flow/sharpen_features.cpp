@@ -19,8 +19,9 @@ namespace {
 constexpr double kDegree = std::numbers::pi / 180.0;
 
 struct Plane {
-  Vector3d n;
-  double d = 0;
+  Vector3d n;      // outward (the side the surface's normals point to)
+  double d = 0;    // n · x = d on the plane
+  Vector3d centroid = Vector3d::Zero();  // of the samples it was fitted to
 };
 
 // What a vertex is asked to do: move onto the feature (edge or corner), onto its nearest plane, or stay.
@@ -135,20 +136,14 @@ std::vector<Plane> cluster_planes(const std::vector<Vector3d>& x, const std::vec
   const double cos_min = std::cos(p.min_dihedral * kDegree);
   for (const Cluster& c : cs) {
     if (int(c.members.size()) < p.min_samples) break;
-    // The plane through the samples' centroid with the normal of least positional variance (their
-    // normals are noisier than their positions after the flow), oriented like the cluster's normals.
+    // The plane through the samples' centroid with the cluster's mean normal. (Not the normal of least
+    // positional variance: near an edge or corner a cluster is often a few samples along a strip, whose
+    // least-variance direction tilts by 10–15° and puts the plane, and the edge, off the face.)
     Vector3d centroid = Vector3d::Zero();
     for (int32_t j : c.members) centroid += x[static_cast<std::size_t>(j)];
     centroid /= double(c.members.size());
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (int32_t j : c.members) {
-      const Vector3d dx = x[static_cast<std::size_t>(j)] - centroid;
-      cov += dx * dx.transpose();
-    }
-    Vector3d normal = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
-    if (normal.dot(c.sum) < 0) normal = -normal;
-    if (normal.dot(c.sum.normalized()) < cos_c) continue;  // samples along a line: no plane
-    Plane pl{normal, normal.dot(centroid)};
+    const Vector3d normal = c.sum.normalized();
+    Plane pl{normal, normal.dot(centroid), centroid};
     double sq = 0;
     for (int32_t j : c.members) sq += std::pow(pl.n.dot(x[static_cast<std::size_t>(j)]) - pl.d, 2);
     if (std::sqrt(sq / double(c.members.size())) > p.plane_tolerance * h) continue;
@@ -159,18 +154,14 @@ std::vector<Plane> cluster_planes(const std::vector<Vector3d>& x, const std::vec
   return planes;
 }
 
-// Step 3: the feature point (quadric pseudo-inverse) and the nearest-plane projection of x.
-Target feature_target(const Vector3d& x, const std::vector<Plane>& planes, const FeatureParams& p, double h) {
-  Target tg;
-  if (planes.size() < 2) return tg;
+// The smallest move of x onto the intersection of `planes` (the dual-contouring quadric's
+// pseudo-inverse, eigenvalues below 5% of the largest dropped) and the rank that was kept.
+std::pair<Vector3d, int> feature_move(const Vector3d& x, const std::vector<const Plane*>& planes) {
   Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
   Vector3d b = Vector3d::Zero();
-  double nearest = 1e300;
-  for (const Plane& pl : planes) {
-    const double r = pl.d - pl.n.dot(x);
-    A += pl.n * pl.n.transpose();
-    b += pl.n * r;
-    if (std::abs(r) < nearest) nearest = std::abs(r), tg.plane = x + r * pl.n;
+  for (const Plane* pl : planes) {
+    A += pl->n * pl->n.transpose();
+    b += pl->n * (pl->d - pl->n.dot(x));
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(A);
   const Vector3d ev = es.eigenvalues();
@@ -178,9 +169,67 @@ Target feature_target(const Vector3d& x, const std::vector<Plane>& planes, const
   int rank = 0;
   for (int k = 0; k < 3; ++k)
     if (ev(k) > 0.05 * ev(2)) move += es.eigenvectors().col(k) * (es.eigenvectors().col(k).dot(b) / ev(k)), ++rank;
-  tg.feature = x + move;
-  if (move.norm() <= p.snap * h) tg.kind = rank >= 3 ? Target::Corner : Target::Edge;
-  else if (nearest <= p.max_move * h) tg.kind = Target::Plane;
+  return {move, rank};
+}
+
+// The nearest point of x on the wedge of the two planes nearest x: the solid is the intersection of
+// their inner half-spaces where the edge is convex (each plane's samples lie inside the other plane),
+// the union where it is concave. The projection onto a plane is the nearest point only when it lands
+// on the wedge's face, i.e. inside the other plane (convex; outside for concave); otherwise the edge
+// line is: a vertex of the staircase sticking out past a convex edge (or into a concave one) goes onto
+// the edge, not onto the extension of a face. Sets tg to an edge move (up to max_move) in that case.
+void wedge_target(const Vector3d& x, const std::vector<Plane>& planes, const FeatureParams& p, double h, Target& tg) {
+  std::vector<std::pair<double, std::size_t>> by_distance;
+  for (std::size_t k = 0; k < planes.size(); ++k) by_distance.push_back({std::abs(planes[k].d - planes[k].n.dot(x)), k});
+  std::sort(by_distance.begin(), by_distance.end());
+  const Plane& a = planes[by_distance[0].second];
+  const Plane& b = planes[by_distance[1].second];
+  const double side = (a.n.dot(b.centroid) - a.d) + (b.n.dot(a.centroid) - b.d);
+  const double sign = side < 0 ? 1.0 : -1.0;  // convex: +1; concave: the complement is convex
+  auto s = [&](const Plane& q, const Vector3d& y) { return sign * (q.n.dot(y) - q.d); };
+  const Vector3d pa = x - (a.n.dot(x) - a.d) * a.n, pb = x - (b.n.dot(x) - b.d) * b.n;
+  const bool a_valid = s(b, pa) <= 0, b_valid = s(a, pb) <= 0;
+  if (a_valid) {
+    if (!b_valid || (pa - x).squaredNorm() <= (pb - x).squaredNorm()) tg.plane = pa;
+    else tg.plane = pb;
+    return;
+  }
+  if (b_valid) {
+    tg.plane = pb;
+    return;
+  }
+  const auto [move, rank] = feature_move(x, {&a, &b});
+  if (rank == 2 && move.norm() <= p.max_move * h) tg.feature = x + move, tg.kind = Target::Edge;
+}
+
+// Step 3: the feature point and the nearest-plane projection of x. With three or more planes the
+// corner when it is within snap, else the nearest edge of two of them within snap (a vertex on an edge
+// near a corner sees the corner's three faces but belongs on the edge), else the nearest plane.
+Target feature_target(const Vector3d& x, const std::vector<Plane>& planes, const FeatureParams& p, double h) {
+  Target tg;
+  if (planes.size() < 2) return tg;
+  double nearest = 1e300;
+  for (const Plane& pl : planes) {
+    const double r = pl.d - pl.n.dot(x);
+    if (std::abs(r) < nearest) nearest = std::abs(r), tg.plane = x + r * pl.n;
+  }
+  std::vector<const Plane*> all;
+  for (const Plane& pl : planes) all.push_back(&pl);
+  const auto [move, rank] = feature_move(x, all);
+  double best = p.snap * h;
+  if (move.norm() <= best) {
+    tg.feature = x + move;
+    tg.kind = rank >= 3 ? Target::Corner : Target::Edge;
+    return tg;
+  }
+  if (planes.size() >= 3)
+    for (std::size_t a = 0; a < planes.size(); ++a)
+      for (std::size_t c = a + 1; c < planes.size(); ++c) {
+        const auto [m2, r2] = feature_move(x, {&planes[a], &planes[c]});
+        if (r2 == 2 && m2.norm() <= best) best = m2.norm(), tg.feature = x + m2, tg.kind = Target::Edge;
+      }
+  if (tg.kind == Target::None) wedge_target(x, planes, p, h, tg);
+  if (tg.kind == Target::None && (tg.plane - x).norm() <= p.max_move * h) tg.kind = Target::Plane;
   return tg;
 }
 
@@ -267,7 +316,7 @@ std::vector<uint8_t> feature_movable(const SurfaceMesh& m, const SurfaceTopology
 }
 
 FeatureReport sharpen_features(std::vector<Vector3d>& x, const SurfaceMesh& m, const SurfaceTopology& t,
-                               const FeatureParams& p) {
+                               const FeatureParams& p, std::vector<uint8_t>* kinds) {
   FeatureReport r;
   if (!p.enabled || x.empty() || m.triangles.empty()) return r;
   const double h = mean_edge_length(x, m);
@@ -298,6 +347,10 @@ FeatureReport sharpen_features(std::vector<Vector3d>& x, const SurfaceMesh& m, c
     tg[i].kind = Target::Plane;
   }
   r.demoted = apply_targets(x, m, tg);
+  if (kinds) {
+    kinds->resize(x.size());
+    for (std::size_t i = 0; i < x.size(); ++i) (*kinds)[i] = tg[i].kind;
+  }
   for (std::size_t i = 0; i < x.size(); ++i) {
     r.face_samples += flat[i];
     if (tg[i].kind == Target::None) continue;

@@ -16,6 +16,7 @@
 #include <hewmesh/flow/gho_flow.h>
 #include <hewmesh/flow/label_surface.h>
 #include <hewmesh/flow/surface_topology.h>
+#include <hewmesh/flow/volume_correction.h>
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/surface_mesh.h>
 #include <hewmesh/volume.h>
@@ -203,27 +204,87 @@ void print_chi_cases(const Placed& s, const SurfaceMesh& m, double edge_radius) 
               count[0][0], count[0][1], count[0][2], count[1][0], count[1][1], count[1][2]);
 }
 
-double run_flow(SurfaceMesh& m, flow::FlowKind k, int steps, bool features = false) {
+double run_flow(SurfaceMesh& m, flow::FlowKind k, int steps) {
   flow::GhoFlowParams p;
   p.flow = k;
-  p.features.enabled = features;
   p.steps = steps;
   const auto t0 = std::chrono::steady_clock::now();
-  const flow::GhoFlowReport r = flow::smooth_surface(m, p);
-  if (features && std::getenv("BENCH_FEATURES_VERBOSE"))
+  flow::smooth_surface(m, p);
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The flowed positions of a case, read from (or written to) `dir` so that the feature step can be
+// re-measured without re-running the flows; empty dir: no cache.
+double cached_flow(SurfaceMesh& m, flow::FlowKind k, int steps, const std::string& dir, const std::string& key) {
+  const std::filesystem::path file = dir.empty() ? std::filesystem::path() : std::filesystem::path(dir) / (key + "_" + flow::to_string(k) + ".bin");
+  if (!dir.empty())
+    if (FILE* f = std::fopen(file.c_str(), "rb")) {
+      const std::size_t got = std::fread(m.vertices.data(), sizeof(Vector3d), m.vertices.size(), f);
+      std::fclose(f);
+      if (got == m.vertices.size()) return 0;
+    }
+  const double t = run_flow(m, k, steps);
+  if (!dir.empty()) {
+    std::filesystem::create_directories(dir);
+    if (FILE* f = std::fopen(file.c_str(), "wb")) {
+      std::fwrite(m.vertices.data(), sizeof(Vector3d), m.vertices.size(), f);
+      std::fclose(f);
+    }
+  }
+  return t;
+}
+
+// gho with the feature step: the same flow as `g` (deterministic), then the step (finish_features).
+double add_features(SurfaceMesh& m, const SurfaceMesh& input, int steps, std::vector<uint8_t>& kinds) {
+  flow::GhoFlowParams p;
+  p.steps = steps;
+  p.features.enabled = true;
+  const auto t0 = std::chrono::steady_clock::now();
+  const flow::SurfaceTopology topo = flow::build_surface_topology(input);
+  flow::GhoFlowReport r;
+  r.features = flow::sharpen_features(m.vertices, m, topo, p.features, &kinds);
+  for (int k = 0; k < 2; ++k) flow::correct_volumes(m.vertices, m, topo, material_volumes(input));
+  if (std::getenv("BENCH_FEATURES_VERBOSE"))
     std::printf("  features: %zu samples of %zu, %zu edge, %zu corner, %zu plane, %zu pinch, %zu demoted\n",
                 r.features.face_samples, m.vertices.size(), r.features.edge_vertices, r.features.corner_vertices,
                 r.features.plane_vertices, r.features.pinch_vertices, r.features.demoted);
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// The vertices that set gho+feat's Hausdorff distance: where they are (distance to a true edge or
+// corner), what the flow and the feature step did to them.
+void print_worst(const Placed& s, const SurfaceMesh& input, const SurfaceMesh& g, const SurfaceMesh& gf,
+                 const std::vector<uint8_t>& kinds) {
+  const flow::SurfaceTopology topo = flow::build_surface_topology(input);
+  const std::vector<uint8_t> movable = flow::feature_movable(input, topo);
+  std::vector<std::size_t> order(gf.vertices.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  auto err = [&](const SurfaceMesh& m, std::size_t i) { return s.solid->sdf(s.local(m.vertices[i])); };
+  std::partial_sort(order.begin(), order.begin() + 5, order.end(),
+                    [&](std::size_t a, std::size_t b) { return std::abs(err(gf, a)) > std::abs(err(gf, b)); });
+  const char* kind_names[] = {"none", "plane", "edge", "corner"};
+  for (int k = 0; k < 5; ++k) {
+    const std::size_t i = order[static_cast<std::size_t>(k)];
+    const Vector3d q = s.local(gf.vertices[i]);
+    double corner = 1e300;
+    for (const Vector2d& c : s.solid->polygon)
+      for (double z : {-s.solid->half_height, s.solid->half_height}) corner = std::min(corner, (q - Vector3d(c.x(), c.y(), z)).norm());
+    std::printf("  worst %d (vertex %zu): sdf %+.3f (gho %+.3f), to edge %.2f, to corner %.2f, %s, target %s, moved %.2f\n", k, i,
+                err(gf, i), err(g, i), s.solid->edge_distance(q), s.solid->polygon.empty() ? 0.0 : corner,
+                topo.free[i] ? "free" : (movable[i] ? "pinch" : "fixed"), kind_names[kinds.empty() ? 0 : kinds[i]],
+                (gf.vertices[i] - g.vertices[i]).norm());
+  }
+}
+
 struct Totals {
   double ratio_h = 0, ratio_face_rms = 0, ratio_h_feat = 0, ratio_face_rms_feat = 0, worst_h_feat = 0;
-  int count = 0;
+  double worst_face_rms_feat = 0;
+  int count = 0, within = 0;  // within: gho+feat ≤ 0.8 × gho-iso's Hausdorff
+  std::string ratios;         // per case, in the table's order
 };
 
 void bench_case(const Solid& solid, double a, const Vector3d& angles, int steps, double edge_radius, Totals& tot,
-                const std::string& write_dir, const std::string& svg) {
+                const std::string& write_dir, const std::string& svg, const std::string& cache) {
   const int n = int(std::ceil(2 * a * std::sqrt(3.0))) + 8;
   const Placed s{&solid, rotation(angles.x(), angles.y(), angles.z()), Vector3d::Constant(0.5 * (n - 1) + 0.137)};
   const LabelVolume labels = voxelise(s, n);
@@ -237,11 +298,17 @@ void bench_case(const Solid& solid, double a, const Vector3d& angles, int steps,
   std::snprintf(rot, sizeof rot, "%g/%g/%g", angles.x(), angles.y(), angles.z());
   print_row(solid.name.c_str(), a, rot, "input", measure(s, input, edge_radius, voxels), 0);
   print_chi_cases(s, input, edge_radius);
-  SurfaceMesh g = input, gf = input, iso = input;
-  const double tg = run_flow(g, flow::FlowKind::Gho, steps), ti = run_flow(iso, flow::FlowKind::GhoIso, steps);
-  const double tf = run_flow(gf, flow::FlowKind::Gho, steps, true);
+  SurfaceMesh g = input, iso = input;
+  const std::string key = solid.name + "_" + std::to_string(a) + "_" + std::to_string(int(angles.x())) + "_" +
+                          std::to_string(int(angles.y())) + "_" + std::to_string(int(angles.z())) + "_" + std::to_string(steps);
+  const double tg = cached_flow(g, flow::FlowKind::Gho, steps, cache, key);
+  const double ti = cached_flow(iso, flow::FlowKind::GhoIso, steps, cache, key);
+  SurfaceMesh gf = g;
+  std::vector<uint8_t> kinds;
+  const double tf = tg + add_features(gf, input, steps, kinds);
   const Errors eg = measure(s, g, edge_radius, voxels), ei = measure(s, iso, edge_radius, voxels);
   const Errors ef = measure(s, gf, edge_radius, voxels);
+  if (std::getenv("BENCH_FEATURES_VERBOSE")) print_worst(s, input, g, gf, kinds);
   if (!svg.empty())
     write_svg(svg, solid, {{"input (staircase)", cut(s, input)}, {"gho-iso", cut(s, iso)}, {"gho", cut(s, g)}, {"gho + features", cut(s, gf)}});
   print_row(solid.name.c_str(), a, rot, "gho", eg, tg);
@@ -252,6 +319,12 @@ void bench_case(const Solid& solid, double a, const Vector3d& angles, int steps,
   tot.ratio_h_feat += ef.hausdorff() / ei.hausdorff();
   tot.ratio_face_rms_feat += ef.rms_face / ei.rms_face;
   tot.worst_h_feat = std::max(tot.worst_h_feat, ef.hausdorff() / ei.hausdorff());
+  tot.worst_face_rms_feat = std::max(tot.worst_face_rms_feat, ef.rms_face / ei.rms_face);
+  tot.within += ef.hausdorff() <= 0.8 * ei.hausdorff();
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%s %.1f %s: %.2f (face RMS %+.0f%%)\n", solid.name.c_str(), a, rot, ef.hausdorff() / ei.hausdorff(),
+                100 * (ef.rms_face / ei.rms_face - 1));
+  tot.ratios += buf;
   ++tot.count;
   std::fflush(stdout);
 }
@@ -274,7 +347,9 @@ void bench_sphere(int steps) {
   for (int variant = 0; variant < 3; ++variant) {
     const flow::FlowKind k = variant == 2 ? flow::FlowKind::GhoIso : flow::FlowKind::Gho;
     SurfaceMesh m = input;
-    const double t = run_flow(m, k, steps, variant == 1);
+    double t = run_flow(m, k, steps);
+    std::vector<uint8_t> kinds;
+    if (variant == 1) t += add_features(m, input, steps, kinds);
     std::printf("| sphere r=20 | %-8s | %.3f | %.3f | %.2fx | %+8.2e | %5.2f |\n", variant == 1 ? "gho+feat" : flow::to_string(k), rms(input), rms(m),
                 rms(input) / rms(m), material_volumes(m).at(1) / v0 - 1, t);
   }
@@ -282,23 +357,45 @@ void bench_sphere(int steps) {
 
 }  // namespace
 
+// A rotation "x/y/z" in degrees.
+bool parse_rotation(const char* s, Vector3d& r) { return std::sscanf(s, "%lf/%lf/%lf", &r.x(), &r.y(), &r.z()) == 3; }
+
 int main(int argc, char** argv) {
-  bool quick = false;
+  bool quick = false, extra = false, sphere = true;
   int steps = 100;
-  std::string write_dir, svg;
+  std::string write_dir, svg, cache, only;
+  std::vector<double> sizes = {8.3, 17.3, 29.7};
+  std::vector<Vector3d> rotations = {{23, 31, 11}, {7, 45, 60}, {38, 13, 29}};
+  bool sizes_set = false, rotations_set = false;
   for (int i = 1; i < argc; ++i) {
+    Vector3d r;
     if (!std::strcmp(argv[i], "--quick")) quick = true;
+    else if (!std::strcmp(argv[i], "--extra")) extra = true;
+    else if (!std::strcmp(argv[i], "--no-sphere")) sphere = false;
     else if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) steps = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--write-labels") && i + 1 < argc) write_dir = argv[++i];
     else if (!std::strcmp(argv[i], "--svg") && i + 1 < argc) svg = argv[++i];
-    else {
-      std::fprintf(stderr, "usage: bench_features [--quick] [--steps N] [--write-labels DIR] [--svg FILE]\n");
+    else if (!std::strcmp(argv[i], "--cache") && i + 1 < argc) cache = argv[++i];
+    else if (!std::strcmp(argv[i], "--solid") && i + 1 < argc) only = argv[++i];
+    else if (!std::strcmp(argv[i], "--size") && i + 1 < argc) {
+      if (!sizes_set) sizes.clear();
+      sizes_set = true;
+      sizes.push_back(std::atof(argv[++i]));
+    } else if (!std::strcmp(argv[i], "--rotation") && i + 1 < argc && parse_rotation(argv[i + 1], r)) {
+      if (!rotations_set) rotations.clear();
+      rotations_set = true;
+      rotations.push_back(r);
+      ++i;
+    } else {
+      std::fprintf(stderr, "usage: bench_features [--quick] [--extra] [--steps N] [--size A]... [--rotation X/Y/Z]... "
+                           "[--solid cube|cylinder|L-block] [--no-sphere] [--cache DIR] [--write-labels DIR] [--svg FILE]\n");
       return 2;
     }
   }
+  if (quick) sizes = {17.3};
+  // --extra: sizes and rotations outside the table above (not looked at while the feature step was made).
+  if (extra) sizes = {12.6, 23.9}, rotations = {{17, 53, 4}, {61, 22, 37}};
   const double edge_radius = 2.0;
-  const std::vector<Vector3d> rotations = {{23, 31, 11}, {7, 45, 60}, {38, 13, 29}};
-  const std::vector<double> sizes = quick ? std::vector<double>{17.3} : std::vector<double>{8.3, 17.3, 29.7};
   std::printf("%d steps; edge vertices: within %.1f voxels of a true edge or corner; volume: against the voxels' "
               "and the true solid's\n\n",
               steps, edge_radius);
@@ -309,13 +406,15 @@ int main(int argc, char** argv) {
     const Solid solids[] = {cube(a), cylinder(a), ell(a)};
     for (const Solid& solid : solids)
       for (const Vector3d& rot : rotations)
-        bench_case(solid, a, rot, steps, edge_radius, tot, rot == rotations[0] ? write_dir : std::string(),
-                   solid.name == "cube" && a == 17.3 && rot == rotations[0] ? svg : std::string());
+        if (only.empty() || only == solid.name)
+          bench_case(solid, a, rot, steps, edge_radius, tot, rot == rotations[0] ? write_dir : std::string(),
+                     solid.name == "cube" && a == 17.3 && rot == rotations[0] ? svg : std::string(), cache);
   }
   std::printf("\nmean gho/gho-iso: Hausdorff %.3f, face RMS %.3f; gho+features/gho-iso: Hausdorff %.3f (worst %.3f), "
-              "face RMS %.3f; over %d cases\n\n",
+              "face RMS %.3f (worst %.3f); %d of %d cases at <= 0.8\n\n%s\n",
               tot.ratio_h / tot.count, tot.ratio_face_rms / tot.count, tot.ratio_h_feat / tot.count, tot.worst_h_feat,
-              tot.ratio_face_rms_feat / tot.count, tot.count);
+              tot.ratio_face_rms_feat / tot.count, tot.worst_face_rms_feat, tot.within, tot.count, tot.ratios.c_str());
+  if (!sphere) return 0;
   std::printf("| sphere | flow | RMS before | RMS after | gain | dV voxels | s |\n|---|---|---|---|---|---|---|\n");
   bench_sphere(steps);
   return 0;

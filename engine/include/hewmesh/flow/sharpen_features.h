@@ -60,7 +60,8 @@ struct FeatureReport {
 // The vertices that may move (see above): free ones and single-interface pinches.
 std::vector<uint8_t> feature_movable(const SurfaceMesh& mesh, const SurfaceTopology& topo);
 
+// kinds, when given: per vertex what was applied (0 no move, 1 nearest plane, 2 edge, 3 corner), #V.
 FeatureReport sharpen_features(std::vector<Eigen::Vector3d>& x, const SurfaceMesh& mesh, const SurfaceTopology& topo,
-                               const FeatureParams& params = {});
+                               const FeatureParams& params = {}, std::vector<uint8_t>* kinds = nullptr);
 
 }  // namespace hewmesh::flow
