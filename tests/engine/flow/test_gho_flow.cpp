@@ -298,3 +298,23 @@ TEST_CASE("the feature step turns no triangle over and leaves a smooth sphere al
   }
   CHECK(flipped == 0);
 }
+
+TEST_CASE("on a small turned cube the feature step is >= 20% closer than gho-iso in Hausdorff with face RMS within 5% and volumes within 0.5%", "[flow][features]") {
+  // Half-size 5 in 24³: a face is 10 voxels wide, so most of its vertices see an edge within the
+  // plane fits' reach; planes fitted to a few samples along a strip must not tilt.
+  const int n = 24;
+  const TurnedCube cube(5.0, {23, 31, 11}, n);
+  const SurfaceMesh input = flow::label_surface(voxelise(n, [&](const Eigen::Vector3d& p) { return cube.sdf(p) < 0; }));
+  SurfaceMesh g = input, iso = input;
+  flow::GhoFlowParams pg = flow_params(flow::FlowKind::Gho, 100);
+  pg.features.enabled = true;
+  const flow::GhoFlowReport rg = flow::smooth_surface(g, pg);
+  const flow::GhoFlowReport ri = flow::smooth_surface(iso, flow_params(flow::FlowKind::GhoIso, 100));
+  const SurfaceErrors eg = surface_errors(cube, g), ei = surface_errors(cube, iso);
+  INFO("Hausdorff gho+features " << eg.hausdorff << " iso " << ei.hausdorff << "; face RMS " << eg.face_rms << " iso "
+                                 << ei.face_rms << "; features: " << rg.features.edge_vertices << " edge, "
+                                 << rg.features.plane_vertices << " plane");
+  CHECK(eg.hausdorff <= 0.8 * ei.hausdorff);
+  CHECK(eg.face_rms <= 1.05 * ei.face_rms);
+  CHECK(rg.max_relative_volume_change() < 0.005);
+}
