@@ -10,15 +10,19 @@
 //     of it is within `flat_angle` of its own (flat at a scale above the staircase);
 //  2. for every other movable vertex, the face samples within `radius` are clustered by normal (greedy,
 //     `cluster_angle` to a cluster's mean normal, ≥ `min_samples` each); each cluster gives a plane
-//     (mean normal, mean offset), kept if its samples lie within `plane_tolerance` RMS of it and its
-//     normal is at least `min_dihedral` from every larger cluster's;
+//     (through the samples' centroid, with their mean normal), kept if its samples lie within
+//     `plane_tolerance` RMS of it and its normal is at least `min_dihedral` from every larger
+//     cluster's and not a bevel between two of them;
 //  3. with two or more planes the vertex is a feature candidate: its target is the minimum-norm move
 //     onto their intersection (the edge line; with three independent planes the corner), found by the
 //     quadric's pseudo-inverse (eigenvalues below 5% of the largest dropped), when that move is at most
-//     `snap` long; otherwise the projection onto its nearest plane. Moves longer than `max_move` are
-//     not made;
+//     `snap` long; with three or more planes and the corner out of reach, the nearest edge line of two
+//     of them within `snap`. Otherwise the nearest point of the wedge of its two nearest planes (convex
+//     edge: the intersection of their inner half-spaces; concave: the union): the projection onto a
+//     plane when it lands on the wedge's face, else the edge line (a staircase vertex sticking out past
+//     a convex edge or into a concave one). Moves longer than `max_move` are not made;
 //  4. all targets are applied together; a triangle that then loses more than 95% of its area or turns
-//     its normal over has its moved vertices demoted (edge target → nearest plane → no move), up to three
+//     its normal over has its moved vertices demoted (edge target → nearest plane → no move), up to ten
 //     rounds, so no triangle collapses or flips;
 //  5. volumes: the caller restores them (correct_volumes).
 // Movable: free vertices, and pinches (non-manifold vertices all of whose triangles carry one
