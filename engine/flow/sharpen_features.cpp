@@ -22,6 +22,7 @@ struct Plane {
   Vector3d n;      // outward (the side the surface's normals point to)
   double d = 0;    // n · x = d on the plane
   Vector3d centroid = Vector3d::Zero();  // of the samples it was fitted to
+  std::vector<int32_t> members;  // the samples (kept for grown neighbourhoods only)
 };
 
 // What a vertex is asked to do: move onto the feature (edge or corner), onto its nearest plane, or stay.
@@ -110,9 +111,11 @@ bool is_bevel(const std::vector<Plane>& larger, const Vector3d& n) {
   return false;
 }
 
-// Step 2: planes from the normal clusters of the face samples near a vertex, largest first.
+// Step 2: planes from the normal clusters of the face samples near a vertex, largest first. grown: the
+// neighbourhood is the second, wider look (step 2b): a curved cluster there gives no planes at all, and
+// the planes keep their samples (lies_over).
 std::vector<Plane> cluster_planes(const std::vector<Vector3d>& x, const std::vector<Vector3d>& n,
-                                  const std::vector<int32_t>& samples, const FeatureParams& p, double h) {
+                                  const std::vector<int32_t>& samples, const FeatureParams& p, double h, bool grown = false) {
   struct Cluster {
     Vector3d sum = Vector3d::Zero();
     std::vector<int32_t> members;
@@ -143,7 +146,14 @@ std::vector<Plane> cluster_planes(const std::vector<Vector3d>& x, const std::vec
     for (int32_t j : c.members) centroid += x[static_cast<std::size_t>(j)];
     centroid /= double(c.members.size());
     const Vector3d normal = c.sum.normalized();
-    Plane pl{normal, normal.dot(centroid), centroid};
+    if (grown) {
+      // In a grown neighbourhood a cluster whose normals spread beyond flat_angle is a curved face:
+      // its planes would make false edges, so the neighbourhood gives none.
+      const double cos_flat = std::cos(p.flat_angle * kDegree);
+      for (int32_t j : c.members)
+        if (n[static_cast<std::size_t>(j)].dot(normal) < cos_flat) return {};
+    }
+    Plane pl{normal, normal.dot(centroid), centroid, grown ? c.members : std::vector<int32_t>{}};
     double sq = 0;
     for (int32_t j : c.members) sq += std::pow(pl.n.dot(x[static_cast<std::size_t>(j)]) - pl.d, 2);
     if (std::sqrt(sq / double(c.members.size())) > p.plane_tolerance * h) continue;
@@ -152,6 +162,14 @@ std::vector<Plane> cluster_planes(const std::vector<Vector3d>& x, const std::vec
     if (distinct && !is_bevel(planes, pl.n)) planes.push_back(pl);
   }
   return planes;
+}
+
+// Whether the foot of y on the plane is within r of one of the plane's samples.
+bool lies_over(const std::vector<Vector3d>& x, const Vector3d& y, const Plane& pl, double r) {
+  const Vector3d foot = y - (pl.n.dot(y) - pl.d) * pl.n;
+  for (int32_t j : pl.members)
+    if ((x[static_cast<std::size_t>(j)] - foot).squaredNorm() <= r * r) return true;
+  return false;
 }
 
 // The smallest move of x onto the intersection of `planes` (the dual-contouring quadric's
@@ -330,12 +348,21 @@ FeatureReport sharpen_features(std::vector<Vector3d>& x, const SurfaceMesh& m, c
     Scratch& s = scratch.local();
     for (std::size_t i = range.begin(); i < range.end(); ++i) {
       if (!movable[i]) continue;
-      neighbourhood(x, t, i, p.radius * h, s.nb, s.seen, ++s.stamp);
+      // A vertex off the faces whose neighbourhood gives fewer than two planes (too few flat samples
+      // near a corner or beside a face's leftover steps) looks once more, twice as far; there only
+      // planes over which it lies count (its foot within `radius` of one of their samples).
       std::vector<int32_t>& samples = s.samples;
-      samples.clear();
-      for (int32_t j : s.nb)
-        if (flat[static_cast<std::size_t>(j)]) samples.push_back(j);
-      tg[i] = feature_target(x[i], cluster_planes(x, n, samples, p, h), p, h);
+      for (int attempt = 0; attempt < 2; ++attempt) {
+        const bool grown = attempt == 1;
+        neighbourhood(x, t, i, (grown ? 2 : 1) * p.radius * h, s.nb, s.seen, ++s.stamp);
+        samples.clear();
+        for (int32_t j : s.nb)
+          if (flat[static_cast<std::size_t>(j)]) samples.push_back(j);
+        std::vector<Plane> planes = cluster_planes(x, n, samples, p, h, grown);
+        if (grown) std::erase_if(planes, [&](const Plane& pl) { return !lies_over(x, x[i], pl, p.radius * h); });
+        tg[i] = feature_target(x[i], planes, p, h);
+        if (planes.size() >= 2 || flat[i]) break;
+      }
     }
   });
   // A pinch that no plane fit reaches goes to the centroid of its neighbours (the flow left it behind).

@@ -12,7 +12,10 @@
 //     `cluster_angle` to a cluster's mean normal, ≥ `min_samples` each); each cluster gives a plane
 //     (through the samples' centroid, with their mean normal), kept if its samples lie within
 //     `plane_tolerance` RMS of it and its normal is at least `min_dihedral` from every larger
-//     cluster's and not a bevel between two of them;
+//     cluster's and not a bevel between two of them. A vertex that is not a face sample and gets fewer
+//     than two planes looks once more within 2 × `radius` (2b): there a cluster whose normals spread
+//     beyond `flat_angle` (a curved face) leaves it with no planes, and only planes over which it lies
+//     (its foot on the plane within `radius` of one of their samples) count;
 //  3. with two or more planes the vertex is a feature candidate: its target is the minimum-norm move
 //     onto their intersection (the edge line; with three independent planes the corner), found by the
 //     quadric's pseudo-inverse (eigenvalues below 5% of the largest dropped), when that move is at most
