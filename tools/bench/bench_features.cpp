@@ -7,11 +7,17 @@
 // `edge_radius` voxels of a true edge or corner and the others (faces), and the enclosed volume against
 // the voxels' and the true one. Plus a voxelised sphere (RMS before and after).
 //
-//   bench_features [--quick] [--steps N] [--write-labels DIR] [--svg FILE]
-// Flows: gho, gho with the feature step (FeatureParams::enabled, sharpen_features.h), gho-iso.
-// --quick: one size (half-size ~17) and the three rotations; --write-labels writes the turned cube's
-// labels (NIfTI) for `hewmesh mesh --flow` and the viewer's pictures; --svg draws the section of the cube
-// (half-size 17.3, turned 23°/31°/11°) through its centre, across its z axis, after each flow.
+//   bench_features [--quick] [--extra] [--steps N] [--size A]... [--rotation X/Y/Z]... [--solid NAME]
+//                  [--no-sphere] [--cache DIR] [--write-labels DIR] [--svg FILE]
+// Flows: gho, gho with the feature step (FeatureParams::enabled, sharpen_features.h: the gho row's flow,
+// then the step), gho-iso. --quick: one size (half-size 17.3) and the three rotations; --extra: the
+// sizes 12.6, 23.9 and rotations 17/53/4, 61/22/37 instead of the table's; --size, --rotation (each
+// repeatable) and --solid (cube, cylinder or L-block) pick cases; --cache DIR keeps the flowed surfaces
+// (keyed by solid, size, rotation and steps; stale once the flow changes) so that only the feature step
+// is re-run; --write-labels writes the turned cube's labels (NIfTI) for `hewmesh mesh --flow` and the
+// viewer's pictures; --svg draws the section of the cube (half-size 17.3, turned 23°/31°/11°) through its
+// centre, across its z axis, after each flow. BENCH_FEATURES_VERBOSE=1 prints the step's counts and the
+// five vertices that set gho+feat's Hausdorff distance (where they are, what the step did to them).
 #include <hewmesh/flow/anisotropy_weight.h>
 #include <hewmesh/flow/gho_flow.h>
 #include <hewmesh/flow/label_surface.h>
