@@ -1,5 +1,6 @@
 #include <Eigen/Geometry>
 #include <hewmesh/flow/smooth_interfaces.h>
+#include <hewmesh/core/tet_connectivity.h>
 
 #include <hewmesh/core/face_matching.h>
 
@@ -503,6 +504,56 @@ void quality_sweeps(TetMesh& m, const TetAdjacency& a, const std::vector<uint8_t
 }
 
 }  // namespace
+
+void gated_interface_moves(TetMesh& m, const std::vector<Vector3d>& input, const std::vector<int32_t>& tet_vertex,
+                           const std::vector<Vector3d>& target, const std::vector<uint8_t>& on_surface,
+                           const SmoothInterfacesParams& p, SmoothInterfacesReport& r, const Progress& progress) {
+  core::ProgressMeter meter(progress);
+  const TetAdjacency a = tet_adjacency(m);
+  std::vector<double> floor0(m.tets.size());
+  for (std::size_t t = 0; t < m.tets.size(); ++t) floor0[t] = p.min_volume_fraction * std::max(input_tet_volume(m, input, t), 0.0);
+  // The worst Joe–Liu of the tets around vertex v (<= 0 if one is flat or inverted).
+  const auto worst = [&](std::size_t v) {
+    double q = std::numeric_limits<double>::infinity();
+    for (int32_t k = a.vt_offset[v]; k < a.vt_offset[v + 1]; ++k) {
+      const auto& t = m.tets[static_cast<std::size_t>(a.vt[static_cast<std::size_t>(k)])];
+      q = std::min(q, core::joe_liu_fast(m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
+                                         m.vertices[static_cast<std::size_t>(t[2])], m.vertices[static_cast<std::size_t>(t[3])]));
+    }
+    return q;
+  };
+  SmoothInterfacesParams sweeps = p;
+  sweeps.relax_sweeps = p.gate_sweeps;
+  for (int round = 0; round < p.gate_rounds; ++round) {
+    meter.check_cancelled();
+    meter.report(double(round) / p.gate_rounds);
+    for (std::size_t i = 0; i < tet_vertex.size(); ++i) {
+      const auto v = static_cast<std::size_t>(tet_vertex[i]);
+      Vector3d d = target[i] - m.vertices[v];
+      if (d.squaredNorm() == 0) continue;
+      const double need = std::min(worst(v), p.gate_joe_liu);
+      const Vector3d from = m.vertices[v];
+      bool moved = false;
+      for (int h = 0; h < 4 && !moved; ++h, d *= 0.5) {
+        m.vertices[v] = from + d;
+        moved = worst(v) >= need && worst(v) > 0;
+      }
+      if (!moved) m.vertices[v] = from;
+    }
+    if (p.gate_sweeps > 0) relax_centroid(m, a, on_surface, floor0, sweeps, r, meter);
+  }
+  r.gate_short = 0;
+  double sum2 = 0;
+  r.gate_gap_max = 0;
+  for (std::size_t i = 0; i < tet_vertex.size(); ++i) {
+    const double gap = (target[i] - m.vertices[static_cast<std::size_t>(tet_vertex[i])]).norm();
+    r.gate_short += gap > 0;
+    sum2 += gap * gap;
+    r.gate_gap_max = std::max(r.gate_gap_max, gap);
+  }
+  r.gate_gap_rms = tet_vertex.empty() ? 0.0 : std::sqrt(sum2 / static_cast<double>(tet_vertex.size()));
+  meter.report(1);
+}
 
 void relax_interior(TetMesh& m, const std::vector<Vector3d>& input, const std::vector<uint8_t>& on_surface,
                     const SmoothInterfacesParams& p, SmoothInterfacesReport& r, const Progress& progress) {

@@ -93,7 +93,10 @@ void add_tet_smooth_keys(json& j, const flow::SmoothInterfacesReport& r) {
             {"intersection_halvings", r.intersection_halvings},
             {"intersection_reverted", r.intersection_reverted},
             {"intersection_seconds", r.intersection_seconds},
-            {"surface_intersections", r.surface_intersections}});
+            {"surface_intersections", r.surface_intersections},
+            {"gate_short", r.gate_short},
+            {"gate_gap_rms", r.gate_gap_rms},
+            {"gate_gap_max", r.gate_gap_max}});
 }
 
 void add_hex_smooth_keys(json& j, const flow::SmoothHexInterfacesReport& r) {

@@ -83,6 +83,9 @@ json smooth_json(const flow::SmoothInterfacesReport& r, double seconds) {
           {"intersection_reverted", r.intersection_reverted},
           {"intersection_seconds", r.intersection_seconds},
           {"surface_intersections", r.surface_intersections},
+          {"gate_short", r.gate_short},
+          {"gate_gap_rms", r.gate_gap_rms},
+          {"gate_gap_max", r.gate_gap_max},
           {"device", r.surface.device},
           {"kernel_seconds", r.surface.kernel_seconds},
           {"seconds", seconds}};
@@ -157,6 +160,7 @@ flow::SmoothInterfacesReport smooth_with(RunState& s, bool targets, const Progre
   flow::SmoothInterfacesParams p;
   p.flow.flow = s.p.flow;
   p.flow.steps = s.p.flow_steps;
+  p.gate_rounds = s.p.flow_gate_rounds;
   if (targets) p.flow.target_volumes = source_volume_targets(s.labels, s.mesh_labels, s.p.segmentation_volume_max_change);
   flow::SmoothInterfacesReport r = smooth_tet_mesh(s.tet, p, surface_flow(s.p.device, s.ctx.get()), progress);
   require_valid(s.tet, "interface smoothing");

@@ -180,6 +180,11 @@ void register_run(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--flow", o->flow, "interface smoothing: gho | gho-iso | laplace | none")->capture_default_str();
   cmd->add_option("--steps", o->steps, fmt::format("smoothing steps (default {}; {} with --head)", p.flow_steps, kHeadFlowSteps))
       ->check(CLI::Range(0, 1000000));
+  cmd->add_option("--gate-rounds", p.flow_gate_rounds,
+                  "the tet mesh's interface vertices go to the flow's positions in this many rounds, each move "
+                  "stopping short where it would flatten tets (0: straight to them)")
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
   cmd->add_option("--improve", o->improve, "tet quality improvement: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   cmd->add_option("--pillow", o->pillow, "hex pillowing: on | off")->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   add_read_options(cmd, p.read);

@@ -32,6 +32,11 @@ void add_flow_options(CLI::App* cmd, FlowOptions& o, const std::string& default_
       ->capture_default_str();
   cmd->add_option("--steps", o.steps, "flow steps (default 100 for gho, 150 for gho-iso)")->check(CLI::Range(0, 10000000));
   cmd->add_option("--dt", o.dt, "step in units of the mean edge length^5 (default 0.02)")->check(number_above(0, true));
+  cmd->add_option("--gate-rounds", o.gate_rounds,
+                  "tet meshes: the interface vertices go to the flow's positions in this many rounds, each move "
+                  "stopping short where it would flatten tets (0: straight to them)")
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
   cmd->add_flag("--features", o.features,
                 "after a gho flow, put back the sharp edges of flat faces (planes fitted, vertices snapped to "
                 "their edge lines; for machined or off-grid solids, off by default)");
@@ -49,6 +54,7 @@ flow::SmoothInterfacesParams smooth_params(const FlowOptions& o) {
   p.flow.steps = o.steps >= 0 ? o.steps : (p.flow.flow == flow::FlowKind::GhoIso ? 150 : 100);
   p.flow.dt = o.dt;
   p.flow.features.enabled = o.features;
+  p.gate_rounds = o.gate_rounds;
   return p;
 }
 

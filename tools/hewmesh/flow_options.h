@@ -16,6 +16,7 @@ struct FlowOptions {
   int steps = -1;
   double dt = 0.02;
   bool features = false;
+  int gate_rounds = flow::SmoothInterfacesParams{}.gate_rounds;  // --gate-rounds (tet meshes)
 };
 
 // A validator for a finite number above 0 (strictly) or at least 0: "--dt 0: expected a number > 0".

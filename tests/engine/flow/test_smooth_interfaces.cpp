@@ -270,6 +270,7 @@ TEST_CASE("after 100 GHO steps ideal-apex sweeps leave the interfaces where the 
   for (int mode = 0; mode < 2; ++mode) {
     flow::SmoothInterfacesParams p = base;
     p.interior = flow::InteriorRelax::Centroid;
+    p.gate_rounds = 0;  // the interfaces exactly where the flow put them
     p.quality_sweeps = mode ? 5 : 0;
     p.umbrella_target = flow::UmbrellaTarget::IdealApex;
     p.good_quality = 1;
@@ -462,4 +463,75 @@ TEST_CASE("tet interfaces with volume targets: each material ends at its target,
     CHECK(std::abs(after.at(mat) - v) < 0.002 * v);
   }
   CHECK(core::find_tet_surface_intersections(m).search.count() == 0);
+}
+
+namespace {
+
+double min_joe_liu(const TetMesh& m) {
+  double q = 1;
+  for (const auto& t : m.tets)
+    q = std::min(q, core::joe_liu(m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
+                                  m.vertices[static_cast<std::size_t>(t[2])], m.vertices[static_cast<std::size_t>(t[3])]));
+  return q;
+}
+
+std::size_t tets_below(const TetMesh& m, double q) {
+  std::size_t n = 0;
+  for (const auto& t : m.tets)
+    n += core::joe_liu(m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
+                       m.vertices[static_cast<std::size_t>(t[2])], m.vertices[static_cast<std::size_t>(t[3])]) < q;
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("gated interface moves never take the worst Joe-Liu below min(before, gate_joe_liu)", "[flow]") {
+  // Targets far off (random displacements of up to 0.8 edge lengths), which straight moves would tangle.
+  TetMesh m = two_material_ball();
+  const flow::InterfaceSurface s = flow::extract_interfaces(m);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-0.8, 0.8);
+  std::vector<Eigen::Vector3d> target = s.surface.vertices;
+  for (auto& x : target) x += Eigen::Vector3d(u(rng), u(rng), u(rng));
+  std::vector<uint8_t> on_surface(m.vertices.size(), 0);
+  for (int32_t v : s.tet_vertex) on_surface[static_cast<std::size_t>(v)] = 1;
+  flow::SmoothInterfacesParams p;
+  p.gate_sweeps = 0;  // the sweeps keep volumes, not Joe-Liu: the bound is the moves' own
+  const std::vector<Eigen::Vector3d> input = m.vertices;
+  const double before = min_joe_liu(m);
+  flow::SmoothInterfacesReport r;
+  flow::gated_interface_moves(m, input, s.tet_vertex, target, on_surface, p, r);
+  INFO("min Joe-Liu before " << before << ", after " << min_joe_liu(m) << "; " << r.gate_short << " of "
+                             << s.tet_vertex.size() << " short, gap rms " << r.gate_gap_rms);
+  CHECK(min_joe_liu(m) >= std::min(before, p.gate_joe_liu) - 1e-12);
+  CHECK(core::check_tet_mesh(m).ok());
+  CHECK(r.gate_short > 0);                       // some targets cannot be reached
+  CHECK(r.gate_short < s.tet_vertex.size());     // and some can
+  CHECK(r.gate_gap_max <= 0.8 * std::sqrt(3.0) + 1e-9);
+  // Only interface vertices moved.
+  for (std::size_t v = 0; v < m.vertices.size(); ++v)
+    if (!on_surface[v]) CHECK(m.vertices[v] == input[v]);
+}
+
+TEST_CASE("after 100 GHO steps the gated moves leave fewer flattened tets, most of the smoothing and the volumes", "[flow]") {
+  const TetMesh in = two_material_ball();
+  flow::SmoothInterfacesReport rep[2];
+  TetMesh out[2];
+  for (int gated = 0; gated < 2; ++gated) {
+    flow::SmoothInterfacesParams p;
+    p.gate_rounds = gated ? 4 : 0;
+    out[gated] = in;
+    rep[gated] = flow::smooth_interfaces(out[gated], p);
+    CHECK(rep[gated].inverted == 0);
+    CHECK(core::check_tet_mesh(out[gated]).ok());
+    CHECK(rep[gated].max_relative_volume_change() < 1e-4);
+  }
+  CHECK(rep[0].gate_short == 0);
+  const std::size_t flat[2] = {tets_below(out[0], 0.1), tets_below(out[1], 0.1)};
+  const double rms = rep[1].surface.rms_displacement;
+  INFO("tets below Joe-Liu 0.1: straight " << flat[0] << ", gated " << flat[1] << "; gated: " << rep[1].gate_short
+                                             << " short, gap rms " << rep[1].gate_gap_rms << " against the flow's rms displacement " << rms);
+  CHECK(flat[1] < flat[0]);
+  CHECK(min_joe_liu(out[1]) > min_joe_liu(out[0]));
+  CHECK(rep[1].gate_gap_rms < 0.3 * rms);
 }

@@ -3,6 +3,14 @@
 // 1. Extract the surface network: every tet face between two materials (kept once, oriented out of the
 //    larger label) and every boundary face of a non-background tet, on one shared vertex array.
 // 2. Run the surface flow (smooth_surface, gho_flow.h); junction curves stay fixed (surface_topology.h).
+// 2b. (gate_rounds > 0) The interface vertices go to their flow positions in gate_rounds rounds: each
+//    round moves every vertex (in index order) towards its flow position, the step halved up to 3 times
+//    until no tet around it has a Joe–Liu below min(the worst around it before the move, gate_joe_liu),
+//    and is kept at its position otherwise; gate_sweeps centroid sweeps (step 3's, under the volume
+//    floor) follow each round. Where a move would flatten tets (a staircase corner's caps, a thin layer,
+//    a face pulled onto its apex) the vertex stops short, so the mesh keeps most of its quality and the
+//    improver has a third less work (docs/benchmarks/pipeline.md, 2026-12-25); step 5 then restores the
+//    volumes. gate_rounds = 0: the vertices go straight to the flow's positions.
 // 3. The interior follows (params.interior). Harmonic: the interior displacements are the
 //    harmonic extension of the interface displacement (graph Laplacian, CG), a tet that this would put
 //    below its floor min(its volume before, min_volume_fraction · its input volume) getting its interior
@@ -76,6 +84,9 @@ struct SmoothInterfacesParams : InterfaceSmoothingParams {
   UmbrellaTarget umbrella_target = UmbrellaTarget::Centroid;
   double good_quality = 0.25;  // umbrella sweeps: a move may lower a star's worst Joe–Liu down to this, no further
   bool repair_intersections = true;  // step 4b
+  int gate_rounds = 4;         // step 2b (0: off)
+  double gate_joe_liu = 0.2;   // step 2b: a move may lower a star's worst Joe–Liu down to this, no further
+  int gate_sweeps = 3;         // step 2b: centroid sweeps after each round
 };
 
 // What the tet and hex smoothing both report.
@@ -99,6 +110,9 @@ struct SmoothInterfacesReport : InterfaceSmoothingReport {
   std::size_t intersections_found = 0, intersection_rounds = 0, intersection_halvings = 0, intersection_reverted = 0;
   std::size_t surface_intersections = 0;
   double intersection_seconds = 0;
+  // Step 2b: the interface vertices left short of their flow positions, and their distance to them (mm).
+  std::size_t gate_short = 0;
+  double gate_gap_rms = 0, gate_gap_max = 0;
 };
 
 // Signed volume of every tet.
@@ -113,6 +127,13 @@ SmoothInterfacesReport smooth_interfaces(TetMesh& mesh, const SmoothInterfacesPa
 template <class SurfaceFlow>
 SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfacesParams& params, SurfaceFlow&& flow,
                                               const Progress& progress = {});
+
+// Step 2b alone: moves tet-mesh vertex tet_vertex[i] towards target[i] for every i as described above
+// (on_surface marks the vertices the sweeps leave alone, `input` the positions the volume floor is taken
+// from); fills the report's gate fields.
+void gated_interface_moves(TetMesh& mesh, const std::vector<Eigen::Vector3d>& input, const std::vector<int32_t>& tet_vertex,
+                           const std::vector<Eigen::Vector3d>& target, const std::vector<uint8_t>& on_surface,
+                           const SmoothInterfacesParams& params, SmoothInterfacesReport& report, const Progress& progress = {});
 
 // Steps 3–4 alone, after the surface vertices have been moved; `input` is the tet mesh's positions before.
 // progress: the sweeps done; cancellation checked at each sweep.
@@ -152,16 +173,17 @@ SmoothInterfacesReport smooth_interfaces_with(TetMesh& mesh, const SmoothInterfa
   const core::Stopwatch t1;
   std::vector<uint8_t> on_surface(mesh.vertices.size(), 0);
   for (std::size_t i = 0; i < s.tet_vertex.size(); ++i) {
-    mesh.vertices[static_cast<std::size_t>(s.tet_vertex[i])] = s.surface.vertices[i];
+    if (p.gate_rounds <= 0) mesh.vertices[static_cast<std::size_t>(s.tet_vertex[i])] = s.surface.vertices[i];
     on_surface[static_cast<std::size_t>(s.tet_vertex[i])] = 1;
   }
-  relax_interior(mesh, input, on_surface, p, r, meter.part(0.85, 0.97));
+  if (p.gate_rounds > 0) gated_interface_moves(mesh, input, s.tet_vertex, s.surface.vertices, on_surface, p, r, meter.part(0.85, 0.9));
+  relax_interior(mesh, input, on_surface, p, r, meter.part(0.9, 0.97));
   meter.check_cancelled();
   std::vector<uint8_t> held;
   std::size_t untangled = 0;
   if (p.repair_intersections) untangled = repair_surface_intersections(mesh, s, input, nullptr, r, &held, meter.cancellation());
   const bool keeps_volume = p.flow.flow == FlowKind::Gho || p.flow.flow == FlowKind::GhoIso;
-  if (keeps_volume && p.flow.preserve_volume && r.pulled_back + r.reverted + untangled > 0) {
+  if (keeps_volume && p.flow.preserve_volume && r.pulled_back + r.reverted + untangled + r.gate_short > 0) {
     const std::vector<Eigen::Vector3d> before = mesh.vertices;
     r.volume_restored = restore_tet_volumes(mesh, s, input, p, flow_final_volumes(p.flow, r.volume_before), untangled ? &held : nullptr, meter.cancellation());
     if (p.repair_intersections && r.volume_restored > 0) {

@@ -37,6 +37,7 @@
 // once hooks.cancel_requested returns true (checked between stages and inside them through Progress).
 #pragma once
 #include <hewmesh/flow/gho_flow.h>
+#include <hewmesh/flow/smooth_interfaces.h>
 #include <hewmesh/gpu/context.h>
 #include <hewmesh/hex_mesh.h>
 #include <hewmesh/core/tissue_table.h>
@@ -98,6 +99,9 @@ struct PipelineParams {
   std::string tet_sizes;
   flow::FlowKind flow = flow::FlowKind::Gho;  // interface smoothing of both meshes; None: none
   int flow_steps = 100;
+  // The tet mesh's interface vertices go to the flow's positions in this many quality-gated rounds
+  // (flow::SmoothInterfacesParams::gate_rounds; 0: straight to them).
+  int flow_gate_rounds = flow::SmoothInterfacesParams{}.gate_rounds;
   // With head, mesh_step > 1 and a volume-keeping flow: the flow of both meshes (and the hex mesh's
   // final volume restoration) takes each tissue to its volume in the labels (the segmentation's voxels)
   // instead of keeping the meshing grid's. The grid is balanced to those volumes in whole cells already
