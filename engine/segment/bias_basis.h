@@ -64,8 +64,9 @@ inline double eval_row(const std::vector<double>& r, const Tables& T, int64_t x)
 // (1 / variance about the previous field), offsets and outlier bands.
 struct Residuals {
   const Grid& grid;
-  std::span<const float> f;
-  std::span<const uint8_t> inside, labels;
+  IntensityView f;
+  ClusterFlags inside;
+  std::span<const uint8_t> labels;
   const BiasFieldParams& p;
   const Tables& tab;
   bool have_prev;
@@ -74,7 +75,7 @@ struct Residuals {
   std::vector<double> wclass;  // 1 / the class's residual variance (1 at the first fit)
   std::vector<double> band;    // the class's outlier band about the previous field
 
-  Residuals(const Grid& g, std::span<const float> f_, std::span<const uint8_t> inside_, std::span<const uint8_t> labels_,
+  Residuals(const Grid& g, IntensityView f_, ClusterFlags inside_, std::span<const uint8_t> labels_,
             std::span<const float> centroids, const BiasFieldParams& params, const Tables& tables, bool prev)
       : grid(g), f(f_), inside(inside_), labels(labels_), p(params), tab(tables), have_prev(prev),
         use(centroids.size()), logc(centroids.size()), wclass(centroids.size(), 1.0),

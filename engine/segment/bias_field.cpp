@@ -108,7 +108,7 @@ void solve_field(NormalEquations& ne, BiasField& out) {
 
 }  // namespace
 
-BiasField fit_bias_field(const Grid& grid, std::span<const float> f, std::span<const uint8_t> inside,
+BiasField fit_bias_field(const Grid& grid, IntensityView f, ClusterFlags inside,
                          std::span<const uint8_t> labels, std::span<const float> centroids, const BiasField& previous,
                          const BiasFieldParams& p) {
   HEWMESH_ASSERT(p.degree >= 1 && p.degree <= 7 && p.strong_degree <= 7, "bias degree out of range");
@@ -127,41 +127,76 @@ BiasField fit_bias_field(const Grid& grid, std::span<const float> f, std::span<c
   return out;
 }
 
-void correct_bias(const Grid& grid, const BiasField& field, std::span<const float> f, std::span<const uint8_t> inside,
-                  std::span<float> g, double* bmin, double* bmax, int threads) {
+namespace {
+constexpr double kMaxCorrectedRatio = 4.0;
+}  // namespace
+
+Intensities correct_bias(const Grid& grid, const BiasField& field, IntensityView f, ClusterFlags inside,
+                         double* bmin, double* bmax, int threads) {
   const int64_t nx = grid.dims[0], ny = grid.dims[1], nz = grid.dims[2];
   threads = core::detail::resolve_threads(threads);
   if (!field.fitted()) {
-    std::copy(f.begin(), f.end(), g.begin());
     if (bmin) *bmin = 1;
     if (bmax) *bmax = 1;
-    return;
+    return {};
   }
   const Tables tab(grid, field.degree);
+  // Pass 1: the range of log b over the clustered voxels, and the largest log g = log f − log b (log f
+  // from a table over f's codes), which sets g's range.
+  std::vector<double> log_f(Intensities::kMaxCode + 1, -1e300);
+  for (uint32_t q = 1; q <= Intensities::kMaxCode; ++q) log_f[q] = std::log(double(float(q) * f.step()));
+  const std::span<const uint16_t> code = f.codes();
   std::vector<double> lo(static_cast<std::size_t>(threads), 1e300), hi(static_cast<std::size_t>(threads), -1e300);
+  std::vector<double> log_g(static_cast<std::size_t>(threads), -1e300);
+  std::vector<uint16_t> fmax(static_cast<std::size_t>(threads), 0);
   core::detail::parallel_ranges(nz, threads, [&](int64_t z0, int64_t z1, int part) {
     std::vector<double> r;
-    double mn = 1e300, mx = -1e300;
+    double mn = 1e300, mx = -1e300, lg = -1e300;
+    uint16_t fm = 0;
     for (int64_t z = z0; z < z1; ++z)
       for (int64_t y = 0; y < ny; ++y) {
         row_coefficients(field, tab, y, z, r);
         for (int64_t x = 0; x < nx; ++x) {
           const auto i = static_cast<std::size_t>(x + nx * (y + ny * z));
-          if (!inside[i]) {
-            g[i] = f[i];
-            continue;
-          }
-          const double b = std::exp(eval_row(r, tab, x));
-          mn = std::min(mn, b);
-          mx = std::max(mx, b);
-          g[i] = static_cast<float>(double(f[i]) / b);
+          if (!inside[i]) continue;
+          const double lb = eval_row(r, tab, x);
+          mn = std::min(mn, lb);
+          mx = std::max(mx, lb);
+          lg = std::max(lg, log_f[code[i]] - lb);
+          fm = std::max(fm, code[i]);
         }
       }
     lo[static_cast<std::size_t>(part)] = mn;
     hi[static_cast<std::size_t>(part)] = mx;
+    log_g[static_cast<std::size_t>(part)] = lg;
+    fmax[static_cast<std::size_t>(part)] = fm;
   });
-  if (bmin) *bmin = *std::min_element(lo.begin(), lo.end());
-  if (bmax) *bmax = *std::max_element(hi.begin(), hi.end());
+  if (bmin) *bmin = std::exp(*std::min_element(lo.begin(), lo.end()));
+  if (bmax) *bmax = std::exp(*std::max_element(hi.begin(), hi.end()));
+  // g's range: its largest value, but at most kMaxCorrectedRatio × the largest f, so that a few voxels
+  // where the field extrapolates towards 0 (a scan's corners) do not coarsen the codes of all the others;
+  // such a voxel is stored at the cap.
+  const double f_max = std::max(1.0, double(*std::max_element(fmax.begin(), fmax.end()))) * double(f.step());
+  const double g_max = std::exp(*std::max_element(log_g.begin(), log_g.end())) * (1 + 1e-6);
+  Intensities g(f.size(), std::max(f_max, std::min(g_max, kMaxCorrectedRatio * f_max)));
+  // Pass 2: g = f / b.
+  core::detail::parallel_ranges(nz, threads, [&](int64_t z0, int64_t z1, int) {
+    std::vector<double> r;
+    for (int64_t z = z0; z < z1; ++z)
+      for (int64_t y = 0; y < ny; ++y) {
+        row_coefficients(field, tab, y, z, r);
+        for (int64_t x = 0; x < nx; ++x) {
+          const auto i = static_cast<std::size_t>(x + nx * (y + ny * z));
+          if (!inside[i] || code[i] == 0) {
+            g.set(i, double(f[i]));
+            continue;
+          }
+          // A voxel above the image's minimum stays above it (code ≥ 1): g = 0 exactly where f = 0.
+          g.codes()[i] = std::max<uint16_t>(1, g.encode(double(f[i]) / std::exp(eval_row(r, tab, x))));
+        }
+      }
+  });
+  return g;
 }
 
 }  // namespace hewmesh::segment

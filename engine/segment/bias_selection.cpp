@@ -371,7 +371,7 @@ std::string describe(const BiasSelection& s, bool cross, int best_rejected) {
 
 }  // namespace
 
-BiasSelection select_bias_field(const Grid& grid, std::span<const float> f, std::span<const uint8_t> inside,
+BiasSelection select_bias_field(const Grid& grid, IntensityView f, ClusterFlags inside,
                                 std::span<const uint8_t> labels, std::span<const float> centroids,
                                 const BiasField& previous, const BiasFieldParams& fit, const BiasSelectionParams& sel) {
   HEWMESH_ASSERT(sel.max_degree >= 1 && sel.max_degree <= 7 && sel.block >= 1, "bias selection parameters out of range");

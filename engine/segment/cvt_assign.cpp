@@ -1,3 +1,4 @@
+#include <hewmesh/error.h>
 #include <hewmesh/segment/cvt_assign.h>
 
 #include <algorithm>
@@ -15,12 +16,12 @@ std::vector<float> edge_weight_table(double lambda, int ring_size) {
 
 namespace {
 
-// The sweep; changed(part, i) is called for every voxel i whose label changes, in ascending order within
-// each of the `threads` contiguous parts.
-template <class Changed>
-void sweep(const CvtInput& in, std::span<const float> g, const RingCounts* counts, std::span<const float> table,
-           std::span<const float> centroids, std::span<const uint8_t> labels, std::span<uint8_t> next, int threads,
-           std::span<const float> offsets, Changed&& changed) {
+// The sweep; store(part, u, best) is called for every clustered voxel u with its new label, in ascending
+// order within each of the `threads` contiguous parts, and outside(u) for the others.
+template <class Store, class Outside>
+void sweep(const CvtInput& in, IntensityView g, const RingCounts* counts, std::span<const float> table,
+           std::span<const float> centroids, int threads, std::span<const float> offsets, Store&& store,
+           Outside&& outside) {
   const int64_t n = in.grid.voxel_count();
   const int L = static_cast<int>(centroids.size());
   core::detail::parallel_ranges(n, threads, [&](int64_t b, int64_t e, int part) {
@@ -28,7 +29,7 @@ void sweep(const CvtInput& in, std::span<const float> g, const RingCounts* count
     for (int64_t i = b; i < e; ++i) {
       const auto u = static_cast<std::size_t>(i);
       if (!in.inside[u]) {
-        next[u] = 0;
+        outside(u);
         continue;
       }
       const float f = g[u];
@@ -49,33 +50,66 @@ void sweep(const CvtInput& in, std::span<const float> g, const RingCounts* count
           best_d = d;
         }
       }
-      next[u] = static_cast<uint8_t>(best);
-      if (next[u] != labels[u]) changed(part, i);
+      store(part, u, static_cast<uint8_t>(best));
     }
   });
 }
 
+// The two-array sweep: next from labels; changed(part, i) for every voxel whose label changes.
+template <class Changed>
+void sweep_into(const CvtInput& in, IntensityView g, const RingCounts* counts, std::span<const float> table,
+                std::span<const float> centroids, std::span<const uint8_t> labels, std::span<uint8_t> next,
+                int threads, std::span<const float> offsets, Changed&& changed) {
+  sweep(
+      in, g, counts, table, centroids, threads, offsets,
+      [&](int part, std::size_t u, uint8_t best) {
+        next[u] = best;
+        if (best != labels[u]) changed(part, static_cast<int64_t>(u));
+      },
+      [&](std::size_t u) { next[u] = 0; });
+}
+
 }  // namespace
 
-int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCounts* counts, std::span<const float> table,
+int64_t cvt_assign(const CvtInput& in, IntensityView g, const RingCounts* counts, std::span<const float> table,
                    std::span<const float> centroids, std::span<const uint8_t> labels, std::span<uint8_t> next,
                    std::vector<int64_t>& changed, int threads, std::span<const float> offsets) {
   threads = core::detail::resolve_threads(threads);
   std::vector<std::vector<int64_t>> parts(static_cast<std::size_t>(threads));
-  sweep(in, g, counts, table, centroids, labels, next, threads, offsets,
-        [&](int part, int64_t i) { parts[static_cast<std::size_t>(part)].push_back(i); });
+  sweep_into(in, g, counts, table, centroids, labels, next, threads, offsets,
+             [&](int part, int64_t i) { parts[static_cast<std::size_t>(part)].push_back(i); });
   changed.clear();
   for (auto& p : parts) changed.insert(changed.end(), p.begin(), p.end());
   return static_cast<int64_t>(changed.size());
 }
 
-int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCounts* counts, std::span<const float> table,
+int64_t cvt_assign(const CvtInput& in, IntensityView g, const RingCounts* counts, std::span<const float> table,
                    std::span<const float> centroids, std::span<const uint8_t> labels, std::span<uint8_t> next,
                    int threads, std::span<const float> offsets) {
   threads = core::detail::resolve_threads(threads);
   std::vector<int64_t> count(static_cast<std::size_t>(threads), 0);  // one per part: no sharing
-  sweep(in, g, counts, table, centroids, labels, next, threads, offsets,
-        [&](int part, int64_t) { ++count[static_cast<std::size_t>(part)]; });
+  sweep_into(in, g, counts, table, centroids, labels, next, threads, offsets,
+             [&](int part, int64_t) { ++count[static_cast<std::size_t>(part)]; });
+  int64_t total = 0;
+  for (const int64_t c : count) total += c;
+  return total;
+}
+
+int64_t cvt_assign_marked(const CvtInput& in, IntensityView g, const RingCounts* counts, std::span<const float> table,
+                          std::span<const float> centroids, std::span<uint8_t> labels, int threads,
+                          std::span<const float> offsets) {
+  HEWMESH_ASSERT(centroids.size() <= kMarkedClasses, "cvt_assign_marked: more classes than a mark holds");
+  threads = core::detail::resolve_threads(threads);
+  std::vector<int64_t> count(static_cast<std::size_t>(threads), 0);
+  sweep(
+      in, g, counts, table, centroids, threads, offsets,
+      [&](int part, std::size_t u, uint8_t best) {
+        const uint8_t old = labels[u];
+        if (best == old) return;
+        labels[u] = static_cast<uint8_t>(best | ((old + 1) << 4));
+        ++count[static_cast<std::size_t>(part)];
+      },
+      [](std::size_t) {});
   int64_t total = 0;
   for (const int64_t c : count) total += c;
   return total;

@@ -40,11 +40,12 @@ CvtInput prepare_cvt_input(const Volume& image, const LabelVolume* mask) {
   CvtInput in;
   in.grid = image.grid;
   in.masked = mask != nullptr;
-  in.inside.assign(static_cast<std::size_t>(n), 1);
   if (mask) {
     if (mask->grid.dims != image.grid.dims)
       fail(ErrorKind::InvalidInput, "the mask's dimensions differ from the image's");
-    for (int64_t i = 0; i < n; ++i) in.inside[static_cast<std::size_t>(i)] = mask->data[static_cast<std::size_t>(i)] != 0;
+    std::vector<uint8_t> flags(static_cast<std::size_t>(n));
+    for (int64_t i = 0; i < n; ++i) flags[static_cast<std::size_t>(i)] = mask->data[static_cast<std::size_t>(i)] != 0;
+    in.inside = ClusterMask(std::move(flags));
   }
   float lo = __builtin_huge_valf(), hi = -__builtin_huge_valf();
   int64_t nonfinite = 0, first_bad = -1;
@@ -69,12 +70,11 @@ CvtInput prepare_cvt_input(const Volume& image, const LabelVolume* mask) {
                                       (mask ? " inside the mask" : "") + "): nothing to segment");
   in.lo = lo;
   in.hi = hi;
-  in.f.assign(static_cast<std::size_t>(n), 0.0f);
+  in.f = Intensities(static_cast<std::size_t>(n), 1.0);
   const double scale = 1.0 / (double(hi) - double(lo));
   for (int64_t i = 0; i < n; ++i)
     if (in.inside[static_cast<std::size_t>(i)])
-      in.f[static_cast<std::size_t>(i)] =
-          static_cast<float>((double(image.data[static_cast<std::size_t>(i)]) - lo) * scale);
+      in.f.set(static_cast<std::size_t>(i), (double(image.data[static_cast<std::size_t>(i)]) - lo) * scale);
   return in;
 }
 

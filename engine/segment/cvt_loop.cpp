@@ -54,11 +54,11 @@ CvtStart start_segmentation(const Volume& image, const LabelVolume* mask, const 
 namespace {
 
 // The joint bias field of the loop: refitted to the current partition while t ≤ p.bias_iterations; g
-// holds the corrected intensities handed to the steps.
+// holds the corrected intensities handed to the steps (empty while b ≡ 1: then the steps read f).
 struct BiasRefit {
   BiasFieldParams params;
   BiasField field;
-  std::vector<float> g;
+  Intensities g;
 
   BiasRefit(const SegmentParams& p, int threads) {
     params.degree = p.bias_degree;
@@ -83,13 +83,15 @@ struct BiasRefit {
     } else {
       field = fit_bias_field(in.grid, in.f, in.inside, steps.labels(), centroids, field, params);
     }
-    g.resize(in.f.size());
-    correct_bias(in.grid, field, in.f, in.inside, g, &r.bias_min, &r.bias_max, params.threads);
-    steps.set_intensities(g);
+    g.release();  // before the new store is made: two would be alive at once
+    g = correct_bias(in.grid, field, in.f, in.inside, &r.bias_min, &r.bias_max, params.threads);
+    steps.set_intensities(current(in));
     r.seconds_bias += t.seconds();
     r.bias_degree = field.fitted() ? field.degree : 0;
     r.bias_log_sd = field.log_sd;
   }
+
+  IntensityView current(const CvtInput& in) const { return g.empty() ? in.f.view() : g.view(); }
 };
 
 // Step 3's test at iteration t, E_t the last of r.energy_history (see cvt_convergence.h).
@@ -108,10 +110,9 @@ bool converged(const SegmentParams& p, int t, double previous, const SegmentRepo
 
 // The volume-unbiased assignment of the final partition through the driver's sweeps, on intensities g
 // (the steps' current ones), and its report fields (targets sorted by centroid, in mm³).
-void unbias_volumes(const CvtInput& in, const SegmentParams& p, const CvtSteps& steps, std::span<const float> g,
+void unbias_volumes(const CvtInput& in, const SegmentParams& p, const CvtSteps& steps, IntensityView g,
                     std::span<const float> c, SegmentReport& r) {
   const core::Stopwatch t;
-  if (!(r.noise_sigma > 0)) r.noise_sigma = estimate_noise_sigma(in, histogram_centroids(in, p.classes));
   const std::span<const uint8_t> labels = steps.labels();
   const PvVolumes v = estimate_pv_volumes(in, g, labels, c, r.noise_sigma);
   VolumeAssignmentParams vp;
@@ -164,14 +165,18 @@ SegmentResult run_segmentation(CvtStart& start, const SegmentParams& p, const Cv
     if (done) break;
   }
   r.final_energy = r.energy_history.empty() ? 0.0 : r.energy_history.back();
-  if (p.pv_volumes)
-    unbias_volumes(in, p, steps, bias.g.empty() ? std::span<const float>(in.f) : std::span<const float>(bias.g), c, r);
-  // Only the partition, the flags and the grid are read from here on: free both float copies of the
-  // intensities before the partition is copied, and the driver's state after, so that neither the copy
-  // nor merging's component ids come on top of them. (Swapped with empty vectors: `v = {}` would keep
-  // the capacity.)
-  std::vector<float>().swap(bias.g);
-  std::vector<float>().swap(start.input.f);
+  if (p.pv_volumes) {
+    // The volume phase reads g only (and the noise estimate, made here from f if not yet made): a
+    // separate g lets f go first, so that the phase's copy of the partition does not raise the peak.
+    if (!(r.noise_sigma > 0)) r.noise_sigma = estimate_noise_sigma(in, histogram_centroids(in, p.classes));
+    if (!bias.g.empty()) start.input.f.release();
+    unbias_volumes(in, p, steps, bias.current(in), c, r);
+  }
+  // Only the partition, the flags and the grid are read from here on: free both intensity stores before
+  // the partition is copied, and the driver's state after, so that neither the copy nor merging's
+  // component ids come on top of them.
+  bias.g.release();
+  start.input.f.release();
   const std::span<const uint8_t> last = steps.labels();
   std::vector<uint8_t> labels(last.begin(), last.end());
   if (steps.release) steps.release();

@@ -1,6 +1,8 @@
 #include <hewmesh/segment/cvt_assign.h>
 #include <hewmesh/segment/cvt_update.h>
 
+#include <algorithm>
+
 #include "../core/parallel.h"
 
 namespace hewmesh::segment {
@@ -11,19 +13,19 @@ bool interior_centroids(const SegmentParams& p) {
 
 namespace {
 
-// One voxel of the current partition: its intensity f, own class, in-region ring size m and edge weight w
-// (w = 0: no edge term).
+// One voxel of the current partition: its intensity f, own class, in-region ring size m, edge weight w
+// (w = 0: no edge term) and its L ring counts (decoded once; all 0 without counts).
 struct VoxelTerm {
-  int64_t i;
   float f;
   int own;
   uint32_t m;
   float w;
+  const uint32_t* count;
 };
 
 // k-means and EWCVT: the distance to the own generator, and weight 1 on the own class.
-void add_hard_voxel(CvtSums& s, const VoxelTerm& v, const RingCounts* counts, std::span<const float> centroids) {
-  const uint32_t notk = v.w != 0.0f ? v.m - counts->count(v.i, v.own) : 0u;
+void add_hard_voxel(CvtSums& s, const VoxelTerm& v, std::span<const float> centroids) {
+  const uint32_t notk = v.w != 0.0f ? v.m - v.count[v.own] : 0u;
   s.energy += cvt_distance2(v.f, centroids[static_cast<std::size_t>(v.own)], v.w, notk);
   s.weighted_sum[static_cast<std::size_t>(v.own)] += v.f;
   s.weight[static_cast<std::size_t>(v.own)] += 1.0;
@@ -31,12 +33,12 @@ void add_hard_voxel(CvtSums& s, const VoxelTerm& v, const RingCounts* counts, st
 
 // HEWCVT: the harmonic energy and the weights u_ik² (a boundary voxel adds to the energy only). d2: L
 // floats of scratch.
-void add_harmonic_voxel(CvtSums& s, const VoxelTerm& v, const RingCounts* counts, std::span<const float> centroids,
-                        bool boundary, std::vector<float>& d2) {
+void add_harmonic_voxel(CvtSums& s, const VoxelTerm& v, std::span<const float> centroids, bool boundary,
+                        std::vector<float>& d2) {
   const int L = static_cast<int>(centroids.size());
   int zero = -1;
   for (int k = 0; k < L; ++k) {
-    const uint32_t notk = v.w != 0.0f ? v.m - counts->count(v.i, k) : 0u;
+    const uint32_t notk = v.w != 0.0f ? v.m - v.count[k] : 0u;
     d2[static_cast<std::size_t>(k)] = cvt_distance2(v.f, centroids[static_cast<std::size_t>(k)], v.w, notk);
     if (zero < 0 && d2[static_cast<std::size_t>(k)] <= 0.0f) zero = k;
   }
@@ -62,7 +64,7 @@ constexpr std::size_t kSumChunk = std::size_t{1} << 16;
 
 }  // namespace
 
-CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const float> g, const RingCounts* counts,
+CvtSums cvt_update(SegmentMethod method, const CvtInput& in, IntensityView g, const RingCounts* counts,
                    std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
                    int threads, bool interior) {
   const int64_t n = in.grid.voxel_count();
@@ -78,21 +80,23 @@ CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const flo
           s.weighted_sum.assign(Ls, 0.0);
           s.weight.assign(Ls, 0.0);
           std::vector<float> d2(Ls);
+          std::vector<uint32_t> cnt(std::max<std::size_t>(Ls, counts ? std::size_t(counts->classes()) : 0), 0u);
+          const bool edges = counts && method != SegmentMethod::KMeans;
           for (auto i = static_cast<int64_t>(b); i < static_cast<int64_t>(e); ++i) {
             const auto u = static_cast<std::size_t>(i);
             if (!in.inside[u]) continue;
-            VoxelTerm v{i, g[u], labels[u], 0, 0.0f};
-            if (counts && method != SegmentMethod::KMeans) {
-              v.m = counts->valid(i);
+            VoxelTerm v{g[u], labels[u], 0, 0.0f, cnt.data()};
+            if (edges) {
+              v.m = counts->counts_of(i, cnt.data());
               v.w = table[v.m];
             }
             if (method != SegmentMethod::HEWCVT) {
-              add_hard_voxel(s, v, counts, centroids);
+              add_hard_voxel(s, v, centroids);
               continue;
             }
             // A voxel with a ring neighbour outside its own class: partial volume, left out of the centroid sums.
-            const bool boundary = interior && v.w != 0.0f && v.m != counts->count(i, v.own);
-            add_harmonic_voxel(s, v, counts, centroids, boundary, d2);
+            const bool boundary = interior && v.w != 0.0f && v.m != cnt[std::size_t(v.own)];
+            add_harmonic_voxel(s, v, centroids, boundary, d2);
           }
         },
         [&](const CvtSums& p) {  // in chunk order

@@ -41,7 +41,7 @@ struct Components {
 // components in scan order of their first voxel, as a depth-first search from each unvisited voxel does.
 // Memory: comp (int32 per voxel) and two int32 per provisional id.
 Components label_components(const FaceNeighbours& nb, int64_t n, std::span<const uint8_t> labels,
-                            std::span<const uint8_t> inside) {
+                            ClusterFlags inside) {
   Components cs;
   cs.comp.assign(static_cast<std::size_t>(n), -1);
   std::vector<int32_t> parent;
@@ -131,7 +131,7 @@ std::vector<int32_t> small_components(const Components& cs, int classes, int64_t
 
 // For each small component, the label it shares the most faces with (ties: the lower label; −1: none).
 std::vector<int> merge_targets(const FaceNeighbours& nb, int64_t n, std::span<const uint8_t> labels,
-                               std::span<const uint8_t> inside, const Components& cs,
+                               ClusterFlags inside, const Components& cs,
                                const std::vector<int32_t>& small, int32_t nsmall, int classes) {
   const auto L = static_cast<std::size_t>(classes);
   std::vector<int32_t> faces(static_cast<std::size_t>(nsmall) * L, 0);
@@ -160,7 +160,7 @@ std::vector<int> merge_targets(const FaceNeighbours& nb, int64_t n, std::span<co
 }
 
 // One pass: label components, merge the small ones. Returns {segments merged, voxels merged, components}.
-std::array<int64_t, 3> merge_pass(const Grid& grid, std::span<uint8_t> labels, std::span<const uint8_t> inside,
+std::array<int64_t, 3> merge_pass(const Grid& grid, std::span<uint8_t> labels, ClusterFlags inside,
                                   int classes, int64_t min_voxels) {
   const int64_t n = grid.voxel_count();
   const FaceNeighbours nb(grid);
@@ -187,9 +187,9 @@ std::array<int64_t, 3> merge_pass(const Grid& grid, std::span<uint8_t> labels, s
 
 }  // namespace
 
-MergeSegmentsReport merge_small_segments(const Grid& grid, std::span<uint8_t> labels, std::span<const uint8_t> inside,
+MergeSegmentsReport merge_small_segments(const Grid& grid, std::span<uint8_t> labels, ClusterFlags inside,
                                          int classes, int64_t min_voxels, int max_passes) {
-  HEWMESH_ASSERT(static_cast<int64_t>(labels.size()) == grid.voxel_count() && labels.size() == inside.size(),
+  HEWMESH_ASSERT(static_cast<int64_t>(labels.size()) == grid.voxel_count() && inside.covers(labels.size()),
                  "labels/inside do not match the grid");
   HEWMESH_ASSERT(grid.voxel_count() < (int64_t(1) << 31), "merge_small_segments: volume too large for int32 ids");
   MergeSegmentsReport r;

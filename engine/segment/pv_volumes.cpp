@@ -15,7 +15,7 @@ struct Chain {
   int background = -1;
 };
 
-Chain make_chain(const CvtInput& in, std::span<const uint8_t> labels, std::span<const float> centroids) {
+Chain make_chain(const CvtInput& in, IntensityView g, std::span<const uint8_t> labels, std::span<const float> centroids) {
   const int L = static_cast<int>(centroids.size());
   std::vector<int> order(static_cast<std::size_t>(L));
   std::iota(order.begin(), order.end(), 0);
@@ -25,7 +25,7 @@ Chain make_chain(const CvtInput& in, std::span<const uint8_t> labels, std::span<
   for (std::size_t i = 0; i < labels.size(); ++i)
     if (in.inside[i] && labels[i] == darkest) {
       ++n_dark;
-      n_min += in.f[i] == 0.0f;
+      n_min += g[i] == 0.0f;
     }
   Chain c;
   c.classes = order;
@@ -151,14 +151,14 @@ std::vector<double> mixture_weights(const std::vector<double>& x, const std::vec
 
 }  // namespace
 
-PvVolumes estimate_pv_volumes(const CvtInput& in, std::span<const float> g, std::span<const uint8_t> labels,
+PvVolumes estimate_pv_volumes(const CvtInput& in, IntensityView g, std::span<const uint8_t> labels,
                               std::span<const float> centroids, double sigma, const PvVolumeParams& p) {
   const int L = static_cast<int>(centroids.size());
   PvVolumes out;
   out.voxels.assign(std::size_t(L), 0.0);
   for (std::size_t i = 0; i < labels.size(); ++i)
     if (in.inside[i]) out.voxels[labels[i]] += 1;
-  const Chain chain = make_chain(in, labels, centroids);
+  const Chain chain = make_chain(in, g, labels, centroids);
   out.background = chain.background;
   std::vector<double> c;
   for (int k : chain.classes) c.push_back(centroids[std::size_t(k)]);

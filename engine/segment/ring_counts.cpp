@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <bit>
+#include <cstring>
+#include <utility>
 
 #include "../core/parallel.h"
 
@@ -18,18 +20,19 @@ std::vector<std::array<int, 3>> ring_offsets(int omega) {
   return d;
 }
 
-RingCounts::RingCounts(const Grid& grid, std::span<const uint8_t> inside, int classes, int omega, int threads)
+RingCounts::RingCounts(const Grid& grid, ClusterFlags inside, int classes, int omega, int threads)
     : grid_(grid), inside_(inside), classes_(classes), omega_(omega), threads_(core::detail::resolve_threads(threads)),
       offsets_(ring_offsets(omega)) {
   for (const auto& d : offsets_) linear_.push_back(d[0] + grid.dims[0] * (d[1] + grid.dims[1] * d[2]));
-  HEWMESH_ASSERT(static_cast<int64_t>(inside.size()) == grid.voxel_count(), "inside flags do not match the grid");
+  HEWMESH_ASSERT(inside.covers(static_cast<std::size_t>(grid.voxel_count())), "inside flags do not match the grid");
   HEWMESH_ASSERT(classes >= 1 && classes <= 255, "class count out of range");
-  const std::size_t size = inside.size() * static_cast<std::size_t>(classes);
+  const auto n = static_cast<std::size_t>(grid.voxel_count());
+  const std::size_t size = n * static_cast<std::size_t>(classes);
   const int b = static_cast<int>(std::bit_width(offsets_.size()));  // bits for a count in [0, ring size]
   if (classes * b <= 16) {
     bits_ = b;
     mask_ = (uint32_t{1} << b) - 1;
-    packed_counts_.assign(inside.size(), 0);
+    packed_counts_.assign(n, 0);
     return;
   }
   wide_ = offsets_.size() > 255;
@@ -40,15 +43,16 @@ RingCounts::RingCounts(const Grid& grid, std::span<const uint8_t> inside, int cl
 }
 
 std::vector<uint16_t> RingCounts::valid_counts() const {
-  std::vector<uint16_t> v(inside_.size());
+  std::vector<uint16_t> v(static_cast<std::size_t>(grid_.voxel_count()));
   for (std::size_t i = 0; i < v.size(); ++i) v[i] = static_cast<uint16_t>(valid(static_cast<int64_t>(i)));
   return v;
 }
 
 std::vector<uint16_t> RingCounts::counts() const {
   if (bits_) {
-    std::vector<uint16_t> c(inside_.size() * static_cast<std::size_t>(classes_));
-    for (std::size_t i = 0; i < inside_.size(); ++i)
+    const auto n = static_cast<std::size_t>(grid_.voxel_count());
+    std::vector<uint16_t> c(n * static_cast<std::size_t>(classes_));
+    for (std::size_t i = 0; i < n; ++i)
       for (int k = 0; k < classes_; ++k)
         c[i * static_cast<std::size_t>(classes_) + static_cast<std::size_t>(k)] = static_cast<uint16_t>(count(static_cast<int64_t>(i), k));
     return c;
@@ -122,7 +126,7 @@ void RingCounts::apply_changes(std::span<const int64_t> changed, std::span<const
     auto last = std::lower_bound(changed.begin(), changed.end(), b);
     for (auto it = first; it != last; ++it) f(*it);
   };
-  apply_changes_with(old_labels, new_labels, listed);
+  apply_changes_with(listed, [&](int64_t i) { return std::pair<std::size_t, std::size_t>(old_labels[std::size_t(i)], new_labels[std::size_t(i)]); });
 }
 
 void RingCounts::apply_changes(std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels) {
@@ -139,28 +143,57 @@ void RingCounts::apply_changes(std::span<const uint8_t> old_labels, std::span<co
       if (inside_[static_cast<std::size_t>(i)]) f(i);
     }
   };
-  apply_changes_with(old_labels, new_labels, differing);
+  apply_changes_with(differing, [&](int64_t i) { return std::pair<std::size_t, std::size_t>(old_labels[std::size_t(i)], new_labels[std::size_t(i)]); });
 }
 
-template <class Visit>
-void RingCounts::apply_changes_with(std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels,
-                                    Visit&& visit_changed) {
+void RingCounts::apply_marked_changes(std::span<uint8_t> labels) {
+  // The marked voxels (a label ≥ 16) with linear index in [a, b), ascending; eight labels are tested at
+  // a time for a high-nibble bit.
+  auto marked = [&](int64_t a, int64_t b, auto&& f) {
+    const uint8_t* l = labels.data();
+    int64_t i = a;
+    for (; i + 8 <= b; i += 8) {
+      uint64_t w;
+      std::memcpy(&w, l + i, 8);
+      if (!(w & 0xF0F0F0F0F0F0F0F0ull)) continue;
+      for (int64_t j = i; j < i + 8; ++j)
+        if (l[j] >= 16) f(j);
+    }
+    for (; i < b; ++i)
+      if (l[i] >= 16) f(i);
+  };
+  apply_changes_with(marked, [&](int64_t i) {
+    const uint8_t v = labels[std::size_t(i)];
+    return std::pair<std::size_t, std::size_t>((v >> 4) - 1, v & 15);
+  });
+  clear_label_marks(labels, threads_);
+}
+
+void clear_label_marks(std::span<uint8_t> labels, int threads) {
+  core::detail::parallel_ranges(static_cast<int64_t>(labels.size()), core::detail::resolve_threads(threads),
+                                [&](int64_t a, int64_t b, int) {
+                                  for (int64_t i = a; i < b; ++i) labels[std::size_t(i)] &= 15;
+                                });
+}
+
+template <class Visit, class Pair>
+void RingCounts::apply_changes_with(Visit&& visit_changed, Pair&& pair_of) {
   const std::size_t L = static_cast<std::size_t>(classes_);
   if (bits_) {
     // Field o is at least 1 where it is decremented (the changed voxel was counted there), so the word
     // arithmetic never borrows nor carries across fields.
-    apply_changes_to(old_labels, new_labels, visit_changed, [&](int64_t j, std::size_t o, std::size_t l) {
+    apply_changes_to(visit_changed, pair_of, [&](int64_t j, std::size_t o, std::size_t l) {
       uint16_t& w = packed_counts_[static_cast<std::size_t>(j)];
       w = static_cast<uint16_t>(w - (1u << (o * unsigned(bits_))) + (1u << (l * unsigned(bits_))));
     });
   } else if (wide_) {
-    apply_changes_to(old_labels, new_labels, visit_changed, [&](int64_t j, std::size_t o, std::size_t l) {
+    apply_changes_to(visit_changed, pair_of, [&](int64_t j, std::size_t o, std::size_t l) {
       uint16_t* c = wide_counts_.data() + static_cast<std::size_t>(j) * L;
       --c[o];
       ++c[l];
     });
   } else {
-    apply_changes_to(old_labels, new_labels, visit_changed, [&](int64_t j, std::size_t o, std::size_t l) {
+    apply_changes_to(visit_changed, pair_of, [&](int64_t j, std::size_t o, std::size_t l) {
       uint8_t* c = narrow_counts_.data() + static_cast<std::size_t>(j) * L;
       --c[o];
       ++c[l];
@@ -168,15 +201,14 @@ void RingCounts::apply_changes_with(std::span<const uint8_t> old_labels, std::sp
   }
 }
 
-template <class Visit, class Update>
-void RingCounts::apply_changes_to(std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels,
-                                  Visit&& visit_changed, Update&& update) {
+template <class Visit, class Pair, class Update>
+void RingCounts::apply_changes_to(Visit&& visit_changed, Pair&& pair_of, Update&& update) {
   const int64_t nz = grid_.dims[2], slice = grid_.dims[0] * grid_.dims[1];
   // Each thread updates the targets in its own z-slab; a changed voxel affects targets within ω slices.
   core::detail::parallel_ranges(nz, threads_, [&](int64_t z0, int64_t z1, int) {
     const int64_t a = std::max<int64_t>(0, z0 - omega_) * slice, b = std::min<int64_t>(nz, z1 + omega_) * slice;
     visit_changed(a, b, [&](int64_t i) {
-      const std::size_t o = old_labels[static_cast<std::size_t>(i)], l = new_labels[static_cast<std::size_t>(i)];
+      const auto [o, l] = pair_of(i);
       if (o == l) return;
       for_each_ring_neighbour(i, z0, z1, [&](int64_t j) { update(j, o, l); });
     });

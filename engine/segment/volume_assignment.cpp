@@ -26,7 +26,7 @@ struct Density {
   double lo = 0, width = 1;
   std::vector<double> h;
 
-  Density(const CvtInput& in, std::span<const float> g, std::span<const uint8_t> labels, int background) : h(2048, 0.0) {
+  Density(const CvtInput& in, IntensityView g, std::span<const uint8_t> labels, int background) : h(2048, 0.0) {
     double mn = 1e300, mx = -1e300;
     for (std::size_t i = 0; i < labels.size(); ++i)
       if (in.inside[i] && int(labels[i]) != background) mn = std::min(mn, double(g[i])), mx = std::max(mx, double(g[i]));
@@ -46,7 +46,7 @@ struct Density {
 
 }  // namespace
 
-VolumeAssignment assign_to_volumes(const CvtInput& in, std::span<const float> g, std::span<const float> centroids,
+VolumeAssignment assign_to_volumes(const CvtInput& in, IntensityView g, std::span<const float> centroids,
                                    const PvVolumes& targets, std::span<const uint8_t> labels, const VolumeSweep& sweep,
                                    const VolumeAssignmentParams& p) {
   const std::size_t L = centroids.size();

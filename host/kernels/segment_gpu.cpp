@@ -104,12 +104,24 @@ class SegmentDevice {
     return assign(edges_);
   }
   segment::CvtSums sums(std::span<const float> c);
-  void set_intensities(std::span<const float> g) { g_buf_.upload(g); }
+  void set_intensities(segment::IntensityView g) { upload_intensities(g); }
   std::span<const uint8_t> labels();
   void report(segment::SegmentReport& r) const;
 
  private:
   void upload_inputs(const segment::CvtStart& start);
+  // The decoded intensities (the CPU steps' floats) into g_buf_, a block at a time: no float copy of the
+  // whole volume on the host.
+  void upload_intensities(segment::IntensityView g) {
+    constexpr std::size_t kBlock = std::size_t{1} << 20;
+    std::vector<float> block;
+    for (std::size_t b = 0; b < g.size(); b += kBlock) {
+      const std::size_t e = std::min(g.size(), b + kBlock);
+      block.resize(e - b);
+      for (std::size_t i = b; i < e; ++i) block[i - b] = g[i];
+      g_buf_.upload(std::span<const float>(block), b);
+    }
+  }
   // The centroid buffer: L generators, then L per-class distance offsets (zeros when none).
   void upload_generators(std::span<const float> c, std::span<const float> offsets) {
     cent_.upload(c);
@@ -175,7 +187,7 @@ SegmentDevice::SegmentDevice(Context& ctx, const segment::CvtStart& start, const
 // and zero counts.
 void SegmentDevice::upload_inputs(const segment::CvtStart& start) {
   const segment::CvtInput& in = start.input;
-  g_buf_.upload(in.f);
+  upload_intensities(in.f);
   table_buf_.upload(start.edge_table);
   std::vector<int32_t> off4;
   for (const auto& d : ring_) off4.insert(off4.end(), {d[0], d[1], d[2], 0});
@@ -280,7 +292,7 @@ segment::SegmentResult run_on_device(Context& ctx, segment::CvtStart& start, con
   steps.assign_initial = [&](std::span<const float> c) { device.assign_initial(c); };
   steps.reassign = [&](std::span<const float> c, std::span<const float> offsets) { return device.reassign(c, offsets); };
   steps.sums = [&](std::span<const float> c) { return device.sums(c); };
-  steps.set_intensities = [&](std::span<const float> g) { device.set_intensities(g); };
+  steps.set_intensities = [&](segment::IntensityView g) { device.set_intensities(g); };
   steps.labels = [&] { return device.labels(); };
   steps.report = [&](segment::SegmentReport& r) { device.report(r); };
   return segment::run_segmentation(start, p, steps);

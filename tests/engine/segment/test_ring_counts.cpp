@@ -57,7 +57,7 @@ TEST_CASE("ring counts updated from changed voxels equal a full recount, with a 
   }
 }
 
-TEST_CASE("ring counts found by comparing labels equal those from a changed list, for packed, uint8 and uint16 counters", "[segment][ring]") {
+TEST_CASE("ring counts found by comparing labels or from marked labels equal those from a changed list, for packed, uint8 and uint16 counters", "[segment][ring]") {
   Grid g = Grid::axis_aligned({19, 13, 21}, {1, 1, 1});
   const auto n = static_cast<std::size_t>(g.voxel_count());
   std::mt19937 rng(11);
@@ -67,11 +67,13 @@ TEST_CASE("ring counts found by comparing labels equal those from a changed list
     labels[i] = inside[i] ? static_cast<uint8_t>(rng() % 4) : 0;
   }
   for (int omega : {1, 3, 4}) {
-    segment::RingCounts listed(g, inside, 4, omega, 2), compared(g, inside, 4, omega, 2), full(g, inside, 4, omega, 1);
+    segment::RingCounts listed(g, inside, 4, omega, 2), compared(g, inside, 4, omega, 2), full(g, inside, 4, omega, 1),
+        marked(g, inside, 4, omega, 3);
     CHECK(listed.packed() == (omega == 1));  // 4 classes × 3 bits fit a uint16 word; 4 × 7 bits do not
     CHECK(listed.wide() == (omega == 4));    // 6 and 122 neighbours fit uint8, 256 do not
     listed.recount(labels);
     compared.recount(labels);
+    marked.recount(labels);
     std::vector<uint8_t> cur = labels;
     for (int round = 0; round < 3; ++round) {
       std::vector<int64_t> changed;
@@ -83,12 +85,19 @@ TEST_CASE("ring counts found by comparing labels equal those from a changed list
         }
       listed.apply_changes(changed, cur, next);
       compared.apply_changes(cur, next);
+      // The same change as cvt_assign_marked leaves it: the new label, the old one + 1 in the high nibble.
+      std::vector<uint8_t> marks = cur;
+      for (std::size_t i = 0; i < n; ++i)
+        if (next[i] != cur[i]) marks[i] = static_cast<uint8_t>(next[i] | ((cur[i] + 1) << 4));
+      marked.apply_marked_changes(marks);
+      CHECK(marks == next);  // the marks are cleared
       cur = next;
     }
     full.recount(cur);
     INFO("omega " << omega);
     CHECK(compared.counts() == listed.counts());
     CHECK(compared.counts() == full.counts());
+    CHECK(marked.counts() == full.counts());
     // The valid count is the number of in-region ring neighbours, whatever their labels.
     const int64_t i = g.index(9, 6, 10);
     uint32_t m = 0;

@@ -165,7 +165,8 @@ TEST_CASE("the random start is L distinct clustered intensities, reproducible pe
     REQUIRE(raw.size() == 4);
     CHECK(std::is_sorted(raw.begin(), raw.end()));
     CHECK(std::adjacent_find(raw.begin(), raw.end()) == raw.end());
-    for (float v : raw) CHECK(std::find(in.f.begin(), in.f.end(), v) != in.f.end());
+    const std::vector<float> f = segment::decode_intensities(in.f);
+    for (float v : raw) CHECK(std::find(f.begin(), f.end(), v) != f.end());
     CHECK(segment::random_start(in, 4, seed, 0) == raw);
     const std::vector<float> one = segment::random_start(in, 4, seed, 1), many = segment::random_start(in, 4, seed, 16);
     CHECK(segment::random_start(in, 4, seed, 16) == many);
@@ -374,9 +375,10 @@ TEST_CASE("the bias degree rises to the strong degree only once a refined fit's 
         }
     segment::BiasFieldParams bp;
     bp.threads = 2;
-    segment::BiasField first = segment::fit_bias_field(g, f, inside, labels, c, segment::BiasField{}, bp);
-    segment::BiasField second = segment::fit_bias_field(g, f, inside, labels, c, first, bp);
-    segment::BiasField third = segment::fit_bias_field(g, f, inside, labels, c, second, bp);
+    const segment::Intensities fq = segment::encode_intensities(f, 1.5);
+    segment::BiasField first = segment::fit_bias_field(g, fq, inside, labels, c, segment::BiasField{}, bp);
+    segment::BiasField second = segment::fit_bias_field(g, fq, inside, labels, c, first, bp);
+    segment::BiasField third = segment::fit_bias_field(g, fq, inside, labels, c, second, bp);
     CHECK(first.degree == bp.degree);  // the first fit has no previous field: never raised
     CHECK(second.refined);
     INFO("amplitude " << amplitude << " log sd " << second.log_sd);

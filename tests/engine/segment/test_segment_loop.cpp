@@ -40,7 +40,7 @@ struct LoggedSteps {
       calls += 'S';
       return inner.sums(c);
     };
-    s.set_intensities = [this, inner](std::span<const float> g) {
+    s.set_intensities = [this, inner](segment::IntensityView g) {
       calls += 'G';
       inner.set_intensities(g);
     };
@@ -132,7 +132,7 @@ TEST_CASE("the loop stops on a flat energy, on a 2-cycle of the energy, and not 
       sums.weight.assign(c.size(), 0.0);  // no weight: the centroids stay
       return sums;
     };
-    s.set_intensities = [](std::span<const float>) {};
+    s.set_intensities = [](segment::IntensityView) {};
     s.labels = [&] { return std::span<const uint8_t>(labels); };
     return segment::run_segmentation(start, p, s).report;
   };

@@ -13,6 +13,8 @@
 // BiasFieldParams). The field is normalised to mean log b = 0 over the fitted voxels, so centroids keep
 // their scale. The method and its measurements: docs/method/segmentation.md.
 #pragma once
+#include <hewmesh/segment/cluster_mask.h>
+#include <hewmesh/segment/intensities.h>
 #include <hewmesh/volume.h>
 
 #include <cstdint>
@@ -60,13 +62,16 @@ struct BiasField {
 // previous: the last fit (may be unfitted, of any degree), which gives the class weights, offsets and the
 // outlier band. Returns an unfitted field (b ≡ 1) when fewer than 4 voxels per term qualify. Throws
 // Error(Internal) for p.degree ∉ [1, 7] or p.strong_degree > 7.
-BiasField fit_bias_field(const Grid& grid, std::span<const float> f, std::span<const uint8_t> inside,
+BiasField fit_bias_field(const Grid& grid, IntensityView f, ClusterFlags inside,
                          std::span<const uint8_t> labels, std::span<const float> centroids, const BiasField& previous,
                          const BiasFieldParams& p);
-// g_i = f_i / b(x_i) on clustered voxels, g_i = f_i elsewhere (f, inside, g: n values each; an unfitted
-// field copies f). bmin, bmax (may be null): the range of b over clustered voxels (1 and 1 for an unfitted
+// g_i = f_i / b(x_i) on clustered voxels, g_i = f_i elsewhere (f, inside: n values each), coded for the
+// range [0, min(max_i g_i, 4 · max_i f_i)]: a voxel beyond 4 × the brightest intensity (only where the
+// field extrapolates below 1/4, far outside any tissue) is stored at the cap, and g_i = 0 exactly where
+// f_i = 0 (the image's minimum: a brain-extracted scan's background stays recognisable from g). An unfitted field (b ≡ 1) returns an empty store: g is f itself, and no
+// copy is made. bmin, bmax (may be null): the range of b over clustered voxels (1 and 1 for an unfitted
 // field). threads: 0 = all hardware threads.
-void correct_bias(const Grid& grid, const BiasField& field, std::span<const float> f, std::span<const uint8_t> inside,
-                  std::span<float> g, double* bmin, double* bmax, int threads);
+Intensities correct_bias(const Grid& grid, const BiasField& field, IntensityView f, ClusterFlags inside,
+                         double* bmin, double* bmax, int threads);
 
 }  // namespace hewmesh::segment

@@ -23,6 +23,7 @@
 // fit of the chosen degree to both folds, normalised to a weighted mean log b of 0 over its voxels like
 // fit_bias_field's.
 #pragma once
+#include <hewmesh/segment/cluster_mask.h>
 #include <hewmesh/segment/bias_field.h>
 #include <hewmesh/volume.h>
 
@@ -68,7 +69,7 @@ struct BiasSelection {
 // generators; previous: the last field (may be unfitted), whose band selects the voxels; fit: the voxel
 // selection parameters of fit_bias_field (degree, strong_degree and class_log_offsets are not used here).
 // Throws Error(Internal) for sel.max_degree ∉ [1, 7] or sel.block < 1.
-BiasSelection select_bias_field(const Grid& grid, std::span<const float> f, std::span<const uint8_t> inside,
+BiasSelection select_bias_field(const Grid& grid, IntensityView f, ClusterFlags inside,
                                 std::span<const uint8_t> labels, std::span<const float> centroids,
                                 const BiasField& previous, const BiasFieldParams& fit, const BiasSelectionParams& sel);
 

@@ -39,15 +39,28 @@ inline float cvt_distance2(float f, float c, float edge_weight, uint32_t not_in_
 // are split into `threads` contiguous parts (0: all hardware threads); the result does not depend on it.
 // offsets: empty (none, the paper's rule) or L per-class terms added to dist² in float after it (the
 // volume-unbiased assignment, volume_assignment.h).
-int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCounts* counts,
+int64_t cvt_assign(const CvtInput& in, IntensityView g, const RingCounts* counts,
                    std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
                    std::span<uint8_t> next, std::vector<int64_t>& changed, int threads,
                    std::span<const float> offsets = {});
 
 // The same sweep without the list of changed voxels (next differs from labels exactly there; see
 // RingCounts::apply_changes(old, new)): returns their number only, and needs no memory beyond next.
-int64_t cvt_assign(const CvtInput& in, std::span<const float> g, const RingCounts* counts,
+int64_t cvt_assign(const CvtInput& in, IntensityView g, const RingCounts* counts,
                    std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
                    std::span<uint8_t> next, int threads, std::span<const float> offsets = {});
+
+// The most classes cvt_assign_marked handles: a mark holds an old label + 1 in a label's high nibble.
+inline constexpr std::size_t kMarkedClasses = 15;
+
+// The same sweep in place, with no second label array: for L ≤ kMarkedClasses generators, labels[i]
+// becomes the new label, and a voxel whose label changed is marked with its old one, labels[i] = new +
+// 16 · (old + 1); labels of voxels outside the region are not touched. RingCounts::apply_marked_changes
+// then brings the counts up to date and clears the marks. The counts read are those of the labels before
+// the sweep (a Jacobi sweep: no voxel reads a neighbour's label), so the result equals cvt_assign's next.
+// labels must hold unmarked labels < L on entry. Returns the number of voxels changed.
+int64_t cvt_assign_marked(const CvtInput& in, IntensityView g, const RingCounts* counts,
+                          std::span<const float> table, std::span<const float> centroids, std::span<uint8_t> labels,
+                          int threads, std::span<const float> offsets = {});
 
 }  // namespace hewmesh::segment

@@ -2,10 +2,12 @@
 // intensities scaled to [0, 1].
 //
 // prepare_cvt_input scales each clustered voxel's intensity v_i to f_i = (v_i − lo) / (hi − lo), computed
-// in double and rounded to float, with lo and hi the minimum and maximum over the clustered voxels;
-// voxels outside the mask get f_i = 0. Every later step works on f and reports centroids back in the
+// in double and stored as a 16-bit code (intensities.h), with lo and hi the minimum and maximum over the
+// clustered voxels; voxels outside the mask get f_i = 0. Every later step works on f and reports centroids back in the
 // image's units as lo + c · (hi − lo).
 #pragma once
+#include <hewmesh/segment/cluster_mask.h>
+#include <hewmesh/segment/intensities.h>
 #include <hewmesh/segment/segment.h>
 #include <hewmesh/volume.h>
 
@@ -16,8 +18,8 @@ namespace hewmesh::segment {
 
 struct CvtInput {
   Grid grid;                    // the image's grid; n = grid.voxel_count()
-  std::vector<float> f;         // n intensities in [0, 1] on clustered voxels, 0 elsewhere
-  std::vector<uint8_t> inside;  // n flags, 1 = clustered voxel (every voxel without a mask)
+  Intensities f;                // n intensities in [0, 1] on clustered voxels, 0 elsewhere
+  ClusterMask inside;           // the clustered voxels (every voxel without a mask: no flags stored)
   int64_t clustered = 0;        // voxels with inside = 1, ≥ 1
   double lo = 0, hi = 1;        // image value = lo + f · (hi − lo); hi > lo
   bool masked = false;          // a mask was given (the output labels clusters 1..L, 0 outside)

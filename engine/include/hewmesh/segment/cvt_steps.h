@@ -43,7 +43,7 @@ struct CvtSteps {
   std::function<CvtSums(std::span<const float> centroids)> sums;
   // The bias-corrected intensities g (n values) replace the current ones (initially CvtInput::f). The span
   // stays valid and unchanged until the next call or the end of the run, so a driver may keep it.
-  std::function<void(std::span<const float> g)> set_intensities;
+  std::function<void(IntensityView g)> set_intensities;
   // The current partition, n class indices; valid until the next call of any step.
   std::function<std::span<const uint8_t>()> labels;
   // Optional: the partition to finish has been copied and no step but report() follows, so the driver may

@@ -34,7 +34,7 @@ struct CvtSums {
 // generators; labels: n class indices of U; interior: see above. Partial sums are kept per thread part
 // (`threads` contiguous parts, 0 = all hardware threads) and added in part order, in double, so the result
 // depends on the thread count in the last bits only.
-CvtSums cvt_update(SegmentMethod method, const CvtInput& in, std::span<const float> g, const RingCounts* counts,
+CvtSums cvt_update(SegmentMethod method, const CvtInput& in, IntensityView g, const RingCounts* counts,
                    std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
                    int threads, bool interior = false);
 

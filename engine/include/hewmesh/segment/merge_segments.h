@@ -6,6 +6,7 @@
 // labels: n values (uint8, classes ≤ 255), inside: n flags (1 = clustered); outside voxels are never read
 // as neighbours nor changed.
 #pragma once
+#include <hewmesh/segment/cluster_mask.h>
 #include <hewmesh/volume.h>
 
 #include <cstdint>
@@ -20,7 +21,7 @@ struct MergeSegmentsReport {
   int passes = 0;
 };
 
-MergeSegmentsReport merge_small_segments(const Grid& grid, std::span<uint8_t> labels, std::span<const uint8_t> inside,
+MergeSegmentsReport merge_small_segments(const Grid& grid, std::span<uint8_t> labels, ClusterFlags inside,
                                          int classes, int64_t min_voxels, int max_passes = 4);
 
 }  // namespace hewmesh::segment

@@ -16,7 +16,7 @@
 // midpoint of two generators loses it.
 //
 // A masked background (the darkest class, when at least half its voxels hold the minimum intensity
-// exactly, as in skull-stripped images) is no tissue: it is left out of the chain and keeps its count.
+// exactly, g = 0, as in skull-stripped images; correct_bias keeps g = 0 exactly where f = 0) is no tissue: it is left out of the chain and keeps its count.
 #pragma once
 #include <hewmesh/segment/cvt_input.h>
 
@@ -45,7 +45,7 @@ struct PvVolumes {
 
 // g: n intensities (bias-corrected, [0,1] units); labels: n class indices < L; centroids: L generators of
 // the same units; sigma: the noise SD in those units (estimate_noise_sigma, edge_lambda.h).
-PvVolumes estimate_pv_volumes(const CvtInput& in, std::span<const float> g, std::span<const uint8_t> labels,
+PvVolumes estimate_pv_volumes(const CvtInput& in, IntensityView g, std::span<const uint8_t> labels,
                               std::span<const float> centroids, double sigma, const PvVolumeParams& p = {});
 
 }  // namespace hewmesh::segment

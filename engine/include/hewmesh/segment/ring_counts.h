@@ -13,6 +13,7 @@
 // iteration costs O(changed × ring) plus, without a list, one pass over the labels instead of
 // O(n × ring). Updates run on `threads` threads, each owning a z-slab of target voxels (no atomics).
 #pragma once
+#include <hewmesh/segment/cluster_mask.h>
 #include <hewmesh/volume.h>
 
 #include <array>
@@ -25,10 +26,13 @@ namespace hewmesh::segment {
 // The offsets of the ω-ring, in a fixed order (z, then y, then x ascending). ω must be in [1, 10].
 std::vector<std::array<int, 3>> ring_offsets(int omega);
 
+// Clears the marks of cvt_assign_marked (cvt_assign.h): labels[i] &= 15 (threads: 0 = all).
+void clear_label_marks(std::span<uint8_t> labels, int threads);
+
 class RingCounts {
  public:
   // inside: n flags (1 = clustered voxel); labels of voxels outside are ignored.
-  RingCounts(const Grid& grid, std::span<const uint8_t> inside, int classes, int omega, int threads);
+  RingCounts(const Grid& grid, ClusterFlags inside, int classes, int omega, int threads);
 
   // Recount every voxel from scratch from `labels` (n values in [0, classes)).
   void recount(std::span<const uint8_t> labels);
@@ -38,6 +42,9 @@ class RingCounts {
   // The same update with the changed voxels found by comparing old_labels and new_labels (n values each)
   // on the clustered voxels, so that no list is needed; the counts come out the same.
   void apply_changes(std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels);
+  // The same update from labels marked by cvt_assign_marked (cvt_assign.h): a voxel with labels[i] ≥ 16
+  // went from (labels[i] >> 4) − 1 to labels[i] & 15. Clears the marks (labels[i] &= 15 everywhere).
+  void apply_marked_changes(std::span<uint8_t> labels);
 
   int classes() const { return classes_; }
   int omega() const { return omega_; }
@@ -81,14 +88,12 @@ class RingCounts {
   void for_each_ring_neighbour(int64_t i, int64_t zlo, int64_t zhi, F&& f) const;
   template <class T>
   void recount_into(std::vector<T>& counts, std::span<const uint8_t> labels);
-  template <class Visit>
-  void apply_changes_with(std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels,
-                          Visit&& visit_changed);
-  template <class Visit, class Update>
-  void apply_changes_to(std::span<const uint8_t> old_labels, std::span<const uint8_t> new_labels,
-                        Visit&& visit_changed, Update&& update);
+  template <class Visit, class Pair>
+  void apply_changes_with(Visit&& visit_changed, Pair&& pair_of);
+  template <class Visit, class Pair, class Update>
+  void apply_changes_to(Visit&& visit_changed, Pair&& pair_of, Update&& update);
   Grid grid_;
-  std::span<const uint8_t> inside_;
+  ClusterFlags inside_;
   int classes_, omega_, threads_;
   std::vector<std::array<int, 3>> offsets_;
   std::vector<int64_t> linear_;  // the offsets as linear index steps

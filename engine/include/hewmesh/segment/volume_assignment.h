@@ -43,7 +43,7 @@ using VolumeSweep = std::function<std::span<const uint8_t>(std::span<const float
 
 // g: n intensities the sweeps assign; centroids: L generators; targets: estimate_pv_volumes's result for
 // `labels` (n class indices, the partition before the first sweep, valid until the first sweep).
-VolumeAssignment assign_to_volumes(const CvtInput& in, std::span<const float> g, std::span<const float> centroids,
+VolumeAssignment assign_to_volumes(const CvtInput& in, IntensityView g, std::span<const float> centroids,
                                    const PvVolumes& targets, std::span<const uint8_t> labels, const VolumeSweep& sweep,
                                    const VolumeAssignmentParams& p = {});
 
