@@ -16,6 +16,46 @@ std::vector<float> edge_weight_table(double lambda, int ring_size) {
 
 namespace {
 
+// The sweep's loop over [b, e), with the edge term (kCounts) and the offsets (kOffsets) decided once
+// per sweep instead of per voxel; the arithmetic is the same either way.
+template <bool kCounts, bool kOffsets, class Store, class Outside>
+void sweep_range(const CvtInput& in, IntensityView g, const RingCounts* counts, std::span<const float> table,
+                 std::span<const float> centroids, std::span<const float> offsets, int64_t b, int64_t e, int part,
+                 Store& store, Outside& outside) {
+  const int L = static_cast<int>(centroids.size());
+  uint32_t c[256] = {};  // voxel i's counts (0 without)
+  float cent[256], off[256];
+  for (int k = 0; k < L; ++k) {
+    cent[k] = centroids[static_cast<std::size_t>(k)];
+    off[k] = kOffsets ? offsets[static_cast<std::size_t>(k)] : 0.0f;
+  }
+  for (int64_t i = b; i < e; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    if (!in.inside[u]) {
+      outside(u);
+      continue;
+    }
+    const float f = g[u];
+    uint32_t m = 0;
+    float w = 0.0f;
+    if constexpr (kCounts) {
+      m = counts->counts_of(i, c);
+      w = table[m];
+    }
+    int best = 0;
+    float best_d = 0;
+    for (int k = 0; k < L; ++k) {
+      float d = cvt_distance2(f, cent[k], w, m - c[k]);
+      if constexpr (kOffsets) d += off[k];
+      if (k == 0 || d < best_d) {
+        best = k;
+        best_d = d;
+      }
+    }
+    store(part, u, static_cast<uint8_t>(best));
+  }
+}
+
 // The sweep; store(part, u, best) is called for every clustered voxel u with its new label, in ascending
 // order within each of the `threads` contiguous parts, and outside(u) for the others.
 template <class Store, class Outside>
@@ -23,35 +63,16 @@ void sweep(const CvtInput& in, IntensityView g, const RingCounts* counts, std::s
            std::span<const float> centroids, int threads, std::span<const float> offsets, Store&& store,
            Outside&& outside) {
   const int64_t n = in.grid.voxel_count();
-  const int L = static_cast<int>(centroids.size());
+  HEWMESH_ASSERT(centroids.size() <= 256 && (!counts || counts->classes() <= 256), "sweep: too many classes");
   core::detail::parallel_ranges(n, threads, [&](int64_t b, int64_t e, int part) {
-    std::vector<uint32_t> c(static_cast<std::size_t>(std::max(L, counts ? counts->classes() : 0)), 0u);  // voxel i's counts (0 without)
-    for (int64_t i = b; i < e; ++i) {
-      const auto u = static_cast<std::size_t>(i);
-      if (!in.inside[u]) {
-        outside(u);
-        continue;
-      }
-      const float f = g[u];
-      uint32_t m = 0;
-      float w = 0.0f;
-      if (counts) {
-        m = counts->counts_of(i, c.data());
-        w = table[m];
-      }
-      int best = 0;
-      float best_d = 0;
-      for (int k = 0; k < L; ++k) {
-        const uint32_t notk = m - c[static_cast<std::size_t>(k)];
-        float d = cvt_distance2(f, centroids[static_cast<std::size_t>(k)], w, notk);
-        if (!offsets.empty()) d += offsets[static_cast<std::size_t>(k)];
-        if (k == 0 || d < best_d) {
-          best = k;
-          best_d = d;
-        }
-      }
-      store(part, u, static_cast<uint8_t>(best));
-    }
+    if (counts && !offsets.empty())
+      sweep_range<true, true>(in, g, counts, table, centroids, offsets, b, e, part, store, outside);
+    else if (counts)
+      sweep_range<true, false>(in, g, counts, table, centroids, offsets, b, e, part, store, outside);
+    else if (!offsets.empty())
+      sweep_range<false, true>(in, g, counts, table, centroids, offsets, b, e, part, store, outside);
+    else
+      sweep_range<false, false>(in, g, counts, table, centroids, offsets, b, e, part, store, outside);
   });
 }
 

@@ -31,10 +31,10 @@ void add_hard_voxel(CvtSums& s, const VoxelTerm& v, std::span<const float> centr
   s.weight[static_cast<std::size_t>(v.own)] += 1.0;
 }
 
-// HEWCVT: the harmonic energy and the weights u_ik² (a boundary voxel adds to the energy only). d2: L
-// floats of scratch.
+// HEWCVT: the harmonic energy and the weights u_ik² (a boundary voxel adds to the energy only). d2, inv:
+// L values of scratch.
 void add_harmonic_voxel(CvtSums& s, const VoxelTerm& v, std::span<const float> centroids, bool boundary,
-                        std::vector<float>& d2) {
+                        std::vector<float>& d2, std::vector<double>& inv) {
   const int L = static_cast<int>(centroids.size());
   int zero = -1;
   for (int k = 0; k < L; ++k) {
@@ -48,12 +48,14 @@ void add_harmonic_voxel(CvtSums& s, const VoxelTerm& v, std::span<const float> c
     s.weight[static_cast<std::size_t>(zero)] += 1.0;
     return;
   }
+  // L + 1 divisions: inv[k] = dist⁻², S = Σ inv, u_k = inv[k] / S.
   double S = 0;
-  for (int k = 0; k < L; ++k) S += 1.0 / double(d2[static_cast<std::size_t>(k)]);
-  s.energy += double(L) / S;
+  for (int k = 0; k < L; ++k) S += inv[static_cast<std::size_t>(k)] = 1.0 / double(d2[static_cast<std::size_t>(k)]);
+  const double rS = 1.0 / S;
+  s.energy += double(L) * rS;
   if (boundary) return;
   for (int k = 0; k < L; ++k) {
-    const double uk = 1.0 / (double(d2[static_cast<std::size_t>(k)]) * S);
+    const double uk = inv[static_cast<std::size_t>(k)] * rS;
     s.weighted_sum[static_cast<std::size_t>(k)] += uk * uk * v.f;
     s.weight[static_cast<std::size_t>(k)] += uk * uk;
   }
@@ -80,6 +82,7 @@ CvtSums cvt_update(SegmentMethod method, const CvtInput& in, IntensityView g, co
           s.weighted_sum.assign(Ls, 0.0);
           s.weight.assign(Ls, 0.0);
           std::vector<float> d2(Ls);
+          std::vector<double> inv(Ls);
           std::vector<uint32_t> cnt(std::max<std::size_t>(Ls, counts ? std::size_t(counts->classes()) : 0), 0u);
           const bool edges = counts && method != SegmentMethod::KMeans;
           for (auto i = static_cast<int64_t>(b); i < static_cast<int64_t>(e); ++i) {
@@ -96,7 +99,7 @@ CvtSums cvt_update(SegmentMethod method, const CvtInput& in, IntensityView g, co
             }
             // A voxel with a ring neighbour outside its own class: partial volume, left out of the centroid sums.
             const bool boundary = interior && v.w != 0.0f && v.m != cnt[std::size_t(v.own)];
-            add_harmonic_voxel(s, v, centroids, boundary, d2);
+            add_harmonic_voxel(s, v, centroids, boundary, d2, inv);
           }
         },
         [&](const CvtSums& p) {  // in chunk order

@@ -11,12 +11,6 @@ Intensities::Intensities(std::size_t n, double max) : codes_(n, 0) {
   inv_step_ = 1.0 / double(step_);
 }
 
-uint16_t Intensities::encode(double v) const {
-  const double q = std::nearbyint(v * inv_step_);
-  if (!(q > 0)) return 0;
-  return q >= kMaxCode ? uint16_t(kMaxCode) : static_cast<uint16_t>(q);
-}
-
 Intensities encode_intensities(std::span<const float> values, double max) {
   Intensities out(values.size(), max);
   for (std::size_t i = 0; i < values.size(); ++i) out.set(i, values[i]);

@@ -7,9 +7,30 @@
 #include <cstring>
 
 
+#include "../core/parallel.h"
+
 namespace hewmesh::segment {
 
 namespace {
+
+// Voxels per chunk of the counting passes (sums of integers: exact in any order).
+constexpr std::size_t kCountChunk = std::size_t{1} << 18;
+
+// The clustered voxels per label (L values) of `labels`.
+std::vector<double> class_counts(const CvtInput& in, std::span<const uint8_t> labels, std::size_t L) {
+  std::vector<double> n(L, 0.0);
+  core::detail::for_fixed_chunks<std::vector<int64_t>>(
+      labels.size(), kCountChunk,
+      [&](std::size_t b, std::size_t e, std::vector<int64_t>& c) {
+        c.assign(256, 0);
+        for (std::size_t i = b; i < e; ++i)
+          if (in.inside[i]) ++c[labels[i]];
+      },
+      [&](const std::vector<int64_t>& c) {
+        for (std::size_t k = 0; k < L; ++k) n[k] += double(c[k]);
+      });
+  return n;
+}
 
 // The tissue classes in centroid order (the masked background left out).
 std::vector<int> tissue_order(std::span<const float> centroids, int background) {
@@ -27,13 +48,28 @@ struct Density {
   std::vector<double> h;
 
   Density(const CvtInput& in, IntensityView g, std::span<const uint8_t> labels, int background) : h(2048, 0.0) {
+    auto tissue = [&](std::size_t i) { return in.inside[i] && int(labels[i]) != background; };
     double mn = 1e300, mx = -1e300;
-    for (std::size_t i = 0; i < labels.size(); ++i)
-      if (in.inside[i] && int(labels[i]) != background) mn = std::min(mn, double(g[i])), mx = std::max(mx, double(g[i]));
+    core::detail::for_fixed_chunks<std::pair<double, double>>(
+        labels.size(), kCountChunk,
+        [&](std::size_t b, std::size_t e, std::pair<double, double>& r) {
+          r = {1e300, -1e300};
+          for (std::size_t i = b; i < e; ++i)
+            if (tissue(i)) r = {std::min(r.first, double(g[i])), std::max(r.second, double(g[i]))};
+        },
+        [&](const std::pair<double, double>& r) { mn = std::min(mn, r.first), mx = std::max(mx, r.second); });
     lo = mn;
     width = mx > mn ? (mx - mn) / double(h.size()) : 1.0;
-    for (std::size_t i = 0; i < labels.size(); ++i)
-      if (in.inside[i] && int(labels[i]) != background) h[bin(g[i])] += 1;
+    core::detail::for_fixed_chunks<std::vector<int64_t>>(
+        labels.size(), kCountChunk,
+        [&](std::size_t b, std::size_t e, std::vector<int64_t>& c) {
+          c.assign(h.size(), 0);
+          for (std::size_t i = b; i < e; ++i)
+            if (tissue(i)) ++c[bin(g[i])];
+        },
+        [&](const std::vector<int64_t>& c) {
+          for (std::size_t k = 0; k < h.size(); ++k) h[k] += double(c[k]);
+        });
   }
   std::size_t bin(double v) const { return std::size_t(std::clamp(int((v - lo) / width), 0, int(h.size()) - 1)); }
   // Voxels per unit intensity within ±half of t, at least 1.
@@ -61,9 +97,7 @@ VolumeAssignment assign_to_volumes(const CvtInput& in, IntensityView g, std::spa
   std::vector<double> shift(m - 1, 0.0);  // threshold shift per boundary (positive: more of the darker side)
   std::span<const uint8_t> now = labels;
   for (int round = 0;; ++round) {
-    std::vector<double> n(L, 0.0);
-    for (std::size_t i = 0; i < now.size(); ++i)
-      if (in.inside[i]) n[now[i]] += 1;
+    const std::vector<double> n = class_counts(in, now, L);
     double target_cum = 0, count_cum = 0, worst = 0;
     std::vector<double> gap(m - 1);
     for (std::size_t r = 0; r + 1 < m; ++r) {
@@ -86,7 +120,13 @@ VolumeAssignment assign_to_volumes(const CvtInput& in, IntensityView g, std::spa
     now = sweep(out.offsets);
     out.rounds = round + 1;
   }
-  for (std::size_t i = 0; i < now.size(); ++i) out.changed += now[i] != before[i];
+  core::detail::for_fixed_chunks<int64_t>(
+      now.size(), kCountChunk,
+      [&](std::size_t b, std::size_t e, int64_t& c) {
+        c = 0;
+        for (std::size_t i = b; i < e; ++i) c += now[i] != before[i];
+      },
+      [&](int64_t c) { out.changed += c; });
   return out;
 }
 

@@ -40,8 +40,12 @@ class Intensities {
   // n zeros, for values in [0, max] (max > 0 and finite; a larger value written is clamped to max).
   Intensities(std::size_t n, double max);
 
-  // The code of v: round(v / step) clamped to [0, 65535] (NaN: 0).
-  uint16_t encode(double v) const;
+  // The code of v: round(v / step) (halves up) clamped to [0, 65535] (NaN: 0).
+  uint16_t encode(double v) const {
+    const double q = v * inv_step_ + 0.5;
+    if (!(q >= 1.0)) return 0;
+    return q >= double(kMaxCode) ? uint16_t(kMaxCode) : static_cast<uint16_t>(q);
+  }
   void set(std::size_t i, double v) { codes_[i] = encode(v); }
   float operator[](std::size_t i) const { return float(codes_[i]) * step_; }
   std::size_t size() const { return codes_.size(); }
