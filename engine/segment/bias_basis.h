@@ -60,6 +60,16 @@ inline double eval_row(const std::vector<double>& r, const Tables& T, int64_t x)
   return s;
 }
 
+// eval_row at every x of the row: out[x] for x < nx (out resized), the same sums in the same order.
+inline void eval_row_all(const std::vector<double>& r, const Tables& T, int64_t nx, std::vector<double>& out) {
+  out.assign(static_cast<std::size_t>(nx), 0.0);
+  for (std::size_t a = 0; a < r.size(); ++a) {
+    const double ra = r[a];
+    const double* p = T.px[a].data();
+    for (std::size_t x = 0; x < out.size(); ++x) out[x] += ra * p[x];
+  }
+}
+
 // Which voxels a fit uses and their log-residuals r_i = log f_i − logc_k, with the per-class weights
 // (1 / variance about the previous field), offsets and outlier bands.
 struct Residuals {

@@ -150,16 +150,17 @@ Intensities correct_bias(const Grid& grid, const BiasField& field, IntensityView
   std::vector<double> log_g(static_cast<std::size_t>(threads), -1e300);
   std::vector<uint16_t> fmax(static_cast<std::size_t>(threads), 0);
   core::detail::parallel_ranges(nz, threads, [&](int64_t z0, int64_t z1, int part) {
-    std::vector<double> r;
+    std::vector<double> r, row;
     double mn = 1e300, mx = -1e300, lg = -1e300;
     uint16_t fm = 0;
     for (int64_t z = z0; z < z1; ++z)
       for (int64_t y = 0; y < ny; ++y) {
         row_coefficients(field, tab, y, z, r);
+        eval_row_all(r, tab, nx, row);
         for (int64_t x = 0; x < nx; ++x) {
           const auto i = static_cast<std::size_t>(x + nx * (y + ny * z));
           if (!inside[i]) continue;
-          const double lb = eval_row(r, tab, x);
+          const double lb = row[static_cast<std::size_t>(x)];
           mn = std::min(mn, lb);
           mx = std::max(mx, lb);
           lg = std::max(lg, log_f[code[i]] - lb);
@@ -181,10 +182,11 @@ Intensities correct_bias(const Grid& grid, const BiasField& field, IntensityView
   Intensities g(f.size(), std::max(f_max, std::min(g_max, kMaxCorrectedRatio * f_max)));
   // Pass 2: g = f / b.
   core::detail::parallel_ranges(nz, threads, [&](int64_t z0, int64_t z1, int) {
-    std::vector<double> r;
+    std::vector<double> r, row;
     for (int64_t z = z0; z < z1; ++z)
       for (int64_t y = 0; y < ny; ++y) {
         row_coefficients(field, tab, y, z, r);
+        eval_row_all(r, tab, nx, row);
         for (int64_t x = 0; x < nx; ++x) {
           const auto i = static_cast<std::size_t>(x + nx * (y + ny * z));
           if (!inside[i] || code[i] == 0) {
@@ -192,7 +194,7 @@ Intensities correct_bias(const Grid& grid, const BiasField& field, IntensityView
             continue;
           }
           // A voxel above the image's minimum stays above it (code ≥ 1): g = 0 exactly where f = 0.
-          g.codes()[i] = std::max<uint16_t>(1, g.encode(double(f[i]) / std::exp(eval_row(r, tab, x))));
+          g.codes()[i] = std::max<uint16_t>(1, g.encode(double(f[i]) / std::exp(row[static_cast<std::size_t>(x)])));
         }
       }
   });

@@ -16,13 +16,14 @@ std::vector<float> edge_weight_table(double lambda, int ring_size) {
 
 namespace {
 
-// The sweep's loop over [b, e), with the edge term (kCounts) and the offsets (kOffsets) decided once
-// per sweep instead of per voxel; the arithmetic is the same either way.
-template <bool kCounts, bool kOffsets, class Store, class Outside>
+// The sweep's loop over [b, e), with the edge term (kCounts), the offsets (kOffsets) and the class count
+// (kL > 0: L = kL, the loop over the classes unrolls; 0: any L) decided once per sweep instead of per
+// voxel; the arithmetic is the same either way.
+template <bool kCounts, bool kOffsets, int kL, class Store, class Outside>
 void sweep_range(const CvtInput& in, IntensityView g, const RingCounts* counts, std::span<const float> table,
                  std::span<const float> centroids, std::span<const float> offsets, int64_t b, int64_t e, int part,
                  Store& store, Outside& outside) {
-  const int L = static_cast<int>(centroids.size());
+  const int L = kL > 0 ? kL : static_cast<int>(centroids.size());
   uint32_t c[256] = {};  // voxel i's counts (0 without)
   float cent[256], off[256];
   for (int k = 0; k < L; ++k) {
@@ -65,14 +66,23 @@ void sweep(const CvtInput& in, IntensityView g, const RingCounts* counts, std::s
   const int64_t n = in.grid.voxel_count();
   HEWMESH_ASSERT(centroids.size() <= 256 && (!counts || counts->classes() <= 256), "sweep: too many classes");
   core::detail::parallel_ranges(n, threads, [&](int64_t b, int64_t e, int part) {
-    if (counts && !offsets.empty())
-      sweep_range<true, true>(in, g, counts, table, centroids, offsets, b, e, part, store, outside);
-    else if (counts)
-      sweep_range<true, false>(in, g, counts, table, centroids, offsets, b, e, part, store, outside);
-    else if (!offsets.empty())
-      sweep_range<false, true>(in, g, counts, table, centroids, offsets, b, e, part, store, outside);
-    else
-      sweep_range<false, false>(in, g, counts, table, centroids, offsets, b, e, part, store, outside);
+    auto run = [&]<int kL>() {
+      if (counts && !offsets.empty())
+        sweep_range<true, true, kL>(in, g, counts, table, centroids, offsets, b, e, part, store, outside);
+      else if (counts)
+        sweep_range<true, false, kL>(in, g, counts, table, centroids, offsets, b, e, part, store, outside);
+      else if (!offsets.empty())
+        sweep_range<false, true, kL>(in, g, counts, table, centroids, offsets, b, e, part, store, outside);
+      else
+        sweep_range<false, false, kL>(in, g, counts, table, centroids, offsets, b, e, part, store, outside);
+    };
+    switch (centroids.size()) {
+      case 2: run.template operator()<2>(); break;
+      case 3: run.template operator()<3>(); break;
+      case 4: run.template operator()<4>(); break;
+      case 5: run.template operator()<5>(); break;
+      default: run.template operator()<0>(); break;
+    }
   });
 }
 

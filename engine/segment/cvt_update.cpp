@@ -31,34 +31,64 @@ void add_hard_voxel(CvtSums& s, const VoxelTerm& v, std::span<const float> centr
   s.weight[static_cast<std::size_t>(v.own)] += 1.0;
 }
 
-// HEWCVT: the harmonic energy and the weights u_ik² (a boundary voxel adds to the energy only). d2, inv:
-// L values of scratch.
-void add_harmonic_voxel(CvtSums& s, const VoxelTerm& v, std::span<const float> centroids, bool boundary,
-                        std::vector<float>& d2, std::vector<double>& inv) {
-  const int L = static_cast<int>(centroids.size());
+// A squared distance at or below this counts as 0 (its inverse would overflow a float).
+constexpr float kZeroDistance2 = 1e-36f;
+
+// HEWCVT's per-voxel terms for L generators, in float as the GPU kernel computes them: the harmonic
+// energy L / S and the weights u_k² = (dist⁻²_k / S)², S = Σ_k dist⁻²_k (L + 1 divisions), added in
+// double in voxel order to energy, sum_f (u_k² f) and sum_w (u_k²). A voxel at distance 0 from a generator
+// (the first such k) adds 0 to the energy and weight 1 there; a boundary voxel adds to the energy only.
+// d2, inv: L floats of scratch.
+inline void add_harmonic_voxel(int L, float f, const float* cent, float w, uint32_t m, const uint32_t* count,
+                               bool boundary, float* d2, float* inv, double& energy, double* sum_f, double* sum_w) {
   int zero = -1;
-  for (int k = 0; k < L; ++k) {
-    const uint32_t notk = v.w != 0.0f ? v.m - v.count[k] : 0u;
-    d2[static_cast<std::size_t>(k)] = cvt_distance2(v.f, centroids[static_cast<std::size_t>(k)], v.w, notk);
-    if (zero < 0 && d2[static_cast<std::size_t>(k)] <= 0.0f) zero = k;
-  }
-  if (zero >= 0) {  // dist = 0: the harmonic energy is 0 and all the membership is on that generator
+  for (int k = 0; k < L; ++k) d2[k] = cvt_distance2(f, cent[k], w, w != 0.0f ? m - count[k] : 0u);
+  for (int k = 0; k < L; ++k)
+    if (zero < 0 && d2[k] <= kZeroDistance2) zero = k;
+  if (zero >= 0) {
     if (boundary) return;
-    s.weighted_sum[static_cast<std::size_t>(zero)] += v.f;
-    s.weight[static_cast<std::size_t>(zero)] += 1.0;
+    sum_f[zero] += f;
+    sum_w[zero] += 1.0;
     return;
   }
-  // L + 1 divisions: inv[k] = dist⁻², S = Σ inv, u_k = inv[k] / S.
-  double S = 0;
-  for (int k = 0; k < L; ++k) S += inv[static_cast<std::size_t>(k)] = 1.0 / double(d2[static_cast<std::size_t>(k)]);
-  const double rS = 1.0 / S;
-  s.energy += double(L) * rS;
+  float S = 0.0f;
+  for (int k = 0; k < L; ++k) S += inv[k] = 1.0f / d2[k];
+  const float rS = 1.0f / S;
+  energy += double(float(L) * rS);
   if (boundary) return;
   for (int k = 0; k < L; ++k) {
-    const double uk = inv[static_cast<std::size_t>(k)] * rS;
-    s.weighted_sum[static_cast<std::size_t>(k)] += uk * uk * v.f;
-    s.weight[static_cast<std::size_t>(k)] += uk * uk;
+    const float uk = inv[k] * rS, u2 = uk * uk;
+    sum_f[k] += double(u2 * f);
+    sum_w[k] += double(u2);
   }
+}
+
+// The HEWCVT sums of the voxels [b, e) into s. kL > 0: L = kL known at compile time (the loops over the
+// classes unroll); 0: any L ≤ 256. The same arithmetic either way.
+template <int kL>
+void harmonic_chunk(const CvtInput& in, IntensityView g, const RingCounts* counts, std::span<const float> table,
+                    std::span<const float> centroids, std::span<const uint8_t> labels, bool interior, std::size_t b,
+                    std::size_t e, CvtSums& s) {
+  const int L = kL > 0 ? kL : static_cast<int>(centroids.size());
+  float cent[256], d2[256], inv[256];
+  double sum_f[256] = {}, sum_w[256] = {}, energy = 0;
+  uint32_t cnt[256] = {};
+  for (int k = 0; k < L; ++k) cent[k] = centroids[static_cast<std::size_t>(k)];
+  for (std::size_t u = b; u < e; ++u) {
+    if (!in.inside[u]) continue;
+    uint32_t m = 0;
+    float w = 0.0f;
+    if (counts) {
+      m = counts->counts_of(static_cast<int64_t>(u), cnt);
+      w = table[m];
+    }
+    // A voxel with a ring neighbour outside its own class: partial volume, left out of the centroid sums.
+    const bool boundary = interior && w != 0.0f && m != cnt[labels[u]];
+    add_harmonic_voxel(L, g[u], cent, w, m, cnt, boundary, d2, inv, energy, sum_f, sum_w);
+  }
+  s.energy = energy;
+  s.weighted_sum.assign(sum_f, sum_f + L);
+  s.weight.assign(sum_w, sum_w + L);
 }
 
 // Voxels per partial sum: fixed, so that the sums (and the segmentation) do not depend on the thread count.
@@ -79,10 +109,19 @@ CvtSums cvt_update(SegmentMethod method, const CvtInput& in, IntensityView g, co
     core::detail::for_fixed_chunks<CvtSums>(
         static_cast<std::size_t>(n), kSumChunk,
         [&](std::size_t b, std::size_t e, CvtSums& s) {
+          if (method == SegmentMethod::HEWCVT) {
+            const RingCounts* c = counts;
+            switch (Ls) {
+              case 2: harmonic_chunk<2>(in, g, c, table, centroids, labels, interior, b, e, s); return;
+              case 3: harmonic_chunk<3>(in, g, c, table, centroids, labels, interior, b, e, s); return;
+              case 4: harmonic_chunk<4>(in, g, c, table, centroids, labels, interior, b, e, s); return;
+              case 5: harmonic_chunk<5>(in, g, c, table, centroids, labels, interior, b, e, s); return;
+              case 6: harmonic_chunk<6>(in, g, c, table, centroids, labels, interior, b, e, s); return;
+              default: harmonic_chunk<0>(in, g, c, table, centroids, labels, interior, b, e, s); return;
+            }
+          }
           s.weighted_sum.assign(Ls, 0.0);
           s.weight.assign(Ls, 0.0);
-          std::vector<float> d2(Ls);
-          std::vector<double> inv(Ls);
           std::vector<uint32_t> cnt(std::max<std::size_t>(Ls, counts ? std::size_t(counts->classes()) : 0), 0u);
           const bool edges = counts && method != SegmentMethod::KMeans;
           for (auto i = static_cast<int64_t>(b); i < static_cast<int64_t>(e); ++i) {
@@ -93,13 +132,7 @@ CvtSums cvt_update(SegmentMethod method, const CvtInput& in, IntensityView g, co
               v.m = counts->counts_of(i, cnt.data());
               v.w = table[v.m];
             }
-            if (method != SegmentMethod::HEWCVT) {
-              add_hard_voxel(s, v, centroids);
-              continue;
-            }
-            // A voxel with a ring neighbour outside its own class: partial volume, left out of the centroid sums.
-            const bool boundary = interior && v.w != 0.0f && v.m != cnt[std::size_t(v.own)];
-            add_harmonic_voxel(s, v, centroids, boundary, d2, inv);
+            add_hard_voxel(s, v, centroids);
           }
         },
         [&](const CvtSums& p) {  // in chunk order

@@ -5,8 +5,9 @@
 //  * EWCVT:   E = Σ_i dist²(g_i, c_{l(i)}) (eq. 1, cvt_assign.h), the same weights.
 //  * HEWCVT:  E = Σ_i L / Σ_k dist⁻²(g_i, c_k) (eq. 2). For a fixed partition its minimiser in c_k is the
 //    weighted mean with w_ik = dist⁻⁴_ik / (Σ_l dist⁻²_il)² = u_ik², u_ik = dist⁻²_ik / Σ_l dist⁻²_il the
-//    harmonic soft membership. A voxel at distance 0 from a generator (the first such k) adds 0 to E and
-//    has u_ik = 1 there, 0 elsewhere (the limit), so dist = 0 is guarded.
+//    harmonic soft membership. A voxel at distance 0 from a generator (the first such k; dist² ≤ 1e-36,
+//    whose inverse would overflow a float) adds 0 to E and has u_ik = 1 there, 0 elsewhere (the limit).
+//    A voxel's terms are computed in float, as the GPU kernel does (L + 1 divisions), and summed in double.
 //
 // Interior centroids (beyond the paper, HEWCVT with ring counts only): a voxel with a ring neighbour
 // outside its own class is partial volume; it adds to E but not to the sums.
@@ -31,9 +32,9 @@ struct CvtSums {
 
 // E(C; U) and the update sums for `method`. g: n intensities; counts: ring counts of `labels` (null, or
 // method k-means: no edge term); table: edge_weight_table for the counts' ring size; centroids: L
-// generators; labels: n class indices of U; interior: see above. Partial sums are kept per thread part
-// (`threads` contiguous parts, 0 = all hardware threads) and added in part order, in double, so the result
-// depends on the thread count in the last bits only.
+// generators; labels: n class indices of U; interior: see above. Partial sums are kept per fixed chunk of
+// voxels and added in chunk order, in double, so the result does not depend on `threads` (0 = all
+// hardware threads).
 CvtSums cvt_update(SegmentMethod method, const CvtInput& in, IntensityView g, const RingCounts* counts,
                    std::span<const float> table, std::span<const float> centroids, std::span<const uint8_t> labels,
                    int threads, bool interior = false);
