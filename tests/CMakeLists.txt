@@ -34,6 +34,14 @@ hewmesh_warnings(test_engine)
 catch_discover_tests(test_engine EXTRA_ARGS -w NoTests TEST_PREFIX "engine: "
   PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${HEWMESH_CATCH_TEST_ENV}")
 
+# The ThreadSanitizer run (tests/sanitize/run_tsan.sh) needs only the engine tests of the project's own
+# threads (the improver's parts and cancellation, the flow's sums at several thread counts): this target
+# has just their files, so the TSan build compiles no other engine test. Not built by default.
+set(HEWMESH_ENGINE_THREAD_TESTS engine/flow/test_flow_arrays.cpp engine/quality/test_improve_tet_mesh.cpp)
+add_executable(test_engine_threads EXCLUDE_FROM_ALL ${HEWMESH_ENGINE_THREAD_TESTS})
+target_link_libraries(test_engine_threads PRIVATE hewmesh_test_main hewmesh::engine)
+target_include_directories(test_engine_threads PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/engine)
+
 file(GLOB HEWMESH_HOST_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/*.cpp)
 add_executable(test_host ${HEWMESH_HOST_TESTS})
 target_link_libraries(test_host PRIVATE hewmesh_test_main hewmesh::host hewmesh::engine)
@@ -60,7 +68,6 @@ endforeach()
 # The interrupt tests time how fast a signal is honoured (within 1 s): they run alone, not beside another
 # test competing for the same cores.
 set_tests_properties("cli: test_interrupts" "cli: test_run_interrupt" PROPERTIES RUN_SERIAL TRUE)
-
 # Python tests: each tests/python/test_*.py under pytest with the module from build/python, compared with
 # the hewmesh command ($HEWMESH_BIN); skipped (77) when the module is not built or pytest is missing.
 file(GLOB HEWMESH_PYTHON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
@@ -90,6 +97,12 @@ foreach(t IN LISTS HEWMESH_PYTHON_TESTS)
     set_tests_properties("python: ${n}" PROPERTIES SKIP_RETURN_CODE 77)
   endif()
 endforeach()
+
+# The longest tests start first (ctest orders by COST where it has no timings of its own yet, as on a
+# fresh CI machine), so that none of them is left running alone at the end of a -j2 run.
+set_tests_properties("cli: test_determinism" PROPERTIES COST 90)
+set_tests_properties("cli: test_determinism_gpu" "cli: test_bad_inputs" "cli: test_segment_head"
+                     "python: test_cli_equal" PROPERTIES COST 25)
 
 # The engine's folder order is enforced at configure time; this shows the check refuses what it must.
 add_test(NAME "build: engine layering" COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/build/test_engine_layers.sh

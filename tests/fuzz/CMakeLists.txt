@@ -38,7 +38,7 @@ add_executable(make_fuzz_seeds make_fuzz_seeds.cpp)
 target_link_libraries(make_fuzz_seeds PRIVATE hewmesh_io_fuzz)
 add_dependencies(hewmesh_fuzz_all make_fuzz_seeds)
 
-# The Zarr v2 / OME-Zarr reader (.zarray/.zattrs JSON and chunk codecs): tests/fuzz/run_fuzz_zarr.sh runs it.
+# The Zarr v2 / OME-Zarr reader (.zarray/.zattrs JSON and chunk codecs): tests/fuzz/run_fuzz.sh runs it with the others.
 target_link_libraries(hewmesh_io_fuzz PUBLIC PkgConfig::BLOSC PkgConfig::ZSTD nlohmann_json::nlohmann_json TBB::tbb)
 add_executable(fuzz_zarr fuzz_zarr.cpp)
 target_compile_options(fuzz_zarr PRIVATE -fsanitize=fuzzer)

@@ -13,18 +13,18 @@ if [[ ! -f $BUILD/CMakeCache.txt ]]; then
     -DHEWMESH_TSAN=ON -DHEWMESH_BUILD_VIEWER=OFF -DHEWMESH_BUILD_BENCH=OFF -DHEWMESH_BUILD_PYTHON=OFF \
     > "$BUILD.configure.log" 2>&1 || { cat "$BUILD.configure.log"; exit 1; }
 fi
-cmake --build "$BUILD" --target test_engine test_pipeline -j"${HEWMESH_TSAN_JOBS:-2}"
+cmake --build "$BUILD" --target test_engine_threads test_pipeline -j"${HEWMESH_TSAN_JOBS:-2}"
 export TSAN_OPTIONS="halt_on_error=1 exitcode=66 second_deadlock_stack=1 ${TSAN_OPTIONS:-}"
 export HEWMESH_CTEST=1 XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
 BIN=$BUILD/bin
 run() {  # run EXE SPEC...: one Catch2 run, timed
   local t0=$SECONDS
-  "$BIN/$1" "${@:2}" --reporter compact || { echo "tsan: $1 ${*:2} failed (exit $?)"; exit 1; }
+  "$BIN/$1" "${@:2}" -w NoTests --reporter compact || { echo "tsan: $1 ${*:2} failed (exit $?)"; exit 1; }
   echo "tsan: $1 ${*:2}: clean in $((SECONDS - t0)) s"
 }
-run test_engine "[parts]"
-run test_engine "the improver reports monotone fractions up to 1*"
-run test_engine "a cancel request stops the improver at the poll that sees it*"
-run test_engine "[determinism]"
+run test_engine_threads "[parts]"
+run test_engine_threads "the improver reports monotone fractions up to 1*"
+run test_engine_threads "a cancel request stops the improver at the poll that sees it*"
+run test_engine_threads "[determinism]"
 run test_pipeline "[pipeline]"
 echo "tsan: clean"
