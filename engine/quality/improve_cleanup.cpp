@@ -9,6 +9,8 @@
 #include <array>
 #include <cmath>
 
+#include <hewmesh/quality/repair_surface_crossings.h>
+
 #include "improve_parts.h"
 
 namespace hewmesh::quality::detail {
@@ -74,7 +76,88 @@ void improve_round(TetMesh& whole, VertexRoles& roles, const std::vector<int32_t
   run_phase(whole, roles, tets_by_job(job, jobs), params, smooth, threads, 3, rep, meter.part(0, 1));
 }
 
+// The tets short of the rescue bounds and of the cleanup targets.
+std::pair<int64_t, int64_t> short_counts(const TetMesh& m, const ImproveTetMeshParams& params) {
+  ImproveTetMeshParams bounds = params;
+  bounds.cleanup_joe_liu = params.rescue_joe_liu;
+  bounds.cleanup_min_dihedral = params.rescue_min_dihedral;
+  bounds.cleanup_max_dihedral = params.rescue_max_dihedral;
+  int64_t past = 0, below = 0;
+  for (std::size_t t = 0; t < m.tets.size(); ++t)
+    if (short_of_targets(m, t, params)) {
+      ++below;
+      past += short_of_targets(m, t, bounds);
+    }
+  return {past, below};
+}
+
 }  // namespace
+
+void cleanup_after_repair(TetMesh& whole, VertexRoles& roles, const std::vector<Eigen::Vector3d>& reference,
+                          const std::vector<Eigen::Vector3d>& before, const ImproveTetMeshParams& params,
+                          const SmoothVerticesParams& smooth, int threads, ImproveTetMeshReport& rep,
+                          const Progress& progress) {
+  core::ProgressMeter meter(progress);
+  std::vector<int32_t> moved;
+  for (std::size_t v = 0; v < before.size() && v < whole.vertices.size(); ++v)
+    if (whole.vertices[v] != before[v]) moved.push_back(static_cast<int32_t>(v));
+  rep.repair_moved_vertices = static_cast<int64_t>(moved.size());
+  if (moved.empty() || params.cleanup_rounds <= 0) return;
+  const auto [past, below] = short_counts(whole, params);
+  rep.repair_short_tets = rep.repair_left_tets = past;
+  if (below == 0) return;
+  // The round runs on a copy of the report and of the mesh, kept only if it is better.
+  const core::Stopwatch t0;
+  ImproveTetMeshReport round = rep;
+  round.cleanup_short_tets.clear();
+  round.cleanup_tets = 0;
+  TetMesh trial = whole;
+  VertexRoles trial_roles = roles;
+  for (int32_t v : moved) trial_roles.role[static_cast<std::size_t>(v)] = VertexRole::Corner;
+  ImproveTetMeshParams once = params;
+  once.cleanup_rounds = 1;
+  once.rescue_deviation_scale = 1;  // the rescue's wider gate was spent before the repair
+  cleanup(trial, trial_roles, once, smooth, threads, round, meter.part(0, 0.8));
+  for (int32_t v : moved) trial_roles.role[static_cast<std::size_t>(v)] = roles.role[static_cast<std::size_t>(v)];
+  meter.check_cancelled();
+  std::vector<uint8_t> touched(trial.vertices.size(), 0);
+  for (std::size_t v = 0; v < trial.vertices.size(); ++v)
+    touched[v] = v >= whole.vertices.size() || trial.vertices[v] != whole.vertices[v];
+  const RepairSurfaceCrossingsReport again = repair_surface_crossings(trial, reference, params.crossings, &touched);
+  const auto [past2, below2] = short_counts(trial, params);
+  const bool better = again.left == 0 && (past2 < past || (past2 == past && below2 < below));
+  rep.repair_cleanup_seconds = t0.seconds();
+  meter.report(1, "cleanup after the crossing repair done");
+  if (!better) return;
+  const double seconds = rep.repair_cleanup_seconds;
+  const RepairSurfaceCrossingsReport first = rep.crossings;
+  std::vector<int64_t> rounds = rep.cleanup_short_tets;
+  rounds.insert(rounds.end(), round.cleanup_short_tets.begin(), round.cleanup_short_tets.end());
+  const int64_t tets = rep.cleanup_tets + round.cleanup_tets;
+  const double cleanup_seconds = rep.cleanup_seconds + round.cleanup_seconds;
+  const int64_t rescue_short = rep.rescue_short_tets, rescue_left = rep.rescue_left_tets;
+  rep = round;
+  rep.cleanup_short_tets = rounds;
+  rep.cleanup_tets = tets;
+  rep.cleanup_seconds = cleanup_seconds;
+  rep.rescue_short_tets = rescue_short;
+  rep.rescue_left_tets = rescue_left;
+  rep.crossings = first;
+  rep.crossings.found += again.found;
+  rep.crossings.inherited = std::max(first.inherited, again.inherited);
+  rep.crossings.rounds += again.rounds;
+  rep.crossings.parted += again.parted;
+  rep.crossings.halved += again.halved;
+  rep.crossings.reverted += again.reverted;
+  rep.crossings.blocked += again.blocked;
+  rep.crossings.seconds += again.seconds;
+  rep.crossings.left = again.left;
+  rep.repair_left_tets = past2;
+  rep.repair_cleanup_kept = true;
+  rep.repair_cleanup_seconds = seconds;
+  whole = std::move(trial);
+  roles = std::move(trial_roles);
+}
 
 void cleanup(TetMesh& whole, VertexRoles& roles, const ImproveTetMeshParams& params, const SmoothVerticesParams& smooth,
              int threads, ImproveTetMeshReport& rep, const Progress& progress) {

@@ -14,9 +14,9 @@
 namespace hewmesh::quality {
 namespace {
 
-// The shares of the progress: the passes (or parts and bands), the cleanup rounds, and the final
-// measurement up to 1.
-constexpr double kPassesEnd = 0.8, kCleanupEnd = 0.95;
+// The shares of the progress: the passes (or parts and bands), the cleanup rounds, the crossing repair's
+// cleanup, and the final measurement up to 1.
+constexpr double kPassesEnd = 0.8, kCleanupEnd = 0.95, kRepairEnd = 0.97;
 
 double mean_edge_length(const TetMesh& m) {
   double sum = 0;
@@ -116,7 +116,14 @@ TetMesh improve_tet_mesh(const TetMesh& input, const ImproveTetMeshParams& param
   TetMesh out = parts > 1 ? improve_parts(input, params, smooth, parts, roles, rep, meter)
                           : improve_whole(input, params, smooth, roles, rep, meter);
   meter.check_cancelled();
-  if (params.repair_crossings) rep.crossings = repair_surface_crossings(out, input.vertices, params.crossings);
+  if (params.repair_crossings) {
+    const std::vector<Eigen::Vector3d> before = out.vertices;
+    rep.crossings = repair_surface_crossings(out, input.vertices, params.crossings);
+    meter.check_cancelled();
+    const int threads = parts <= 1 && params.parts <= 1 ? 1 : detail::improvement_threads(params);
+    detail::cleanup_after_repair(out, roles, input.vertices, before, params, smooth, threads, rep,
+                                 meter.part(kCleanupEnd, kRepairEnd));
+  }
   finish_report(out, roles, params, t0, rep, meter);
   meter.report(1, "done");
   return out;

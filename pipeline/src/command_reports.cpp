@@ -156,6 +156,11 @@ json surface_crossings_json(const quality::RepairSurfaceCrossingsReport& r) {
           {"inherited", r.inherited}, {"tested_faces", r.tested_faces}, {"seconds", r.seconds}};
 }
 
+json after_repair_json(const quality::ImproveTetMeshReport& r) {
+  return {{"moved_vertices", r.repair_moved_vertices}, {"short_tets", r.repair_short_tets},
+          {"left_tets", r.repair_left_tets}, {"kept", r.repair_cleanup_kept}, {"seconds", r.repair_cleanup_seconds}};
+}
+
 std::string tet_intersections_failure(const std::string& what, const core::TetSurfaceIntersectionReport& x) {
   const auto& pr = x.search.pairs.front();
   return fmt::format("{}: {} pairs of surface faces intersect ({} boundary/boundary, {} interface/boundary, {} "

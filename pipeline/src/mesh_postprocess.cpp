@@ -221,6 +221,7 @@ json improve_report_json(const quality::ImproveTetMeshReport& r) {
            {{"short_tets_per_round", r.cleanup_short_tets}, {"tets", r.cleanup_tets}, {"seconds", r.cleanup_seconds},
             {"rescue_short_tets", r.rescue_short_tets}, {"rescue_left_tets", r.rescue_left_tets}}},
           {"surface_crossings", surface_crossings_json(r.crossings)},
+          {"after_crossing_repair", after_repair_json(r)},
           {"improve_seconds", r.seconds}};
 }
 

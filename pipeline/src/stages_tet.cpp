@@ -63,6 +63,7 @@ json improve_json(const quality::ImproveTetMeshReport& r) {
           {"cleanup_short_tets", r.cleanup_short_tets},
           {"cleanup_seconds", r.cleanup_seconds},
           {"surface_crossings", surface_crossings_json(r.crossings)},
+          {"after_crossing_repair", after_repair_json(r)},
           {"seconds", r.seconds}};
 }
 

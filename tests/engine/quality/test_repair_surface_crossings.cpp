@@ -131,3 +131,66 @@ TEST_CASE("a boundary vertex pushed across the gap is moved back until the sheet
     CHECK(same.vertices == in.vertices);
   }
 }
+
+namespace {
+
+// Tets past the improver's rescue bounds (Joe–Liu 0.3, dihedral angles 20°–150°).
+int64_t past_bounds(const TetMesh& m, const ImproveTetMeshParams& p) {
+  int64_t n = 0;
+  for (const auto& t : m.tets) {
+    const auto& a = m.vertices[static_cast<std::size_t>(t[0])];
+    const auto& b = m.vertices[static_cast<std::size_t>(t[1])];
+    const auto& c = m.vertices[static_cast<std::size_t>(t[2])];
+    const auto& d = m.vertices[static_cast<std::size_t>(t[3])];
+    bool bad = core::joe_liu(a, b, c, d) < p.rescue_joe_liu;
+    for (double angle : core::dihedral_angles(a, b, c, d))
+      bad = bad || angle < p.rescue_min_dihedral || angle > p.rescue_max_dihedral;
+    n += bad;
+  }
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("the cleanup after the crossing repair clears tets the repair left past the bounds, without a new crossing",
+          "[quality][improve][intersections]") {
+  // Over seeds of 3 × 8 × 8 blocks across a 0.01 mm gap (the operations cross the sheets on most of them;
+  // seeds whose jitter folds a cube are skipped): wherever the repair moved vertices, the report tells the
+  // tets past the bounds after it and at the end as they are, the cleanup's result is kept only when it
+  // has fewer, and the sheets stay apart. On a few seeds the repair leaves tets past the bounds (4 of the
+  // 35 unfolded ones of these 60 when this was written); the cleanup must clear some (what it is for).
+  const ImproveTetMeshParams p;
+  int cleared = 0, repaired = 0, valid = 0;
+  for (uint64_t seed = 1; seed <= 60; ++seed) {
+    const TetMesh in = two_blocks_across_a_gap(0.01, 0.3, seed, 3, 8);
+    if (!core::check_tet_mesh(in).ok() || crossings(in) > 0) continue;  // a jitter that folded a cube
+    ++valid;
+    ImproveTetMeshReport r;
+    const TetMesh out = improve_tet_mesh(in, p, &r);
+    INFO("seed " << seed << ": crossings found " << r.crossings.found << ", moved " << r.repair_moved_vertices
+                 << ", past the bounds " << r.repair_short_tets << " -> " << r.repair_left_tets
+                 << (r.repair_cleanup_kept ? " (kept)" : ""));
+    const auto check = core::check_tet_mesh(out);
+    INFO(check.summary());
+    CHECK(check.ok());
+    CHECK(crossings(out) == 0);
+    CHECK(r.crossings.left == 0);
+    if (r.crossings.found == 0) {
+      CHECK(r.repair_moved_vertices == 0);
+      continue;
+    }
+    ++repaired;
+    CHECK(r.repair_moved_vertices > 0);
+    CHECK(r.repair_left_tets <= r.repair_short_tets);
+    CHECK(past_bounds(out, p) == r.repair_left_tets);
+    if (r.repair_cleanup_kept) {
+      cleared += r.repair_left_tets < r.repair_short_tets;
+    } else {
+      CHECK(r.repair_left_tets == r.repair_short_tets);
+    }
+  }
+  INFO(valid << " valid inputs, " << repaired << " repaired, " << cleared << " cleared");
+  CHECK(valid >= 30);
+  CHECK(repaired >= valid / 2);
+  CHECK(cleared > 0);
+}

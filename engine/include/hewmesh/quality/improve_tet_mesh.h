@@ -211,7 +211,14 @@ struct ImproveTetMeshReport {
   int64_t cleanup_tets = 0;                    // tets in the cleanup regions (summed over rounds)
   double cleanup_seconds = 0;
   int64_t rescue_short_tets = 0;  // tets short of the rescue bounds after the cleanup rounds (0: no rescue)
-  int64_t rescue_left_tets = 0;   // ... and after the rescue round
+  int64_t rescue_left_tets = 0;   // ... and after the rescue round (before the crossing repair)
+  // The cleanup after the crossing repair (improve_cleanup.h's cleanup_after_repair): the vertices the
+  // repair moved, the tets short of the rescue bounds after the repair and at the end, whether that
+  // cleanup's result was kept (only when better), its wall seconds.
+  int64_t repair_moved_vertices = 0;
+  int64_t repair_short_tets = 0, repair_left_tets = 0;
+  bool repair_cleanup_kept = false;
+  double repair_cleanup_seconds = 0;
   double seconds = 0;
 };
 

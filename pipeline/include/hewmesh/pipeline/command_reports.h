@@ -8,6 +8,7 @@
 #include <hewmesh/core/surface_intersections.h>
 #include <hewmesh/core/tissue_table.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
+#include <hewmesh/quality/improve_tet_mesh.h>
 #include <hewmesh/quality/repair_surface_crossings.h>
 #include <hewmesh/segment/segment.h>
 
@@ -41,6 +42,9 @@ std::string tet_intersections_failure(const std::string& what, const core::TetSu
 // The quality improvement's crossing repair (repair_surface_crossings.h): pairs found and left, moves,
 // seconds (the improve section of hewmesh improve --report and of a run's report.json).
 nlohmann::json surface_crossings_json(const quality::RepairSurfaceCrossingsReport& r);
+// The cleanup after the crossing repair (ImproveTetMeshReport::repair_*): vertices the repair moved, tets
+// past the bounds after the repair and at the end, whether the cleanup's result was kept, seconds.
+nlohmann::json after_repair_json(const quality::ImproveTetMeshReport& r);
 
 // Hex quality: per-material elements and volumes, scaled Jacobian min/mean, condition number max/mean
 // (null when infinite), inverted, the scaled-Jacobian histogram over [0, 1].
