@@ -2,6 +2,7 @@
 #include <hewmesh/error.h>
 #include <hewmesh/segment/head_components.h>
 #include <hewmesh/segment/head_ct.h>
+#include <hewmesh/segment/head_distance.h>
 #include <hewmesh/segment/head_enclosure.h>
 #include <hewmesh/segment/head_mask.h>
 #include <hewmesh/segment/head_tissues.h>
@@ -19,6 +20,7 @@ void check_params(const HeadCtParams& p) {
   if (!(p.bone_hu > p.air_hu)) bad(fmt::format("bone_hu ({}) must be above air_hu ({})", p.bone_hu, p.air_hu));
   if (p.enclosed_directions < 1 || p.enclosed_directions > 26) bad(fmt::format("enclosed_directions must be in [1, 26], got {}", p.enclosed_directions));
   if (!(p.detach_mm >= 0)) bad("detach_mm must be >= 0");
+  if (!(p.wm_min_depth_mm >= 0)) bad("wm_min_depth_mm must be >= 0");
   if (!(p.brain_window_low < p.brain_window_high)) bad("brain_window_low must be below brain_window_high");
   if (!(p.eye_fluid_low < p.eye_fluid_high)) bad("eye_fluid_low must be below eye_fluid_high");
 }
@@ -67,6 +69,23 @@ LabelVolume brain_tissues(const Volume& image, const Mask& icv, const HeadCtPara
   return std::move(res.labels);
 }
 
+// Step 4: WM voxels within depth_mm of the ICV's border go to CSF or GM by the nearer centroid.
+void relabel_rind(const Volume& image, const Mask& icv, double depth_mm, const std::vector<double>& c, HeadLayers& out,
+                  HeadCtReport& r) {
+  if (!(depth_mm > 0) || c.size() < 3) return;
+  Mask outside(icv.size());
+  for (std::size_t i = 0; i < icv.size(); ++i) outside[i] = !icv[i];
+  const std::vector<float> d2 = squared_distance_to(image.grid, outside);
+  const double limit = depth_mm * depth_mm, mid = 0.5 * (c[0] + c[2]);
+  for (std::size_t i = 0; i < icv.size(); ++i) {
+    uint16_t& l = out.labels.data[i];
+    if (l != kHeadWm || !(d2[i] < limit)) continue;
+    const bool gm = image.data[i] >= mid;
+    l = gm ? kHeadGm : kHeadCsf;
+    ++(gm ? r.rind_to_gm : r.rind_to_csf);
+  }
+}
+
 }  // namespace
 
 HeadLayers head_layers_ct(const Volume& image, Mask& head, const HeadCtParams& p, const SegmentParams& intensity,
@@ -106,6 +125,7 @@ HeadLayers head_layers_ct(const Volume& image, Mask& head, const HeadCtParams& p
       out.fluid[i] = smooth.data[i] >= p.eye_fluid_low && smooth.data[i] <= p.eye_fluid_high;
     }
   }
+  relabel_rind(image, icv, p.wm_min_depth_mm, r.brain_centroids, out, r);
   r.rules_seconds += clock.lap();
   return out;
 }

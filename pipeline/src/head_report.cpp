@@ -39,6 +39,8 @@ json ct_json(const segment::HeadCtReport& c) {
           {"icv_voxels", c.icv_voxels},
           {"brain_centroids_hu", c.brain_centroids},
           {"brain_iterations", c.brain_iterations},
+          {"rind_to_csf_voxels", c.rind_to_csf},
+          {"rind_to_gm_voxels", c.rind_to_gm},
           {"seconds", {{"brain", c.brain_seconds}, {"rules", c.rules_seconds}}}};
 }
 

@@ -14,7 +14,12 @@
 //      brain_window_high]: by increasing density CSF, WM, GM (grey matter is the denser in CT) and a
 //      dense class of partial volume with the inner table (and vessels, calcifications), which is
 //      labelled CSF, the tissue lining the skull; no bias field: a CT has no receive-coil shading;
-//   4. outside the ICV: bone is skull, air is air, soft tissue is scalp.
+//   4. the partial-volume rind: a voxel part CSF and part grey matter has the HU of white matter (CSF <
+//      WM < GM), so where the cortex meets the subarachnoid CSF a shell of mixed voxels takes the WM
+//      class all round the brain. White matter lies under the cortex, never within wm_min_depth_mm of
+//      the ICV's border (the inner table): WM voxels there go to CSF or GM, whichever centroid their HU
+//      is nearer (0: off);
+//   5. outside the ICV: bone is skull, air is air, soft tissue is scalp.
 #pragma once
 #include <hewmesh/segment/head_t1.h>
 #include <hewmesh/segment/segment.h>
@@ -34,12 +39,14 @@ struct HeadCtParams {
   double eye_fluid_low = -15;       // HU of the vitreous body on the 1 mm-smoothed image (head_eyes.h)
   double eye_fluid_high = 35;
   double detach_mm = 3;             // the head mask is opened by this ball to cut off a holder; ≥ 0
+  double wm_min_depth_mm = 4;       // step 4; ≥ 0 (0: off)
 };
 
 struct HeadCtReport {
   int64_t bone_voxels = 0, air_voxels = 0, icv_voxels = 0, head_voxels = 0;
   int64_t detached_voxels = 0;           // head-mask voxels cut off with a holder or table
   std::vector<double> brain_centroids;   // CSF, WM, GM, dense in HU
+  int64_t rind_to_csf = 0, rind_to_gm = 0;  // step 4: WM voxels near the inner table relabelled
   int brain_iterations = 0;
   double brain_seconds = 0, rules_seconds = 0;
 };
