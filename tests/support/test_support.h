@@ -8,7 +8,7 @@ namespace hewmesh::test {
 
 // ../shared/data beside the source tree (or $HEWMESH_SHARED_DATA); empty path if absent.
 std::filesystem::path shared_data_dir();
-// A path inside shared data; calls skip() with a clear message if the file is absent.
+// A path inside shared data; empty if the file is absent (then HEWMESH_SKIP with a clear message).
 std::filesystem::path shared_data_file(const std::string& relative);
 // Skip the current test with a message. Under ctest (HEWMESH_CTEST=1) the process exits with 77,
 // which ctest reports as "Skipped"; when the test binary is run by hand it only prints and returns

@@ -100,6 +100,7 @@ TEST_CASE("head CT: a negative white-matter depth is refused", "[segment][head]"
 TEST_CASE("head CT: on the shared head CT no white matter lies within wm_min_depth_mm of the inner table",
           "[segment][head][shared]") {
   const auto f = test::shared_data_file("ct_invesalius_cranium/cranium_ct_256x256x108_int16le.raw.gz");
+  if (f.empty()) HEWMESH_SKIP("../shared/data/ct_invesalius_cranium absent");
   io::ReadOptions o;
   o.raw.dims = std::array<int64_t, 3>{256, 256, 108};
   o.raw.spacing = {0.9570312, 0.9570312, 1.5};
