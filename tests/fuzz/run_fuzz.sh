@@ -59,7 +59,8 @@ fuzz_one() {
 }
 # libFuzzer runs on one thread: JOBS fuzzers at a time (default 2) keep the cores busy, each for its full time.
 JOBS=${HEWMESH_FUZZ_JOBS:-2}
-names=(nifti nrrd metaimage raw vtu msh medit abaqus zarr)
+# The longest first, so that the two at a time end together.
+names=(zarr vtu msh medit abaqus nifti nrrd metaimage raw)
 for f in "${names[@]}"; do
   seconds=$SECONDS_EACH extra=()
   case $f in vtu|msh|medit|abaqus|zarr) seconds=$MESH_SECONDS ;; esac

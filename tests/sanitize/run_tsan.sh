@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# ThreadSanitizer build of the engine and pipeline tests (gcc -fsanitize=thread, -O1) in BUILD_DIR, and a
+# ThreadSanitizer build of the engine and pipeline tests (gcc -fsanitize=thread, -O1, -g1: line tables for
+# the reports, a quarter less to compile than -g) in BUILD_DIR, and a
 # run of the tests that exercise the project's own threads: the improver's parts and its cancellation on
 # every part's thread, the flow's sums at 1, 2 and 4 threads, the pipeline (the hex stage on its own thread
 # beside the tet stages, the background writers). Any report fails the run (halt_on_error, exit 66).
@@ -9,7 +10,7 @@ set -euo pipefail
 BUILD=${1:?usage: run_tsan.sh BUILD_DIR}
 SRC=$(cd "$(dirname "$0")/../.." && pwd)
 if [[ ! -f $BUILD/CMakeCache.txt ]]; then
-  cmake -S "$SRC" -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+  cmake -S "$SRC" -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
     -DHEWMESH_TSAN=ON -DHEWMESH_BUILD_VIEWER=OFF -DHEWMESH_BUILD_BENCH=OFF -DHEWMESH_BUILD_PYTHON=OFF \
     > "$BUILD.configure.log" 2>&1 || { cat "$BUILD.configure.log"; exit 1; }
 fi
