@@ -24,6 +24,7 @@
 #include <hewmesh/segment/head_topology.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
 #include <hewmesh/mesh/dual_contour_tet_adaptive.h>
+#include <hewmesh/mesh/tet_mesh_size.h>
 #include <hewmesh/mesh/material_surfaces.h>
 #include <hewmesh/core/surface_intersections.h>
 #include <hewmesh/core/tet_quality.h>
@@ -35,6 +36,8 @@
 
 #include <fmt/format.h>
 
+#include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <stdexcept>
 #include <string>
@@ -68,6 +71,7 @@ struct MeshArgs {
   FlowOptions flow;             // --flow (default none here), --steps, --dt: GHO smoothing after meshing
   std::string improve = "off";  // tets: quality improvement after the smoothing
   int step = 1;                 // --step: mesh the labels downsampled by this factor (volumes against the input's voxels)
+  std::string memory_limit;     // --memory-limit: bytes the uniform tet mesh may hold (empty: the machine's available memory)
   bool head = false;            // --head: the labels are a head model's tissues (segment/head_tissues.h)
   TissueOptions tissues;        // --tissues, --prob, --tags, ...
 };
@@ -98,6 +102,51 @@ LabelVolume input_labels(const MeshArgs& a, core::TissueTable& table, json& repo
 
 // What the report and messages call the input.
 std::string input_name(const MeshArgs& a) { return a.in.empty() ? "--prob " + a.tissues.prob : a.in; }
+
+// --memory-limit SIZE: bytes, or a number with K, M, G or T (powers of 1024; a trailing B or iB allowed).
+uint64_t parse_memory_size(const std::string& text) {
+  std::size_t end = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &end);
+  } catch (const std::exception&) {
+    end = 0;
+  }
+  std::string unit = text.substr(end);
+  for (char& c : unit) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  if (unit.size() > 1 && unit.back() == 'B') unit.pop_back();
+  if (unit.size() > 1 && unit.back() == 'I') unit.pop_back();
+  const std::string units = "KMGT";
+  const std::size_t u = unit.empty() || unit == "B" ? std::string::npos : units.find(unit);
+  if (end == 0 || !(v > 0) || !std::isfinite(v) || (!unit.empty() && unit != "B" && (unit.size() != 1 || u == std::string::npos)))
+    fail(ErrorKind::InvalidInput, "--memory-limit " + text + ": expected a size such as 6G, 512M or 1000000000");
+  const double bytes = v * (u == std::string::npos ? 1.0 : std::pow(1024.0, static_cast<double>(u + 1)));
+  if (bytes >= 1.8e19) fail(ErrorKind::InvalidInput, "--memory-limit " + text + ": too large");
+  return static_cast<uint64_t>(bytes);
+}
+
+// Refuses, before any tet is made, a uniform tet mesh whose estimated size (mesh/tet_mesh_size.h) times
+// the bytes it holds per tet is more than the memory allowed, with the step that would fit.
+void require_mesh_fits(const MeshArgs& a, const LabelVolume& labels) {
+  const mesh::TetMeshSize size = mesh::estimate_tet_mesh_size(labels, a.dc.mesh_background);
+  const bool post = a.improve == "on" || a.flow.flow != "none";
+  const double per_tet = post ? mesh::kMeshImprovedBytesPerTet : mesh::kMeshBytesPerTet;
+  const double need = static_cast<double>(size.tets) * per_tet;
+  const uint64_t limit = a.memory_limit.empty() ? io::available_memory() : parse_memory_size(a.memory_limit);
+  if (limit == 0 || need <= static_cast<double>(limit)) return;
+  // Tets scale between the area (interfaces) and the volume of the cells: a step that fits by the area rule.
+  const int fits = static_cast<int>(std::ceil(a.step * std::sqrt(need / static_cast<double>(limit))));
+  const auto bytes = [](double b) {
+    return b >= 1024.0 * 1024 * 1024 ? fmt::format("{:.1f} GB", b / (1024.0 * 1024 * 1024)) : fmt::format("{:.0f} MB", b / (1024.0 * 1024));
+  };
+  fail(ErrorKind::Unsupported,
+       fmt::format("{}: the tet mesh at --step {} would have about {:.1f} M tets, {} at {:.0f} bytes per tet{}, more than "
+                   "the {} {}; mesh with --step {} or more, or --adaptive",
+                   input_name(a), a.step, static_cast<double>(size.tets) / 1e6, bytes(need), per_tet,
+                   post ? " with the flow or the improvement" : "", bytes(static_cast<double>(limit)),
+                   a.memory_limit.empty() ? "of memory this machine has available" : "that --memory-limit allows",
+                   std::max(a.step + 1, fits)));
+}
 
 void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   check_flow_options(a.flow);
@@ -132,6 +181,7 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   if (!a.size.empty()) adaptive.size = mesh::parse_tissue_sizes(a.size, table.empty() && a.head ? pipeline::head_tissue_table() : table);
   const LabelVolume input = input_labels(a, table, tissue_report);
   const LabelVolume labels = grid_labels(a, input);
+  if (!a.adaptive) require_mesh_fits(a, labels);
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
   mesh::DualContourTetReport dc;
   TetMesh m;
@@ -394,6 +444,10 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
                   "reported against the input's voxels; 1 = full resolution")
       ->check(CLI::Range(1, 16))
       ->capture_default_str();
+  cmd->add_option("--memory-limit", a->memory_limit,
+                  "the memory a uniform tet mesh may use (bytes, or with K, M, G, T): a mesh estimated past it (80 bytes per tet, "
+                  "300 with --flow or --improve) is refused before it is made, with the --step that fits; default: the "
+                  "machine's available memory");
   add_flow_options(cmd, a->flow, "none");
   cmd->add_option("--improve", a->improve, "tet: quality improvement after the smoothing (as hewmesh improve): on | off")
       ->check(CLI::IsMember({"on", "off"}))
