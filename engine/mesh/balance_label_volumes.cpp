@@ -26,6 +26,17 @@ struct Candidate {
   }
 };
 
+// "Coarse voxel `cell` could go to link's `to` by a push": fewest blockers first (each adds a cell to the
+// pushed layer), then as Candidate.
+struct PushCandidate {
+  int blockers;
+  Candidate c;
+  bool operator<(const PushCandidate& o) const {  // the greatest is on top
+    if (blockers != o.blockers) return blockers > o.blockers;
+    return c < o.c;
+  }
+};
+
 class Balancer {
  public:
   Balancer(LabelVolume& coarse, const LabelVolume& fine, const std::array<int, 3>& steps, const BalanceLabelVolumesParams& p)
@@ -81,7 +92,8 @@ class Balancer {
     for (int64_t x = 0; x < static_cast<int64_t>(c_.data.size()); ++x) push_from(x);
   }
 
-  // Moves volume until no label is short by more than half a coarse voxel that a valid chain reaches.
+  // Moves volume until no label is short by more than half a coarse voxel that a valid chain or a push
+  // (push() below) reaches.
   std::vector<uint16_t> run() {
     std::vector<uint8_t> stuck(n_, 0);
     const int64_t cap = 4 * static_cast<int64_t>(c_.data.size()) + 16;
@@ -94,28 +106,10 @@ class Balancer {
         for (uint16_t l : present_)
           if (l != *p_.sink && 2 * excess[l] > cube) want = *p_.sink;
       if (want == n_) break;
-      // Breadth-first back along links "from gives to" to the nearest label with more than half a voxel
-      // too much; a link counts only while it has a valid candidate.
-      std::vector<int> via(n_, -1);
-      std::vector<uint8_t> seen(n_, 0);
-      std::vector<std::size_t> front{want}, next;
-      seen[want] = 1;
-      std::size_t giver = n_;
-      while (!front.empty() && giver == n_) {
-        next.clear();
-        for (std::size_t to : front)
-          for (std::size_t i = 0; i < present_.size() && giver == n_; ++i) {
-            const std::size_t from = present_[i];
-            if (seen[from] || !has_valid(from, to)) continue;
-            seen[from] = 1;
-            via[from] = static_cast<int>(to);
-            if (2 * excess[from] > cube) giver = from;
-            next.push_back(from);
-          }
-        std::swap(front, next);
-      }
+      std::vector<int> via;
+      const std::size_t giver = find_chain(want, via);
       if (giver == n_) {
-        stuck[want] = 1;
+        if (want == p_.sink || !push(want)) stuck[want] = 1;
         continue;
       }
       // One flip per link, from the giver towards `want`; a link whose candidates a flip before it
@@ -135,6 +129,8 @@ class Balancer {
     return out;
   }
 
+  int64_t pushes = 0;
+
  private:
   LabelVolume& c_;
   const BalanceLabelVolumesParams& p_;
@@ -147,6 +143,8 @@ class Balancer {
   std::vector<std::pair<uint16_t, int32_t>> votes_;       // (label, fine voxels) per coarse voxel
   std::vector<std::array<int64_t, 3>> offsets_;           // the rule's neighbourhood
   std::map<std::pair<std::size_t, std::size_t>, std::priority_queue<Candidate>> queues_;
+  // Candidates that touch `to` enough but break a rule as `to` (push() tries them).
+  std::map<std::pair<std::size_t, std::size_t>, std::priority_queue<PushCandidate>> blocked_;
 
   std::priority_queue<Candidate>& queue(std::size_t from, std::size_t to) { return queues_[{from, to}]; }
 
@@ -253,7 +251,7 @@ class Balancer {
   }
 
   // Candidates of `cell` towards each label of its face neighbours.
-  void push_from(int64_t cell) {
+  void push_from(int64_t cell, bool blocked_only = false) {
     const uint16_t a = c_.data[static_cast<std::size_t>(cell)];
     const auto q = coords(cell);
     uint16_t done[6];
@@ -265,9 +263,102 @@ class Balancer {
         const uint16_t b = c_.data[static_cast<std::size_t>(cell + sgn * stride_[sa])];
         if (b == a || std::find(done, done + nd, b) != done + nd) continue;
         done[nd++] = b;
-        if (support(cell, b) < kMinSupport || !allowed(cell, b)) continue;  // may become valid later: flip() pushes the neighbourhood again
-        queue(a, b).push({int64_t{votes(cell, b)} - votes(cell, a), support(cell, b), cell});
+        if (support(cell, b) < kMinSupport) continue;  // may become valid later: flip() pushes the neighbourhood again
+        const Candidate cand{int64_t{votes(cell, b)} - votes(cell, a), support(cell, b), cell};
+        if (allowed(cell, b)) {
+          if (!blocked_only) queue(a, b).push(cand);
+        } else if (blockers(cell, a, b, scratch_)) {
+          blocked_[{a, b}].push({static_cast<int>(scratch_.size()), cand});
+        }
       }
+  }
+
+  // Breadth-first back along links "from gives to" from `want` to the nearest label with more than half a
+  // voxel too much (returned; n_ if none); a link counts only while it has a valid candidate. via[l]: the
+  // label l gives to on the way.
+  std::size_t find_chain(std::size_t want, std::vector<int>& via) {
+    via.assign(n_, -1);
+    std::vector<uint8_t> seen(n_, 0);
+    std::vector<std::size_t> front{want}, next;
+    seen[want] = 1;
+    while (!front.empty()) {
+      next.clear();
+      for (std::size_t to : front)
+        for (uint16_t from : present_) {
+          if (seen[from] || !has_valid(from, to)) continue;
+          seen[from] = 1;
+          via[from] = static_cast<int>(to);
+          if (2 * excess[from] > cube) return from;
+          next.push_back(from);
+        }
+      std::swap(front, next);
+    }
+    return n_;
+  }
+
+  // The cells of c's rule neighbourhood that forbid it label `to` (false if the grid's outside does, or
+  // one of them cannot take c's own label `from` itself under the rules, or is labelled `to`).
+  bool blockers(int64_t cell, uint16_t from, uint16_t to, std::vector<int64_t>& out) const {
+    out.clear();
+    const auto q = coords(cell);
+    const std::size_t k = present_.size();
+    for (const auto& o : offsets_) {
+      const int64_t x = q[0] + o[0], y = q[1] + o[1], z = q[2] + o[2];
+      if (!c_.grid.contains(x, y, z)) {
+        if (p_.outside && forbidden_[static_cast<std::size_t>(slot_[to]) * k + static_cast<std::size_t>(slot_[*p_.outside])]) return false;
+        continue;
+      }
+      const int64_t n = c_.grid.index(x, y, z);
+      const uint16_t other = c_.data[static_cast<std::size_t>(n)];
+      if (!forbidden_[static_cast<std::size_t>(slot_[to]) * k + static_cast<std::size_t>(slot_[other])]) continue;
+      if (other == to || (p_.sink && other == *p_.sink) || !allowed(n, from)) return false;
+      out.push_back(n);
+    }
+    return !out.empty();
+  }
+
+  // A push, for `want` short with no chain to a giver: a cell c of a label `from` that touches `want`
+  // (two face neighbours or more, as for a flip) may not become `want` only because of neighbours of a
+  // third label k (a one-cell CSF shell between grey matter and skull: grey matter may not touch the
+  // skull); those neighbours take c's label (the shell moves outwards by a cell) and c becomes `want`. It
+  // is taken only if every blocker may take `from` under the rules, none is the sink, and each blocker
+  // label has the volume to give or a chain to a giver (the skull gets its cells back from the scalp, the
+  // scalp from the background), so pushes never move a shortfall somewhere it cannot be made up. Best
+  // candidate first, as for flips; returns whether one was made.
+  bool push(std::size_t want) {
+    if (!pushing_) {  // from now on flips queue push candidates two cells away too; those made so far, again
+      pushing_ = true;
+      for (int64_t x = 0; x < static_cast<int64_t>(c_.data.size()); ++x) push_from(x, true);
+    }
+    std::vector<int64_t> b;
+    std::vector<int> via;
+    for (uint16_t from : present_) {
+      auto it = blocked_.find({from, want});
+      if (it == blocked_.end()) continue;
+      auto& q = it->second;
+      while (!q.empty()) {
+        const PushCandidate top = q.top();
+        const int64_t cell = top.c.cell;
+        q.pop();
+        if (c_.data[static_cast<std::size_t>(cell)] != from || support(cell, static_cast<uint16_t>(want)) < kMinSupport) continue;
+        if (!blockers(cell, from, static_cast<uint16_t>(want), b)) continue;
+        if (static_cast<int>(b.size()) != top.blockers) {  // its neighbourhood changed since: queued again as it is now
+          q.push({static_cast<int>(b.size()), top.c});
+          continue;
+        }
+        std::map<uint16_t, int64_t> taken;
+        for (int64_t n : b) taken[c_.data[static_cast<std::size_t>(n)]] += cube;
+        bool ok = true;
+        for (const auto& [l, v] : taken)
+          ok = ok && (2 * (excess[l] - v) > -cube || find_chain(l, via) != n_);
+        if (!ok) continue;
+        for (int64_t n : b) flip(n, from);
+        flip(cell, static_cast<uint16_t>(want));
+        ++pushes;
+        return true;
+      }
+    }
+    return false;
   }
 
   void flip(int64_t cell, uint16_t to) {
@@ -285,7 +376,17 @@ class Balancer {
         for (int64_t dx = -1; dx <= 1; ++dx)
           if ((dx || dy || dz) && c_.grid.contains(q[0] + dx, q[1] + dy, q[2] + dz))
             push_from(c_.grid.index(q[0] + dx, q[1] + dy, q[2] + dz));
+    // A push's blockers are c's neighbours and must keep the rules with c's label: it depends on the
+    // cells two away (only when some push was tried: the plain balance is unchanged by pushes).
+    if (!pushing_) return;
+    for (int64_t dz = -2; dz <= 2; ++dz)
+      for (int64_t dy = -2; dy <= 2; ++dy)
+        for (int64_t dx = -2; dx <= 2; ++dx)
+          if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) == 2 && c_.grid.contains(q[0] + dx, q[1] + dy, q[2] + dz))
+            push_from(c_.grid.index(q[0] + dx, q[1] + dy, q[2] + dz), true);
   }
+  bool pushing_ = false;
+  std::vector<int64_t> scratch_;
 };
 
 }  // namespace
@@ -300,6 +401,7 @@ BalanceLabelVolumesReport balance_label_volumes(LabelVolume& coarse, const Label
   b.seed();
   r.short_labels = b.run();
   r.flips = b.flips;
+  r.pushes = b.pushes;
   r.unsupported = b.unsupported;
   r.agreement_after = b.agreement();
   const double voxel = fine.grid.spacing[0] * fine.grid.spacing[1] * fine.grid.spacing[2];

@@ -78,6 +78,7 @@ json balance_json(const mesh::BalanceLabelVolumesReport& r) {
                        {"before_mm3", t.before}, {"after_mm3", t.after}});
   for (uint16_t l : r.short_labels) left.push_back(material_name(l));
   return {{"flips", r.flips},
+          {"pushes", r.pushes},
           {"unsupported", r.unsupported},
           {"worst_before_percent", r.worst_before_percent},
           {"worst_after_percent", r.worst_after_percent},

@@ -60,7 +60,10 @@ assert r["parameters"]["head"] == "closed"
 # The meshing grid (6 mm cells on this 2 mm head) after the rules, balanced back towards the labels'
 # volumes; the meshes are made of that grid.
 b = r["stages"]["mesh_grid"]["volume_balance"]
-assert b["flips"] > 0 and b["worst_after_percent"] < b["worst_before_percent"], b
+# The tissues' misplaced volume falls (a push can leave one tissue a little further off: here the CSF,
+# whose one-cell shell is more than twice its voxels, gains a few cells while grey matter gets many back).
+miss = lambda k: sum(abs(t[k] - t["source_mm3"]) for t in b["tissues"] if t["label"] != 0)
+assert b["flips"] > 0 and miss("after_mm3") < miss("before_mm3"), b
 after = {t["label"]: t["after_mm3"] for t in b["tissues"]}
 for lab, m in r["stages"]["final_tet"]["materials"].items():
     assert abs(m["grid_voxel_volume"] - after[int(lab)]) <= 1e-9 * after[int(lab)], (lab, m, after)

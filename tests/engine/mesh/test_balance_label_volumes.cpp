@@ -20,7 +20,7 @@ namespace {
 // direction, as a real head's do) with a 5 mm scalp, a skull of 3–6 mm, a CSF layer of 1.5–8.5 mm (by
 // default), a folded GM ribbon and two ventricles: skull and CSF are mostly thinner than two of the 3 mm
 // cells it is meshed on.
-LabelVolume thin_layered_head(double csf_mean = 5, double csf_swing = 3.5) {
+LabelVolume thin_layered_head(double csf_mean = 5, double csf_swing = 3.5, double skull_mean = 4.5, double skull_swing = 1.5) {
   const std::array<int64_t, 3> n{97, 103, 92};
   LabelVolume l(Grid::axis_aligned(n, {1, 1, 1}), kHeadBackground);
   const double cx = 48.3, cy = 51.1, cz = 45.7;
@@ -35,7 +35,7 @@ LabelVolume thin_layered_head(double csf_mean = 5, double csf_swing = 3.5) {
         const double R = 44 + wob;
         uint16_t v = kHeadBackground;
         if (r < R) v = kHeadScalp;
-        const double skull = 4.5 + 1.5 * std::cos(3 * th + ph), csf = csf_mean + csf_swing * std::sin(2 * th) * std::sin(ph);
+        const double skull = skull_mean + skull_swing * std::cos(3 * th + ph), csf = csf_mean + csf_swing * std::sin(2 * th) * std::sin(ph);
         if (r < R - 5) v = kHeadSkull;
         if (r < R - 5 - skull) v = kHeadCsf;
         if (r < R - 5 - skull - csf) v = kHeadGm;
@@ -154,16 +154,52 @@ TEST_CASE("balancing with openings allowed keeps the smaller rule set, and with 
     if (l != kHeadBackground) CHECK(std::abs(fv.at(l) - v) <= 13.5 + 1e-9);  // background keeps the border's extra
 }
 
-TEST_CASE("a CSF layer thinner than a cell everywhere cannot be balanced: the rules win, the report names the "
-          "tissue left short", "[balance]") {
-  const LabelVolume fine = thin_layered_head(2, 0.5);  // 1.5–2.5 mm all round: one 3 mm cell is the least
+TEST_CASE("a CSF layer thinner than a cell everywhere: pushes move the skull out, GM gets its volume back", "[balance]") {
+  // 1.5–2.5 mm of CSF all round under a 6.5–9.5 mm skull: the rules' one-cell CSF shell is taken from grey
+  // matter, and no CSF cell may turn grey (each touches the skull), so no chain reaches grey matter;
+  // pushes move the shell out into the skull, which takes its volume back from the scalp and the
+  // background. The CSF keeps the shell's volume (one cell is the least the rules allow).
+  const LabelVolume fine = thin_layered_head(2, 0.5, 8, 1.5);
+  const std::array<int, 3> steps{3, 3, 3};
+  LabelVolume grid = mesh::downsample_labels(fine, steps);
+  enforce_head_topology(grid);
+  const auto r = mesh::balance_label_volumes(grid, fine, steps, head_rules(true));
+  CHECK(violations(grid, true) == 0);
+  CHECK(r.pushes > 0);
+  CHECK(r.short_labels.empty());
+  for (const auto& t : r.labels) {
+    CAPTURE(t.label, t.source_volume, t.before, t.after);
+    if (t.label == kHeadGm) CHECK(t.before < 0.5 * t.source_volume);  // what the shell cost (else nothing was tested)
+    if (t.label == kHeadCsf) CHECK(t.after > t.source_volume);
+    else if (t.label != kHeadBackground) CHECK(std::abs(t.after - t.source_volume) <= 13.5 + 1e-9);
+  }
+  // Every layer outside grey matter moved out by about a cell: the fine voxels in a coarse voxel of their
+  // own label drop by 4–5 points here (a real CT's grid gains: the volume it takes back is GM's own).
+  CHECK(r.agreement_after > r.agreement_before - 0.05);
+
+  SECTION("under a skull of 3–6 mm (one cell thick in places) pushes still give grey matter part of it back") {
+    const LabelVolume thin = thin_layered_head(2, 0.5);
+    LabelVolume g2 = mesh::downsample_labels(thin, steps);
+    enforce_head_topology(g2);
+    const auto r2 = mesh::balance_label_volumes(g2, thin, steps, head_rules(true));
+    CHECK(violations(g2, true) == 0);
+    CHECK(r2.pushes > 0);
+    for (const auto& t : r2.labels)
+      if (t.label == kHeadGm) CHECK(t.after > t.before + 100 * 27);
+  }
+}
+
+TEST_CASE("thin CSF under a skull one cell thick: the rules win, the report names GM left short", "[balance]") {
+  // Skull 1.5–2.5 mm: each skull cell next to the CSF shell also touches the scalp, so it may not become
+  // CSF, and no push is possible.
+  const LabelVolume fine = thin_layered_head(2, 0.5, 2, 0.5);
   const std::array<int, 3> steps{3, 3, 3};
   LabelVolume grid = mesh::downsample_labels(fine, steps);
   enforce_head_topology(grid);
   const auto r = mesh::balance_label_volumes(grid, fine, steps, head_rules(true));
   CHECK(violations(grid, true) == 0);
   CHECK(std::find(r.short_labels.begin(), r.short_labels.end(), kHeadGm) != r.short_labels.end());
-  CHECK(r.worst_after_percent > 10);
+  CHECK(r.worst_after_percent > 5);
   CHECK(r.worst_after_percent < r.worst_before_percent);
 }
 

@@ -15,11 +15,17 @@
 // tet improver cannot clear), the most votes for b less those for a first, then the most face
 // neighbours b, then the lowest index. A candidate is valid only if, relabelled b, it has no forbidden pair with any
 // neighbour (faces, or faces, edges and corners with Full connectivity; voxels past the grid's border
-// count as `outside` when that is set). So the rules that held still hold. Labels no valid chain reaches
-// stay short (the report says so). A coarse voxel counts whole, also where a partial block at the far
-// border reaches past the fine grid (the mesh covers it whole): the volumes aimed at are the fine labels'
-// own, so the border's extra volume is taken off elsewhere. Deterministic; single-threaded (a 3 mm grid
-// of a 1 mm head balances in about 0.1 s).
+// count as `outside` when that is set). So the rules that held still hold. A label no valid chain reaches
+// gets a push: a cell c touching it would be valid but for neighbours of a third label (grey matter short
+// behind a CSF shell one cell thick: a CSF cell may not turn grey where it touches the skull), so those
+// neighbours take c's label and c the short one; the shell moves out by a cell, and the third label is
+// made up along its own chains (skull from scalp, scalp from the background's extra at the border). A
+// push needs every blocker to keep the rules with c's label and each blocker label to have the volume
+// or a chain to a giver. Labels neither reaches stay short (the report says so). A coarse voxel counts
+// whole, also where a partial block at the far border reaches past the fine grid (the mesh covers it
+// whole): the volumes aimed at are the fine labels' own, so the border's extra volume is taken off
+// elsewhere. Deterministic; single-threaded (a 3 mm grid
+// of a 1 mm head balances in about 0.1 s; the head CT, with 3,400 pushes, in 0.5 s).
 #pragma once
 #include <hewmesh/core/material_contacts.h>
 #include <hewmesh/volume.h>
@@ -49,7 +55,8 @@ struct BalancedLabel {
 };
 
 struct BalanceLabelVolumesReport {
-  int64_t flips = 0;            // coarse voxels relabelled
+  int64_t flips = 0;            // coarse voxels relabelled (pushes included)
+  int64_t pushes = 0;           // pushes made (each flips a cell and its blockers)
   int64_t unsupported = 0;      // of them, given a label none of their block's source voxels has
   std::vector<BalancedLabel> labels;  // every label of either grid, ascending
   std::vector<uint16_t> short_labels;  // labels left short by more than half a coarse voxel (no valid chain), not the sink
