@@ -35,7 +35,8 @@ HexMesh mesh_hex_on_grid(const PipelineParams& p, const LabelVolume& labels, con
   flow::SmoothHexInterfacesParams sp;
   sp.flow.flow = p.flow;
   sp.flow.steps = p.flow_steps;
-  if (p.segmentation_volumes && p.head && p.mesh_step > 1) sp.flow.target_volumes = source_volume_targets(labels, mesh_labels, p.segmentation_volume_max_change);
+  // Targets where the meshing grid is coarser than the labels (mesh_step > 1).
+  if (p.segmentation_volumes && p.head && mesh_labels.grid.dims != labels.grid.dims) sp.flow.target_volumes = source_volume_targets(labels, mesh_labels, p.segmentation_volume_max_change);
   if (p.adaptive) {
     mesh::MeshHexOctreeParams op;
     op.hex = hp;

@@ -44,8 +44,8 @@ void validate(const PipelineParams& p, bool image_given) {
   if (!p.tet && !p.hex) fail(ErrorKind::InvalidInput, "no mesh to make: expected tet, hex or both");
   mesh_files(p, "check");
   if (p.classes < 2 || p.classes > 255) fail(ErrorKind::InvalidInput, "--classes must be in 2..255");
-  if (p.mesh_step < 1 || p.mesh_step > 16)
-    fail(ErrorKind::InvalidInput, fmt::format("mesh step must be in 1..16, got {}", p.mesh_step));
+  if (p.mesh_step < 0 || p.mesh_step > 16)
+    fail(ErrorKind::InvalidInput, fmt::format("mesh step must be in 1..16 (0: auto), got {}", p.mesh_step));
   if (p.flow_steps < 0) fail(ErrorKind::InvalidInput, fmt::format("smoothing steps must be at least 0, got {}", p.flow_steps));
   if (p.max_iterations < 1) fail(ErrorKind::InvalidInput, fmt::format("--max-iter must be at least 1, got {}", p.max_iterations));
   if (p.labels_from.given() && p.from != ResumeFrom::Mesh)
@@ -77,7 +77,7 @@ json parameters_json(const PipelineParams& p) {
             {"steps", p.flow_steps},
             {"improve", p.improve ? "on" : "off"},
             {"pillow", p.pillow ? "on" : "off"},
-            {"mesh_step", p.mesh_step},
+            {"mesh_step", p.mesh_step > 0 ? json(p.mesh_step) : json("auto")},
             {"adaptive", p.adaptive},
             {"tissues", p.tissues ? json(p.tissues->source) : json()},
             {"tags", p.tags == io::MeshTags::SimNIBS ? "simnibs" : "labels"},
@@ -186,6 +186,14 @@ void run(const PipelineParams& params, Volume* image, PipelineReport* report, co
 
 }  // namespace
 }  // namespace detail
+
+int resolve_mesh_step(const PipelineParams& p, const Grid& g) {
+  if (p.mesh_step > 0) return p.mesh_step;
+  if (!p.head) return 3;
+  const double finest = std::min({g.spacing[0], g.spacing[1], g.spacing[2]});
+  if (!(finest > 0)) return 3;
+  return static_cast<int>(std::clamp(std::lround(kHeadMeshCellMm / finest), 1L, 16L));
+}
 
 void run_pipeline(const PipelineParams& params, PipelineReport* report, const PipelineHooks& hooks) {
   detail::run(params, nullptr, report, hooks);

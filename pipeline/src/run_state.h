@@ -49,6 +49,7 @@ struct RunState {
   bool image_given = false;  // image came in memory (run_pipeline's Volume overload); load takes it
   LabelVolume labels;
   LabelVolume mesh_labels;  // labels on the meshing grid (mesh_step)
+  int mesh_step = 3;        // p.mesh_step resolved (resolve_mesh_step) once the input's grid is known
   core::TissueTable tissues;   // what the labels are called (empty: numbers only), set with the labels
   io::MeshWriteOptions write;  // how the mesh files name them
   TetMesh tet;

@@ -146,6 +146,7 @@ StageEnd load_input(RunState& s, const Progress&) {
                          {"checksum", file_checksum(s.p.input)}};
   }
   const auto& g = s.image.grid;
+  s.mesh_step = resolve_mesh_step(s.p, g);
   if (s.hooks.show_image) s.hooks.show_image(s.image);
   return {fmt::format("{}x{}x{} voxels of {:.4g}x{:.4g}x{:.4g} mm ({}, {})", g.dims[0], g.dims[1], g.dims[2], g.spacing[0],
                       g.spacing[1], g.spacing[2], info.format, to_string(info.type))};
@@ -220,7 +221,7 @@ StageEnd reuse_labels(RunState& s, const Progress&) {
 }
 
 StageEnd make_mesh_grid(RunState& s, const Progress&) {
-  const std::array<int, 3> steps = mesh::isotropic_steps(s.labels.grid, s.p.mesh_step);
+  const std::array<int, 3> steps = mesh::isotropic_steps(s.labels.grid, s.mesh_step);
   nlohmann::json grid_report;
   if (s.p.head) {
     // A layer thinner than a cell of the meshing grid can vanish in the majority vote: the head's rules
@@ -228,14 +229,15 @@ StageEnd make_mesh_grid(RunState& s, const Progress&) {
     // under them (head_meshing_grid; not on a brain-only model).
     segment::HeadTopologyParams tp = s.p.head->topology_params;
     tp.allow_openings = s.p.head->allow_openings;
-    s.mesh_labels = head_meshing_grid(s.labels, s.p.mesh_step, tp, &grid_report);
+    s.mesh_labels = head_meshing_grid(s.labels, s.mesh_step, tp, &grid_report);
   } else {
     s.mesh_labels = mesh::downsample_labels(s.labels, steps);
   }
   const auto& g = s.mesh_labels.grid;
-  s.json()["stages"]["mesh_grid"] = {{"step", s.p.mesh_step}, {"steps", steps}, {"dims", g.dims}, {"spacing", g.spacing}};
+  s.json()["stages"]["mesh_grid"] = {
+      {"step", s.mesh_step}, {"step_auto", s.p.mesh_step == 0}, {"steps", steps}, {"dims", g.dims}, {"spacing", g.spacing}};
   for (const auto& [k, v] : grid_report.items()) s.json()["stages"]["mesh_grid"][k] = v;
-  return {fmt::format("step {}: {}x{}x{} voxels", s.p.mesh_step, g.dims[0], g.dims[1], g.dims[2])};
+  return {fmt::format("step {}{}: {}x{}x{} voxels", s.mesh_step, s.p.mesh_step == 0 ? " (auto)" : "", g.dims[0], g.dims[1], g.dims[2])};
 }
 
 }  // namespace hewmesh::pipeline::detail

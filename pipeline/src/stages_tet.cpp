@@ -178,7 +178,7 @@ bool misses_bounds(const quality::ImproveTetMeshReport& r) {
 }  // namespace
 
 StageEnd smooth_tet(RunState& s, const Progress& progress) {
-  const bool targets = s.p.segmentation_volumes && s.p.head && s.p.mesh_step > 1 && s.p.improve;
+  const bool targets = s.p.segmentation_volumes && s.p.head && s.mesh_step > 1 && s.p.improve;
   if (targets) s.tet_before_targets = s.tet;
   core::Stopwatch clock;
   const flow::SmoothInterfacesReport r = smooth_with(s, targets, progress);

@@ -57,8 +57,10 @@ for mesh in ("tet", "hex"):
     c = r["head_mesh_contacts"][mesh]
     assert c["contacts"] and c["forbidden"] == [], (mesh, c)
 assert r["parameters"]["head"] == "closed"
-# The meshing grid (6 mm cells on this 2 mm head) after the rules, balanced back towards the labels'
-# volumes; the meshes are made of that grid.
+# The meshing grid (the auto step on this 2 mm head: 2, 4 mm cells, the nearest to 3 mm) after the rules,
+# balanced back towards the labels' volumes; the meshes are made of that grid.
+assert r["parameters"]["mesh_step"] == "auto", r["parameters"]
+assert r["stages"]["mesh_grid"]["step"] == 2 and r["stages"]["mesh_grid"]["step_auto"], r["stages"]["mesh_grid"]
 b = r["stages"]["mesh_grid"]["volume_balance"]
 # The tissues' misplaced volume falls (a push can leave one tissue a little further off: here the CSF,
 # whose one-cell shell is more than twice its voxels, gains a few cells while grey matter gets many back).

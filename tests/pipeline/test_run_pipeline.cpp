@@ -307,3 +307,22 @@ TEST_CASE("resume stages parse from their names and back", "[pipeline]") {
     CHECK(pipeline::parse_resume_from(pipeline::to_string(f)) == f);
   CHECK_THROWS_AS(pipeline::parse_resume_from("pictures"), Error);
 }
+
+TEST_CASE("the auto mesh step is 3 voxels, and with a head the step whose cells are nearest 3 mm", "[pipeline]") {
+  pipeline::PipelineParams p;
+  const auto grid = [](double x, double y, double z) { return Grid::axis_aligned({64, 64, 64}, {x, y, z}); };
+  REQUIRE(p.mesh_step == 0);  // the default is auto
+  CHECK(pipeline::resolve_mesh_step(p, grid(1, 1, 1)) == 3);
+  CHECK(pipeline::resolve_mesh_step(p, grid(2, 2, 2)) == 3);  // no head: voxels, as before
+  p.head = segment::HeadParams{};
+  CHECK(pipeline::resolve_mesh_step(p, grid(1, 1, 1)) == 3);
+  CHECK(pipeline::resolve_mesh_step(p, grid(0.9570312, 0.9570312, 1.5)) == 3);  // the head CT: finest axis
+  CHECK(pipeline::resolve_mesh_step(p, grid(1, 1, 3)) == 3);                   // the 3 mm BrainWeb head's slices
+  CHECK(pipeline::resolve_mesh_step(p, grid(2, 2, 2)) == 2);
+  CHECK(pipeline::resolve_mesh_step(p, grid(1.5, 1.5, 1.5)) == 2);
+  CHECK(pipeline::resolve_mesh_step(p, grid(3, 3, 3)) == 1);
+  CHECK(pipeline::resolve_mesh_step(p, grid(0.5, 0.5, 0.5)) == 6);
+  CHECK(pipeline::resolve_mesh_step(p, grid(0.1, 0.1, 0.1)) == 16);  // at most 16
+  p.mesh_step = 4;  // given: kept
+  CHECK(pipeline::resolve_mesh_step(p, grid(2, 2, 2)) == 4);
+}

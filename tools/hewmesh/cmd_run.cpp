@@ -36,6 +36,7 @@ struct RunOptions {
   pipeline::PipelineParams params;
   std::string method = "hewcvt", bias = "auto", from = "segment", meshes = "tet,hex", formats, flow = "gho";
   std::string improve = "on", pillow = "on";
+  std::string mesh_step = "auto";  // --mesh-step: auto or 1..16
   bool view = false;        // --view: a live window
   bool view_close = false;  // --view-close: close it when the job ends
   TissueOptions tissues;    // --tissues, --prob, --tags, ...
@@ -99,6 +100,7 @@ pipeline::PipelineParams make_params(const GlobalOptions& g, const RunOptions& o
   else if (o.head) p.flow_steps = kHeadFlowSteps;
   p.formats = split_commas(o.formats);
   p.method = segment::parse_segment_method(o.method);
+  p.mesh_step = o.mesh_step == "auto" ? 0 : std::stoi(o.mesh_step);  // the option's check took 1..16
   p.bias = o.bias != "off";
   p.bias_select = o.bias == "auto";
   p.improve = o.improve == "on";
@@ -163,8 +165,11 @@ void register_run(CLI::App& app, GlobalOptions& g) {
   auto* from = cmd->add_option("--from", o->from, "resume: segment | mesh (reuses DIR/labels.nii.gz) | smooth (reuses DIR/tet_raw.vtu)")
                    ->capture_default_str();
   cmd->add_option("--mesh", o->meshes, "meshes to make: tet, hex or tet,hex")->capture_default_str();
-  cmd->add_option("--mesh-step", p.mesh_step, "mesh the labels on a grid this many voxels coarser (majority vote; on anisotropic voxels per axis, for cells of this many times the finest spacing); 1 = full resolution")
-      ->check(CLI::Range(1, 16))
+  cmd->add_option("--mesh-step", o->mesh_step,
+                  "mesh the labels on a grid this many voxels coarser (majority vote; on anisotropic voxels per axis, for cells of this "
+                  "many times the finest spacing), 1..16 (1 = full resolution), or auto: 3, and with --head the step whose cells "
+                  "are nearest 3 mm (3 at 1 mm, 2 at 2 mm)")
+      ->check(CLI::IsMember({"auto"}) | CLI::Range(1, 16))
       ->capture_default_str();
   auto* adaptive = cmd->add_flag("--adaptive", p.adaptive,
                 "adaptive meshes, the same interfaces as the uniform ones: tets on a 2:1 balanced voxel octree "

@@ -91,7 +91,8 @@ struct PipelineParams {
   bool tet = true;
   bool hex = true;
   std::vector<std::string> formats;  // mesh files besides .vtu: "msh", "mesh", "inp" ("vtu" is always written)
-  int mesh_step = 3;                 // mesh the labels on a grid this many voxels coarser; 1: full resolution
+  // Mesh the labels on a grid this many voxels coarser; 1: full resolution; 0: auto (resolve_mesh_step).
+  int mesh_step = 0;
   bool adaptive = false;             // tets on a 2:1 voxel octree, hexes by the 2:1 octree of pillowed sheets
   // Per-tissue leaf sizes of the adaptive tet mesh (mesh::parse_tissue_sizes: "GM=1,WM=3,default=4", mm),
   // names by the run's tissues (the head model's with head, else params.tissues; label numbers always);
@@ -165,6 +166,13 @@ struct PipelineReport {
   std::string device;                // "cpu-reference" or the Vulkan device's name
   double seconds = 0;                // the whole run, report files included
 };
+
+// The meshing grid's step for labels on grid g: p.mesh_step when set; auto (0): 3 voxels, and with head
+// the step whose cells come nearest kHeadMeshCellMm along the finest axis (3 at 1 mm, 2 at 1.5–2.4 mm,
+// 1 from 2.5 mm, 6 at 0.5 mm): a head's layers (a 2–3 mm CSF, a 4–7 mm skull) are as thick in mm
+// whatever the scan's resolution, and 6 mm cells on a 2 mm scan made the skull +78% and GM −19%.
+inline constexpr double kHeadMeshCellMm = 3.0;
+int resolve_mesh_step(const PipelineParams& p, const Grid& g);
 
 // Runs the pipeline; report (may be null) is filled as the stages finish, so after an error it holds
 // what finished. See the top of this file for the stages, files and errors.
