@@ -258,7 +258,7 @@ class RunResult:
 
 def run(image: Any = None, output_dir: "os.PathLike[str] | str" = "hewmesh-out", *, classes: int = 4, method: str = "hewcvt",
         lambda_: Optional[float] = None, bias: Any = "auto", seed: int = 1, max_iter: int = 50, from_: str = "segment",
-        mesh: str = "tet,hex", formats: Any = "", mesh_step: int = 3, adaptive: bool = False, flow: str = "gho",
+        mesh: str = "tet,hex", formats: Any = "", mesh_step: int = 0, adaptive: bool = False, flow: str = "gho",
         steps: int = 100, improve: Any = True, pillow: Any = True, dims: Any = None, type: Optional[str] = None,
         spacing: Any = None, affine: Any = None, volume: Optional[int] = None, device: Optional[str] = None,
         progress: Progress = None) -> RunResult:
@@ -278,8 +278,8 @@ def run(image: Any = None, output_dir: "os.PathLike[str] | str" = "hewmesh-out",
     from_       resume: segment | mesh (reuses output_dir/labels.nii.gz) | smooth (reuses tet_raw.vtu)
     mesh        meshes to make: tet, hex or tet,hex
     formats     mesh formats besides .vtu: "msh,mesh,inp" or a list of them
-    mesh_step   mesh the labels on a grid this many voxels coarser (majority vote); 1 = full resolution
-                (default 3)
+    mesh_step   mesh the labels on a grid this many voxels coarser (majority vote); 1 = full resolution;
+                0 (default) = auto, as the CLI's --mesh-step auto: 3
     adaptive    adaptive meshes, the same interfaces as the uniform ones: tets on a 2:1 balanced voxel
                 octree, hexes by the 2:1 octree of pillowed sheets
     flow        interface smoothing: gho | gho-iso | laplace | none
