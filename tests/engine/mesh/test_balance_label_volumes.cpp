@@ -163,9 +163,13 @@ TEST_CASE("a CSF layer thinner than a cell everywhere: pushes move the skull out
   const std::array<int, 3> steps{3, 3, 3};
   LabelVolume grid = mesh::downsample_labels(fine, steps);
   enforce_head_topology(grid);
+  const LabelVolume topo = grid;
   const auto r = mesh::balance_label_volumes(grid, fine, steps, head_rules(true));
   CHECK(violations(grid, true) == 0);
   CHECK(r.pushes > 0);
+  LabelVolume again = topo;  // deterministic, pushes included
+  CHECK(mesh::balance_label_volumes(again, fine, steps, head_rules(true)).pushes == r.pushes);
+  CHECK(again.data == grid.data);
   CHECK(r.short_labels.empty());
   for (const auto& t : r.labels) {
     CAPTURE(t.label, t.source_volume, t.before, t.after);
