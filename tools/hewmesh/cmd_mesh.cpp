@@ -24,6 +24,7 @@
 #include <hewmesh/segment/head_topology.h>
 #include <hewmesh/mesh/dual_contour_tet.h>
 #include <hewmesh/mesh/dual_contour_tet_adaptive.h>
+#include <hewmesh/mesh/hex_mesh_size.h>
 #include <hewmesh/mesh/tet_mesh_size.h>
 #include <hewmesh/mesh/material_surfaces.h>
 #include <hewmesh/core/surface_intersections.h>
@@ -125,27 +126,40 @@ uint64_t parse_memory_size(const std::string& text) {
   return static_cast<uint64_t>(bytes);
 }
 
-// Refuses, before any tet is made, a uniform tet mesh whose estimated size (mesh/tet_mesh_size.h) times
-// the bytes it holds per tet is more than the memory allowed, with the step that would fit.
-void require_mesh_fits(const MeshArgs& a, const LabelVolume& labels) {
-  const mesh::TetMeshSize size = mesh::estimate_tet_mesh_size(labels, a.dc.mesh_background);
-  const bool post = a.improve == "on" || a.flow.flow != "none";
-  const double per_tet = post ? mesh::kMeshImprovedBytesPerTet : mesh::kMeshBytesPerTet;
-  const double need = static_cast<double>(size.tets) * per_tet;
+// Refuses, before any element is made, a uniform mesh of `count` elements (estimated: mesh/tet_mesh_size.h,
+// mesh/hex_mesh_size.h) at `per` bytes each when that is more than the memory allowed, naming the step
+// that would fit: tets scale between the area (interfaces) and the volume of the cells, so by the area
+// rule (exponent 2); hexes with the volume (exponent 3).
+void require_fits(const MeshArgs& a, int64_t count, const std::string& noun, double per, bool post, double exponent) {
+  const double need = static_cast<double>(count) * per;
   const uint64_t limit = a.memory_limit.empty() ? io::available_memory() : parse_memory_size(a.memory_limit);
   if (limit == 0 || need <= static_cast<double>(limit)) return;
-  // Tets scale between the area (interfaces) and the volume of the cells: a step that fits by the area rule.
-  const int fits = static_cast<int>(std::ceil(a.step * std::sqrt(need / static_cast<double>(limit))));
+  const int fits = static_cast<int>(std::ceil(a.step * std::pow(need / static_cast<double>(limit), 1 / exponent)));
   const auto bytes = [](double b) {
     return b >= 1024.0 * 1024 * 1024 ? fmt::format("{:.1f} GB", b / (1024.0 * 1024 * 1024)) : fmt::format("{:.0f} MB", b / (1024.0 * 1024));
   };
   fail(ErrorKind::Unsupported,
-       fmt::format("{}: the tet mesh at --step {} would have about {:.1f} M tets, {} at {:.0f} bytes per tet{}, more than "
+       fmt::format("{}: the {} mesh at --step {} would have about {} {}, {} at {:.0f} bytes per {}{}, more than "
                    "the {} {}; mesh with --step {} or more, or --adaptive",
-                   input_name(a), a.step, static_cast<double>(size.tets) / 1e6, bytes(need), per_tet,
-                   post ? " with the flow or the improvement" : "", bytes(static_cast<double>(limit)),
+                   input_name(a), noun, a.step,
+                   count >= 1000000 ? fmt::format("{:.1f} M", static_cast<double>(count) / 1e6) : fmt::format("{:.0f} k", static_cast<double>(count) / 1e3),
+                   noun == "hex" ? "hexes" : noun + "s", bytes(need),
+                   per, noun, post ? (noun == "tet" ? " with the flow or the improvement" : " with the flow") : "",
+                   bytes(static_cast<double>(limit)),
                    a.memory_limit.empty() ? "of memory this machine has available" : "that --memory-limit allows",
                    std::max(a.step + 1, fits)));
+}
+
+void require_mesh_fits(const MeshArgs& a, const LabelVolume& labels) {
+  const mesh::TetMeshSize size = mesh::estimate_tet_mesh_size(labels, a.dc.mesh_background);
+  const bool post = a.improve == "on" || a.flow.flow != "none";
+  require_fits(a, size.tets, "tet", post ? mesh::kMeshImprovedBytesPerTet : mesh::kMeshBytesPerTet, post, 2);
+}
+
+void require_hex_mesh_fits(const MeshArgs& a, const LabelVolume& labels) {
+  const mesh::HexMeshSize size = mesh::estimate_hex_mesh_size(labels, a.dc.mesh_background, a.pillow == "on");
+  const bool post = a.flow.flow != "none";
+  require_fits(a, size.hexes, "hex", post ? mesh::kMeshSmoothedBytesPerHex : mesh::kMeshBytesPerHex, post, 3);
 }
 
 void run_mesh(const GlobalOptions& g, MeshArgs& a) {
@@ -172,7 +186,9 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
     o.step = a.step;
     o.source = &input;
     if (a.head) o.forbidden = segment::head_forbidden_contacts(false);
-    mesh_hex_command(g, grid_labels(a, input), o);
+    const LabelVolume grid = grid_labels(a, input);
+    if (!a.adaptive) require_hex_mesh_fits(a, grid);
+    mesh_hex_command(g, grid, o);
     return;
   }
   const auto format = io::mesh_format(a.out);  // refuse a bad extension before the work
@@ -445,9 +461,9 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
       ->check(CLI::Range(1, 16))
       ->capture_default_str();
   cmd->add_option("--memory-limit", a->memory_limit,
-                  "the memory a uniform tet mesh may use (bytes, or with K, M, G, T): a mesh estimated past it (80 bytes per tet, "
-                  "300 with --flow or --improve) is refused before it is made, with the --step that fits; default: the "
-                  "machine's available memory");
+                  "the memory a uniform mesh may use (bytes, or with K, M, G, T): a mesh estimated past it (80 bytes per tet, "
+                  "300 with --flow or --improve; 420 per hex, 540 with --flow) is refused before it is made, with the --step "
+                  "that fits; default: the machine's available memory");
   add_flow_options(cmd, a->flow, "none");
   cmd->add_option("--improve", a->improve, "tet: quality improvement after the smoothing (as hewmesh improve): on | off")
       ->check(CLI::IsMember({"on", "off"}))
