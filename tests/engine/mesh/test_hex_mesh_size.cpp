@@ -53,7 +53,7 @@ TEST_CASE("the hex count estimate is within 3% of the mesh mesh_hex makes, and e
   CHECK(static_cast<std::size_t>(s.hexes) == mesh::mesh_hex(box).hexes.size());
 }
 
-TEST_CASE("an empty volume estimates no hexes; with the background meshed, its voxels and border quads", "[mesh][size]") {
+TEST_CASE("an empty volume estimates no hexes, and with the background meshed its voxels and border quads", "[mesh][size]") {
   const LabelVolume v(Grid::axis_aligned({8, 8, 8}, {1, 1, 1}));
   CHECK(mesh::estimate_hex_mesh_size(v).hexes == 0);
   const mesh::HexMeshSize b = mesh::estimate_hex_mesh_size(v, true);
