@@ -122,12 +122,22 @@ core::TissueTable head_tissue_table() {
 namespace {
 
 // The head's rules on a mesh, whose background is its outside.
+// Without skull and scalp (a brain-extracted image: the head model meshes its brain tissues only) the
+// mesh's outside is where the skull was taken off, so the rules against touching the outside do not apply.
 json contacts_section(const std::vector<core::MaterialContact>& all, bool allow_openings) {
-  auto rules = segment::head_forbidden_contacts(allow_openings);
-  for (auto& r : rules)
+  bool shell = false;
+  for (const auto& c : all)
+    for (uint32_t m : {c.a, c.b}) shell = shell || m == segment::kHeadSkull || m == segment::kHeadScalp;
+  std::vector<core::MaterialPair> rules;
+  for (auto r : segment::head_forbidden_contacts(allow_openings)) {
+    if (!shell && (r.a == segment::kHeadBackground || r.b == segment::kHeadBackground)) continue;
     for (uint32_t* m : {&r.a, &r.b})
       if (*m == segment::kHeadBackground) *m = core::kMeshOutside;
-  return {{"contacts", contacts_json(all)}, {"forbidden", contacts_json(core::forbidden_contacts(all, rules))}};
+    rules.push_back(r);
+  }
+  return {{"contacts", contacts_json(all)},
+          {"forbidden", contacts_json(core::forbidden_contacts(all, rules))},
+          {"outside_rules", shell}};
 }
 
 }  // namespace

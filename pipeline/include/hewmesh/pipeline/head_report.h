@@ -42,8 +42,9 @@ nlohmann::json balance_json(const mesh::BalanceLabelVolumesReport& r);
 core::TissueTable head_tissue_table();
 
 // {"tet": {...}, "hex": {...}} for the meshes given (null: left out): each {"contacts": all interface
-// contacts, "forbidden": those head_forbidden_contacts(allow_openings) lists, background
-// read as the mesh's outside}.
+// contacts, "forbidden": those head_forbidden_contacts(allow_openings) lists, background read as the
+// mesh's outside, "outside_rules": whether the rules with the outside apply (false for a mesh with no
+// skull and no scalp: a brain-extracted image's brain, whose outside is where the skull was taken off)}.
 nlohmann::json mesh_contacts_json(const TetMesh* tet, const HexMesh* hex, bool allow_openings);
 
 }  // namespace hewmesh::pipeline
