@@ -11,12 +11,17 @@
 
 #include "byte_writer.h"
 #include "formats.h"
+#include "ome_zarr_write.h"
 #include "zarr_pyramid.h"
 
 namespace hewmesh::io {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using detail::check_zarr_write_options;
+using detail::temporary_store;
+using detail::write_zarr_group;
+using detail::zarr_level_meta;
 
 namespace {
 
@@ -26,13 +31,17 @@ void write_json(const fs::path& file, const json& j) {
   write_atomic(file, [&](std::ostream& out) { out << j.dump(4) << "\n"; });
 }
 
-void write_group(const fs::path& folder, const json& attrs) {
+}  // namespace
+
+void detail::write_zarr_group(const fs::path& folder, const json& attrs) {
   std::error_code ec;
   fs::create_directories(folder, ec);
   if (!fs::is_directory(folder)) fail(ErrorKind::Io, folder.string() + ": cannot create folder: " + ec.message());
   write_json(folder / ".zgroup", {{"zarr_format", 2}});
   if (!attrs.is_null()) write_json(folder / ".zattrs", attrs);
 }
+
+namespace {
 
 json matrix_json(const Eigen::Matrix4d& m) {
   json rows = json::array();
@@ -70,7 +79,9 @@ json hewmesh_json(const Grid& g) {
   return {{"voxel_to_world", matrix_json(g.voxel_to_world)}, {"sform_code", g.sform_code}, {"qform_code", g.qform_code}};
 }
 
-ZarrArrayMeta level_meta(const Grid& g, DataType type, const ZarrWriteOptions& o) {
+}  // namespace
+
+ZarrArrayMeta detail::zarr_level_meta(const Grid& g, DataType type, const ZarrWriteOptions& o) {
   ZarrArrayMeta m;
   m.shape = {g.dims[2], g.dims[1], g.dims[0]};
   m.chunks = {std::min(o.chunks[2], g.dims[2]), std::min(o.chunks[1], g.dims[1]), std::min(o.chunks[0], g.dims[0])};
@@ -80,10 +91,12 @@ ZarrArrayMeta level_meta(const Grid& g, DataType type, const ZarrWriteOptions& o
   return m;
 }
 
+namespace {
+
 // Writes one level whose chunks fill makes (in parallel) as array <store>/<path>.
 void write_level_blocks(const fs::path& store, const std::string& path, const Grid& g, DataType type, const ZarrWriteOptions& o,
                         const VoxelBlockFill& fill) {
-  const ZarrArray arr = ZarrArray::create(store, path, level_meta(g, type, o));
+  const ZarrArray arr = ZarrArray::create(store, path, zarr_level_meta(g, type, o));
   const auto& c = arr.meta().chunks;  // z, y, x
   arr.write_all_chunks([&](std::span<const int64_t> chunk, std::span<std::byte> out) {
     const ZarrBox b = arr.chunk_box(chunk);  // z, y, x
@@ -105,8 +118,9 @@ void write_level(const fs::path& store, const std::string& path, const Grid& g, 
   });
 }
 
-// A folder beside `target` to build a store in, after checking that `target` may be replaced.
-fs::path temporary_store(const fs::path& target) {
+}  // namespace
+
+fs::path detail::temporary_store(const fs::path& target) {
   std::error_code ec;
   if (fs::exists(target, ec)) {
     if (!fs::is_directory(target, ec)) fail(ErrorKind::Io, target.string() + ": cannot write a Zarr store: a file of that name exists");
@@ -121,6 +135,8 @@ fs::path temporary_store(const fs::path& target) {
   }
   return tmp;
 }
+
+namespace {
 
 // Builds a store with build(folder) in a temporary folder and puts it at `target` (with the thread's
 // open OutputSet, when there is one, so that a command's store and its other files land together).
@@ -142,7 +158,9 @@ void write_store(const fs::path& target, Build&& build) {
 
 int levels_for(const Grid& g, const ZarrWriteOptions& o) { return pyramid_level_count(g.dims, o.pyramid_levels); }
 
-void check_options(const ZarrWriteOptions& o, const fs::path& store) {
+}  // namespace
+
+void detail::check_zarr_write_options(const ZarrWriteOptions& o, const fs::path& store) {
   for (int64_t c : o.chunks)
     if (c < 1) fail(ErrorKind::InvalidInput, store.string() + ": chunk sizes must be >= 1");
   if (o.dimension_separator != '.' && o.dimension_separator != '/')
@@ -151,17 +169,15 @@ void check_options(const ZarrWriteOptions& o, const fs::path& store) {
     fail(ErrorKind::InvalidInput, store.string() + ": label name '" + o.label_name + "' must be a plain folder name");
 }
 
-}  // namespace
-
 void write_ome_zarr_image(const Volume& v, const fs::path& store, const ZarrWriteOptions& o) {
-  check_options(o, store);
+  check_zarr_write_options(o, store);
   const DataType type = detail::source_of(v).type;
   const bool integer = type != DataType::Float32 && type != DataType::Float64;
   const int levels = levels_for(v.grid, o);
   write_store(store, [&](const fs::path& tmp) {
     json attrs = {{"multiscales", multiscales_json(v.grid, levels, "", store.stem().string(), "mean")},
                   {"hewmesh", hewmesh_json(v.grid)}};
-    write_group(tmp, attrs);
+    write_zarr_group(tmp, attrs);
     write_level(tmp, "0", v.grid, DataType::Float32, v.data.data(), type, o);
     Volume level;
     const Volume* fine = &v;
@@ -174,9 +190,9 @@ void write_ome_zarr_image(const Volume& v, const fs::path& store, const ZarrWrit
 }
 
 void write_ome_zarr_image_blocks(const Grid& g, DataType type, const VoxelBlockFill& fill, const fs::path& store, const ZarrWriteOptions& o) {
-  check_options(o, store);
+  check_zarr_write_options(o, store);
   write_store(store, [&](const fs::path& tmp) {
-    write_group(tmp, {{"multiscales", multiscales_json(g, 1, "", store.stem().string(), "mean")}, {"hewmesh", hewmesh_json(g)}});
+    write_zarr_group(tmp, {{"multiscales", multiscales_json(g, 1, "", store.stem().string(), "mean")}, {"hewmesh", hewmesh_json(g)}});
     write_level_blocks(tmp, "0", g, type, o, fill);
   });
 }
@@ -184,9 +200,7 @@ void write_ome_zarr_image_blocks(const Grid& g, DataType type, const VoxelBlockF
 namespace {
 
 // image-label colours: one per label value present (at most 256 listed), background transparent.
-json label_colors(const LabelVolume& l) {
-  std::vector<bool> present(65536, false);
-  for (uint16_t x : l.data) present[x] = true;
+json label_colors(const std::vector<bool>& present) {
   static const int palette[][3] = {{230, 25, 75},  {60, 180, 75},  {255, 225, 25}, {0, 130, 200}, {245, 130, 48},
                                    {145, 30, 180}, {70, 240, 240}, {240, 50, 230}, {210, 245, 60}, {250, 190, 212},
                                    {0, 128, 128},  {220, 190, 255}};
@@ -205,14 +219,29 @@ json label_colors(const LabelVolume& l) {
   return colors;
 }
 
+}  // namespace
+
+json detail::label_group_attrs(const Grid& g, int levels, const ZarrWriteOptions& o, const std::vector<bool>& present) {
+  return {{"multiscales", multiscales_json(g, levels, "", o.label_name, "mode")},
+          {"image-label", {{"version", "0.4"}, {"colors", label_colors(present)}, {"source", {{"image", "../../"}}}}},
+          {"hewmesh", hewmesh_json(g)}};
+}
+
+void detail::write_label_store_groups(const fs::path& store, const Grid& g, int levels, const ZarrWriteOptions& o) {
+  const std::string group = "labels/" + o.label_name;
+  write_zarr_group(store, {{"multiscales", multiscales_json(g, levels, group + "/", o.label_name, "mode")}, {"hewmesh", hewmesh_json(g)}});
+  write_zarr_group(store / "labels", {{"labels", {o.label_name}}});
+}
+
+namespace {
+
 // The label image group <folder> (its .zgroup, .zattrs and levels), levels at paths "0", "1", ...
 void write_label_group(const fs::path& store, const std::string& group, const LabelVolume& l, const ZarrWriteOptions& o,
                        int levels) {
   const DataType type = detail::source_of(l).type;
-  json attrs = {{"multiscales", multiscales_json(l.grid, levels, "", o.label_name, "mode")},
-                {"image-label", {{"version", "0.4"}, {"colors", label_colors(l)}, {"source", {{"image", "../../"}}}}},
-                {"hewmesh", hewmesh_json(l.grid)}};
-  write_group(store / group, attrs);
+  std::vector<bool> present(65536, false);
+  for (uint16_t x : l.data) present[x] = true;
+  write_zarr_group(store / group, detail::label_group_attrs(l.grid, levels, o, present));
   write_level(store, join(group, "0"), l.grid, DataType::UInt16, l.data.data(), type, o);
   LabelVolume level;
   const LabelVolume* fine = &l;
@@ -242,7 +271,7 @@ void add_labels_to_image(const LabelVolume& l, const fs::path& store, const Zarr
   std::error_code ec;
   if (!fs::is_directory(store / "labels", ec)) {  // the whole labels group is new: built aside, then put in
     write_store(store / "labels", [&](const fs::path& tmp) {
-      write_group(tmp, {{"labels", names}});
+      write_zarr_group(tmp, {{"labels", names}});
       write_label_group(tmp, o.label_name, l, o, levels);
     });
     return;
@@ -250,24 +279,21 @@ void add_labels_to_image(const LabelVolume& l, const fs::path& store, const Zarr
   write_store(store / "labels" / o.label_name, [&](const fs::path& tmp) {
     write_label_group(tmp.parent_path(), tmp.filename().string(), l, o, levels);
   });
-  write_group(store / "labels", {{"labels", names}});
+  write_zarr_group(store / "labels", {{"labels", names}});
 }
 
 }  // namespace
 
 void write_ome_zarr_labels(const LabelVolume& l, const fs::path& store, const ZarrWriteOptions& o) {
-  check_options(o, store);
+  check_zarr_write_options(o, store);
   const int levels = levels_for(l.grid, o);
   if (is_image_for(store, l.grid.dims)) {
     add_labels_to_image(l, store, o, levels);
     return;
   }
   write_store(store, [&](const fs::path& tmp) {
-    const std::string group = "labels/" + o.label_name;
-    write_group(tmp, {{"multiscales", multiscales_json(l.grid, levels, group + "/", o.label_name, "mode")},
-                      {"hewmesh", hewmesh_json(l.grid)}});
-    write_group(tmp / "labels", {{"labels", {o.label_name}}});
-    write_label_group(tmp, group, l, o, levels);
+    detail::write_label_store_groups(tmp, l.grid, levels, o);
+    write_label_group(tmp, "labels/" + o.label_name, l, o, levels);
   });
 }
 

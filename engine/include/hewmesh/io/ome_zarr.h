@@ -117,4 +117,58 @@ void write_ome_zarr_image_blocks(const Grid& g, DataType type, const VoxelBlockF
 void write_ome_zarr_labels(const LabelVolume& labels, const std::filesystem::path& store,
                            const ZarrWriteOptions& opts = {});
 
+// A label store made a block at a time, for label volumes that are never whole in memory. Level 0 is
+// written in whole chunks (write_region) and may be read back (read_region) and rewritten; commit() then
+// makes the coarser levels from level 0 chunk by chunk, writes the metadata and renames the store into
+// place. The finished store is the one write_ome_zarr_labels writes for the same whole LabelVolume into a
+// new store (the same arrays labels/<name>/<k>, .zarray, values, .zattrs and .zgroup files); it is never
+// added to an existing image. The store is built in a temporary folder beside `store`, and nothing
+// appears at `store` until commit(); a writer destroyed without commit() removes it. Errors are
+// hewmesh::Error: InvalidInput for bad arguments, Io (naming the file) for the file system.
+class OmeLabelWriter {
+ public:
+  // A new label store at `store` for grid g (dims >= 1, spacing, voxel_to_world, xform codes), stored as
+  // `type` (DataType::UInt8 or UInt16), with opts' chunks, compressor, level, dimension_separator,
+  // pyramid_levels and label_name. Level 0 starts as all 0 (chunks not written read as fill_value 0).
+  // Throws InvalidInput for another type or bad options, Io when `store` exists and is not a Zarr store
+  // (a folder without .zgroup or .zarray, or a file) or the temporary folder cannot be made.
+  OmeLabelWriter(const Grid& g, DataType type, const std::filesystem::path& store, const ZarrWriteOptions& opts = {});
+  ~OmeLabelWriter();  // without commit(): the temporary folder is removed
+  OmeLabelWriter(const OmeLabelWriter&) = delete;
+  OmeLabelWriter& operator=(const OmeLabelWriter&) = delete;
+
+  const Grid& grid() const { return grid_; }
+  // Level 0's chunk shape, x, y, z (opts.chunks clamped to dims).
+  std::array<int64_t, 3> chunks() const;
+
+  // Level 0 voxels [begin, end) (x, y, z) from data, (end − begin) voxels, x fastest. begin must lie on
+  // the chunk grid and each end on it or at dims, end > begin (whole chunks only), data.size() the box's
+  // voxel count and, for UInt8, every value <= 255; InvalidInput otherwise, with nothing written. The
+  // chunks are encoded and written in parallel, each atomically (a reader sees the old chunk or the new
+  // one), replacing what a region written before held. Safe to call from several threads at once for
+  // disjoint regions.
+  void write_region(const std::array<int64_t, 3>& begin, const std::array<int64_t, 3>& end, std::span<const uint16_t> data);
+  // Level 0 voxels [begin, end) (any box inside dims, x, y, z) into out ((end − begin) voxels, x fastest);
+  // chunks never written read as 0. InvalidInput for a box outside dims or an out of another size.
+  void read_region(const std::array<int64_t, 3>& begin, const std::array<int64_t, 3>& end, std::span<uint16_t> out) const;
+
+  // Makes levels 1 .. pyramid_level_count(dims, opts.pyramid_levels) − 1, each the mode of 2×2×2 blocks
+  // of the level before (ties to the smaller label), chunk by chunk in parallel, each chunk from the
+  // region of the finer level it covers (a few chunks held per thread, never a whole level); collects
+  // the label values present in level 0 for the image-label colours; writes the groups' metadata; and
+  // renames the store into place (replacing an existing Zarr store there, or queued in the thread's open
+  // OutputSet as write_ome_zarr_labels is). After commit(), whether it returned or threw, every call
+  // throws InvalidInput; when it throws, the temporary folder is removed and `store` is as it was.
+  void commit();
+
+ private:
+  void check_open(const char* what) const;
+  Grid grid_;
+  DataType type_;
+  std::filesystem::path store_, tmp_;
+  ZarrWriteOptions opts_;
+  ZarrArray level0_;
+  bool done_ = false;
+};
+
 }  // namespace hewmesh::io
