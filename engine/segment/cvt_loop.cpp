@@ -110,8 +110,8 @@ bool converged(const SegmentParams& p, int t, double previous, const SegmentRepo
 
 // The volume-unbiased assignment of the final partition through the driver's sweeps, on intensities g
 // (the steps' current ones), and its report fields (targets sorted by centroid, in mm³).
-void unbias_volumes(const CvtInput& in, const SegmentParams& p, const CvtSteps& steps, IntensityView g,
-                    std::span<const float> c, SegmentReport& r) {
+std::vector<float> unbias_volumes(const CvtInput& in, const SegmentParams& p, const CvtSteps& steps, IntensityView g,
+                                  std::span<const float> c, SegmentReport& r) {
   const core::Stopwatch t;
   const std::span<const uint8_t> labels = steps.labels();
   const PvVolumes v = estimate_pv_volumes(in, g, labels, c, r.noise_sigma);
@@ -133,6 +133,7 @@ void unbias_volumes(const CvtInput& in, const SegmentParams& p, const CvtSteps& 
   r.volume_changed_voxels = a.changed;
   r.volume_gap = a.max_gap;
   r.seconds_volumes = t.seconds();
+  return a.offsets;
 }
 
 }  // namespace
@@ -165,12 +166,16 @@ SegmentResult run_segmentation(CvtStart& start, const SegmentParams& p, const Cv
     if (done) break;
   }
   r.final_energy = r.energy_history.empty() ? 0.0 : r.energy_history.back();
+  SegmentResult result;
+  result.final_state.centroids = c;
+  result.final_state.field = bias.field;
+  result.final_state.g_max = bias.g.empty() ? 1.0 : double(bias.g.step()) * Intensities::kMaxCode;
   if (p.pv_volumes) {
     // The volume phase reads g only (and the noise estimate, made here from f if not yet made): a
     // separate g lets f go first, so that the phase's copy of the partition does not raise the peak.
     if (!(r.noise_sigma > 0)) r.noise_sigma = estimate_noise_sigma(in, histogram_centroids(in, p.classes));
     if (!bias.g.empty()) start.input.f.release();
-    unbias_volumes(in, p, steps, bias.current(in), c, r);
+    result.final_state.offsets = unbias_volumes(in, p, steps, bias.current(in), c, r);
   }
   // Only the partition, the flags and the grid are read from here on: free both intensity stores before
   // the partition is copied, and the driver's state after, so that neither the copy nor merging's
@@ -180,7 +185,6 @@ SegmentResult run_segmentation(CvtStart& start, const SegmentParams& p, const Cv
   const std::span<const uint8_t> last = steps.labels();
   std::vector<uint8_t> labels(last.begin(), last.end());
   if (steps.release) steps.release();
-  SegmentResult result;
   const core::Stopwatch t_merge;
   result.labels = finish_segmentation(in, labels, c, p, r);
   r.seconds_merge = t_merge.seconds();

@@ -179,9 +179,20 @@ struct SegmentReport {
   std::vector<std::pair<std::string, double>> kernel_seconds;  // GPU path: device time per kernel
 };
 
+// What the run ends with beyond its labels, in the units and class order of the iteration (not sorted):
+// the generators, the volume-unbiased offsets and the bias field, for a frozen re-run of blocks of a
+// larger volume (frozen_segmentation.h).
+struct SegmentFinalState {
+  std::vector<float> centroids;  // L generators, [0, 1] units
+  std::vector<float> offsets;    // L offsets β of the last volume sweep (empty: pv_volumes off or none)
+  BiasField field;               // the last field (unfitted: b ≡ 1), Legendre over the image's own grid
+  double g_max = 1;              // the range of g's codes (1: g is f)
+};
+
 struct SegmentResult {
   LabelVolume labels;
   SegmentReport report;
+  SegmentFinalState final_state;
 };
 
 // Segments `image` (nx × ny × nz finite values, any units). mask: optional, the same dimensions, non-zero =
