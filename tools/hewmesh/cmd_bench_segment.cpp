@@ -12,6 +12,7 @@
 #include <hewmesh/io/ome_zarr.h>
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/pipeline/device_policy.h>
+#include <hewmesh/pipeline/streamed_segmentation.h>
 #include <hewmesh/segment/brain_phantom.h>
 
 #include <fmt/format.h>
@@ -25,6 +26,7 @@
 #include "commands.h"
 #include "device.h"
 #include "segment_options.h"
+#include "volume_options.h"
 
 namespace hewmesh::tool {
 
@@ -41,6 +43,9 @@ struct SegmentBenchOptions {
   uint64_t seed = segment::BrainPhantomParams{}.seed;
   std::string store;  // the folder for phantom.zarr and labels.zarr (default: a new temporary folder)
   bool keep = false;
+  std::string memory_limit;  // --memory-limit: stream past it, as `hewmesh segment` does
+  bool stream = false;       // --stream: stream whatever the size
+  int sweeps = 8;            // --stream-sweeps
 };
 
 // The folder the stores go in, and whether this run made it (and so removes it).
@@ -107,24 +112,39 @@ void bench_segment(const GlobalOptions& g, const SegmentBenchOptions& o) {
   phase(j, g, "generate", [&] { made = segment::write_brain_phantom(pp, image_store, zo); });
   j["tissue_voxels"] = made.tissue_voxels;
   j["image_store_bytes"] = folder_bytes(image_store);
-  Volume image;
-  phase(j, g, "read", [&] { image = io::read_volume(image_store); });
-  segment::SegmentResult r;
-  // The image is handed over, as `hewmesh segment` does: freed once the segmentation has scaled it.
-  phase(j, g, "segment", [&] { r = segment_on(device, std::move(image), nullptr, params); });
-  phase(j, g, "write", [&] { io::write_labels(r.labels, label_store); });
-  const int iterations = r.report.iterations;
+  const uint64_t limit = o.memory_limit.empty() ? io::available_memory() : parse_memory_size(o.memory_limit);
+  int iterations = 0;
+  if (o.stream || pipeline::in_memory_segment_bytes(voxels) > limit) {
+    // Streamed, as `hewmesh segment --memory-limit` does past the limit: read, segment and write are one
+    // phase; "iterations" counts the frozen sweeps plus the start (each a pass over every voxel).
+    pipeline::StreamedSegmentParams sp;
+    sp.segment = params;
+    sp.memory_limit = limit;
+    sp.sweeps = o.sweeps;
+    pipeline::StreamedSegmentReport sr;
+    phase(j, g, "segment", [&] { sr = pipeline::segment_streamed(io::open_ome_zarr(image_store), label_store, sp); });
+    iterations = sp.sweeps + 1;
+    j["streamed"] = pipeline::streamed_segment_report_json(sr)["streamed"];
+    j["sample_iterations"] = sr.sample.iterations;
+    j["memory_limit_bytes"] = limit;
+  } else {
+    Volume image;
+    phase(j, g, "read", [&] { image = io::read_volume(image_store); });
+    segment::SegmentResult r;
+    // The image is handed over, as `hewmesh segment` does: freed once the segmentation has scaled it.
+    phase(j, g, "segment", [&] { r = segment_on(device, std::move(image), nullptr, params); });
+    phase(j, g, "write", [&] { io::write_labels(r.labels, label_store); });
+    iterations = r.report.iterations;
+    j["converged"] = r.report.converged;
+    j["segment_report_seconds"] = r.report.seconds;
+    // Where the segmentation's time went (SegmentReport): bias fits, the ω-ring counts (CPU path), the
+    // partial-volume assignment after the loop, label sorting and merging.
+    j["segment_parts_seconds"] = {{"bias", r.report.seconds_bias},
+                                  {"counts", r.report.seconds_counts},
+                                  {"volumes", r.report.seconds_volumes},
+                                  {"merge", r.report.seconds_merge}};
+  }
   j["iterations"] = iterations;
-  j["converged"] = r.report.converged;
-  j["segment_report_seconds"] = r.report.seconds;
-  // Where the segmentation's time went (SegmentReport): bias fits, the ω-ring counts (CPU path), the
-  // partial-volume assignment after the loop, label sorting and merging.
-  j["segment_parts_seconds"] = {{"bias", r.report.seconds_bias},
-                                {"counts", r.report.seconds_counts},
-                                {"volumes", r.report.seconds_volumes},
-                                {"merge", r.report.seconds_merge}};
-  image = Volume();
-  r = segment::SegmentResult();
   segment::BrainPhantomScore score;
   phase(j, g, "score", [&] { score = segment::score_brain_phantom(pp, io::open_ome_zarr(label_store).arrays.at(0)); });
 
@@ -167,6 +187,9 @@ void register_bench_segment(CLI::App& bench, GlobalOptions& g) {
   cmd->add_option("--seed", o->seed, "the noise's seed")->capture_default_str();
   cmd->add_option("--store", o->store, "folder for phantom.zarr and labels.zarr (default: a temporary folder)");
   cmd->add_flag("--keep", o->keep, "keep the stores (their folder is printed as \"store\")");
+  cmd->add_option("--memory-limit", o->memory_limit, "stream the segmentation past this memory, as hewmesh segment does");
+  cmd->add_flag("--stream", o->stream, "stream the segmentation whatever the size");
+  cmd->add_option("--stream-sweeps", o->sweeps, "streamed: frozen sweeps per block")->check(CLI::Range(0, 100))->capture_default_str();
   cmd->callback([&g, o] { bench_segment(g, *o); });
 }
 

@@ -12,6 +12,8 @@
 #include <hewmesh/pipeline/device_policy.h>
 #include <hewmesh/pipeline/head_report.h>
 #include <hewmesh/segment/head_model.h>
+#include <hewmesh/pipeline/streamed_segmentation.h>
+#include <hewmesh/io/ome_zarr.h>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -92,8 +94,66 @@ void head_command(const GlobalOptions& g, SegmentOptions& o) {
                rep.brain_extracted ? "not in the image" : rep.topology.skull_closed ? "closed" : "open");
 }
 
+bool is_zarr(const std::string& path) {
+  std::filesystem::path store;
+  std::string group;
+  return io::split_zarr_path(path, store, group);
+}
+
+// Whether the input goes through the streamed segmentation: --stream, or an OME-Zarr input whose in-memory
+// segmentation would need more than the memory allowed. Refuses what cannot stream.
+bool streams(const SegmentOptions& o, uint64_t limit) {
+  if (!is_zarr(o.input)) {
+    if (o.stream) fail(ErrorKind::InvalidInput, "--stream: the input must be an OME-Zarr store (.zarr), read a block at a time");
+    return false;
+  }
+  bool need = o.stream;
+  if (!need) {
+    std::filesystem::path store;
+    std::string group;
+    io::split_zarr_path(o.input, store, group);
+    const io::OmeImage img = io::open_ome_zarr(store, group);
+    need = pipeline::in_memory_segment_bytes(img.grid(0).voxel_count()) > limit;
+    if (!need) return false;
+  }
+  if (!is_zarr(o.output))
+    fail(ErrorKind::InvalidInput, o.output + ": a streamed segmentation writes an OME-Zarr label store; name the output X.zarr");
+  if (!o.mask.empty()) fail(ErrorKind::InvalidInput, "--mask: not with a streamed segmentation");
+  if (o.view) fail(ErrorKind::InvalidInput, "--view: not with a streamed segmentation");
+  return true;
+}
+
+// The streamed segmentation (pipeline/streamed_segmentation.h), on the CPU.
+void streamed_command(const GlobalOptions& g, const SegmentOptions& o, uint64_t limit) {
+  pipeline::StreamedSegmentParams sp;
+  sp.segment = to_params(o);
+  sp.memory_limit = limit;
+  sp.sweeps = o.stream_sweeps;
+  sp.write = o.write.zarr;
+  sp.progress = [&g](const std::string& line) {
+    if (!g.quiet) std::fprintf(stderr, "%s\n", line.c_str());
+    if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
+  };
+  std::filesystem::path store;
+  std::string group;
+  io::split_zarr_path(o.input, store, group);
+  const io::OmeImage img = io::open_ome_zarr(store, group);
+  const pipeline::StreamedSegmentReport r = pipeline::segment_streamed(img, o.output, sp);
+  if (!o.report.empty()) write_text(o.report, pipeline::streamed_segment_report_json(r).dump(2));
+  if (!g.quiet)
+    std::fprintf(stderr, "%s: streamed %s L=%d, %lld blocks of %lldx%lldx%lld (halo %d), %.1f s; %lld segments merged\n", o.output.c_str(),
+                 to_string(r.frozen.method), r.frozen.classes(), static_cast<long long>(r.blocks), static_cast<long long>(r.block[0]),
+                 static_cast<long long>(r.block[1]), static_cast<long long>(r.block[2]), r.halo, r.seconds,
+                 static_cast<long long>(r.merge.merged_segments));
+}
+
 void segment_command(const GlobalOptions& g, SegmentOptions& o) {
   if (o.head) return head_command(g, o);
+  const uint64_t limit = o.memory_limit.empty() ? io::available_memory() : parse_memory_size(o.memory_limit);
+  if (streams(o, limit)) {
+    install_interrupt_handlers();
+    return streamed_command(g, o, limit);
+  }
   install_interrupt_handlers();  // Ctrl-C stops after the current iteration; nothing is written then
   segment::SegmentParams p = to_params(o);
   Loaded l = load(o);
@@ -252,6 +312,15 @@ void register_segment(CLI::App& app, GlobalOptions& g) {
         ->check(CLI::IsMember({"auto", "t1", "ct"}))
         ->capture_default_str();
     cmd->add_flag("--allow-openings", o->allow_openings, "with --head: the skull need not close over the CSF (CSF may touch scalp, eyes, air)");
+    cmd->add_option("--memory-limit", o->memory_limit,
+                    "memory the segmentation may use (bytes, or with K, M, G, T; default: the machine's available memory): an "
+                    "OME-Zarr input that needs more in memory (about 7.5 bytes per voxel) is segmented block by block (--stream)");
+    cmd->add_flag("--stream", o->stream,
+                  "segment block by block whatever the size: globals from a strided sample, then each block with them frozen "
+                  "(OME-Zarr input and output)");
+    cmd->add_option("--stream-sweeps", o->stream_sweeps, "streamed: Jacobi sweeps per block with the frozen globals")
+        ->check(CLI::Range(0, 100))
+        ->capture_default_str();
     cmd->add_flag("--view", o->view, "show the iterations live in a window (closing it lets the job finish)");
     cmd->add_flag("--view-close", o->view_close, "with --view: close the window when the job ends");
     cmd->callback([&g, o] {

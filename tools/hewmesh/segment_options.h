@@ -25,6 +25,11 @@ struct SegmentOptions {
   bool view = false, view_close = false;  // --view: live window; --view-close: close it at the end
   bool head = false, allow_openings = false;  // --head: the head model (segment_head)
   std::string modality = "auto";
+  // Streaming (pipeline/streamed_segmentation.h): --memory-limit (empty: the machine's available memory),
+  // --stream (stream whatever the size), --stream-sweeps.
+  std::string memory_limit;
+  bool stream = false;
+  int stream_sweeps = 8;
 };
 
 // Adds the segmentation options (--classes, --method, --lambda, ..., and the read options) to cmd.

@@ -2,6 +2,11 @@
 
 #include <hewmesh/error.h>
 
+#include <cctype>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
 namespace hewmesh::tool {
 
 namespace {
@@ -50,6 +55,28 @@ void add_write_options(CLI::App* cmd, io::WriteOptions& o) {
                   ".zarr output: resolution levels including the full one (default 0: halve until every side < 64)")
       ->check(CLI::NonNegativeNumber)
       ->type_name("N");
+}
+
+// --memory-limit SIZE: bytes, or a number with K, M, G or T (powers of 1024; a trailing B or iB allowed).
+uint64_t parse_memory_size(const std::string& text) {
+  std::size_t end = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &end);
+  } catch (const std::exception&) {
+    end = 0;
+  }
+  std::string unit = text.substr(end);
+  for (char& c : unit) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  if (unit.size() > 1 && unit.back() == 'B') unit.pop_back();
+  if (unit.size() > 1 && unit.back() == 'I') unit.pop_back();
+  const std::string units = "KMGT";
+  const std::size_t u = unit.empty() || unit == "B" ? std::string::npos : units.find(unit);
+  if (end == 0 || !(v > 0) || !std::isfinite(v) || (!unit.empty() && unit != "B" && (unit.size() != 1 || u == std::string::npos)))
+    fail(ErrorKind::InvalidInput, "--memory-limit " + text + ": expected a size such as 6G, 512M or 1000000000");
+  const double bytes = v * (u == std::string::npos ? 1.0 : std::pow(1024.0, static_cast<double>(u + 1)));
+  if (bytes >= 1.8e19) fail(ErrorKind::InvalidInput, "--memory-limit " + text + ": too large");
+  return static_cast<uint64_t>(bytes);
 }
 
 }  // namespace hewmesh::tool

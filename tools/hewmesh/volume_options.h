@@ -13,4 +13,8 @@ void add_read_options(CLI::App* cmd, hewmesh::io::ReadOptions& o);
 // The options of commands that write a volume: --chunks, --compressor and --pyramid-levels for .zarr output.
 void add_write_options(CLI::App* cmd, hewmesh::io::WriteOptions& o);
 
+// --memory-limit SIZE: bytes, or a number with K, M, G or T (powers of 1024; a trailing B or iB allowed).
+// Throws Error(InvalidInput) naming --memory-limit.
+uint64_t parse_memory_size(const std::string& text);
+
 }  // namespace hewmesh::tool

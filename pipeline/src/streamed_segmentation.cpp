@@ -1,0 +1,266 @@
+#include <hewmesh/core/stopwatch.h>
+#include <hewmesh/error.h>
+#include <hewmesh/io/volume_io.h>
+#include <hewmesh/pipeline/command_reports.h>
+#include <hewmesh/pipeline/streamed_segmentation.h>
+#include <hewmesh/segment/merge_segments_blocks.h>
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+namespace hewmesh::pipeline {
+
+namespace {
+
+using Box = std::array<int64_t, 3>;
+
+int64_t ceil_div(int64_t a, int64_t b) { return (a + b - 1) / b; }
+
+// Bytes per voxel of a block (with its halo) while it is segmented: the float block as read (4), f and
+// g (2 + 2), the noise filter's second f (2), labels (1), packed ring counts (2), the interior as uint16 for
+// the writer (2, at most), and slack for the codec buffers.
+constexpr double kBlockBytesPerVoxel = 16.0;
+
+// The merge's bytes per voxel of each block in flight (merge_segments_blocks.h: about 20).
+constexpr double kMergeBytesPerVoxel = 24.0;
+// What the process holds besides the blocks: its code, the reader's and writer's chunk buffers per thread.
+constexpr double kBaselineBytes = 48e6;
+
+// The smallest stride whose sample has at most max_voxels voxels.
+int sample_stride(const Box& dims, int64_t max_voxels) {
+  for (int s = 1;; ++s) {
+    const double n = double(ceil_div(dims[0], s)) * double(ceil_div(dims[1], s)) * double(ceil_div(dims[2], s));
+    if (n <= double(max_voxels)) return s;
+  }
+}
+
+// Every s-th voxel (x, y, z multiples of s) of level 0, read a slab of blocks at a time.
+Volume read_sample(const io::OmeImage& image, int s, const Box& dims, int64_t read_block) {
+  const Grid full = image.grid(0);
+  const Box sd{ceil_div(dims[0], s), ceil_div(dims[1], s), ceil_div(dims[2], s)};
+  Grid g = Grid::axis_aligned(sd, {full.spacing[0] * s, full.spacing[1] * s, full.spacing[2] * s});
+  g.voxel_to_world = full.voxel_to_world;
+  for (int a = 0; a < 3; ++a) g.voxel_to_world.block<3, 1>(0, a) *= double(s);
+  Volume out(g, 0.0f);
+  // Blocks on a grid of multiples of s (so each block's first sampled voxel is at its start).
+  const int64_t b = std::max<int64_t>(s, read_block / s * s);
+  for (int64_t z0 = 0; z0 < dims[2]; z0 += b)
+    for (int64_t y0 = 0; y0 < dims[1]; y0 += b)
+      for (int64_t x0 = 0; x0 < dims[0]; x0 += b) {
+        const Box lo{x0, y0, z0}, hi{std::min(dims[0], x0 + b), std::min(dims[1], y0 + b), std::min(dims[2], z0 + b)};
+        const Volume v = io::read_ome_zarr_region(image, 0, 0, lo, hi);
+        const int64_t nx = hi[0] - lo[0], ny = hi[1] - lo[1];
+        for (int64_t z = 0; z < hi[2] - lo[2]; z += s)
+          for (int64_t y = 0; y < ny; y += s)
+            for (int64_t x = 0; x < nx; x += s)
+              out.data[static_cast<std::size_t>(g.index((x0 + x) / s, (y0 + y) / s, (z0 + z) / s))] =
+                  v.data[static_cast<std::size_t>(x + nx * (y + ny * z))];
+      }
+  return out;
+}
+
+// Block side: a multiple of the chunks (the largest chunk side), as large as the memory allows with the
+// halo, at most the volume.
+int64_t block_side(const StreamedSegmentParams& p, const Box& dims, int64_t chunk, int halo, uint64_t limit) {
+  const int64_t largest = std::max({dims[0], dims[1], dims[2]});
+  if (p.block > 0) return std::min(ceil_div(largest, chunk), ceil_div(p.block, chunk)) * chunk;
+  int64_t best = 0;
+  for (int64_t k = 1; (k - 1) * chunk < largest; ++k) {
+    const double side = double(k * chunk + 2 * halo);
+    if (side * side * side * kBlockBytesPerVoxel > double(limit)) break;
+    best = k * chunk;
+  }
+  if (best == 0)
+    fail(ErrorKind::InvalidInput, fmt::format("--memory-limit: {:.0f} MB do not hold one block of {} voxels with its halo of {} "
+                                              "({:.0f} MB); allow more memory or use smaller chunks",
+                                              double(limit) / 1e6, chunk, halo,
+                                              std::pow(double(chunk + 2 * halo), 3) * kBlockBytesPerVoxel / 1e6));
+  return best;
+}
+
+}  // namespace
+
+uint64_t in_memory_segment_bytes(int64_t voxels) { return static_cast<uint64_t>(double(voxels) * 7.5 + 64e6); }
+
+StreamedSegmentReport segment_streamed(const io::OmeImage& image, const std::filesystem::path& labels,
+                                       const StreamedSegmentParams& p) {
+  const core::Stopwatch clock, lap_clock;
+  core::Stopwatch lap;
+  StreamedSegmentReport r;
+  const Grid full = image.grid(0);
+  r.dims = full.dims;
+  const auto say = [&](const std::string& s) {
+    if (p.progress) p.progress(s);
+  };
+  if (p.sample_voxels < 4096) fail(ErrorKind::InvalidInput, "streamed segmentation: the sample must hold at least 4096 voxels");
+  if (p.segment.classes > 15) fail(ErrorKind::InvalidInput, "--classes: a streamed segmentation takes at most 15 classes");
+  const uint64_t limit = p.memory_limit ? p.memory_limit : io::available_memory();
+  // What the blocks, the sample and the merge may use: the limit less the process's baseline.
+  const double budget_d = double(limit) - kBaselineBytes;
+  if (!(budget_d > 0))
+    fail(ErrorKind::InvalidInput, fmt::format("--memory-limit: {:.0f} MB is below the {:.0f} MB the process needs before any voxel",
+                                              double(limit) / 1e6, kBaselineBytes / 1e6));
+  const auto budget = static_cast<uint64_t>(budget_d);
+  r.memory_limit = limit;
+  const int64_t chunk = std::max({p.write.chunks[0], p.write.chunks[1], p.write.chunks[2], int64_t{1}});
+
+  // Phase 1: the globals, from a strided sample.
+  // The sample is segmented in memory at about 8 bytes per voxel (16 while it is read as float).
+  const int64_t sample_cap = std::max<int64_t>(4096, std::min<int64_t>(p.sample_voxels, static_cast<int64_t>(budget / 16)));
+  r.stride = sample_stride(full.dims, sample_cap);
+  say(fmt::format("phase 1: sampling every {} voxel{} of {}x{}x{}", r.stride, r.stride > 1 ? "s" : "", full.dims[0],
+                  full.dims[1], full.dims[2]));
+  segment::FrozenSegmentation fz;
+  {
+    Volume sample = read_sample(image, r.stride, full.dims, 256);
+    r.sample_dims = sample.grid.dims;
+    const Grid sample_grid = sample.grid;
+    const segment::SegmentResult s = segment::segment_volume(std::move(sample), nullptr, p.segment);
+    r.sample = s.report;
+    fz = segment::frozen_from_run(s, sample_grid, r.stride, p.sweeps);
+  }
+  r.frozen = fz;
+  r.halo = segment::frozen_halo(fz);
+  r.seconds_sample = lap.lap();
+  say(fmt::format("phase 1: {} iterations on {}x{}x{} in {:.1f} s; halo {} voxels", r.sample.iterations, r.sample_dims[0],
+                  r.sample_dims[1], r.sample_dims[2], r.seconds_sample, r.halo));
+
+  // Phase 2: blocks with their halo, frozen, into level 0 of the label store.
+  const int64_t side = block_side(p, full.dims, chunk, r.halo, budget);
+  r.block = {std::min(side, full.dims[0]), std::min(side, full.dims[1]), std::min(side, full.dims[2])};
+  io::ZarrWriteOptions wo = p.write;
+  io::OmeLabelWriter writer(full, DataType::UInt8, labels, wo);
+  const Box nb{ceil_div(full.dims[0], r.block[0]), ceil_div(full.dims[1], r.block[1]), ceil_div(full.dims[2], r.block[2])};
+  r.blocks = nb[0] * nb[1] * nb[2];
+  r.changed.assign(static_cast<std::size_t>(fz.sweeps), 0);
+  int64_t done = 0;
+  for (int64_t bz = 0; bz < nb[2]; ++bz)
+    for (int64_t by = 0; by < nb[1]; ++by)
+      for (int64_t bx = 0; bx < nb[0]; ++bx) {
+        const Box b0{bx * r.block[0], by * r.block[1], bz * r.block[2]};
+        const Box b1{std::min(full.dims[0], b0[0] + r.block[0]), std::min(full.dims[1], b0[1] + r.block[1]),
+                     std::min(full.dims[2], b0[2] + r.block[2])};
+        Box h0, h1;
+        for (int a = 0; a < 3; ++a) {
+          h0[std::size_t(a)] = std::max<int64_t>(0, b0[std::size_t(a)] - r.halo);
+          h1[std::size_t(a)] = std::min(full.dims[std::size_t(a)], b1[std::size_t(a)] + r.halo);
+        }
+        std::vector<uint8_t> l;
+        const Box n{h1[0] - h0[0], h1[1] - h0[1], h1[2] - h0[2]};
+        const std::array<Box, 2> own{Box{b0[0] - h0[0], b0[1] - h0[1], b0[2] - h0[2]}, Box{b1[0] - h0[0], b1[1] - h0[1], b1[2] - h0[2]}};
+        {
+          const Volume v = io::read_ome_zarr_region(image, 0, 0, h0, h1);
+          segment::FrozenBlockReport br;
+          l = segment::segment_block_frozen(v, h0, fz, p.segment.threads, &own, &br);
+          for (std::size_t k = 0; k < br.changed.size(); ++k) r.changed[k] += br.changed[k];
+        }
+        const Box m{b1[0] - b0[0], b1[1] - b0[1], b1[2] - b0[2]};
+        std::vector<uint16_t> interior(static_cast<std::size_t>(m[0] * m[1] * m[2]));
+        for (int64_t z = 0; z < m[2]; ++z)
+          for (int64_t y = 0; y < m[1]; ++y) {
+            const uint8_t* src = l.data() + ((own[0][2] + z) * n[1] + own[0][1] + y) * n[0] + own[0][0];
+            uint16_t* dst = interior.data() + (z * m[1] + y) * m[0];
+            std::copy(src, src + m[0], dst);
+          }
+        std::vector<uint8_t>().swap(l);
+        writer.write_region(b0, b1, interior);
+        ++done;
+        say(fmt::format("phase 2: block {}/{} ({:.1f} s)", done, r.blocks, lap_clock.seconds()));
+      }
+  r.seconds_blocks = lap.lap();
+
+  // The speck merge over the store, a block at a time.
+  r.min_segment_voxels = p.segment.min_segment_voxels > 0 ? p.segment.min_segment_voxels : segment::default_min_segment(full);
+  if (p.segment.merge) {
+    segment::LabelBlocks lb;
+    lb.dims = full.dims;
+    // The merge holds about kMergeBytesPerVoxel per voxel of each block in flight (one per thread).
+    const int threads = p.segment.threads > 0 ? p.segment.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+    int64_t mside = chunk;
+    while (mside < side && std::pow(double(mside + chunk), 3) * kMergeBytesPerVoxel * threads <= double(budget)) mside += chunk;
+    lb.block = {std::min(mside, full.dims[0]), std::min(mside, full.dims[1]), std::min(mside, full.dims[2])};
+    r.merge_block = lb.block;
+    lb.read = [&](const Box& lo, const Box& hi, std::span<uint8_t> out) {
+      std::vector<uint16_t> v(out.size());
+      writer.read_region(lo, hi, v);
+      std::copy(v.begin(), v.end(), out.begin());
+    };
+    lb.write = [&](const Box& lo, const Box& hi, std::span<const uint8_t> data) {
+      const std::vector<uint16_t> v(data.begin(), data.end());
+      writer.write_region(lo, hi, v);
+    };
+    say(fmt::format("merging components of fewer than {} voxels", r.min_segment_voxels));
+    r.merge = segment::merge_small_segments_blocks(lb, fz.classes(), r.min_segment_voxels, 4, p.segment.threads);
+  }
+  r.seconds_merge = lap.lap();
+
+  // Class counts from level 0, then the pyramid and the rename into place.
+  r.class_voxels.assign(static_cast<std::size_t>(fz.classes()), 0);
+  for (int64_t bz = 0; bz < nb[2]; ++bz)
+    for (int64_t by = 0; by < nb[1]; ++by)
+      for (int64_t bx = 0; bx < nb[0]; ++bx) {
+        const Box b0{bx * r.block[0], by * r.block[1], bz * r.block[2]};
+        const Box b1{std::min(full.dims[0], b0[0] + r.block[0]), std::min(full.dims[1], b0[1] + r.block[1]),
+                     std::min(full.dims[2], b0[2] + r.block[2])};
+        std::vector<uint16_t> v(static_cast<std::size_t>((b1[0] - b0[0]) * (b1[1] - b0[1]) * (b1[2] - b0[2])));
+        writer.read_region(b0, b1, v);
+        for (const uint16_t x : v)
+          if (x < r.class_voxels.size()) ++r.class_voxels[x];
+      }
+  for (const int64_t c : r.class_voxels) r.class_volumes_mm3.push_back(double(c) * full.voxel_volume());
+  say("writing the pyramid");
+  writer.commit();
+  r.seconds_write = lap.lap();
+  r.seconds = clock.seconds();
+  return r;
+}
+
+nlohmann::json streamed_segment_report_json(const StreamedSegmentReport& r) {
+  using nlohmann::json;
+  const auto& f = r.frozen;
+  json frozen = {{"method", to_string(f.method)},
+                 {"classes", f.classes()},
+                 {"omega", f.omega},
+                 {"intensity_lo", f.lo},
+                 {"intensity_hi", f.hi},
+                 {"noise_filter_weight", f.filter_weight},
+                 {"lambda", f.lambda},
+                 {"centroids", f.centroids},
+                 {"offsets", f.offsets},
+                 {"bias_degree", f.field.fitted() ? f.field.degree : 0},
+                 {"bias_coefficients", f.field.coefficients},
+                 {"bias_extent", f.extent},
+                 {"g_max", f.g_max},
+                 {"sweeps", f.sweeps}};
+  json j;
+  j["streamed"] = {{"dims", r.dims},
+                   {"sample_stride", r.stride},
+                   {"sample_dims", r.sample_dims},
+                   {"halo", r.halo},
+                   {"block", r.block},
+                   {"blocks", r.blocks},
+                   {"merge_block", r.merge_block},
+                   {"memory_limit_bytes", r.memory_limit},
+                   {"changed_per_sweep", r.changed},
+                   {"frozen", frozen},
+                   {"merge", {{"min_segment_voxels", r.min_segment_voxels},
+                              {"components", r.merge.components},
+                              {"merged_segments", r.merge.merged_segments},
+                              {"merged_voxels", r.merge.merged_voxels},
+                              {"passes", r.merge.passes}}},
+                   {"seconds", {{"sample", r.seconds_sample},
+                                {"blocks", r.seconds_blocks},
+                                {"merge", r.seconds_merge},
+                                {"write", r.seconds_write},
+                                {"total", r.seconds}}}};
+  j["sample"] = segment_report_json(r.sample);
+  j["class_voxels"] = r.class_voxels;
+  j["class_volumes_mm3"] = r.class_volumes_mm3;
+  j["seconds"] = r.seconds;
+  return j;
+}
+
+}  // namespace hewmesh::pipeline
