@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # hewmesh mesh --memory-limit: a uniform tet or hex mesh estimated past the limit (mesh/tet_mesh_size.h,
-# mesh/hex_mesh_size.h) is refused before it is made, exit 2, one line naming the estimate and a --step
+# mesh/hex_mesh_size.h), or an adaptive tet mesh whose octree alone is past it, is refused before it is made, exit 2, one line naming the estimate and a --step
 # that fits, and a file already at the output path is left as it was; under the limit the mesh is made;
 # a bad size is refused.
 # Usage: test_mesh_memory.sh HEWMESH SOURCE_DIR WORK_DIR
@@ -54,6 +54,19 @@ step=$(sed -n 's/.*mesh with --step \([0-9]*\) or more.*/\1/p' err.txt)
 "$py" -c "import meshio, sys; m = meshio.read('hex.vtu'); sys.exit(0 if len(m.cells_dict['hexahedron']) > 100 else 1)" \
   || fail "hex.vtu is not a hex mesh"
 echo "ok: hex meshes refused and made by the same rule"
+
+# Adaptive tets: the octree alone costs 48 bytes per voxel of the padded grid (42³: 3.4 MB).
+echo "kept" > out.vtu
+rc=0
+"$hewmesh" mesh spheres.nii.gz --adaptive -o out.vtu --memory-limit 2M 2> err.txt > /dev/null || rc=$?
+((rc == 2)) && (($(wc -l < err.txt) == 1)) || fail "adaptive past --memory-limit 2M: exit $rc, $(cat err.txt)"
+grep -q "the adaptive tet mesh at --step 1 needs about 3 MB for its octree of 0.07 M voxels (48 bytes per voxel)" err.txt \
+  || fail "adaptive: no estimate in: $(cat err.txt)"
+[[ $(cat out.vtu) == kept ]] || fail "the refused adaptive run touched out.vtu"
+step=$(sed -n 's/.*mesh with --step \([0-9]*\) or more.*/\1/p' err.txt)
+"$hewmesh" -q mesh spheres.nii.gz --adaptive -o out.vtu --memory-limit 2M --step "$step" 2> err.txt \
+  || fail "adaptive --step $step (the step the refusal named) was refused too: $(cat err.txt)"
+echo "ok: adaptive tet meshes refused by their octree's size"
 
 "$hewmesh" -q mesh spheres.nii.gz -o out.vtu --memory-limit 1G || fail "mesh under --memory-limit 1G failed"
 "$py" -c "import meshio, sys; m = meshio.read('out.vtu'); sys.exit(0 if len(m.cells_dict['tetra']) > 1000 else 1)" \

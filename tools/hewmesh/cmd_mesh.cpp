@@ -108,14 +108,15 @@ std::string input_name(const MeshArgs& a) { return a.in.empty() ? "--prob " + a.
 // mesh/hex_mesh_size.h) at `per` bytes each when that is more than the memory allowed, naming the step
 // that would fit: tets scale between the area (interfaces) and the volume of the cells, so by the area
 // rule (exponent 2); hexes with the volume (exponent 3).
+std::string bytes(double b) {
+  return b >= 1024.0 * 1024 * 1024 ? fmt::format("{:.1f} GB", b / (1024.0 * 1024 * 1024)) : fmt::format("{:.0f} MB", b / (1024.0 * 1024));
+}
+
 void require_fits(const MeshArgs& a, int64_t count, const std::string& noun, double per, bool post, double exponent) {
   const double need = static_cast<double>(count) * per;
   const uint64_t limit = a.memory_limit.empty() ? io::available_memory() : parse_memory_size(a.memory_limit);
   if (limit == 0 || need <= static_cast<double>(limit)) return;
   const int fits = static_cast<int>(std::ceil(a.step * std::pow(need / static_cast<double>(limit), 1 / exponent)));
-  const auto bytes = [](double b) {
-    return b >= 1024.0 * 1024 * 1024 ? fmt::format("{:.1f} GB", b / (1024.0 * 1024 * 1024)) : fmt::format("{:.0f} MB", b / (1024.0 * 1024));
-  };
   fail(ErrorKind::Unsupported,
        fmt::format("{}: the {} mesh at --step {} would have about {} {}, {} at {:.0f} bytes per {}{}, more than "
                    "the {} {}; mesh with --step {} or more, or --adaptive",
@@ -132,6 +133,26 @@ void require_mesh_fits(const MeshArgs& a, const LabelVolume& labels) {
   const mesh::TetMeshSize size = mesh::estimate_tet_mesh_size(labels, a.dc.mesh_background);
   const bool post = a.improve == "on" || a.flow.flow != "none";
   require_fits(a, size.tets, "tet", post ? mesh::kMeshImprovedBytesPerTet : mesh::kMeshBytesPerTet, post, 2);
+}
+
+// The adaptive tet mesh: its tets are not known before its octree is built, but the octree and the corner
+// table cost kAdaptiveMeshBytesPerVoxel per voxel of the (padded) meshing grid whatever the tets; a grid
+// that alone is past the memory allowed is refused before the work, naming the step that fits (the grid
+// shrinks with the cube of the step).
+void require_adaptive_fits(const MeshArgs& a, const LabelVolume& labels) {
+  const auto& d = labels.grid.dims;
+  const double voxels = double(d[0] + 2) * double(d[1] + 2) * double(d[2] + 2);
+  const double need = voxels * mesh::kAdaptiveMeshBytesPerVoxel;
+  const uint64_t limit = a.memory_limit.empty() ? io::available_memory() : parse_memory_size(a.memory_limit);
+  if (limit == 0 || need <= static_cast<double>(limit)) return;
+  const int fits = static_cast<int>(std::ceil(a.step * std::cbrt(need / static_cast<double>(limit))));
+  fail(ErrorKind::Unsupported,
+       fmt::format("{}: the adaptive tet mesh at --step {} needs about {} for its octree of {:.2f} M voxels ({:.0f} bytes per "
+                   "voxel) before any tet ({:.0f} bytes each), more than the {} {}; mesh with --step {} or more",
+                   input_name(a), a.step, bytes(need), voxels / 1e6, mesh::kAdaptiveMeshBytesPerVoxel,
+                   mesh::kAdaptiveMeshBytesPerTet, bytes(static_cast<double>(limit)),
+                   a.memory_limit.empty() ? "of memory this machine has available" : "that --memory-limit allows",
+                   std::max(a.step + 1, fits)));
 }
 
 void require_hex_mesh_fits(const MeshArgs& a, const LabelVolume& labels) {
@@ -175,7 +196,8 @@ void run_mesh(const GlobalOptions& g, MeshArgs& a) {
   if (!a.size.empty()) adaptive.size = mesh::parse_tissue_sizes(a.size, table.empty() && a.head ? pipeline::head_tissue_table() : table);
   const LabelVolume input = input_labels(a, table, tissue_report);
   const LabelVolume labels = grid_labels(a, input);
-  if (!a.adaptive) require_mesh_fits(a, labels);
+  if (a.adaptive) require_adaptive_fits(a, labels);
+  else require_mesh_fits(a, labels);
   if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
   mesh::DualContourTetReport dc;
   TetMesh m;
@@ -441,7 +463,8 @@ void register_mesh(CLI::App& app, GlobalOptions& g) {
   cmd->add_option("--memory-limit", a->memory_limit,
                   "the memory a uniform mesh may use (bytes, or with K, M, G, T): a mesh estimated past it (80 bytes per tet, "
                   "300 with --flow or --improve; 420 per hex, 540 with --flow) is refused before it is made, with the --step "
-                  "that fits; default: the machine's available memory");
+                  "that fits, and so is an adaptive tet mesh whose octree alone (48 bytes per grid voxel) is past it; default: "
+                  "the machine's available memory");
   add_flow_options(cmd, a->flow, "none");
   cmd->add_option("--improve", a->improve, "tet: quality improvement after the smoothing (as hewmesh improve): on | off")
       ->check(CLI::IsMember({"on", "off"}))

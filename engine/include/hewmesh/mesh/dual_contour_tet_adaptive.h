@@ -66,6 +66,14 @@
 
 namespace hewmesh::mesh {
 
+// Peak memory of `hewmesh mesh --adaptive` (tets, no flow): a part per voxel of the meshing grid, whatever
+// the tets (the octree's classes and states, the padded labels and the corner-vertex table of the
+// doubled grid, 8 int32 per voxel), and a part per tet. Fitted to two runs (peak RSS, /usr/bin/time):
+// ch2bet's labels, 7.3 M padded voxels, 6.1 M tets, 590 MB; nested balls 320³, 32.8 M voxels, 5.5 M tets,
+// 1.78 GB: 47.5 bytes per voxel and 39.7 per tet.
+inline constexpr double kAdaptiveMeshBytesPerVoxel = 48;
+inline constexpr double kAdaptiveMeshBytesPerTet = 40;
+
 struct AdaptiveTetParams {
   DualContourTetParams dc;  // mesh_background, bridge_fraction, core_radius as the uniform mesher
   int max_level = 5;        // coarsest leaf: 2^max_level voxels a side (0: every voxel is a leaf)
