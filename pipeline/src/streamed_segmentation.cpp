@@ -92,8 +92,8 @@ StreamedSegmentReport segment_streamed(const io::OmeImage& image, const std::fil
   StreamedSegmentReport r;
   const Grid full = image.grid(0);
   r.dims = full.dims;
-  const auto say = [&](const std::string& s) {
-    if (p.progress) p.progress(s);
+  const auto say = [&](double fraction, const std::string& s) {
+    if (p.progress) p.progress(fraction, s);
   };
   if (p.sample_voxels < 4096) fail(ErrorKind::InvalidInput, "streamed segmentation: the sample must hold at least 4096 voxels");
   if (p.segment.classes > 15) fail(ErrorKind::InvalidInput, "--classes: a streamed segmentation takes at most 15 classes");
@@ -111,7 +111,7 @@ StreamedSegmentReport segment_streamed(const io::OmeImage& image, const std::fil
   // The sample is segmented in memory at about 8 bytes per voxel (16 while it is read as float).
   const int64_t sample_cap = std::max<int64_t>(4096, std::min<int64_t>(p.sample_voxels, static_cast<int64_t>(budget / 16)));
   r.stride = sample_stride(full.dims, sample_cap);
-  say(fmt::format("phase 1: sampling every {} voxel{} of {}x{}x{}", r.stride, r.stride > 1 ? "s" : "", full.dims[0],
+  say(0.0, fmt::format("phase 1: sampling every {} voxel{} of {}x{}x{}", r.stride, r.stride > 1 ? "s" : "", full.dims[0],
                   full.dims[1], full.dims[2]));
   segment::FrozenSegmentation fz;
   {
@@ -125,7 +125,7 @@ StreamedSegmentReport segment_streamed(const io::OmeImage& image, const std::fil
   r.frozen = fz;
   r.halo = segment::frozen_halo(fz);
   r.seconds_sample = lap.lap();
-  say(fmt::format("phase 1: {} iterations on {}x{}x{} in {:.1f} s; halo {} voxels", r.sample.iterations, r.sample_dims[0],
+  say(0.1, fmt::format("phase 1: {} iterations on {}x{}x{} in {:.1f} s; halo {} voxels", r.sample.iterations, r.sample_dims[0],
                   r.sample_dims[1], r.sample_dims[2], r.seconds_sample, r.halo));
 
   // Phase 2: blocks with their halo, frozen, into level 0 of the label store.
@@ -168,7 +168,7 @@ StreamedSegmentReport segment_streamed(const io::OmeImage& image, const std::fil
         std::vector<uint8_t>().swap(l);
         writer.write_region(b0, b1, interior);
         ++done;
-        say(fmt::format("phase 2: block {}/{} ({:.1f} s)", done, r.blocks, lap_clock.seconds()));
+        say(0.1 + 0.7 * double(done) / double(r.blocks), fmt::format("phase 2: block {}/{} ({:.1f} s)", done, r.blocks, lap_clock.seconds()));
       }
   r.seconds_blocks = lap.lap();
 
@@ -192,7 +192,7 @@ StreamedSegmentReport segment_streamed(const io::OmeImage& image, const std::fil
       const std::vector<uint16_t> v(data.begin(), data.end());
       writer.write_region(lo, hi, v);
     };
-    say(fmt::format("merging components of fewer than {} voxels", r.min_segment_voxels));
+    say(0.8, fmt::format("merging components of fewer than {} voxels", r.min_segment_voxels));
     r.merge = segment::merge_small_segments_blocks(lb, fz.classes(), r.min_segment_voxels, 4, p.segment.threads);
   }
   r.seconds_merge = lap.lap();
@@ -211,7 +211,7 @@ StreamedSegmentReport segment_streamed(const io::OmeImage& image, const std::fil
           if (x < r.class_voxels.size()) ++r.class_voxels[x];
       }
   for (const int64_t c : r.class_voxels) r.class_volumes_mm3.push_back(double(c) * full.voxel_volume());
-  say("writing the pyramid");
+  say(0.9, "writing the pyramid");
   writer.commit();
   r.seconds_write = lap.lap();
   r.seconds = clock.seconds();

@@ -10,11 +10,11 @@ hewmesh.Mesh (points, cells, materials). See docs/python.md.
 """
 from ._hewmesh import DeviceError, Error, InputError, InternalError, __version__
 from ._mesh import Mesh, read_mesh, write_mesh
-from ._stages import RunResult, check, improve, mesh_hex, mesh_tet, quality, run, segment, smooth
+from ._stages import RunResult, check, improve, mesh_hex, mesh_tet, quality, run, segment, segment_store, smooth
 from ._volume import Volume, load_labels, load_volume, save_labels, save_volume
 
 __all__ = [
     "DeviceError", "Error", "InputError", "InternalError", "Mesh", "RunResult", "Volume", "__version__", "check",
     "improve", "load_labels", "load_volume", "mesh_hex", "mesh_tet", "quality", "read_mesh", "run", "save_labels",
-    "save_volume", "segment", "smooth", "write_mesh",
+    "save_volume", "segment", "segment_store", "smooth", "write_mesh",
 ]

@@ -68,6 +68,48 @@ def segment(image: Any, *, classes: int = 4, method: str = "hewcvt", lambda_: Op
     return _wrap_volume(labels), report
 
 
+def _memory_size(value: Any) -> int:
+    """Bytes from an int or a string such as "6G", "512M" (K, M, G, T: powers of 1024), as --memory-limit."""
+    if value is None:
+        return 0
+    if isinstance(value, int) and not isinstance(value, bool):
+        if value <= 0:
+            raise input_error("memory_limit must be positive, got %d" % value)
+        return value
+    text = str(value).strip().upper().removesuffix("IB").removesuffix("B")
+    units = {"K": 1, "M": 2, "G": 3, "T": 4}
+    scale = 1024 ** units[text[-1]] if text and text[-1] in units else 1
+    number = text[:-1] if scale > 1 else text
+    try:
+        v = float(number)
+    except ValueError:
+        raise input_error("memory_limit %r: expected bytes or a size such as 6G, 512M" % (value,)) from None
+    if not v > 0:
+        raise input_error("memory_limit %r: expected a positive size" % (value,))
+    return int(v * scale)
+
+
+def segment_store(input: Any, output: Any, *, classes: int = 4, method: str = "hewcvt", lambda_: Optional[float] = None,
+                  omega: int = 1, max_iter: int = 50, bias: Any = "auto", memory_limit: Any = None, stream: bool = False,
+                  sweeps: int = 8, progress: Progress = None) -> Report:
+    """Segment an OME-Zarr image into an OME-Zarr label store, as `hewmesh segment IN.zarr -o OUT.zarr`:
+    in memory when it fits, else block by block (`--memory-limit`; docs/cli.md, "Volumes past memory").
+
+    input, output   paths of .zarr stores (the output's labels under labels/segmentation, with a pyramid)
+    classes, method, lambda_, omega, max_iter, bias   as for hewmesh.segment
+    memory_limit    bytes (int) or a size such as "6G" (--memory-limit; default: the machine's available memory)
+    stream          stream whatever the size (--stream)
+    sweeps          streamed: Jacobi sweeps per block with the frozen globals (--stream-sweeps, 0..100)
+    progress        callable(stage, fraction, detail)
+
+    Returns the --report dict: a segment report, or for a streamed run its "streamed" and "sample" sections.
+    The labels are on disk only: a volume past memory does not fit in a numpy array either. Raises
+    InputError for bad input or options, KeyboardInterrupt on Ctrl-C (nothing written then).
+    """
+    return _hewmesh.segment_store(os.fspath(input), os.fspath(output), classes, method, lambda_, omega, max_iter,
+                                  bias_mode(bias), _memory_size(memory_limit), bool(stream), sweeps, progress)
+
+
 def _is_bare(obj: Any) -> bool:
     """An array without geometry of its own (a mask then takes the image's)."""
     return not isinstance(obj, (Volume, str, os.PathLike)) and not (hasattr(obj, "affine") and hasattr(obj, "dataobj"))

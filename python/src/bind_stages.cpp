@@ -16,7 +16,10 @@
 #include <hewmesh/mesh/tissue_sizes.h>
 #include <hewmesh/pipeline/command_reports.h>
 #include <hewmesh/pipeline/device_policy.h>
+#include <hewmesh/io/ome_zarr.h>
+#include <hewmesh/io/volume_io.h>
 #include <hewmesh/pipeline/mesh_postprocess.h>
+#include <hewmesh/pipeline/streamed_segmentation.h>
 #include <hewmesh/quality/improve_tet_mesh.h>
 #include <hewmesh/segment/cvt_input.h>
 #include <hewmesh/segment/segment.h>
@@ -100,6 +103,42 @@ py::tuple segment(const py::tuple& image, const py::object& mask, const SegmentA
     return dev ? gpu::segment_volume_gpu(*dev, img, m.get(), p) : segment::segment_volume(img, m.get(), p);
   });
   return py::make_tuple(labels_result(std::move(r.labels)), to_python(pipeline::segment_report_json(r.report)));
+}
+
+// hewmesh segment STORE.zarr -o LABELS.zarr [--memory-limit B] [--stream]: streamed past the limit
+// (pipeline/streamed_segmentation.h), else in memory, on the CPU; the labels are written to `output`
+// and the report returned.
+py::object segment_store(const std::string& input, const std::string& output, const SegmentArgs& args, uint64_t memory_limit,
+                         bool stream, int sweeps, const py::object& progress) {
+  LongCall call(progress);
+  segment::SegmentParams p = segment_params(args);
+  std::filesystem::path store, out_store;
+  std::string group, out_group;
+  if (!io::split_zarr_path(input, store, group)) fail(ErrorKind::InvalidInput, "input: " + input + " is not an OME-Zarr store (.zarr)");
+  if (!io::split_zarr_path(output, out_store, out_group))
+    fail(ErrorKind::InvalidInput, "output: " + output + " is not an OME-Zarr store (.zarr)");
+  const uint64_t limit = memory_limit ? memory_limit : io::available_memory();
+  const json report = call.run([&] {
+    const io::OmeImage img = io::open_ome_zarr(store, group);
+    if (!stream && pipeline::in_memory_segment_bytes(img.grid(0).voxel_count()) <= limit) {
+      p.progress = [&call](const segment::SegmentIteration& it) {
+        if (call.cancel_requested()) fail(ErrorKind::Cancelled, fmt::format("interrupted after iteration {}", it.iteration));
+      };
+      segment::SegmentResult r = segment::segment_volume(io::read_volume(input), nullptr, p);
+      io::write_labels(r.labels, output);
+      return pipeline::segment_report_json(r.report);
+    }
+    pipeline::StreamedSegmentParams sp;
+    sp.segment = p;
+    sp.memory_limit = limit;
+    sp.sweeps = sweeps;
+    sp.progress = [&call](double fraction, const std::string& line) {
+      call.update("segment", fraction, line);
+      if (call.cancel_requested()) fail(ErrorKind::Cancelled, "interrupted: " + line);
+    };
+    return pipeline::streamed_segment_report_json(pipeline::segment_streamed(img, output, sp));
+  });
+  return to_python(report);
 }
 
 // The labels as the engine meshes them: InvalidInput errors name the argument, as the CLI names the file.
@@ -369,6 +408,18 @@ void bind_stages(py::module_& m) {
       py::arg("random_candidates"), py::arg("init"), py::arg("max_iter"), py::arg("bias"), py::arg("lambda_noise"),
       py::arg("bias_degree"), py::arg("bias_degree_strong"), py::arg("interior_centroids"), py::arg("bias_iterations"),
       py::arg("device"), py::arg("progress"), "hewmesh segment on a volume tuple; see hewmesh.segment.");
+  m.def(
+      "segment_store",
+      [](const std::string& input, const std::string& output, int classes, const std::string& method, std::optional<double> lambda,
+         int omega, int max_iter, const std::string& bias, uint64_t memory_limit, bool stream, int sweeps, const py::object& progress) {
+        SegmentArgs a;
+        a.classes = classes, a.method = method, a.lambda = lambda, a.omega = omega, a.max_iter = max_iter, a.bias = bias;
+        if (sweeps < 0 || sweeps > 100) fail(ErrorKind::InvalidInput, "sweeps must be in [0, 100], got " + std::to_string(sweeps));
+        return segment_store(input, output, a, memory_limit, stream, sweeps, progress);
+      },
+      py::arg("input"), py::arg("output"), py::arg("classes"), py::arg("method"), py::arg("lambda_"), py::arg("omega"),
+      py::arg("max_iter"), py::arg("bias"), py::arg("memory_limit"), py::arg("stream"), py::arg("sweeps"), py::arg("progress"),
+      "hewmesh segment STORE.zarr -o LABELS.zarr [--memory-limit] [--stream]; see hewmesh.segment_store.");
   m.def(
       "mesh_tet",
       [](const py::tuple& labels, int step, bool adaptive, int max_level, double mass_centre, bool mesh_background,

@@ -47,7 +47,9 @@ struct StreamedSegmentParams {
   int64_t sample_voxels = 32'000'000;  // phase 1's sample holds at most this many voxels, ≥ 4096
   int64_t block = 0;                   // block side in voxels (rounded up to the chunks); 0: from memory_limit
   io::ZarrWriteOptions write;          // the label store's chunks, compressor, pyramid, label name
-  std::function<void(const std::string&)> progress;  // one line per phase and block (may be empty)
+  // Called with the fraction done (0..1) and a line, per phase and block (may be empty); what it throws
+  // (Error(Cancelled)) ends the run with nothing written.
+  std::function<void(double fraction, const std::string& line)> progress;
 };
 
 struct StreamedSegmentReport {
