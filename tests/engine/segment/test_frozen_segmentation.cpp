@@ -101,7 +101,7 @@ TEST_CASE("frozen segmentation: blocks with the halo equal the whole volume, bia
     CHECK(block_differences(v, fz, side, halo, 2) == 0);
   }
   // The thread count does not change a block's labels.
-  CHECK(segment::segment_block_frozen(v, {0, 0, 0}, fz, 1) == segment::segment_block_frozen(v, {0, 0, 0}, fz, 3));
+  CHECK(segment::segment_block_frozen(v, {0, 0, 0}, fz, 1) == segment::segment_block_frozen(v, {0, 0, 0}, fz, 2));
 }
 
 TEST_CASE("frozen segmentation: a halo one voxel short of frozen_halo changes some interior labels", "[segment][frozen]") {
