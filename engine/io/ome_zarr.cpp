@@ -3,6 +3,7 @@
 #include <hewmesh/error.h>
 #include <hewmesh/io/ome_zarr.h>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -308,18 +309,19 @@ bool split_zarr_path(const fs::path& path, fs::path& store, std::string& group) 
   return found;
 }
 
-Volume read_ome_zarr(const fs::path& path, const ReadOptions& opts, VolumeFileInfo& info, bool labels) {
+namespace {
+
+// The image (or, with labels, its first label image) a read of `path` takes.
+OmeImage image_to_read(const fs::path& path, bool labels) {
   fs::path store = path;
   std::string group;
   split_zarr_path(path, store, group);
   OmeImage img = open_ome_zarr(store, group);
   if (labels && !img.labels.empty()) img = open_ome_zarr(store, join(group, "labels/" + img.labels[0]));
-  const std::string display = path.string();
-  const int volume = detail::pick_volume(display, img.volume_count(), opts);
-  const Grid g = img.grid(0);
-  detail::check_geometry(display, g);
-  check_fits_memory(display, g.dims, detail::checked_byte_count(display, g.dims, 1, DataType::Float32));
-  Volume v = read_ome_zarr_region(img, 0, volume, {0, 0, 0}, g.dims);
+  return img;
+}
+
+void fill_info(const OmeImage& img, int volume, const Grid& g, VolumeFileInfo& info) {
   const ZarrArrayMeta& m = img.arrays[0].meta();
   info.format = img.bare_array ? "zarr v2" : "ome-zarr " + (img.version.empty() ? std::string("?") : img.version);
   info.type = m.type;
@@ -335,7 +337,43 @@ Volume read_ome_zarr(const fs::path& path, const ReadOptions& opts, VolumeFileIn
   info.compressor = describe(m.compressor);
   for (int l = 0; l < static_cast<int>(img.arrays.size()); ++l) info.levels.push_back(img.grid(l).dims);
   info.label_images = img.labels;
+}
+
+}  // namespace
+
+Volume read_ome_zarr(const fs::path& path, const ReadOptions& opts, VolumeFileInfo& info, bool labels) {
+  const OmeImage img = image_to_read(path, labels);
+  const std::string display = path.string();
+  const int volume = detail::pick_volume(display, img.volume_count(), opts);
+  const Grid g = img.grid(0);
+  detail::check_geometry(display, g);
+  check_fits_memory(display, g.dims, detail::checked_byte_count(display, g.dims, 1, DataType::Float32));
+  Volume v = read_ome_zarr_region(img, 0, volume, {0, 0, 0}, g.dims);
+  fill_info(img, volume, g, info);
   return v;
+}
+
+bool read_ome_zarr_labels_direct(const fs::path& path, const ReadOptions& opts, VolumeFileInfo& info, LabelVolume& out) {
+  const OmeImage img = image_to_read(path, true);
+  const ZarrArrayMeta& m = img.arrays[0].meta();
+  if (m.shape.size() != 3 || (m.type != DataType::UInt8 && m.type != DataType::UInt16)) return false;
+  const std::string display = path.string();
+  detail::pick_volume(display, img.volume_count(), opts);  // a --volume past the one volume is refused as on the float route
+  const Grid g = img.grid(0);
+  detail::check_geometry(display, g);
+  const uint64_t bytes = detail::checked_byte_count(display, g.dims, 1, DataType::UInt16);
+  const uint64_t limit = opts.max_bytes ? *opts.max_bytes : available_memory();
+  if (bytes > limit)
+    fail(ErrorKind::InvalidInput, fmt::format("{}: needs {} MiB for {} uint16 labels, {} {} MiB{}", display, bytes >> 20,
+                                              detail::dims_string(g.dims), opts.max_bytes ? "the memory limit is" : "the machine has",
+                                              limit >> 20, opts.max_bytes ? "" : " available"));
+  out = LabelVolume(g, 0);
+  ZarrBox box;
+  box.begin = {0, 0, 0};
+  box.end = {g.dims[2], g.dims[1], g.dims[0]};
+  img.arrays[0].read_region(box, DataType::UInt16, out.data.data());
+  fill_info(img, 0, g, info);
+  return true;
 }
 
 }  // namespace hewmesh::io

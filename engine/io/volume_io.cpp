@@ -263,6 +263,11 @@ TypedVolume read_volume_typed(const fs::path& file, const ReadOptions& opts, Vol
 }
 
 LabelVolume read_labels(const fs::path& file, const ReadOptions& opts) {
+  if (by_extension(file) == Format::Zarr) {  // uint8/uint16 label stores straight into uint16, no float copy
+    VolumeFileInfo inf;
+    LabelVolume direct;
+    if (read_ome_zarr_labels_direct(file, opts, inf, direct)) return direct;
+  }
   ReadOptions o = opts;
   o.allow_nonfinite = true;  // reported below as non-integer
   VolumeFileInfo inf;

@@ -86,6 +86,15 @@ bool split_zarr_path(const std::filesystem::path& path, std::filesystem::path& s
 // label image when it lists any (read_labels). Fills info (format "ome-zarr 0.4" or "zarr v2").
 Volume read_ome_zarr(const std::filesystem::path& path, const ReadOptions& opts, VolumeFileInfo& info, bool labels = false);
 
+// read_labels for .zarr paths whose level-0 array (the group's first label image, as read_ome_zarr with
+// labels) is 3D uint8 or uint16: the voxels straight into the LabelVolume (2 bytes per voxel; the float
+// route holds 6 at its peak), after ReadOptions::max_bytes (default: the available memory) is checked
+// against them. Returns false, reading nothing, for any other store (4D, other types), which then takes
+// the float route with its value checks. Throws Error as read_ome_zarr does, and InvalidInput past the
+// memory.
+bool read_ome_zarr_labels_direct(const std::filesystem::path& path, const ReadOptions& opts, VolumeFileInfo& info,
+                                 LabelVolume& out);
+
 // Writes v as an OME-Zarr image store at `store` (stored type as write_volume chooses: the source type
 // when every value fits, else float32), with a mean pyramid.
 void write_ome_zarr_image(const Volume& v, const std::filesystem::path& store, const ZarrWriteOptions& opts = {});
