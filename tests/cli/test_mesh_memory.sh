@@ -23,9 +23,13 @@ rc=0
 (($(wc -l < err.txt) == 1)) || fail "expected one line of error, got: $(cat err.txt)"
 grep -q "would have about [0-9]* k tets" err.txt || fail "no estimate in: $(cat err.txt)"
 grep -q "MB at 80 bytes per tet" err.txt || fail "no bytes per tet in: $(cat err.txt)"
-grep -q "that --memory-limit allows; mesh with --step [0-9]* or more, or --adaptive" err.txt || fail "no remedy in: $(cat err.txt)"
+grep -q "that --memory-limit allows; mesh with --step [0-9]* or more$" err.txt || fail "no remedy in: $(cat err.txt)"
 [[ $(cat out.vtu) == kept ]] || fail "the refused run touched out.vtu"
 echo "ok: refused before meshing: $(cat err.txt)"
+# --adaptive is named as a way out only where its octree (3.4 MB here) fits the limit.
+rc=0
+"$hewmesh" mesh spheres.nii.gz -o out.vtu --memory-limit 10M 2> err.txt > /dev/null || rc=$?
+((rc == 2)) && grep -q "mesh with --step [0-9]* or more, or --adaptive" err.txt || fail "10M: exit $rc, $(cat err.txt)"
 
 rc=0
 "$hewmesh" mesh spheres.nii.gz -o out.vtu --memory-limit 1M --improve on 2> err.txt > /dev/null || rc=$?

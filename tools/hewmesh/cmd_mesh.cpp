@@ -112,27 +112,39 @@ std::string bytes(double b) {
   return b >= 1024.0 * 1024 * 1024 ? fmt::format("{:.1f} GB", b / (1024.0 * 1024 * 1024)) : fmt::format("{:.0f} MB", b / (1024.0 * 1024));
 }
 
-void require_fits(const MeshArgs& a, int64_t count, const std::string& noun, double per, bool post, double exponent) {
+// The memory limit in bytes (--memory-limit, else the machine's available memory).
+uint64_t memory_limit(const MeshArgs& a) { return a.memory_limit.empty() ? io::available_memory() : parse_memory_size(a.memory_limit); }
+
+// Bytes the adaptive tet mesher's octree and corner table take on this grid, whatever its tets.
+double adaptive_grid_bytes(const LabelVolume& labels) {
+  const auto& d = labels.grid.dims;
+  return double(d[0] + 2) * double(d[1] + 2) * double(d[2] + 2) * mesh::kAdaptiveMeshBytesPerVoxel;
+}
+
+void require_fits(const MeshArgs& a, int64_t count, const std::string& noun, double per, bool post, double exponent,
+                  bool suggest_adaptive) {
   const double need = static_cast<double>(count) * per;
-  const uint64_t limit = a.memory_limit.empty() ? io::available_memory() : parse_memory_size(a.memory_limit);
+  const uint64_t limit = memory_limit(a);
   if (limit == 0 || need <= static_cast<double>(limit)) return;
   const int fits = static_cast<int>(std::ceil(a.step * std::pow(need / static_cast<double>(limit), 1 / exponent)));
   fail(ErrorKind::Unsupported,
        fmt::format("{}: the {} mesh at --step {} would have about {} {}, {} at {:.0f} bytes per {}{}, more than "
-                   "the {} {}; mesh with --step {} or more, or --adaptive",
+                   "the {} {}; mesh with --step {} or more{}",
                    input_name(a), noun, a.step,
                    count >= 1000000 ? fmt::format("{:.1f} M", static_cast<double>(count) / 1e6) : fmt::format("{:.0f} k", static_cast<double>(count) / 1e3),
                    noun == "hex" ? "hexes" : noun + "s", bytes(need),
                    per, noun, post ? (noun == "tet" ? " with the flow or the improvement" : " with the flow") : "",
                    bytes(static_cast<double>(limit)),
                    a.memory_limit.empty() ? "of memory this machine has available" : "that --memory-limit allows",
-                   std::max(a.step + 1, fits)));
+                   std::max(a.step + 1, fits), suggest_adaptive ? ", or --adaptive" : ""));
 }
 
 void require_mesh_fits(const MeshArgs& a, const LabelVolume& labels) {
   const mesh::TetMeshSize size = mesh::estimate_tet_mesh_size(labels, a.dc.mesh_background);
   const bool post = a.improve == "on" || a.flow.flow != "none";
-  require_fits(a, size.tets, "tet", post ? mesh::kMeshImprovedBytesPerTet : mesh::kMeshBytesPerTet, post, 2);
+  // --adaptive is named as a way out only where its octree fits.
+  require_fits(a, size.tets, "tet", post ? mesh::kMeshImprovedBytesPerTet : mesh::kMeshBytesPerTet, post, 2,
+               adaptive_grid_bytes(labels) <= static_cast<double>(memory_limit(a)));
 }
 
 // The adaptive tet mesh: its tets are not known before its octree is built, but the octree and the corner
@@ -140,10 +152,9 @@ void require_mesh_fits(const MeshArgs& a, const LabelVolume& labels) {
 // that alone is past the memory allowed is refused before the work, naming the step that fits (the grid
 // shrinks with the cube of the step).
 void require_adaptive_fits(const MeshArgs& a, const LabelVolume& labels) {
-  const auto& d = labels.grid.dims;
-  const double voxels = double(d[0] + 2) * double(d[1] + 2) * double(d[2] + 2);
-  const double need = voxels * mesh::kAdaptiveMeshBytesPerVoxel;
-  const uint64_t limit = a.memory_limit.empty() ? io::available_memory() : parse_memory_size(a.memory_limit);
+  const double need = adaptive_grid_bytes(labels);
+  const double voxels = need / mesh::kAdaptiveMeshBytesPerVoxel;
+  const uint64_t limit = memory_limit(a);
   if (limit == 0 || need <= static_cast<double>(limit)) return;
   const int fits = static_cast<int>(std::ceil(a.step * std::cbrt(need / static_cast<double>(limit))));
   fail(ErrorKind::Unsupported,
@@ -158,7 +169,7 @@ void require_adaptive_fits(const MeshArgs& a, const LabelVolume& labels) {
 void require_hex_mesh_fits(const MeshArgs& a, const LabelVolume& labels) {
   const mesh::HexMeshSize size = mesh::estimate_hex_mesh_size(labels, a.dc.mesh_background, a.pillow == "on");
   const bool post = a.flow.flow != "none";
-  require_fits(a, size.hexes, "hex", post ? mesh::kMeshSmoothedBytesPerHex : mesh::kMeshBytesPerHex, post, 3);
+  require_fits(a, size.hexes, "hex", post ? mesh::kMeshSmoothedBytesPerHex : mesh::kMeshBytesPerHex, post, 3, true);
 }
 
 void run_mesh(const GlobalOptions& g, MeshArgs& a) {
