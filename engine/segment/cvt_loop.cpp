@@ -53,6 +53,17 @@ CvtStart start_segmentation(const Volume& image, const LabelVolume* mask, const 
 
 namespace {
 
+// The bias fits' sampling step: every 2nd voxel along each axis (BiasFieldParams' default), more on
+// volumes where that would fit more than kBiasFitVoxels voxels: a field of degree ≤ 7 (at most 120 terms)
+// is fixed long before, and on a 1024³ volume the fits' normal equations over 134 M voxels took half the
+// segmentation's bias time. Volumes up to 64 M voxels (every shared scan, 384³) keep step 2.
+constexpr double kBiasFitVoxels = 8e6;
+int bias_fit_subsample(const Grid& g) {
+  int s = 2;
+  while (double(g.voxel_count()) / (double(s) * s * s) > kBiasFitVoxels) ++s;
+  return s;
+}
+
 // The joint bias field of the loop: refitted to the current partition while t ≤ p.bias_iterations; g
 // holds the corrected intensities handed to the steps (empty while b ≡ 1: then the steps read f).
 struct BiasRefit {
@@ -60,7 +71,8 @@ struct BiasRefit {
   BiasField field;
   Intensities g;
 
-  BiasRefit(const SegmentParams& p, int threads) {
+  BiasRefit(const SegmentParams& p, const Grid& grid, int threads) {
+    params.subsample = bias_fit_subsample(grid);
     params.degree = p.bias_degree;
     params.strong_degree = p.bias_strong_degree;
     params.strong_log_sd = p.bias_strong_log_sd;
@@ -143,7 +155,7 @@ SegmentResult run_segmentation(CvtStart& start, const SegmentParams& p, const Cv
   SegmentReport& r = start.report;
   std::vector<float> c = start.centroids;
   steps.assign_initial(c);
-  BiasRefit bias(p, start.threads);
+  BiasRefit bias(p, in.grid, start.threads);
   double previous = std::numeric_limits<double>::quiet_NaN();
   for (int it = 1; it <= p.max_iterations; ++it) {
     const core::Stopwatch t_it;
