@@ -38,7 +38,7 @@ int sample_stride(const Box& dims, int64_t max_voxels) {
 }
 
 // Every s-th voxel (x, y, z multiples of s) of level 0, read a slab of blocks at a time.
-Volume read_sample(const io::OmeImage& image, int s, const Box& dims, int64_t read_block) {
+Volume read_sample(const io::OmeImage& image, int64_t volume, int s, const Box& dims, int64_t read_block) {
   const Grid full = image.grid(0);
   const Box sd{ceil_div(dims[0], s), ceil_div(dims[1], s), ceil_div(dims[2], s)};
   Grid g = Grid::axis_aligned(sd, {full.spacing[0] * s, full.spacing[1] * s, full.spacing[2] * s});
@@ -51,7 +51,7 @@ Volume read_sample(const io::OmeImage& image, int s, const Box& dims, int64_t re
     for (int64_t y0 = 0; y0 < dims[1]; y0 += b)
       for (int64_t x0 = 0; x0 < dims[0]; x0 += b) {
         const Box lo{x0, y0, z0}, hi{std::min(dims[0], x0 + b), std::min(dims[1], y0 + b), std::min(dims[2], z0 + b)};
-        const Volume v = io::read_ome_zarr_region(image, 0, 0, lo, hi);
+        const Volume v = io::read_ome_zarr_region(image, 0, volume, lo, hi);
         const int64_t nx = hi[0] - lo[0], ny = hi[1] - lo[1];
         for (int64_t z = 0; z < hi[2] - lo[2]; z += s)
           for (int64_t y = 0; y < ny; y += s)
@@ -107,6 +107,12 @@ StreamedSegmentReport segment_streamed(const io::OmeImage& image, const std::fil
   r.memory_limit = limit;
   const int64_t chunk = std::max({p.write.chunks[0], p.write.chunks[1], p.write.chunks[2], int64_t{1}});
 
+  if (p.volume < 0 || p.volume >= image.volume_count())
+    fail(ErrorKind::InvalidInput, fmt::format("--volume {}: the image has {} volume{}", p.volume, image.volume_count(),
+                                              image.volume_count() == 1 ? "" : "s"));
+  // The label store first: an output that cannot be written is refused before any work.
+  io::OmeLabelWriter writer(full, DataType::UInt8, labels, p.write);
+
   // Phase 1: the globals, from a strided sample.
   // The sample is segmented in memory at about 8 bytes per voxel (16 while it is read as float).
   const int64_t sample_cap = std::max<int64_t>(4096, std::min<int64_t>(p.sample_voxels, static_cast<int64_t>(budget / 16)));
@@ -115,7 +121,7 @@ StreamedSegmentReport segment_streamed(const io::OmeImage& image, const std::fil
                   full.dims[1], full.dims[2]));
   segment::FrozenSegmentation fz;
   {
-    Volume sample = read_sample(image, r.stride, full.dims, 256);
+    Volume sample = read_sample(image, p.volume, r.stride, full.dims, 256);
     r.sample_dims = sample.grid.dims;
     const Grid sample_grid = sample.grid;
     const segment::SegmentResult s = segment::segment_volume(std::move(sample), nullptr, p.segment);
@@ -131,8 +137,6 @@ StreamedSegmentReport segment_streamed(const io::OmeImage& image, const std::fil
   // Phase 2: blocks with their halo, frozen, into level 0 of the label store.
   const int64_t side = block_side(p, full.dims, chunk, r.halo, budget);
   r.block = {std::min(side, full.dims[0]), std::min(side, full.dims[1]), std::min(side, full.dims[2])};
-  io::ZarrWriteOptions wo = p.write;
-  io::OmeLabelWriter writer(full, DataType::UInt8, labels, wo);
   const Box nb{ceil_div(full.dims[0], r.block[0]), ceil_div(full.dims[1], r.block[1]), ceil_div(full.dims[2], r.block[2])};
   r.blocks = nb[0] * nb[1] * nb[2];
   r.changed.assign(static_cast<std::size_t>(fz.sweeps), 0);
@@ -152,7 +156,7 @@ StreamedSegmentReport segment_streamed(const io::OmeImage& image, const std::fil
         const Box n{h1[0] - h0[0], h1[1] - h0[1], h1[2] - h0[2]};
         const std::array<Box, 2> own{Box{b0[0] - h0[0], b0[1] - h0[1], b0[2] - h0[2]}, Box{b1[0] - h0[0], b1[1] - h0[1], b1[2] - h0[2]}};
         {
-          const Volume v = io::read_ome_zarr_region(image, 0, 0, h0, h1);
+          const Volume v = io::read_ome_zarr_region(image, 0, p.volume, h0, h1);
           segment::FrozenBlockReport br;
           l = segment::segment_block_frozen(v, h0, fz, p.segment.threads, &own, &br);
           for (std::size_t k = 0; k < br.changed.size(); ++k) r.changed[k] += br.changed[k];

@@ -54,6 +54,10 @@ PY
 # A limit that holds not even one block with its halo: exit 2, one line, nothing written.
 expect_exit 2 "$HEWMESH" --device cpu segment st/phantom.zarr -o tiny.zarr --memory-limit 1M
 [ ! -e tiny.zarr ] || fail "a refused run left tiny.zarr"
+# An existing folder that is not a Zarr store is refused before any work, and left as it was.
+mkdir notzarr.zarr && echo kept > notzarr.zarr/file
+expect_exit 2 "$HEWMESH" --device cpu segment st/phantom.zarr -o notzarr.zarr --stream
+[ "$(cat notzarr.zarr/file)" = kept ] && [ "$(ls notzarr.zarr)" = file ] || fail "the refused run touched notzarr.zarr"
 # --stream needs an OME-Zarr input; a streamed run needs an OME-Zarr output.
 "$HEWMESH" -q --device cpu convert st/phantom.zarr phantom.nii.gz 2> err.txt || fail "convert: $(cat err.txt)"
 expect_exit 2 "$HEWMESH" --device cpu segment phantom.nii.gz -o x.zarr --stream

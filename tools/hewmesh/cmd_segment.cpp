@@ -130,6 +130,7 @@ void streamed_command(const GlobalOptions& g, const SegmentOptions& o, uint64_t 
   sp.memory_limit = limit;
   sp.sweeps = o.stream_sweeps;
   sp.write = o.write.zarr;
+  sp.volume = o.read.volume_index.value_or(0);
   sp.progress = [&g](double, const std::string& line) {
     if (!g.quiet) std::fprintf(stderr, "%s\n", line.c_str());
     if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");

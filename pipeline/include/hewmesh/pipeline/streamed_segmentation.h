@@ -46,6 +46,7 @@ struct StreamedSegmentParams {
   int sweeps = 8;                      // frozen Jacobi sweeps per block, [0, 100]
   int64_t sample_voxels = 32'000'000;  // phase 1's sample holds at most this many voxels, ≥ 4096
   int64_t block = 0;                   // block side in voxels (rounded up to the chunks); 0: from memory_limit
+  int64_t volume = 0;                  // which 3D volume of a store with time/channel axes (--volume)
   io::ZarrWriteOptions write;          // the label store's chunks, compressor, pyramid, label name
   // Called with the fraction done (0..1) and a line, per phase and block (may be empty); what it throws
   // (Error(Cancelled)) ends the run with nothing written.
@@ -76,10 +77,11 @@ struct StreamedSegmentReport {
 // to stream.
 uint64_t in_memory_segment_bytes(int64_t voxels);
 
-// Segments level 0, volume 0 of `image` into an OME-Zarr label store at `labels` (replaced only when
-// complete; see io::OmeLabelWriter). Throws Error(InvalidInput) for a mask-free method the frozen
-// segmentation does not run (more than 15 classes), Error(OutOfMemory) when not even a block of the
-// smallest size fits in memory_limit, and what reading, segmenting and writing throw.
+// Segments level 0, volume p.volume of `image` into an OME-Zarr label store at `labels` (replaced only when
+// complete; see io::OmeLabelWriter, whose checks of `labels` come before any work). Throws
+// Error(InvalidInput) for more classes than the frozen segmentation runs (15), a volume index past the
+// image's, or a memory_limit below the 48 MB baseline or too small for one block of the chunk size with
+// its halo; and what reading, segmenting and writing throw.
 StreamedSegmentReport segment_streamed(const io::OmeImage& image, const std::filesystem::path& labels,
                                        const StreamedSegmentParams& p);
 
