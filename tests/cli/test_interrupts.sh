@@ -23,10 +23,11 @@ n = 120; z, y, x = np.mgrid[0:n, 0:n, 0:n]
 r = np.sqrt((x - 59.5) ** 2 + (y - 59.5) ** 2 + (z - 59.5) ** 2) + 3.6 * np.sin(x / 6.0) * np.cos(y / 7.0)
 big_lab = np.where(r < 23, 3, np.where(r < 37, 2, np.where(r < 53, 1, 0))).astype(np.uint16)
 nib.save(nib.Nifti1Image(big_lab, np.eye(4)), "big_labels.nii.gz")
-# Noise that the segmentation needs many iterations for, and big volumes to convert and evaluate (the
+# Noise that the segmentation needs many iterations for (160^3: 26 iterations, 5 s; at 96^3 its 43
+# iterations ended within the 1.5 s on a quiet machine), and big volumes to convert and evaluate (the
 # labels at 480^3: at 320^3 evaluate finished within the 1.5 s once large blocks got huge pages).
 rng = np.random.default_rng(1)
-nib.save(nib.Nifti1Image(rng.normal(100, 40, (96, 96, 96)).astype(np.float32), np.eye(4)), "noise.nii.gz")
+nib.save(nib.Nifti1Image(rng.normal(100, 40, (160, 160, 160)).astype(np.float32), np.eye(4)), "noise.nii.gz")
 nib.save(nib.Nifti1Image(rng.normal(100, 30, (320, 320, 320)).astype(np.float32), np.eye(4)), "big.nii")
 nib.save(nib.Nifti1Image(rng.integers(0, 4, (480, 480, 480)).astype(np.uint16), np.eye(4)), "big_labels.nii")
 PY
