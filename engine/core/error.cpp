@@ -26,4 +26,10 @@ int exit_code(ErrorKind k) noexcept {
   return 1;
 }
 
+void assert_failed(const std::string& msg, const char* cond, const char* file, int line) {
+  std::string m = "internal error: ";
+  m.append(msg).append(" (").append(cond).append(") at ").append(file).append(":").append(std::to_string(line));
+  fail(ErrorKind::Internal, m);
+}
+
 }  // namespace hewmesh

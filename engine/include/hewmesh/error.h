@@ -32,13 +32,14 @@ int exit_code(ErrorKind k) noexcept;
 
 [[noreturn]] inline void fail(ErrorKind kind, const std::string& message) { throw Error(kind, message); }
 
+// Throws Error(Internal) with "internal error: MSG (COND) at FILE:LINE"; out of line, so that the string
+// building stays off every check's inlined fast path.
+[[noreturn]] void assert_failed(const std::string& msg, const char* cond, const char* file, int line);
+
 // Internal invariant check that stays on in every build type (cheap checks only).
-#define HEWMESH_ASSERT(cond, msg)                                                               \
-  do {                                                                                           \
-    if (!(cond))                                                                                 \
-      ::hewmesh::fail(::hewmesh::ErrorKind::Internal,                                            \
-                      std::string("internal error: ") + (msg) + " (" #cond ") at " __FILE__ ":" + \
-                          std::to_string(__LINE__));                                             \
+#define HEWMESH_ASSERT(cond, msg)                                                \
+  do {                                                                            \
+    if (!(cond)) ::hewmesh::assert_failed((msg), #cond, __FILE__, __LINE__);      \
   } while (0)
 
 }  // namespace hewmesh
