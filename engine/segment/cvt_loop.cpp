@@ -144,6 +144,7 @@ std::vector<float> unbias_volumes(const CvtInput& in, const SegmentParams& p, co
   r.volume_rounds = a.rounds;
   r.volume_changed_voxels = a.changed;
   r.volume_gap = a.max_gap;
+  r.volume_stop = a.stop;
   r.seconds_volumes = t.seconds();
   return a.offsets;
 }

@@ -95,6 +95,7 @@ VolumeAssignment assign_to_volumes(const CvtInput& in, IntensityView g, std::spa
   const Density density(in, g, labels, targets.background);
   const double N = double(targets.chain_voxels);
   std::vector<double> shift(m - 1, 0.0);  // threshold shift per boundary (positive: more of the darker side)
+  std::vector<double> last_gap;           // the gaps before the last sweep
   std::span<const uint8_t> now = labels;
   for (int round = 0;; ++round) {
     const std::vector<double> n = class_counts(in, now, L);
@@ -107,12 +108,35 @@ VolumeAssignment assign_to_volumes(const CvtInput& in, IntensityView g, std::spa
       worst = std::max(worst, std::abs(gap[r]) / N);
     }
     out.max_gap = worst;
-    if (worst <= p.tolerance || round >= p.rounds) break;
-    float beta = 0.0f;
+    if (worst <= p.tolerance) {
+      out.stop = "tolerance";
+      break;
+    }
+    if (round >= p.rounds) {
+      out.stop = "rounds";
+      break;
+    }
+    std::vector<double> next(m - 1);
+    bool bound = !last_gap.empty();
     for (std::size_t r = 0; r + 1 < m; ++r) {
       const double ca = centroids[std::size_t(order[r])], cb = centroids[std::size_t(order[r + 1])];
       const double mid = 0.5 * (ca + cb), limit = p.max_shift * (cb - ca);
-      shift[r] = std::clamp(shift[r] + gap[r] / density.at(mid + shift[r], 0.05 * (cb - ca)), -limit, limit);
+      const double want = shift[r] + gap[r] / density.at(mid + shift[r], 0.05 * (cb - ca));
+      next[r] = std::clamp(want, -limit, limit);
+      // Settled: within tolerance, or held at its bound (the shift stays) and barely moved by the last sweep.
+      const bool held = next[r] == shift[r] && std::abs(want) > limit;
+      if (std::abs(gap[r]) / N > p.tolerance && !(held && std::abs(gap[r] - last_gap[r]) / N < p.stall * p.tolerance))
+        bound = false;
+    }
+    if (bound) {
+      out.stop = "bound";
+      break;
+    }
+    last_gap = gap;
+    float beta = 0.0f;
+    for (std::size_t r = 0; r + 1 < m; ++r) {
+      const double ca = centroids[std::size_t(order[r])], cb = centroids[std::size_t(order[r + 1])];
+      shift[r] = next[r];
       out.offsets[std::size_t(order[r])] = beta;
       beta += static_cast<float>(2.0 * (cb - ca) * shift[r]);
     }

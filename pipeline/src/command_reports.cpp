@@ -49,7 +49,8 @@ json segment_report_json(const segment::SegmentReport& r) {
   j["pv_volumes"] = {{"volumes_mm3", r.pv_volumes_mm3},
                      {"rounds", r.volume_rounds},
                      {"changed_voxels", r.volume_changed_voxels},
-                     {"gap", r.volume_gap}};
+                     {"gap", r.volume_gap},
+                     {"stop", r.volume_stop}};
   j["seconds_volumes"] = r.seconds_volumes;
   j["merged_segments"] = r.merged_segments;
   j["merged_voxels"] = r.merged_voxels;

@@ -4,9 +4,11 @@
 #include <hewmesh/segment/cvt_input.h>
 #include <hewmesh/segment/pv_volumes.h>
 #include <hewmesh/segment/segment.h>
+#include <hewmesh/segment/volume_assignment.h>
 
 #include <cmath>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -177,4 +179,65 @@ TEST_CASE("partial-volume volumes of a blurred step leave a masked background ou
   CHECK(v.pure[2] == Approx(c[2]).margin(0.02));
   // No noise estimate: nothing estimated, the counts stay.
   CHECK_FALSE(segment::estimate_pv_volumes(in, in.f, labels, c, 0.0).estimated);
+}
+
+TEST_CASE("the volume rounds end at the tolerance, at the shift bound once the count stops moving, or at the round cap", "[segment][pv]") {
+  // A blurred step, the targets its partial-volume volumes; the sweep is the nearest generator with the
+  // offsets β (no edge term), so that a sweep at unchanged offsets changes nothing.
+  const Blurred b = step(40, 21.37, 4.0, 3);
+  const segment::CvtInput in = segment::prepare_cvt_input(b.image, nullptr);
+  const double scale = 1.0 / (in.hi - in.lo);
+  const std::vector<float> c{float((40.0 - in.lo) * scale), float((100.0 - in.lo) * scale)};
+  std::vector<uint8_t> labels(in.f.size());
+  auto assign = [&](std::span<const float> beta) {
+    for (std::size_t i = 0; i < labels.size(); ++i) {
+      const double f = in.f[i], d0 = (f - c[0]) * (f - c[0]) + beta[0], d1 = (f - c[1]) * (f - c[1]) + beta[1];
+      labels[i] = d1 < d0 ? 1 : 0;
+    }
+  };
+  const std::vector<float> zero(2, 0.0f);
+  assign(zero);
+  // Biased targets: 1.5% of the voxels more of class a than the midpoint gives, reachable with a shift of
+  // 0.45 of the generators' gap, not with one of 0.002.
+  segment::PvVolumes t;
+  t.estimated = true;
+  t.chain_voxels = int64_t(labels.size());
+  double na = 0;
+  for (uint8_t l : labels) na += l == 0;
+  t.voxels = {na + 0.015 * double(labels.size()), double(labels.size()) - na - 0.015 * double(labels.size())};
+  int sweeps = 0;
+  auto sweep = [&](std::span<const float> beta) {
+    ++sweeps;
+    assign(beta);
+    return std::span<const uint8_t>(labels);
+  };
+  auto run = [&](double max_shift, double stall) {
+    assign(zero);
+    sweeps = 0;
+    segment::VolumeAssignmentParams p;
+    p.max_shift = max_shift;
+    p.stall = stall;
+    return segment::assign_to_volumes(in, in.f, c, t, labels, sweep, p);
+  };
+  const segment::VolumeAssignment reach = run(0.45, 0.25);
+  INFO("reachable: rounds " << reach.rounds << ", gap " << reach.max_gap << ", stop " << reach.stop);
+  CHECK(std::string(reach.stop) == "tolerance");
+  CHECK(reach.max_gap <= 2e-3);
+  CHECK(reach.rounds < 12);
+  // Out of reach: the shift sits at its bound from the first round; a sweep at the bound moves the count by
+  // less than a quarter of the tolerance, a sweep after it by nothing.
+  const segment::VolumeAssignment bound = run(0.002, 0.25);
+  INFO("bounded: rounds " << bound.rounds << ", gap " << bound.max_gap << ", stop " << bound.stop);
+  CHECK(std::string(bound.stop) == "bound");
+  CHECK(bound.rounds >= 1);
+  CHECK(bound.rounds <= 2);
+  CHECK(sweeps == bound.rounds);
+  CHECK(bound.max_gap > 0.01);
+  // With the bound stop turned off the rounds run to the cap, and end with the same labels.
+  const std::vector<uint8_t> at_bound = labels;
+  const segment::VolumeAssignment capped = run(0.002, 0.0);
+  CHECK(std::string(capped.stop) == "rounds");
+  CHECK(capped.rounds == 12);
+  CHECK(capped.offsets == bound.offsets);
+  CHECK(labels == at_bound);
 }

@@ -155,6 +155,7 @@ struct SegmentReport {
   int volume_rounds = 0;
   int64_t volume_changed_voxels = 0;
   double volume_gap = 0;
+  std::string volume_stop;             // why its rounds ended (VolumeAssignment::stop); empty: not run
   int64_t clustered_voxels = 0;
   int64_t merged_segments = 0;
   int64_t merged_voxels = 0;

@@ -10,8 +10,12 @@
 // adjacent tissue classes, the threshold shift u that closes the gap between the cumulative target and the
 // cumulative count of the classes below it (Newton steps with the histogram density at the threshold,
 // |u| ≤ max_shift · (c_b − c_a)), then has the driver do one Jacobi sweep (cvt_assign with the β and the
-// ring counts of the current labels; CvtSteps::reassign). It stops once every cumulative count is within `tolerance` of the chain's voxels,
-// or after `rounds` rounds. A masked background (PvVolumes::background) keeps its boundary.
+// ring counts of the current labels; CvtSteps::reassign). It stops once every cumulative count is within
+// `tolerance` of the chain's voxels ("tolerance"); or once every boundary still outside it has its shift at
+// the ±max_shift bound, pushing outwards, and the last sweep moved its count by less than stall · tolerance
+// of the chain ("bound": the offsets no longer change, and sweeps at fixed offsets only let the edge term
+// settle, a few hundred voxels a sweep); or after `rounds` rounds ("rounds"). A masked background
+// (PvVolumes::background) keeps its boundary.
 #pragma once
 #include <hewmesh/segment/cvt_input.h>
 #include <hewmesh/segment/pv_volumes.h>
@@ -27,6 +31,7 @@ struct VolumeAssignmentParams {
   int rounds = 12;           // ≥ 0
   double tolerance = 2e-3;   // of the chain voxels, > 0
   double max_shift = 0.25;   // largest threshold shift, as a fraction of the gap between the two generators
+  double stall = 0.25;       // ≥ 0: the "bound" stop's movement per sweep, as a fraction of tolerance
 };
 
 struct VolumeAssignment {
@@ -35,6 +40,7 @@ struct VolumeAssignment {
   int64_t changed = 0;         // voxels whose label the rounds changed (net of flips back)
   double max_gap = 0;          // after the last round: largest |target − count| over the cumulative
                                // boundaries, as a fraction of the chain voxels
+  const char* stop = "none";   // why the rounds ended: "tolerance", "bound", "rounds" ("none": nothing to do)
 };
 
 // One sweep with these L per-class offsets; returns the new labels (n class indices, valid until the next
