@@ -51,6 +51,19 @@ find_package(Vulkan REQUIRED)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)  # libstb-dev: PNG writing for report pictures
+# HEWMESH_MPI: `mpirun -np N hewmesh segment --stream` across ranks (pipeline/mpi_world.h); on by default
+# when an MPI C library is found (Debian: libopenmpi-dev), and the build works without one.
+find_package(MPI COMPONENTS C QUIET)
+if(MPI_C_FOUND)
+  option(HEWMESH_MPI "Build the MPI communicator (mpirun -np N hewmesh segment --stream)" ON)
+else()
+  option(HEWMESH_MPI "Build the MPI communicator (mpirun -np N hewmesh segment --stream)" OFF)
+endif()
+if(HEWMESH_MPI AND NOT MPI_C_FOUND)
+  message(FATAL_ERROR "HEWMESH_MPI=ON but no MPI C library was found (Debian: apt-get install libopenmpi-dev)")
+elseif(NOT HEWMESH_MPI)
+  message(STATUS "HEWMESH_MPI: OFF (no MPI C library found, or turned off): hewmesh segment runs as one process only")
+endif()
 
 add_subdirectory(engine)
 add_subdirectory(shaders)

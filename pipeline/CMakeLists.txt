@@ -10,6 +10,11 @@ target_link_libraries(hewmesh_pipeline
   PUBLIC hewmesh::host hewmesh::engine nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt ZLIB::ZLIB)
 hewmesh_warnings(hewmesh_pipeline)
+# The MPI communicator (src/mpi_world.cpp) only under HEWMESH_MPI; the single-process one always.
+if(HEWMESH_MPI)
+  target_link_libraries(hewmesh_pipeline PRIVATE MPI::MPI_C)
+  target_compile_definitions(hewmesh_pipeline PRIVATE HEWMESH_MPI=1)
+endif()
 # The arrows point one way: nothing here includes a header of the tools or the viewer above it.
 include(CheckPipelineIncludes)
 hewmesh_check_pipeline_includes(${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})

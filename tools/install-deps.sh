@@ -12,6 +12,7 @@ packages=(
   chromium  # headless, for the report page's browser test (tests/cli/test_report_html.sh)
   mricron-data
   python3-dev pybind11-dev python3-pybind11 python3-pytest python3-matplotlib
+  openmpi-bin libopenmpi-dev  # mpirun -np N hewmesh segment --stream (HEWMESH_MPI; tests/cli/test_mpi_segment.sh)
 )
 if [[ ${1:-} == --peers ]]; then
   packages+=(libcgal-dev tetgen python3-dipy)

@@ -161,8 +161,22 @@ OmeLabelWriter::OmeLabelWriter(const Grid& g, DataType type, const fs::path& sto
   }
 }
 
+OmeLabelWriter::OmeLabelWriter(Attached, const fs::path& temporary, const Grid& g, DataType type, const ZarrWriteOptions& opts)
+    : grid_(g), type_(type), store_(temporary), tmp_(temporary), opts_(opts), attached_(true) {
+  detail::check_zarr_write_options(opts, temporary);
+  level0_ = ZarrArray::open(tmp_, "labels/" + opts_.label_name + "/0");
+  const ZarrArrayMeta want = detail::zarr_level_meta(grid_, type_, opts_);
+  if (level0_.meta().shape != want.shape || level0_.meta().chunks != want.chunks || level0_.meta().type != want.type)
+    fail(ErrorKind::InvalidInput, temporary.string() + ": attach: level 0's shape, chunks or type differ from the writer's");
+}
+
+std::unique_ptr<OmeLabelWriter> OmeLabelWriter::attach(const fs::path& temporary, const Grid& g, DataType type,
+                                                       const ZarrWriteOptions& opts) {
+  return std::unique_ptr<OmeLabelWriter>(new OmeLabelWriter(Attached{}, temporary, g, type, opts));
+}
+
 OmeLabelWriter::~OmeLabelWriter() {
-  if (!done_) discard_temporary(tmp_);
+  if (!done_ && !attached_) discard_temporary(tmp_);
 }
 
 std::array<int64_t, 3> OmeLabelWriter::chunks() const {
@@ -219,6 +233,7 @@ void OmeLabelWriter::read_region(const Box3& begin, const Box3& end, std::span<u
 
 void OmeLabelWriter::commit() {
   check_open("commit");
+  if (attached_) fail(ErrorKind::InvalidInput, tmp_.string() + ": commit() on an attached writer (the owner commits)");
   done_ = true;  // from here on the temporary is removed here or handed to commit_folder
   try {
     const int levels = pyramid_level_count(grid_.dims, opts_.pyramid_levels);

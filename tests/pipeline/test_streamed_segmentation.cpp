@@ -44,7 +44,7 @@ TEST_CASE("streamed segmentation equals the frozen segmentation of the whole vol
     pipeline::StreamedSegmentParams sp;
     sp.segment.threads = 2;
     sp.sample_voxels = c.sample_voxels;
-    sp.block = c.block;
+    sp.block = {c.block, c.block, c.block};
     sp.sweeps = 5;
     sp.write.chunks = {c.chunk, c.chunk, c.chunk};
     const pipeline::StreamedSegmentReport r = pipeline::segment_streamed(io::open_ome_zarr(image_store), label_store, sp);

@@ -3,6 +3,7 @@
 #include <hewmesh/gpu/context.h>
 #include <hewmesh/io/volume_io.h>
 #include <hewmesh/io/volume_summary.h>
+#include <hewmesh/pipeline/mpi_world.h>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -43,6 +44,7 @@ void print_devices(const GlobalOptions& g, bool json) {
   if (json) {
     nlohmann::json j;
     j["version"] = HEWMESH_VERSION;
+    j["mpi"] = pipeline::mpi_built_in() ? nlohmann::json(pipeline::mpi_library_version()) : nlohmann::json(false);
     j["device_choice"] = gpu::to_string(choice);
     j["compute"] = compute;
     j["reason"] = s.reason;
@@ -52,6 +54,9 @@ void print_devices(const GlobalOptions& g, bool json) {
     std::printf("%s\n", j.dump(2).c_str());
   } else {
     std::printf("hewmesh %s\n", HEWMESH_VERSION);
+    // Build features: MPI for `mpirun -np N hewmesh segment --stream` (HEWMESH_MPI).
+    if (pipeline::mpi_built_in()) std::printf("mpi: built in (%s)\n", pipeline::mpi_library_version().c_str());
+    else std::printf("mpi: not built in (HEWMESH_MPI=OFF)\n");
     std::printf("device choice: %s\n", gpu::to_string(choice));
     if (choice != gpu::DeviceChoice::Cpu) {
       std::printf("vulkan devices: %zu\n", s.devices.size());

@@ -12,12 +12,14 @@
 #include <hewmesh/pipeline/device_policy.h>
 #include <hewmesh/pipeline/head_report.h>
 #include <hewmesh/segment/head_model.h>
+#include <hewmesh/pipeline/mpi_world.h>
 #include <hewmesh/pipeline/streamed_segmentation.h>
 #include <hewmesh/io/ome_zarr.h>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -123,35 +125,85 @@ bool streams(const SegmentOptions& o, uint64_t limit) {
   return true;
 }
 
-// The streamed segmentation (pipeline/streamed_segmentation.h), on the CPU.
+// --stream-block: "N" (a cube) or "X,Y,Z" voxels, each >= 0; "" or "0": {0, 0, 0}, from the memory limit.
+std::array<int64_t, 3> parse_stream_block(const std::string& s) {
+  if (s.empty()) return {0, 0, 0};
+  try {
+    std::size_t used = 0;
+    if (s.find(',') == std::string::npos) {
+      const long long n = std::stoll(s, &used);
+      if (used == s.size() && n >= 0) return {n, n, n};
+    } else {
+      const std::array<int64_t, 3> b = io::parse_dims(s);
+      if ((b[0] > 0 && b[1] > 0 && b[2] > 0) || (b[0] == 0 && b[1] == 0 && b[2] == 0)) return b;
+    }
+  } catch (const std::exception&) {
+  }
+  fail(ErrorKind::InvalidInput, "--stream-block " + s + ": expected N or X,Y,Z voxels, each at least 1 (or 0: from the memory limit)");
+}
+
+// The streamed segmentation (pipeline/streamed_segmentation.h), on the CPU; under mpirun its blocks are
+// shared among the ranks (g.world), and rank 0 alone prints and writes the report. limit 0: the default.
 void streamed_command(const GlobalOptions& g, const SegmentOptions& o, uint64_t limit) {
+  pipeline::SingleProcess single;
+  pipeline::Communicator& world = g.world ? *g.world : single;
+  const bool lead = world.rank() == 0;
   pipeline::StreamedSegmentParams sp;
   sp.segment = to_params(o);
   sp.memory_limit = limit;
   sp.sweeps = o.stream_sweeps;
+  sp.block = parse_stream_block(o.stream_block);
   sp.write = o.write.zarr;
   sp.volume = o.read.volume_index.value_or(0);
-  sp.progress = [&g](double, const std::string& line) {
-    if (!g.quiet) std::fprintf(stderr, "%s\n", line.c_str());
+  sp.world = &world;
+  sp.progress = [&g, lead](double, const std::string& line) {
+    if (!g.quiet && lead) std::fprintf(stderr, "%s\n", line.c_str());
     if (interrupt_requested()) fail(ErrorKind::Cancelled, "interrupted");
   };
   std::filesystem::path store;
   std::string group;
   io::split_zarr_path(o.input, store, group);
-  const io::OmeImage img = io::open_ome_zarr(store, group);
+  io::OmeImage img;
+  pipeline::on_every_rank(world, [&] { img = io::open_ome_zarr(store, group); });
   const pipeline::StreamedSegmentReport r = pipeline::segment_streamed(img, o.output, sp);
-  if (!o.report.empty()) write_text(o.report, pipeline::streamed_segment_report_json(r).dump(2));
-  if (!g.quiet)
-    std::fprintf(stderr, "%s: streamed %s L=%d, %lld blocks of %lldx%lldx%lld (halo %d), %.1f s; %lld segments merged\n", o.output.c_str(),
-                 to_string(r.frozen.method), r.frozen.classes(), static_cast<long long>(r.blocks), static_cast<long long>(r.block[0]),
-                 static_cast<long long>(r.block[1]), static_cast<long long>(r.block[2]), r.halo, r.seconds,
-                 static_cast<long long>(r.merge.merged_segments));
+  pipeline::on_every_rank(world, [&] {
+    if (lead && !o.report.empty()) write_text(o.report, pipeline::streamed_segment_report_json(r).dump(2));
+  });
+  if (!g.quiet && lead)
+    std::fprintf(stderr, "%s: streamed %s L=%d, %lld blocks of %lldx%lldx%lld (halo %d) on %d rank%s, %.1f s; %lld segments merged\n",
+                 o.output.c_str(), to_string(r.frozen.method), r.frozen.classes(), static_cast<long long>(r.blocks),
+                 static_cast<long long>(r.block[0]), static_cast<long long>(r.block[1]), static_cast<long long>(r.block[2]), r.halo,
+                 r.ranks, r.ranks == 1 ? "" : "s", r.seconds, static_cast<long long>(r.merge.merged_segments));
+}
+
+// Under mpirun with N > 1 processes: refused without MPI (each process would write the same output);
+// with it, the run streams (as --stream) and needs OME-Zarr input and output. The refusals are the same
+// on every rank, so they are AgreedErrors, printed once.
+void check_ranks(const GlobalOptions& g, SegmentOptions& o) {
+  const int launched = pipeline::launcher_world_size();
+  if (!pipeline::mpi_built_in() && launched > 1)
+    throw pipeline::AgreedError(ErrorKind::InvalidInput,
+                                fmt::format("hewmesh was built without MPI (HEWMESH_MPI), so each of the {} processes mpirun "
+                                            "started would write {} alone; rebuild with libopenmpi-dev, or run one process",
+                                            launched, o.output));
+  const int ranks = g.world ? g.world->size() : 1;
+  if (ranks == 1) return;
+  const auto refuse = [ranks](const std::string& what) {
+    throw pipeline::AgreedError(ErrorKind::InvalidInput, fmt::format("under mpirun ({} ranks) hewmesh segment streams: {}", ranks, what));
+  };
+  if (o.head) refuse("--head is not streamed; run it as one process");
+  if (!is_zarr(o.input)) refuse(o.input + ": the input must be an OME-Zarr store (.zarr)");
+  if (!is_zarr(o.output)) refuse(o.output + ": the output must be an OME-Zarr label store (name it X.zarr)");
+  if (!o.mask.empty()) refuse("--mask: not with a streamed segmentation");
+  if (o.view) refuse("--view: not with a streamed segmentation");
+  o.stream = true;
 }
 
 void segment_command(const GlobalOptions& g, SegmentOptions& o) {
+  check_ranks(g, o);
   if (o.head) return head_command(g, o);
-  const uint64_t limit = o.memory_limit.empty() ? io::available_memory() : parse_memory_size(o.memory_limit);
-  if (streams(o, limit)) {
+  const uint64_t limit = o.memory_limit.empty() ? 0 : parse_memory_size(o.memory_limit);
+  if (streams(o, limit ? limit : io::available_memory())) {
     install_interrupt_handlers();
     return streamed_command(g, o, limit);
   }
@@ -322,6 +374,9 @@ void register_segment(CLI::App& app, GlobalOptions& g) {
     cmd->add_option("--stream-sweeps", o->stream_sweeps, "streamed: Jacobi sweeps per block with the frozen globals")
         ->check(CLI::Range(0, 100))
         ->capture_default_str();
+    cmd->add_option("--stream-block", o->stream_block,
+                    "streamed: block side in voxels, N or X,Y,Z, each rounded up to whole chunks (default 0: a cube as large as "
+                    "--memory-limit allows)");
     cmd->add_flag("--view", o->view, "show the iterations live in a window (closing it lets the job finish)");
     cmd->add_flag("--view-close", o->view_close, "with --view: close the window when the job ends");
     cmd->callback([&g, o] {

@@ -4,6 +4,10 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+namespace hewmesh::pipeline {
+class Communicator;
+}
+
 namespace hewmesh::tool {
 
 // Options shared by every subcommand (declared on the top-level app, which falls through to them).
@@ -11,6 +15,7 @@ struct GlobalOptions {
   std::string device = "auto";  // auto | gpu | cpu  (env HEWMESH_DEVICE when not given)
   bool quiet = false;
   bool verbose = false;
+  pipeline::Communicator* world = nullptr;  // the MPI ranks under mpirun (pipeline/mpi_world.h), else one process
 };
 
 void register_run(CLI::App& app, GlobalOptions& g);

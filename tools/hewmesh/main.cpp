@@ -1,5 +1,6 @@
 // hewmesh: CVT-based segmentation of 3D images and multi-material tet/hex meshing.
 #include <hewmesh/error.h>
+#include <hewmesh/pipeline/mpi_world.h>
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
@@ -51,6 +52,10 @@ int main(int argc, char** argv) {
   tool::register_improve(app, g);
   tool::register_report(app, g);
 
+  // Under an MPI launcher (mpirun) the ranks' world, MPI_Init now and MPI_Finalize on return; one process
+  // otherwise (pipeline/mpi_world.h). Before the signal handlers, so that hewmesh's are the ones in place.
+  const std::unique_ptr<pipeline::Communicator> world = pipeline::open_world();
+  g.world = world.get();
   tool::install_interrupt_handlers();  // every command: Ctrl-C and SIGTERM end it with 130 within a second
   try {
     app.parse(argc, argv);
@@ -65,7 +70,9 @@ int main(int argc, char** argv) {
     int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   } catch (const Error& e) {
-    std::fprintf(stderr, "hewmesh: error: %s\n", e.what());
+    // An error every rank throws alike (a collective step failed) is printed once, by rank 0.
+    if (!dynamic_cast<const pipeline::AgreedError*>(&e) || pipeline::launcher_rank() == 0)
+      std::fprintf(stderr, "hewmesh: error: %s\n", e.what());
     return exit_code(e.kind());
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "hewmesh: error: out of memory\n");

@@ -26,8 +26,9 @@ struct SegmentOptions {
   bool head = false, allow_openings = false;  // --head: the head model (segment_head)
   std::string modality = "auto";
   // Streaming (pipeline/streamed_segmentation.h): --memory-limit (empty: the machine's available memory),
-  // --stream (stream whatever the size), --stream-sweeps.
-  std::string memory_limit;
+  // --stream (stream whatever the size), --stream-sweeps, --stream-block (N or X,Y,Z voxels; empty or 0:
+  // from the memory limit).
+  std::string memory_limit, stream_block;
   bool stream = false;
   int stream_sweeps = 8;
 };

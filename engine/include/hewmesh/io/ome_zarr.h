@@ -34,6 +34,7 @@
 #include <array>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -142,9 +143,21 @@ class OmeLabelWriter {
   // Throws InvalidInput for another type or bad options, Io when `store` exists and is not a Zarr store
   // (a folder without .zgroup or .zarray, or a file) or the temporary folder cannot be made.
   OmeLabelWriter(const Grid& g, DataType type, const std::filesystem::path& store, const ZarrWriteOptions& opts = {});
-  ~OmeLabelWriter();  // without commit(): the temporary folder is removed
+  ~OmeLabelWriter();  // without commit(): the temporary folder is removed (an attached writer: nothing)
   OmeLabelWriter(const OmeLabelWriter&) = delete;
   OmeLabelWriter& operator=(const OmeLabelWriter&) = delete;
+
+  // A second writer on the level 0 of a store another writer (the owner, in this or another process on a
+  // shared file system) is building: `temporary` is the owner's temporary() folder, g, type and opts the
+  // owner's. It writes and reads level 0 like the owner (write_region, read_region: disjoint regions, whole
+  // chunks, each chunk file replaced atomically); commit() throws InvalidInput, and destroying it removes
+  // nothing: the owner alone commits or removes the store, after every attached writer is done with it.
+  // Throws Io when the owner's level 0 cannot be read there, InvalidInput when its shape, chunks or type
+  // differ from what g, type and opts make.
+  static std::unique_ptr<OmeLabelWriter> attach(const std::filesystem::path& temporary, const Grid& g, DataType type,
+                                                const ZarrWriteOptions& opts = {});
+  // The folder the store is built in until commit() (beside `store`), for attach.
+  const std::filesystem::path& temporary() const { return tmp_; }
 
   const Grid& grid() const { return grid_; }
   // Level 0's chunk shape, x, y, z (opts.chunks clamped to dims).
@@ -171,6 +184,8 @@ class OmeLabelWriter {
   void commit();
 
  private:
+  struct Attached {};
+  OmeLabelWriter(Attached, const std::filesystem::path& temporary, const Grid& g, DataType type, const ZarrWriteOptions& opts);
   void check_open(const char* what) const;
   Grid grid_;
   DataType type_;
@@ -178,6 +193,7 @@ class OmeLabelWriter {
   ZarrWriteOptions opts_;
   ZarrArray level0_;
   bool done_ = false;
+  bool attached_ = false;  // attach(): never commits, never removes
 };
 
 }  // namespace hewmesh::io
